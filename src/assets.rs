@@ -1,0 +1,177 @@
+//! Loading the meshes and images a scene draws: OBJ files through tobj, PNG and JPEG through
+//! `image`. The project's own assets live in `assets/`; `--mesh` and `--texture` load any other.
+
+use std::path::{Path, PathBuf};
+
+use glam::Vec3;
+use image::RgbaImage;
+
+use crate::gpu_data::MeshVertex;
+use crate::teapot::Mesh;
+use crate::{Error, Result};
+
+/// `assets/` of this crate.
+pub fn asset_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("assets")
+}
+
+pub fn default_mesh_path() -> PathBuf {
+    asset_dir().join("teapot.obj")
+}
+
+pub fn default_texture_path() -> PathBuf {
+    asset_dir().join("ground.png")
+}
+
+/// Loads every object of an OBJ file into one indexed mesh. Faces are triangulated; where the
+/// file has no normals (or not one per position), smooth normals are computed, each the
+/// area-weighted sum of the adjacent faces' normals.
+pub fn load_mesh(path: &Path) -> Result<Mesh> {
+    if !path.is_file() {
+        return Err(Error::asset(path, "no such mesh file"));
+    }
+    let options = tobj::LoadOptions {
+        triangulate: true,
+        single_index: true,
+        ignore_points: true,
+        ignore_lines: true,
+    };
+    // Materials are not used: the scene's Blinn-Phong material shades every mesh.
+    let (models, _) = tobj::load_obj(path, &options)
+        .map_err(|err| Error::asset(path, format!("not a readable OBJ file ({err})")))?;
+    let mut mesh = Mesh::default();
+    for model in models {
+        let m = &model.mesh;
+        let base = mesh.vertices.len() as u32;
+        let count = m.positions.len() / 3;
+        let has_normals = m.normals.len() == m.positions.len();
+        for i in 0..count {
+            let position = [
+                m.positions[3 * i],
+                m.positions[3 * i + 1],
+                m.positions[3 * i + 2],
+            ];
+            let normal = if has_normals {
+                [m.normals[3 * i], m.normals[3 * i + 1], m.normals[3 * i + 2]]
+            } else {
+                [0.0; 3]
+            };
+            mesh.vertices.push(MeshVertex { position, normal });
+        }
+        if m.indices.iter().any(|&i| i as usize >= count) {
+            return Err(Error::asset(
+                path,
+                "a face refers to a vertex the file lacks",
+            ));
+        }
+        mesh.indices.extend(m.indices.iter().map(|&i| base + i));
+        if !has_normals {
+            compute_smooth_normals(&mut mesh, base as usize);
+        }
+    }
+    if mesh.indices.is_empty() {
+        return Err(Error::asset(path, "the OBJ file has no faces"));
+    }
+    let finite = mesh
+        .vertices
+        .iter()
+        .all(|v| v.position.iter().chain(&v.normal).all(|c| c.is_finite()));
+    if !finite {
+        return Err(Error::asset(
+            path,
+            "the OBJ file has non-finite coordinates",
+        ));
+    }
+    Ok(mesh)
+}
+
+/// Area-weighted vertex normals for the vertices from `first` on.
+fn compute_smooth_normals(mesh: &mut Mesh, first: usize) {
+    let mut sums = vec![Vec3::ZERO; mesh.vertices.len() - first];
+    for t in mesh.indices.chunks_exact(3) {
+        if (t[0] as usize) < first {
+            continue;
+        }
+        let p = |i: u32| Vec3::from_array(mesh.vertices[i as usize].position);
+        // The cross product's length is twice the area: the weight comes for free.
+        let face = (p(t[1]) - p(t[0])).cross(p(t[2]) - p(t[0]));
+        for &i in t {
+            sums[i as usize - first] += face;
+        }
+    }
+    for (vertex, sum) in mesh.vertices[first..].iter_mut().zip(sums) {
+        vertex.normal = sum.normalize_or(Vec3::Y).to_array();
+    }
+}
+
+/// Loads a PNG or JPEG as 8-bit RGBA.
+pub fn load_texture(path: &Path) -> Result<RgbaImage> {
+    if !path.is_file() {
+        return Err(Error::asset(path, "no such texture file"));
+    }
+    let reader = image::ImageReader::open(path)
+        .map_err(|err| Error::asset(path, err))?
+        .with_guessed_format()
+        .map_err(|err| Error::asset(path, err))?;
+    match reader.format() {
+        Some(image::ImageFormat::Png | image::ImageFormat::Jpeg) => {}
+        _ => {
+            return Err(Error::asset(
+                path,
+                "unsupported texture format; use a PNG or JPEG file",
+            ))
+        }
+    }
+    let image = reader
+        .decode()
+        .map_err(|err| Error::asset(path, format!("cannot decode the image ({err})")))?;
+    if image.width() == 0 || image.height() == 0 {
+        return Err(Error::asset(path, "the image is empty"));
+    }
+    Ok(image.to_rgba8())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn temp_file(name: &str, content: &[u8]) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("reflector-assets-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join(name);
+        std::fs::write(&path, content).unwrap();
+        path
+    }
+
+    #[test]
+    fn computes_normals_when_the_file_has_none() {
+        let path = temp_file(
+            "quad.obj",
+            b"v 0 0 0\nv 1 0 0\nv 1 0 -1\nv 0 0 -1\nf 1 2 3 4\n",
+        );
+        let mesh = load_mesh(&path).unwrap();
+        assert_eq!(mesh.indices.len(), 6);
+        for v in &mesh.vertices {
+            assert_eq!(v.normal, [0.0, 1.0, 0.0]);
+        }
+    }
+
+    #[test]
+    fn the_committed_teapot_loads_with_its_normals() {
+        let mesh = load_mesh(&default_mesh_path()).unwrap();
+        assert_eq!(mesh.indices.len() / 3, 6320);
+    }
+
+    #[test]
+    fn bad_files_are_errors_not_panics() {
+        let missing = load_mesh(Path::new("/nonexistent/teapot.obj")).unwrap_err();
+        assert!(missing.to_string().contains("no such mesh file"));
+        let garbage = temp_file("garbage.obj", b"f 1 2 3\n");
+        assert!(load_mesh(&garbage).is_err());
+        let not_png = temp_file("fake.png", b"this is not an image");
+        let err = load_texture(&not_png).unwrap_err().to_string();
+        assert!(err.contains("fake.png"), "{err}");
+        let truncated = temp_file("truncated.png", &b"\x89PNG\r\n\x1a\n\0\0\0\rIHDR"[..]);
+        assert!(load_texture(&truncated).is_err());
+    }
+}

@@ -1,0 +1,40 @@
+//! The library's error type. Every variant reads as one line a user can act on.
+
+use std::path::PathBuf;
+
+use ash::vk;
+
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    #[error("Vulkan call failed: {0}")]
+    Vulkan(#[from] vk::Result),
+    #[error("GPU memory allocation failed: {0}")]
+    Allocation(#[from] gpu_allocator::AllocationError),
+    #[error("cannot load the Vulkan loader (libvulkan.so.1): {0}; install a Vulkan driver, e.g. `apt-get install mesa-vulkan-drivers libvulkan1`")]
+    Loader(#[from] ash::LoadingError),
+    /// A device or layer lacks what was asked for; the message names what would work.
+    #[error("{0}")]
+    Unsupported(String),
+    /// A flag or parameter out of its range; the message names the valid values.
+    #[error("{0}")]
+    InvalidArgument(String),
+    /// A mesh or image file that is missing or cannot be decoded.
+    #[error("{}: {message}", path.display())]
+    Asset { path: PathBuf, message: String },
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+}
+
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+impl Error {
+    pub(crate) fn asset(path: impl Into<PathBuf>, message: impl std::fmt::Display) -> Self {
+        Error::Asset {
+            path: path.into(),
+            message: message.to_string(),
+        }
+    }
+}

@@ -1,0 +1,25 @@
+//! planar-reflector: real-time planar reflections on raw Vulkan.
+//!
+//! The scene of the seed report (a jumping Utah teapot over a semi-transparent, textured ground
+//! quad) drawn with a reflection matrix, alpha blending, a stencil mask and Lengyel's oblique
+//! near-plane clipping.
+//!
+//! Layout: [`scene`] and [`mirror`] are the scene and its math and know nothing of Vulkan;
+//! [`assets`], [`teapot`] and [`texture`] load and make the meshes and images; [`vk`] holds one
+//! module per Vulkan concept; [`renderer`] records the frame into a target it is given, and
+//! [`offscreen`] is the headless target with read-back that `reflector render` and the tests use.
+
+pub mod assets;
+pub mod error;
+pub mod gpu_data;
+pub mod image_compare;
+pub mod mirror;
+pub mod offscreen;
+pub mod output;
+pub mod renderer;
+pub mod scene;
+pub mod teapot;
+pub mod texture;
+pub mod vk;
+
+pub use error::{Error, Result};

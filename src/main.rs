@@ -1,0 +1,316 @@
+//! `reflector`: renders the planar-reflector scene.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::Arc;
+
+use anyhow::{bail, Context as _, Result};
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use glam::Vec3;
+
+use planar_reflector::assets;
+use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
+use planar_reflector::output::{write_atomically, write_png};
+use planar_reflector::scene::{Scene, Stage};
+use planar_reflector::vk::context::Validation;
+use planar_reflector::vk::{Context, ContextOptions, DepthFormat};
+use planar_reflector::{teapot, texture};
+
+#[derive(Parser)]
+#[command(
+    name = "reflector",
+    version,
+    about = "Planar reflections on raw Vulkan"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render one frame offscreen into a PNG file.
+    Render(RenderArgs),
+    /// List the Vulkan devices, the one chosen, its depth format and sample counts.
+    Info(DeviceArgs),
+    /// Generate the Utah teapot OBJ from Newell's patches (the committed assets/teapot.obj).
+    Teapot {
+        /// Quads per patch side.
+        #[arg(long, default_value_t = teapot::DEFAULT_LEVEL, value_parser = clap::value_parser!(u32).range(1..=64))]
+        level: u32,
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Generate the procedural marble ground texture (the committed assets/ground.png).
+    Texture {
+        #[arg(long, default_value_t = texture::DEFAULT_SIZE, value_parser = clap::value_parser!(u32).range(16..=4096))]
+        size: u32,
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+#[derive(Args)]
+struct DeviceArgs {
+    /// Use the first device whose name contains this (case-insensitive).
+    #[arg(long, value_name = "NAME-SUBSTRING")]
+    gpu: Option<String>,
+    /// Enable VK_LAYER_KHRONOS_validation with synchronization validation (default in debug
+    /// builds); any validation error makes the command fail.
+    #[arg(long)]
+    validation: bool,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum DepthFormatArg {
+    D24s8,
+    D32s8,
+}
+
+#[derive(Args)]
+struct RenderArgs {
+    /// Output PNG file (written through a temporary file and a rename).
+    #[arg(long)]
+    out: PathBuf,
+    /// The seed's part: 1 mirror, 2 blend, 3 stencil, 4 oblique clipping.
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=4))]
+    stage: u32,
+    /// Animation time in seconds.
+    #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
+    time: f32,
+    #[arg(long, default_value = "860x540", value_parser = parse_size, value_name = "WxH")]
+    size: (u32, u32),
+    /// MSAA sample count (lavapipe: 1 or 4).
+    #[arg(long, default_value_t = 4)]
+    msaa: u32,
+    /// OBJ mesh in place of assets/teapot.obj.
+    #[arg(long, value_name = "FILE.obj")]
+    mesh: Option<PathBuf>,
+    /// PNG or JPEG ground texture in place of assets/ground.png.
+    #[arg(long, value_name = "FILE")]
+    texture: Option<PathBuf>,
+    /// Ground alpha, 0 to 1.
+    #[arg(long, value_parser = parse_unit)]
+    alpha: Option<f32>,
+    #[arg(long, value_parser = parse_vec3, value_name = "X,Y,Z", allow_hyphen_values = true)]
+    eye: Option<Vec3>,
+    #[arg(long, value_parser = parse_vec3, value_name = "X,Y,Z", allow_hyphen_values = true)]
+    look_at: Option<Vec3>,
+    /// Vertical field of view in degrees.
+    #[arg(long, value_parser = parse_fov, value_name = "DEG")]
+    fov: Option<f32>,
+    /// Depth-stencil format; default D24S8 where supported, else D32S8.
+    #[arg(long, value_enum)]
+    depth_format: Option<DepthFormatArg>,
+    #[command(flatten)]
+    device: DeviceArgs,
+}
+
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let err = || format!("expected WIDTHxHEIGHT such as 860x540, got {s:?}");
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(err)?;
+    let w: u32 = w.trim().parse().map_err(|_| err())?;
+    let h: u32 = h.trim().parse().map_err(|_| err())?;
+    if w == 0 || h == 0 || w > 8192 || h > 8192 {
+        return Err(format!("each side must be 1 to 8192, got {s:?}"));
+    }
+    Ok((w, h))
+}
+
+fn parse_vec3(s: &str) -> Result<Vec3, String> {
+    let parts: Vec<f32> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f32>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("expected X,Y,Z such as 0,0,1, got {s:?}"))?;
+    match parts[..] {
+        [x, y, z] if parts.iter().all(|c| c.is_finite()) => Ok(Vec3::new(x, y, z)),
+        _ => Err(format!("expected three finite numbers X,Y,Z, got {s:?}")),
+    }
+}
+
+fn parse_unit(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(a) if (0.0..=1.0).contains(&a) => Ok(a),
+        _ => Err(format!("expected a number from 0 to 1, got {s:?}")),
+    }
+}
+
+fn parse_fov(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(f) if f > 0.0 && f < 180.0 => Ok(f),
+        _ => Err(format!("expected degrees between 0 and 180, got {s:?}")),
+    }
+}
+
+fn context(args: &DeviceArgs) -> Result<Arc<Context>> {
+    let mut options = ContextOptions {
+        gpu: args.gpu.clone(),
+        ..ContextOptions::default()
+    };
+    if args.validation {
+        options.validation = Validation::Required;
+    }
+    Ok(Arc::new(Context::new(&options)?))
+}
+
+fn render(args: RenderArgs) -> Result<()> {
+    let mut scene = Scene::default();
+    if let Some(alpha) = args.alpha {
+        scene.reflector.alpha = alpha;
+    }
+    if let Some(eye) = args.eye {
+        scene.camera.eye = eye;
+    }
+    if let Some(look_at) = args.look_at {
+        scene.camera.look_at = look_at;
+    }
+    if let Some(fov) = args.fov {
+        scene.camera.fov_y_degrees = fov;
+    }
+    let forward = scene.camera.look_at - scene.camera.eye;
+    if forward.length() < 1e-6 {
+        bail!("--eye and --look-at must differ");
+    }
+    if forward.normalize().cross(scene.camera.up).length() < 1e-6 {
+        bail!("the view direction is parallel to the up vector (0,1,0): move --eye or --look-at");
+    }
+    if !args.time.is_finite() {
+        bail!("--time must be a finite number of seconds");
+    }
+    let stage = Stage::from_number(args.stage).expect("clap checks the range");
+    let mesh_path = args.mesh.clone().unwrap_or_else(assets::default_mesh_path);
+    let texture_path = args
+        .texture
+        .clone()
+        .unwrap_or_else(assets::default_texture_path);
+    let mesh = assets::load_mesh(&mesh_path)?;
+    let texture = assets::load_texture(&texture_path)?;
+    if args
+        .out
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        != Some("png".into())
+    {
+        bail!("{}: the output must be a .png file", args.out.display());
+    }
+
+    let ctx = context(&args.device)?;
+    let log = ctx.validation_log();
+    let settings = OffscreenSettings {
+        width: args.size.0,
+        height: args.size.1,
+        samples: args.msaa,
+        depth_format: args.depth_format.map(|f| match f {
+            DepthFormatArg::D24s8 => DepthFormat::D24S8,
+            DepthFormatArg::D32s8 => DepthFormat::D32S8,
+        }),
+        stencil_readback: false,
+    };
+    let capture = {
+        let mut offscreen = OffscreenRenderer::new(ctx.clone(), settings, &mesh, &texture)?;
+        offscreen.render(&scene, stage, args.time)?
+    };
+    let validated = ctx.validation_enabled();
+    drop(ctx);
+    let errors = log.errors();
+    if !errors.is_empty() {
+        bail!(
+            "the validation layer reported {} error(s); the first: {}",
+            errors.len(),
+            errors[0]
+        );
+    }
+    write_png(&args.out, &capture.color)?;
+    println!(
+        "wrote {} (stage {}, t = {}, {}x{}, MSAA {}{})",
+        args.out.display(),
+        stage.number(),
+        args.time,
+        args.size.0,
+        args.size.1,
+        args.msaa,
+        if validated { ", validated" } else { "" }
+    );
+    Ok(())
+}
+
+fn info(args: DeviceArgs) -> Result<()> {
+    let ctx = context(&args)?;
+    println!("Vulkan devices:");
+    for gpu in &ctx.all_gpus {
+        println!("  {gpu}");
+    }
+    println!("chosen: {}", ctx.gpu);
+    match ctx.choose_depth_format(None) {
+        Ok(format) => println!("depth-stencil format: {:?}", format.vk()),
+        Err(err) => println!("depth-stencil format: none ({err})"),
+    }
+    for format in [DepthFormat::D24S8, DepthFormat::D32S8] {
+        let supported = ctx.choose_depth_format(Some(format)).is_ok();
+        println!(
+            "  {}: {}",
+            format.name(),
+            if supported {
+                "supported"
+            } else {
+                "not supported"
+            }
+        );
+    }
+    let counts: Vec<String> = ctx
+        .supported_sample_counts()
+        .iter()
+        .map(u32::to_string)
+        .collect();
+    println!("MSAA sample counts: {}", counts.join(", "));
+    println!(
+        "timestamp period: {} ns",
+        ctx.properties.limits.timestamp_period
+    );
+    println!(
+        "validation: {}",
+        if ctx.validation_enabled() {
+            "on"
+        } else {
+            "off"
+        }
+    );
+    Ok(())
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Render(args) => render(args),
+        Command::Info(args) => info(args),
+        Command::Teapot { level, out } => {
+            let obj = teapot::to_obj(&teapot::tessellate(level), level);
+            write_atomically(&out, obj.as_bytes())
+                .with_context(|| format!("cannot write {}", out.display()))?;
+            println!("wrote {} (level {level})", out.display());
+            Ok(())
+        }
+        Command::Texture { size, out } => {
+            write_png(&out, &texture::marble(size))?;
+            println!("wrote {} ({size}x{size})", out.display());
+            Ok(())
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    env_logger::Builder::from_env(
+        env_logger::Env::default().default_filter_or("planar_reflector=info,reflector=info"),
+    )
+    .format_target(false)
+    .init();
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("reflector: {err:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,305 @@
+//! The headless target: renders frames into an `R8G8B8A8_UNORM` image and reads back the colour
+//! and, on request, the final stencil. `reflector render` and the tests use it.
+
+use std::sync::Arc;
+
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+use image::{GrayImage, RgbaImage};
+
+use crate::renderer::{Framebuffers, Renderer};
+use crate::scene::{FrameState, Scene, Stage};
+use crate::teapot::Mesh;
+use crate::vk::passes::TargetFormat;
+use crate::vk::resources::{Buffer, Image, ImageDesc};
+use crate::vk::{Context, DepthFormat};
+use crate::{Error, Result};
+
+/// The output's colour format: 8-bit UNORM, colours stored as computed (no sRGB encoding).
+pub const OUTPUT_FORMAT: vk::Format = vk::Format::R8G8B8A8_UNORM;
+
+/// The largest side `--size` accepts.
+pub const MAX_SIZE: u32 = 8192;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct OffscreenSettings {
+    pub width: u32,
+    pub height: u32,
+    pub samples: u32,
+    /// `None` chooses D24S8, falling back to D32S8.
+    pub depth_format: Option<DepthFormat>,
+    pub stencil_readback: bool,
+}
+
+impl Default for OffscreenSettings {
+    /// The seed's canvas: 860 × 540, MSAA 4.
+    fn default() -> Self {
+        OffscreenSettings {
+            width: 860,
+            height: 540,
+            samples: 4,
+            depth_format: None,
+            stencil_readback: false,
+        }
+    }
+}
+
+/// One rendered frame.
+pub struct Capture {
+    pub color: RgbaImage,
+    /// The stencil after the frame (1 inside the mask), if read back.
+    pub stencil: Option<GrayImage>,
+}
+
+pub struct OffscreenRenderer {
+    // Fields in reverse creation order: dropped top to bottom.
+    fence: vk::Fence,
+    command_pool: vk::CommandPool,
+    command_buffer: vk::CommandBuffer,
+    stencil_buffer: Option<Buffer>,
+    color_buffer: Buffer,
+    framebuffers: Framebuffers,
+    output: Image,
+    renderer: Renderer,
+    depth_format: DepthFormat,
+    settings: OffscreenSettings,
+    ctx: Arc<Context>,
+}
+
+impl OffscreenRenderer {
+    pub fn new(
+        ctx: Arc<Context>,
+        settings: OffscreenSettings,
+        mesh: &Mesh,
+        texture: &RgbaImage,
+    ) -> Result<OffscreenRenderer> {
+        let OffscreenSettings { width, height, .. } = settings;
+        if !(1..=MAX_SIZE).contains(&width) || !(1..=MAX_SIZE).contains(&height) {
+            return Err(Error::InvalidArgument(format!(
+                "--size {width}x{height}: each side must be 1 to {MAX_SIZE}"
+            )));
+        }
+        let samples = ctx.sample_count(settings.samples)?;
+        let depth_format = ctx.choose_depth_format(settings.depth_format)?;
+        let target = TargetFormat {
+            color_format: OUTPUT_FORMAT,
+            depth_format: depth_format.vk(),
+            samples,
+            output_layout: vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+            output_consumer: (
+                vk::PipelineStageFlags::TRANSFER,
+                vk::AccessFlags::TRANSFER_READ,
+            ),
+            stencil_readback: settings.stencil_readback,
+        };
+        let renderer = Renderer::new(ctx.clone(), target, mesh, texture, 1)?;
+        let extent = vk::Extent2D { width, height };
+        let mut output = Image::new(
+            &ctx,
+            &ImageDesc {
+                name: "output",
+                format: OUTPUT_FORMAT,
+                extent,
+                samples: vk::SampleCountFlags::TYPE_1,
+                usage: vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+                aspect: vk::ImageAspectFlags::COLOR,
+            },
+        )?;
+        let framebuffers = match renderer.create_framebuffers(output.view, extent) {
+            Ok(framebuffers) => framebuffers,
+            Err(err) => {
+                output.destroy(&ctx);
+                return Err(err);
+            }
+        };
+        let pixels = width as u64 * height as u64;
+        let readback = |name, size| {
+            Buffer::new(
+                &ctx,
+                name,
+                size,
+                vk::BufferUsageFlags::TRANSFER_DST,
+                MemoryLocation::GpuToCpu,
+            )
+        };
+        let color_buffer = readback("colour read-back", pixels * 4);
+        let stencil_buffer = if settings.stencil_readback {
+            Some(readback("stencil read-back", pixels))
+        } else {
+            None
+        };
+        let (mut color_buffer, stencil_buffer) = match (color_buffer, stencil_buffer.transpose()) {
+            (Ok(c), Ok(s)) => (c, s),
+            (c, s) => {
+                if let Ok(mut c) = c {
+                    c.destroy(&ctx);
+                }
+                if let Ok(Some(mut s)) = s {
+                    s.destroy(&ctx);
+                }
+                output.destroy(&ctx);
+                return Err(Error::Unsupported(
+                    "cannot allocate read-back buffers".into(),
+                ));
+            }
+        };
+        let pool_info = vk::CommandPoolCreateInfo::default()
+            .queue_family_index(ctx.queue_family)
+            .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
+        // SAFETY: valid create infos; destroyed in `Drop`.
+        let made = unsafe {
+            ctx.device
+                .create_command_pool(&pool_info, None)
+                .and_then(|pool| {
+                    let alloc = vk::CommandBufferAllocateInfo::default()
+                        .command_pool(pool)
+                        .level(vk::CommandBufferLevel::PRIMARY)
+                        .command_buffer_count(1);
+                    let cmd = ctx.device.allocate_command_buffers(&alloc)?[0];
+                    let fence = ctx
+                        .device
+                        .create_fence(&vk::FenceCreateInfo::default(), None)?;
+                    Ok((pool, cmd, fence))
+                })
+        };
+        let (command_pool, command_buffer, fence) = match made {
+            Ok(made) => made,
+            Err(err) => {
+                color_buffer.destroy(&ctx);
+                if let Some(mut s) = stencil_buffer {
+                    s.destroy(&ctx);
+                }
+                output.destroy(&ctx);
+                return Err(err.into());
+            }
+        };
+        log::info!(
+            "offscreen target {width}x{height}, MSAA {}, {:?}",
+            settings.samples,
+            depth_format.vk()
+        );
+        Ok(OffscreenRenderer {
+            fence,
+            command_pool,
+            command_buffer,
+            stencil_buffer,
+            color_buffer,
+            framebuffers,
+            output,
+            renderer,
+            depth_format,
+            settings,
+            ctx,
+        })
+    }
+
+    pub fn depth_format(&self) -> DepthFormat {
+        self.depth_format
+    }
+
+    pub fn settings(&self) -> &OffscreenSettings {
+        &self.settings
+    }
+
+    /// Renders `scene` at `time` in `stage` and reads the frame back.
+    pub fn render(&mut self, scene: &Scene, stage: Stage, time: f32) -> Result<Capture> {
+        let aspect = self.settings.width as f32 / self.settings.height as f32;
+        let frame = FrameState::new(scene, stage, time, aspect);
+        self.render_frame(&frame)
+    }
+
+    /// Renders a prepared frame (tests use this to break a frame on purpose).
+    pub fn render_frame(&mut self, frame: &FrameState) -> Result<Capture> {
+        let device = &self.ctx.device;
+        let cmd = self.command_buffer;
+        let (width, height) = (self.settings.width, self.settings.height);
+        let begin = vk::CommandBufferBeginInfo::default()
+            .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+        // SAFETY: the previous submission of `cmd` has completed (we waited on the fence).
+        unsafe {
+            device.reset_command_buffer(cmd, vk::CommandBufferResetFlags::empty())?;
+            device.begin_command_buffer(cmd, &begin)?;
+        }
+        self.renderer.record(cmd, &self.framebuffers, frame, 0);
+        let extent = vk::Extent3D {
+            width,
+            height,
+            depth: 1,
+        };
+        let layers = |aspect_mask| vk::ImageSubresourceLayers {
+            aspect_mask,
+            mip_level: 0,
+            base_array_layer: 0,
+            layer_count: 1,
+        };
+        // SAFETY: the render pass left the output (and the stencil source) in
+        // TRANSFER_SRC_OPTIMAL, made visible to transfers by its final dependency.
+        unsafe {
+            let region = [vk::BufferImageCopy::default()
+                .image_subresource(layers(vk::ImageAspectFlags::COLOR))
+                .image_extent(extent)];
+            device.cmd_copy_image_to_buffer(
+                cmd,
+                self.output.raw,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                self.color_buffer.raw,
+                &region,
+            );
+            if let Some(stencil) = &self.stencil_buffer {
+                let region = [vk::BufferImageCopy::default()
+                    .image_subresource(layers(vk::ImageAspectFlags::STENCIL))
+                    .image_extent(extent)];
+                device.cmd_copy_image_to_buffer(
+                    cmd,
+                    self.framebuffers.stencil_source().raw,
+                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                    stencil.raw,
+                    &region,
+                );
+            }
+            let to_host = [vk::MemoryBarrier::default()
+                .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+                .dst_access_mask(vk::AccessFlags::HOST_READ)];
+            device.cmd_pipeline_barrier(
+                cmd,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::PipelineStageFlags::HOST,
+                vk::DependencyFlags::empty(),
+                &to_host,
+                &[],
+                &[],
+            );
+            device.end_command_buffer(cmd)?;
+            let cmds = [cmd];
+            let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
+            device.reset_fences(&[self.fence])?;
+            device.queue_submit(self.ctx.queue, &submit, self.fence)?;
+            device.wait_for_fences(&[self.fence], true, u64::MAX)?;
+        }
+        let color = RgbaImage::from_raw(width, height, self.color_buffer.read().to_vec())
+            .expect("read-back buffer holds the frame");
+        let stencil = self.stencil_buffer.as_ref().map(|b| {
+            GrayImage::from_raw(width, height, b.read().to_vec()).expect("stencil read-back")
+        });
+        Ok(Capture { color, stencil })
+    }
+}
+
+impl Drop for OffscreenRenderer {
+    fn drop(&mut self) {
+        let ctx = self.ctx.clone();
+        // SAFETY: every submission was waited for; the queue is idle after this wait.
+        unsafe {
+            let _ = ctx.device.queue_wait_idle(ctx.queue);
+            ctx.device.destroy_fence(self.fence, None);
+            ctx.device.destroy_command_pool(self.command_pool, None);
+        }
+        if let Some(buffer) = &mut self.stencil_buffer {
+            buffer.destroy(&ctx);
+        }
+        self.color_buffer.destroy(&ctx);
+        // The framebuffers (dropped with the fields, after this) only name the view; Vulkan lets
+        // a view be destroyed first once no pending work uses it.
+        self.output.destroy(&ctx);
+    }
+}

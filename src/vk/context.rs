@@ -1,0 +1,576 @@
+//! The Vulkan context: instance with the validation messenger, the chosen physical device, the
+//! logical device and its graphics queue, and the memory allocator.
+//!
+//! Validation: `VK_LAYER_KHRONOS_validation` with a debug-utils messenger chained into instance
+//! creation (so instance creation and destruction are covered too) and synchronization validation
+//! enabled through `VkValidationFeaturesEXT` (the 1.3.239 layer of Debian 12 predates
+//! `VK_EXT_layer_settings`). The callback only records messages into a [`ValidationLog`] shared
+//! with the caller, which outlives the context so that leak reports at `vkDestroyDevice` are seen.
+
+use std::ffi::{c_char, c_void, CStr};
+use std::sync::{Arc, Mutex};
+
+use ash::vk;
+use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
+
+use crate::{Error, Result};
+
+const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
+
+/// Messages the validation layer reported, warnings and errors.
+#[derive(Debug, Default)]
+pub struct ValidationLog {
+    messages: Mutex<Vec<ValidationMessage>>,
+}
+
+#[derive(Clone, Debug)]
+pub struct ValidationMessage {
+    pub is_error: bool,
+    pub text: String,
+}
+
+impl ValidationLog {
+    pub fn errors(&self) -> Vec<String> {
+        self.messages()
+            .into_iter()
+            .filter(|m| m.is_error)
+            .map(|m| m.text)
+            .collect()
+    }
+
+    pub fn messages(&self) -> Vec<ValidationMessage> {
+        match self.messages.lock() {
+            Ok(messages) => messages.clone(),
+            Err(poisoned) => poisoned.into_inner().clone(),
+        }
+    }
+
+    fn push(&self, message: ValidationMessage) {
+        if let Ok(mut messages) = self.messages.lock() {
+            messages.push(message);
+        }
+    }
+}
+
+/// Records a message; never panics (unwinding into the driver is undefined behaviour).
+unsafe extern "system" fn debug_callback(
+    severity: vk::DebugUtilsMessageSeverityFlagsEXT,
+    _types: vk::DebugUtilsMessageTypeFlagsEXT,
+    data: *const vk::DebugUtilsMessengerCallbackDataEXT<'_>,
+    user_data: *mut c_void,
+) -> vk::Bool32 {
+    if data.is_null() || user_data.is_null() {
+        return vk::FALSE;
+    }
+    // SAFETY: `user_data` is the `ValidationLog` the context keeps alive (through an `Arc`)
+    // until after the messenger is destroyed; `data` is valid for the call.
+    let (log, data) = unsafe { (&*(user_data as *const ValidationLog), &*data) };
+    let text = if data.p_message.is_null() {
+        String::from("(no message)")
+    } else {
+        // SAFETY: the layer passes a NUL-terminated string.
+        unsafe { CStr::from_ptr(data.p_message) }
+            .to_string_lossy()
+            .into_owned()
+    };
+    let is_error = severity.contains(vk::DebugUtilsMessageSeverityFlagsEXT::ERROR);
+    if is_error {
+        log::error!("validation: {text}");
+    } else {
+        log::warn!("validation: {text}");
+    }
+    log.push(ValidationMessage { is_error, text });
+    vk::FALSE
+}
+
+/// How to handle the validation layer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Validation {
+    Off,
+    /// On where the layer is installed, with a log line where it is not.
+    IfAvailable,
+    /// On, or an error naming the package to install.
+    Required,
+}
+
+#[derive(Clone, Debug)]
+pub struct ContextOptions {
+    pub validation: Validation,
+    /// Case-insensitive substring of the device name; `None` picks the best device.
+    pub gpu: Option<String>,
+    pub instance_extensions: Vec<&'static CStr>,
+    pub device_extensions: Vec<&'static CStr>,
+}
+
+impl Default for ContextOptions {
+    fn default() -> Self {
+        ContextOptions {
+            validation: if cfg!(debug_assertions) {
+                Validation::IfAvailable
+            } else {
+                Validation::Off
+            },
+            gpu: None,
+            instance_extensions: Vec::new(),
+            device_extensions: Vec::new(),
+        }
+    }
+}
+
+/// A physical device as `reflector info` lists it.
+#[derive(Clone, Debug)]
+pub struct GpuInfo {
+    pub name: String,
+    pub device_type: vk::PhysicalDeviceType,
+    pub api_version: u32,
+    pub driver: String,
+}
+
+impl std::fmt::Display for GpuInfo {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let v = self.api_version;
+        write!(
+            f,
+            "{} ({:?}, Vulkan {}.{}.{}, {})",
+            self.name,
+            self.device_type,
+            vk::api_version_major(v),
+            vk::api_version_minor(v),
+            vk::api_version_patch(v),
+            self.driver
+        )
+    }
+}
+
+/// The depth-stencil formats the renderer supports.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DepthFormat {
+    D24S8,
+    D32S8,
+}
+
+impl DepthFormat {
+    pub fn vk(self) -> vk::Format {
+        match self {
+            DepthFormat::D24S8 => vk::Format::D24_UNORM_S8_UINT,
+            DepthFormat::D32S8 => vk::Format::D32_SFLOAT_S8_UINT,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            DepthFormat::D24S8 => "d24s8",
+            DepthFormat::D32S8 => "d32s8",
+        }
+    }
+}
+
+struct DebugMessenger {
+    loader: ash::ext::debug_utils::Instance,
+    messenger: vk::DebugUtilsMessengerEXT,
+}
+
+pub struct Context {
+    // Fields in reverse creation order; `Drop` destroys them top to bottom.
+    allocator: Mutex<Option<Allocator>>,
+    pub device: ash::Device,
+    pub queue: vk::Queue,
+    pub queue_family: u32,
+    pub physical_device: vk::PhysicalDevice,
+    pub gpu: GpuInfo,
+    /// Every device the instance reported, the chosen one included.
+    pub all_gpus: Vec<GpuInfo>,
+    pub properties: vk::PhysicalDeviceProperties,
+    debug: Option<DebugMessenger>,
+    pub instance: ash::Instance,
+    pub entry: ash::Entry,
+    validation: Arc<ValidationLog>,
+    validation_enabled: bool,
+}
+
+impl Context {
+    pub fn new(options: &ContextOptions) -> Result<Context> {
+        // SAFETY: loading the system's Vulkan loader; nothing else runs during the load.
+        let entry = unsafe { ash::Entry::load()? };
+        let validation = Arc::new(ValidationLog::default());
+        let layer_available = {
+            // SAFETY: plain query.
+            let layers = unsafe { entry.enumerate_instance_layer_properties()? };
+            layers
+                .iter()
+                .any(|l| l.layer_name_as_c_str().ok() == Some(VALIDATION_LAYER))
+        };
+        let validation_enabled = match options.validation {
+            Validation::Off => false,
+            Validation::IfAvailable => {
+                if !layer_available {
+                    log::info!(
+                        "VK_LAYER_KHRONOS_validation is not installed: running without validation"
+                    );
+                }
+                layer_available
+            }
+            Validation::Required => {
+                if !layer_available {
+                    return Err(Error::Unsupported(
+                        "VK_LAYER_KHRONOS_validation is not installed (Debian: apt-get install vulkan-validationlayers)".into(),
+                    ));
+                }
+                true
+            }
+        };
+
+        let app_info = vk::ApplicationInfo::default()
+            .application_name(c"planar-reflector")
+            .engine_name(c"planar-reflector")
+            .api_version(vk::API_VERSION_1_2);
+        let mut extensions: Vec<*const c_char> = options
+            .instance_extensions
+            .iter()
+            .map(|e| e.as_ptr())
+            .collect();
+        let mut layers: Vec<*const c_char> = Vec::new();
+        if validation_enabled {
+            extensions.push(ash::ext::debug_utils::NAME.as_ptr());
+            layers.push(VALIDATION_LAYER.as_ptr());
+        }
+        let mut messenger_info = vk::DebugUtilsMessengerCreateInfoEXT::default()
+            .message_severity(
+                vk::DebugUtilsMessageSeverityFlagsEXT::WARNING
+                    | vk::DebugUtilsMessageSeverityFlagsEXT::ERROR,
+            )
+            .message_type(
+                vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
+                    | vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION
+                    | vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE,
+            )
+            .pfn_user_callback(Some(debug_callback))
+            .user_data(Arc::as_ptr(&validation) as *mut c_void);
+        let enabled_features = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION];
+        let mut validation_features =
+            vk::ValidationFeaturesEXT::default().enabled_validation_features(&enabled_features);
+        let mut instance_info = vk::InstanceCreateInfo::default()
+            .application_info(&app_info)
+            .enabled_layer_names(&layers)
+            .enabled_extension_names(&extensions);
+        if validation_enabled {
+            instance_info = instance_info
+                .push_next(&mut messenger_info)
+                .push_next(&mut validation_features);
+        }
+        // SAFETY: every pointer in `instance_info` outlives the call.
+        let instance = unsafe { entry.create_instance(&instance_info, None)? };
+
+        let debug = if validation_enabled {
+            let loader = ash::ext::debug_utils::Instance::new(&entry, &instance);
+            // SAFETY: valid create info; destroyed in `Drop` before the instance.
+            match unsafe { loader.create_debug_utils_messenger(&messenger_info, None) } {
+                Ok(messenger) => Some(DebugMessenger { loader, messenger }),
+                Err(err) => {
+                    // SAFETY: nothing was created from the instance yet.
+                    unsafe { instance.destroy_instance(None) };
+                    return Err(err.into());
+                }
+            }
+        } else {
+            None
+        };
+
+        // From here on, a failure must destroy what was made: build the rest in a helper.
+        match Self::create_device(&instance, options) {
+            Ok((physical_device, queue_family, device, gpu, all_gpus, properties)) => {
+                // SAFETY: the queue family was requested with one queue.
+                let queue = unsafe { device.get_device_queue(queue_family, 0) };
+                let allocator = Allocator::new(&AllocatorCreateDesc {
+                    instance: instance.clone(),
+                    device: device.clone(),
+                    physical_device,
+                    debug_settings: Default::default(),
+                    buffer_device_address: false,
+                    allocation_sizes: Default::default(),
+                });
+                let context = Context {
+                    allocator: Mutex::new(None),
+                    device,
+                    queue,
+                    queue_family,
+                    physical_device,
+                    gpu,
+                    all_gpus,
+                    properties,
+                    debug,
+                    instance,
+                    entry,
+                    validation,
+                    validation_enabled,
+                };
+                // Dropping `context` on error cleans up the device and instance.
+                *context.allocator.lock().unwrap() = Some(allocator?);
+                log::info!("device: {}", context.gpu);
+                Ok(context)
+            }
+            Err(err) => {
+                // SAFETY: the messenger and instance have no other users.
+                unsafe {
+                    if let Some(debug) = &debug {
+                        debug
+                            .loader
+                            .destroy_debug_utils_messenger(debug.messenger, None);
+                    }
+                    instance.destroy_instance(None);
+                }
+                Err(err)
+            }
+        }
+    }
+
+    #[allow(clippy::type_complexity)]
+    fn create_device(
+        instance: &ash::Instance,
+        options: &ContextOptions,
+    ) -> Result<(
+        vk::PhysicalDevice,
+        u32,
+        ash::Device,
+        GpuInfo,
+        Vec<GpuInfo>,
+        vk::PhysicalDeviceProperties,
+    )> {
+        // SAFETY: plain queries on a live instance.
+        let physical_devices = unsafe { instance.enumerate_physical_devices()? };
+        let mut all_gpus = Vec::new();
+        let mut candidates = Vec::new();
+        for &pd in &physical_devices {
+            let info = gpu_info(instance, pd);
+            // SAFETY: plain query.
+            let families = unsafe { instance.get_physical_device_queue_family_properties(pd) };
+            let graphics = families
+                .iter()
+                .position(|f| f.queue_flags.contains(vk::QueueFlags::GRAPHICS));
+            let matches = options
+                .gpu
+                .as_ref()
+                .is_none_or(|s| info.name.to_lowercase().contains(&s.to_lowercase()));
+            if matches && info.api_version >= vk::API_VERSION_1_2 {
+                if let Some(family) = graphics {
+                    candidates.push((pd, family as u32, info.clone()));
+                }
+            }
+            all_gpus.push(info);
+        }
+        let rank = |t: vk::PhysicalDeviceType| match t {
+            vk::PhysicalDeviceType::DISCRETE_GPU => 0,
+            vk::PhysicalDeviceType::INTEGRATED_GPU => 1,
+            vk::PhysicalDeviceType::VIRTUAL_GPU => 2,
+            vk::PhysicalDeviceType::CPU => 3,
+            _ => 4,
+        };
+        candidates.sort_by_key(|(_, _, info)| rank(info.device_type));
+        let Some((physical_device, queue_family, gpu)) = candidates.into_iter().next() else {
+            let names: Vec<String> = all_gpus.iter().map(|g| g.name.clone()).collect();
+            return Err(Error::Unsupported(match &options.gpu {
+                Some(filter) => format!(
+                    "no Vulkan 1.2 device with a graphics queue matches --gpu {filter:?}; devices: {}",
+                    if names.is_empty() { "none".into() } else { names.join(", ") }
+                ),
+                None => format!(
+                    "no Vulkan 1.2 device with a graphics queue; devices: {}",
+                    if names.is_empty() { "none".into() } else { names.join(", ") }
+                ),
+            }));
+        };
+        let priorities = [1.0];
+        let queue_infos = [vk::DeviceQueueCreateInfo::default()
+            .queue_family_index(queue_family)
+            .queue_priorities(&priorities)];
+        let extensions: Vec<*const c_char> = options
+            .device_extensions
+            .iter()
+            .map(|e| e.as_ptr())
+            .collect();
+        let device_info = vk::DeviceCreateInfo::default()
+            .queue_create_infos(&queue_infos)
+            .enabled_extension_names(&extensions);
+        // SAFETY: valid create info; the device is destroyed by `Context::drop`.
+        let device = unsafe { instance.create_device(physical_device, &device_info, None)? };
+        // SAFETY: plain query.
+        let properties = unsafe { instance.get_physical_device_properties(physical_device) };
+        Ok((
+            physical_device,
+            queue_family,
+            device,
+            gpu,
+            all_gpus,
+            properties,
+        ))
+    }
+
+    /// The log the validation layer writes into; it outlives the context.
+    pub fn validation_log(&self) -> Arc<ValidationLog> {
+        self.validation.clone()
+    }
+
+    pub fn validation_enabled(&self) -> bool {
+        self.validation_enabled
+    }
+
+    /// Runs `f` with the allocator.
+    pub fn with_allocator<T>(&self, f: impl FnOnce(&mut Allocator) -> T) -> T {
+        let mut guard = self.allocator.lock().unwrap_or_else(|p| p.into_inner());
+        f(guard
+            .as_mut()
+            .expect("the allocator lives as long as the context"))
+    }
+
+    /// `D24_UNORM_S8_UINT` where the device supports it as an optimal-tiling depth-stencil
+    /// attachment, else `D32_SFLOAT_S8_UINT` with a log line; `requested` forces one.
+    pub fn choose_depth_format(&self, requested: Option<DepthFormat>) -> Result<DepthFormat> {
+        let supported = |format: DepthFormat| {
+            // SAFETY: plain query.
+            let props = unsafe {
+                self.instance
+                    .get_physical_device_format_properties(self.physical_device, format.vk())
+            };
+            props.optimal_tiling_features.contains(
+                vk::FormatFeatureFlags::DEPTH_STENCIL_ATTACHMENT
+                    | vk::FormatFeatureFlags::TRANSFER_SRC,
+            )
+        };
+        match requested {
+            Some(format) if supported(format) => Ok(format),
+            Some(format) => Err(Error::Unsupported(format!(
+                "{} does not support --depth-format {} as a depth-stencil attachment; try {}",
+                self.gpu.name,
+                format.name(),
+                [DepthFormat::D24S8, DepthFormat::D32S8]
+                    .into_iter()
+                    .filter(|&f| supported(f))
+                    .map(DepthFormat::name)
+                    .collect::<Vec<_>>()
+                    .join(" or ")
+            ))),
+            None if supported(DepthFormat::D24S8) => Ok(DepthFormat::D24S8),
+            None if supported(DepthFormat::D32S8) => {
+                log::info!("D24_UNORM_S8_UINT is not supported: falling back to D32_SFLOAT_S8_UINT");
+                Ok(DepthFormat::D32S8)
+            }
+            None => Err(Error::Unsupported(format!(
+                "{} supports neither D24_UNORM_S8_UINT nor D32_SFLOAT_S8_UINT as a depth-stencil attachment",
+                self.gpu.name
+            ))),
+        }
+    }
+
+    /// Sample counts usable for both colour and depth-stencil framebuffer attachments.
+    pub fn supported_sample_counts(&self) -> Vec<u32> {
+        let limits = &self.properties.limits;
+        let flags = limits.framebuffer_color_sample_counts
+            & limits.framebuffer_depth_sample_counts
+            & limits.framebuffer_stencil_sample_counts;
+        [1u32, 2, 4, 8, 16, 32, 64]
+            .into_iter()
+            .filter(|&n| flags.contains(vk::SampleCountFlags::from_raw(n)))
+            .collect()
+    }
+
+    /// The sample count as a flag, or an error listing the counts the device has.
+    pub fn sample_count(&self, samples: u32) -> Result<vk::SampleCountFlags> {
+        let supported = self.supported_sample_counts();
+        if supported.contains(&samples) {
+            Ok(vk::SampleCountFlags::from_raw(samples))
+        } else {
+            Err(Error::Unsupported(format!(
+                "{} does not support --msaa {samples}; supported: {}",
+                self.gpu.name,
+                supported
+                    .iter()
+                    .map(u32::to_string)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )))
+        }
+    }
+
+    /// Records commands with `record`, submits them and waits for them to finish.
+    pub fn submit_and_wait(&self, record: impl FnOnce(vk::CommandBuffer)) -> Result<()> {
+        let pool_info = vk::CommandPoolCreateInfo::default()
+            .queue_family_index(self.queue_family)
+            .flags(vk::CommandPoolCreateFlags::TRANSIENT);
+        // SAFETY: the pool and fence are destroyed below, after the wait.
+        unsafe {
+            let pool = self.device.create_command_pool(&pool_info, None)?;
+            let result = (|| {
+                let alloc = vk::CommandBufferAllocateInfo::default()
+                    .command_pool(pool)
+                    .level(vk::CommandBufferLevel::PRIMARY)
+                    .command_buffer_count(1);
+                let cmd = self.device.allocate_command_buffers(&alloc)?[0];
+                let begin = vk::CommandBufferBeginInfo::default()
+                    .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+                self.device.begin_command_buffer(cmd, &begin)?;
+                record(cmd);
+                self.device.end_command_buffer(cmd)?;
+                let fence = self
+                    .device
+                    .create_fence(&vk::FenceCreateInfo::default(), None)?;
+                let cmds = [cmd];
+                let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
+                let submitted = self
+                    .device
+                    .queue_submit(self.queue, &submit, fence)
+                    .and_then(|()| self.device.wait_for_fences(&[fence], true, u64::MAX));
+                self.device.destroy_fence(fence, None);
+                submitted
+            })();
+            self.device.destroy_command_pool(pool, None);
+            result.map_err(Error::from)
+        }
+    }
+}
+
+fn gpu_info(instance: &ash::Instance, pd: vk::PhysicalDevice) -> GpuInfo {
+    let mut driver_props = vk::PhysicalDeviceDriverProperties::default();
+    let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut driver_props);
+    // SAFETY: plain query; the chained struct is core in Vulkan 1.2 (older devices leave it zeroed).
+    unsafe { instance.get_physical_device_properties2(pd, &mut props2) };
+    let props = props2.properties;
+    let text = |s: Result<&CStr, _>| {
+        s.map(|c: &CStr| c.to_string_lossy().into_owned())
+            .unwrap_or_default()
+    };
+    GpuInfo {
+        name: text(props.device_name_as_c_str()),
+        device_type: props.device_type,
+        api_version: props.api_version,
+        driver: format!(
+            "{} {}",
+            text(driver_props.driver_name_as_c_str()),
+            text(driver_props.driver_info_as_c_str())
+        )
+        .trim()
+        .to_string(),
+    }
+}
+
+impl Drop for Context {
+    fn drop(&mut self) {
+        // SAFETY: every object made from the device is destroyed by its owner before the
+        // context (they hold an `Arc<Context>`); waiting first covers work still in flight.
+        unsafe {
+            let _ = self.device.device_wait_idle();
+            drop(
+                self.allocator
+                    .lock()
+                    .unwrap_or_else(|p| p.into_inner())
+                    .take(),
+            );
+            self.device.destroy_device(None);
+            if let Some(debug) = self.debug.take() {
+                debug
+                    .loader
+                    .destroy_debug_utils_messenger(debug.messenger, None);
+            }
+            self.instance.destroy_instance(None);
+        }
+    }
+}

@@ -1,0 +1,257 @@
+//! The render passes of the frame.
+//!
+//! Stages 1–3 draw in one pass ([`PassKind::Single`]). Stage 4 splits the frame in two passes that
+//! share the colour and depth-stencil attachments:
+//! - [`PassKind::Reflection`] clears colour, depth and stencil; draws the mask and the reflected
+//!   teapot; stores colour and stencil (depth is dead: the oblique projection's depths mean
+//!   nothing to the main view);
+//! - [`PassKind::Composition`] loads colour and stencil, clears depth, draws the ground and the
+//!   teapot, and resolves the multisampled colour into the output image.
+//!
+//! Attachments, in framebuffer order: 0 colour (multisampled, or the output itself at 1 sample),
+//! 1 depth-stencil, 2 the output as resolve target (multisampled only), 3 a single-sample
+//! depth-stencil resolve target (multisampled and stencil read-back only; stencil and depth
+//! resolved with `SAMPLE_ZERO`, Vulkan 1.2's depth-stencil resolve).
+//!
+//! Dependencies. Into every pass, from earlier commands (`EXTERNAL → 0`): colour writes and
+//! depth-stencil writes (late fragment tests: store ops and resolves happen there or in colour
+//! output) before this pass's load ops, clears and tests (early and late fragment tests, colour
+//! output), and earlier transfers (a read-back of the previous frame) before the new writes. This is
+//! what makes pass 2's loads see pass 1's stores, the hazard of wgpu issue 5231. Out of the final
+//! pass (`0 → EXTERNAL`): colour and depth-stencil writes, resolves included, before the consumer
+//! of the output (transfer for read-back, the presentation engine's semaphore for a swapchain).
+
+use ash::vk;
+
+use super::Context;
+use crate::Result;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum PassKind {
+    Single,
+    Reflection,
+    Composition,
+}
+
+impl PassKind {
+    pub const ALL: [PassKind; 3] = [
+        PassKind::Single,
+        PassKind::Reflection,
+        PassKind::Composition,
+    ];
+
+    /// Whether this pass ends the frame (and so resolves and hands the output on).
+    pub fn is_final(self) -> bool {
+        self != PassKind::Reflection
+    }
+}
+
+/// What the passes need to know of the target they draw into.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TargetFormat {
+    pub color_format: vk::Format,
+    pub depth_format: vk::Format,
+    pub samples: vk::SampleCountFlags,
+    /// The output image's layout after the frame.
+    pub output_layout: vk::ImageLayout,
+    /// The stage and access that consume the output after the frame.
+    pub output_consumer: (vk::PipelineStageFlags, vk::AccessFlags),
+    /// Keep the final stencil in a single-sample image for `vkCmdCopyImageToBuffer`.
+    pub stencil_readback: bool,
+}
+
+impl TargetFormat {
+    pub fn multisampled(&self) -> bool {
+        self.samples != vk::SampleCountFlags::TYPE_1
+    }
+
+    /// Attachment count of `kind`'s framebuffer.
+    pub fn attachment_count(&self, kind: PassKind) -> usize {
+        match (
+            self.multisampled() && kind.is_final(),
+            self.stencil_readback,
+        ) {
+            (false, _) => 2,
+            (true, false) => 3,
+            (true, true) => 4,
+        }
+    }
+
+    /// Layout the depth-stencil attachment is left in by a final pass.
+    pub fn depth_final_layout(&self) -> vk::ImageLayout {
+        if self.stencil_readback && !self.multisampled() {
+            vk::ImageLayout::TRANSFER_SRC_OPTIMAL
+        } else {
+            vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL
+        }
+    }
+}
+
+pub fn create_render_pass(
+    ctx: &Context,
+    target: &TargetFormat,
+    kind: PassKind,
+) -> Result<vk::RenderPass> {
+    use vk::AttachmentLoadOp as Load;
+    use vk::AttachmentStoreOp as Store;
+    use vk::ImageLayout as Layout;
+
+    let multisampled = target.multisampled();
+    let clears_color = kind != PassKind::Composition;
+    let color_attachment_layout = Layout::COLOR_ATTACHMENT_OPTIMAL;
+    let depth_attachment_layout = Layout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL;
+
+    let color = vk::AttachmentDescription2::default()
+        .format(target.color_format)
+        .samples(target.samples)
+        .load_op(if clears_color {
+            Load::CLEAR
+        } else {
+            Load::LOAD
+        })
+        // A multisampled colour attachment is only needed beyond a pass that does not resolve it.
+        .store_op(if multisampled && kind.is_final() {
+            Store::DONT_CARE
+        } else {
+            Store::STORE
+        })
+        .stencil_load_op(Load::DONT_CARE)
+        .stencil_store_op(Store::DONT_CARE)
+        .initial_layout(if clears_color {
+            Layout::UNDEFINED
+        } else {
+            color_attachment_layout
+        })
+        .final_layout(if !multisampled && kind.is_final() {
+            target.output_layout
+        } else {
+            color_attachment_layout
+        });
+
+    let keeps_stencil = match kind {
+        PassKind::Reflection => true,
+        _ => target.stencil_readback && !multisampled,
+    };
+    let depth_stencil = vk::AttachmentDescription2::default()
+        .format(target.depth_format)
+        .samples(target.samples)
+        .load_op(Load::CLEAR)
+        .store_op(Store::DONT_CARE)
+        .stencil_load_op(if kind == PassKind::Composition {
+            Load::LOAD
+        } else {
+            Load::CLEAR
+        })
+        .stencil_store_op(if keeps_stencil {
+            Store::STORE
+        } else {
+            Store::DONT_CARE
+        })
+        .initial_layout(if kind == PassKind::Composition {
+            depth_attachment_layout
+        } else {
+            Layout::UNDEFINED
+        })
+        .final_layout(if kind.is_final() {
+            target.depth_final_layout()
+        } else {
+            depth_attachment_layout
+        });
+
+    let mut attachments = vec![color, depth_stencil];
+    let resolve_ref;
+    let depth_resolve_ref;
+    let color_refs = [vk::AttachmentReference2::default()
+        .attachment(0)
+        .layout(color_attachment_layout)
+        .aspect_mask(vk::ImageAspectFlags::COLOR)];
+    let depth_ref = vk::AttachmentReference2::default()
+        .attachment(1)
+        .layout(depth_attachment_layout)
+        .aspect_mask(vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL);
+    let mut subpass = vk::SubpassDescription2::default()
+        .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
+        .color_attachments(&color_refs)
+        .depth_stencil_attachment(&depth_ref);
+
+    let mut depth_resolve;
+    if multisampled && kind.is_final() {
+        attachments.push(
+            vk::AttachmentDescription2::default()
+                .format(target.color_format)
+                .samples(vk::SampleCountFlags::TYPE_1)
+                .load_op(Load::DONT_CARE)
+                .store_op(Store::STORE)
+                .stencil_load_op(Load::DONT_CARE)
+                .stencil_store_op(Store::DONT_CARE)
+                .initial_layout(Layout::UNDEFINED)
+                .final_layout(target.output_layout),
+        );
+        resolve_ref = [vk::AttachmentReference2::default()
+            .attachment(2)
+            .layout(color_attachment_layout)
+            .aspect_mask(vk::ImageAspectFlags::COLOR)];
+        subpass = subpass.resolve_attachments(&resolve_ref);
+        if target.stencil_readback {
+            attachments.push(
+                vk::AttachmentDescription2::default()
+                    .format(target.depth_format)
+                    .samples(vk::SampleCountFlags::TYPE_1)
+                    .load_op(Load::DONT_CARE)
+                    .store_op(Store::DONT_CARE)
+                    .stencil_load_op(Load::DONT_CARE)
+                    .stencil_store_op(Store::STORE)
+                    .initial_layout(Layout::UNDEFINED)
+                    .final_layout(Layout::TRANSFER_SRC_OPTIMAL),
+            );
+            depth_resolve_ref = vk::AttachmentReference2::default()
+                .attachment(3)
+                .layout(depth_attachment_layout)
+                .aspect_mask(vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL);
+            // SAMPLE_ZERO is the one mode every Vulkan 1.2 device supports for both aspects.
+            depth_resolve = vk::SubpassDescriptionDepthStencilResolve::default()
+                .depth_resolve_mode(vk::ResolveModeFlags::SAMPLE_ZERO)
+                .stencil_resolve_mode(vk::ResolveModeFlags::SAMPLE_ZERO)
+                .depth_stencil_resolve_attachment(&depth_resolve_ref);
+            subpass = subpass.push_next(&mut depth_resolve);
+        }
+    }
+
+    // Legacy stage and access masks: `VkMemoryBarrier2` in a dependency needs synchronization2,
+    // which Vulkan 1.2 devices need not have.
+    let attachment_stages = vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT
+        | vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS
+        | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS;
+    let attachment_writes =
+        vk::AccessFlags::COLOR_ATTACHMENT_WRITE | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE;
+    let mut dependencies = vec![vk::SubpassDependency2::default()
+        .src_subpass(vk::SUBPASS_EXTERNAL)
+        .dst_subpass(0)
+        .src_stage_mask(attachment_stages | vk::PipelineStageFlags::TRANSFER)
+        .src_access_mask(attachment_writes)
+        .dst_stage_mask(attachment_stages)
+        .dst_access_mask(
+            attachment_writes
+                | vk::AccessFlags::COLOR_ATTACHMENT_READ
+                | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ,
+        )];
+    if kind.is_final() {
+        let (consumer_stage, consumer_access) = target.output_consumer;
+        dependencies.push(
+            vk::SubpassDependency2::default()
+                .src_subpass(0)
+                .dst_subpass(vk::SUBPASS_EXTERNAL)
+                .src_stage_mask(attachment_stages)
+                .src_access_mask(attachment_writes)
+                .dst_stage_mask(consumer_stage)
+                .dst_access_mask(consumer_access),
+        );
+    }
+    let subpasses = [subpass];
+    let info = vk::RenderPassCreateInfo2::default()
+        .attachments(&attachments)
+        .subpasses(&subpasses)
+        .dependencies(&dependencies);
+    // SAFETY: every array the create info points to lives until the call returns.
+    Ok(unsafe { ctx.device.create_render_pass2(&info, None)? })
+}

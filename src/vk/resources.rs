@@ -1,0 +1,232 @@
+//! Buffers and images with their memory from gpu-allocator. Each is destroyed explicitly with
+//! `destroy(&Context)` by its owner (Vulkan objects need the device to be destroyed, and the
+//! owner knows when the GPU is done with them).
+
+use ash::vk;
+use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
+use gpu_allocator::MemoryLocation;
+
+use super::Context;
+use crate::Result;
+
+pub struct Buffer {
+    pub raw: vk::Buffer,
+    pub size: vk::DeviceSize,
+    allocation: Option<Allocation>,
+}
+
+impl Buffer {
+    pub fn new(
+        ctx: &Context,
+        name: &str,
+        size: vk::DeviceSize,
+        usage: vk::BufferUsageFlags,
+        location: MemoryLocation,
+    ) -> Result<Buffer> {
+        let info = vk::BufferCreateInfo::default()
+            .size(size)
+            .usage(usage)
+            .sharing_mode(vk::SharingMode::EXCLUSIVE);
+        // SAFETY: valid create info; destroyed in `destroy`.
+        let raw = unsafe { ctx.device.create_buffer(&info, None)? };
+        // SAFETY: `raw` is a live buffer.
+        let requirements = unsafe { ctx.device.get_buffer_memory_requirements(raw) };
+        let allocation = ctx.with_allocator(|a| {
+            a.allocate(&AllocationCreateDesc {
+                name,
+                requirements,
+                location,
+                linear: true,
+                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+            })
+        });
+        let allocation = match allocation {
+            Ok(allocation) => allocation,
+            Err(err) => {
+                // SAFETY: unused buffer.
+                unsafe { ctx.device.destroy_buffer(raw, None) };
+                return Err(err.into());
+            }
+        };
+        let mut buffer = Buffer {
+            raw,
+            size,
+            allocation: Some(allocation),
+        };
+        let alloc = buffer.allocation.as_ref().unwrap();
+        // SAFETY: memory from the allocator for this buffer's requirements.
+        if let Err(err) = unsafe {
+            ctx.device
+                .bind_buffer_memory(raw, alloc.memory(), alloc.offset())
+        } {
+            buffer.destroy(ctx);
+            return Err(err.into());
+        }
+        Ok(buffer)
+    }
+
+    /// A host-visible buffer filled with `bytes`.
+    pub fn with_data(
+        ctx: &Context,
+        name: &str,
+        usage: vk::BufferUsageFlags,
+        bytes: &[u8],
+    ) -> Result<Buffer> {
+        let mut buffer = Buffer::new(
+            ctx,
+            name,
+            bytes.len().max(4) as vk::DeviceSize,
+            usage,
+            MemoryLocation::CpuToGpu,
+        )?;
+        buffer.write(0, bytes);
+        Ok(buffer)
+    }
+
+    /// Copies `bytes` into the mapped buffer at `offset`.
+    pub fn write(&mut self, offset: usize, bytes: &[u8]) {
+        let mapped = self
+            .allocation
+            .as_mut()
+            .and_then(|a| a.mapped_slice_mut())
+            .expect("write to a host-visible buffer");
+        mapped[offset..offset + bytes.len()].copy_from_slice(bytes);
+    }
+
+    /// The mapped contents (host-visible buffers only).
+    pub fn read(&self) -> &[u8] {
+        let mapped = self
+            .allocation
+            .as_ref()
+            .and_then(|a| a.mapped_slice())
+            .expect("read from a host-visible buffer");
+        &mapped[..self.size as usize]
+    }
+
+    pub fn destroy(&mut self, ctx: &Context) {
+        if let Some(allocation) = self.allocation.take() {
+            // SAFETY: the owner guarantees the GPU no longer uses the buffer.
+            unsafe { ctx.device.destroy_buffer(self.raw, None) };
+            let _ = ctx.with_allocator(|a| a.free(allocation));
+        }
+    }
+}
+
+/// A 2D image with one view covering all its aspects (or the aspect asked for).
+pub struct Image {
+    pub raw: vk::Image,
+    pub view: vk::ImageView,
+    pub format: vk::Format,
+    pub extent: vk::Extent2D,
+    pub samples: vk::SampleCountFlags,
+    allocation: Option<Allocation>,
+}
+
+pub struct ImageDesc<'a> {
+    pub name: &'a str,
+    pub format: vk::Format,
+    pub extent: vk::Extent2D,
+    pub samples: vk::SampleCountFlags,
+    pub usage: vk::ImageUsageFlags,
+    pub aspect: vk::ImageAspectFlags,
+}
+
+impl Image {
+    pub fn new(ctx: &Context, desc: &ImageDesc<'_>) -> Result<Image> {
+        let info = vk::ImageCreateInfo::default()
+            .image_type(vk::ImageType::TYPE_2D)
+            .format(desc.format)
+            .extent(vk::Extent3D {
+                width: desc.extent.width,
+                height: desc.extent.height,
+                depth: 1,
+            })
+            .mip_levels(1)
+            .array_layers(1)
+            .samples(desc.samples)
+            .tiling(vk::ImageTiling::OPTIMAL)
+            .usage(desc.usage)
+            .sharing_mode(vk::SharingMode::EXCLUSIVE)
+            .initial_layout(vk::ImageLayout::UNDEFINED);
+        // SAFETY: valid create info; destroyed in `destroy`.
+        let raw = unsafe { ctx.device.create_image(&info, None)? };
+        // SAFETY: `raw` is a live image.
+        let requirements = unsafe { ctx.device.get_image_memory_requirements(raw) };
+        let allocation = ctx.with_allocator(|a| {
+            a.allocate(&AllocationCreateDesc {
+                name: desc.name,
+                requirements,
+                location: MemoryLocation::GpuOnly,
+                linear: false,
+                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+            })
+        });
+        let mut image = Image {
+            raw,
+            view: vk::ImageView::null(),
+            format: desc.format,
+            extent: desc.extent,
+            samples: desc.samples,
+            allocation: None,
+        };
+        match allocation {
+            Ok(allocation) => image.allocation = Some(allocation),
+            Err(err) => {
+                // SAFETY: unused image.
+                unsafe { ctx.device.destroy_image(raw, None) };
+                return Err(err.into());
+            }
+        }
+        let alloc = image.allocation.as_ref().unwrap();
+        // SAFETY: memory from the allocator for this image's requirements.
+        let bound = unsafe {
+            ctx.device
+                .bind_image_memory(raw, alloc.memory(), alloc.offset())
+        };
+        let view_info = vk::ImageViewCreateInfo::default()
+            .image(raw)
+            .view_type(vk::ImageViewType::TYPE_2D)
+            .format(desc.format)
+            .subresource_range(subresource_range(desc.aspect));
+        // SAFETY: the image is bound to memory when `bound` is Ok.
+        let view = bound.and_then(|()| unsafe { ctx.device.create_image_view(&view_info, None) });
+        match view {
+            Ok(view) => {
+                image.view = view;
+                Ok(image)
+            }
+            Err(err) => {
+                image.destroy(ctx);
+                Err(err.into())
+            }
+        }
+    }
+
+    pub fn destroy(&mut self, ctx: &Context) {
+        if let Some(allocation) = self.allocation.take() {
+            // SAFETY: the owner guarantees the GPU no longer uses the image.
+            unsafe {
+                if self.view != vk::ImageView::null() {
+                    ctx.device.destroy_image_view(self.view, None);
+                }
+                ctx.device.destroy_image(self.raw, None);
+            }
+            let _ = ctx.with_allocator(|a| a.free(allocation));
+        }
+    }
+}
+
+pub fn subresource_range(aspect: vk::ImageAspectFlags) -> vk::ImageSubresourceRange {
+    vk::ImageSubresourceRange {
+        aspect_mask: aspect,
+        base_mip_level: 0,
+        level_count: 1,
+        base_array_layer: 0,
+        layer_count: 1,
+    }
+}
+
+/// The aspects of a depth-stencil format.
+pub const DEPTH_STENCIL: vk::ImageAspectFlags = vk::ImageAspectFlags::from_raw(
+    vk::ImageAspectFlags::DEPTH.as_raw() | vk::ImageAspectFlags::STENCIL.as_raw(),
+);

@@ -307,7 +307,7 @@ mod tests {
         // (REFERENCE.md quotes y ≈ −0.6 for the seed's own evaluation; this reconstruction of
         // its code puts the line higher still, at y ≈ 0.31. Either way it is above y = −1.)
         let kept = |y: f32| in_clip_volume(seed * view * Vec4::new(0.0, y, -3.0, 1.0), 0.0);
-        let (mut below, mut above) = (-1.0f32, 2.0f32);
+        let (mut below, mut above) = (-1.0f32, 0.5f32);
         assert!(!kept(below) && kept(above));
         for _ in 0..40 {
             let mid = 0.5 * (below + above);

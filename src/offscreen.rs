@@ -11,6 +11,7 @@ use crate::renderer::{Framebuffers, Renderer};
 use crate::scene::{FrameState, Scene, Stage};
 use crate::teapot::Mesh;
 use crate::vk::passes::TargetFormat;
+use crate::vk::pipelines::{PipelineId, PipelineState};
 use crate::vk::resources::{Buffer, Image, ImageDesc};
 use crate::vk::{Context, DepthFormat};
 use crate::{Error, Result};
@@ -73,6 +74,17 @@ impl OffscreenRenderer {
         mesh: &Mesh,
         texture: &RgbaImage,
     ) -> Result<OffscreenRenderer> {
+        Self::with_overrides(ctx, settings, mesh, texture, &[])
+    }
+
+    /// As [`OffscreenRenderer::new`], with pipeline states replaced (tests break one on purpose).
+    pub fn with_overrides(
+        ctx: Arc<Context>,
+        settings: OffscreenSettings,
+        mesh: &Mesh,
+        texture: &RgbaImage,
+        overrides: &[(PipelineId, PipelineState)],
+    ) -> Result<OffscreenRenderer> {
         let OffscreenSettings { width, height, .. } = settings;
         if !(1..=MAX_SIZE).contains(&width) || !(1..=MAX_SIZE).contains(&height) {
             return Err(Error::InvalidArgument(format!(
@@ -92,7 +104,7 @@ impl OffscreenRenderer {
             ),
             stencil_readback: settings.stencil_readback,
         };
-        let renderer = Renderer::new(ctx.clone(), target, mesh, texture, 1)?;
+        let renderer = Renderer::new(ctx.clone(), target, mesh, texture, 1, overrides)?;
         let extent = vk::Extent2D { width, height };
         let mut output = Image::new(
             &ctx,

@@ -13,7 +13,7 @@ use crate::gpu_data::{DrawConstants, GroundVertex, ShadingUniforms};
 use crate::scene::{DrawTransform, FrameState, Stage};
 use crate::teapot::Mesh;
 use crate::vk::passes::{create_render_pass, PassKind, TargetFormat};
-use crate::vk::pipelines::{create_pipelines, PipelineId, PipelineLayout};
+use crate::vk::pipelines::{create_pipelines, PipelineId, PipelineLayout, PipelineState};
 use crate::vk::resources::{subresource_range, Buffer, Image, ImageDesc, DEPTH_STENCIL};
 use crate::vk::Context;
 use crate::Result;
@@ -70,13 +70,15 @@ pub struct Renderer {
 
 impl Renderer {
     /// `frames_in_flight` uniform slots are kept so that a frame's uniforms are not overwritten
-    /// while an earlier frame may still read them.
+    /// while an earlier frame may still read them. `overrides` replaces pipeline states of the
+    /// table (tests only: a deliberately broken state must be caught).
     pub fn new(
         ctx: Arc<Context>,
         target: TargetFormat,
         mesh: &Mesh,
         texture: &RgbaImage,
         frames_in_flight: usize,
+        overrides: &[(PipelineId, PipelineState)],
     ) -> Result<Renderer> {
         let min_align = ctx
             .properties
@@ -142,7 +144,8 @@ impl Renderer {
             .iter()
             .map(|(k, p)| (*k, *p))
             .collect();
-        renderer.pipelines = create_pipelines(&ctx, &renderer.layout, &passes, target.samples)?;
+        renderer.pipelines =
+            create_pipelines(&ctx, &renderer.layout, &passes, target.samples, overrides)?;
         renderer.sampler = create_sampler(&ctx)?;
         renderer.create_descriptors()?;
         Ok(renderer)

@@ -224,6 +224,8 @@ pub struct FrameState {
     pub real_shading: ShadingUniforms,
     pub mirrored_shading: ShadingUniforms,
     pub clear_color: [f32; 4],
+    /// Draw the reflected teapot at all (tests compare frames with and without it).
+    pub reflection: bool,
 }
 
 impl FrameState {
@@ -263,11 +265,21 @@ impl FrameState {
             real_shading: shading(scene.light.position),
             mirrored_shading: shading(reflection.transform_point3(scene.light.position)),
             clear_color: scene.clear_color,
+            reflection: true,
         }
+    }
+
+    /// The same frame without the reflected teapot.
+    pub fn without_reflection(mut self) -> FrameState {
+        self.reflection = false;
+        self
     }
 
     /// The reflected teapot's draw for this stage, if any.
     pub fn reflected_draw(&self) -> Option<DrawTransform> {
+        if !self.reflection {
+            return None;
+        }
         match self.stage {
             Stage::Oblique => self.reflected_teapot_oblique,
             _ => Some(self.reflected_teapot),

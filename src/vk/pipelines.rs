@@ -251,18 +251,24 @@ impl ShaderModules {
 }
 
 /// Creates every pipeline of every pass in `render_passes`.
+/// `overrides` replaces table entries: tests break a state on purpose to prove they notice.
 pub fn create_pipelines(
     ctx: &Context,
     layout: &PipelineLayout,
     render_passes: &[(PassKind, vk::RenderPass)],
     samples: vk::SampleCountFlags,
+    overrides: &[(PipelineId, PipelineState)],
 ) -> Result<HashMap<(PassKind, PipelineId), vk::Pipeline>> {
     let modules = ShaderModules::new(ctx)?;
     let mut pipelines = HashMap::new();
     let mut result = Ok(());
     'outer: for &(kind, render_pass) in render_passes {
         for &id in pipelines_of(kind) {
-            match create_pipeline(ctx, layout, &modules, render_pass, samples, state_of(id)) {
+            let state = overrides
+                .iter()
+                .find(|(o, _)| *o == id)
+                .map_or_else(|| state_of(id), |(_, state)| *state);
+            match create_pipeline(ctx, layout, &modules, render_pass, samples, state) {
                 Ok(pipeline) => {
                     pipelines.insert((kind, id), pipeline);
                 }

@@ -1,0 +1,130 @@
+//! Shared test helpers: a validated Vulkan context, the seed's assets, and image predicates.
+#![allow(dead_code)]
+
+use std::sync::Arc;
+
+use glam::{Vec2, Vec3};
+use image::{Rgba, RgbaImage};
+
+use planar_reflector::coverage::{classify, screen_polygon, Coverage};
+use planar_reflector::scene::FrameState;
+use planar_reflector::teapot::Mesh;
+use planar_reflector::vk::context::Validation;
+use planar_reflector::vk::{Context, ContextOptions};
+use planar_reflector::{assets, scene};
+
+/// Runs `f` with a context that has validation and synchronization validation on, then destroys
+/// everything and fails on any validation error (leak reports at device destruction included).
+pub fn with_validated_context<T>(f: impl FnOnce(&Arc<Context>) -> T) -> T {
+    let options = ContextOptions {
+        validation: Validation::Required,
+        ..ContextOptions::default()
+    };
+    let ctx = Arc::new(Context::new(&options).expect("a Vulkan device with validation layers"));
+    let log = ctx.validation_log();
+    let out = f(&ctx);
+    assert_eq!(
+        Arc::strong_count(&ctx),
+        1,
+        "every renderer is dropped before the context"
+    );
+    drop(ctx);
+    let errors = log.errors();
+    assert!(
+        errors.is_empty(),
+        "{} validation error(s):\n{}",
+        errors.len(),
+        errors.join("\n")
+    );
+    out
+}
+
+pub fn seed_mesh() -> Mesh {
+    assets::load_mesh(&assets::default_mesh_path()).unwrap()
+}
+
+pub fn seed_texture() -> RgbaImage {
+    assets::load_texture(&assets::default_texture_path()).unwrap()
+}
+
+/// A one-colour texture: every ground pixel is then predictable.
+pub const FLAT: [u8; 3] = [200, 120, 60];
+
+pub fn flat_texture() -> RgbaImage {
+    RgbaImage::from_pixel(4, 4, Rgba([FLAT[0], FLAT[1], FLAT[2], 255]))
+}
+
+/// The ground quad's screen footprint, from the frame's matrices.
+pub fn ground_footprint(frame: &FrameState, width: u32, height: u32, margin: f32) -> Vec<Coverage> {
+    let unit_quad = [
+        Vec3::new(0.0, 0.0, 0.0),
+        Vec3::new(1.0, 0.0, 0.0),
+        Vec3::new(1.0, 0.0, 1.0),
+        Vec3::new(0.0, 0.0, 1.0),
+    ];
+    let polygon = screen_polygon(frame.ground.clip_from_model, &unit_quad, width, height);
+    classify(&polygon, width, height, margin)
+}
+
+/// Screen rectangle (min, max) around the real teapot: its model-space bounds projected.
+pub fn teapot_screen_box(frame: &FrameState, width: u32, height: u32) -> (Vec2, Vec2) {
+    let (lo, hi) = (Vec3::new(-3.0, 0.0, -2.0), Vec3::new(3.434, 3.15, 2.0));
+    let mut corners = Vec::new();
+    for i in 0..8 {
+        corners.push(Vec3::new(
+            if i & 1 == 0 { lo.x } else { hi.x },
+            if i & 2 == 0 { lo.y } else { hi.y },
+            if i & 4 == 0 { lo.z } else { hi.z },
+        ));
+    }
+    let mut min = Vec2::splat(f32::MAX);
+    let mut max = Vec2::splat(f32::MIN);
+    for c in corners {
+        let clip = frame.teapot.clip_from_model * c.extend(1.0);
+        let ndc = clip.truncate().truncate() / clip.w;
+        let p = Vec2::new(
+            (ndc.x * 0.5 + 0.5) * width as f32,
+            (ndc.y * 0.5 + 0.5) * height as f32,
+        );
+        min = min.min(p);
+        max = max.max(p);
+    }
+    (min - 2.0, max + 2.0)
+}
+
+pub fn in_box(x: u32, y: u32, (min, max): (Vec2, Vec2)) -> bool {
+    let p = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+    p.cmpge(min).all() && p.cmple(max).all()
+}
+
+/// Pixels where two renders differ at all.
+pub fn differing(a: &RgbaImage, b: &RgbaImage) -> Vec<bool> {
+    a.pixels().zip(b.pixels()).map(|(p, q)| p != q).collect()
+}
+
+/// `alpha·src + (1 − alpha)·dst`, per channel, in 0..255.
+pub fn blend(alpha: f32, src: [f32; 3], dst: [f32; 3]) -> [f32; 3] {
+    [0, 1, 2].map(|c| alpha * src[c] + (1.0 - alpha) * dst[c])
+}
+
+pub fn clear_255() -> [f32; 3] {
+    let c = scene::CLEAR_COLOR;
+    [c[0] * 255.0, c[1] * 255.0, c[2] * 255.0]
+}
+
+pub fn rgb_f32(p: &Rgba<u8>) -> [f32; 3] {
+    [p[0] as f32, p[1] as f32, p[2] as f32]
+}
+
+pub fn max_abs_difference(p: &Rgba<u8>, expected: [f32; 3]) -> f32 {
+    (0..3)
+        .map(|c| (p[c] as f32 - expected[c]).abs())
+        .fold(0.0, f32::max)
+}
+
+/// Where failing image tests put what they saw: `target/test-output/`.
+pub fn output_dir() -> std::path::PathBuf {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("test-output");
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}

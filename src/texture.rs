@@ -21,9 +21,9 @@ pub fn marble(size: u32) -> RgbaImage {
         let v = y as f64 / size as f64;
         let turbulence = fractal_noise(u, v);
         // Integer frequencies along both axes keep the ramp periodic over the tile.
-        let phase = std::f64::consts::TAU * (2.0 * u + 1.0 * v) + 7.0 * turbulence;
-        // Sharpen the sine into thin veins.
-        let w = (0.5 + 0.5 * phase.sin()).powf(6.0);
+        let phase = std::f64::consts::TAU * (3.0 * u + 2.0 * v) + 9.0 * turbulence;
+        // Veins along the sine's zero crossings, sharpened into thin lines.
+        let w = (1.0 - phase.sin().abs()).powf(10.0);
         // A second, finer noise mottles the stone.
         let mottle = 0.85 + 0.3 * fractal_noise(u * 3.0 + 0.37, v * 3.0 + 0.61);
         let mut rgb = [0u8; 3];

@@ -81,17 +81,30 @@ fn lattice(i: u32, j: u32, seed: u32) -> f64 {
 mod tests {
     use super::*;
 
+    /// Neighbours across the wrap differ on average no more than neighbours inside the tile.
     #[test]
     fn marble_tiles_without_a_seam() {
-        let image = marble(128);
-        let mut worst = 0;
-        for i in 0..128 {
-            // Neighbours across the wrap differ no more than neighbours inside the image.
-            let across = diff(image.get_pixel(127, i), image.get_pixel(0, i));
-            let inside = diff(image.get_pixel(63, i), image.get_pixel(64, i)).max(12);
-            worst = worst.max(across.saturating_sub(inside));
-        }
-        assert!(worst <= 24, "seam {worst}");
+        let n = 128;
+        let image = marble(n);
+        let mean_step = |x0: u32, x1: u32| -> f64 {
+            (0..n)
+                .map(|y| diff(image.get_pixel(x0, y), image.get_pixel(x1, y)) as f64)
+                .sum::<f64>()
+                / n as f64
+        };
+        let inside = (0..n - 1).map(|x| mean_step(x, x + 1)).sum::<f64>() / (n - 1) as f64;
+        let across_x = mean_step(n - 1, 0);
+        let rows = |y0: u32, y1: u32| -> f64 {
+            (0..n)
+                .map(|x| diff(image.get_pixel(x, y0), image.get_pixel(x, y1)) as f64)
+                .sum::<f64>()
+                / n as f64
+        };
+        let across_y = rows(n - 1, 0);
+        assert!(
+            across_x < 2.0 * inside && across_y < 2.0 * inside,
+            "{across_x} {across_y} vs {inside}"
+        );
     }
 
     #[test]

@@ -88,53 +88,60 @@ impl Renderer {
         let uniform_stride =
             (std::mem::size_of::<ShadingUniforms>() as u64).div_ceil(min_align) * min_align;
         let frames_in_flight = frames_in_flight.max(1);
-        // Build into a renderer whose handles start null so that `Drop` cleans up a partial one.
-        let uniforms = Buffer::new(
+        // Start from null handles and fill in: if a step fails, dropping the partial renderer
+        // destroys what was made.
+        let mut renderer = Renderer {
+            uniforms: Buffer::null(),
+            uniform_stride,
+            frames_in_flight,
+            descriptor_pool: vk::DescriptorPool::null(),
+            descriptor_set: vk::DescriptorSet::null(),
+            sampler: vk::Sampler::null(),
+            texture: Image::null(),
+            ground_indices: Buffer::null(),
+            ground_vertices: Buffer::null(),
+            mesh_indices: Buffer::null(),
+            mesh_vertices: Buffer::null(),
+            mesh_index_count: mesh.indices.len() as u32,
+            pipelines: HashMap::new(),
+            layout: PipelineLayout::null(),
+            render_passes: HashMap::new(),
+            target,
+            ctx: ctx.clone(),
+        };
+        renderer.uniforms = Buffer::new(
             &ctx,
             "shading uniforms",
             uniform_stride * 2 * frames_in_flight as u64,
             vk::BufferUsageFlags::UNIFORM_BUFFER,
             MemoryLocation::CpuToGpu,
         )?;
-        let mut renderer = Renderer {
-            uniforms,
-            uniform_stride,
-            frames_in_flight,
-            descriptor_pool: vk::DescriptorPool::null(),
-            descriptor_set: vk::DescriptorSet::null(),
-            sampler: vk::Sampler::null(),
-            texture: upload_texture(&ctx, texture)?,
-            ground_indices: upload_buffer(
-                &ctx,
-                "ground indices",
-                vk::BufferUsageFlags::INDEX_BUFFER,
-                bytemuck::cast_slice(&GROUND_INDICES),
-            )?,
-            ground_vertices: upload_buffer(
-                &ctx,
-                "ground vertices",
-                vk::BufferUsageFlags::VERTEX_BUFFER,
-                bytemuck::cast_slice(&GROUND_QUAD),
-            )?,
-            mesh_indices: upload_buffer(
-                &ctx,
-                "mesh indices",
-                vk::BufferUsageFlags::INDEX_BUFFER,
-                bytemuck::cast_slice(&mesh.indices),
-            )?,
-            mesh_vertices: upload_buffer(
-                &ctx,
-                "mesh vertices",
-                vk::BufferUsageFlags::VERTEX_BUFFER,
-                bytemuck::cast_slice(&mesh.vertices),
-            )?,
-            mesh_index_count: mesh.indices.len() as u32,
-            pipelines: HashMap::new(),
-            layout: PipelineLayout::new(&ctx)?,
-            render_passes: HashMap::new(),
-            target,
-            ctx: ctx.clone(),
-        };
+        renderer.texture = upload_texture(&ctx, texture)?;
+        renderer.ground_indices = upload_buffer(
+            &ctx,
+            "ground indices",
+            vk::BufferUsageFlags::INDEX_BUFFER,
+            bytemuck::cast_slice(&GROUND_INDICES),
+        )?;
+        renderer.ground_vertices = upload_buffer(
+            &ctx,
+            "ground vertices",
+            vk::BufferUsageFlags::VERTEX_BUFFER,
+            bytemuck::cast_slice(&GROUND_QUAD),
+        )?;
+        renderer.mesh_indices = upload_buffer(
+            &ctx,
+            "mesh indices",
+            vk::BufferUsageFlags::INDEX_BUFFER,
+            bytemuck::cast_slice(&mesh.indices),
+        )?;
+        renderer.mesh_vertices = upload_buffer(
+            &ctx,
+            "mesh vertices",
+            vk::BufferUsageFlags::VERTEX_BUFFER,
+            bytemuck::cast_slice(&mesh.vertices),
+        )?;
+        renderer.layout = PipelineLayout::new(&ctx)?;
         for kind in PassKind::ALL {
             let pass = create_render_pass(&ctx, &target, kind)?;
             renderer.render_passes.insert(kind, pass);

@@ -144,6 +144,14 @@ pub struct PipelineLayout {
 }
 
 impl PipelineLayout {
+    /// No layout: a placeholder for an owner under construction; `destroy` ignores it.
+    pub fn null() -> PipelineLayout {
+        PipelineLayout {
+            set_layout: vk::DescriptorSetLayout::null(),
+            layout: vk::PipelineLayout::null(),
+        }
+    }
+
     pub fn new(ctx: &Context) -> Result<PipelineLayout> {
         let bindings = [
             vk::DescriptorSetLayoutBinding::default()

@@ -16,6 +16,15 @@ pub struct Buffer {
 }
 
 impl Buffer {
+    /// No buffer: a placeholder for an owner under construction; `destroy` ignores it.
+    pub fn null() -> Buffer {
+        Buffer {
+            raw: vk::Buffer::null(),
+            size: 0,
+            allocation: None,
+        }
+    }
+
     pub fn new(
         ctx: &Context,
         name: &str,
@@ -132,6 +141,18 @@ pub struct ImageDesc<'a> {
 }
 
 impl Image {
+    /// No image: a placeholder for an owner under construction; `destroy` ignores it.
+    pub fn null() -> Image {
+        Image {
+            raw: vk::Image::null(),
+            view: vk::ImageView::null(),
+            format: vk::Format::UNDEFINED,
+            extent: vk::Extent2D::default(),
+            samples: vk::SampleCountFlags::TYPE_1,
+            allocation: None,
+        }
+    }
+
     pub fn new(ctx: &Context, desc: &ImageDesc<'_>) -> Result<Image> {
         let info = vk::ImageCreateInfo::default()
             .image_type(vk::ImageType::TYPE_2D)

@@ -62,5 +62,27 @@ pub struct GroundVertex {
     pub uv: [f32; 2],
 }
 
+/// The ground quad in its own frame: (u, 0, v) with uv = (u, v). Its model matrix maps it onto the
+/// reflector (`Reflector::model`).
+pub const GROUND_QUAD: [GroundVertex; 4] = [
+    GroundVertex {
+        position: [0.0, 0.0, 0.0],
+        uv: [0.0, 0.0],
+    },
+    GroundVertex {
+        position: [1.0, 0.0, 0.0],
+        uv: [1.0, 0.0],
+    },
+    GroundVertex {
+        position: [1.0, 0.0, 1.0],
+        uv: [1.0, 1.0],
+    },
+    GroundVertex {
+        position: [0.0, 0.0, 1.0],
+        uv: [0.0, 1.0],
+    },
+];
+pub const GROUND_INDICES: [u16; 6] = [0, 1, 2, 0, 2, 3];
+
 const _: () = assert!(std::mem::size_of::<DrawConstants>() == 128);
 const _: () = assert!(std::mem::size_of::<ShadingUniforms>() == 80);

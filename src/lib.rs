@@ -10,6 +10,7 @@
 //! [`offscreen`] is the headless target with read-back that `reflector render` and the tests use.
 
 pub mod assets;
+pub mod capture;
 pub mod coverage;
 pub mod error;
 pub mod gpu_data;

@@ -2,10 +2,13 @@
 //! and, on request, the final stencil. `reflector render` and the tests use it.
 
 use std::sync::Arc;
+use std::time::Instant;
 
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 use image::{GrayImage, RgbaImage};
+
+pub use crate::capture::{Capture, FrameTiming};
 
 use crate::renderer::{Framebuffers, Renderer};
 use crate::scene::{FrameState, Scene, Stage};
@@ -45,15 +48,10 @@ impl Default for OffscreenSettings {
     }
 }
 
-/// One rendered frame.
-pub struct Capture {
-    pub color: RgbaImage,
-    /// The stencil after the frame (1 inside the mask), if read back.
-    pub stencil: Option<GrayImage>,
-}
-
 pub struct OffscreenRenderer {
     // Fields in reverse creation order: dropped top to bottom.
+    /// Two timestamps around the frame's passes; `None` where the queue has no timestamps.
+    timestamps: Option<Timestamps>,
     fence: vk::Fence,
     command_pool: vk::CommandPool,
     command_buffer: vk::CommandBuffer,
@@ -185,12 +183,29 @@ impl OffscreenRenderer {
                 return Err(err.into());
             }
         };
+        let timestamps = match Timestamps::new(&ctx) {
+            Ok(timestamps) => timestamps,
+            Err(err) => {
+                // SAFETY: nothing was submitted with these objects yet.
+                unsafe {
+                    ctx.device.destroy_fence(fence, None);
+                    ctx.device.destroy_command_pool(command_pool, None);
+                }
+                color_buffer.destroy(&ctx);
+                if let Some(mut s) = stencil_buffer {
+                    s.destroy(&ctx);
+                }
+                output.destroy(&ctx);
+                return Err(err);
+            }
+        };
         log::info!(
             "offscreen target {width}x{height}, MSAA {}, {:?}",
             settings.samples,
             depth_format.vk()
         );
         Ok(OffscreenRenderer {
+            timestamps,
             fence,
             command_pool,
             command_buffer,
@@ -222,6 +237,7 @@ impl OffscreenRenderer {
 
     /// Renders a prepared frame (tests use this to break a frame on purpose).
     pub fn render_frame(&mut self, frame: &FrameState) -> Result<Capture> {
+        let started = Instant::now();
         let device = &self.ctx.device;
         let cmd = self.command_buffer;
         let (width, height) = (self.settings.width, self.settings.height);
@@ -231,8 +247,18 @@ impl OffscreenRenderer {
         unsafe {
             device.reset_command_buffer(cmd, vk::CommandBufferResetFlags::empty())?;
             device.begin_command_buffer(cmd, &begin)?;
+            if let Some(t) = &self.timestamps {
+                device.cmd_reset_query_pool(cmd, t.pool, 0, 2);
+                device.cmd_write_timestamp(cmd, vk::PipelineStageFlags::TOP_OF_PIPE, t.pool, 0);
+            }
         }
         self.renderer.record(cmd, &self.framebuffers, frame, 0);
+        if let Some(t) = &self.timestamps {
+            // SAFETY: recording, outside a render pass; the query was reset above.
+            unsafe {
+                device.cmd_write_timestamp(cmd, vk::PipelineStageFlags::BOTTOM_OF_PIPE, t.pool, 1)
+            };
+        }
         let extent = vk::Extent3D {
             width,
             height,
@@ -286,14 +312,81 @@ impl OffscreenRenderer {
             let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
             device.reset_fences(&[self.fence])?;
             device.queue_submit(self.ctx.queue, &submit, self.fence)?;
-            device.wait_for_fences(&[self.fence], true, u64::MAX)?;
         }
+        let cpu_ms = started.elapsed().as_secs_f64() * 1e3;
+        // SAFETY: the fence was submitted above.
+        unsafe { device.wait_for_fences(&[self.fence], true, u64::MAX)? };
+        let gpu_ms = match &self.timestamps {
+            Some(t) => Some(t.read_ms(&self.ctx)?),
+            None => None,
+        };
         let color = RgbaImage::from_raw(width, height, self.color_buffer.read().to_vec())
             .expect("read-back buffer holds the frame");
         let stencil = self.stencil_buffer.as_ref().map(|b| {
             GrayImage::from_raw(width, height, b.read().to_vec()).expect("stencil read-back")
         });
-        Ok(Capture { color, stencil })
+        let timing = FrameTiming {
+            cpu_ms,
+            frame_ms: started.elapsed().as_secs_f64() * 1e3,
+            gpu_ms,
+        };
+        Ok(Capture {
+            color,
+            stencil,
+            timing,
+        })
+    }
+}
+
+/// A timestamp query pool of two: the start of the first pass and the end of the last.
+struct Timestamps {
+    pool: vk::QueryPool,
+    valid_bits: u32,
+    period_ns: f32,
+}
+
+impl Timestamps {
+    fn new(ctx: &Context) -> Result<Option<Timestamps>> {
+        // SAFETY: plain query.
+        let families = unsafe {
+            ctx.instance
+                .get_physical_device_queue_family_properties(ctx.physical_device)
+        };
+        let valid_bits = families[ctx.queue_family as usize].timestamp_valid_bits;
+        if valid_bits == 0 {
+            log::info!("the graphics queue has no timestamps: GPU times are n/a");
+            return Ok(None);
+        }
+        let info = vk::QueryPoolCreateInfo::default()
+            .query_type(vk::QueryType::TIMESTAMP)
+            .query_count(2);
+        // SAFETY: valid create info; destroyed in `OffscreenRenderer::drop`.
+        let pool = unsafe { ctx.device.create_query_pool(&info, None)? };
+        Ok(Some(Timestamps {
+            pool,
+            valid_bits,
+            period_ns: ctx.properties.limits.timestamp_period,
+        }))
+    }
+
+    fn read_ms(&self, ctx: &Context) -> Result<f64> {
+        let mut ticks = [0u64; 2];
+        // SAFETY: both queries were written by the submission waited for.
+        unsafe {
+            ctx.device.get_query_pool_results(
+                self.pool,
+                0,
+                &mut ticks,
+                vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
+            )?
+        };
+        let mask = if self.valid_bits >= 64 {
+            u64::MAX
+        } else {
+            (1u64 << self.valid_bits) - 1
+        };
+        let elapsed = (ticks[1] & mask).wrapping_sub(ticks[0] & mask) & mask;
+        Ok(elapsed as f64 * self.period_ns as f64 * 1e-6)
     }
 }
 
@@ -303,6 +396,9 @@ impl Drop for OffscreenRenderer {
         // SAFETY: every submission was waited for; the queue is idle after this wait.
         unsafe {
             let _ = ctx.device.queue_wait_idle(ctx.queue);
+            if let Some(t) = &self.timestamps {
+                ctx.device.destroy_query_pool(t.pool, None);
+            }
             ctx.device.destroy_fence(self.fence, None);
             ctx.device.destroy_command_pool(self.command_pool, None);
         }

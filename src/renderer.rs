@@ -9,7 +9,7 @@ use ash::vk;
 use gpu_allocator::MemoryLocation;
 use image::RgbaImage;
 
-use crate::gpu_data::{DrawConstants, GroundVertex, ShadingUniforms};
+use crate::gpu_data::{DrawConstants, ShadingUniforms, GROUND_INDICES, GROUND_QUAD};
 use crate::scene::{DrawTransform, FrameState, Stage};
 use crate::teapot::Mesh;
 use crate::vk::passes::{create_render_pass, PassKind, TargetFormat};
@@ -17,28 +17,6 @@ use crate::vk::pipelines::{create_pipelines, PipelineId, PipelineLayout, Pipelin
 use crate::vk::resources::{subresource_range, Buffer, Image, ImageDesc, DEPTH_STENCIL};
 use crate::vk::Context;
 use crate::Result;
-
-/// The ground quad in its own frame: (u, 0, v) with uv = (u, v). Its model matrix maps it onto the
-/// reflector (`Reflector::model`).
-const GROUND_QUAD: [GroundVertex; 4] = [
-    GroundVertex {
-        position: [0.0, 0.0, 0.0],
-        uv: [0.0, 0.0],
-    },
-    GroundVertex {
-        position: [1.0, 0.0, 0.0],
-        uv: [1.0, 0.0],
-    },
-    GroundVertex {
-        position: [1.0, 0.0, 1.0],
-        uv: [1.0, 1.0],
-    },
-    GroundVertex {
-        position: [0.0, 0.0, 1.0],
-        uv: [0.0, 1.0],
-    },
-];
-const GROUND_INDICES: [u16; 6] = [0, 1, 2, 0, 2, 3];
 
 /// Which world's shading block a draw reads.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

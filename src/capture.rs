@@ -1,0 +1,37 @@
+//! A rendered frame as both backends return it.
+
+use image::{GrayImage, RgbaImage};
+
+/// One rendered frame, read back.
+pub struct Capture {
+    pub color: RgbaImage,
+    /// The stencil after the frame (1 inside the mask), if read back.
+    pub stencil: Option<GrayImage>,
+    pub timing: FrameTiming,
+}
+
+/// Where a frame's time went.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FrameTiming {
+    /// CPU time to record and submit the frame's commands, in milliseconds.
+    pub cpu_ms: f64,
+    /// Wall time from the start of recording until the frame is read back, in milliseconds.
+    pub frame_ms: f64,
+    /// GPU time from the start of the first pass to the end of the last, from timestamp
+    /// queries; `None` where the queue has none.
+    pub gpu_ms: Option<f64>,
+}
+
+/// The median of `values` (`None` when empty); NaNs sort last.
+pub fn median(values: &mut [f64]) -> Option<f64> {
+    if values.is_empty() {
+        return None;
+    }
+    values.sort_by(|a, b| a.total_cmp(b));
+    let n = values.len();
+    Some(if n % 2 == 1 {
+        values[n / 2]
+    } else {
+        0.5 * (values[n / 2 - 1] + values[n / 2])
+    })
+}

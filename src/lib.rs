@@ -11,6 +11,7 @@
 
 pub mod assets;
 pub mod capture;
+pub mod compare;
 pub mod coverage;
 pub mod error;
 pub mod gpu_data;
@@ -23,5 +24,6 @@ pub mod scene;
 pub mod teapot;
 pub mod texture;
 pub mod vk;
+pub mod wgpu_renderer;
 
 pub use error::{Error, Result};

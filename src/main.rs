@@ -9,11 +9,14 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use glam::Vec3;
 
 use planar_reflector::assets;
+use planar_reflector::compare::{self, CompareOptions};
 use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::output::{write_atomically, write_png};
+use planar_reflector::scene::FrameState;
 use planar_reflector::scene::{Scene, Stage};
 use planar_reflector::vk::context::Validation;
 use planar_reflector::vk::{Context, ContextOptions, DepthFormat};
+use planar_reflector::wgpu_renderer::{WgpuRenderer, WgpuSettings};
 use planar_reflector::{teapot, texture};
 
 #[derive(Parser)]
@@ -31,6 +34,8 @@ struct Cli {
 enum Command {
     /// Render one frame offscreen into a PNG file.
     Render(RenderArgs),
+    /// Render the same frame with the Vulkan and the wgpu renderer and compare them.
+    Compare(CompareArgs),
     /// List the Vulkan devices, the one chosen, its depth format and sample counts.
     Info(DeviceArgs),
     /// Generate the Utah teapot OBJ from Newell's patches (the committed assets/teapot.obj).
@@ -67,11 +72,15 @@ enum DepthFormatArg {
     D32s8,
 }
 
+#[derive(Clone, Copy, ValueEnum, PartialEq, Eq)]
+enum Backend {
+    Vulkan,
+    Wgpu,
+}
+
+/// What frame to draw: shared by `render` and `compare`.
 #[derive(Args)]
-struct RenderArgs {
-    /// Output PNG file (written through a temporary file and a rename).
-    #[arg(long)]
-    out: PathBuf,
+struct FrameArgs {
     /// The seed's part: 1 mirror, 2 blend, 3 stencil, 4 oblique clipping.
     #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=4))]
     stage: u32,
@@ -99,11 +108,88 @@ struct RenderArgs {
     /// Vertical field of view in degrees.
     #[arg(long, value_parser = parse_fov, value_name = "DEG")]
     fov: Option<f32>,
-    /// Depth-stencil format; default D24S8 where supported, else D32S8.
-    #[arg(long, value_enum)]
-    depth_format: Option<DepthFormatArg>,
     #[command(flatten)]
     device: DeviceArgs,
+}
+
+#[derive(Args)]
+struct RenderArgs {
+    /// Output PNG file (written through a temporary file and a rename).
+    #[arg(long)]
+    out: PathBuf,
+    /// Depth-stencil format; default D24S8 where supported, else D32S8 (Vulkan backend only:
+    /// wgpu's Depth24PlusStencil8 chooses for itself).
+    #[arg(long, value_enum)]
+    depth_format: Option<DepthFormatArg>,
+    #[arg(long, value_enum, default_value = "vulkan")]
+    backend: Backend,
+    #[command(flatten)]
+    frame: FrameArgs,
+}
+
+#[derive(Args)]
+struct CompareArgs {
+    /// Frames timed per backend, after two warm-up frames; times are medians.
+    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..=10000))]
+    frames: u32,
+    /// Write |Vulkan − wgpu| ×16 here (PNG).
+    #[arg(long, value_name = "FILE.png")]
+    diff: Option<PathBuf>,
+    /// Print one JSON object instead of the table.
+    #[arg(long)]
+    json: bool,
+    #[command(flatten)]
+    frame: FrameArgs,
+}
+
+/// The scene, stage and assets a `FrameArgs` asks for, checked.
+struct Frame {
+    scene: Scene,
+    stage: Stage,
+    mesh: teapot::Mesh,
+    texture: image::RgbaImage,
+}
+
+impl FrameArgs {
+    fn load(&self) -> Result<Frame> {
+        let mut scene = Scene::default();
+        if let Some(alpha) = self.alpha {
+            scene.reflector.alpha = alpha;
+        }
+        if let Some(eye) = self.eye {
+            scene.camera.eye = eye;
+        }
+        if let Some(look_at) = self.look_at {
+            scene.camera.look_at = look_at;
+        }
+        if let Some(fov) = self.fov {
+            scene.camera.fov_y_degrees = fov;
+        }
+        let forward = scene.camera.look_at - scene.camera.eye;
+        if forward.length() < 1e-6 {
+            bail!("--eye and --look-at must differ");
+        }
+        if forward.normalize().cross(scene.camera.up).length() < 1e-6 {
+            bail!(
+                "the view direction is parallel to the up vector (0,1,0): move --eye or --look-at"
+            );
+        }
+        if !self.time.is_finite() {
+            bail!("--time must be a finite number of seconds");
+        }
+        let stage = Stage::from_number(self.stage).expect("clap checks the range");
+        let mesh_path = self.mesh.clone().unwrap_or_else(assets::default_mesh_path);
+        let texture_path = self
+            .texture
+            .clone()
+            .unwrap_or_else(assets::default_texture_path);
+        Ok(Frame {
+            scene,
+            stage,
+            mesh: assets::load_mesh(&mesh_path)?,
+            texture: assets::load_texture(&texture_path)?,
+        })
+    }
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
@@ -154,85 +240,125 @@ fn context(args: &DeviceArgs) -> Result<Arc<Context>> {
     Ok(Arc::new(Context::new(&options)?))
 }
 
-fn render(args: RenderArgs) -> Result<()> {
-    let mut scene = Scene::default();
-    if let Some(alpha) = args.alpha {
-        scene.reflector.alpha = alpha;
-    }
-    if let Some(eye) = args.eye {
-        scene.camera.eye = eye;
-    }
-    if let Some(look_at) = args.look_at {
-        scene.camera.look_at = look_at;
-    }
-    if let Some(fov) = args.fov {
-        scene.camera.fov_y_degrees = fov;
-    }
-    let forward = scene.camera.look_at - scene.camera.eye;
-    if forward.length() < 1e-6 {
-        bail!("--eye and --look-at must differ");
-    }
-    if forward.normalize().cross(scene.camera.up).length() < 1e-6 {
-        bail!("the view direction is parallel to the up vector (0,1,0): move --eye or --look-at");
-    }
-    if !args.time.is_finite() {
-        bail!("--time must be a finite number of seconds");
-    }
-    let stage = Stage::from_number(args.stage).expect("clap checks the range");
-    let mesh_path = args.mesh.clone().unwrap_or_else(assets::default_mesh_path);
-    let texture_path = args
-        .texture
-        .clone()
-        .unwrap_or_else(assets::default_texture_path);
-    let mesh = assets::load_mesh(&mesh_path)?;
-    let texture = assets::load_texture(&texture_path)?;
-    if args
-        .out
+fn check_png(path: &std::path::Path) -> Result<()> {
+    if path
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase)
         != Some("png".into())
     {
-        bail!("{}: the output must be a .png file", args.out.display());
+        bail!("{}: the output must be a .png file", path.display());
     }
+    Ok(())
+}
 
-    let ctx = context(&args.device)?;
-    let log = ctx.validation_log();
-    let settings = OffscreenSettings {
-        width: args.size.0,
-        height: args.size.1,
-        samples: args.msaa,
-        depth_format: args.depth_format.map(|f| match f {
-            DepthFormatArg::D24s8 => DepthFormat::D24S8,
-            DepthFormatArg::D32s8 => DepthFormat::D32S8,
-        }),
-        stencil_readback: false,
+fn render(args: RenderArgs) -> Result<()> {
+    check_png(&args.out)?;
+    let f = &args.frame;
+    let frame = f.load()?;
+    let (width, height) = f.size;
+    let validation = f.device.validation || cfg!(debug_assertions);
+    let capture = match args.backend {
+        Backend::Vulkan => {
+            let ctx = context(&f.device)?;
+            let log = ctx.validation_log();
+            let settings = OffscreenSettings {
+                width,
+                height,
+                samples: f.msaa,
+                depth_format: args.depth_format.map(|f| match f {
+                    DepthFormatArg::D24s8 => DepthFormat::D24S8,
+                    DepthFormatArg::D32s8 => DepthFormat::D32S8,
+                }),
+                stencil_readback: false,
+            };
+            let capture = {
+                let mut offscreen =
+                    OffscreenRenderer::new(ctx.clone(), settings, &frame.mesh, &frame.texture)?;
+                offscreen.render(&frame.scene, frame.stage, f.time)?
+            };
+            drop(ctx);
+            let errors = log.errors();
+            if !errors.is_empty() {
+                bail!(
+                    "the validation layer reported {} error(s); the first: {}",
+                    errors.len(),
+                    errors[0]
+                );
+            }
+            capture
+        }
+        Backend::Wgpu => {
+            if args.depth_format.is_some() {
+                bail!(
+                    "--depth-format applies to the Vulkan backend; wgpu uses Depth24PlusStencil8"
+                );
+            }
+            let settings = WgpuSettings {
+                width,
+                height,
+                samples: f.msaa,
+                stencil_readback: false,
+            };
+            let mut renderer = WgpuRenderer::new(
+                f.device.gpu.as_deref(),
+                validation,
+                settings,
+                &frame.mesh,
+                &frame.texture,
+                &[],
+            )?;
+            let state = FrameState::new(
+                &frame.scene,
+                frame.stage,
+                f.time,
+                width as f32 / height as f32,
+            );
+            renderer.render_frame(&state)?
+        }
     };
-    let capture = {
-        let mut offscreen = OffscreenRenderer::new(ctx.clone(), settings, &mesh, &texture)?;
-        offscreen.render(&scene, stage, args.time)?
-    };
-    let validated = ctx.validation_enabled();
-    drop(ctx);
-    let errors = log.errors();
-    if !errors.is_empty() {
-        bail!(
-            "the validation layer reported {} error(s); the first: {}",
-            errors.len(),
-            errors[0]
-        );
-    }
     write_png(&args.out, &capture.color)?;
     println!(
-        "wrote {} (stage {}, t = {}, {}x{}, MSAA {}{})",
+        "wrote {} ({} backend, stage {}, t = {}, {width}x{height}, MSAA {})",
         args.out.display(),
-        stage.number(),
-        args.time,
-        args.size.0,
-        args.size.1,
-        args.msaa,
-        if validated { ", validated" } else { "" }
+        match args.backend {
+            Backend::Vulkan => "Vulkan",
+            Backend::Wgpu => "wgpu",
+        },
+        frame.stage.number(),
+        f.time,
+        f.msaa,
     );
+    Ok(())
+}
+
+fn compare_backends(args: CompareArgs) -> Result<()> {
+    if let Some(diff) = &args.diff {
+        check_png(diff)?;
+    }
+    let f = &args.frame;
+    let frame = f.load()?;
+    let options = CompareOptions {
+        scene: frame.scene,
+        stage: frame.stage,
+        time: f.time,
+        width: f.size.0,
+        height: f.size.1,
+        samples: f.msaa,
+        frames: args.frames as usize,
+        gpu: f.device.gpu.clone(),
+        validation: f.device.validation,
+    };
+    let report = compare::run(&options, &frame.mesh, &frame.texture, &[])?;
+    if let Some(diff) = &args.diff {
+        let image = image::DynamicImage::ImageRgb8(report.difference_image()).to_rgba8();
+        write_png(diff, &image)?;
+    }
+    if args.json {
+        println!("{}", report.to_json(&options));
+    } else {
+        print!("{}", report.to_table(&options));
+    }
     Ok(())
 }
 
@@ -283,6 +409,7 @@ fn info(args: DeviceArgs) -> Result<()> {
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Render(args) => render(args),
+        Command::Compare(args) => compare_backends(args),
         Command::Info(args) => info(args),
         Command::Teapot { level, out } => {
             let obj = teapot::to_obj(&teapot::tessellate(level), level);

@@ -1,0 +1,298 @@
+//! `reflector compare`: the same frame from the Vulkan renderer and the wgpu renderer on one
+//! adapter, compared image against image and stencil against stencil, with each backend's times.
+
+use std::sync::Arc;
+
+use image::{GrayImage, RgbImage, RgbaImage};
+
+use crate::capture::{median, Capture};
+use crate::image_compare::{compare, Comparison};
+use crate::offscreen::{OffscreenRenderer, OffscreenSettings};
+use crate::scene::{FrameState, Scene, Stage};
+use crate::teapot::Mesh;
+use crate::vk::context::Validation;
+use crate::vk::{Context, ContextOptions};
+use crate::wgpu_renderer::{WgpuRenderer, WgpuSettings};
+use crate::{Error, Result};
+
+#[derive(Clone, Debug)]
+pub struct CompareOptions {
+    pub scene: Scene,
+    pub stage: Stage,
+    pub time: f32,
+    pub width: u32,
+    pub height: u32,
+    pub samples: u32,
+    /// Frames timed per backend (after two warm-up frames); medians are reported.
+    pub frames: usize,
+    pub gpu: Option<String>,
+    pub validation: bool,
+}
+
+/// Medians over the timed frames, in milliseconds.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TimingSummary {
+    pub cpu_ms: f64,
+    pub frame_ms: f64,
+    pub gpu_ms: Option<f64>,
+}
+
+pub struct CompareReport {
+    pub vulkan_device: String,
+    pub wgpu_adapter: String,
+    pub image: Comparison,
+    /// Pixels whose stencil differs, compared at MSAA 1 (WebGPU cannot copy a multisampled
+    /// stencil aspect), and the pixel count inside the Vulkan mask.
+    pub stencil_differing: usize,
+    pub stencil_inside: usize,
+    pub vulkan: TimingSummary,
+    pub wgpu: TimingSummary,
+    pub vulkan_image: RgbaImage,
+    pub wgpu_image: RgbaImage,
+}
+
+impl CompareReport {
+    pub fn stencils_agree(&self) -> bool {
+        self.stencil_differing == 0
+    }
+
+    /// A compact difference image: |Vulkan − wgpu| per channel, scaled ×16.
+    pub fn difference_image(&self) -> RgbImage {
+        crate::image_compare::difference_image(&self.vulkan_image, &self.wgpu_image, 16)
+    }
+
+    pub fn to_table(&self, options: &CompareOptions) -> String {
+        let ms = |v: f64| format!("{v:.3}");
+        let gpu = |v: Option<f64>| v.map_or("n/a".to_string(), ms);
+        let c = &self.image;
+        format!(
+            "frame: stage {}, t = {}, {}x{}, MSAA {}, {} timed frames\n\
+             Vulkan device: {}\n\
+             wgpu adapter:  {}\n\
+             \n\
+             mean FLIP                 {:.6}\n\
+             99th-percentile FLIP      {:.6}\n\
+             PSNR                      {} dB\n\
+             max channel difference    {}/255\n\
+             pixels off by > 2/255     {:.4} %\n\
+             stencil masks (MSAA 1)    {} ({} differing of {} inside)\n\
+             \n\
+             median per frame          CPU record+submit   frame wall   GPU\n\
+             Vulkan (ms)               {:>17}   {:>10}   {:>6}\n\
+             wgpu (ms)                 {:>17}   {:>10}   {:>6}\n",
+            options.stage.number(),
+            options.time,
+            options.width,
+            options.height,
+            options.samples,
+            options.frames,
+            self.vulkan_device,
+            self.wgpu_adapter,
+            c.mean_flip,
+            c.p99_flip,
+            if c.psnr_db.is_finite() {
+                format!("{:.2}", c.psnr_db)
+            } else {
+                "inf".into()
+            },
+            c.max_channel_difference,
+            100.0 * c.fraction_over_2,
+            if self.stencils_agree() {
+                "identical"
+            } else {
+                "DIFFER"
+            },
+            self.stencil_differing,
+            self.stencil_inside,
+            ms(self.vulkan.cpu_ms),
+            ms(self.vulkan.frame_ms),
+            gpu(self.vulkan.gpu_ms),
+            ms(self.wgpu.cpu_ms),
+            ms(self.wgpu.frame_ms),
+            gpu(self.wgpu.gpu_ms),
+        )
+    }
+
+    pub fn to_json(&self, options: &CompareOptions) -> String {
+        let opt = |v: Option<f64>| v.map_or("null".to_string(), |v| format!("{v}"));
+        let timing = |t: &TimingSummary| {
+            format!(
+                "{{\"cpu_ms\": {}, \"frame_ms\": {}, \"gpu_ms\": {}}}",
+                t.cpu_ms,
+                t.frame_ms,
+                opt(t.gpu_ms)
+            )
+        };
+        let c = &self.image;
+        format!(
+            "{{\"stage\": {}, \"time\": {}, \"width\": {}, \"height\": {}, \"msaa\": {}, \"frames\": {}, \
+             \"vulkan_device\": {:?}, \"wgpu_adapter\": {:?}, \"mean_flip\": {}, \"p99_flip\": {}, \
+             \"psnr_db\": {}, \"max_channel_difference\": {}, \"fraction_over_2_255\": {}, \
+             \"stencil_msaa\": 1, \"stencil_identical\": {}, \"stencil_differing_pixels\": {}, \
+             \"vulkan\": {}, \"wgpu\": {}}}",
+            options.stage.number(),
+            options.time,
+            options.width,
+            options.height,
+            options.samples,
+            options.frames,
+            self.vulkan_device,
+            self.wgpu_adapter,
+            c.mean_flip,
+            c.p99_flip,
+            if c.psnr_db.is_finite() { c.psnr_db.to_string() } else { "null".into() },
+            c.max_channel_difference,
+            c.fraction_over_2,
+            self.stencils_agree(),
+            self.stencil_differing,
+            timing(&self.vulkan),
+            timing(&self.wgpu),
+        )
+    }
+}
+
+fn summarize(captures: &[Capture]) -> TimingSummary {
+    let mut cpu: Vec<f64> = captures.iter().map(|c| c.timing.cpu_ms).collect();
+    let mut frame: Vec<f64> = captures.iter().map(|c| c.timing.frame_ms).collect();
+    let mut gpu: Vec<f64> = captures.iter().filter_map(|c| c.timing.gpu_ms).collect();
+    TimingSummary {
+        cpu_ms: median(&mut cpu).unwrap_or(0.0),
+        frame_ms: median(&mut frame).unwrap_or(0.0),
+        gpu_ms: if gpu.len() == captures.len() {
+            median(&mut gpu)
+        } else {
+            None
+        },
+    }
+}
+
+/// Renders `frames + 2` frames, returning the last `frames` captures (the first two warm up).
+fn timed(frames: usize, mut render: impl FnMut() -> Result<Capture>) -> Result<Vec<Capture>> {
+    let mut captures = Vec::with_capacity(frames);
+    for i in 0..frames.max(1) + 2 {
+        let capture = render()?;
+        if i >= 2 {
+            captures.push(capture);
+        }
+    }
+    Ok(captures)
+}
+
+pub fn stencil_difference(a: &GrayImage, b: &GrayImage) -> usize {
+    a.pixels().zip(b.pixels()).filter(|(p, q)| p != q).count()
+}
+
+/// Renders and compares. With `vulkan_state`/`wgpu_overrides` empty this is the command's run;
+/// tests pass a broken state to one side to show the comparison catches it.
+pub fn run(
+    options: &CompareOptions,
+    mesh: &Mesh,
+    texture: &RgbaImage,
+    wgpu_overrides: &[(
+        crate::wgpu_renderer::WgpuPipeline,
+        crate::wgpu_renderer::WgpuState,
+    )],
+) -> Result<CompareReport> {
+    let ctx = Arc::new(Context::new(&ContextOptions {
+        validation: if options.validation {
+            Validation::Required
+        } else {
+            Validation::Off
+        },
+        gpu: options.gpu.clone(),
+        ..ContextOptions::default()
+    })?);
+    let log = ctx.validation_log();
+    let aspect = options.width as f32 / options.height as f32;
+    let frame = FrameState::new(&options.scene, options.stage, options.time, aspect);
+    let vk_settings = OffscreenSettings {
+        width: options.width,
+        height: options.height,
+        samples: options.samples,
+        depth_format: None,
+        stencil_readback: false,
+    };
+    let (vulkan_captures, vulkan_stencil) = {
+        let mut offscreen = OffscreenRenderer::new(ctx.clone(), vk_settings, mesh, texture)?;
+        let captures = timed(options.frames, || offscreen.render_frame(&frame))?;
+        drop(offscreen);
+        let mut single = OffscreenRenderer::new(
+            ctx.clone(),
+            OffscreenSettings {
+                samples: 1,
+                stencil_readback: true,
+                ..vk_settings
+            },
+            mesh,
+            texture,
+        )?;
+        let stencil = single
+            .render_frame(&frame)?
+            .stencil
+            .expect("stencil read back");
+        (captures, stencil)
+    };
+    let vulkan_device = ctx.gpu.name.clone();
+    drop(ctx);
+    let errors = log.errors();
+    if let Some(first) = errors.first() {
+        return Err(Error::Unsupported(format!(
+            "Vulkan validation reported {} error(s); the first: {first}",
+            errors.len()
+        )));
+    }
+
+    let gpu = options.gpu.as_deref().or(Some(vulkan_device.as_str()));
+    let wgpu_settings = WgpuSettings {
+        width: options.width,
+        height: options.height,
+        samples: options.samples,
+        stencil_readback: false,
+    };
+    let mut wgpu = WgpuRenderer::new(
+        gpu,
+        options.validation,
+        wgpu_settings,
+        mesh,
+        texture,
+        wgpu_overrides,
+    )?;
+    let wgpu_adapter = wgpu.adapter_info.name.clone();
+    if wgpu_adapter != vulkan_device {
+        return Err(Error::Unsupported(format!(
+            "the backends chose different devices ({vulkan_device} and {wgpu_adapter}): pass --gpu"
+        )));
+    }
+    let wgpu_captures = timed(options.frames, || wgpu.render_frame(&frame))?;
+    drop(wgpu);
+    let mut wgpu_single = WgpuRenderer::new(
+        gpu,
+        options.validation,
+        WgpuSettings {
+            samples: 1,
+            stencil_readback: true,
+            ..wgpu_settings
+        },
+        mesh,
+        texture,
+        wgpu_overrides,
+    )?;
+    let wgpu_stencil = wgpu_single
+        .render_frame(&frame)?
+        .stencil
+        .expect("stencil read back");
+
+    let vulkan_image = vulkan_captures.last().expect("frames").color.clone();
+    let wgpu_image = wgpu_captures.last().expect("frames").color.clone();
+    Ok(CompareReport {
+        vulkan_device,
+        wgpu_adapter,
+        image: compare(&vulkan_image, &wgpu_image),
+        stencil_differing: stencil_difference(&vulkan_stencil, &wgpu_stencil),
+        stencil_inside: vulkan_stencil.pixels().filter(|p| p[0] == 1).count(),
+        vulkan: summarize(&vulkan_captures),
+        wgpu: summarize(&wgpu_captures),
+        vulkan_image,
+        wgpu_image,
+    })
+}

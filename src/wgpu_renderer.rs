@@ -190,9 +190,12 @@ impl WgpuRenderer {
                 "wgpu reads the stencil back only at MSAA 1 (WebGPU cannot copy a multisampled texture)".into(),
             ));
         }
+        // VALIDATION turns on wgpu's checks and the Khronos layer, whose messages wgpu-hal logs.
+        // Not DEBUG: its shader debug info names WGSL as the OpSource language, which the
+        // 1.3.239 layer of Debian 12 predates and rejects as invalid SPIR-V.
         let mut flags = wgpu::InstanceFlags::empty();
         if validation {
-            flags |= wgpu::InstanceFlags::VALIDATION | wgpu::InstanceFlags::DEBUG;
+            flags |= wgpu::InstanceFlags::VALIDATION;
         }
         let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
             backends: wgpu::Backends::VULKAN,

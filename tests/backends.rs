@@ -1,0 +1,170 @@
+//! The Vulkan and the wgpu renderer agree on every stage at times from fully under the floor to
+//! high above it, image and stencil; a broken state in one of them is caught.
+//!
+//! Validation: the Vulkan renderer's context runs the Khronos layer with synchronization
+//! validation and fails on any error; wgpu runs with `InstanceFlags::VALIDATION` (its own checks
+//! and the Khronos layer, whose messages wgpu-hal logs), and every error-level log record fails.
+
+mod common;
+
+use std::sync::{Mutex, OnceLock};
+
+use common::*;
+use planar_reflector::compare::stencil_difference;
+use planar_reflector::image_compare::compare;
+use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
+use planar_reflector::scene::{FrameState, Scene, Stage};
+use planar_reflector::wgpu_renderer::{wgpu_state, WgpuPipeline, WgpuRenderer, WgpuSettings};
+
+/// Mean FLIP allowed between the backends. On lavapipe (Mesa 22.3.6) the two are bit-identical
+/// (mean 0) on all 20 frames; the bound is what another driver's shader compilers may add from
+/// WGSL and GLSL taking different paths to SPIR-V.
+const MEAN_FLIP_THRESHOLD: f32 = 0.005;
+
+/// Fully under the floor, crossing it (y(t) = −1.35, −0.94), and above it.
+const TIMES: [f32; 5] = [0.0, 0.25, 0.5, 1.0, 1.4];
+
+const W: u32 = 430;
+const H: u32 = 270;
+
+/// Every error-level log record, from wgpu-hal's Vulkan messenger and our own alike.
+struct ErrorLog(Mutex<Vec<String>>);
+
+impl log::Log for ErrorLog {
+    fn enabled(&self, metadata: &log::Metadata) -> bool {
+        metadata.level() <= log::Level::Error
+    }
+    fn log(&self, record: &log::Record) {
+        if record.level() <= log::Level::Error {
+            if let Ok(mut errors) = self.0.lock() {
+                errors.push(format!("{}: {}", record.target(), record.args()));
+            }
+        }
+    }
+    fn flush(&self) {}
+}
+
+fn error_log() -> &'static ErrorLog {
+    static LOG: OnceLock<&'static ErrorLog> = OnceLock::new();
+    LOG.get_or_init(|| {
+        let log: &'static ErrorLog = Box::leak(Box::new(ErrorLog(Mutex::new(Vec::new()))));
+        log::set_logger(log).expect("no other logger in this test binary");
+        log::set_max_level(log::LevelFilter::Error);
+        log
+    })
+}
+
+fn assert_no_logged_errors() {
+    let errors = error_log().0.lock().unwrap().clone();
+    assert!(
+        errors.is_empty(),
+        "errors were logged:\n{}",
+        errors.join("\n")
+    );
+}
+
+fn wgpu(
+    samples: u32,
+    stencil_readback: bool,
+    overrides: &[(WgpuPipeline, planar_reflector::wgpu_renderer::WgpuState)],
+) -> WgpuRenderer {
+    let settings = WgpuSettings {
+        width: W,
+        height: H,
+        samples,
+        stencil_readback,
+    };
+    WgpuRenderer::new(
+        None,
+        true,
+        settings,
+        &seed_mesh(),
+        &seed_texture(),
+        overrides,
+    )
+    .expect("wgpu on a Vulkan adapter")
+}
+
+#[test]
+fn backends_agree_on_every_stage_and_time() {
+    error_log();
+    let mut wgpu_msaa = wgpu(4, false, &[]);
+    let mut wgpu_single = wgpu(1, true, &[]);
+    with_validated_context(|ctx| {
+        let settings = OffscreenSettings {
+            width: W,
+            height: H,
+            ..OffscreenSettings::default()
+        };
+        let mut vulkan_msaa =
+            OffscreenRenderer::new(ctx.clone(), settings, &seed_mesh(), &seed_texture()).unwrap();
+        let mut vulkan_single = OffscreenRenderer::new(
+            ctx.clone(),
+            OffscreenSettings {
+                samples: 1,
+                stencil_readback: true,
+                ..settings
+            },
+            &seed_mesh(),
+            &seed_texture(),
+        )
+        .unwrap();
+        let mut worst = 0.0f32;
+        for stage in Stage::ALL {
+            for time in TIMES {
+                let frame = FrameState::new(&Scene::default(), stage, time, W as f32 / H as f32);
+                let vulkan = vulkan_msaa.render_frame(&frame).unwrap().color;
+                let other = wgpu_msaa.render_frame(&frame).unwrap().color;
+                let c = compare(&vulkan, &other);
+                worst = worst.max(c.mean_flip);
+                assert!(
+                    c.mean_flip <= MEAN_FLIP_THRESHOLD,
+                    "stage {}, t = {time}: mean FLIP {}",
+                    stage.number(),
+                    c.mean_flip
+                );
+                // Stencil at one sample: WebGPU cannot copy a multisampled stencil aspect.
+                let vulkan_stencil = vulkan_single.render_frame(&frame).unwrap().stencil.unwrap();
+                let wgpu_stencil = wgpu_single.render_frame(&frame).unwrap().stencil.unwrap();
+                assert_eq!(
+                    stencil_difference(&vulkan_stencil, &wgpu_stencil),
+                    0,
+                    "stage {}, t = {time}: stencil masks differ",
+                    stage.number()
+                );
+            }
+        }
+        eprintln!("worst mean FLIP between the backends: {worst}");
+    });
+    assert!(wgpu_msaa.errors().is_empty() && wgpu_single.errors().is_empty());
+    assert_no_logged_errors();
+}
+
+/// The test that must fail: the wgpu reflection drawn with stencil compare ALWAYS (the mask
+/// ignored) no longer matches the Vulkan image where the reflection reaches past the quad.
+#[test]
+fn a_wrong_stencil_compare_in_one_backend_is_caught() {
+    error_log();
+    let mut broken = wgpu_state(WgpuPipeline::ReflectedTeapotMasked);
+    broken.stencil = Some((wgpu::CompareFunction::Always, wgpu::StencilOperation::Keep));
+    let mut wgpu_broken = wgpu(4, false, &[(WgpuPipeline::ReflectedTeapotMasked, broken)]);
+    with_validated_context(|ctx| {
+        let settings = OffscreenSettings {
+            width: W,
+            height: H,
+            ..OffscreenSettings::default()
+        };
+        let mut vulkan =
+            OffscreenRenderer::new(ctx.clone(), settings, &seed_mesh(), &seed_texture()).unwrap();
+        let frame = FrameState::new(&Scene::default(), Stage::Stencil, 1.4, W as f32 / H as f32);
+        let c = compare(
+            &vulkan.render_frame(&frame).unwrap().color,
+            &wgpu_broken.render_frame(&frame).unwrap().color,
+        );
+        assert!(
+            c.mean_flip > MEAN_FLIP_THRESHOLD,
+            "the broken state went unnoticed: mean FLIP {}",
+            c.mean_flip
+        );
+    });
+}

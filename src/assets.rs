@@ -131,6 +131,19 @@ pub fn load_texture(path: &Path) -> Result<RgbaImage> {
     Ok(image.to_rgba8())
 }
 
+/// The texture's RGBA bytes with the rows in reverse order: textures are uploaded flipped in y,
+/// as the seed does, so that uv (0, 0) is the image's bottom-left corner.
+pub fn rows_bottom_up(texture: &RgbaImage) -> Vec<u8> {
+    let row = texture.width() as usize * 4;
+    texture
+        .as_raw()
+        .chunks_exact(row)
+        .rev()
+        .flatten()
+        .copied()
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

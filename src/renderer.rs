@@ -9,6 +9,7 @@ use ash::vk;
 use gpu_allocator::MemoryLocation;
 use image::RgbaImage;
 
+use crate::assets;
 use crate::gpu_data::{DrawConstants, ShadingUniforms, GROUND_INDICES, GROUND_QUAD};
 use crate::scene::{DrawTransform, FrameState, Stage};
 use crate::teapot::Mesh;
@@ -594,14 +595,7 @@ fn upload_buffer(
 /// y on upload so that uv (0, 0) is the image's bottom-left corner.
 fn upload_texture(ctx: &Context, texture: &RgbaImage) -> Result<Image> {
     let (width, height) = texture.dimensions();
-    let row = width as usize * 4;
-    let flipped: Vec<u8> = texture
-        .as_raw()
-        .chunks_exact(row)
-        .rev()
-        .flatten()
-        .copied()
-        .collect();
+    let flipped = assets::rows_bottom_up(texture);
     let mut staging = Buffer::with_data(
         ctx,
         "texture staging",

@@ -307,14 +307,7 @@ impl WgpuRenderer {
 
         // The ground texture, flipped in y on upload as the seed does.
         let (tw, th) = texture.dimensions();
-        let row = tw as usize * 4;
-        let flipped: Vec<u8> = texture
-            .as_raw()
-            .chunks_exact(row)
-            .rev()
-            .flatten()
-            .copied()
-            .collect();
+        let flipped = crate::assets::rows_bottom_up(texture);
         let ground_texture = device.create_texture_with_data(
             &queue,
             &wgpu::TextureDescriptor {

@@ -12,7 +12,7 @@ use std::sync::{Mutex, OnceLock};
 use common::*;
 use planar_reflector::compare::stencil_difference;
 use planar_reflector::image_compare::compare;
-use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
+use planar_reflector::offscreen::OffscreenSettings;
 use planar_reflector::scene::{FrameState, Scene, Stage};
 use planar_reflector::wgpu_renderer::{wgpu_state, WgpuPipeline, WgpuRenderer, WgpuSettings};
 
@@ -96,19 +96,16 @@ fn backends_agree_on_every_stage_and_time() {
             height: H,
             ..OffscreenSettings::default()
         };
-        let mut vulkan_msaa =
-            OffscreenRenderer::new(ctx.clone(), settings, &seed_mesh(), &seed_texture()).unwrap();
-        let mut vulkan_single = OffscreenRenderer::new(
-            ctx.clone(),
+        let mut vulkan_msaa = offscreen(ctx, settings, &seed_texture());
+        let mut vulkan_single = offscreen(
+            ctx,
             OffscreenSettings {
                 samples: 1,
                 stencil_readback: true,
                 ..settings
             },
-            &seed_mesh(),
             &seed_texture(),
-        )
-        .unwrap();
+        );
         let mut worst = 0.0f32;
         for stage in Stage::ALL {
             for time in TIMES {
@@ -154,8 +151,7 @@ fn a_wrong_stencil_compare_in_one_backend_is_caught() {
             height: H,
             ..OffscreenSettings::default()
         };
-        let mut vulkan =
-            OffscreenRenderer::new(ctx.clone(), settings, &seed_mesh(), &seed_texture()).unwrap();
+        let mut vulkan = offscreen(ctx, settings, &seed_texture());
         let frame = FrameState::new(&Scene::default(), Stage::Stencil, 1.4, W as f32 / H as f32);
         let c = compare(
             &vulkan.render_frame(&frame).unwrap().color,

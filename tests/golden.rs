@@ -43,13 +43,7 @@ fn every_stage_matches_its_golden_image() {
     let bless = std::env::var_os("REFLECTOR_BLESS").is_some();
     let mut failures = Vec::new();
     with_validated_context(|ctx| {
-        let mut offscreen = OffscreenRenderer::new(
-            ctx.clone(),
-            OffscreenSettings::default(),
-            &seed_mesh(),
-            &seed_texture(),
-        )
-        .unwrap();
+        let mut offscreen = offscreen(ctx, OffscreenSettings::default(), &seed_texture());
         for stage in Stage::ALL {
             let actual = offscreen
                 .render(&Scene::default(), stage, golden_time(stage))

@@ -60,13 +60,7 @@ fn reflection_pixels(
 #[test]
 fn stage_2_leaks_outside_the_quad_and_stages_3_and_4_do_not() {
     with_validated_context(|ctx| {
-        let mut offscreen = OffscreenRenderer::new(
-            ctx.clone(),
-            OffscreenSettings::default(),
-            &seed_mesh(),
-            &seed_texture(),
-        )
-        .unwrap();
+        let mut offscreen = offscreen(ctx, OffscreenSettings::default(), &seed_texture());
         let scene = Scene::default();
         let blend = reflection_pixels(&mut offscreen, &scene, Stage::Blend, HIGH);
         // Figure 2 of the seed: the reflected teapot hangs below the quad's near edge.
@@ -126,9 +120,7 @@ fn stencil_mask_is_the_grounds_footprint() {
                 stencil_readback: true,
                 ..OffscreenSettings::default()
             };
-            let mut offscreen =
-                OffscreenRenderer::new(ctx.clone(), settings, &seed_mesh(), &seed_texture())
-                    .unwrap();
+            let mut offscreen = offscreen(ctx, settings, &seed_texture());
             for stage in [Stage::Stencil, Stage::Oblique] {
                 let f = frame(&Scene::default(), stage, 0.5);
                 let stencil = offscreen.render_frame(&f).unwrap().stencil.unwrap();
@@ -167,13 +159,7 @@ fn stencil_mask_is_the_grounds_footprint() {
 #[test]
 fn submerged_teapot_is_mirrored_in_stage_3_and_clipped_in_stage_4() {
     with_validated_context(|ctx| {
-        let mut offscreen = OffscreenRenderer::new(
-            ctx.clone(),
-            OffscreenSettings::default(),
-            &seed_mesh(),
-            &flat_texture(),
-        )
-        .unwrap();
+        let mut offscreen = offscreen(ctx, OffscreenSettings::default(), &flat_texture());
         let scene = Scene::default();
         let stencil = reflection_pixels(&mut offscreen, &scene, Stage::Stencil, 0.0);
         assert!(
@@ -209,13 +195,7 @@ fn submerged_teapot_is_mirrored_in_stage_3_and_clipped_in_stage_4() {
 #[test]
 fn blend_equation_holds_at_every_ground_pixel() {
     with_validated_context(|ctx| {
-        let mut offscreen = OffscreenRenderer::new(
-            ctx.clone(),
-            OffscreenSettings::default(),
-            &seed_mesh(),
-            &flat_texture(),
-        )
-        .unwrap();
+        let mut offscreen = offscreen(ctx, OffscreenSettings::default(), &flat_texture());
         let mut scene = Scene::default();
         scene.reflector.alpha = 0.0;
         let behind = offscreen.render(&scene, Stage::Oblique, 0.5).unwrap().color;
@@ -260,9 +240,7 @@ fn renders_are_deterministic_and_depth_formats_agree() {
                 depth_format: Some(depth_format),
                 ..OffscreenSettings::default()
             };
-            let mut offscreen =
-                OffscreenRenderer::new(ctx.clone(), settings, &seed_mesh(), &seed_texture())
-                    .unwrap();
+            let mut offscreen = offscreen(ctx, settings, &seed_texture());
             assert_eq!(offscreen.depth_format(), depth_format);
             offscreen
                 .render(&Scene::default(), stage, 0.5)

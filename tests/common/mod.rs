@@ -7,6 +7,7 @@ use glam::{Vec2, Vec3};
 use image::{Rgba, RgbaImage};
 
 use planar_reflector::coverage::{classify, screen_polygon, Coverage};
+use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::scene::FrameState;
 use planar_reflector::teapot::Mesh;
 use planar_reflector::vk::context::Validation;
@@ -45,6 +46,15 @@ pub fn seed_mesh() -> Mesh {
 
 pub fn seed_texture() -> RgbaImage {
     assets::load_texture(&assets::default_texture_path()).unwrap()
+}
+
+/// An offscreen renderer of the seed's assets (or a flat texture) with `settings`.
+pub fn offscreen(
+    ctx: &Arc<Context>,
+    settings: OffscreenSettings,
+    texture: &RgbaImage,
+) -> OffscreenRenderer {
+    OffscreenRenderer::new(ctx.clone(), settings, &seed_mesh(), texture).unwrap()
 }
 
 /// A one-colour texture: every ground pixel is then predictable.

@@ -20,6 +20,8 @@ pub struct FrameTiming {
     /// GPU time from the start of the first pass to the end of the last, from timestamp
     /// queries; `None` where the queue has none.
     pub gpu_ms: Option<f64>,
+    /// The GPU time split at the end of the reflection (Vulkan renderer only).
+    pub passes: Option<crate::vk::timing::PassTimes>,
 }
 
 /// The median of `values` (`None` when empty); NaNs sort last.

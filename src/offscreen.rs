@@ -10,12 +10,13 @@ use image::{GrayImage, RgbaImage};
 
 pub use crate::capture::{Capture, FrameTiming};
 
-use crate::renderer::{Framebuffers, Renderer};
+use crate::renderer::{Attachments, Framebuffers, Renderer};
 use crate::scene::{FrameState, Scene, Stage};
 use crate::teapot::Mesh;
 use crate::vk::passes::TargetFormat;
 use crate::vk::pipelines::{PipelineId, PipelineState};
 use crate::vk::resources::{Buffer, Image, ImageDesc};
+use crate::vk::timing::GpuTimer;
 use crate::vk::{Context, DepthFormat};
 use crate::{Error, Result};
 
@@ -50,14 +51,15 @@ impl Default for OffscreenSettings {
 
 pub struct OffscreenRenderer {
     // Fields in reverse creation order: dropped top to bottom.
-    /// Two timestamps around the frame's passes; `None` where the queue has no timestamps.
-    timestamps: Option<Timestamps>,
+    /// `None` where the queue has no timestamps.
+    timer: Option<GpuTimer>,
     fence: vk::Fence,
     command_pool: vk::CommandPool,
     command_buffer: vk::CommandBuffer,
     stencil_buffer: Option<Buffer>,
     color_buffer: Buffer,
     framebuffers: Framebuffers,
+    attachments: Attachments,
     output: Image,
     renderer: Renderer,
     depth_format: DepthFormat,
@@ -115,8 +117,12 @@ impl OffscreenRenderer {
                 aspect: vk::ImageAspectFlags::COLOR,
             },
         )?;
-        let framebuffers = match renderer.create_framebuffers(output.view, extent) {
-            Ok(framebuffers) => framebuffers,
+        let made = renderer.create_attachments(extent).and_then(|attachments| {
+            let framebuffers = renderer.create_framebuffers(&attachments, output.view)?;
+            Ok((attachments, framebuffers))
+        });
+        let (attachments, framebuffers) = match made {
+            Ok(made) => made,
             Err(err) => {
                 output.destroy(&ctx);
                 return Err(err);
@@ -183,8 +189,8 @@ impl OffscreenRenderer {
                 return Err(err.into());
             }
         };
-        let timestamps = match Timestamps::new(&ctx) {
-            Ok(timestamps) => timestamps,
+        let timer = match GpuTimer::new(&ctx, 1) {
+            Ok(timer) => timer,
             Err(err) => {
                 // SAFETY: nothing was submitted with these objects yet.
                 unsafe {
@@ -205,13 +211,14 @@ impl OffscreenRenderer {
             depth_format.vk()
         );
         Ok(OffscreenRenderer {
-            timestamps,
+            timer,
             fence,
             command_pool,
             command_buffer,
             stencil_buffer,
             color_buffer,
             framebuffers,
+            attachments,
             output,
             renderer,
             depth_format,
@@ -247,18 +254,10 @@ impl OffscreenRenderer {
         unsafe {
             device.reset_command_buffer(cmd, vk::CommandBufferResetFlags::empty())?;
             device.begin_command_buffer(cmd, &begin)?;
-            if let Some(t) = &self.timestamps {
-                device.cmd_reset_query_pool(cmd, t.pool, 0, 2);
-                device.cmd_write_timestamp(cmd, vk::PipelineStageFlags::TOP_OF_PIPE, t.pool, 0);
-            }
         }
-        self.renderer.record(cmd, &self.framebuffers, frame, 0);
-        if let Some(t) = &self.timestamps {
-            // SAFETY: recording, outside a render pass; the query was reset above.
-            unsafe {
-                device.cmd_write_timestamp(cmd, vk::PipelineStageFlags::BOTTOM_OF_PIPE, t.pool, 1)
-            };
-        }
+        let marks = self.timer.as_ref().map(|t| t.marks(0));
+        self.renderer
+            .record(cmd, &self.framebuffers, frame, 0, marks);
         let extent = vk::Extent3D {
             width,
             height,
@@ -289,7 +288,7 @@ impl OffscreenRenderer {
                     .image_extent(extent)];
                 device.cmd_copy_image_to_buffer(
                     cmd,
-                    self.framebuffers.stencil_source().raw,
+                    self.attachments.stencil_source().raw,
                     vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
                     stencil.raw,
                     &region,
@@ -316,8 +315,8 @@ impl OffscreenRenderer {
         let cpu_ms = started.elapsed().as_secs_f64() * 1e3;
         // SAFETY: the fence was submitted above.
         unsafe { device.wait_for_fences(&[self.fence], true, u64::MAX)? };
-        let gpu_ms = match &self.timestamps {
-            Some(t) => Some(t.read_ms(&self.ctx)?),
+        let passes = match &self.timer {
+            Some(t) => Some(t.read(&self.ctx, 0)?),
             None => None,
         };
         let color = RgbaImage::from_raw(width, height, self.color_buffer.read().to_vec())
@@ -328,7 +327,8 @@ impl OffscreenRenderer {
         let timing = FrameTiming {
             cpu_ms,
             frame_ms: started.elapsed().as_secs_f64() * 1e3,
-            gpu_ms,
+            gpu_ms: passes.map(|p| p.total_ms()),
+            passes,
         };
         Ok(Capture {
             color,
@@ -338,66 +338,14 @@ impl OffscreenRenderer {
     }
 }
 
-/// A timestamp query pool of two: the start of the first pass and the end of the last.
-struct Timestamps {
-    pool: vk::QueryPool,
-    valid_bits: u32,
-    period_ns: f32,
-}
-
-impl Timestamps {
-    fn new(ctx: &Context) -> Result<Option<Timestamps>> {
-        // SAFETY: plain query.
-        let families = unsafe {
-            ctx.instance
-                .get_physical_device_queue_family_properties(ctx.physical_device)
-        };
-        let valid_bits = families[ctx.queue_family as usize].timestamp_valid_bits;
-        if valid_bits == 0 {
-            log::info!("the graphics queue has no timestamps: GPU times are n/a");
-            return Ok(None);
-        }
-        let info = vk::QueryPoolCreateInfo::default()
-            .query_type(vk::QueryType::TIMESTAMP)
-            .query_count(2);
-        // SAFETY: valid create info; destroyed in `OffscreenRenderer::drop`.
-        let pool = unsafe { ctx.device.create_query_pool(&info, None)? };
-        Ok(Some(Timestamps {
-            pool,
-            valid_bits,
-            period_ns: ctx.properties.limits.timestamp_period,
-        }))
-    }
-
-    fn read_ms(&self, ctx: &Context) -> Result<f64> {
-        let mut ticks = [0u64; 2];
-        // SAFETY: both queries were written by the submission waited for.
-        unsafe {
-            ctx.device.get_query_pool_results(
-                self.pool,
-                0,
-                &mut ticks,
-                vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
-            )?
-        };
-        let mask = if self.valid_bits >= 64 {
-            u64::MAX
-        } else {
-            (1u64 << self.valid_bits) - 1
-        };
-        let elapsed = (ticks[1] & mask).wrapping_sub(ticks[0] & mask) & mask;
-        Ok(elapsed as f64 * self.period_ns as f64 * 1e-6)
-    }
-}
-
 impl Drop for OffscreenRenderer {
     fn drop(&mut self) {
         let ctx = self.ctx.clone();
         // SAFETY: every submission was waited for; the queue is idle after this wait.
         unsafe {
             let _ = ctx.device.queue_wait_idle(ctx.queue);
-            if let Some(t) = &self.timestamps {
-                ctx.device.destroy_query_pool(t.pool, None);
+            if let Some(t) = &mut self.timer {
+                t.destroy(&ctx);
             }
             ctx.device.destroy_fence(self.fence, None);
             ctx.device.destroy_command_pool(self.command_pool, None);

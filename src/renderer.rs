@@ -16,6 +16,7 @@ use crate::teapot::Mesh;
 use crate::vk::passes::{create_render_pass, PassKind, TargetFormat};
 use crate::vk::pipelines::{create_pipelines, PipelineId, PipelineLayout, PipelineState};
 use crate::vk::resources::{subresource_range, Buffer, Image, ImageDesc, DEPTH_STENCIL};
+use crate::vk::timing::TimestampMarks;
 use crate::vk::Context;
 use crate::Result;
 
@@ -195,25 +196,32 @@ impl Renderer {
         Ok(())
     }
 
-    /// Makes the attachments and framebuffers for drawing into `output` (an image view of the
-    /// target's colour format, in any layout: the frame begins by clearing or resolving into it).
+    /// Makes the attachments for outputs of `extent`.
+    pub fn create_attachments(&self, extent: vk::Extent2D) -> Result<Attachments> {
+        Attachments::new(self, extent)
+    }
+
+    /// Makes the framebuffers for drawing into `output` (an image view of the target's colour
+    /// format and the attachments' extent, in any layout: each frame clears or resolves into it).
     pub fn create_framebuffers(
         &self,
+        attachments: &Attachments,
         output: vk::ImageView,
-        extent: vk::Extent2D,
     ) -> Result<Framebuffers> {
-        Framebuffers::new(self, output, extent)
+        Framebuffers::new(self, attachments, output)
     }
 
     /// Records the frame: the passes of `frame.stage` into `framebuffers`. `slot` (below
     /// `frames_in_flight`) picks the uniform slice this frame writes; the caller guarantees that
-    /// the frame that last used it has finished.
+    /// the frame that last used it has finished. With `marks`, three timestamps are written: the
+    /// frame's start, the end of the mask and reflection draws, the frame's end.
     pub fn record(
         &mut self,
         cmd: vk::CommandBuffer,
         framebuffers: &Framebuffers,
         frame: &FrameState,
         slot: usize,
+        marks: Option<TimestampMarks>,
     ) {
         assert!(slot < self.frames_in_flight, "uniform slot out of range");
         let base = slot as u64 * 2 * self.uniform_stride;
@@ -232,8 +240,19 @@ impl Renderer {
             cmd,
             framebuffers,
             uniform_offsets: [offsets[0] as u32, offsets[1] as u32],
+            marks,
         };
+        if let Some(m) = marks {
+            // SAFETY: recording, outside a render pass.
+            unsafe {
+                self.ctx
+                    .device
+                    .cmd_reset_query_pool(cmd, m.pool, m.first, 3);
+            }
+            recorder.mark(0, vk::PipelineStageFlags::TOP_OF_PIPE);
+        }
         recorder.record(frame);
+        recorder.mark(2, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
     }
 
     fn pipeline(&self, kind: PassKind, id: PipelineId) -> vk::Pipeline {
@@ -247,25 +266,45 @@ struct FrameRecorder<'a> {
     cmd: vk::CommandBuffer,
     framebuffers: &'a Framebuffers,
     uniform_offsets: [u32; 2],
+    marks: Option<TimestampMarks>,
 }
 
 impl FrameRecorder<'_> {
+    /// Writes timestamp `index` of the frame, if it is timed.
+    fn mark(&self, index: u32, stage: vk::PipelineStageFlags) {
+        if let Some(m) = self.marks {
+            // SAFETY: the query was reset at the start of the frame.
+            unsafe {
+                self.renderer.ctx.device.cmd_write_timestamp(
+                    self.cmd,
+                    stage,
+                    m.pool,
+                    m.first + index,
+                );
+            }
+        }
+    }
+
     fn record(&self, frame: &FrameState) {
         use PipelineId::*;
         let reflected = frame.reflected_draw();
+        let end_of_reflection = || self.mark(1, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
         match frame.stage {
             Stage::Mirror => self.pass(PassKind::Single, frame, |r| {
                 r.draw_reflected(PassKind::Single, ReflectedTeapot, reflected);
+                end_of_reflection();
                 r.draw_mesh(PassKind::Single, Teapot, World::Real, frame.teapot);
             }),
             Stage::Blend => self.pass(PassKind::Single, frame, |r| {
                 r.draw_reflected(PassKind::Single, ReflectedTeapot, reflected);
+                end_of_reflection();
                 r.draw_ground(PassKind::Single, Ground, frame.ground);
                 r.draw_mesh(PassKind::Single, Teapot, World::Real, frame.teapot);
             }),
             Stage::Stencil => self.pass(PassKind::Single, frame, |r| {
                 r.draw_ground(PassKind::Single, Mask, frame.ground);
                 r.draw_reflected(PassKind::Single, ReflectedTeapotMasked, reflected);
+                end_of_reflection();
                 r.draw_ground(PassKind::Single, Ground, frame.ground);
                 r.draw_mesh(PassKind::Single, Teapot, World::Real, frame.teapot);
             }),
@@ -274,6 +313,7 @@ impl FrameRecorder<'_> {
                     r.draw_ground(PassKind::Reflection, Mask, frame.ground);
                     r.draw_reflected(PassKind::Reflection, ReflectedTeapotMasked, reflected);
                 });
+                end_of_reflection();
                 // The oblique projection's depths are not the main view's: pass 2 clears depth
                 // and keeps colour and stencil.
                 self.pass(PassKind::Composition, frame, |r| {
@@ -438,10 +478,12 @@ impl Drop for Renderer {
     }
 }
 
-/// The attachments of one output image and a framebuffer for each pass.
-pub struct Framebuffers {
+/// The attachments a frame draws into besides its output: multisampled colour, depth-stencil and
+/// the depth-stencil resolve target. One set serves every output of the same extent (all the
+/// swapchain's images): frames on one queue use them in turn, ordered by the passes'
+/// `EXTERNAL → 0` dependencies.
+pub struct Attachments {
     // Fields in reverse creation order.
-    framebuffers: HashMap<PassKind, vk::Framebuffer>,
     /// Single-sample depth-stencil the final stencil is resolved into (multisampled read-back).
     pub depth_resolve: Option<Image>,
     pub depth_stencil: Image,
@@ -451,32 +493,32 @@ pub struct Framebuffers {
     ctx: Arc<Context>,
 }
 
-impl Framebuffers {
-    fn new(renderer: &Renderer, output: vk::ImageView, extent: vk::Extent2D) -> Result<Self> {
+impl Attachments {
+    fn new(renderer: &Renderer, extent: vk::Extent2D) -> Result<Self> {
         let ctx = &renderer.ctx;
         let target = &renderer.target;
         let mut depth_usage = vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT;
         if target.stencil_readback && !target.multisampled() {
             depth_usage |= vk::ImageUsageFlags::TRANSFER_SRC;
         }
-        let mut this = Framebuffers {
-            framebuffers: HashMap::new(),
+        let mut this = Attachments {
             depth_resolve: None,
-            depth_stencil: Image::new(
-                ctx,
-                &ImageDesc {
-                    name: "depth-stencil",
-                    format: target.depth_format,
-                    extent,
-                    samples: target.samples,
-                    usage: depth_usage,
-                    aspect: DEPTH_STENCIL,
-                },
-            )?,
+            depth_stencil: Image::null(),
             color: None,
             extent,
             ctx: ctx.clone(),
         };
+        this.depth_stencil = Image::new(
+            ctx,
+            &ImageDesc {
+                name: "depth-stencil",
+                format: target.depth_format,
+                extent,
+                samples: target.samples,
+                usage: depth_usage,
+                aspect: DEPTH_STENCIL,
+            },
+        )?;
         if target.multisampled() {
             this.color = Some(Image::new(
                 ctx,
@@ -504,12 +546,51 @@ impl Framebuffers {
                 )?);
             }
         }
+        Ok(this)
+    }
+
+    /// The single-sample image that holds the final stencil, if the target reads it back.
+    pub fn stencil_source(&self) -> &Image {
+        self.depth_resolve.as_ref().unwrap_or(&self.depth_stencil)
+    }
+}
+
+impl Drop for Attachments {
+    fn drop(&mut self) {
+        let ctx = self.ctx.clone();
+        if let Some(image) = &mut self.depth_resolve {
+            image.destroy(&ctx);
+        }
+        self.depth_stencil.destroy(&ctx);
+        if let Some(image) = &mut self.color {
+            image.destroy(&ctx);
+        }
+    }
+}
+
+/// A framebuffer for each pass, drawing into one output image with shared [`Attachments`].
+pub struct Framebuffers {
+    framebuffers: HashMap<PassKind, vk::Framebuffer>,
+    pub extent: vk::Extent2D,
+    ctx: Arc<Context>,
+}
+
+impl Framebuffers {
+    fn new(renderer: &Renderer, attachments: &Attachments, output: vk::ImageView) -> Result<Self> {
+        let ctx = &renderer.ctx;
+        let target = &renderer.target;
+        let extent = attachments.extent;
+        let mut this = Framebuffers {
+            framebuffers: HashMap::new(),
+            extent,
+            ctx: ctx.clone(),
+        };
         for kind in PassKind::ALL {
-            let mut views = match &this.color {
-                Some(color) => vec![color.view, this.depth_stencil.view, output],
-                None => vec![output, this.depth_stencil.view],
+            let mut views = match &attachments.color {
+                Some(color) => vec![color.view, attachments.depth_stencil.view, output],
+                None => vec![output, attachments.depth_stencil.view],
             };
-            if let Some(resolve) = &this.depth_resolve {
+            if let Some(resolve) = &attachments.depth_resolve {
                 views.push(resolve.view);
             }
             views.truncate(target.attachment_count(kind));
@@ -525,28 +606,15 @@ impl Framebuffers {
         }
         Ok(this)
     }
-
-    /// The single-sample image that holds the final stencil, if the target reads it back.
-    pub fn stencil_source(&self) -> &Image {
-        self.depth_resolve.as_ref().unwrap_or(&self.depth_stencil)
-    }
 }
 
 impl Drop for Framebuffers {
     fn drop(&mut self) {
-        let ctx = self.ctx.clone();
         // SAFETY: the owner has waited for the frames that used these framebuffers.
         unsafe {
             for framebuffer in self.framebuffers.values() {
-                ctx.device.destroy_framebuffer(*framebuffer, None);
+                self.ctx.device.destroy_framebuffer(*framebuffer, None);
             }
-        }
-        if let Some(image) = &mut self.depth_resolve {
-            image.destroy(&ctx);
-        }
-        self.depth_stencil.destroy(&ctx);
-        if let Some(image) = &mut self.color {
-            image.destroy(&ctx);
         }
     }
 }

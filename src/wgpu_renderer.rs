@@ -768,6 +768,7 @@ impl WgpuRenderer {
                 cpu_ms,
                 frame_ms: started.elapsed().as_secs_f64() * 1e3,
                 gpu_ms,
+                passes: None,
             },
         })
     }

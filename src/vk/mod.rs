@@ -5,5 +5,6 @@ pub mod context;
 pub mod passes;
 pub mod pipelines;
 pub mod resources;
+pub mod timing;
 
 pub use context::{Context, ContextOptions, DepthFormat, GpuInfo, ValidationLog};

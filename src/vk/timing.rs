@@ -1,0 +1,105 @@
+//! GPU timing with timestamp queries: a ring of three queries per frame in flight, marking the
+//! start of the frame, the end of the reflection part (mask and reflected teapot) and the end of
+//! the frame. Ticks are masked to the queue's `timestampValidBits` and scaled by
+//! `timestampPeriod`.
+
+use ash::vk;
+
+use super::Context;
+use crate::Result;
+
+/// Where a frame writes its three timestamps.
+#[derive(Clone, Copy, Debug)]
+pub struct TimestampMarks {
+    pub pool: vk::QueryPool,
+    pub first: u32,
+}
+
+/// GPU milliseconds of one frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PassTimes {
+    /// Mask and reflected teapot (pass 1 in stage 4).
+    pub reflection_ms: f64,
+    /// Ground and teapot (pass 2 in stage 4).
+    pub main_ms: f64,
+}
+
+impl PassTimes {
+    pub fn total_ms(&self) -> f64 {
+        self.reflection_ms + self.main_ms
+    }
+}
+
+pub struct GpuTimer {
+    pool: vk::QueryPool,
+    slots: u32,
+    valid_bits: u32,
+    period_ns: f64,
+}
+
+impl GpuTimer {
+    /// `None` where the graphics queue has no timestamps (GPU times are then shown as n/a).
+    pub fn new(ctx: &Context, slots: usize) -> Result<Option<GpuTimer>> {
+        // SAFETY: plain query.
+        let families = unsafe {
+            ctx.instance
+                .get_physical_device_queue_family_properties(ctx.physical_device)
+        };
+        let valid_bits = families[ctx.queue_family as usize].timestamp_valid_bits;
+        if valid_bits == 0 {
+            log::info!("the graphics queue has no timestamps: GPU times are n/a");
+            return Ok(None);
+        }
+        let info = vk::QueryPoolCreateInfo::default()
+            .query_type(vk::QueryType::TIMESTAMP)
+            .query_count(3 * slots as u32);
+        // SAFETY: valid create info; destroyed in `destroy`.
+        let pool = unsafe { ctx.device.create_query_pool(&info, None)? };
+        Ok(Some(GpuTimer {
+            pool,
+            slots: slots as u32,
+            valid_bits,
+            period_ns: ctx.properties.limits.timestamp_period as f64,
+        }))
+    }
+
+    pub fn marks(&self, slot: usize) -> TimestampMarks {
+        assert!((slot as u32) < self.slots);
+        TimestampMarks {
+            pool: self.pool,
+            first: 3 * slot as u32,
+        }
+    }
+
+    /// The times of the frame last recorded in `slot`; call after its fence has signalled.
+    pub fn read(&self, ctx: &Context, slot: usize) -> Result<PassTimes> {
+        let mut ticks = [0u64; 3];
+        // SAFETY: the three queries of `slot` were written by a submission that has completed.
+        unsafe {
+            ctx.device.get_query_pool_results(
+                self.pool,
+                self.marks(slot).first,
+                &mut ticks,
+                vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
+            )?
+        };
+        let mask = if self.valid_bits >= 64 {
+            u64::MAX
+        } else {
+            (1u64 << self.valid_bits) - 1
+        };
+        let ms = |a: u64, b: u64| {
+            ((b & mask).wrapping_sub(a & mask) & mask) as f64 * self.period_ns * 1e-6
+        };
+        Ok(PassTimes {
+            reflection_ms: ms(ticks[0], ticks[1]),
+            main_ms: ms(ticks[1], ticks[2]),
+        })
+    }
+
+    pub fn destroy(&mut self, ctx: &Context) {
+        // SAFETY: no pending submission uses the pool (the owner waited for its frames).
+        unsafe { ctx.device.destroy_query_pool(self.pool, None) };
+        self.pool = vk::QueryPool::null();
+    }
+}

@@ -25,5 +25,6 @@ pub mod teapot;
 pub mod texture;
 pub mod vk;
 pub mod wgpu_renderer;
+pub mod window;
 
 pub use error::{Error, Result};

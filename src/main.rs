@@ -15,8 +15,10 @@ use planar_reflector::output::{write_atomically, write_png};
 use planar_reflector::scene::FrameState;
 use planar_reflector::scene::{Scene, Stage};
 use planar_reflector::vk::context::Validation;
+use planar_reflector::vk::swapchain::PresentMode;
 use planar_reflector::vk::{Context, ContextOptions, DepthFormat};
 use planar_reflector::wgpu_renderer::{WgpuRenderer, WgpuSettings};
+use planar_reflector::window::WindowOptions;
 use planar_reflector::{teapot, texture};
 
 #[derive(Parser)]
@@ -26,12 +28,15 @@ use planar_reflector::{teapot, texture};
     about = "Planar reflections on raw Vulkan"
 )]
 struct Cli {
+    /// Without a command: the windowed demo, as `reflector window`.
     #[command(subcommand)]
-    command: Command,
+    command: Option<Command>,
 }
 
 #[derive(Subcommand)]
 enum Command {
+    /// Open the animated scene in a window, with the control panel (the default).
+    Window(WindowArgs),
     /// Render one frame offscreen into a PNG file.
     Render(RenderArgs),
     /// Render the same frame with the Vulkan and the wgpu renderer and compare them.
@@ -123,6 +128,38 @@ struct RenderArgs {
     depth_format: Option<DepthFormatArg>,
     #[arg(long, value_enum, default_value = "vulkan")]
     backend: Backend,
+    #[command(flatten)]
+    frame: FrameArgs,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum PresentModeArg {
+    Fifo,
+    Mailbox,
+    Immediate,
+}
+
+#[derive(Args)]
+struct WindowArgs {
+    #[arg(long, value_enum, default_value = "fifo")]
+    present_mode: PresentModeArg,
+    /// Exit after this many frames.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    frames: Option<u64>,
+    /// Save the last frame (without the panel) as this PNG on exit.
+    #[arg(long, value_name = "FILE.png")]
+    screenshot: Option<PathBuf>,
+    /// Start with the animation paused at --time.
+    #[arg(long)]
+    paused: bool,
+    #[arg(long, value_enum)]
+    depth_format: Option<DepthFormatArg>,
+    /// Scripted checks: step through the four stages, three frames each.
+    #[arg(long, hide = true)]
+    cycle_stages: bool,
+    /// Scripted checks: window sizes to ask for, one every three frames.
+    #[arg(long, hide = true, value_delimiter = ',', value_parser = parse_size)]
+    resize_sequence: Vec<(u32, u32)>,
     #[command(flatten)]
     frame: FrameArgs,
 }
@@ -406,8 +443,77 @@ fn info(args: DeviceArgs) -> Result<()> {
     Ok(())
 }
 
+fn depth_format(arg: Option<DepthFormatArg>) -> Option<DepthFormat> {
+    arg.map(|f| match f {
+        DepthFormatArg::D24s8 => DepthFormat::D24S8,
+        DepthFormatArg::D32s8 => DepthFormat::D32S8,
+    })
+}
+
+fn window(args: WindowArgs) -> Result<()> {
+    // Before loading anything: without a display there is nothing to do.
+    planar_reflector::window::check_display()?;
+    if let Some(path) = &args.screenshot {
+        check_png(path)?;
+    }
+    let f = &args.frame;
+    let frame = f.load()?;
+    let options = WindowOptions {
+        scene: frame.scene,
+        stage: frame.stage,
+        time: f.time,
+        animate: !args.paused,
+        msaa: f.msaa,
+        size: f.size,
+        present_mode: match args.present_mode {
+            PresentModeArg::Fifo => PresentMode::Fifo,
+            PresentModeArg::Mailbox => PresentMode::Mailbox,
+            PresentModeArg::Immediate => PresentMode::Immediate,
+        },
+        depth_format: depth_format(args.depth_format),
+        gpu: f.device.gpu.clone(),
+        validation: if f.device.validation {
+            Validation::Required
+        } else {
+            ContextOptions::default().validation
+        },
+        frames: args.frames,
+        screenshot: args.screenshot.clone(),
+        cycle_stages: args.cycle_stages,
+        resize_sequence: args.resize_sequence.clone(),
+        mesh: frame.mesh,
+        texture: frame.texture,
+    };
+    let report = planar_reflector::window::run(options)?;
+    if let Some(first) = report.validation_errors.first() {
+        bail!(
+            "the validation layer reported {} error(s); the first: {first}",
+            report.validation_errors.len()
+        );
+    }
+    println!(
+        "window: {} frames, {} resize events, {} swapchain recreations{}",
+        report.frames,
+        report.resize_events,
+        report.swapchain_recreations,
+        report
+            .screenshot
+            .map(|p| format!(", screenshot {}", p.display()))
+            .unwrap_or_default()
+    );
+    Ok(())
+}
+
 fn run(cli: Cli) -> Result<()> {
-    match cli.command {
+    // No command is the window with its defaults.
+    let command = match cli.command {
+        Some(command) => command,
+        None => Cli::parse_from(["reflector", "window"])
+            .command
+            .expect("`window` parses as a command"),
+    };
+    match command {
+        Command::Window(args) => window(args),
         Command::Render(args) => render(args),
         Command::Compare(args) => compare_backends(args),
         Command::Info(args) => info(args),

@@ -5,6 +5,7 @@ pub mod context;
 pub mod passes;
 pub mod pipelines;
 pub mod resources;
+pub mod swapchain;
 pub mod timing;
 
 pub use context::{Context, ContextOptions, DepthFormat, GpuInfo, ValidationLog};

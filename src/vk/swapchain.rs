@@ -1,0 +1,190 @@
+//! The window's swapchain: surface format, present mode, extent and images, and one
+//! render-finished semaphore per image.
+//!
+//! Why per image: the presentation engine waits on the semaphore a submission signals, and no
+//! fence says when it is done with it. A semaphore per frame in flight could be signalled again
+//! while a present still waits on it; one per swapchain image is reused only when that image is
+//! acquired again, which implies its previous present has consumed the wait.
+
+use ash::vk;
+
+use super::Context;
+use crate::{Error, Result};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PresentMode {
+    Fifo,
+    Mailbox,
+    Immediate,
+}
+
+impl PresentMode {
+    pub fn vk(self) -> vk::PresentModeKHR {
+        match self {
+            PresentMode::Fifo => vk::PresentModeKHR::FIFO,
+            PresentMode::Mailbox => vk::PresentModeKHR::MAILBOX,
+            PresentMode::Immediate => vk::PresentModeKHR::IMMEDIATE,
+        }
+    }
+}
+
+pub struct Swapchain {
+    pub raw: vk::SwapchainKHR,
+    pub format: vk::SurfaceFormatKHR,
+    pub present_mode: vk::PresentModeKHR,
+    pub extent: vk::Extent2D,
+    pub images: Vec<vk::Image>,
+    pub views: Vec<vk::ImageView>,
+    /// Signalled by the submission that renders image i, waited on by its present.
+    pub render_finished: Vec<vk::Semaphore>,
+    /// Whether the images can be copied from (screenshots).
+    pub transfer_src: bool,
+}
+
+/// Creates a swapchain for `surface`, replacing `old` (which the caller destroys afterwards).
+/// Capabilities are queried right before creation; the extent is clamped to them.
+#[allow(clippy::too_many_arguments)]
+pub fn create_swapchain(
+    ctx: &Context,
+    surface_loader: &ash::khr::surface::Instance,
+    swapchain_loader: &ash::khr::swapchain::Device,
+    surface: vk::SurfaceKHR,
+    wanted: vk::Extent2D,
+    present_mode: PresentMode,
+    old: vk::SwapchainKHR,
+) -> Result<Swapchain> {
+    let pd = ctx.physical_device;
+    // SAFETY: plain queries on a live surface.
+    let (capabilities, formats, modes) = unsafe {
+        (
+            surface_loader.get_physical_device_surface_capabilities(pd, surface)?,
+            surface_loader.get_physical_device_surface_formats(pd, surface)?,
+            surface_loader.get_physical_device_surface_present_modes(pd, surface)?,
+        )
+    };
+    // Colours are written as computed, like the seed's bgra8unorm canvas: prefer a UNORM format.
+    let format = formats
+        .iter()
+        .copied()
+        .find(|f| {
+            matches!(
+                f.format,
+                vk::Format::B8G8R8A8_UNORM | vk::Format::R8G8B8A8_UNORM
+            ) && f.color_space == vk::ColorSpaceKHR::SRGB_NONLINEAR
+        })
+        .or_else(|| formats.first().copied())
+        .ok_or_else(|| Error::Unsupported("the surface reports no formats".into()))?;
+    let mode = if modes.contains(&present_mode.vk()) {
+        present_mode.vk()
+    } else {
+        log::info!("present mode {present_mode:?} is not supported: falling back to FIFO");
+        vk::PresentModeKHR::FIFO
+    };
+    let extent = if capabilities.current_extent.width != u32::MAX {
+        capabilities.current_extent
+    } else {
+        vk::Extent2D {
+            width: wanted.width.clamp(
+                capabilities.min_image_extent.width,
+                capabilities.max_image_extent.width,
+            ),
+            height: wanted.height.clamp(
+                capabilities.min_image_extent.height,
+                capabilities.max_image_extent.height,
+            ),
+        }
+    };
+    let mut image_count = capabilities.min_image_count + 1;
+    if capabilities.max_image_count > 0 {
+        image_count = image_count.min(capabilities.max_image_count);
+    }
+    let mut usage = vk::ImageUsageFlags::COLOR_ATTACHMENT;
+    if capabilities
+        .supported_usage_flags
+        .contains(vk::ImageUsageFlags::TRANSFER_SRC)
+    {
+        // Screenshots copy the frame out before the panel is drawn over it.
+        usage |= vk::ImageUsageFlags::TRANSFER_SRC;
+    }
+    let info = vk::SwapchainCreateInfoKHR::default()
+        .surface(surface)
+        .min_image_count(image_count)
+        .image_format(format.format)
+        .image_color_space(format.color_space)
+        .image_extent(extent)
+        .image_array_layers(1)
+        .image_usage(usage)
+        .image_sharing_mode(vk::SharingMode::EXCLUSIVE)
+        .pre_transform(capabilities.current_transform)
+        .composite_alpha(vk::CompositeAlphaFlagsKHR::OPAQUE)
+        .present_mode(mode)
+        .clipped(true)
+        .old_swapchain(old);
+    // SAFETY: valid create info; the old swapchain is retired, not destroyed, by this call.
+    let raw = unsafe { swapchain_loader.create_swapchain(&info, None)? };
+    let mut swapchain = Swapchain {
+        raw,
+        format,
+        present_mode: mode,
+        extent,
+        images: Vec::new(),
+        views: Vec::new(),
+        render_finished: Vec::new(),
+        transfer_src: usage.contains(vk::ImageUsageFlags::TRANSFER_SRC),
+    };
+    let made = (|| -> Result<()> {
+        // SAFETY: a live swapchain.
+        swapchain.images = unsafe { swapchain_loader.get_swapchain_images(raw)? };
+        for &image in &swapchain.images {
+            let view_info = vk::ImageViewCreateInfo::default()
+                .image(image)
+                .view_type(vk::ImageViewType::TYPE_2D)
+                .format(format.format)
+                .subresource_range(super::resources::subresource_range(
+                    vk::ImageAspectFlags::COLOR,
+                ));
+            // SAFETY: a swapchain image of this format.
+            swapchain
+                .views
+                .push(unsafe { ctx.device.create_image_view(&view_info, None)? });
+            // SAFETY: valid create info.
+            swapchain.render_finished.push(unsafe {
+                ctx.device
+                    .create_semaphore(&vk::SemaphoreCreateInfo::default(), None)?
+            });
+        }
+        Ok(())
+    })();
+    if let Err(err) = made {
+        swapchain.destroy(ctx, swapchain_loader);
+        return Err(err);
+    }
+    log::info!(
+        "swapchain {}x{}, {:?}, {:?}, {} images",
+        extent.width,
+        extent.height,
+        format.format,
+        mode,
+        swapchain.images.len()
+    );
+    Ok(swapchain)
+}
+
+impl Swapchain {
+    /// Destroys views, semaphores and the swapchain; the caller has waited for the device.
+    pub fn destroy(&mut self, ctx: &Context, loader: &ash::khr::swapchain::Device) {
+        // SAFETY: the device is idle (the caller waited), so nothing uses these objects.
+        unsafe {
+            for view in self.views.drain(..) {
+                ctx.device.destroy_image_view(view, None);
+            }
+            for semaphore in self.render_finished.drain(..) {
+                ctx.device.destroy_semaphore(semaphore, None);
+            }
+            if self.raw != vk::SwapchainKHR::null() {
+                loader.destroy_swapchain(self.raw, None);
+                self.raw = vk::SwapchainKHR::null();
+            }
+        }
+    }
+}

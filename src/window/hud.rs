@@ -1,0 +1,102 @@
+//! The control panel: the seed's sliders with its ranges, the stage, MSAA, animation, and the
+//! frame's timings (frames per second, CPU time per frame, GPU time of each part of the frame).
+
+use std::collections::VecDeque;
+
+use crate::scene::Stage;
+use crate::vk::timing::PassTimes;
+
+use super::controls::ViewState;
+
+/// Rolling timings over the last second of frames.
+#[derive(Default)]
+pub struct HudStats {
+    frames: VecDeque<(f32, f64, Option<PassTimes>)>,
+    has_timestamps: bool,
+}
+
+impl HudStats {
+    pub fn record(&mut self, dt: f32, cpu_ms: f64, gpu: Option<PassTimes>, has_timestamps: bool) {
+        self.has_timestamps = has_timestamps;
+        self.frames.push_back((dt, cpu_ms, gpu));
+        let mut total: f32 = self.frames.iter().map(|f| f.0).sum();
+        while total > 1.0 && self.frames.len() > 1 {
+            total -= self.frames.pop_front().map_or(0.0, |f| f.0);
+        }
+    }
+
+    fn fps(&self) -> f32 {
+        let total: f32 = self.frames.iter().map(|f| f.0).sum();
+        if total > 0.0 {
+            self.frames.len() as f32 / total
+        } else {
+            0.0
+        }
+    }
+
+    fn mean(&self, f: impl Fn(&(f32, f64, Option<PassTimes>)) -> Option<f64>) -> Option<f64> {
+        let values: Vec<f64> = self.frames.iter().filter_map(f).collect();
+        (!values.is_empty()).then(|| values.iter().sum::<f64>() / values.len() as f64)
+    }
+}
+
+fn ms(value: Option<f64>) -> String {
+    value.map_or_else(|| "n/a".to_string(), |v| format!("{v:.3} ms"))
+}
+
+pub fn panel(
+    ui: &mut egui::Ui,
+    state: &mut ViewState,
+    stats: &HudStats,
+    msaa_counts: &[u32],
+    clip_method: &str,
+) {
+    egui::Window::new("planar-reflector")
+        .default_pos([10.0, 10.0])
+        .resizable(false)
+        .show(ui.ctx(), |ui| {
+            ui.label(format!("{:.1} fps", stats.fps()));
+            ui.label(format!("CPU per frame: {}", ms(stats.mean(|f| Some(f.1)))));
+            let gpu = |f: fn(&PassTimes) -> f64| {
+                if stats.has_timestamps {
+                    stats.mean(|s| s.2.as_ref().map(f))
+                } else {
+                    None
+                }
+            };
+            ui.label(format!("GPU mask + reflection: {}", ms(gpu(|p| p.reflection_ms))));
+            ui.label(format!("GPU ground + teapot: {}", ms(gpu(|p| p.main_ms))));
+            ui.label(format!("reflection clipping: {clip_method}"));
+            ui.separator();
+            ui.horizontal(|ui| {
+                ui.label("stage");
+                for stage in Stage::ALL {
+                    ui.radio_value(&mut state.stage, stage, stage.number().to_string());
+                }
+            });
+            ui.horizontal(|ui| {
+                ui.label("MSAA");
+                for &n in msaa_counts {
+                    ui.radio_value(&mut state.msaa, n, n.to_string());
+                }
+            });
+            ui.checkbox(&mut state.animate, "animate");
+            ui.checkbox(&mut state.scene.teapot.jump.enabled, "jump (Space)");
+            // The jump's period is π; time runs on past the slider's end, so no clamping.
+            ui.add(
+                egui::Slider::new(&mut state.time, 0.0..=std::f32::consts::TAU)
+                    .clamping(egui::SliderClamping::Never)
+                    .text("time (s)"),
+            );
+            ui.separator();
+            let s = &mut state.scene;
+            ui.add(egui::Slider::new(&mut s.light.emitted, 0.0..=5.0).text("Le"));
+            ui.add(egui::Slider::new(&mut s.light.ambient, 0.0..=1.0).text("La"));
+            ui.add(egui::Slider::new(&mut s.material.kd, 0.0..=2.0).text("kd"));
+            ui.add(egui::Slider::new(&mut s.material.ks, 0.0..=2.0).text("ks"));
+            ui.add(egui::Slider::new(&mut s.material.shininess, 1.0..=200.0).text("shininess"));
+            ui.add(egui::Slider::new(&mut s.reflector.alpha, 0.0..=1.0).text("ground alpha"));
+            ui.separator();
+            ui.label("1–4 stage · Space jump · drag orbit · wheel zoom · R reset · F12 screenshot · H hide · Esc quit");
+        });
+}

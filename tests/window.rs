@@ -1,0 +1,166 @@
+//! The windowed demo under a real X server (Xvfb, started per test with `xvfb-run -a`), with
+//! validation on: frames of every stage through many resizes, the screenshot against the offscreen
+//! render, the refusal without a display, and synthetic input changing what is drawn.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use common::*;
+use planar_reflector::image_compare::compare;
+use planar_reflector::offscreen::OffscreenSettings;
+use planar_reflector::scene::{Scene, Stage};
+use planar_reflector::window::controls::{Input, ViewState};
+
+fn reflector() -> &'static str {
+    env!("CARGO_BIN_EXE_reflector")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("window");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(name);
+    let _ = std::fs::remove_file(&path);
+    path
+}
+
+/// Runs the demo in its own Xvfb.
+fn under_xvfb(args: &[&str]) -> Output {
+    Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 1280x1024x24", reflector(), "window"])
+        .args(args)
+        .env("RUST_LOG", "error")
+        .output()
+        .expect("xvfb-run (Debian: apt-get install xvfb)")
+}
+
+fn number_before(text: &str, what: &str) -> u64 {
+    let end = text
+        .find(what)
+        .unwrap_or_else(|| panic!("{what:?} in {text:?}"));
+    text[..end]
+        .split_whitespace()
+        .last()
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("a number before {what:?} in {text:?}"))
+}
+
+#[test]
+fn every_stage_through_resizes_down_to_one_pixel() {
+    let sizes = "640x400,1x1,300x200,1000x700,1x1,860x540,200x600,600x200,1x1,860x540";
+    let output = under_xvfb(&[
+        "--frames",
+        "48",
+        "--cycle-stages",
+        "--resize-sequence",
+        sizes,
+        "--validation",
+    ]);
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{stdout}\n{stderr}");
+    assert!(!stderr.contains("rror"), "{stderr}");
+    assert_eq!(number_before(&stdout, "frames"), 48);
+    // Ten sizes asked for; the X server reports each as a resize, and each recreates the swapchain.
+    assert!(number_before(&stdout, "resize events") >= 8, "{stdout}");
+    assert!(
+        number_before(&stdout, "swapchain recreations") >= 8,
+        "{stdout}"
+    );
+}
+
+/// The window's screenshot is the scene before the panel is drawn: the same frame as
+/// `reflector render`. Threshold: mean FLIP 0.001; on lavapipe the two are bit-identical, since
+/// the same renderer records both and only the output format differs (B8G8R8A8 against R8G8B8A8,
+/// swizzled back on read).
+#[test]
+fn the_screenshot_matches_the_offscreen_render() {
+    let shot = scratch("shot.png");
+    let output = under_xvfb(&[
+        "--frames",
+        "4",
+        "--paused",
+        "--time",
+        "1.4",
+        "--stage",
+        "3",
+        "--screenshot",
+        shot.to_str().unwrap(),
+        "--validation",
+    ]);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let window = image::open(&shot).unwrap().to_rgba8();
+    assert_eq!(window.dimensions(), (860, 540));
+    let offscreen = with_validated_context(|ctx| {
+        let mut r = offscreen(ctx, OffscreenSettings::default(), &seed_texture());
+        r.render(&Scene::default(), Stage::Stencil, 1.4)
+            .unwrap()
+            .color
+    });
+    let c = compare(&offscreen, &window);
+    assert!(c.mean_flip <= 0.001, "mean FLIP {}", c.mean_flip);
+}
+
+#[test]
+fn without_a_display_it_says_so_and_names_render() {
+    let output = Command::new(reflector())
+        .arg("window")
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(1));
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(stderr.contains("reflector render"), "{stderr}");
+    // No command at all is the window too.
+    let output = Command::new(reflector())
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .unwrap();
+    assert_eq!(output.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&output.stderr).contains("no display"));
+}
+
+/// Synthetic input drives the demo's state, and the frames drawn from it change as they should.
+#[test]
+fn synthetic_input_changes_what_is_drawn() {
+    with_validated_context(|ctx| {
+        let mut r = offscreen(ctx, OffscreenSettings::default(), &seed_texture());
+        let mut state = ViewState::new(Scene::default(), Stage::Oblique, 1.4, 4);
+        let mut draw = |s: &ViewState| r.render(&s.current_scene(), s.stage, s.time).unwrap().color;
+        let start = draw(&state);
+
+        state.apply(Input::SelectStage(Stage::Mirror));
+        let mirror = draw(&state);
+        // Stage 1 has no ground: the quad's near corner is clear colour again.
+        let clear = clear_255();
+        assert!(max_abs_difference(mirror.get_pixel(150, 470), clear) <= 1.0);
+        assert!(max_abs_difference(start.get_pixel(150, 470), clear) > 10.0);
+
+        state.apply(Input::SelectStage(Stage::Oblique));
+        state.apply(Input::Drag {
+            dx: 150.0,
+            dy: 60.0,
+        });
+        let orbited = draw(&state);
+        assert!(compare(&start, &orbited).fraction_over_2 > 0.05);
+
+        state.apply(Input::ResetCamera);
+        state.scene.reflector.alpha = 1.0; // the panel's slider
+        let opaque = draw(&state);
+        // With alpha 1 the ground hides the reflection entirely.
+        let reflection_gone = compare(&start, &opaque);
+        assert!(reflection_gone.max_channel_difference > 20);
+
+        state.apply(Input::ToggleJump); // frozen at y = −1.8: fully under the floor
+        let frozen = draw(&state);
+        assert!(compare(&opaque, &frozen).fraction_over_2 > 0.005);
+    });
+}

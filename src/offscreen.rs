@@ -15,7 +15,7 @@ use crate::scene::{FrameState, Scene, Stage};
 use crate::teapot::Mesh;
 use crate::vk::passes::TargetFormat;
 use crate::vk::pipelines::{PipelineId, PipelineState};
-use crate::vk::resources::{Buffer, Image, ImageDesc};
+use crate::vk::resources::{whole_image_copy, Buffer, Image, ImageDesc};
 use crate::vk::timing::GpuTimer;
 use crate::vk::{Context, DepthFormat};
 use crate::{Error, Result};
@@ -258,23 +258,11 @@ impl OffscreenRenderer {
         let marks = self.timer.as_ref().map(|t| t.marks(0));
         self.renderer
             .record(cmd, &self.framebuffers, frame, 0, marks);
-        let extent = vk::Extent3D {
-            width,
-            height,
-            depth: 1,
-        };
-        let layers = |aspect_mask| vk::ImageSubresourceLayers {
-            aspect_mask,
-            mip_level: 0,
-            base_array_layer: 0,
-            layer_count: 1,
-        };
+        let extent = vk::Extent2D { width, height };
         // SAFETY: the render pass left the output (and the stencil source) in
         // TRANSFER_SRC_OPTIMAL, made visible to transfers by its final dependency.
         unsafe {
-            let region = [vk::BufferImageCopy::default()
-                .image_subresource(layers(vk::ImageAspectFlags::COLOR))
-                .image_extent(extent)];
+            let region = [whole_image_copy(vk::ImageAspectFlags::COLOR, extent)];
             device.cmd_copy_image_to_buffer(
                 cmd,
                 self.output.raw,
@@ -283,9 +271,7 @@ impl OffscreenRenderer {
                 &region,
             );
             if let Some(stencil) = &self.stencil_buffer {
-                let region = [vk::BufferImageCopy::default()
-                    .image_subresource(layers(vk::ImageAspectFlags::STENCIL))
-                    .image_extent(extent)];
+                let region = [whole_image_copy(vk::ImageAspectFlags::STENCIL, extent)];
                 device.cmd_copy_image_to_buffer(
                     cmd,
                     self.attachments.stencil_source().raw,

@@ -15,7 +15,9 @@ use crate::scene::{DrawTransform, FrameState, Stage};
 use crate::teapot::Mesh;
 use crate::vk::passes::{create_render_pass, PassKind, TargetFormat};
 use crate::vk::pipelines::{create_pipelines, PipelineId, PipelineLayout, PipelineState};
-use crate::vk::resources::{subresource_range, Buffer, Image, ImageDesc, DEPTH_STENCIL};
+use crate::vk::resources::{
+    color_image_barrier, whole_image_copy, Buffer, Image, ImageDesc, DEPTH_STENCIL,
+};
 use crate::vk::timing::TimestampMarks;
 use crate::vk::Context;
 use crate::Result;
@@ -683,36 +685,29 @@ fn upload_texture(ctx: &Context, texture: &RgbaImage) -> Result<Image> {
     )
     .and_then(|mut image| {
         let copied = ctx.submit_and_wait(|cmd| {
-            let to_transfer = [vk::ImageMemoryBarrier::default()
-                .src_access_mask(vk::AccessFlags::empty())
-                .dst_access_mask(vk::AccessFlags::TRANSFER_WRITE)
-                .old_layout(vk::ImageLayout::UNDEFINED)
-                .new_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
-                .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                .image(image.raw)
-                .subresource_range(subresource_range(vk::ImageAspectFlags::COLOR))];
-            let region = [vk::BufferImageCopy::default()
-                .image_subresource(vk::ImageSubresourceLayers {
-                    aspect_mask: vk::ImageAspectFlags::COLOR,
-                    mip_level: 0,
-                    base_array_layer: 0,
-                    layer_count: 1,
-                })
-                .image_extent(vk::Extent3D {
-                    width,
-                    height,
-                    depth: 1,
-                })];
-            let to_shader = [vk::ImageMemoryBarrier::default()
-                .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
-                .dst_access_mask(vk::AccessFlags::SHADER_READ)
-                .old_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
-                .new_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)
-                .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                .image(image.raw)
-                .subresource_range(subresource_range(vk::ImageAspectFlags::COLOR))];
+            let to_transfer = [color_image_barrier(
+                image.raw,
+                (
+                    vk::ImageLayout::UNDEFINED,
+                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                ),
+                (vk::AccessFlags::empty(), vk::AccessFlags::TRANSFER_WRITE),
+            )];
+            let region = [whole_image_copy(
+                vk::ImageAspectFlags::COLOR,
+                vk::Extent2D { width, height },
+            )];
+            let to_shader = [color_image_barrier(
+                image.raw,
+                (
+                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                    vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                ),
+                (
+                    vk::AccessFlags::TRANSFER_WRITE,
+                    vk::AccessFlags::SHADER_READ,
+                ),
+            )];
             // SAFETY: recording into a fresh command buffer; image and staging are live.
             unsafe {
                 let d = &ctx.device;

@@ -29,7 +29,7 @@ use crate::scene::{FrameState, Scene, Stage};
 use crate::teapot::Mesh;
 use crate::vk::context::Validation;
 use crate::vk::passes::TargetFormat;
-use crate::vk::resources::{subresource_range, Buffer};
+use crate::vk::resources::{color_image_barrier, whole_image_copy, Buffer};
 use crate::vk::swapchain::{create_swapchain, PresentMode, Swapchain};
 use crate::vk::timing::{GpuTimer, PassTimes};
 use crate::vk::{Context, ContextOptions, DepthFormat, ValidationLog};
@@ -873,29 +873,7 @@ impl WindowGpu {
         let raw = self.swapchain.images[image];
         let buffer = self.screenshot_buffer.as_ref().expect("checked by caller");
         let extent = self.swapchain.extent;
-        let barrier = |old, new, src_access, dst_access| {
-            vk::ImageMemoryBarrier::default()
-                .old_layout(old)
-                .new_layout(new)
-                .src_access_mask(src_access)
-                .dst_access_mask(dst_access)
-                .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                .image(raw)
-                .subresource_range(subresource_range(vk::ImageAspectFlags::COLOR))
-        };
-        let region = [vk::BufferImageCopy::default()
-            .image_subresource(vk::ImageSubresourceLayers {
-                aspect_mask: vk::ImageAspectFlags::COLOR,
-                mip_level: 0,
-                base_array_layer: 0,
-                layer_count: 1,
-            })
-            .image_extent(vk::Extent3D {
-                width: extent.width,
-                height: extent.height,
-                depth: 1,
-            })];
+        let region = [whole_image_copy(vk::ImageAspectFlags::COLOR, extent)];
         // SAFETY: recording outside a render pass; layouts match the scene pass's final layout.
         unsafe {
             device.cmd_pipeline_barrier(
@@ -905,11 +883,16 @@ impl WindowGpu {
                 vk::DependencyFlags::empty(),
                 &[],
                 &[],
-                &[barrier(
-                    vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                    vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
-                    vk::AccessFlags::TRANSFER_READ,
+                &[color_image_barrier(
+                    raw,
+                    (
+                        vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+                        vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                    ),
+                    (
+                        vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
+                        vk::AccessFlags::TRANSFER_READ,
+                    ),
                 )],
             );
             device.cmd_copy_image_to_buffer(
@@ -928,12 +911,17 @@ impl WindowGpu {
                     .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
                     .dst_access_mask(vk::AccessFlags::HOST_READ)],
                 &[],
-                &[barrier(
-                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                    vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-                    vk::AccessFlags::empty(),
-                    vk::AccessFlags::COLOR_ATTACHMENT_READ
-                        | vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
+                &[color_image_barrier(
+                    raw,
+                    (
+                        vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                        vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+                    ),
+                    (
+                        vk::AccessFlags::empty(),
+                        vk::AccessFlags::COLOR_ATTACHMENT_READ
+                            | vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
+                    ),
                 )],
             );
         }

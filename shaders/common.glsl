@@ -8,12 +8,13 @@ layout(set = 0, binding = 0) uniform Shading {
     vec4 base_color;       // rgb; a unused
     vec4 light_terms;      // x = Le, y = La, z = kd, w = ks
     vec4 surface_terms;    // x = shininess, y = ground alpha
+    vec4 clip_plane;       // the clip-distance and discard methods keep dot(clip_plane, p) >= 0
 } shading;
 
 layout(push_constant) uniform Draw {
     // Clip space of the draw: P·V·M for the real teapot, P′·V·R·M for the reflected one.
     mat4 clip_from_model;
-    // World transform of the draw: M, or R·M for the reflected teapot, which the mirror world's
-    // uniform block lights with the light reflected through the plane (R·light).
+    // World transform of the draw, re-centred on the eye: M, or R·M for the reflected teapot,
+    // which the mirror world's block lights with the light reflected through the plane (R·light).
     mat4 world_from_model;
 } draw;

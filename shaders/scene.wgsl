@@ -8,7 +8,11 @@ struct Shading {
     base_color: vec4<f32>,
     light_terms: vec4<f32>,    // Le, La, kd, ks
     surface_terms: vec4<f32>,  // shininess, ground alpha
+    clip_plane: vec4<f32>,     // the discard method keeps dot(clip_plane, p) >= 0
 };
+
+// The discard method, as a pipeline-overridable constant.
+override DISCARD_BEHIND_PLANE: bool = false;
 
 struct Draw {
     clip_from_model: mat4x4<f32>,
@@ -54,6 +58,9 @@ fn vs_mesh(@location(0) position: vec3<f32>, @location(1) normal: vec3<f32>) -> 
 
 @fragment
 fn fs_mesh(in: MeshOut) -> @location(0) vec4<f32> {
+    if (DISCARD_BEHIND_PLANE && dot(shading.clip_plane, vec4<f32>(in.world_position, 1.0)) < 0.0) {
+        discard;
+    }
     let n = normalize(in.world_normal);
     let l = normalize(shading.light_position.xyz - in.world_position);
     let v = normalize(shading.eye_position.xyz - in.world_position);

@@ -1,17 +1,7 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-#include "common.glsl"
-
-layout(location = 0) in vec3 in_position;
-layout(location = 1) in vec3 in_normal;
-
-layout(location = 0) out vec3 world_position;
-layout(location = 1) out vec3 world_normal;
+#include "mesh_vertex.glsl"
 
 void main() {
-    world_position = (draw.world_from_model * vec4(in_position, 1.0)).xyz;
-    // Inverse transpose keeps normals perpendicular under any affine model matrix (--mesh files
-    // may come with non-uniform scales); for the seed's uniform scale it is a multiple of M.
-    world_normal = transpose(inverse(mat3(draw.world_from_model))) * in_normal;
-    gl_Position = draw.clip_from_model * vec4(in_position, 1.0);
+    mesh_vertex();
 }

@@ -16,6 +16,9 @@ pub struct ShadingUniforms {
     pub light_terms: [f32; 4],
     /// Shininess, ground alpha.
     pub surface_terms: [f32; 4],
+    /// Points with `clip_plane · (p, 1) < 0` are clipped by the clip-distance and discard
+    /// methods; (0, 0, 0, 1) keeps everything.
+    pub clip_plane: [f32; 4],
 }
 
 impl ShadingUniforms {
@@ -27,6 +30,7 @@ impl ShadingUniforms {
             base_color: m.base_color.extend(1.0).to_array(),
             light_terms: [scene.light.emitted, scene.light.ambient, m.kd, m.ks],
             surface_terms: [m.shininess, scene.reflector.alpha, 0.0, 0.0],
+            clip_plane: [0.0, 0.0, 0.0, 1.0],
         }
     }
 }
@@ -85,4 +89,4 @@ pub const GROUND_QUAD: [GroundVertex; 4] = [
 pub const GROUND_INDICES: [u16; 6] = [0, 1, 2, 0, 2, 3];
 
 const _: () = assert!(std::mem::size_of::<DrawConstants>() == 128);
-const _: () = assert!(std::mem::size_of::<ShadingUniforms>() == 80);
+const _: () = assert!(std::mem::size_of::<ShadingUniforms>() == 96);

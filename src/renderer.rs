@@ -11,7 +11,7 @@ use image::RgbaImage;
 
 use crate::assets;
 use crate::gpu_data::{DrawConstants, ShadingUniforms, GROUND_INDICES, GROUND_QUAD};
-use crate::scene::{DrawTransform, FrameState, Stage};
+use crate::scene::{ClipMethod, DrawTransform, FrameState, Stage};
 use crate::teapot::Mesh;
 use crate::vk::passes::{create_render_pass, PassKind, TargetFormat};
 use crate::vk::pipelines::{create_pipelines, PipelineId, PipelineLayout, PipelineState};
@@ -257,6 +257,11 @@ impl Renderer {
         recorder.mark(2, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
     }
 
+    /// The clip method stage 4 uses for `frame` on this device (`None`: nothing reflected).
+    pub fn clip_method(&self, frame: &FrameState) -> Option<ClipMethod> {
+        frame.clip_method(self.ctx.shader_clip_distance)
+    }
+
     fn pipeline(&self, kind: PassKind, id: PipelineId) -> vk::Pipeline {
         self.pipelines[&(kind, id)]
     }
@@ -289,7 +294,13 @@ impl FrameRecorder<'_> {
 
     fn record(&self, frame: &FrameState) {
         use PipelineId::*;
-        let reflected = frame.reflected_draw();
+        let method = self.renderer.clip_method(frame);
+        let reflected = frame.reflected_draw(method);
+        let clipped_reflection = match method {
+            Some(ClipMethod::ClipDistance) => ReflectedTeapotClipDistance,
+            Some(ClipMethod::Discard) => ReflectedTeapotDiscard,
+            _ => ReflectedTeapotMasked,
+        };
         let end_of_reflection = || self.mark(1, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
         match frame.stage {
             Stage::Mirror => self.pass(PassKind::Single, frame, |r| {
@@ -313,7 +324,7 @@ impl FrameRecorder<'_> {
             Stage::Oblique => {
                 self.pass(PassKind::Reflection, frame, |r| {
                     r.draw_ground(PassKind::Reflection, Mask, frame.ground);
-                    r.draw_reflected(PassKind::Reflection, ReflectedTeapotMasked, reflected);
+                    r.draw_reflected(PassKind::Reflection, clipped_reflection, reflected);
                 });
                 end_of_reflection();
                 // The oblique projection's depths are not the main view's: pass 2 clears depth

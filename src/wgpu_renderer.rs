@@ -15,7 +15,7 @@ use crate::capture::{Capture, FrameTiming};
 use crate::gpu_data::{
     DrawConstants, GroundVertex, MeshVertex, ShadingUniforms, GROUND_INDICES, GROUND_QUAD,
 };
-use crate::scene::{DrawTransform, FrameState, Stage};
+use crate::scene::{ClipMethod, DrawTransform, FrameState, Stage};
 use crate::teapot::Mesh;
 use crate::{Error, Result};
 
@@ -28,6 +28,7 @@ pub enum WgpuPipeline {
     Mask,
     ReflectedTeapot,
     ReflectedTeapotMasked,
+    ReflectedTeapotDiscard,
     Ground,
     Teapot,
 }
@@ -36,6 +37,8 @@ pub enum WgpuPipeline {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WgpuState {
     pub ground_shaders: bool,
+    /// The discard method (WGSL's `DISCARD_BEHIND_PLANE` override).
+    pub discard: bool,
     pub write_mask: wgpu::ColorWrites,
     pub blend: Option<wgpu::BlendState>,
     pub depth_write: bool,
@@ -61,6 +64,7 @@ pub fn wgpu_state(pipeline: WgpuPipeline) -> WgpuState {
     match pipeline {
         WgpuPipeline::Mask => WgpuState {
             ground_shaders: true,
+            discard: false,
             write_mask: ColorWrites::empty(),
             blend: None,
             depth_write: false,
@@ -68,13 +72,15 @@ pub fn wgpu_state(pipeline: WgpuPipeline) -> WgpuState {
         },
         WgpuPipeline::ReflectedTeapot | WgpuPipeline::Teapot => WgpuState {
             ground_shaders: false,
+            discard: false,
             write_mask: ColorWrites::ALL,
             blend: None,
             depth_write: true,
             stencil: None,
         },
-        WgpuPipeline::ReflectedTeapotMasked => WgpuState {
+        WgpuPipeline::ReflectedTeapotMasked | WgpuPipeline::ReflectedTeapotDiscard => WgpuState {
             ground_shaders: false,
+            discard: pipeline == WgpuPipeline::ReflectedTeapotDiscard,
             write_mask: ColorWrites::ALL,
             blend: None,
             depth_write: true,
@@ -82,6 +88,7 @@ pub fn wgpu_state(pipeline: WgpuPipeline) -> WgpuState {
         },
         WgpuPipeline::Ground => WgpuState {
             ground_shaders: true,
+            discard: false,
             write_mask: ColorWrites::ALL,
             blend: Some(GROUND_BLEND),
             depth_write: true,
@@ -90,10 +97,11 @@ pub fn wgpu_state(pipeline: WgpuPipeline) -> WgpuState {
     }
 }
 
-const ALL_PIPELINES: [WgpuPipeline; 5] = [
+const ALL_PIPELINES: [WgpuPipeline; 6] = [
     WgpuPipeline::Mask,
     WgpuPipeline::ReflectedTeapot,
     WgpuPipeline::ReflectedTeapotMasked,
+    WgpuPipeline::ReflectedTeapotDiscard,
     WgpuPipeline::Ground,
     WgpuPipeline::Teapot,
 ];
@@ -551,7 +559,13 @@ impl WgpuRenderer {
 
         // The frame's draws, in order, each (pass, pipeline, world, draw, ground?).
         use WgpuPipeline::*;
-        let reflected = frame.reflected_draw();
+        // WebGPU has no clip distances: the discard method stands in for them.
+        let method = frame.clip_method(false);
+        let reflected = frame.reflected_draw(method);
+        let clipped_reflection = match method {
+            Some(ClipMethod::Discard | ClipMethod::ClipDistance) => ReflectedTeapotDiscard,
+            _ => ReflectedTeapotMasked,
+        };
         let mut passes: Vec<Vec<(WgpuPipeline, usize, DrawTransform, bool)>> = Vec::new();
         let ground = |p| (p, 0, frame.ground, true);
         let teapot = (Teapot, 0, frame.teapot, false);
@@ -580,7 +594,7 @@ impl WgpuRenderer {
                 passes.push(
                     [ground(Mask)]
                         .into_iter()
-                        .chain(mirror(ReflectedTeapotMasked))
+                        .chain(mirror(clipped_reflection))
                         .collect(),
                 );
                 passes.push(vec![ground(Ground), teapot]);
@@ -896,7 +910,14 @@ fn create_pipeline(
         fragment: Some(wgpu::FragmentState {
             module: shader,
             entry_point: Some(fs),
-            compilation_options: Default::default(),
+            compilation_options: wgpu::PipelineCompilationOptions {
+                constants: if state.discard {
+                    &[("DISCARD_BEHIND_PLANE", 1.0)]
+                } else {
+                    &[]
+                },
+                ..Default::default()
+            },
             targets: &[Some(wgpu::ColorTargetState {
                 format: OUTPUT_FORMAT,
                 blend: state.blend,

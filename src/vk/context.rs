@@ -165,6 +165,17 @@ impl DepthFormat {
     }
 }
 
+/// What `create_device` chose and made.
+struct ChosenDevice {
+    physical_device: vk::PhysicalDevice,
+    queue_family: u32,
+    device: ash::Device,
+    gpu: GpuInfo,
+    all_gpus: Vec<GpuInfo>,
+    properties: vk::PhysicalDeviceProperties,
+    features: vk::PhysicalDeviceFeatures,
+}
+
 struct DebugMessenger {
     loader: ash::ext::debug_utils::Instance,
     messenger: vk::DebugUtilsMessengerEXT,
@@ -181,6 +192,8 @@ pub struct Context {
     /// Every device the instance reported, the chosen one included.
     pub all_gpus: Vec<GpuInfo>,
     pub properties: vk::PhysicalDeviceProperties,
+    /// `shaderClipDistance`, enabled where the device has it (the clip-distance method).
+    pub shader_clip_distance: bool,
     debug: Option<DebugMessenger>,
     pub instance: ash::Instance,
     pub entry: ash::Entry,
@@ -278,7 +291,15 @@ impl Context {
 
         // From here on, a failure must destroy what was made: build the rest in a helper.
         match Self::create_device(&instance, options) {
-            Ok((physical_device, queue_family, device, gpu, all_gpus, properties)) => {
+            Ok(ChosenDevice {
+                physical_device,
+                queue_family,
+                device,
+                gpu,
+                all_gpus,
+                properties,
+                features,
+            }) => {
                 // SAFETY: the queue family was requested with one queue.
                 let queue = unsafe { device.get_device_queue(queue_family, 0) };
                 let allocator = Allocator::new(&AllocatorCreateDesc {
@@ -298,6 +319,7 @@ impl Context {
                     gpu,
                     all_gpus,
                     properties,
+                    shader_clip_distance: features.shader_clip_distance == vk::TRUE,
                     debug,
                     instance,
                     entry,
@@ -324,18 +346,7 @@ impl Context {
         }
     }
 
-    #[allow(clippy::type_complexity)]
-    fn create_device(
-        instance: &ash::Instance,
-        options: &ContextOptions,
-    ) -> Result<(
-        vk::PhysicalDevice,
-        u32,
-        ash::Device,
-        GpuInfo,
-        Vec<GpuInfo>,
-        vk::PhysicalDeviceProperties,
-    )> {
+    fn create_device(instance: &ash::Instance, options: &ContextOptions) -> Result<ChosenDevice> {
         // SAFETY: plain queries on a live instance.
         let physical_devices = unsafe { instance.enumerate_physical_devices()? };
         let mut all_gpus = Vec::new();
@@ -388,21 +399,27 @@ impl Context {
             .iter()
             .map(|e| e.as_ptr())
             .collect();
+        // SAFETY: plain query.
+        let supported = unsafe { instance.get_physical_device_features(physical_device) };
+        let features =
+            vk::PhysicalDeviceFeatures::default().shader_clip_distance(supported.shader_clip_distance == vk::TRUE);
         let device_info = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queue_infos)
-            .enabled_extension_names(&extensions);
+            .enabled_extension_names(&extensions)
+            .enabled_features(&features);
         // SAFETY: valid create info; the device is destroyed by `Context::drop`.
         let device = unsafe { instance.create_device(physical_device, &device_info, None)? };
         // SAFETY: plain query.
         let properties = unsafe { instance.get_physical_device_properties(physical_device) };
-        Ok((
+        Ok(ChosenDevice {
             physical_device,
             queue_family,
             device,
             gpu,
             all_gpus,
             properties,
-        ))
+            features,
+        })
     }
 
     /// The log the validation layer writes into; it outlives the context.

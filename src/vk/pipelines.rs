@@ -18,6 +18,9 @@ pub enum PipelineId {
     ReflectedTeapot,
     /// The reflected teapot where the mask is (stages 3 and 4).
     ReflectedTeapotMasked,
+    /// Stage 4's fallbacks: clipped at the plane by `gl_ClipDistance`, or by `discard`.
+    ReflectedTeapotClipDistance,
+    ReflectedTeapotDiscard,
     /// The textured ground, blended over the reflection.
     Ground,
     /// The real teapot.
@@ -27,6 +30,10 @@ pub enum PipelineId {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Shaders {
     Mesh,
+    /// The mesh with `gl_ClipDistance[0]` against the clip plane.
+    MeshClipDistance,
+    /// The mesh with its fragments behind the clip plane discarded.
+    MeshDiscard,
     Ground,
 }
 
@@ -55,7 +62,7 @@ pub struct PipelineState {
 }
 
 /// Every draw tests depth with LESS; the mask writes no depth so the reflection can lie behind it.
-pub const PIPELINES: [(PipelineId, PipelineState); 5] = [
+pub const PIPELINES: [(PipelineId, PipelineState); 7] = [
     (
         PipelineId::Mask,
         PipelineState {
@@ -82,6 +89,28 @@ pub const PIPELINES: [(PipelineId, PipelineState); 5] = [
         PipelineId::ReflectedTeapotMasked,
         PipelineState {
             shaders: Shaders::Mesh,
+            color_write: true,
+            blend: false,
+            depth_write: true,
+            stencil: StencilUse::InsideMask,
+            cull: vk::CullModeFlags::NONE,
+        },
+    ),
+    (
+        PipelineId::ReflectedTeapotClipDistance,
+        PipelineState {
+            shaders: Shaders::MeshClipDistance,
+            color_write: true,
+            blend: false,
+            depth_write: true,
+            stencil: StencilUse::InsideMask,
+            cull: vk::CullModeFlags::NONE,
+        },
+    ),
+    (
+        PipelineId::ReflectedTeapotDiscard,
+        PipelineState {
+            shaders: Shaders::MeshDiscard,
             color_write: true,
             blend: false,
             depth_write: true,
@@ -123,7 +152,12 @@ pub fn pipelines_of(kind: PassKind) -> &'static [PipelineId] {
             PipelineId::Ground,
             PipelineId::Teapot,
         ],
-        PassKind::Reflection => &[PipelineId::Mask, PipelineId::ReflectedTeapotMasked],
+        PassKind::Reflection => &[
+            PipelineId::Mask,
+            PipelineId::ReflectedTeapotMasked,
+            PipelineId::ReflectedTeapotClipDistance,
+            PipelineId::ReflectedTeapotDiscard,
+        ],
         PassKind::Composition => &[PipelineId::Ground, PipelineId::Teapot],
     }
 }
@@ -198,6 +232,7 @@ impl PipelineLayout {
 }
 
 struct ShaderModules {
+    mesh_clip_vert: vk::ShaderModule,
     mesh_vert: vk::ShaderModule,
     mesh_frag: vk::ShaderModule,
     ground_vert: vk::ShaderModule,
@@ -219,8 +254,9 @@ macro_rules! spirv {
 
 impl ShaderModules {
     fn new(ctx: &Context) -> Result<ShaderModules> {
-        let mut modules = Vec::with_capacity(4);
+        let mut modules = Vec::with_capacity(5);
         for spirv in [
+            &spirv!("teapot_clip.vert")[..],
             &spirv!("teapot.vert")[..],
             &spirv!("teapot.frag")[..],
             &spirv!("ground.vert")[..],
@@ -238,15 +274,17 @@ impl ShaderModules {
             }
         }
         Ok(ShaderModules {
-            mesh_vert: modules[0],
-            mesh_frag: modules[1],
-            ground_vert: modules[2],
-            ground_frag: modules[3],
+            mesh_clip_vert: modules[0],
+            mesh_vert: modules[1],
+            mesh_frag: modules[2],
+            ground_vert: modules[3],
+            ground_frag: modules[4],
         })
     }
 
     fn destroy(&self, ctx: &Context) {
         for module in [
+            self.mesh_clip_vert,
             self.mesh_vert,
             self.mesh_frag,
             self.ground_vert,
@@ -272,6 +310,9 @@ pub fn create_pipelines(
     let mut result = Ok(());
     'outer: for &(kind, render_pass) in render_passes {
         for &id in pipelines_of(kind) {
+            if id == PipelineId::ReflectedTeapotClipDistance && !ctx.shader_clip_distance {
+                continue;
+            }
             let state = overrides
                 .iter()
                 .find(|(o, _)| *o == id)
@@ -307,9 +348,20 @@ fn create_pipeline(
     state: PipelineState,
 ) -> Result<vk::Pipeline> {
     let (vert, frag) = match state.shaders {
-        Shaders::Mesh => (modules.mesh_vert, modules.mesh_frag),
+        Shaders::Mesh | Shaders::MeshDiscard => (modules.mesh_vert, modules.mesh_frag),
+        Shaders::MeshClipDistance => (modules.mesh_clip_vert, modules.mesh_frag),
         Shaders::Ground => (modules.ground_vert, modules.ground_frag),
     };
+    // teapot.frag's constant 0: DISCARD_BEHIND_PLANE (a 32-bit bool).
+    let discard = [u32::from(state.shaders == Shaders::MeshDiscard)];
+    let entries = [vk::SpecializationMapEntry {
+        constant_id: 0,
+        offset: 0,
+        size: 4,
+    }];
+    let specialization = vk::SpecializationInfo::default()
+        .map_entries(&entries)
+        .data(bytemuck::cast_slice(&discard));
     let stages = [
         vk::PipelineShaderStageCreateInfo::default()
             .stage(vk::ShaderStageFlags::VERTEX)
@@ -318,10 +370,11 @@ fn create_pipeline(
         vk::PipelineShaderStageCreateInfo::default()
             .stage(vk::ShaderStageFlags::FRAGMENT)
             .module(frag)
-            .name(c"main"),
+            .name(c"main")
+            .specialization_info(&specialization),
     ];
     let (stride, second_format, second_offset) = match state.shaders {
-        Shaders::Mesh => (
+        Shaders::Mesh | Shaders::MeshClipDistance | Shaders::MeshDiscard => (
             std::mem::size_of::<MeshVertex>(),
             vk::Format::R32G32B32_SFLOAT,
             std::mem::offset_of!(MeshVertex, normal),

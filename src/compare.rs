@@ -25,6 +25,7 @@ pub struct CompareOptions {
     pub samples: u32,
     /// Frames timed per backend (after two warm-up frames); medians are reported.
     pub frames: usize,
+    pub clip: crate::scene::ClipChoice,
     pub gpu: Option<String>,
     pub validation: bool,
 }
@@ -204,7 +205,8 @@ pub fn run(
     })?);
     let log = ctx.validation_log();
     let aspect = options.width as f32 / options.height as f32;
-    let frame = FrameState::new(&options.scene, options.stage, options.time, aspect);
+    let frame = FrameState::new(&options.scene, options.stage, options.time, aspect)
+        .with_clip(options.clip);
     let vk_settings = OffscreenSettings {
         width: options.width,
         height: options.height,

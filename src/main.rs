@@ -12,7 +12,7 @@ use planar_reflector::assets;
 use planar_reflector::compare::{self, CompareOptions};
 use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::output::{write_atomically, write_png};
-use planar_reflector::scene::FrameState;
+use planar_reflector::scene::{ClipChoice, ClipMethod, FrameState};
 use planar_reflector::scene::{Scene, Stage};
 use planar_reflector::vk::context::Validation;
 use planar_reflector::vk::swapchain::PresentMode;
@@ -113,8 +113,49 @@ struct FrameArgs {
     /// Vertical field of view in degrees.
     #[arg(long, value_parser = parse_fov, value_name = "DEG")]
     fov: Option<f32>,
+    /// How stage 4 clips the reflection at the mirror: auto is the oblique near plane, falling
+    /// back to clip distances (or discard) where the oblique matrix is ill-conditioned.
+    #[arg(long, value_enum, default_value = "auto")]
+    clip: ClipArg,
     #[command(flatten)]
     device: DeviceArgs,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum ClipArg {
+    Auto,
+    Oblique,
+    ClipDistance,
+    Discard,
+    None,
+}
+
+impl ClipArg {
+    fn choice(self) -> ClipChoice {
+        match self {
+            ClipArg::Auto => ClipChoice::Auto,
+            ClipArg::Oblique => ClipChoice::Forced(ClipMethod::Oblique),
+            ClipArg::ClipDistance => ClipChoice::Forced(ClipMethod::ClipDistance),
+            ClipArg::Discard => ClipChoice::Forced(ClipMethod::Discard),
+            ClipArg::None => ClipChoice::Forced(ClipMethod::None),
+        }
+    }
+}
+
+/// The line that says which clipping a frame used.
+fn clip_line(frame: &FrameState, method: Option<ClipMethod>) -> String {
+    match (frame.stage, method) {
+        (Stage::Oblique, Some(method)) => format!(
+            "reflection clipped by {}{}",
+            method.name(),
+            frame
+                .oblique_conditioning
+                .map(|rho| format!(" (oblique conditioning ratio {rho:.3e})"))
+                .unwrap_or_default()
+        ),
+        (Stage::Oblique, None) => "no reflection: the camera is not in front of the mirror".into(),
+        (stage, _) => format!("no clipping in stage {}", stage.number()),
+    }
 }
 
 #[derive(Args)]
@@ -183,6 +224,7 @@ struct CompareArgs {
 struct Frame {
     scene: Scene,
     stage: Stage,
+    clip: ClipChoice,
     mesh: teapot::Mesh,
     texture: image::RgbaImage,
 }
@@ -223,6 +265,7 @@ impl FrameArgs {
         Ok(Frame {
             scene,
             stage,
+            clip: self.clip.choice(),
             mesh: assets::load_mesh(&mesh_path)?,
             texture: assets::load_texture(&texture_path)?,
         })
@@ -295,7 +338,14 @@ fn render(args: RenderArgs) -> Result<()> {
     let frame = f.load()?;
     let (width, height) = f.size;
     let validation = f.device.validation || cfg!(debug_assertions);
-    let capture = match args.backend {
+    let state = FrameState::new(
+        &frame.scene,
+        frame.stage,
+        f.time,
+        width as f32 / height as f32,
+    )
+    .with_clip(frame.clip);
+    let (capture, method) = match args.backend {
         Backend::Vulkan => {
             let ctx = context(&f.device)?;
             let log = ctx.validation_log();
@@ -309,10 +359,13 @@ fn render(args: RenderArgs) -> Result<()> {
                 }),
                 stencil_readback: false,
             };
-            let capture = {
+            let (capture, method) = {
                 let mut offscreen =
                     OffscreenRenderer::new(ctx.clone(), settings, &frame.mesh, &frame.texture)?;
-                offscreen.render(&frame.scene, frame.stage, f.time)?
+                (
+                    offscreen.render_frame(&state)?,
+                    offscreen.clip_method(&state),
+                )
             };
             drop(ctx);
             let errors = log.errors();
@@ -323,7 +376,7 @@ fn render(args: RenderArgs) -> Result<()> {
                     errors[0]
                 );
             }
-            capture
+            (capture, method)
         }
         Backend::Wgpu => {
             if args.depth_format.is_some() {
@@ -345,15 +398,10 @@ fn render(args: RenderArgs) -> Result<()> {
                 &frame.texture,
                 &[],
             )?;
-            let state = FrameState::new(
-                &frame.scene,
-                frame.stage,
-                f.time,
-                width as f32 / height as f32,
-            );
-            renderer.render_frame(&state)?
+            (renderer.render_frame(&state)?, state.clip_method(false))
         }
     };
+    log::info!("{}", clip_line(&state, method));
     write_png(&args.out, &capture.color)?;
     println!(
         "wrote {} ({} backend, stage {}, t = {}, {width}x{height}, MSAA {})",
@@ -366,6 +414,7 @@ fn render(args: RenderArgs) -> Result<()> {
         f.time,
         f.msaa,
     );
+    println!("{}", clip_line(&state, method));
     Ok(())
 }
 
@@ -383,6 +432,7 @@ fn compare_backends(args: CompareArgs) -> Result<()> {
         height: f.size.1,
         samples: f.msaa,
         frames: args.frames as usize,
+        clip: frame.clip,
         gpu: f.device.gpu.clone(),
         validation: f.device.validation,
     };
@@ -461,6 +511,7 @@ fn window(args: WindowArgs) -> Result<()> {
     let options = WindowOptions {
         scene: frame.scene,
         stage: frame.stage,
+        clip: frame.clip,
         time: f.time,
         animate: !args.paused,
         msaa: f.msaa,

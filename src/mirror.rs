@@ -140,7 +140,11 @@ macro_rules! mirror_math {
         /// `‖m‖_F · ‖m⁻¹‖_F`, the Frobenius condition number (infinite for a singular matrix).
         pub fn frobenius_condition(m: $mat4) -> $float {
             let norm = |m: $mat4| {
-                m.to_cols_array().iter().map(|v| v * v).sum::<$float>().sqrt()
+                m.to_cols_array()
+                    .iter()
+                    .map(|v| v * v)
+                    .sum::<$float>()
+                    .sqrt()
             };
             let det = m.determinant();
             if det == 0.0 || !det.is_finite() {

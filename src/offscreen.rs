@@ -231,6 +231,11 @@ impl OffscreenRenderer {
         self.depth_format
     }
 
+    /// The clip method stage 4 uses for `frame` on this device.
+    pub fn clip_method(&self, frame: &FrameState) -> Option<crate::scene::ClipMethod> {
+        self.renderer.clip_method(frame)
+    }
+
     pub fn settings(&self) -> &OffscreenSettings {
         &self.settings
     }

@@ -342,7 +342,8 @@ impl FrameState {
             stage,
             teapot: draw(view_projection * model, model),
             reflected_teapot: draw(view_projection * reflected_model, reflected_model),
-            reflected_teapot_oblique: oblique.map(|o| draw(o * view * reflected_model, reflected_model)),
+            reflected_teapot_oblique: oblique
+                .map(|o| draw(o * view * reflected_model, reflected_model)),
             ground: draw(view_projection * ground_model, ground_model),
             real_shading,
             mirrored_shading,

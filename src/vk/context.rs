@@ -401,8 +401,8 @@ impl Context {
             .collect();
         // SAFETY: plain query.
         let supported = unsafe { instance.get_physical_device_features(physical_device) };
-        let features =
-            vk::PhysicalDeviceFeatures::default().shader_clip_distance(supported.shader_clip_distance == vk::TRUE);
+        let features = vk::PhysicalDeviceFeatures::default()
+            .shader_clip_distance(supported.shader_clip_distance == vk::TRUE);
         let device_info = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queue_infos)
             .enabled_extension_names(&extensions)

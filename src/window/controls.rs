@@ -4,7 +4,7 @@
 
 use glam::Vec3;
 
-use crate::scene::{Scene, Stage};
+use crate::scene::{ClipChoice, Scene, Stage};
 
 /// What the user can do, in the window's terms.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -66,6 +66,7 @@ pub struct ViewState {
     /// The scene the sliders edit (light, material, alpha); its camera is the orbit's base.
     pub scene: Scene,
     pub stage: Stage,
+    pub clip: ClipChoice,
     pub time: f32,
     /// Whether time advances.
     pub animate: bool,
@@ -82,6 +83,7 @@ impl ViewState {
             orbit: Self::orbit_of(&scene),
             scene,
             stage,
+            clip: ClipChoice::Auto,
             time,
             animate: true,
             msaa,

@@ -25,7 +25,7 @@ use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
 use winit::window::{Window, WindowId};
 
 use crate::renderer::{Attachments, Framebuffers, Renderer};
-use crate::scene::{FrameState, Scene, Stage};
+use crate::scene::{ClipChoice, FrameState, Scene, Stage};
 use crate::teapot::Mesh;
 use crate::vk::context::Validation;
 use crate::vk::passes::TargetFormat;
@@ -42,6 +42,7 @@ pub const FRAMES_IN_FLIGHT: usize = 2;
 pub struct WindowOptions {
     pub scene: Scene,
     pub stage: Stage,
+    pub clip: ClipChoice,
     pub time: f32,
     pub animate: bool,
     pub msaa: u32,
@@ -94,6 +95,7 @@ pub fn run(options: WindowOptions) -> Result<WindowReport> {
     event_loop.set_control_flow(ControlFlow::Poll);
     let state = ViewState {
         animate: options.animate,
+        clip: options.clip,
         ..ViewState::new(options.scene, options.stage, options.time, options.msaa)
     };
     let mut app = App {
@@ -111,6 +113,7 @@ pub fn run(options: WindowOptions) -> Result<WindowReport> {
         hud: hud::HudStats::default(),
         validation_log: None,
         pending_textures: egui::TexturesDelta::default(),
+        last_clip_method: None,
     };
     event_loop
         .run_app(&mut app)
@@ -145,6 +148,7 @@ struct App {
     hud: hud::HudStats,
     validation_log: Option<Arc<ValidationLog>>,
     pending_textures: egui::TexturesDelta,
+    last_clip_method: Option<&'static str>,
 }
 
 impl Drop for App {
@@ -204,10 +208,24 @@ impl App {
             None => egui::RawInput::default(),
         };
         let supported_msaa = gpu.ctx.supported_sample_counts();
-        let clip_method = match self.state.stage {
-            Stage::Oblique => "oblique near plane",
+        let aspect = size.width as f32 / size.height as f32;
+        let preview = FrameState::new(
+            &self.state.current_scene(),
+            self.state.stage,
+            self.state.time,
+            aspect,
+        )
+        .with_clip(self.state.clip);
+        let method = gpu.renderer.clip_method(&preview);
+        let clip_method = match (self.state.stage, method) {
+            (Stage::Oblique, Some(m)) => m.name(),
+            (Stage::Oblique, None) => "none: mirror not seen from the front",
             _ => "none (stages 1-3)",
         };
+        if self.last_clip_method != Some(clip_method) {
+            log::info!("reflection clipping: {clip_method}");
+            self.last_clip_method = Some(clip_method);
+        }
         let full_output = self.egui_ctx.run_ui(raw_input, |ui| {
             if self.state.panel_visible {
                 hud::panel(ui, &mut self.state, &self.hud, &supported_msaa, clip_method);
@@ -233,6 +251,7 @@ impl App {
         let outcome = gpu.frame(
             &frame_scene,
             self.state.stage,
+            self.state.clip,
             self.state.time,
             (size.width, size.height),
             &mut self.pending_textures,
@@ -709,6 +728,7 @@ impl WindowGpu {
         &mut self,
         scene: &Scene,
         stage: Stage,
+        clip: ClipChoice,
         time: f32,
         size: (u32, u32),
         textures: &mut egui::TexturesDelta,
@@ -779,7 +799,7 @@ impl WindowGpu {
         let cmd = slot.cmd;
         let image = image_index as usize;
         let aspect = size.0 as f32 / size.1 as f32;
-        let frame_state = FrameState::new(scene, stage, time, aspect);
+        let frame_state = FrameState::new(scene, stage, time, aspect).with_clip(clip);
         // SAFETY: the slot's previous submission has completed (fence waited above).
         unsafe {
             device.reset_fences(&[slot.in_flight])?;

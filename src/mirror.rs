@@ -88,8 +88,37 @@ macro_rules! mirror_math {
             m.inverse().transpose() * plane
         }
 
-        /// The far-frustum corner `Q` (eye space) that Lengyel's method puts on the new far plane.
+        /// The far-frustum corner `Q` (eye space) that Lengyel's method puts on the new far plane:
+        /// `P⁻¹ · (sgn C′x, sgn C′y, 1, 1)` with `C′ = P⁻ᵀ·C`.
+        ///
+        /// For a perspective projection (`x_c = P₀₀x + P₀₂z`, `y_c = P₁₁y + P₁₂z`,
+        /// `z_c = P₂₂z + P₂₃`, `w_c = −z`) this is solved in closed form, as Lengyel's code does:
+        /// `C′x = Cx/P₀₀`, `C′y = Cy/P₁₁` (so y-down flips the sign of y), and
+        /// `Q = ((sx + P₀₂)/P₀₀, (sy + P₁₂)/P₁₁, −1, (1 + P₂₂)/P₂₃)`. A general 4×4 inverse
+        /// in f32 loses digits when near and far are orders of magnitude apart; other matrices
+        /// take that path all the same.
         pub fn oblique_far_corner(projection: $mat4, clip_plane_eye: $vec4) -> $vec4 {
+            let p = projection;
+            let perspective = p.x_axis.y == 0.0
+                && p.y_axis.x == 0.0
+                && p.x_axis.z == 0.0
+                && p.y_axis.z == 0.0
+                && p.x_axis.w == 0.0
+                && p.y_axis.w == 0.0
+                && p.z_axis.w == -1.0
+                && p.w_axis.w == 0.0
+                && p.w_axis.x == 0.0
+                && p.w_axis.y == 0.0;
+            if perspective {
+                let sx = sign(clip_plane_eye.x) * sign(p.x_axis.x);
+                let sy = sign(clip_plane_eye.y) * sign(p.y_axis.y);
+                return <$vec4>::new(
+                    (sx + p.z_axis.x) / p.x_axis.x,
+                    (sy + p.z_axis.y) / p.y_axis.y,
+                    -1.0,
+                    (1.0 + p.z_axis.z) / p.w_axis.z,
+                );
+            }
             let inverse = projection.inverse();
             let plane_clip = inverse.transpose() * clip_plane_eye;
             inverse * <$vec4>::new(sign(plane_clip.x), sign(plane_clip.y), 1.0, 1.0)

@@ -1,0 +1,209 @@
+//! Property tests of the oblique projection over cameras, fields of view, depth ranges and mirror
+//! planes, in f64 (the reference) and in f32 (what the GPU gets).
+//!
+//! Guarantees, and why:
+//! - Exactness of the side test: `z′ = a·(C·v)` with `a = 1/(C·Q) > 0`, so the new near plane is
+//!   the mirror plane itself. In f64 every point farther than a relative margin of 1e-9 from the
+//!   plane (distance over the point's distance from the eye, plus the eye's from the plane) is on
+//!   the right side of the near plane; in f32 the margin is 1e-3 for well-conditioned matrices
+//!   (ρ ≤ 2⁸, the only ones `Auto` uses): f32 carries 24 bits and ρ amplifies its rounding by up
+//!   to 8 of them.
+//! - The far plane: `z′/w = (C′·v_ndc)/(C′·Q_clip)` is at most 1 over the clip cube when
+//!   `C′_z ≥ 0`, since `Q_clip` maximises `C′` there. `C′_z ≥ 0` holds whenever kept points lie
+//!   farther along the view than the mirror, the mirror's case; otherwise a kept point near the
+//!   original near plane can fall beyond the new far plane, and the test says where.
+//! - Depth along a view ray is `a·(C·d)/(−d_z) + a·C_w/(−d_z·s)`: with `C_w < 0` it increases
+//!   with the distance `s`, so it is monotonic on every ray.
+
+use glam::{DMat4, DVec3, DVec4, Mat4, Vec4};
+use planar_reflector::mirror;
+use proptest::prelude::*;
+
+#[derive(Clone, Debug)]
+struct Case {
+    eye: DVec3,
+    forward: DVec3,
+    fov_degrees: f64,
+    aspect: f64,
+    near: f64,
+    far: f64,
+    /// The mirror's front plane (n, d), the eye on its positive side.
+    plane: DVec4,
+}
+
+fn unit(theta: f64, phi: f64) -> DVec3 {
+    DVec3::new(phi.sin() * theta.cos(), phi.cos(), phi.sin() * theta.sin())
+}
+
+fn cases() -> impl Strategy<Value = Case> {
+    (
+        (-10.0..10.0f64, -10.0..10.0f64, -10.0..10.0f64),
+        (0.0..std::f64::consts::TAU, 0.05..3.09f64),
+        (10.0..150.0f64, 0.5..2.5f64),
+        (-4.0..4.0f64, 1.0..7.0f64),
+        (0.0..std::f64::consts::TAU, 0.0..std::f64::consts::PI),
+        -2.0..1.0f64,
+    )
+        .prop_map(
+            |(eye, (yaw, pitch), (fov, aspect), (log_near, log_ratio), (nt, np), log_height)| {
+                let eye = DVec3::new(eye.0, eye.1, eye.2);
+                let normal = unit(nt, np);
+                // The plane a height 10^log_height behind the eye along its normal.
+                let height = 10f64.powf(log_height);
+                let point = eye - normal * height;
+                let near = 10f64.powf(log_near);
+                Case {
+                    eye,
+                    forward: unit(yaw, pitch),
+                    fov_degrees: fov,
+                    aspect,
+                    near,
+                    far: near * 10f64.powf(log_ratio),
+                    plane: DVec4::new(normal.x, normal.y, normal.z, -normal.dot(point)),
+                }
+            },
+        )
+}
+
+struct Setup {
+    view: DMat4,
+    projection: DMat4,
+    oblique: DMat4,
+    keep_eye: DVec4,
+    rho: f64,
+}
+
+fn setup(c: &Case) -> Option<Setup> {
+    let up = if c.forward.y.abs() < 0.99 {
+        DVec3::Y
+    } else {
+        DVec3::X
+    };
+    let view = DMat4::look_at_rh(c.eye, c.eye + c.forward, up);
+    let projection =
+        mirror::f64::vulkan_perspective(c.fov_degrees.to_radians(), c.aspect, c.near, c.far);
+    let keep_eye = mirror::f64::transform_plane(view, -c.plane);
+    let oblique = mirror::f64::oblique_projection(projection, keep_eye)?;
+    let rho =
+        mirror::f64::frobenius_condition(oblique) / mirror::f64::frobenius_condition(projection);
+    Some(Setup {
+        view,
+        projection,
+        oblique,
+        keep_eye,
+        rho,
+    })
+}
+
+/// A point inside the original frustum from normalised device coordinates.
+fn frustum_point(s: &Setup, ndc: (f64, f64, f64)) -> DVec4 {
+    let v = s.projection.inverse() * DVec4::new(ndc.0, ndc.1, ndc.2, 1.0);
+    v / v.w
+}
+
+fn relative_distance(s: &Setup, v: DVec4) -> f64 {
+    let n = s.keep_eye.truncate().length();
+    s.keep_eye.dot(v) / n / (v.truncate().length() + (s.keep_eye.w / n).abs())
+}
+
+fn clip_z_over_w(m: DMat4, v: DVec4) -> (f64, f64) {
+    let c = m * v;
+    (c.z, c.w)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 512, ..ProptestConfig::default() })]
+
+    #[test]
+    fn near_plane_is_the_mirror_in_f64(c in cases(), ndc in (-1.0..1.0f64, -1.0..1.0f64, 0.0..1.0f64)) {
+        let Some(s) = setup(&c) else { return Ok(()) };
+        let v = frustum_point(&s, ndc);
+        let side = relative_distance(&s, v);
+        prop_assume!(side.abs() > 1e-9);
+        let (z, w) = clip_z_over_w(s.oblique, v);
+        prop_assert!(w > 0.0);
+        prop_assert_eq!(z >= 0.0, side > 0.0, "side {} z {} w {}", side, z, w);
+        // Rows 1, 2 and 4 are the original's: x and y clipping is unchanged.
+        let (p, o) = (s.projection.transpose(), s.oblique.transpose());
+        prop_assert_eq!((p.x_axis, p.y_axis, p.w_axis), (o.x_axis, o.y_axis, o.w_axis));
+    }
+
+    #[test]
+    fn kept_points_are_inside_the_far_plane_when_the_mirror_lies_ahead(
+        c in cases(),
+        ndc in (-1.0..1.0f64, -1.0..1.0f64, 0.0..1.0f64),
+    ) {
+        let Some(s) = setup(&c) else { return Ok(()) };
+        let plane_clip = s.projection.inverse().transpose() * s.keep_eye;
+        prop_assume!(plane_clip.z >= 0.0);
+        let v = frustum_point(&s, ndc);
+        prop_assume!(relative_distance(&s, v) > 1e-9);
+        let (z, w) = clip_z_over_w(s.oblique, v);
+        prop_assert!(z / w <= 1.0 + 1e-9, "depth {}", z / w);
+        prop_assert!(z / w >= 0.0);
+    }
+
+    /// Monotonic exactly in f64; in f32 up to two units in the last place, the rounding of
+    /// one matrix-vector product and a division.
+    #[test]
+    fn depth_is_monotonic_along_view_rays(
+        c in cases(),
+        xy in (-1.0..1.0f64, -1.0..1.0f64),
+    ) {
+        let Some(s) = setup(&c) else { return Ok(()) };
+        prop_assume!(s.rho <= 256.0);
+        let oblique32 = s.oblique.as_mat4();
+        let (mut last64, mut last32) = (f64::NEG_INFINITY, f32::NEG_INFINITY);
+        for i in 0..=32 {
+            let v = frustum_point(&s, (xy.0, xy.1, i as f64 / 32.0));
+            if relative_distance(&s, v) <= 1e-3 {
+                continue;
+            }
+            let (z, w) = clip_z_over_w(s.oblique, v);
+            prop_assert!(z / w >= last64, "f64 depth {} after {}", z / w, last64);
+            last64 = z / w;
+            let clip = oblique32 * v.as_vec4();
+            let depth = clip.z / clip.w;
+            let ulps = 2.0 * f32::EPSILON * depth.abs().max(last32.abs());
+            prop_assert!(depth >= last32 - ulps, "f32 depth {} after {}", depth, last32);
+            last32 = last32.max(depth);
+        }
+    }
+
+    #[test]
+    fn f32_matrix_agrees_with_f64_and_classifies_beyond_the_margin(
+        c in cases(),
+        ndc in (-1.0..1.0f64, -1.0..1.0f64, 0.0..1.0f64),
+    ) {
+        let Some(s) = setup(&c) else { return Ok(()) };
+        prop_assume!(s.rho <= 256.0);
+        // The f32 pipeline: f32 inputs, f32 arithmetic.
+        let projection = s.projection.as_mat4();
+        let keep_eye: Vec4 = mirror::transform_plane(s.view.as_mat4(), (-c.plane).as_vec4());
+        let oblique = mirror::oblique_projection(projection, keep_eye);
+        prop_assert!(oblique.is_some(), "f32 lost the oblique matrix");
+        let oblique: Mat4 = oblique.unwrap();
+        prop_assert!(oblique.is_finite());
+        // The reference: the same f32 inputs, widened, through the f64 functions. This measures
+        // the algorithm's rounding; the inputs' own (f32 storage of P, V and C, which the GPU
+        // sees too) is covered end to end by the side test below.
+        let reference = mirror::f64::oblique_projection(
+            projection.as_dmat4(),
+            mirror::f64::transform_plane(s.view.as_mat4().as_dmat4(), (-c.plane).as_vec4().as_dvec4()),
+        )
+        .expect("f64 keeps the oblique matrix of the f32 inputs");
+        let scale = reference.to_cols_array().iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let error = (oblique.as_dmat4() - reference)
+            .to_cols_array()
+            .iter()
+            .fold(0.0f64, |m, v| m.max(v.abs()));
+        // Entry-wise, relative to the largest entry. The third row is C/(C·Q), and C·Q cancels:
+        // over 2000 generated cases the worst was 7.6e-5 (about 1300 ulps).
+        prop_assert!(error <= 1e-4 * scale, "error {} of {} (rho {})", error, scale, s.rho);
+        let v = frustum_point(&s, ndc);
+        let side = relative_distance(&s, v);
+        prop_assume!(side.abs() > 1e-3);
+        let clip = oblique * v.as_vec4();
+        prop_assert_eq!(clip.z >= 0.0, side > 0.0, "side {} clip {:?}", side, clip);
+    }
+}

@@ -113,6 +113,20 @@ struct FrameArgs {
     /// Vertical field of view in degrees.
     #[arg(long, value_parser = parse_fov, value_name = "DEG")]
     fov: Option<f32>,
+    /// The teapot's position (its jump is added to y).
+    #[arg(long, value_parser = parse_vec3, value_name = "X,Y,Z", allow_hyphen_values = true)]
+    teapot: Option<Vec3>,
+    #[arg(long, value_parser = parse_positive, value_name = "S")]
+    teapot_scale: Option<f32>,
+    /// The mirror's width (x) and depth (−z) from its near-left corner; the seed's is 4x4.
+    #[arg(long, value_parser = parse_mirror_size, value_name = "WxD")]
+    mirror_size: Option<(f32, f32)>,
+    /// Tilt the mirror about its near edge by this many degrees (far edge up).
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true, value_parser = parse_tilt)]
+    mirror_tilt: Option<f32>,
+    /// Move the whole scene (camera, light, mirror, teapot) by this vector.
+    #[arg(long, value_parser = parse_vec3, value_name = "X,Y,Z", allow_hyphen_values = true)]
+    offset: Option<Vec3>,
     /// How stage 4 clips the reflection at the mirror: auto is the oblique near plane, falling
     /// back to clip distances (or discard) where the oblique matrix is ill-conditioned.
     #[arg(long, value_enum, default_value = "auto")]
@@ -244,6 +258,26 @@ impl FrameArgs {
         if let Some(fov) = self.fov {
             scene.camera.fov_y_degrees = fov;
         }
+        if let Some(position) = self.teapot {
+            scene.teapot.position = position;
+        }
+        if let Some(scale) = self.teapot_scale {
+            scene.teapot.scale = scale;
+        }
+        let (width, depth) = self.mirror_size.unwrap_or((
+            scene.reflector.u_edge.length(),
+            scene.reflector.v_edge.length(),
+        ));
+        let tilt = self.mirror_tilt.unwrap_or(0.0).to_radians();
+        scene.reflector.u_edge = Vec3::new(width, 0.0, 0.0);
+        scene.reflector.v_edge = Vec3::new(0.0, depth * tilt.sin(), -depth * tilt.cos());
+        if let Some(offset) = self.offset {
+            scene.camera.eye += offset;
+            scene.camera.look_at += offset;
+            scene.light.position += offset;
+            scene.reflector.origin += offset;
+            scene.teapot.position += offset;
+        }
         let forward = scene.camera.look_at - scene.camera.eye;
         if forward.length() < 1e-6 {
             bail!("--eye and --look-at must differ");
@@ -292,6 +326,30 @@ fn parse_vec3(s: &str) -> Result<Vec3, String> {
     match parts[..] {
         [x, y, z] if parts.iter().all(|c| c.is_finite()) => Ok(Vec3::new(x, y, z)),
         _ => Err(format!("expected three finite numbers X,Y,Z, got {s:?}")),
+    }
+}
+
+fn parse_positive(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(v) if v > 0.0 && v.is_finite() => Ok(v),
+        _ => Err(format!("expected a positive number, got {s:?}")),
+    }
+}
+
+fn parse_mirror_size(s: &str) -> Result<(f32, f32), String> {
+    let err = || format!("expected WIDTHxDEPTH such as 4x4, got {s:?}");
+    let (w, d) = s.split_once(['x', 'X']).ok_or_else(err)?;
+    let w = parse_positive(w.trim()).map_err(|_| err())?;
+    let d = parse_positive(d.trim()).map_err(|_| err())?;
+    Ok((w, d))
+}
+
+fn parse_tilt(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(t) if t.abs() < 90.0 => Ok(t),
+        _ => Err(format!(
+            "expected degrees strictly between -90 and 90, got {s:?}"
+        )),
     }
 }
 

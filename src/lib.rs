@@ -19,6 +19,7 @@ pub mod image_compare;
 pub mod mirror;
 pub mod offscreen;
 pub mod output;
+pub mod precision;
 pub mod renderer;
 pub mod scene;
 pub mod teapot;

@@ -12,10 +12,9 @@ use std::path::PathBuf;
 
 use common::*;
 use planar_reflector::image_compare::compare;
-use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
+use planar_reflector::offscreen::OffscreenSettings;
 use planar_reflector::output::write_png;
 use planar_reflector::scene::{Scene, Stage};
-use planar_reflector::vk::pipelines::{state_of, PipelineId, StencilUse};
 
 /// Mean FLIP allowed against a golden. lavapipe renders its own goldens bit for bit (mean 0); the
 /// bound leaves room for another LLVM's floating-point contraction, which moves specular
@@ -88,17 +87,8 @@ fn every_stage_matches_its_golden_image() {
 #[test]
 fn the_golden_comparison_catches_a_broken_stencil_state() {
     let golden = image::open(golden_path(Stage::Stencil)).unwrap().to_rgba8();
-    let mut broken = state_of(PipelineId::ReflectedTeapotMasked);
-    broken.stencil = StencilUse::Off;
     let actual = with_validated_context(|ctx| {
-        let mut offscreen = OffscreenRenderer::with_overrides(
-            ctx.clone(),
-            OffscreenSettings::default(),
-            &seed_mesh(),
-            &seed_texture(),
-            &[(PipelineId::ReflectedTeapotMasked, broken)],
-        )
-        .unwrap();
+        let mut offscreen = broken_stencil_offscreen(ctx);
         let time = golden_time(Stage::Stencil);
         offscreen
             .render(&Scene::default(), Stage::Stencil, time)

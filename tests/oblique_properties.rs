@@ -8,6 +8,9 @@
 //!   the right side of the near plane; in f32 the margin is 1e-3 for well-conditioned matrices
 //!   (ρ ≤ 2⁸, the only ones `Auto` uses): f32 carries 24 bits and ρ amplifies its rounding by up
 //!   to 8 of them.
+//! - The f32 matrix, computed in f32 from eye-relative f32 inputs, is within 8ε·(1 + κ·) of the
+//!   largest entry of the f64 one, κ· the condition number of the dot product C·Q; depths along a
+//!   ray computed in f32 are ordered up to their own forward error bound.
 //! - The far plane: `z′/w = (C′·v_ndc)/(C′·Q_clip)` is at most 1 over the clip cube when
 //!   `C′_z ≥ 0`, since `Q_clip` maximises `C′` there. `C′_z ≥ 0` holds whenever kept points lie
 //!   farther along the view than the mirror, the mirror's case; otherwise a kept point near the
@@ -66,7 +69,6 @@ fn cases() -> impl Strategy<Value = Case> {
 }
 
 struct Setup {
-    view: DMat4,
     projection: DMat4,
     oblique: DMat4,
     keep_eye: DVec4,
@@ -87,7 +89,6 @@ fn setup(c: &Case) -> Option<Setup> {
     let rho =
         mirror::f64::frobenius_condition(oblique) / mirror::f64::frobenius_condition(projection);
     Some(Setup {
-        view,
         projection,
         oblique,
         keep_eye,
@@ -112,7 +113,7 @@ fn clip_z_over_w(m: DMat4, v: DVec4) -> (f64, f64) {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 512, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 512, max_global_rejects: 1_000_000, ..ProptestConfig::default() })]
 
     #[test]
     fn near_plane_is_the_mirror_in_f64(c in cases(), ndc in (-1.0..1.0f64, -1.0..1.0f64, 0.0..1.0f64)) {
@@ -143,8 +144,9 @@ proptest! {
         prop_assert!(z / w >= 0.0);
     }
 
-    /// Monotonic exactly in f64; in f32 up to two units in the last place, the rounding of
-    /// one matrix-vector product and a division.
+    /// Monotonic exactly in f64; in f32 up to the forward error bound of the product and the
+    /// division, `8ε·(Σ|M₃ᵢvᵢ| + |depth|·Σ|M₄ᵢvᵢ|)/|w|`: where the terms of `M₃·v` cancel, f32
+    /// cannot order depths closer than that, and neither can the GPU.
     #[test]
     fn depth_is_monotonic_along_view_rays(
         c in cases(),
@@ -153,7 +155,8 @@ proptest! {
         let Some(s) = setup(&c) else { return Ok(()) };
         prop_assume!(s.rho <= 256.0);
         let oblique32 = s.oblique.as_mat4();
-        let (mut last64, mut last32) = (f64::NEG_INFINITY, f32::NEG_INFINITY);
+        let rows = oblique32.transpose();
+        let (mut last64, mut last32, mut last_bound) = (f64::NEG_INFINITY, f32::NEG_INFINITY, 0.0f64);
         for i in 0..=32 {
             let v = frustum_point(&s, (xy.0, xy.1, i as f64 / 32.0));
             if relative_distance(&s, v) <= 1e-3 {
@@ -162,11 +165,21 @@ proptest! {
             let (z, w) = clip_z_over_w(s.oblique, v);
             prop_assert!(z / w >= last64, "f64 depth {} after {}", z / w, last64);
             last64 = z / w;
-            let clip = oblique32 * v.as_vec4();
+            let v32 = v.as_vec4();
+            let clip = oblique32 * v32;
             let depth = clip.z / clip.w;
-            let ulps = 2.0 * f32::EPSILON * depth.abs().max(last32.abs());
-            prop_assert!(depth >= last32 - ulps, "f32 depth {} after {}", depth, last32);
-            last32 = last32.max(depth);
+            let magnitude = |row: Vec4| (row * v32).abs().to_array().iter().map(|&x| x as f64).sum::<f64>();
+            let bound = 8.0 * f32::EPSILON as f64
+                * (magnitude(rows.z_axis) + (depth as f64).abs() * magnitude(rows.w_axis))
+                / (clip.w as f64).abs();
+            prop_assert!(
+                depth as f64 >= last32 as f64 - bound - last_bound,
+                "f32 depth {} after {} (bound {})", depth, last32, bound + last_bound
+            );
+            if depth > last32 {
+                last32 = depth;
+                last_bound = bound;
+            }
         }
     }
 
@@ -177,33 +190,54 @@ proptest! {
     ) {
         let Some(s) = setup(&c) else { return Ok(()) };
         prop_assume!(s.rho <= 256.0);
-        // The f32 pipeline: f32 inputs, f32 arithmetic.
+        // The f32 pipeline on f32 inputs made as `FrameState` makes them: the world re-centred
+        // on the eye, so the plane's offset is the eye's height above it, not a difference of
+        // two large numbers (without that, f32 loses log₂(|eye|/height) bits of it).
+        let (view32, keep32) = eye_relative_f32(&c);
         let projection = s.projection.as_mat4();
-        let keep_eye: Vec4 = mirror::transform_plane(s.view.as_mat4(), (-c.plane).as_vec4());
+        let keep64 = mirror::f64::transform_plane(view32.as_dmat4(), keep32.as_dvec4());
+        let reference = mirror::f64::oblique_projection(projection.as_dmat4(), keep64);
+        // The rounded inputs can move a case across Lengyel's precondition C·Q > 0.
+        prop_assume!(reference.is_some());
+        let reference = reference.unwrap();
+        let q = mirror::f64::oblique_far_corner(projection.as_dmat4(), keep64);
+        let kappa_dot = (keep64 * q).abs().element_sum() / keep64.dot(q).abs();
+        // Where C·Q is within f32's rounding of zero (the kept side barely reaches the far
+        // corner), f32 cannot tell whether Lengyel's preconditions hold.
+        prop_assume!(kappa_dot < 1e5);
+        let keep_eye: Vec4 = mirror::transform_plane(view32, keep32);
         let oblique = mirror::oblique_projection(projection, keep_eye);
-        prop_assert!(oblique.is_some(), "f32 lost the oblique matrix");
+        prop_assert!(oblique.is_some(), "f32 lost the oblique matrix (κ· {})", kappa_dot);
         let oblique: Mat4 = oblique.unwrap();
         prop_assert!(oblique.is_finite());
-        // The reference: the same f32 inputs, widened, through the f64 functions. This measures
-        // the algorithm's rounding; the inputs' own (f32 storage of P, V and C, which the GPU
-        // sees too) is covered end to end by the side test below.
-        let reference = mirror::f64::oblique_projection(
-            projection.as_dmat4(),
-            mirror::f64::transform_plane(s.view.as_mat4().as_dmat4(), (-c.plane).as_vec4().as_dvec4()),
-        )
-        .expect("f64 keeps the oblique matrix of the f32 inputs");
         let scale = reference.to_cols_array().iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let error = (oblique.as_dmat4() - reference)
             .to_cols_array()
             .iter()
             .fold(0.0f64, |m, v| m.max(v.abs()));
         // Entry-wise, relative to the largest entry. The third row is C/(C·Q), and C·Q cancels:
-        // over 2000 generated cases the worst was 7.6e-5 (about 1300 ulps).
-        prop_assert!(error <= 1e-4 * scale, "error {} of {} (rho {})", error, scale, s.rho);
+        // its condition number κ· = Σ|CᵢQᵢ| / |C·Q| multiplies the rounding. Bound:
+        // 8ε·(1 + κ·) of the largest entry (the worst of 50 000 random cases was 1.9ε·(1 + κ·)).
+        let bound = 8.0 * f32::EPSILON as f64 * (1.0 + kappa_dot) * scale;
+        prop_assert!(error <= bound, "error {} > {} (κ· {}, ρ {})", error, bound, kappa_dot, s.rho);
         let v = frustum_point(&s, ndc);
         let side = relative_distance(&s, v);
         prop_assume!(side.abs() > 1e-3);
         let clip = oblique * v.as_vec4();
         prop_assert_eq!(clip.z >= 0.0, side > 0.0, "side {} clip {:?}", side, clip);
     }
+}
+
+/// The f32 inputs as `FrameState` makes them: the view's rotation alone (the world re-centred on
+/// the eye) and the clip plane's offset taken relative to the eye in f64.
+fn eye_relative_f32(c: &Case) -> (Mat4, Vec4) {
+    let up = if c.forward.y.abs() < 0.99 {
+        DVec3::Y
+    } else {
+        DVec3::X
+    };
+    let rotation = DMat4::look_at_rh(DVec3::ZERO, c.forward, up);
+    let keep = -c.plane;
+    let relative = DVec4::new(keep.x, keep.y, keep.z, keep.w + keep.truncate().dot(c.eye));
+    (rotation.as_mat4(), relative.as_vec4())
 }

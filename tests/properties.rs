@@ -8,7 +8,6 @@ use planar_reflector::coverage::Coverage;
 use planar_reflector::image_compare::compare;
 use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::scene::{FrameState, Scene, Stage};
-use planar_reflector::vk::pipelines::{state_of, PipelineId, StencilUse};
 use planar_reflector::vk::DepthFormat;
 
 const W: u32 = 860;
@@ -90,16 +89,7 @@ fn stage_2_leaks_outside_the_quad_and_stages_3_and_4_do_not() {
 #[test]
 fn a_broken_stencil_state_is_caught() {
     with_validated_context(|ctx| {
-        let mut broken = state_of(PipelineId::ReflectedTeapotMasked);
-        broken.stencil = StencilUse::Off;
-        let mut offscreen = OffscreenRenderer::with_overrides(
-            ctx.clone(),
-            OffscreenSettings::default(),
-            &seed_mesh(),
-            &seed_texture(),
-            &[(PipelineId::ReflectedTeapotMasked, broken)],
-        )
-        .unwrap();
+        let mut offscreen = broken_stencil_offscreen(ctx);
         let counts = reflection_pixels(&mut offscreen, &Scene::default(), Stage::Stencil, HIGH);
         assert!(
             counts.outside > 1000,

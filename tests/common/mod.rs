@@ -11,6 +11,7 @@ use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::scene::FrameState;
 use planar_reflector::teapot::Mesh;
 use planar_reflector::vk::context::Validation;
+use planar_reflector::vk::pipelines::{state_of, PipelineId, StencilUse};
 use planar_reflector::vk::{Context, ContextOptions};
 use planar_reflector::{assets, scene};
 
@@ -55,6 +56,21 @@ pub fn offscreen(
     texture: &RgbaImage,
 ) -> OffscreenRenderer {
     OffscreenRenderer::new(ctx.clone(), settings, &seed_mesh(), texture).unwrap()
+}
+
+/// The seed's renderer with a deliberately broken state: the reflected teapot's stencil test
+/// switched off, so stage 3's reflection leaks out of the mirror as in stage 2.
+pub fn broken_stencil_offscreen(ctx: &Arc<Context>) -> OffscreenRenderer {
+    let mut broken = state_of(PipelineId::ReflectedTeapotMasked);
+    broken.stencil = StencilUse::Off;
+    OffscreenRenderer::with_overrides(
+        ctx.clone(),
+        OffscreenSettings::default(),
+        &seed_mesh(),
+        &seed_texture(),
+        &[(PipelineId::ReflectedTeapotMasked, broken)],
+    )
+    .unwrap()
 }
 
 /// A one-colour texture: every ground pixel is then predictable.

@@ -208,15 +208,16 @@ impl App {
             None => egui::RawInput::default(),
         };
         let supported_msaa = gpu.ctx.supported_sample_counts();
+        // The frame is composed once: the panel shows its clip method, the GPU draws it.
         let aspect = size.width as f32 / size.height as f32;
-        let preview = FrameState::new(
+        let frame_state = FrameState::new(
             &self.state.current_scene(),
             self.state.stage,
             self.state.time,
             aspect,
         )
         .with_clip(self.state.clip);
-        let method = gpu.renderer.clip_method(&preview);
+        let method = gpu.renderer.clip_method(&frame_state);
         let clip_method = match (self.state.stage, method) {
             (Stage::Oblique, Some(m)) => m.name(),
             (Stage::Oblique, None) => "none: mirror not seen from the front",
@@ -247,12 +248,8 @@ impl App {
         }
         let screenshot = self.state.screenshot_requested
             || (self.options.frames == Some(n + 1) && self.options.screenshot.is_some());
-        let frame_scene = self.state.current_scene();
         let outcome = gpu.frame(
-            &frame_scene,
-            self.state.stage,
-            self.state.clip,
-            self.state.time,
+            &frame_state,
             (size.width, size.height),
             &mut self.pending_textures,
             &primitives,
@@ -726,10 +723,7 @@ impl WindowGpu {
     #[allow(clippy::too_many_arguments)]
     fn frame(
         &mut self,
-        scene: &Scene,
-        stage: Stage,
-        clip: ClipChoice,
-        time: f32,
+        frame_state: &FrameState,
         size: (u32, u32),
         textures: &mut egui::TexturesDelta,
         primitives: &[egui::ClippedPrimitive],
@@ -798,8 +792,6 @@ impl WindowGpu {
         slot.pending_frees.extend(textures.free.drain());
         let cmd = slot.cmd;
         let image = image_index as usize;
-        let aspect = size.0 as f32 / size.1 as f32;
-        let frame_state = FrameState::new(scene, stage, time, aspect).with_clip(clip);
         // SAFETY: the slot's previous submission has completed (fence waited above).
         unsafe {
             device.reset_fences(&[slot.in_flight])?;
@@ -815,7 +807,7 @@ impl WindowGpu {
         self.renderer.record(
             cmd,
             &self.framebuffers[image],
-            &frame_state,
+            frame_state,
             slot_index,
             marks,
         );

@@ -402,15 +402,7 @@ fn context(args: &DeviceArgs) -> Result<Arc<Context>> {
 }
 
 fn check_png(path: &std::path::Path) -> Result<()> {
-    if path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase)
-        != Some("png".into())
-    {
-        bail!("{}: the output must be a .png file", path.display());
-    }
-    Ok(())
+    Ok(planar_reflector::output::require_png(path)?)
 }
 
 fn render(args: RenderArgs) -> Result<()> {

@@ -236,10 +236,6 @@ impl OffscreenRenderer {
         self.renderer.clip_method(frame)
     }
 
-    pub fn settings(&self) -> &OffscreenSettings {
-        &self.settings
-    }
-
     /// Renders `scene` at `time` in `stage` and reads the frame back.
     pub fn render(&mut self, scene: &Scene, stage: Stage, time: f32) -> Result<Capture> {
         let aspect = self.settings.width as f32 / self.settings.height as f32;

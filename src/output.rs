@@ -9,17 +9,7 @@ use crate::{Error, Result};
 
 /// Writes `image` as PNG to `path` through a temporary file and a rename.
 pub fn write_png(path: &Path, image: &RgbaImage) -> Result<()> {
-    if path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase)
-        != Some("png".into())
-    {
-        return Err(Error::InvalidArgument(format!(
-            "{}: the output must be a .png file",
-            path.display()
-        )));
-    }
+    require_png(path)?;
     let mut bytes = Vec::new();
     image
         .write_to(
@@ -28,6 +18,22 @@ pub fn write_png(path: &Path, image: &RgbaImage) -> Result<()> {
         )
         .map_err(|err| Error::asset(path, format!("cannot encode PNG ({err})")))?;
     write_atomically(path, &bytes)
+}
+
+/// Refuses a path whose extension is not `.png` (checked before any work is done).
+pub fn require_png(path: &Path) -> Result<()> {
+    let is_png = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"));
+    if is_png {
+        Ok(())
+    } else {
+        Err(Error::InvalidArgument(format!(
+            "{}: the output must be a .png file",
+            path.display()
+        )))
+    }
 }
 
 /// Writes `bytes` to `path` through a temporary file next to it and a rename.

@@ -144,10 +144,6 @@ impl Renderer {
         &self.target
     }
 
-    pub fn context(&self) -> &Arc<Context> {
-        &self.ctx
-    }
-
     fn create_descriptors(&mut self) -> Result<()> {
         let ctx = &self.ctx;
         let sizes = [

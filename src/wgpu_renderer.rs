@@ -533,10 +533,6 @@ impl WgpuRenderer {
         self.errors.lock().map(|e| e.clone()).unwrap_or_default()
     }
 
-    pub fn settings(&self) -> &WgpuSettings {
-        &self.settings
-    }
-
     fn stride(&self, size: usize) -> u64 {
         (size as u64).div_ceil(self.alignment) * self.alignment
     }

@@ -6,6 +6,9 @@
 
 use std::path::{Path, PathBuf};
 
+// Linked for its build script alone: it completes the link of a system shaderc (see its docs).
+use system_shaderc as _;
+
 fn main() {
     let out_dir = PathBuf::from(std::env::var_os("OUT_DIR").expect("cargo sets OUT_DIR"));
     let shader_dir = Path::new("shaders");

@@ -1,13 +1,16 @@
 #!/usr/bin/env bash
 # Installs what a fresh Debian 12 machine lacks to build, run and test planar-reflector:
 # Mesa's lavapipe (a conformant CPU Vulkan driver) and the loader, the Khronos validation layers,
-# cmake and ninja for building shaderc from source, and Xvfb for the window tests.
+# Debian's shaderc with the glslang and SPIRV-Tools archives it links against (so `build.rs` needs
+# no 7-minute source build of shaderc), and Xvfb with xauth, which xvfb-run needs, for the window
+# tests. Run as root or with sudo; safe to run again.
 set -euo pipefail
 
 packages=(
   mesa-vulkan-drivers libvulkan1 vulkan-validationlayers vulkan-tools
-  cmake ninja-build python3 g++ pkg-config
-  xvfb
+  libshaderc-dev glslang-dev spirv-tools
+  g++ pkg-config
+  xvfb xauth
 )
 missing=()
 for p in "${packages[@]}"; do
@@ -16,9 +19,16 @@ done
 if [ ${#missing[@]} -gt 0 ]; then
   sudo=""
   [ "$(id -u)" -ne 0 ] && sudo="sudo"
+  echo "setup: installing ${missing[*]}"
   $sudo apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 fi
+for program in xvfb-run xauth Xvfb pkg-config c++; do
+  if ! command -v "$program" >/dev/null; then
+    echo "setup: $program is still missing after the install" >&2
+    exit 1
+  fi
+done
 if ! command -v cargo >/dev/null; then
   echo "setup: cargo is missing; install a Rust toolchain of 1.85 or later (rustup) and rerun" >&2
   exit 1

@@ -741,12 +741,11 @@ fn precision_table(device: &DeviceArgs) -> Result<String> {
 }
 
 fn run(cli: Cli) -> Result<()> {
-    // No command is the window with its defaults.
+    // No command is the window with its defaults; without a display, the default frame rendered
+    // offscreen, so that a first run on a server still does the main job (the README says why).
     let command = match cli.command {
         Some(command) => command,
-        None => Cli::parse_from(["reflector", "window"])
-            .command
-            .expect("`window` parses as a command"),
+        None => default_command(),
     };
     match command {
         Command::Window(args) => window(args),
@@ -778,6 +777,28 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
     }
+}
+
+/// Where `reflector` with no command writes its frame when there is no display.
+const HEADLESS_FRAME: &str = "frame.png";
+
+/// The command `reflector` alone runs: the window, or without a display an offscreen render of
+/// the default frame into [`HEADLESS_FRAME`], said in one line.
+fn default_command() -> Command {
+    let argv: &[&str] = match planar_reflector::window::check_display() {
+        Ok(()) => &["reflector", "window"],
+        Err(_) => {
+            eprintln!(
+                "reflector: no display (DISPLAY and WAYLAND_DISPLAY are unset), so no window: \
+                 rendering the default frame to {HEADLESS_FRAME} instead \
+                 (`xvfb-run -a reflector` opens the window on a virtual display)"
+            );
+            &["reflector", "render", "--out", HEADLESS_FRAME]
+        }
+    };
+    Cli::parse_from(argv)
+        .command
+        .expect("the default command parses")
 }
 
 fn main() -> ExitCode {

@@ -25,8 +25,24 @@ fn scratch(name: &str) -> PathBuf {
     path
 }
 
-/// Runs the demo in its own Xvfb.
+/// The programs `xvfb-run` needs, with the Debian package of each; `scripts/setup-debian.sh`
+/// installs them all.
+const XVFB_PROGRAMS: [(&str, &str); 3] =
+    [("xvfb-run", "xvfb"), ("Xvfb", "xvfb"), ("xauth", "xauth")];
+
+/// Runs the demo in its own Xvfb, failing first with the name of any program that is missing.
 fn under_xvfb(args: &[&str]) -> Output {
+    let path = std::env::var_os("PATH").unwrap_or_default();
+    let missing: Vec<String> = XVFB_PROGRAMS
+        .iter()
+        .filter(|(program, _)| !std::env::split_paths(&path).any(|dir| dir.join(program).is_file()))
+        .map(|(program, package)| format!("{program} (Debian package {package})"))
+        .collect();
+    assert!(
+        missing.is_empty(),
+        "the window tests need {}: run scripts/setup-debian.sh",
+        missing.join(", ")
+    );
     Command::new("xvfb-run")
         .args(["-a", "-s", "-screen 0 1280x1024x24", reflector(), "window"])
         .args(args)
@@ -118,14 +134,38 @@ fn without_a_display_it_says_so_and_names_render() {
     assert_eq!(output.status.code(), Some(1));
     assert_eq!(stderr.lines().count(), 1, "{stderr}");
     assert!(stderr.contains("reflector render"), "{stderr}");
-    // No command at all is the window too.
+}
+
+/// `reflector` alone, the README's first command, still does the main job without a display: one
+/// line says so, and the default frame is rendered offscreen into `frame.png` in the working
+/// directory, equal to `reflector render` with no flags.
+#[test]
+fn without_a_display_the_default_command_renders_the_default_frame() {
+    let dir = scratch("headless");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
     let output = Command::new(reflector())
+        .current_dir(&dir)
         .env_remove("DISPLAY")
         .env_remove("WAYLAND_DISPLAY")
+        .env("RUST_LOG", "error")
         .output()
         .unwrap();
-    assert_eq!(output.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&output.stderr).contains("no display"));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{stderr}");
+    let lines: Vec<&str> = stderr.lines().collect();
+    assert_eq!(lines.len(), 1, "{stderr}");
+    assert!(lines[0].contains("no display") && lines[0].contains("frame.png"));
+    let frame = image::open(dir.join("frame.png")).unwrap().to_rgba8();
+    assert_eq!(frame.dimensions(), (860, 540));
+    let offscreen = with_validated_context(|ctx| {
+        let mut r = offscreen(ctx, OffscreenSettings::default(), &seed_texture());
+        r.render(&Scene::default(), Stage::Oblique, 0.5)
+            .unwrap()
+            .color
+    });
+    let c = compare(&offscreen, &frame);
+    assert!(c.mean_flip <= 0.001, "mean FLIP {}", c.mean_flip);
 }
 
 /// Synthetic input drives the demo's state, and the frames drawn from it change as they should.

@@ -2,8 +2,9 @@
 # Installs what a fresh Debian 12 machine lacks to build, run and test planar-reflector:
 # Mesa's lavapipe (a conformant CPU Vulkan driver) and the loader, the Khronos validation layers,
 # Debian's shaderc with the glslang and SPIRV-Tools archives it links against (so `build.rs` needs
-# no 7-minute source build of shaderc), and Xvfb with xauth, which xvfb-run needs, for the window
-# tests. Run as root or with sudo; safe to run again.
+# no 7-minute source build of shaderc), Xvfb with xauth, which xvfb-run needs, for the window
+# tests, and the X libraries winit opens at run time (a desktop has them; a server does not).
+# Run as root or with sudo; safe to run again.
 set -euo pipefail
 
 packages=(
@@ -11,6 +12,7 @@ packages=(
   libshaderc-dev glslang-dev spirv-tools
   g++ pkg-config
   xvfb xauth
+  libx11-6 libx11-xcb1 libxcursor1 libxrandr2 libxi6 libxkbcommon0 libxkbcommon-x11-0
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -1,20 +1,27 @@
-// Shared interface of every pipeline: one uniform block per world (the real one, and the mirror world
-// seen through the reflector, selected with a dynamic offset) and one push-constant block per draw.
-// The Rust side is `ShadingUniforms` and `DrawConstants` in src/gpu_data.rs; keep them in step.
+// Shared interface of every pipeline. The Rust side is `WorldUniforms` and `InstanceData` in
+// src/gpu_data.rs; keep them in step (and shaders/scene.wgsl, the wgpu backend's copy).
+//
+// Positions are eye-relative world coordinates (the eye at the origin). A vertex of instance i
+// lands at world_transform · instances[i].world_from_model · p and in clip space at
+// clip_from_world times that: the real world has the identity as world_transform, the mirror world
+// the reflection R, so the real and the reflected draws read the same instances.
 
-layout(set = 0, binding = 0) uniform Shading {
-    vec4 light_position;   // world space, w = 1
-    vec4 eye_position;     // world space, w = 1
-    vec4 base_color;       // rgb; a unused
-    vec4 light_terms;      // x = Le, y = La, z = kd, w = ks
-    vec4 surface_terms;    // x = shininess, y = ground alpha
+layout(set = 0, binding = 0) uniform World {
+    mat4 clip_from_world;  // P·V, or P′·V for the oblique reflection
+    mat4 world_transform;  // I, or R
+    vec4 light_position;   // eye-relative, w = 1; the mirror world's is R·light
+    vec4 light_terms;      // x = Le, y = La, z = ground alpha
     vec4 clip_plane;       // the clip-distance and discard methods keep dot(clip_plane, p) >= 0
-} shading;
+    vec4 unused;
+} world;
 
-layout(push_constant) uniform Draw {
-    // Clip space of the draw: P·V·M for the real teapot, P′·V·R·M for the reflected one.
-    mat4 clip_from_model;
-    // World transform of the draw, re-centred on the eye: M, or R·M for the reflected teapot,
-    // which the mirror world's block lights with the light reflected through the plane (R·light).
+struct Instance {
     mat4 world_from_model;
-} draw;
+    vec4 normal_from_model[3];  // columns of the inverse transpose, computed on the CPU
+    vec4 base_color;            // rgb
+    vec4 material;              // x = kd, y = ks, z = shininess
+};
+
+layout(std430, set = 0, binding = 2) readonly buffer Instances {
+    Instance instances[];
+};

@@ -10,5 +10,5 @@ layout(location = 0) out vec4 out_color;
 
 // The ground is unlit: its texture colour with the ground alpha, blended over what lies beneath.
 void main() {
-    out_color = vec4(texture(ground_texture, uv).rgb, shading.surface_terms.y);
+    out_color = vec4(texture(ground_texture, uv).rgb, world.light_terms.z);
 }

@@ -1,79 +1,93 @@
-// The scene for the wgpu renderer: the same interface and shading as the GLSL shaders
-// (common.glsl, teapot.*, ground.*), in WGSL as the seed's WebGPU code has it. Push constants are
-// not WebGPU, so each draw's matrices come from a uniform slice selected by a dynamic offset.
+// The scene for the wgpu renderer: the interface and the shading of the GLSL shaders
+// (common.glsl, mesh_vertex.glsl, mesh.frag, ground.vert, ground.frag) in WGSL, the same formulas
+// in the same order of operations, so that on one device both backends compute the same bits.
+// The Rust side is `WorldUniforms` and `InstanceData` in src/gpu_data.rs.
+//
+// WGSL has no combined image sampler, so the ground texture (binding 1) and its sampler
+// (binding 3) are two bindings; the instances keep GLSL's binding 2. The wgpu renderer uploads
+// each world block with row 1 of `clip_from_world` negated: WebGPU's clip space points y up,
+// Vulkan's down, and the flip is exact, so the shaders here need not know.
 
-struct Shading {
-    light_position: vec4<f32>,
-    eye_position: vec4<f32>,
-    base_color: vec4<f32>,
-    light_terms: vec4<f32>,    // Le, La, kd, ks
-    surface_terms: vec4<f32>,  // shininess, ground alpha
-    clip_plane: vec4<f32>,     // the discard method keeps dot(clip_plane, p) >= 0
+struct World {
+    clip_from_world: mat4x4<f32>,  // P·V, or P′·V for the oblique reflection (y flipped)
+    world_transform: mat4x4<f32>,  // I, or R
+    light_position: vec4<f32>,     // eye-relative, w = 1; the mirror world's is R·light
+    light_terms: vec4<f32>,        // x = Le, y = La, z = ground alpha
+    clip_plane: vec4<f32>,         // the discard method keeps dot(clip_plane, p) >= 0
+    unused: vec4<f32>,
 };
 
-// The discard method, as a pipeline-overridable constant.
-override DISCARD_BEHIND_PLANE: bool = false;
-
-struct Draw {
-    clip_from_model: mat4x4<f32>,
+struct Instance {
     world_from_model: mat4x4<f32>,
+    normal_from_model: array<vec4<f32>, 3>,  // columns of the inverse transpose (CPU)
+    base_color: vec4<f32>,                   // rgb
+    material: vec4<f32>,                     // x = kd, y = ks, z = shininess
 };
 
-@group(0) @binding(0) var<uniform> shading: Shading;
+@group(0) @binding(0) var<uniform> world: World;
 @group(0) @binding(1) var ground_texture: texture_2d<f32>;
-@group(0) @binding(2) var ground_sampler: sampler;
-@group(1) @binding(0) var<uniform> draw: Draw;
+@group(0) @binding(2) var<storage, read> instances: array<Instance>;
+@group(0) @binding(3) var ground_sampler: sampler;
+
+// The discard method, a pipeline-overridable constant as mesh.frag's specialization constant:
+// the other pipelines keep early depth tests.
+override DISCARD_BEHIND_PLANE: bool = false;
 
 struct MeshOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) world_position: vec3<f32>,
     @location(1) world_normal: vec3<f32>,
+    @location(2) @interpolate(flat) base_color: vec3<f32>,
+    @location(3) @interpolate(flat) material: vec3<f32>,
 };
 
-fn inverse3(m: mat3x3<f32>) -> mat3x3<f32> {
-    let a = m[0];
-    let b = m[1];
-    let c = m[2];
-    let r0 = cross(b, c);
-    let r1 = cross(c, a);
-    let r2 = cross(a, b);
-    let det = dot(a, r0);
-    return transpose(mat3x3<f32>(r0, r1, r2)) * (1.0 / det);
-}
-
 @vertex
-fn vs_mesh(@location(0) position: vec3<f32>, @location(1) normal: vec3<f32>) -> MeshOut {
-    var out: MeshOut;
-    let world = draw.world_from_model * vec4<f32>(position, 1.0);
-    out.world_position = world.xyz;
-    let m = mat3x3<f32>(
-        draw.world_from_model[0].xyz,
-        draw.world_from_model[1].xyz,
-        draw.world_from_model[2].xyz,
+fn vs_mesh(
+    @builtin(instance_index) instance_index: u32,
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+) -> MeshOut {
+    let object = instances[instance_index];
+    let p = world.world_transform * (object.world_from_model * vec4<f32>(position, 1.0));
+    let normal_from_model = mat3x3<f32>(
+        object.normal_from_model[0].xyz,
+        object.normal_from_model[1].xyz,
+        object.normal_from_model[2].xyz,
     );
-    out.world_normal = transpose(inverse3(m)) * normal;
-    out.clip = draw.clip_from_model * vec4<f32>(position, 1.0);
+    // GLSL's mat3(world.world_transform): the upper-left 3×3.
+    let world_linear = mat3x3<f32>(
+        world.world_transform[0].xyz,
+        world.world_transform[1].xyz,
+        world.world_transform[2].xyz,
+    );
+    var out: MeshOut;
+    out.world_position = p.xyz;
+    out.world_normal = world_linear * (normal_from_model * normal);
+    out.base_color = object.base_color.rgb;
+    out.material = object.material.xyz;
+    out.clip = world.clip_from_world * p;
     return out;
 }
 
+// Blinn-Phong in eye-relative world space (the eye at the origin) with the seed's terms:
+// La·base + Le·(kd·max(N·L, 0)·base + ks·max(N·H, 0)^s), point light without attenuation.
 @fragment
 fn fs_mesh(in: MeshOut) -> @location(0) vec4<f32> {
-    if (DISCARD_BEHIND_PLANE && dot(shading.clip_plane, vec4<f32>(in.world_position, 1.0)) < 0.0) {
+    if (DISCARD_BEHIND_PLANE && dot(world.clip_plane, vec4<f32>(in.world_position, 1.0)) < 0.0) {
         discard;
     }
     let n = normalize(in.world_normal);
-    let l = normalize(shading.light_position.xyz - in.world_position);
-    let v = normalize(shading.eye_position.xyz - in.world_position);
+    let l = normalize(world.light_position.xyz - in.world_position);
+    let v = normalize(-in.world_position);
     let h = normalize(l + v);
-    let le = shading.light_terms.x;
-    let la = shading.light_terms.y;
-    let kd = shading.light_terms.z;
-    let ks = shading.light_terms.w;
-    let shininess = shading.surface_terms.x;
-    let base = shading.base_color.rgb;
-    let diffuse = kd * max(dot(n, l), 0.0) * base;
+    let le = world.light_terms.x;
+    let la = world.light_terms.y;
+    let kd = in.material.x;
+    let ks = in.material.y;
+    let shininess = in.material.z;
+    let diffuse = kd * max(dot(n, l), 0.0) * in.base_color;
     let specular = vec3<f32>(ks * pow(max(dot(n, h), 0.0), shininess));
-    return vec4<f32>(la * base + le * (diffuse + specular), 1.0);
+    return vec4<f32>(la * in.base_color + le * (diffuse + specular), 1.0);
 }
 
 struct GroundOut {
@@ -81,15 +95,22 @@ struct GroundOut {
     @location(0) uv: vec2<f32>,
 };
 
+// The ground is instance 0 of the frame's array; it is drawn in the real world only.
 @vertex
-fn vs_ground(@location(0) position: vec3<f32>, @location(1) uv: vec2<f32>) -> GroundOut {
+fn vs_ground(
+    @builtin(instance_index) instance_index: u32,
+    @location(0) position: vec3<f32>,
+    @location(1) uv: vec2<f32>,
+) -> GroundOut {
     var out: GroundOut;
     out.uv = uv;
-    out.clip = draw.clip_from_model * vec4<f32>(position, 1.0);
+    out.clip = world.clip_from_world
+        * (instances[instance_index].world_from_model * vec4<f32>(position, 1.0));
     return out;
 }
 
+// The ground is unlit: its texture colour with the ground alpha, blended over what lies beneath.
 @fragment
 fn fs_ground(in: GroundOut) -> @location(0) vec4<f32> {
-    return vec4<f32>(textureSample(ground_texture, ground_sampler, in.uv).rgb, shading.surface_terms.y);
+    return vec4<f32>(textureSample(ground_texture, ground_sampler, in.uv).rgb, world.light_terms.z);
 }

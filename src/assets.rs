@@ -7,6 +7,7 @@ use glam::Vec3;
 use image::RgbaImage;
 
 use crate::gpu_data::MeshVertex;
+use crate::scene::{MeshSource, Scene};
 use crate::teapot::Mesh;
 use crate::{Error, Result};
 
@@ -104,6 +105,83 @@ fn compute_smooth_normals(mesh: &mut Mesh, first: usize) {
     }
 }
 
+/// What a scene draws with, loaded once: one mesh per entry of `Scene::meshes` (shared by every
+/// object that names it) and the ground texture.
+#[derive(Clone, Debug)]
+pub struct SceneAssets {
+    pub meshes: Vec<Mesh>,
+    pub texture: RgbaImage,
+}
+
+impl SceneAssets {
+    pub fn load(scene: &Scene) -> Result<SceneAssets> {
+        let mut teapot: Option<Mesh> = None;
+        let mut load_teapot = || -> Result<Mesh> {
+            if teapot.is_none() {
+                teapot = Some(load_mesh(&default_mesh_path())?);
+            }
+            Ok(teapot.clone().expect("loaded above"))
+        };
+        let mut meshes = Vec::with_capacity(scene.meshes.len());
+        for source in &scene.meshes {
+            meshes.push(match source {
+                MeshSource::Teapot => load_teapot()?,
+                MeshSource::File { path, fit } => {
+                    let mut mesh = load_mesh(path)?;
+                    if *fit {
+                        fit_to(&mut mesh, &bounds(&load_teapot()?));
+                    }
+                    mesh
+                }
+            });
+        }
+        if let Some(object) = scene.objects.iter().find(|o| o.mesh >= meshes.len()) {
+            return Err(Error::InvalidArgument(format!(
+                "an object names mesh {} of a scene with {} meshes",
+                object.mesh,
+                meshes.len()
+            )));
+        }
+        let texture_path = scene
+            .ground_texture
+            .clone()
+            .unwrap_or_else(default_texture_path);
+        Ok(SceneAssets {
+            meshes,
+            texture: load_texture(&texture_path)?,
+        })
+    }
+}
+
+/// A mesh's axis-aligned bounds, (min, max).
+pub fn bounds(mesh: &Mesh) -> (Vec3, Vec3) {
+    mesh.vertices.iter().fold(
+        (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+        |(lo, hi), v| {
+            let p = Vec3::from_array(v.position);
+            (lo.min(p), hi.max(p))
+        },
+    )
+}
+
+/// Scales `mesh` uniformly and moves it so that its bounds sit where `target` does: the same
+/// largest extent and the same bottom centre. Uniform scaling keeps the normals as they are.
+pub fn fit_to(mesh: &mut Mesh, target: &(Vec3, Vec3)) {
+    let (lo, hi) = bounds(mesh);
+    let extent = (hi - lo).max_element();
+    // Also refuses NaN: a mesh of one point, or none, has nothing to scale.
+    if extent.is_nan() || extent <= 0.0 {
+        return;
+    }
+    let scale = (target.1 - target.0).max_element() / extent;
+    let bottom = |(lo, hi): (Vec3, Vec3)| Vec3::new((lo.x + hi.x) / 2.0, lo.y, (lo.z + hi.z) / 2.0);
+    let (from, to) = (bottom((lo, hi)), bottom(*target));
+    for v in &mut mesh.vertices {
+        let p = (Vec3::from_array(v.position) - from) * scale + to;
+        v.position = p.to_array();
+    }
+}
+
 /// Loads a PNG or JPEG as 8-bit RGBA.
 pub fn load_texture(path: &Path) -> Result<RgbaImage> {
     if !path.is_file() {
@@ -173,6 +251,32 @@ mod tests {
     fn the_committed_teapot_loads_with_its_normals() {
         let mesh = load_mesh(&default_mesh_path()).unwrap();
         assert_eq!(mesh.indices.len() / 3, 6320);
+    }
+
+    #[test]
+    fn fit_puts_a_mesh_where_the_teapot_sits() {
+        let path = temp_file(
+            "big-quad.obj",
+            b"v 100 50 0\nv 300 50 0\nv 300 50 -20\nv 100 50 -20\nf 1 2 3 4\n",
+        );
+        let mut mesh = load_mesh(&path).unwrap();
+        let teapot = bounds(&load_mesh(&default_mesh_path()).unwrap());
+        fit_to(&mut mesh, &teapot);
+        let (lo, hi) = bounds(&mesh);
+        let size = (teapot.1 - teapot.0).max_element();
+        assert!(((hi - lo).max_element() - size).abs() < 1e-4);
+        assert!((lo.y - teapot.0.y).abs() < 1e-5);
+        assert!(((lo.x + hi.x) - (teapot.0.x + teapot.1.x)).abs() < 1e-4);
+    }
+
+    #[test]
+    fn the_seed_scene_loads_one_teapot_and_the_marble() {
+        let assets = SceneAssets::load(&Scene::default()).unwrap();
+        assert_eq!(assets.meshes.len(), 1);
+        assert_eq!(assets.meshes[0].indices.len() / 3, 6320);
+        let mut scene = Scene::default();
+        scene.objects[0].mesh = 3;
+        assert!(SceneAssets::load(&scene).is_err());
     }
 
     #[test]

@@ -8,12 +8,17 @@ pub struct Capture {
     /// The stencil after the frame (1 inside the mask), if read back.
     pub stencil: Option<GrayImage>,
     pub timing: FrameTiming,
+    /// What the frame's plan drew and skipped.
+    pub stats: crate::plan::PlanStats,
 }
 
 /// Where a frame's time went.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct FrameTiming {
-    /// CPU time to record and submit the frame's commands, in milliseconds.
+    /// CPU time to build the frame's plan (culling, instance order), in milliseconds.
+    pub plan_ms: f64,
+    /// CPU time to record and submit the frame's commands (writing its uniforms and instances
+    /// included), in milliseconds.
     pub cpu_ms: f64,
     /// Wall time from the start of recording until the frame is read back, in milliseconds.
     pub frame_ms: f64,

@@ -5,11 +5,12 @@ use std::sync::Arc;
 
 use image::{GrayImage, RgbImage, RgbaImage};
 
+use crate::assets::SceneAssets;
 use crate::capture::{median, Capture};
+use crate::frame::FrameState;
 use crate::image_compare::{compare, Comparison};
 use crate::offscreen::{OffscreenRenderer, OffscreenSettings};
-use crate::scene::{FrameState, Scene, Stage};
-use crate::teapot::Mesh;
+use crate::scene::{Scene, Stage};
 use crate::vk::context::Validation;
 use crate::vk::{Context, ContextOptions};
 use crate::wgpu_renderer::{WgpuRenderer, WgpuSettings};
@@ -183,16 +184,12 @@ pub fn stencil_difference(a: &GrayImage, b: &GrayImage) -> usize {
     a.pixels().zip(b.pixels()).filter(|(p, q)| p != q).count()
 }
 
-/// Renders and compares. With `vulkan_state`/`wgpu_overrides` empty this is the command's run;
-/// tests pass a broken state to one side to show the comparison catches it.
+/// Renders and compares. With `wgpu_overrides` empty this is the command's run; tests pass a
+/// broken state to the wgpu side to show the comparison catches it.
 pub fn run(
     options: &CompareOptions,
-    mesh: &Mesh,
-    texture: &RgbaImage,
-    wgpu_overrides: &[(
-        crate::wgpu_renderer::WgpuPipeline,
-        crate::wgpu_renderer::WgpuState,
-    )],
+    assets: &SceneAssets,
+    wgpu_overrides: &[(crate::plan::PipelineId, crate::plan::PipelineState)],
 ) -> Result<CompareReport> {
     let ctx = Arc::new(Context::new(&ContextOptions {
         validation: if options.validation {
@@ -215,7 +212,7 @@ pub fn run(
         stencil_readback: false,
     };
     let (vulkan_captures, vulkan_stencil) = {
-        let mut offscreen = OffscreenRenderer::new(ctx.clone(), vk_settings, mesh, texture)?;
+        let mut offscreen = OffscreenRenderer::new(ctx.clone(), vk_settings, assets)?;
         let captures = timed(options.frames, || offscreen.render_frame(&frame))?;
         drop(offscreen);
         let mut single = OffscreenRenderer::new(
@@ -225,8 +222,7 @@ pub fn run(
                 stencil_readback: true,
                 ..vk_settings
             },
-            mesh,
-            texture,
+            assets,
         )?;
         let stencil = single
             .render_frame(&frame)?
@@ -255,8 +251,7 @@ pub fn run(
         gpu,
         options.validation,
         wgpu_settings,
-        mesh,
-        texture,
+        assets,
         wgpu_overrides,
     )?;
     let wgpu_adapter = wgpu.adapter_info.name.clone();
@@ -275,8 +270,7 @@ pub fn run(
             stencil_readback: true,
             ..wgpu_settings
         },
-        mesh,
-        texture,
+        assets,
         wgpu_overrides,
     )?;
     let wgpu_stencil = wgpu_single

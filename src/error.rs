@@ -21,6 +21,18 @@ pub enum Error {
     /// A mesh or image file that is missing or cannot be decoded.
     #[error("{}: {message}", path.display())]
     Asset { path: PathBuf, message: String },
+    /// Plotters could not draw a benchmark plot (a font or buffer problem, not the user's data).
+    #[error("cannot draw the plot: {0}")]
+    Plot(String),
+    /// A scene file that does not parse or holds a value out of range, at a line and column
+    /// (1-based, the column in characters) of the file.
+    #[error("{}:{line}:{column}: {message}", path.display())]
+    SceneFile {
+        path: PathBuf,
+        line: usize,
+        column: usize,
+        message: String,
+    },
     #[error("{}: {source}", path.display())]
     Io {
         path: PathBuf,

@@ -1,54 +1,65 @@
-//! Plain data shared with the shaders (`shaders/common.glsl`), laid out as std140 / push constants.
+//! Plain data shared with the shaders (`shaders/common.glsl`, `shaders/scene.wgsl`): the world
+//! uniform blocks (std140) and the per-instance storage buffer (std430).
 
 use bytemuck::{Pod, Zeroable};
-use glam::Vec3;
+use glam::{DMat3, DMat4, Mat4};
 
-use crate::scene::{DrawTransform, Scene};
+use crate::scene::Material;
 
-/// One world's `Shading` uniform block.
+/// One world's `World` uniform block: how the real world, or the mirror world seen through the
+/// reflector, is viewed and lit. A draw picks its block with a dynamic offset.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
-pub struct ShadingUniforms {
+pub struct WorldUniforms {
+    /// Clip space from eye-relative world: `P·V`, or `P′·V` for the oblique reflection.
+    pub clip_from_world: [f32; 16],
+    /// Applied to every instance's world position before `clip_from_world`: the identity for the
+    /// real world, the reflection `R` (about the eye-relative plane) for the mirror world.
+    pub world_transform: [f32; 16],
+    /// Eye-relative; the mirror world's is the light reflected through the plane (`R·light`).
     pub light_position: [f32; 4],
-    pub eye_position: [f32; 4],
-    pub base_color: [f32; 4],
-    /// Le, La, kd, ks.
+    /// Le, La, ground alpha, unused.
     pub light_terms: [f32; 4],
-    /// Shininess, ground alpha.
-    pub surface_terms: [f32; 4],
     /// Points with `clip_plane · (p, 1) < 0` are clipped by the clip-distance and discard
-    /// methods; (0, 0, 0, 1) keeps everything.
+    /// methods; (0, 0, 0, 1) keeps everything. Eye-relative world.
     pub clip_plane: [f32; 4],
+    pub _pad: [f32; 4],
 }
 
-impl ShadingUniforms {
-    pub fn new(scene: &Scene, light_position: Vec3) -> Self {
-        let m = &scene.material;
-        ShadingUniforms {
-            light_position: light_position.extend(1.0).to_array(),
-            eye_position: scene.camera.eye.extend(1.0).to_array(),
-            base_color: m.base_color.extend(1.0).to_array(),
-            light_terms: [scene.light.emitted, scene.light.ambient, m.kd, m.ks],
-            surface_terms: [m.shininess, scene.reflector.alpha, 0.0, 0.0],
-            clip_plane: [0.0, 0.0, 0.0, 1.0],
+/// One drawn object, in the `Instances` storage buffer (std430): its eye-relative model matrix,
+/// the normal matrix computed on the CPU, and its material.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct InstanceData {
+    pub world_from_model: [f32; 16],
+    /// Columns of the inverse transpose of the model's 3×3 part (w unused).
+    pub normal_from_model: [[f32; 4]; 3],
+    /// rgb, a unused.
+    pub base_color: [f32; 4],
+    /// kd, ks, shininess, unused.
+    pub material: [f32; 4],
+}
+
+impl InstanceData {
+    /// From an eye-relative model matrix in f64; the normal matrix is inverted in f64 too.
+    pub fn new(world_from_model: DMat4, material: &Material) -> InstanceData {
+        let linear = DMat3::from_mat4(world_from_model);
+        let normal = linear.inverse().transpose();
+        let column = |c: glam::DVec3| [c.x as f32, c.y as f32, c.z as f32, 0.0];
+        InstanceData {
+            world_from_model: world_from_model.as_mat4().to_cols_array(),
+            normal_from_model: [
+                column(normal.x_axis),
+                column(normal.y_axis),
+                column(normal.z_axis),
+            ],
+            base_color: material.base_color.extend(1.0).to_array(),
+            material: [material.kd, material.ks, material.shininess, 0.0],
         }
     }
-}
 
-/// The `Draw` push-constant block: 128 bytes, the size every Vulkan device guarantees.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
-pub struct DrawConstants {
-    pub clip_from_model: [f32; 16],
-    pub world_from_model: [f32; 16],
-}
-
-impl From<DrawTransform> for DrawConstants {
-    fn from(draw: DrawTransform) -> Self {
-        DrawConstants {
-            clip_from_model: draw.clip_from_model.to_cols_array(),
-            world_from_model: draw.world_from_model.to_cols_array(),
-        }
+    pub fn model(&self) -> Mat4 {
+        Mat4::from_cols_array(&self.world_from_model)
     }
 }
 
@@ -88,5 +99,5 @@ pub const GROUND_QUAD: [GroundVertex; 4] = [
 ];
 pub const GROUND_INDICES: [u16; 6] = [0, 1, 2, 0, 2, 3];
 
-const _: () = assert!(std::mem::size_of::<DrawConstants>() == 128);
-const _: () = assert!(std::mem::size_of::<ShadingUniforms>() == 96);
+const _: () = assert!(std::mem::size_of::<WorldUniforms>() == 192);
+const _: () = assert!(std::mem::size_of::<InstanceData>() == 144);

@@ -10,18 +10,23 @@
 //! [`offscreen`] is the headless target with read-back that `reflector render` and the tests use.
 
 pub mod assets;
+pub mod bench;
 pub mod capture;
 pub mod compare;
 pub mod coverage;
+pub mod culling;
 pub mod error;
+pub mod frame;
 pub mod gpu_data;
 pub mod image_compare;
 pub mod mirror;
 pub mod offscreen;
 pub mod output;
+pub mod plan;
 pub mod precision;
 pub mod renderer;
 pub mod scene;
+pub mod scene_file;
 pub mod teapot;
 pub mod texture;
 pub mod vk;

@@ -8,12 +8,12 @@ use anyhow::{bail, Context as _, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use glam::Vec3;
 
-use planar_reflector::assets;
+use planar_reflector::assets::SceneAssets;
 use planar_reflector::compare::{self, CompareOptions};
+use planar_reflector::frame::FrameState;
 use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::output::{write_atomically, write_png};
-use planar_reflector::scene::{ClipChoice, ClipMethod, FrameState};
-use planar_reflector::scene::{Scene, Stage};
+use planar_reflector::scene::{self, ClipChoice, ClipMethod, MeshSource, Scene, Stage};
 use planar_reflector::vk::context::Validation;
 use planar_reflector::vk::swapchain::PresentMode;
 use planar_reflector::vk::{Context, ContextOptions, DepthFormat};
@@ -52,6 +52,9 @@ enum Command {
     },
     /// List the Vulkan devices, the one chosen, its depth format and sample counts.
     Info(DeviceArgs),
+    /// Benchmarks. `--scale`: N teapots (1 to 10 000), both backends, with and without the
+    /// reflection; writes scale.csv, scale.md and scale.png into --out.
+    Bench(BenchArgs),
     /// Generate the Utah teapot OBJ from Newell's patches (the committed assets/teapot.obj).
     Teapot {
         /// Quads per patch side.
@@ -106,9 +109,20 @@ struct FrameArgs {
     /// MSAA sample count (lavapipe: 1 or 4).
     #[arg(long, default_value_t = 4)]
     msaa: u32,
-    /// OBJ mesh in place of assets/teapot.obj.
+    /// A scene file (TOML; see assets/seed.toml) in place of the seed's scene. The other flags
+    /// then change that scene.
+    #[arg(long, value_name = "FILE.toml", conflicts_with = "teapots")]
+    scene: Option<PathBuf>,
+    /// The seed's scene with N jumping teapots on a grid over the mirror (1 to 100000), for
+    /// benchmarks.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=scene::MAX_TEAPOTS as i64))]
+    teapots: Option<u32>,
+    /// OBJ mesh in place of the teapot (every object that draws the teapot draws it).
     #[arg(long, value_name = "FILE.obj")]
     mesh: Option<PathBuf>,
+    /// Scale and move the --mesh so that its bounds sit where the teapot's do.
+    #[arg(long, requires = "mesh")]
+    fit: bool,
     /// PNG or JPEG ground texture in place of assets/ground.png.
     #[arg(long, value_name = "FILE")]
     texture: Option<PathBuf>,
@@ -127,7 +141,7 @@ struct FrameArgs {
     near: Option<f32>,
     #[arg(long, value_parser = parse_positive, value_name = "D")]
     far: Option<f32>,
-    /// The teapot's position (its jump is added to y).
+    /// The first object's position (its jump is added to y).
     #[arg(long, value_parser = parse_vec3, value_name = "X,Y,Z", allow_hyphen_values = true)]
     teapot: Option<Vec3>,
     #[arg(long, value_parser = parse_positive, value_name = "S")]
@@ -234,6 +248,34 @@ struct WindowArgs {
 }
 
 #[derive(Args)]
+struct BenchArgs {
+    /// The scene-scale sweep (the only benchmark so far).
+    #[arg(long)]
+    scale: bool,
+    /// N = 1 and 100 with 50 frames each instead of the full sweep.
+    #[arg(long)]
+    quick: bool,
+    /// Folder for the CSV, Markdown and PNG files (created if missing).
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// Timed frames per setting (default 200, or 50 with --quick).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=100000))]
+    frames: Option<u32>,
+    /// Teapot counts to sweep, comma-separated.
+    #[arg(long, value_delimiter = ',', value_name = "N,N,...", value_parser = clap::value_parser!(u32).range(1..=scene::MAX_TEAPOTS as i64))]
+    counts: Vec<u32>,
+    /// The teapot's tessellation level (10 is the committed asset).
+    #[arg(long, default_value_t = teapot::DEFAULT_LEVEL, value_parser = clap::value_parser!(u32).range(1..=64))]
+    level: u32,
+    #[arg(long, default_value = "860x540", value_parser = parse_size, value_name = "WxH")]
+    size: (u32, u32),
+    #[arg(long, default_value_t = 4)]
+    msaa: u32,
+    #[command(flatten)]
+    device: DeviceArgs,
+}
+
+#[derive(Args)]
 struct CompareArgs {
     /// Frames timed per backend, after two warm-up frames; times are medians.
     #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..=10000))]
@@ -253,13 +295,35 @@ struct Frame {
     scene: Scene,
     stage: Stage,
     clip: ClipChoice,
-    mesh: teapot::Mesh,
-    texture: image::RgbaImage,
+    assets: SceneAssets,
 }
 
 impl FrameArgs {
     fn load(&self) -> Result<Frame> {
-        let mut scene = Scene::default();
+        let mut scene = match (&self.scene, self.teapots) {
+            (Some(path), _) => planar_reflector::scene_file::load(path)?,
+            (None, Some(n)) => Scene::teapots(n as usize),
+            (None, None) => Scene::default(),
+        };
+        if let Some(path) = &self.mesh {
+            let source = MeshSource::File {
+                path: path.clone(),
+                fit: self.fit,
+            };
+            // The teapot's objects draw the mesh instead; a scene without the teapot gets it as
+            // the first object's mesh.
+            match scene.meshes.iter().position(|m| *m == MeshSource::Teapot) {
+                Some(i) => scene.meshes[i] = source,
+                None if !scene.objects.is_empty() => {
+                    scene.meshes.push(source);
+                    scene.objects[0].mesh = scene.meshes.len() - 1;
+                }
+                None => bail!("--mesh: the scene has no object to draw it"),
+            }
+        }
+        if let Some(path) = &self.texture {
+            scene.ground_texture = Some(path.clone());
+        }
         if let Some(alpha) = self.alpha {
             scene.reflector.alpha = alpha;
         }
@@ -281,11 +345,16 @@ impl FrameArgs {
         if scene.camera.far <= scene.camera.near {
             bail!("--far must be greater than --near");
         }
-        if let Some(position) = self.teapot {
-            scene.teapot.position = position;
-        }
-        if let Some(scale) = self.teapot_scale {
-            scene.teapot.scale = scale;
+        if self.teapot.is_some() || self.teapot_scale.is_some() {
+            let Some(first) = scene.objects.first_mut() else {
+                bail!("--teapot and --teapot-scale move the first object, and the scene has none");
+            };
+            if let Some(position) = self.teapot {
+                first.position = position;
+            }
+            if let Some(scale) = self.teapot_scale {
+                first.scale = Vec3::splat(scale);
+            }
         }
         let (width, depth) = self.mirror_size.unwrap_or((
             scene.reflector.u_edge.length(),
@@ -295,11 +364,7 @@ impl FrameArgs {
         scene.reflector.u_edge = Vec3::new(width, 0.0, 0.0);
         scene.reflector.v_edge = Vec3::new(0.0, depth * tilt.sin(), -depth * tilt.cos());
         if let Some(offset) = self.offset {
-            scene.camera.eye += offset;
-            scene.camera.look_at += offset;
-            scene.light.position += offset;
-            scene.reflector.origin += offset;
-            scene.teapot.position += offset;
+            scene.translate(offset);
         }
         let forward = scene.camera.look_at - scene.camera.eye;
         if forward.length() < 1e-6 {
@@ -314,17 +379,12 @@ impl FrameArgs {
             bail!("--time must be a finite number of seconds");
         }
         let stage = Stage::from_number(self.stage).expect("clap checks the range");
-        let mesh_path = self.mesh.clone().unwrap_or_else(assets::default_mesh_path);
-        let texture_path = self
-            .texture
-            .clone()
-            .unwrap_or_else(assets::default_texture_path);
+        let assets = SceneAssets::load(&scene)?;
         Ok(Frame {
             scene,
             stage,
             clip: self.clip.choice(),
-            mesh: assets::load_mesh(&mesh_path)?,
-            texture: assets::load_texture(&texture_path)?,
+            assets,
         })
     }
 }
@@ -433,8 +493,7 @@ fn render(args: RenderArgs) -> Result<()> {
                 stencil_readback: false,
             };
             let (capture, method) = {
-                let mut offscreen =
-                    OffscreenRenderer::new(ctx.clone(), settings, &frame.mesh, &frame.texture)?;
+                let mut offscreen = OffscreenRenderer::new(ctx.clone(), settings, &frame.assets)?;
                 (
                     offscreen.render_frame(&state)?,
                     offscreen.clip_method(&state),
@@ -467,8 +526,7 @@ fn render(args: RenderArgs) -> Result<()> {
                 f.device.gpu.as_deref(),
                 validation,
                 settings,
-                &frame.mesh,
-                &frame.texture,
+                &frame.assets,
                 &[],
             )?;
             (renderer.render_frame(&state)?, state.clip_method(false))
@@ -509,7 +567,7 @@ fn compare_backends(args: CompareArgs) -> Result<()> {
         gpu: f.device.gpu.clone(),
         validation: f.device.validation,
     };
-    let report = compare::run(&options, &frame.mesh, &frame.texture, &[])?;
+    let report = compare::run(&options, &frame.assets, &[])?;
     if let Some(diff) = &args.diff {
         let image = image::DynamicImage::ImageRgb8(report.difference_image()).to_rgba8();
         write_png(diff, &image)?;
@@ -519,6 +577,49 @@ fn compare_backends(args: CompareArgs) -> Result<()> {
     } else {
         print!("{}", report.to_table(&options));
     }
+    Ok(())
+}
+
+fn bench(args: BenchArgs) -> Result<()> {
+    use planar_reflector::bench::{report, scale};
+    if !args.scale {
+        bail!("bench: say which benchmark: --scale (scene size against frame cost)");
+    }
+    let mut options = if args.quick {
+        scale::ScaleOptions::quick()
+    } else {
+        scale::ScaleOptions::full()
+    };
+    if let Some(frames) = args.frames {
+        options.frames = frames as usize;
+    }
+    if !args.counts.is_empty() {
+        options.counts = args.counts.iter().map(|&n| n as usize).collect();
+    }
+    options.level = args.level;
+    (options.width, options.height) = args.size;
+    options.samples = args.msaa;
+    options.gpu = args.device.gpu.clone();
+    options.validation = args.device.validation;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    let run = scale::run(&options)?;
+    let command: Vec<String> = std::env::args().collect();
+    let command = format!("reflector {}", command[1..].join(" "));
+    let csv = args.out.join("scale.csv");
+    let md = args.out.join("scale.md");
+    let png = args.out.join("scale.png");
+    report::write_csv(&csv, &scale::table(&run.rows))?;
+    let text = scale::markdown(&run, &command);
+    report::write_markdown(&md, &text)?;
+    report::write_plot_png(&png, &scale::plot(&run), 1200, 800)?;
+    print!("{text}");
+    println!(
+        "wrote {}, {} and {}",
+        csv.display(),
+        md.display(),
+        png.display()
+    );
     Ok(())
 }
 
@@ -605,8 +706,7 @@ fn window(args: WindowArgs) -> Result<()> {
         screenshot: args.screenshot.clone(),
         cycle_stages: args.cycle_stages,
         resize_sequence: args.resize_sequence.clone(),
-        mesh: frame.mesh,
-        texture: frame.texture,
+        assets: frame.assets,
     };
     let report = planar_reflector::window::run(options)?;
     if let Some(first) = report.validation_errors.first() {
@@ -675,14 +775,8 @@ fn precision_table(device: &DeviceArgs) -> Result<String> {
             depth_format: Some(format),
             stencil_readback: false,
         };
-        let mesh = assets::load_mesh(&assets::default_mesh_path())?;
-        let texture = assets::load_texture(&assets::default_texture_path())?;
-        renderers.push(OffscreenRenderer::new(
-            ctx.clone(),
-            settings,
-            &mesh,
-            &texture,
-        )?);
+        let assets = SceneAssets::load(&Scene::default())?;
+        renderers.push(OffscreenRenderer::new(ctx.clone(), settings, &assets)?);
     }
     let sci = |v: Option<f64>| v.map_or("n/a".to_string(), |v| format!("{v:.2e}"));
     for (name, flags) in PRECISION_CASES {
@@ -700,15 +794,23 @@ fn precision_table(device: &DeviceArgs) -> Result<String> {
         let steps = depth_steps(&frame.scene, f.time, aspect);
         let mut differing = Vec::new();
         for renderer in &mut renderers {
-            if state.reflected_teapot_oblique.is_none() || !state.mirror_in_front {
+            if state.mirrored_oblique.is_none() || !state.mirror_in_front {
                 differing.push("n/a".to_string());
                 continue;
             }
             let oblique = renderer
-                .render_frame(&state.with_clip(ClipChoice::Forced(ClipMethod::Oblique)))?
+                .render_frame(
+                    &state
+                        .clone()
+                        .with_clip(ClipChoice::Forced(ClipMethod::Oblique)),
+                )?
                 .color;
             let clipped = renderer
-                .render_frame(&state.with_clip(ClipChoice::Forced(ClipMethod::ClipDistance)))?
+                .render_frame(
+                    &state
+                        .clone()
+                        .with_clip(ClipChoice::Forced(ClipMethod::ClipDistance)),
+                )?
                 .color;
             let n = oblique
                 .pixels()
@@ -752,6 +854,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Render(args) => render(args),
         Command::Compare(args) => compare_backends(args),
         Command::Info(args) => info(args),
+        Command::Bench(args) => bench(args),
         Command::Precision { out, device } => {
             let table = precision_table(&device)?;
             match out {

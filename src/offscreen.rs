@@ -10,11 +10,13 @@ use image::{GrayImage, RgbaImage};
 
 pub use crate::capture::{Capture, FrameTiming};
 
-use crate::renderer::{Attachments, Framebuffers, Renderer};
-use crate::scene::{FrameState, Scene, Stage};
-use crate::teapot::Mesh;
+use crate::assets::SceneAssets;
+use crate::frame::FrameState;
+use crate::plan::{FramePlan, PipelineId, PipelineState};
+use crate::renderer::Renderer;
+use crate::scene::{Scene, Stage};
+use crate::vk::framebuffers::{Attachments, Framebuffers};
 use crate::vk::passes::TargetFormat;
-use crate::vk::pipelines::{PipelineId, PipelineState};
 use crate::vk::resources::{whole_image_copy, Buffer, Image, ImageDesc};
 use crate::vk::timing::GpuTimer;
 use crate::vk::{Context, DepthFormat};
@@ -62,6 +64,9 @@ pub struct OffscreenRenderer {
     attachments: Attachments,
     output: Image,
     renderer: Renderer,
+    /// Skip what the plan can skip (on by default; the culling tests turn it off for the
+    /// reference frame).
+    cull: bool,
     depth_format: DepthFormat,
     settings: OffscreenSettings,
     ctx: Arc<Context>,
@@ -71,18 +76,16 @@ impl OffscreenRenderer {
     pub fn new(
         ctx: Arc<Context>,
         settings: OffscreenSettings,
-        mesh: &Mesh,
-        texture: &RgbaImage,
+        assets: &SceneAssets,
     ) -> Result<OffscreenRenderer> {
-        Self::with_overrides(ctx, settings, mesh, texture, &[])
+        Self::with_overrides(ctx, settings, assets, &[])
     }
 
     /// As [`OffscreenRenderer::new`], with pipeline states replaced (tests break one on purpose).
     pub fn with_overrides(
         ctx: Arc<Context>,
         settings: OffscreenSettings,
-        mesh: &Mesh,
-        texture: &RgbaImage,
+        assets: &SceneAssets,
         overrides: &[(PipelineId, PipelineState)],
     ) -> Result<OffscreenRenderer> {
         let OffscreenSettings { width, height, .. } = settings;
@@ -104,7 +107,7 @@ impl OffscreenRenderer {
             ),
             stencil_readback: settings.stencil_readback,
         };
-        let renderer = Renderer::new(ctx.clone(), target, mesh, texture, 1, overrides)?;
+        let renderer = Renderer::new(ctx.clone(), target, assets, 1, overrides)?;
         let extent = vk::Extent2D { width, height };
         let mut output = Image::new(
             &ctx,
@@ -221,10 +224,16 @@ impl OffscreenRenderer {
             attachments,
             output,
             renderer,
+            cull: true,
             depth_format,
             settings,
             ctx,
         })
+    }
+
+    /// Turns the plan's culling on or off for the frames that follow.
+    pub fn set_culling(&mut self, cull: bool) {
+        self.cull = cull;
     }
 
     pub fn depth_format(&self) -> DepthFormat {
@@ -245,10 +254,31 @@ impl OffscreenRenderer {
 
     /// Renders a prepared frame (tests use this to break a frame on purpose).
     pub fn render_frame(&mut self, frame: &FrameState) -> Result<Capture> {
+        let planning = Instant::now();
+        let plan = self.plan(frame);
+        let plan_ms = planning.elapsed().as_secs_f64() * 1e3;
+        let mut capture = self.render_planned(frame, &plan)?;
+        capture.timing.plan_ms = plan_ms;
+        Ok(capture)
+    }
+
+    /// The plan this renderer draws `frame` with (culling as set).
+    pub fn plan(&self, frame: &FrameState) -> FramePlan {
+        let extent = vk::Extent2D {
+            width: self.settings.width,
+            height: self.settings.height,
+        };
+        self.renderer.plan(frame, extent, self.cull)
+    }
+
+    /// Renders `frame` with a given plan (tests alter a plan on purpose to prove that the
+    /// culling tests notice).
+    pub fn render_planned(&mut self, frame: &FrameState, plan: &FramePlan) -> Result<Capture> {
+        let (width, height) = (self.settings.width, self.settings.height);
+        let extent = vk::Extent2D { width, height };
         let started = Instant::now();
         let device = &self.ctx.device;
         let cmd = self.command_buffer;
-        let (width, height) = (self.settings.width, self.settings.height);
         let begin = vk::CommandBufferBeginInfo::default()
             .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
         // SAFETY: the previous submission of `cmd` has completed (we waited on the fence).
@@ -258,8 +288,7 @@ impl OffscreenRenderer {
         }
         let marks = self.timer.as_ref().map(|t| t.marks(0));
         self.renderer
-            .record(cmd, &self.framebuffers, frame, 0, marks);
-        let extent = vk::Extent2D { width, height };
+            .record(cmd, &self.framebuffers, frame, plan, 0, marks)?;
         // SAFETY: the render pass left the output (and the stencil source) in
         // TRANSFER_SRC_OPTIMAL, made visible to transfers by its final dependency.
         unsafe {
@@ -312,6 +341,7 @@ impl OffscreenRenderer {
             GrayImage::from_raw(width, height, b.read().to_vec()).expect("stencil read-back")
         });
         let timing = FrameTiming {
+            plan_ms: 0.0,
             cpu_ms,
             frame_ms: started.elapsed().as_secs_f64() * 1e3,
             gpu_ms: passes.map(|p| p.total_ms()),
@@ -321,6 +351,7 @@ impl OffscreenRenderer {
             color,
             stencil,
             timing,
+            stats: plan.stats,
         })
     }
 }

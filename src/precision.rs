@@ -18,7 +18,8 @@ pub struct DepthSteps {
 }
 
 /// The lid's apex in model space (the teapot's bounds are y 0 … 3.15). Its mirror image is the
-/// deepest point of the reflection, kept whenever any of the teapot is above the mirror.
+/// deepest point of the reflection, kept whenever any of the teapot is above the mirror. The
+/// scene's first object is taken to be the teapot (the default and the hard cases).
 const TEAPOT_TOP: DVec3 = DVec3::new(0.0, 3.15, 0.0);
 
 pub fn depth_steps(scene: &Scene, time: f32, aspect: f32) -> DepthSteps {
@@ -27,9 +28,11 @@ pub fn depth_steps(scene: &Scene, time: f32, aspect: f32) -> DepthSteps {
     let projection = scene.camera.projection_f64(aspect);
     let plane = scene.reflector.plane().as_dvec4();
     let reflection = mirror::f64::reflection_matrix(plane);
-    let centre = reflection
-        .transform_point3(scene.teapot.model_f64(time).transform_point3(TEAPOT_TOP))
-        - eye;
+    let centre = reflection.transform_point3(
+        scene.objects[0]
+            .model_f64(time)
+            .transform_point3(TEAPOT_TOP),
+    ) - eye;
     let keep = -plane;
     let keep_relative = DVec4::new(keep.x, keep.y, keep.z, keep.w + keep.truncate().dot(eye));
     let oblique = mirror::f64::oblique_projection(

@@ -1,104 +1,125 @@
-//! The Vulkan renderer of the scene: it owns the render passes, pipelines, meshes, texture and
-//! uniforms, and records a frame into [`Framebuffers`] made for the output image it is given. The
-//! offscreen capture, the tests and the window all draw through [`Renderer::record`].
+//! The Vulkan renderer of a scene: it owns the render passes, pipelines, meshes, texture and the
+//! per-frame uniforms and instances, and executes a frame's [`FramePlan`] into [`Framebuffers`]
+//! made for the output image it is given. The offscreen capture, the tests and the window all draw
+//! through [`Renderer::record`].
+//!
+//! Each draw of the plan is one `vkCmdDrawIndexed` of an instance range: every mesh of the scene
+//! lives in one vertex and one index buffer (a mesh is an index range and a vertex offset), the
+//! instances of a frame in a host-visible storage buffer of its frame-in-flight slot, the three
+//! world blocks before them, picked by a dynamic offset. Pipeline, descriptor set, buffers and
+//! scissor are bound only when they change from one draw to the next.
 
-use std::collections::HashMap;
 use std::sync::Arc;
 
 use ash::vk;
 use gpu_allocator::MemoryLocation;
-use image::RgbaImage;
 
-use crate::assets;
-use crate::gpu_data::{DrawConstants, ShadingUniforms, GROUND_INDICES, GROUND_QUAD};
-use crate::scene::{ClipMethod, DrawTransform, FrameState, Stage};
-use crate::teapot::Mesh;
-use crate::vk::passes::{create_render_pass, PassKind, TargetFormat};
-use crate::vk::pipelines::{create_pipelines, PipelineId, PipelineLayout, PipelineState};
-use crate::vk::resources::{
-    color_image_barrier, whole_image_copy, Buffer, Image, ImageDesc, DEPTH_STENCIL,
-};
+use crate::assets::SceneAssets;
+use crate::culling::PixelRect;
+use crate::frame::FrameState;
+use crate::gpu_data::{InstanceData, WorldUniforms, GROUND_INDICES, GROUND_QUAD};
+use crate::plan::{self, FramePlan, Geometry, MeshInfo, PassKind, PlanOptions, World};
+use crate::plan::{PipelineId, PipelineState};
+use crate::scene::ClipMethod;
+use crate::vk::framebuffers::{Attachments, Framebuffers};
+use crate::vk::passes::{create_render_pass, TargetFormat};
+use crate::vk::pipelines::{create_pipelines, destroy_pipelines, PipelineLayout, Pipelines};
+use crate::vk::resources::{Buffer, Image};
 use crate::vk::timing::TimestampMarks;
+use crate::vk::upload::{upload_buffer, upload_texture};
 use crate::vk::Context;
 use crate::Result;
 
-/// Which world's shading block a draw reads.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum World {
-    Real = 0,
-    Mirrored = 1,
+/// Where a mesh lies in the shared vertex and index buffers.
+#[derive(Clone, Copy, Debug)]
+struct MeshRange {
+    first_index: u32,
+    index_count: u32,
+    vertex_offset: i32,
 }
+
+/// A frame-in-flight slot's uniforms and instances, and the descriptor set that names them.
+struct FrameSlot {
+    /// The three world blocks at `uniform_stride` apart, then the instances from
+    /// `instances_offset`.
+    buffer: Buffer,
+    /// Instances the buffer holds.
+    capacity: usize,
+    set: vk::DescriptorSet,
+}
+
+/// Instances a slot holds before it first grows.
+const INITIAL_INSTANCES: usize = 64;
 
 pub struct Renderer {
     // Fields in reverse creation order; `Drop` destroys them top to bottom.
-    uniforms: Buffer,
+    slots: Vec<FrameSlot>,
     uniform_stride: u64,
-    frames_in_flight: usize,
+    instances_offset: u64,
     descriptor_pool: vk::DescriptorPool,
-    descriptor_set: vk::DescriptorSet,
     sampler: vk::Sampler,
     texture: Image,
     ground_indices: Buffer,
     ground_vertices: Buffer,
     mesh_indices: Buffer,
     mesh_vertices: Buffer,
-    mesh_index_count: u32,
-    pipelines: HashMap<(PassKind, PipelineId), vk::Pipeline>,
+    meshes: Vec<MeshRange>,
+    mesh_info: Vec<MeshInfo>,
+    pipelines: Pipelines,
     layout: PipelineLayout,
-    render_passes: HashMap<PassKind, vk::RenderPass>,
+    /// Indexed by [`PassKind::index`].
+    render_passes: [vk::RenderPass; 3],
     target: TargetFormat,
     ctx: Arc<Context>,
 }
 
+fn align(value: u64, alignment: u64) -> u64 {
+    value.div_ceil(alignment.max(1)) * alignment.max(1)
+}
+
 impl Renderer {
-    /// `frames_in_flight` uniform slots are kept so that a frame's uniforms are not overwritten
-    /// while an earlier frame may still read them. `overrides` replaces pipeline states of the
-    /// table (tests only: a deliberately broken state must be caught).
+    /// `frames_in_flight` slots of uniforms and instances are kept so that a frame's data is not
+    /// overwritten while an earlier frame may still read it. `overrides` replaces pipeline states
+    /// of the table (tests only: a deliberately broken state must be caught).
     pub fn new(
         ctx: Arc<Context>,
         target: TargetFormat,
-        mesh: &Mesh,
-        texture: &RgbaImage,
+        assets: &SceneAssets,
         frames_in_flight: usize,
         overrides: &[(PipelineId, PipelineState)],
     ) -> Result<Renderer> {
-        let min_align = ctx
-            .properties
-            .limits
-            .min_uniform_buffer_offset_alignment
-            .max(1);
-        let uniform_stride =
-            (std::mem::size_of::<ShadingUniforms>() as u64).div_ceil(min_align) * min_align;
-        let frames_in_flight = frames_in_flight.max(1);
+        let limits = &ctx.properties.limits;
+        let uniform_stride = align(
+            std::mem::size_of::<WorldUniforms>() as u64,
+            limits.min_uniform_buffer_offset_alignment,
+        );
+        let instances_offset = align(
+            3 * uniform_stride,
+            limits.min_storage_buffer_offset_alignment,
+        );
         // Start from null handles and fill in: if a step fails, dropping the partial renderer
         // destroys what was made.
         let mut renderer = Renderer {
-            uniforms: Buffer::null(),
+            slots: Vec::new(),
             uniform_stride,
-            frames_in_flight,
+            instances_offset,
             descriptor_pool: vk::DescriptorPool::null(),
-            descriptor_set: vk::DescriptorSet::null(),
             sampler: vk::Sampler::null(),
             texture: Image::null(),
             ground_indices: Buffer::null(),
             ground_vertices: Buffer::null(),
             mesh_indices: Buffer::null(),
             mesh_vertices: Buffer::null(),
-            mesh_index_count: mesh.indices.len() as u32,
-            pipelines: HashMap::new(),
+            meshes: Vec::new(),
+            mesh_info: Vec::new(),
+            pipelines: [vk::Pipeline::null(); PipelineId::ALL.len()],
             layout: PipelineLayout::null(),
-            render_passes: HashMap::new(),
+            render_passes: [vk::RenderPass::null(); 3],
             target,
             ctx: ctx.clone(),
         };
-        renderer.uniforms = Buffer::new(
-            &ctx,
-            "shading uniforms",
-            uniform_stride * 2 * frames_in_flight as u64,
-            vk::BufferUsageFlags::UNIFORM_BUFFER,
-            MemoryLocation::CpuToGpu,
-        )?;
-        renderer.texture = upload_texture(&ctx, texture)?;
+        renderer.upload_meshes(assets)?;
+        renderer.texture = upload_texture(&ctx, &assets.texture)?;
         renderer.ground_indices = upload_buffer(
             &ctx,
             "ground indices",
@@ -111,92 +132,156 @@ impl Renderer {
             vk::BufferUsageFlags::VERTEX_BUFFER,
             bytemuck::cast_slice(&GROUND_QUAD),
         )?;
-        renderer.mesh_indices = upload_buffer(
-            &ctx,
-            "mesh indices",
-            vk::BufferUsageFlags::INDEX_BUFFER,
-            bytemuck::cast_slice(&mesh.indices),
-        )?;
-        renderer.mesh_vertices = upload_buffer(
-            &ctx,
-            "mesh vertices",
-            vk::BufferUsageFlags::VERTEX_BUFFER,
-            bytemuck::cast_slice(&mesh.vertices),
-        )?;
         renderer.layout = PipelineLayout::new(&ctx)?;
         for kind in PassKind::ALL {
-            let pass = create_render_pass(&ctx, &target, kind)?;
-            renderer.render_passes.insert(kind, pass);
+            renderer.render_passes[kind.index()] = create_render_pass(&ctx, &target, kind)?;
         }
-        let passes: Vec<_> = renderer
-            .render_passes
-            .iter()
-            .map(|(k, p)| (*k, *p))
-            .collect();
-        renderer.pipelines =
-            create_pipelines(&ctx, &renderer.layout, &passes, target.samples, overrides)?;
+        renderer.pipelines = create_pipelines(
+            &ctx,
+            &renderer.layout,
+            renderer.render_passes[PassKind::Single.index()],
+            target.samples,
+            overrides,
+        )?;
         renderer.sampler = create_sampler(&ctx)?;
-        renderer.create_descriptors()?;
+        renderer.create_slots(frames_in_flight.max(1))?;
         Ok(renderer)
+    }
+
+    /// Every mesh into one vertex and one index buffer.
+    fn upload_meshes(&mut self, assets: &SceneAssets) -> Result<()> {
+        let mut vertices = Vec::new();
+        let mut indices = Vec::new();
+        for mesh in &assets.meshes {
+            self.meshes.push(MeshRange {
+                first_index: indices.len() as u32,
+                index_count: mesh.indices.len() as u32,
+                vertex_offset: vertices.len() as i32,
+            });
+            self.mesh_info.push(MeshInfo::of(mesh));
+            vertices.extend_from_slice(&mesh.vertices);
+            indices.extend_from_slice(&mesh.indices);
+        }
+        self.mesh_indices = upload_buffer(
+            &self.ctx,
+            "mesh indices",
+            vk::BufferUsageFlags::INDEX_BUFFER,
+            bytemuck::cast_slice(&indices),
+        )?;
+        self.mesh_vertices = upload_buffer(
+            &self.ctx,
+            "mesh vertices",
+            vk::BufferUsageFlags::VERTEX_BUFFER,
+            bytemuck::cast_slice(&vertices),
+        )?;
+        Ok(())
+    }
+
+    fn create_slots(&mut self, count: usize) -> Result<()> {
+        let ctx = &self.ctx;
+        let n = count as u32;
+        let sizes = [
+            vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
+                descriptor_count: n,
+            },
+            vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+                descriptor_count: n,
+            },
+            vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::STORAGE_BUFFER,
+                descriptor_count: n,
+            },
+        ];
+        let pool_info = vk::DescriptorPoolCreateInfo::default()
+            .max_sets(n)
+            .pool_sizes(&sizes);
+        // SAFETY: valid create info; the pool is destroyed in `Drop`.
+        self.descriptor_pool = unsafe { ctx.device.create_descriptor_pool(&pool_info, None)? };
+        let layouts = vec![self.layout.set_layout; count];
+        let alloc = vk::DescriptorSetAllocateInfo::default()
+            .descriptor_pool(self.descriptor_pool)
+            .set_layouts(&layouts);
+        // SAFETY: the pool has room for `count` sets of this layout.
+        let sets = unsafe { ctx.device.allocate_descriptor_sets(&alloc)? };
+        for set in sets {
+            self.slots.push(FrameSlot {
+                buffer: Buffer::null(),
+                capacity: 0,
+                set,
+            });
+            let slot = self.slots.len() - 1;
+            self.grow_slot(slot, INITIAL_INSTANCES)?;
+        }
+        Ok(())
+    }
+
+    /// Replaces slot `index`'s buffer by one for `capacity` instances and points its set at it.
+    /// The caller guarantees that no pending frame uses the slot.
+    fn grow_slot(&mut self, index: usize, capacity: usize) -> Result<()> {
+        let size =
+            self.instances_offset + capacity as u64 * std::mem::size_of::<InstanceData>() as u64;
+        let buffer = Buffer::new(
+            &self.ctx,
+            "frame uniforms and instances",
+            size,
+            vk::BufferUsageFlags::UNIFORM_BUFFER | vk::BufferUsageFlags::STORAGE_BUFFER,
+            MemoryLocation::CpuToGpu,
+        )?;
+        let slot = &mut self.slots[index];
+        let mut old = std::mem::replace(&mut slot.buffer, buffer);
+        old.destroy(&self.ctx);
+        slot.capacity = capacity;
+        let world_info = [vk::DescriptorBufferInfo {
+            buffer: slot.buffer.raw,
+            offset: 0,
+            range: std::mem::size_of::<WorldUniforms>() as u64,
+        }];
+        let image_info = [vk::DescriptorImageInfo {
+            sampler: self.sampler,
+            image_view: self.texture.view,
+            image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+        }];
+        let instance_info = [vk::DescriptorBufferInfo {
+            buffer: slot.buffer.raw,
+            offset: self.instances_offset,
+            range: vk::WHOLE_SIZE,
+        }];
+        let writes = [
+            vk::WriteDescriptorSet::default()
+                .dst_set(slot.set)
+                .dst_binding(0)
+                .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC)
+                .buffer_info(&world_info),
+            vk::WriteDescriptorSet::default()
+                .dst_set(slot.set)
+                .dst_binding(1)
+                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                .image_info(&image_info),
+            vk::WriteDescriptorSet::default()
+                .dst_set(slot.set)
+                .dst_binding(2)
+                .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                .buffer_info(&instance_info),
+        ];
+        // SAFETY: no pending command buffer uses this set (the caller's guarantee).
+        unsafe { self.ctx.device.update_descriptor_sets(&writes, &[]) };
+        Ok(())
     }
 
     pub fn target_format(&self) -> &TargetFormat {
         &self.target
     }
 
-    fn create_descriptors(&mut self) -> Result<()> {
-        let ctx = &self.ctx;
-        let sizes = [
-            vk::DescriptorPoolSize {
-                ty: vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
-                descriptor_count: 1,
-            },
-            vk::DescriptorPoolSize {
-                ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-                descriptor_count: 1,
-            },
-        ];
-        let pool_info = vk::DescriptorPoolCreateInfo::default()
-            .max_sets(1)
-            .pool_sizes(&sizes);
-        // SAFETY: valid create infos; the pool is destroyed in `Drop`.
-        unsafe {
-            self.descriptor_pool = ctx.device.create_descriptor_pool(&pool_info, None)?;
-            let layouts = [self.layout.set_layout];
-            let alloc = vk::DescriptorSetAllocateInfo::default()
-                .descriptor_pool(self.descriptor_pool)
-                .set_layouts(&layouts);
-            self.descriptor_set = ctx.device.allocate_descriptor_sets(&alloc)?[0];
-            let buffer_info = [vk::DescriptorBufferInfo {
-                buffer: self.uniforms.raw,
-                offset: 0,
-                range: std::mem::size_of::<ShadingUniforms>() as u64,
-            }];
-            let image_info = [vk::DescriptorImageInfo {
-                sampler: self.sampler,
-                image_view: self.texture.view,
-                image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-            }];
-            let writes = [
-                vk::WriteDescriptorSet::default()
-                    .dst_set(self.descriptor_set)
-                    .dst_binding(0)
-                    .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC)
-                    .buffer_info(&buffer_info),
-                vk::WriteDescriptorSet::default()
-                    .dst_set(self.descriptor_set)
-                    .dst_binding(1)
-                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-                    .image_info(&image_info),
-            ];
-            ctx.device.update_descriptor_sets(&writes, &[]);
-        }
-        Ok(())
+    /// The scene's meshes as the plan sees them.
+    pub fn mesh_info(&self) -> &[MeshInfo] {
+        &self.mesh_info
     }
 
     /// Makes the attachments for outputs of `extent`.
     pub fn create_attachments(&self, extent: vk::Extent2D) -> Result<Attachments> {
-        Attachments::new(self, extent)
+        Attachments::new(&self.ctx, &self.target, extent)
     }
 
     /// Makes the framebuffers for drawing into `output` (an image view of the target's colour
@@ -206,38 +291,55 @@ impl Renderer {
         attachments: &Attachments,
         output: vk::ImageView,
     ) -> Result<Framebuffers> {
-        Framebuffers::new(self, attachments, output)
+        Framebuffers::new(
+            &self.ctx,
+            &self.target,
+            &self.render_passes,
+            attachments,
+            output,
+        )
     }
 
-    /// Records the frame: the passes of `frame.stage` into `framebuffers`. `slot` (below
-    /// `frames_in_flight`) picks the uniform slice this frame writes; the caller guarantees that
-    /// the frame that last used it has finished. With `marks`, three timestamps are written: the
-    /// frame's start, the end of the mask and reflection draws, the frame's end.
+    /// The plan of `frame` on this device for a target of `extent`.
+    pub fn plan(&self, frame: &FrameState, extent: vk::Extent2D, cull: bool) -> FramePlan {
+        plan::build(
+            frame,
+            &self.mesh_info,
+            &PlanOptions {
+                width: extent.width,
+                height: extent.height,
+                clip_distance: self.ctx.shader_clip_distance,
+                cull,
+            },
+        )
+    }
+
+    /// Records `plan` (made from `frame` by [`Renderer::plan`]) into `framebuffers`. `slot`
+    /// (below the renderer's frames in flight) picks the uniforms and instances this frame
+    /// writes; the caller guarantees that the frame that last used it has finished. With `marks`,
+    /// three timestamps are written: after the wait for the output (colour-attachment output,
+    /// the stage a swapchain acquire blocks), at the end of the mask and reflection draws, and at
+    /// the frame's end.
     pub fn record(
         &mut self,
         cmd: vk::CommandBuffer,
         framebuffers: &Framebuffers,
         frame: &FrameState,
+        plan: &FramePlan,
         slot: usize,
         marks: Option<TimestampMarks>,
-    ) {
-        assert!(slot < self.frames_in_flight, "uniform slot out of range");
-        let base = slot as u64 * 2 * self.uniform_stride;
-        let offsets = [
-            base + World::Real as u64 * self.uniform_stride,
-            base + World::Mirrored as u64 * self.uniform_stride,
-        ];
-        self.uniforms
-            .write(offsets[0] as usize, bytemuck::bytes_of(&frame.real_shading));
-        self.uniforms.write(
-            offsets[1] as usize,
-            bytemuck::bytes_of(&frame.mirrored_shading),
-        );
+    ) -> Result<()> {
+        assert!(slot < self.slots.len(), "frame slot out of range");
+        let needed = plan.instance_count();
+        if needed > self.slots[slot].capacity {
+            self.grow_slot(slot, needed.next_power_of_two())?;
+        }
+        self.write_slot(slot, frame, plan);
         let recorder = FrameRecorder {
             renderer: self,
             cmd,
             framebuffers,
-            uniform_offsets: [offsets[0] as u32, offsets[1] as u32],
+            set: self.slots[slot].set,
             marks,
         };
         if let Some(m) = marks {
@@ -247,19 +349,33 @@ impl Renderer {
                     .device
                     .cmd_reset_query_pool(cmd, m.pool, m.first, 3);
             }
-            recorder.mark(0, vk::PipelineStageFlags::TOP_OF_PIPE);
+            recorder.mark(0, vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT);
         }
-        recorder.record(frame);
+        recorder.record(plan);
         recorder.mark(2, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
+        Ok(())
+    }
+
+    /// The world blocks and the instances of the frame, into the slot's mapped buffer.
+    fn write_slot(&mut self, slot: usize, frame: &FrameState, plan: &FramePlan) {
+        let stride = self.uniform_stride as usize;
+        let offset = self.instances_offset as usize;
+        let mapped = self.slots[slot].buffer.mapped_mut();
+        for (i, world) in plan.worlds.iter().enumerate() {
+            mapped[i * stride..i * stride + std::mem::size_of::<WorldUniforms>()]
+                .copy_from_slice(bytemuck::bytes_of(world));
+        }
+        let size = std::mem::size_of::<InstanceData>();
+        let instances: &mut [InstanceData] =
+            bytemuck::cast_slice_mut(&mut mapped[offset..offset + plan.instance_count() * size]);
+        for (dst, src) in instances.iter_mut().zip(plan.instances(frame)) {
+            *dst = *src;
+        }
     }
 
     /// The clip method stage 4 uses for `frame` on this device (`None`: nothing reflected).
     pub fn clip_method(&self, frame: &FrameState) -> Option<ClipMethod> {
         frame.clip_method(self.ctx.shader_clip_distance)
-    }
-
-    fn pipeline(&self, kind: PassKind, id: PipelineId) -> vk::Pipeline {
-        self.pipelines[&(kind, id)]
     }
 }
 
@@ -268,8 +384,17 @@ struct FrameRecorder<'a> {
     renderer: &'a Renderer,
     cmd: vk::CommandBuffer,
     framebuffers: &'a Framebuffers,
-    uniform_offsets: [u32; 2],
+    set: vk::DescriptorSet,
     marks: Option<TimestampMarks>,
+}
+
+/// What is bound, so that a draw binds only what changes.
+#[derive(Default)]
+struct Bound {
+    pipeline: Option<PipelineId>,
+    world: Option<World>,
+    ground_buffers: Option<bool>,
+    scissor: Option<PixelRect>,
 }
 
 impl FrameRecorder<'_> {
@@ -288,172 +413,138 @@ impl FrameRecorder<'_> {
         }
     }
 
-    fn record(&self, frame: &FrameState) {
-        use PipelineId::*;
-        let method = self.renderer.clip_method(frame);
-        let reflected = frame.reflected_draw(method);
-        let clipped_reflection = match method {
-            Some(ClipMethod::ClipDistance) => ReflectedTeapotClipDistance,
-            Some(ClipMethod::Discard) => ReflectedTeapotDiscard,
-            _ => ReflectedTeapotMasked,
-        };
-        let end_of_reflection = || self.mark(1, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
-        match frame.stage {
-            Stage::Mirror => self.pass(PassKind::Single, frame, |r| {
-                r.draw_reflected(PassKind::Single, ReflectedTeapot, reflected);
-                end_of_reflection();
-                r.draw_mesh(PassKind::Single, Teapot, World::Real, frame.teapot);
-            }),
-            Stage::Blend => self.pass(PassKind::Single, frame, |r| {
-                r.draw_reflected(PassKind::Single, ReflectedTeapot, reflected);
-                end_of_reflection();
-                r.draw_ground(PassKind::Single, Ground, frame.ground);
-                r.draw_mesh(PassKind::Single, Teapot, World::Real, frame.teapot);
-            }),
-            Stage::Stencil => self.pass(PassKind::Single, frame, |r| {
-                r.draw_ground(PassKind::Single, Mask, frame.ground);
-                r.draw_reflected(PassKind::Single, ReflectedTeapotMasked, reflected);
-                end_of_reflection();
-                r.draw_ground(PassKind::Single, Ground, frame.ground);
-                r.draw_mesh(PassKind::Single, Teapot, World::Real, frame.teapot);
-            }),
-            Stage::Oblique => {
-                self.pass(PassKind::Reflection, frame, |r| {
-                    r.draw_ground(PassKind::Reflection, Mask, frame.ground);
-                    r.draw_reflected(PassKind::Reflection, clipped_reflection, reflected);
-                });
-                end_of_reflection();
-                // The oblique projection's depths are not the main view's: pass 2 clears depth
-                // and keeps colour and stencil.
-                self.pass(PassKind::Composition, frame, |r| {
-                    r.draw_ground(PassKind::Composition, Ground, frame.ground);
-                    r.draw_mesh(PassKind::Composition, Teapot, World::Real, frame.teapot);
-                });
-            }
-        }
-    }
-
-    fn pass(&self, kind: PassKind, frame: &FrameState, draws: impl FnOnce(&Self)) {
+    fn record(&self, plan: &FramePlan) {
         let device = &self.renderer.ctx.device;
         let extent = self.framebuffers.extent;
-        let clears = [
-            vk::ClearValue {
-                color: vk::ClearColorValue {
-                    float32: frame.clear_color,
+        let full = PixelRect::full(extent.width, extent.height);
+        let mut reflection_marked = false;
+        for pass in &plan.passes {
+            let clears = [
+                vk::ClearValue {
+                    color: vk::ClearColorValue {
+                        float32: plan.clear_color,
+                    },
                 },
-            },
-            vk::ClearValue {
-                depth_stencil: vk::ClearDepthStencilValue {
-                    depth: 1.0,
-                    stencil: 0,
+                vk::ClearValue {
+                    depth_stencil: vk::ClearDepthStencilValue {
+                        depth: 1.0,
+                        stencil: 0,
+                    },
                 },
-            },
-        ];
-        let begin = vk::RenderPassBeginInfo::default()
-            .render_pass(self.renderer.render_passes[&kind])
-            .framebuffer(self.framebuffers.framebuffers[&kind])
-            .render_area(vk::Rect2D {
-                offset: vk::Offset2D::default(),
-                extent,
-            })
-            .clear_values(&clears);
-        let viewport = [vk::Viewport {
-            x: 0.0,
-            y: 0.0,
-            width: extent.width as f32,
-            height: extent.height as f32,
-            min_depth: 0.0,
-            max_depth: 1.0,
-        }];
-        let scissor = [vk::Rect2D {
-            offset: vk::Offset2D::default(),
-            extent,
-        }];
-        // SAFETY: the command buffer is recording, outside a render pass.
-        unsafe {
-            device.cmd_begin_render_pass(self.cmd, &begin, vk::SubpassContents::INLINE);
-            device.cmd_set_viewport(self.cmd, 0, &viewport);
-            device.cmd_set_scissor(self.cmd, 0, &scissor);
+            ];
+            let begin = vk::RenderPassBeginInfo::default()
+                .render_pass(self.renderer.render_passes[pass.kind.index()])
+                .framebuffer(self.framebuffers.of(pass.kind))
+                .render_area(rect(full))
+                .clear_values(&clears);
+            let viewport = [vk::Viewport {
+                x: 0.0,
+                y: 0.0,
+                width: extent.width as f32,
+                height: extent.height as f32,
+                min_depth: 0.0,
+                max_depth: 1.0,
+            }];
+            // SAFETY: the command buffer is recording, outside a render pass.
+            unsafe {
+                device.cmd_begin_render_pass(self.cmd, &begin, vk::SubpassContents::INLINE);
+                device.cmd_set_viewport(self.cmd, 0, &viewport);
+            }
+            let mut bound = Bound::default();
+            for (i, draw) in pass.draws.iter().enumerate() {
+                if pass.kind == PassKind::Single && i == pass.reflection_draws {
+                    self.mark(1, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
+                    reflection_marked = true;
+                }
+                let scissor = draw.scissor.unwrap_or(full);
+                self.draw(draw, scissor, &mut bound);
+            }
+            if pass.kind == PassKind::Single && pass.draws.len() == pass.reflection_draws {
+                self.mark(1, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
+                reflection_marked = true;
+            }
+            // SAFETY: inside the render pass begun above.
+            unsafe { device.cmd_end_render_pass(self.cmd) };
+            if pass.kind == PassKind::Reflection {
+                self.mark(1, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
+                reflection_marked = true;
+            }
         }
-        draws(self);
-        // SAFETY: inside the render pass begun above.
-        unsafe { device.cmd_end_render_pass(self.cmd) };
-    }
-
-    fn bind(&self, kind: PassKind, id: PipelineId, world: World, draw: DrawTransform) {
-        let device = &self.renderer.ctx.device;
-        let constants = DrawConstants::from(draw);
-        let offsets = [self.uniform_offsets[world as usize]];
-        // SAFETY: recording inside a render pass compatible with the pipeline.
-        unsafe {
-            device.cmd_bind_pipeline(
-                self.cmd,
-                vk::PipelineBindPoint::GRAPHICS,
-                self.renderer.pipeline(kind, id),
-            );
-            device.cmd_bind_descriptor_sets(
-                self.cmd,
-                vk::PipelineBindPoint::GRAPHICS,
-                self.renderer.layout.layout,
-                0,
-                &[self.renderer.descriptor_set],
-                &offsets,
-            );
-            device.cmd_push_constants(
-                self.cmd,
-                self.renderer.layout.layout,
-                vk::ShaderStageFlags::VERTEX,
-                0,
-                bytemuck::bytes_of(&constants),
-            );
+        if !reflection_marked {
+            self.mark(1, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
         }
     }
 
-    fn draw_mesh(&self, kind: PassKind, id: PipelineId, world: World, draw: DrawTransform) {
+    fn draw(&self, draw: &plan::Draw, scissor: PixelRect, bound: &mut Bound) {
         let r = self.renderer;
-        self.bind(kind, id, world, draw);
-        // SAFETY: buffers live as long as the renderer.
+        let device = &r.ctx.device;
+        // SAFETY: recording inside a render pass compatible with every pipeline; the buffers and
+        // the set live as long as the renderer.
         unsafe {
-            r.ctx
-                .device
-                .cmd_bind_vertex_buffers(self.cmd, 0, &[r.mesh_vertices.raw], &[0]);
-            r.ctx.device.cmd_bind_index_buffer(
+            if bound.pipeline != Some(draw.pipeline) {
+                device.cmd_bind_pipeline(
+                    self.cmd,
+                    vk::PipelineBindPoint::GRAPHICS,
+                    r.pipelines[draw.pipeline.index()],
+                );
+                bound.pipeline = Some(draw.pipeline);
+            }
+            if bound.world != Some(draw.world) {
+                let offsets = [(draw.world as u64 * r.uniform_stride) as u32];
+                device.cmd_bind_descriptor_sets(
+                    self.cmd,
+                    vk::PipelineBindPoint::GRAPHICS,
+                    r.layout.layout,
+                    0,
+                    &[self.set],
+                    &offsets,
+                );
+                bound.world = Some(draw.world);
+            }
+            if bound.scissor != Some(scissor) {
+                device.cmd_set_scissor(self.cmd, 0, &[rect(scissor)]);
+                bound.scissor = Some(scissor);
+            }
+            let ground = draw.geometry == Geometry::Ground;
+            if bound.ground_buffers != Some(ground) {
+                let (vertices, indices, index_type) = if ground {
+                    (&r.ground_vertices, &r.ground_indices, vk::IndexType::UINT16)
+                } else {
+                    (&r.mesh_vertices, &r.mesh_indices, vk::IndexType::UINT32)
+                };
+                device.cmd_bind_vertex_buffers(self.cmd, 0, &[vertices.raw], &[0]);
+                device.cmd_bind_index_buffer(self.cmd, indices.raw, 0, index_type);
+                bound.ground_buffers = Some(ground);
+            }
+            let (first_index, index_count, vertex_offset) = match draw.geometry {
+                Geometry::Ground => (0, GROUND_INDICES.len() as u32, 0),
+                Geometry::Mesh(m) => {
+                    let mesh = r.meshes[m as usize];
+                    (mesh.first_index, mesh.index_count, mesh.vertex_offset)
+                }
+            };
+            device.cmd_draw_indexed(
                 self.cmd,
-                r.mesh_indices.raw,
-                0,
-                vk::IndexType::UINT32,
+                index_count,
+                draw.instances.end - draw.instances.start,
+                first_index,
+                vertex_offset,
+                draw.instances.start,
             );
-            r.ctx
-                .device
-                .cmd_draw_indexed(self.cmd, r.mesh_index_count, 1, 0, 0, 0);
         }
     }
+}
 
-    /// The reflected teapot, lit in the mirror world; nothing when there is no valid reflection.
-    fn draw_reflected(&self, kind: PassKind, id: PipelineId, draw: Option<DrawTransform>) {
-        if let Some(draw) = draw {
-            self.draw_mesh(kind, id, World::Mirrored, draw);
-        }
-    }
-
-    fn draw_ground(&self, kind: PassKind, id: PipelineId, draw: DrawTransform) {
-        let r = self.renderer;
-        self.bind(kind, id, World::Real, draw);
-        // SAFETY: buffers live as long as the renderer.
-        unsafe {
-            r.ctx
-                .device
-                .cmd_bind_vertex_buffers(self.cmd, 0, &[r.ground_vertices.raw], &[0]);
-            r.ctx.device.cmd_bind_index_buffer(
-                self.cmd,
-                r.ground_indices.raw,
-                0,
-                vk::IndexType::UINT16,
-            );
-            r.ctx
-                .device
-                .cmd_draw_indexed(self.cmd, GROUND_INDICES.len() as u32, 1, 0, 0, 0);
-        }
+fn rect(r: PixelRect) -> vk::Rect2D {
+    vk::Rect2D {
+        offset: vk::Offset2D {
+            x: r.x as i32,
+            y: r.y as i32,
+        },
+        extent: vk::Extent2D {
+            width: r.width,
+            height: r.height,
+        },
     }
 }
 
@@ -463,18 +554,24 @@ impl Drop for Renderer {
         // SAFETY: the owner of the renderer has waited for its frames; null handles are ignored.
         unsafe {
             let _ = ctx.device.device_wait_idle();
+        }
+        for slot in &mut self.slots {
+            slot.buffer.destroy(&ctx);
+        }
+        // SAFETY: as above; the sets go with their pool.
+        unsafe {
             ctx.device
                 .destroy_descriptor_pool(self.descriptor_pool, None);
             ctx.device.destroy_sampler(self.sampler, None);
-            for pipeline in self.pipelines.values() {
-                ctx.device.destroy_pipeline(*pipeline, None);
-            }
-            for pass in self.render_passes.values() {
-                ctx.device.destroy_render_pass(*pass, None);
+        }
+        destroy_pipelines(&ctx, &self.pipelines);
+        // SAFETY: as above.
+        unsafe {
+            for pass in self.render_passes {
+                ctx.device.destroy_render_pass(pass, None);
             }
         }
         self.layout.destroy(&ctx);
-        self.uniforms.destroy(&ctx);
         self.texture.destroy(&ctx);
         for buffer in [
             &mut self.ground_indices,
@@ -485,276 +582,6 @@ impl Drop for Renderer {
             buffer.destroy(&ctx);
         }
     }
-}
-
-/// The attachments a frame draws into besides its output: multisampled colour, depth-stencil and
-/// the depth-stencil resolve target. One set serves every output of the same extent (all the
-/// swapchain's images): frames on one queue use them in turn, ordered by the passes'
-/// `EXTERNAL → 0` dependencies.
-pub struct Attachments {
-    // Fields in reverse creation order.
-    /// Single-sample depth-stencil the final stencil is resolved into (multisampled read-back).
-    pub depth_resolve: Option<Image>,
-    pub depth_stencil: Image,
-    /// Multisampled colour; `None` at one sample, where the output is the colour attachment.
-    pub color: Option<Image>,
-    pub extent: vk::Extent2D,
-    ctx: Arc<Context>,
-}
-
-impl Attachments {
-    fn new(renderer: &Renderer, extent: vk::Extent2D) -> Result<Self> {
-        let ctx = &renderer.ctx;
-        let target = &renderer.target;
-        let mut depth_usage = vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT;
-        if target.stencil_readback && !target.multisampled() {
-            depth_usage |= vk::ImageUsageFlags::TRANSFER_SRC;
-        }
-        let mut this = Attachments {
-            depth_resolve: None,
-            depth_stencil: Image::null(),
-            color: None,
-            extent,
-            ctx: ctx.clone(),
-        };
-        this.depth_stencil = Image::new(
-            ctx,
-            &ImageDesc {
-                name: "depth-stencil",
-                format: target.depth_format,
-                extent,
-                samples: target.samples,
-                usage: depth_usage,
-                aspect: DEPTH_STENCIL,
-            },
-        )?;
-        if target.multisampled() {
-            this.color = Some(Image::new(
-                ctx,
-                &ImageDesc {
-                    name: "multisampled colour",
-                    format: target.color_format,
-                    extent,
-                    samples: target.samples,
-                    usage: vk::ImageUsageFlags::COLOR_ATTACHMENT,
-                    aspect: vk::ImageAspectFlags::COLOR,
-                },
-            )?);
-            if target.stencil_readback {
-                this.depth_resolve = Some(Image::new(
-                    ctx,
-                    &ImageDesc {
-                        name: "depth-stencil resolve",
-                        format: target.depth_format,
-                        extent,
-                        samples: vk::SampleCountFlags::TYPE_1,
-                        usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT
-                            | vk::ImageUsageFlags::TRANSFER_SRC,
-                        aspect: DEPTH_STENCIL,
-                    },
-                )?);
-            }
-        }
-        Ok(this)
-    }
-
-    /// The single-sample image that holds the final stencil, if the target reads it back.
-    pub fn stencil_source(&self) -> &Image {
-        self.depth_resolve.as_ref().unwrap_or(&self.depth_stencil)
-    }
-}
-
-impl Drop for Attachments {
-    fn drop(&mut self) {
-        let ctx = self.ctx.clone();
-        if let Some(image) = &mut self.depth_resolve {
-            image.destroy(&ctx);
-        }
-        self.depth_stencil.destroy(&ctx);
-        if let Some(image) = &mut self.color {
-            image.destroy(&ctx);
-        }
-    }
-}
-
-/// A framebuffer for each pass, drawing into one output image with shared [`Attachments`].
-pub struct Framebuffers {
-    framebuffers: HashMap<PassKind, vk::Framebuffer>,
-    pub extent: vk::Extent2D,
-    ctx: Arc<Context>,
-}
-
-impl Framebuffers {
-    fn new(renderer: &Renderer, attachments: &Attachments, output: vk::ImageView) -> Result<Self> {
-        let ctx = &renderer.ctx;
-        let target = &renderer.target;
-        let extent = attachments.extent;
-        let mut this = Framebuffers {
-            framebuffers: HashMap::new(),
-            extent,
-            ctx: ctx.clone(),
-        };
-        for kind in PassKind::ALL {
-            let mut views = match &attachments.color {
-                Some(color) => vec![color.view, attachments.depth_stencil.view, output],
-                None => vec![output, attachments.depth_stencil.view],
-            };
-            if let Some(resolve) = &attachments.depth_resolve {
-                views.push(resolve.view);
-            }
-            views.truncate(target.attachment_count(kind));
-            let info = vk::FramebufferCreateInfo::default()
-                .render_pass(renderer.render_passes[&kind])
-                .attachments(&views)
-                .width(extent.width)
-                .height(extent.height)
-                .layers(1);
-            // SAFETY: views of live images matching the pass's attachments.
-            let framebuffer = unsafe { ctx.device.create_framebuffer(&info, None)? };
-            this.framebuffers.insert(kind, framebuffer);
-        }
-        Ok(this)
-    }
-}
-
-impl Drop for Framebuffers {
-    fn drop(&mut self) {
-        // SAFETY: the owner has waited for the frames that used these framebuffers.
-        unsafe {
-            for framebuffer in self.framebuffers.values() {
-                self.ctx.device.destroy_framebuffer(*framebuffer, None);
-            }
-        }
-    }
-}
-
-/// A device-local buffer filled through a staging buffer.
-fn upload_buffer(
-    ctx: &Context,
-    name: &str,
-    usage: vk::BufferUsageFlags,
-    bytes: &[u8],
-) -> Result<Buffer> {
-    let mut staging = Buffer::with_data(ctx, "staging", vk::BufferUsageFlags::TRANSFER_SRC, bytes)?;
-    let result = Buffer::new(
-        ctx,
-        name,
-        staging.size,
-        usage | vk::BufferUsageFlags::TRANSFER_DST,
-        MemoryLocation::GpuOnly,
-    )
-    .and_then(|mut buffer| {
-        let copied = ctx.submit_and_wait(|cmd| {
-            let region = [vk::BufferCopy {
-                src_offset: 0,
-                dst_offset: 0,
-                size: staging.size,
-            }];
-            // SAFETY: both buffers are live and large enough.
-            unsafe {
-                ctx.device
-                    .cmd_copy_buffer(cmd, staging.raw, buffer.raw, &region)
-            };
-        });
-        match copied {
-            Ok(()) => Ok(buffer),
-            Err(err) => {
-                buffer.destroy(ctx);
-                Err(err)
-            }
-        }
-    });
-    staging.destroy(ctx);
-    result
-}
-
-/// The ground texture as `R8G8B8A8_UNORM` (sampled as stored, like the seed's canvas), flipped in
-/// y on upload so that uv (0, 0) is the image's bottom-left corner.
-fn upload_texture(ctx: &Context, texture: &RgbaImage) -> Result<Image> {
-    let (width, height) = texture.dimensions();
-    let flipped = assets::rows_bottom_up(texture);
-    let mut staging = Buffer::with_data(
-        ctx,
-        "texture staging",
-        vk::BufferUsageFlags::TRANSFER_SRC,
-        &flipped,
-    )?;
-    let result = Image::new(
-        ctx,
-        &ImageDesc {
-            name: "ground texture",
-            format: vk::Format::R8G8B8A8_UNORM,
-            extent: vk::Extent2D { width, height },
-            samples: vk::SampleCountFlags::TYPE_1,
-            usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
-            aspect: vk::ImageAspectFlags::COLOR,
-        },
-    )
-    .and_then(|mut image| {
-        let copied = ctx.submit_and_wait(|cmd| {
-            let to_transfer = [color_image_barrier(
-                image.raw,
-                (
-                    vk::ImageLayout::UNDEFINED,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                ),
-                (vk::AccessFlags::empty(), vk::AccessFlags::TRANSFER_WRITE),
-            )];
-            let region = [whole_image_copy(
-                vk::ImageAspectFlags::COLOR,
-                vk::Extent2D { width, height },
-            )];
-            let to_shader = [color_image_barrier(
-                image.raw,
-                (
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-                ),
-                (
-                    vk::AccessFlags::TRANSFER_WRITE,
-                    vk::AccessFlags::SHADER_READ,
-                ),
-            )];
-            // SAFETY: recording into a fresh command buffer; image and staging are live.
-            unsafe {
-                let d = &ctx.device;
-                d.cmd_pipeline_barrier(
-                    cmd,
-                    vk::PipelineStageFlags::TOP_OF_PIPE,
-                    vk::PipelineStageFlags::TRANSFER,
-                    vk::DependencyFlags::empty(),
-                    &[],
-                    &[],
-                    &to_transfer,
-                );
-                d.cmd_copy_buffer_to_image(
-                    cmd,
-                    staging.raw,
-                    image.raw,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    &region,
-                );
-                d.cmd_pipeline_barrier(
-                    cmd,
-                    vk::PipelineStageFlags::TRANSFER,
-                    vk::PipelineStageFlags::FRAGMENT_SHADER,
-                    vk::DependencyFlags::empty(),
-                    &[],
-                    &[],
-                    &to_shader,
-                );
-            }
-        });
-        match copied {
-            Ok(()) => Ok(image),
-            Err(err) => {
-                image.destroy(ctx);
-                Err(err)
-            }
-        }
-    });
-    staging.destroy(ctx);
-    result
 }
 
 /// Linear filtering and repeat addressing, as the seed samples its ground.

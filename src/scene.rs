@@ -1,10 +1,11 @@
-//! The scene of the seed report, independent of any graphics API: camera, point light,
-//! Blinn-Phong material, the reflector, the teapot and its jump. [`FrameState`] turns a scene at a
-//! time into the matrices and uniforms every renderer draws with.
+//! The scene, independent of any graphics API: camera, point light, the reflector, and objects
+//! (a mesh, a transform, a Blinn-Phong material, optionally the seed's jump). The seed's scene is
+//! the default; `crate::frame::FrameState` turns a scene at a time into what renderers draw.
 
-use glam::{DMat4, DVec3, DVec4, Mat4, Vec3, Vec4};
+use std::path::PathBuf;
 
-use crate::gpu_data::ShadingUniforms;
+use glam::{DMat4, DVec3, Mat4, Vec3, Vec4};
+
 use crate::mirror;
 
 /// Cornflower blue, the seed's clear colour.
@@ -66,6 +67,16 @@ pub struct Material {
     pub shininess: f32,
 }
 
+impl Material {
+    /// The seed's teapot: light grey, kd 1, ks 0.5, shininess 80.
+    pub const SEED: Material = Material {
+        base_color: Vec3::splat(0.9),
+        kd: 1.0,
+        ks: 0.5,
+        shininess: 80.0,
+    };
+}
+
 /// The ground quad, which is the mirror: a parallelogram `origin + u·u_edge + v·v_edge` with
 /// `u, v ∈ [0, 1]` as texture coordinates. Its reflecting side is the one `u_edge × v_edge`
 /// points to.
@@ -107,34 +118,63 @@ impl Reflector {
     }
 }
 
-/// The teapot's vertical jump: `y(t) = base_y + amplitude·|sin t|`, frozen at `base_y`.
+/// An object's vertical jump: `y(t) = base_y + amplitude·|sin(t + phase)|`, frozen at `base_y`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Jump {
     pub base_y: f32,
     pub amplitude: f32,
+    /// Seconds added to the time, so that many objects need not jump in step.
+    pub phase: f32,
     pub enabled: bool,
 }
 
 impl Jump {
+    /// The seed's: from y = −1.8 (the teapot fully under the floor) up to 0.
+    pub const SEED: Jump = Jump {
+        base_y: -1.8,
+        amplitude: 1.8,
+        phase: 0.0,
+        enabled: true,
+    };
+
     pub fn height(&self, time: f32) -> f32 {
         if self.enabled {
-            self.base_y + self.amplitude * time.sin().abs()
+            self.base_y + self.amplitude * (time + self.phase).sin().abs()
         } else {
             self.base_y
         }
     }
 }
 
-/// The teapot: placed at `position` raised by the jump, uniformly scaled.
+/// One drawn object: a mesh of the scene's list, placed by translation, rotation and scale,
+/// with its own material and, optionally, the seed's jump.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Teapot {
+pub struct Object {
+    /// Index into [`Scene::meshes`].
+    pub mesh: usize,
+    /// Where the mesh's origin sits; the jump's height is added to y.
     pub position: Vec3,
-    pub scale: f32,
-    pub jump: Jump,
+    /// Rotation in degrees about x, then y, then z (`R = Rz·Ry·Rx`).
+    pub rotation_degrees: Vec3,
+    pub scale: Vec3,
+    pub material: Material,
+    pub jump: Option<Jump>,
 }
 
-impl Teapot {
-    /// `M = T(x, y + y(t), z) · S(scale)`.
+impl Object {
+    /// The seed's teapot: at (0, 0, −3), scale 0.25, jumping.
+    pub fn seed_teapot() -> Object {
+        Object {
+            mesh: 0,
+            position: Vec3::new(0.0, 0.0, -3.0),
+            rotation_degrees: Vec3::ZERO,
+            scale: Vec3::splat(0.25),
+            material: Material::SEED,
+            jump: Some(Jump::SEED),
+        }
+    }
+
+    /// `M = T(x, y + y(t), z) · Rz·Ry·Rx · S`.
     pub fn model(&self, time: f32) -> Mat4 {
         self.model_f64(time).as_mat4()
     }
@@ -142,9 +182,92 @@ impl Teapot {
     /// The model matrix in f64: the jump is added to the position without f32 rounding, which
     /// matters far from the origin.
     pub fn model_f64(&self, time: f32) -> DMat4 {
-        let translation =
-            self.position.as_dvec3() + DVec3::new(0.0, self.jump.height(time) as f64, 0.0);
-        DMat4::from_translation(translation) * DMat4::from_scale(DVec3::splat(self.scale as f64))
+        let lift = self.jump.map_or(0.0, |jump| jump.height(time) as f64);
+        let translation = self.position.as_dvec3() + DVec3::new(0.0, lift, 0.0);
+        let r = self.rotation_degrees.as_dvec3() * (std::f64::consts::PI / 180.0);
+        let rotation =
+            DMat4::from_rotation_z(r.z) * DMat4::from_rotation_y(r.y) * DMat4::from_rotation_x(r.x);
+        DMat4::from_translation(translation) * rotation * DMat4::from_scale(self.scale.as_dvec3())
+    }
+}
+
+/// Where a mesh of the scene comes from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum MeshSource {
+    /// The project's Utah teapot, `assets/teapot.obj`.
+    Teapot,
+    /// An OBJ file; with `fit`, scaled and moved so that its bounds sit where the teapot's do.
+    File { path: PathBuf, fit: bool },
+}
+
+/// The seed's scene and, in general, any scene of objects over one reflector.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scene {
+    pub camera: Camera,
+    pub light: PointLight,
+    pub reflector: Reflector,
+    /// The ground texture; `None` is `assets/ground.png`.
+    pub ground_texture: Option<PathBuf>,
+    /// Each mesh is loaded once and shared by the objects that name it.
+    pub meshes: Vec<MeshSource>,
+    pub objects: Vec<Object>,
+    pub clear_color: [f32; 4],
+}
+
+/// The most objects `--teapots` generates.
+pub const MAX_TEAPOTS: usize = 100_000;
+
+impl Scene {
+    /// The seed's scene with its one teapot replaced by `count` teapots on a square grid over
+    /// the reflector, each jumping with its own phase (golden-ratio steps, so no two neighbours
+    /// move together) and scaled down to fit its cell once the grid is finer than the seed's
+    /// teapot. The jump keeps the seed's proportions: fully under the floor at its lowest.
+    pub fn teapots(count: usize) -> Scene {
+        let mut scene = Scene::default();
+        let side = (count as f64).sqrt().ceil().max(1.0) as usize;
+        let reflector = scene.reflector;
+        let cell = reflector.u_edge.length().min(reflector.v_edge.length()) / side as f32;
+        // The seed's teapot is about 1.6 wide at scale 0.25.
+        let scale = 0.25 * (cell / 1.8).min(1.0);
+        let floor = reflector.origin.y;
+        let golden = 0.618_034_f32;
+        scene.objects = (0..count)
+            .map(|i| {
+                let (u, v) = ((i % side) as f32 + 0.5, (i / side) as f32 + 0.5);
+                let base = reflector.origin
+                    + reflector.u_edge * (u / side as f32)
+                    + reflector.v_edge * (v / side as f32);
+                let mut object = Object::seed_teapot();
+                object.position = Vec3::new(base.x, 0.0, base.z);
+                object.scale = Vec3::splat(scale);
+                object.jump = Some(Jump {
+                    base_y: floor - 0.8 * scale / 0.25,
+                    amplitude: 1.8 * scale / 0.25,
+                    phase: (i as f32 * golden).fract() * std::f32::consts::PI,
+                    enabled: true,
+                });
+                object
+            })
+            .collect();
+        scene
+    }
+
+    /// Every object's jump on or off (the window's Space).
+    pub fn set_jumps(&mut self, enabled: bool) {
+        for jump in self.objects.iter_mut().filter_map(|o| o.jump.as_mut()) {
+            jump.enabled = enabled;
+        }
+    }
+
+    /// Moves everything (camera, light, reflector, objects) by `offset`.
+    pub fn translate(&mut self, offset: Vec3) {
+        self.camera.eye += offset;
+        self.camera.look_at += offset;
+        self.light.position += offset;
+        self.reflector.origin += offset;
+        for object in &mut self.objects {
+            object.position += offset;
+        }
     }
 }
 
@@ -212,16 +335,6 @@ impl Stage {
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Scene {
-    pub camera: Camera,
-    pub light: PointLight,
-    pub material: Material,
-    pub reflector: Reflector,
-    pub teapot: Teapot,
-    pub clear_color: [f32; 4],
-}
-
 impl Default for Scene {
     /// The seed's scene (`REFERENCE.md`).
     fn default() -> Self {
@@ -239,170 +352,16 @@ impl Default for Scene {
                 emitted: 2.0,
                 ambient: 0.2,
             },
-            material: Material {
-                base_color: Vec3::splat(0.9),
-                kd: 1.0,
-                ks: 0.5,
-                shininess: 80.0,
-            },
             reflector: Reflector {
                 origin: Vec3::new(-2.0, -1.0, -1.0),
                 u_edge: Vec3::new(4.0, 0.0, 0.0),
                 v_edge: Vec3::new(0.0, 0.0, -4.0),
                 alpha: 0.5,
             },
-            teapot: Teapot {
-                position: Vec3::new(0.0, 0.0, -3.0),
-                scale: 0.25,
-                jump: Jump {
-                    base_y: -1.8,
-                    amplitude: 1.8,
-                    enabled: true,
-                },
-            },
+            ground_texture: None,
+            meshes: vec![MeshSource::Teapot],
+            objects: vec![Object::seed_teapot()],
             clear_color: CLEAR_COLOR,
-        }
-    }
-}
-
-/// A draw's two matrices (the push constants of every pipeline).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct DrawTransform {
-    pub clip_from_model: Mat4,
-    pub world_from_model: Mat4,
-}
-
-/// Everything a renderer needs for one frame of a scene, computed once on the CPU.
-///
-/// The matrices are composed in f64 in a world re-centred on the eye (`world_from_model` maps to
-/// eye-relative world coordinates, and the shading blocks hold the light relative to the eye),
-/// then rounded to f32: far from the origin f32 positions would lose the reflection's precision
-/// long before the GPU sees them.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct FrameState {
-    pub stage: Stage,
-    pub teapot: DrawTransform,
-    /// The reflected teapot with the ordinary projection (stages 1–3, and the clip-distance and
-    /// discard methods of stage 4).
-    pub reflected_teapot: DrawTransform,
-    /// The reflected teapot with the oblique projection; `None` where Lengyel's preconditions
-    /// fail (the camera not in front of the mirror).
-    pub reflected_teapot_oblique: Option<DrawTransform>,
-    /// The ground quad (the unit quad mapped by `Reflector::model`).
-    pub ground: DrawTransform,
-    /// Shading of the real world and of the mirror world (light reflected through the plane).
-    pub real_shading: ShadingUniforms,
-    pub mirrored_shading: ShadingUniforms,
-    pub clear_color: [f32; 4],
-    /// Draw the reflected teapot at all (tests compare frames with and without it).
-    pub reflection: bool,
-    /// The camera is strictly on the mirror's reflecting side; otherwise stage 4 reflects
-    /// nothing (a mirror seen from behind or edge-on).
-    pub mirror_in_front: bool,
-    /// `ρ = κ(P′)/κ(P)` (see [`OBLIQUE_CONDITION_LIMIT`]), where the oblique matrix exists.
-    pub oblique_conditioning: Option<f64>,
-    pub clip: ClipChoice,
-}
-
-impl FrameState {
-    pub fn new(scene: &Scene, stage: Stage, time: f32, aspect: f32) -> FrameState {
-        let eye = scene.camera.eye.as_dvec3();
-        // World → eye-relative world; every transform below ends in this frame.
-        let recentre = DMat4::from_translation(-eye);
-        let view = scene.camera.rotation_f64();
-        let projection = scene.camera.projection_f64(aspect);
-        let view_projection = projection * view;
-        let plane = scene.reflector.plane().as_dvec4();
-        let reflection = mirror::f64::reflection_matrix(plane);
-        let model = recentre * scene.teapot.model_f64(time);
-        let reflected_model = recentre * reflection * scene.teapot.model_f64(time);
-        let ground_model = recentre * scene.reflector.model().as_dmat4();
-
-        // Keep what lies behind the mirror: the negative side of its front-facing plane, here in
-        // eye-relative world coordinates (n, d + n·eye).
-        let keep = -plane;
-        let keep_relative = DVec4::new(keep.x, keep.y, keep.z, keep.w + keep.truncate().dot(eye));
-        let clip_plane_eye = mirror::f64::transform_plane(view, keep_relative);
-        let oblique = mirror::f64::oblique_projection(projection, clip_plane_eye);
-        let oblique_conditioning = oblique.map(|o| {
-            mirror::f64::frobenius_condition(o) / mirror::f64::frobenius_condition(projection)
-        });
-        let draw = |clip: DMat4, world: DMat4| DrawTransform {
-            clip_from_model: clip.as_mat4(),
-            world_from_model: world.as_mat4(),
-        };
-        let light = scene.light.position.as_dvec3();
-        let mut real_shading = ShadingUniforms::new(scene, (light - eye).as_vec3());
-        real_shading.eye_position = [0.0, 0.0, 0.0, 1.0];
-        let mut mirrored_shading =
-            ShadingUniforms::new(scene, (reflection.transform_point3(light) - eye).as_vec3());
-        mirrored_shading.eye_position = [0.0, 0.0, 0.0, 1.0];
-        mirrored_shading.clip_plane = keep_relative.as_vec4().to_array();
-        FrameState {
-            stage,
-            teapot: draw(view_projection * model, model),
-            reflected_teapot: draw(view_projection * reflected_model, reflected_model),
-            reflected_teapot_oblique: oblique
-                .map(|o| draw(o * view * reflected_model, reflected_model)),
-            ground: draw(view_projection * ground_model, ground_model),
-            real_shading,
-            mirrored_shading,
-            clear_color: scene.clear_color,
-            reflection: true,
-            mirror_in_front: mirror::f64::signed_distance(plane, eye) > 0.0,
-            oblique_conditioning,
-            clip: ClipChoice::Auto,
-        }
-    }
-
-    /// The same frame without the reflected teapot.
-    pub fn without_reflection(mut self) -> FrameState {
-        self.reflection = false;
-        self
-    }
-
-    pub fn with_clip(mut self, clip: ClipChoice) -> FrameState {
-        self.clip = clip;
-        self
-    }
-
-    /// The method stage 4 clips the reflection with, given whether the device can use clip
-    /// distances; `None` when nothing is reflected (the mirror is not seen from the front).
-    pub fn clip_method(&self, clip_distance_supported: bool) -> Option<ClipMethod> {
-        if !self.mirror_in_front {
-            return None;
-        }
-        let fallback = if clip_distance_supported {
-            ClipMethod::ClipDistance
-        } else {
-            ClipMethod::Discard
-        };
-        let well_conditioned = self
-            .oblique_conditioning
-            .is_some_and(|rho| rho <= OBLIQUE_CONDITION_LIMIT);
-        Some(match self.clip {
-            ClipChoice::Auto if well_conditioned => ClipMethod::Oblique,
-            ClipChoice::Auto => fallback,
-            // Lengyel's matrix does not exist here: clip another way rather than not at all.
-            ClipChoice::Forced(ClipMethod::Oblique) if self.reflected_teapot_oblique.is_none() => {
-                fallback
-            }
-            ClipChoice::Forced(ClipMethod::ClipDistance) => fallback,
-            ClipChoice::Forced(method) => method,
-        })
-    }
-
-    /// The reflected teapot's draw for this stage and clip method, if any.
-    pub fn reflected_draw(&self, method: Option<ClipMethod>) -> Option<DrawTransform> {
-        if !self.reflection {
-            return None;
-        }
-        match self.stage {
-            Stage::Oblique => match method? {
-                ClipMethod::Oblique => self.reflected_teapot_oblique,
-                _ => Some(self.reflected_teapot),
-            },
-            _ => Some(self.reflected_teapot),
         }
     }
 }
@@ -417,8 +376,9 @@ mod tests {
         assert_eq!(scene.reflector.plane(), Vec4::new(0.0, 1.0, 0.0, 1.0));
         let corners = scene.reflector.corners();
         assert_eq!(corners[2], Vec3::new(2.0, -1.0, -5.0));
-        assert!((scene.teapot.jump.height(0.0) + 1.8).abs() < 1e-6);
-        assert!(scene.teapot.jump.height(std::f32::consts::FRAC_PI_2).abs() < 1e-6);
+        let jump = scene.objects[0].jump.unwrap();
+        assert!((jump.height(0.0) + 1.8).abs() < 1e-6);
+        assert!(jump.height(std::f32::consts::FRAC_PI_2).abs() < 1e-6);
     }
 
     #[test]
@@ -428,15 +388,5 @@ mod tests {
         }
         assert_eq!(Stage::from_number(0), None);
         assert_eq!(Stage::from_number(5), None);
-    }
-
-    #[test]
-    fn mirrored_light_is_below_the_floor() {
-        let frame = FrameState::new(&Scene::default(), Stage::Oblique, 0.5, 1.6);
-        // Eye-relative: the eye is at y = 0, the reflected light at y = −4.
-        let light = frame.mirrored_shading.light_position;
-        assert!((light[1] + 4.0).abs() < 1e-6, "{light:?}");
-        assert!(frame.reflected_teapot_oblique.is_some());
-        assert_eq!(frame.clip_method(true), Some(ClipMethod::Oblique));
     }
 }

@@ -11,10 +11,12 @@ use std::sync::{Mutex, OnceLock};
 
 use common::*;
 use planar_reflector::compare::stencil_difference;
+use planar_reflector::frame::FrameState;
 use planar_reflector::image_compare::compare;
 use planar_reflector::offscreen::OffscreenSettings;
-use planar_reflector::scene::{FrameState, Scene, Stage};
-use planar_reflector::wgpu_renderer::{wgpu_state, WgpuPipeline, WgpuRenderer, WgpuSettings};
+use planar_reflector::plan::{state_of, PipelineId, PipelineState, StencilUse};
+use planar_reflector::scene::{Scene, Stage};
+use planar_reflector::wgpu_renderer::{WgpuRenderer, WgpuSettings};
 
 /// Mean FLIP allowed between the backends. On lavapipe (Mesa 22.3.6) the two are bit-identical
 /// (mean 0) on all 20 frames; the bound is what another driver's shader compilers may add from
@@ -66,7 +68,7 @@ fn assert_no_logged_errors() {
 fn wgpu(
     samples: u32,
     stencil_readback: bool,
-    overrides: &[(WgpuPipeline, planar_reflector::wgpu_renderer::WgpuState)],
+    overrides: &[(PipelineId, PipelineState)],
 ) -> WgpuRenderer {
     let settings = WgpuSettings {
         width: W,
@@ -78,8 +80,7 @@ fn wgpu(
         None,
         true,
         settings,
-        &seed_mesh(),
-        &seed_texture(),
+        &seed_assets(&seed_texture()),
         overrides,
     )
     .expect("wgpu on a Vulkan adapter")
@@ -137,14 +138,17 @@ fn backends_agree_on_every_stage_and_time() {
     assert_no_logged_errors();
 }
 
-/// The test that must fail: the wgpu reflection drawn with stencil compare ALWAYS (the mask
-/// ignored) no longer matches the Vulkan image where the reflection reaches past the quad.
+/// The test that must fail: the wgpu reflection drawn with the stencil test off (as if compare
+/// were ALWAYS: the mask ignored) no longer matches the Vulkan image where the reflection reaches
+/// past the quad.
 #[test]
 fn a_wrong_stencil_compare_in_one_backend_is_caught() {
     error_log();
-    let mut broken = wgpu_state(WgpuPipeline::ReflectedTeapotMasked);
-    broken.stencil = Some((wgpu::CompareFunction::Always, wgpu::StencilOperation::Keep));
-    let mut wgpu_broken = wgpu(4, false, &[(WgpuPipeline::ReflectedTeapotMasked, broken)]);
+    let mut broken = state_of(PipelineId::ReflectedMasked);
+    broken.stencil = StencilUse::Off;
+    let mut wgpu_broken = wgpu(4, false, &[(PipelineId::ReflectedMasked, broken)]);
+    // Unculled, so that no scissor hides the leak (see `broken_stencil_offscreen`).
+    wgpu_broken.set_culling(false);
     with_validated_context(|ctx| {
         let settings = OffscreenSettings {
             width: W,

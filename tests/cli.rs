@@ -145,15 +145,17 @@ fn malformed_flags_are_usage_errors() {
 }
 
 /// The course's own teapot and texture (in ../shared/seed/assets, beside the repository in CI)
-/// load through --mesh and --texture.
+/// load through --mesh and --texture. Without that folder the test fails rather than passing
+/// unrun.
 #[test]
 fn renders_the_courses_teapot_and_texture() {
     let seed = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/seed/assets");
     let (mesh, texture) = (seed.join("teapot.obj"), seed.join("xamp23.png"));
-    if !mesh.exists() || !texture.exists() {
-        eprintln!("skipped: {} is not here", seed.display());
-        return;
-    }
+    assert!(
+        mesh.is_file() && texture.is_file(),
+        "the course's assets are missing from {} (CI has them beside the repository)",
+        seed.display()
+    );
     let out = scratch("course.png");
     let output = reflector(&[
         "render",

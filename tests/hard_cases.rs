@@ -8,11 +8,10 @@ use common::*;
 use glam::Vec3;
 use image::RgbaImage;
 use planar_reflector::coverage::Coverage;
+use planar_reflector::frame::FrameState;
 use planar_reflector::image_compare::compare;
 use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
-use planar_reflector::scene::{
-    ClipChoice, ClipMethod, FrameState, Scene, Stage, OBLIQUE_CONDITION_LIMIT,
-};
+use planar_reflector::scene::{ClipChoice, ClipMethod, Scene, Stage, OBLIQUE_CONDITION_LIMIT};
 
 const W: u32 = 430;
 const H: u32 = 270;
@@ -37,7 +36,10 @@ struct Rendered {
 
 fn render(r: &mut OffscreenRenderer, f: &FrameState) -> Rendered {
     let image = r.render_frame(f).unwrap().color;
-    let without = r.render_frame(&f.without_reflection()).unwrap().color;
+    let without = r
+        .render_frame(&f.clone().without_reflection())
+        .unwrap()
+        .color;
     let footprint = ground_footprint(f, W, H, 1.5);
     let (mut inside, mut outside) = (0, 0);
     for (changed, c) in differing(&image, &without).into_iter().zip(footprint) {
@@ -169,8 +171,8 @@ fn far_plane_skew_keeps_a_distant_reflection() {
         scene.reflector.origin = Vec3::new(-20.0, -1.0, -1.0);
         scene.reflector.u_edge = Vec3::new(40.0, 0.0, 0.0);
         scene.reflector.v_edge = Vec3::new(0.0, 0.0, -48.0);
-        scene.teapot.position = Vec3::new(0.0, 0.0, -45.0);
-        scene.teapot.scale = 1.0;
+        scene.objects[0].position = Vec3::new(0.0, 0.0, -45.0);
+        scene.objects[0].scale = Vec3::ONE;
         let oblique = render(
             &mut r,
             &frame(&scene, 0.9, ClipChoice::Forced(ClipMethod::Oblique)),
@@ -200,12 +202,8 @@ fn large_coordinates_keep_the_reflection_in_place() {
         let reference = render(&mut r, &frame(&base, 0.5, ClipChoice::Auto));
         for offset in [1e3f32, 1e5, 1e6] {
             let t = Vec3::splat(offset);
-            let mut scene = base;
-            scene.camera.eye += t;
-            scene.camera.look_at += t;
-            scene.light.position += t;
-            scene.reflector.origin += t;
-            scene.teapot.position += t;
+            let mut scene = base.clone();
+            scene.translate(t);
             let moved = render(&mut r, &frame(&scene, 0.5, ClipChoice::Auto));
             let c = compare(&reference.image, &moved.image);
             let ratio = moved.inside as f64 / reference.inside as f64;
@@ -231,7 +229,7 @@ fn contact_at_the_water_line_has_no_gap_or_double_band() {
         let mut r = offscreen(ctx, settings(), &seed_texture());
         let time = (0.4f32 / 1.8).asin();
         let scene = Scene::default();
-        assert!((scene.teapot.jump.height(time) + 1.4).abs() < 1e-5);
+        assert!((scene.objects[0].jump.unwrap().height(time) + 1.4).abs() < 1e-5);
         let oblique = render(
             &mut r,
             &frame(&scene, time, ClipChoice::Forced(ClipMethod::Oblique)),

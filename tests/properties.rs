@@ -5,9 +5,10 @@ mod common;
 use common::*;
 use image::RgbaImage;
 use planar_reflector::coverage::Coverage;
+use planar_reflector::frame::FrameState;
 use planar_reflector::image_compare::compare;
 use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
-use planar_reflector::scene::{FrameState, Scene, Stage};
+use planar_reflector::scene::{Scene, Stage};
 use planar_reflector::vk::DepthFormat;
 
 const W: u32 = 860;
@@ -38,7 +39,7 @@ fn reflection_pixels(
     let f = frame(scene, stage, time);
     let with = offscreen.render_frame(&f).unwrap().color;
     let without = offscreen
-        .render_frame(&f.without_reflection())
+        .render_frame(&f.clone().without_reflection())
         .unwrap()
         .color;
     let footprint = ground_footprint(&f, W, H, 1.5);

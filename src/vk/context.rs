@@ -439,6 +439,11 @@ impl Context {
             .expect("the allocator lives as long as the context"))
     }
 
+    /// Device memory held by live allocations, in bytes (gpu-allocator's report).
+    pub fn allocated_bytes(&self) -> u64 {
+        self.with_allocator(|a| a.generate_report().total_allocated_bytes)
+    }
+
     /// `D24_UNORM_S8_UINT` where the device supports it as an optimal-tiling depth-stencil
     /// attachment, else `D32_SFLOAT_S8_UINT` with a log line; `requested` forces one.
     pub fn choose_depth_format(&self, requested: Option<DepthFormat>) -> Result<DepthFormat> {

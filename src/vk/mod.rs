@@ -1,11 +1,14 @@
 //! Vulkan, one module per concept: the context (instance, validation messenger, device, queue,
-//! allocator), buffers and images, render passes, and pipelines.
+//! allocator), buffers and images, uploads, attachments and framebuffers, render passes,
+//! pipelines, the swapchain and timestamps.
 
 pub mod context;
+pub mod framebuffers;
 pub mod passes;
 pub mod pipelines;
 pub mod resources;
 pub mod swapchain;
 pub mod timing;
+pub mod upload;
 
 pub use context::{Context, ContextOptions, DepthFormat, GpuInfo, ValidationLog};

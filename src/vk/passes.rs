@@ -3,10 +3,12 @@
 //! Stages 1–3 draw in one pass ([`PassKind::Single`]). Stage 4 splits the frame in two passes that
 //! share the colour and depth-stencil attachments:
 //! - [`PassKind::Reflection`] clears colour, depth and stencil; draws the mask and the reflected
-//!   teapot; stores colour and stencil (depth is dead: the oblique projection's depths mean
-//!   nothing to the main view);
-//! - [`PassKind::Composition`] loads colour and stencil, clears depth, draws the ground and the
-//!   teapot, and resolves the multisampled colour into the output image.
+//!   objects; stores colour (depth is dead: the oblique projection's depths mean nothing to the
+//!   main view; stencil is kept only where it is read back);
+//! - [`PassKind::Composition`] loads colour (and stencil where it is read back), clears depth,
+//!   draws the ground and the objects, and resolves the multisampled colour into the output.
+//!
+//! The load and store operations are the plan's ([`PassKind::ops`]).
 //!
 //! Attachments, in framebuffer order: 0 colour (multisampled, or the output itself at 1 sample),
 //! 1 depth-stencil, 2 the output as resolve target (multisampled only), 3 a single-sample
@@ -20,31 +22,16 @@
 //! what makes pass 2's loads see pass 1's stores, the hazard of wgpu issue 5231. Out of the final
 //! pass (`0 → EXTERNAL`): colour and depth-stencil writes, resolves included, before the consumer
 //! of the output (transfer for read-back, the presentation engine's semaphore for a swapchain).
+//! The reflection pass has the same outgoing dependency, so that the three passes stay
+//! compatible and one pipeline per state serves them all.
 
 use ash::vk;
 
 use super::Context;
 use crate::Result;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum PassKind {
-    Single,
-    Reflection,
-    Composition,
-}
-
-impl PassKind {
-    pub const ALL: [PassKind; 3] = [
-        PassKind::Single,
-        PassKind::Reflection,
-        PassKind::Composition,
-    ];
-
-    /// Whether this pass ends the frame (and so resolves and hands the output on).
-    pub fn is_final(self) -> bool {
-        self != PassKind::Reflection
-    }
-}
+pub use crate::plan::PassKind;
+use crate::plan::{LoadOp, StoreOp};
 
 /// What the passes need to know of the target they draw into.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -128,20 +115,21 @@ pub fn create_render_pass(
             color_attachment_layout
         });
 
-    let keeps_stencil = match kind {
-        PassKind::Reflection => true,
-        _ => target.stencil_readback && !multisampled,
+    // The plan's operations; a multisampled final pass needs no stored stencil beyond the
+    // single-sample resolve that read-back copies from.
+    let ops = kind.ops(target.stencil_readback);
+    let stencil_load = match ops.stencil.0 {
+        LoadOp::Clear => Load::CLEAR,
+        LoadOp::Load => Load::LOAD,
+        LoadOp::DontCare => Load::DONT_CARE,
     };
+    let keeps_stencil = ops.stencil.1 == StoreOp::Store && !(multisampled && kind.is_final());
     let depth_stencil = vk::AttachmentDescription2::default()
         .format(target.depth_format)
         .samples(target.samples)
         .load_op(Load::CLEAR)
         .store_op(Store::DONT_CARE)
-        .stencil_load_op(if kind == PassKind::Composition {
-            Load::LOAD
-        } else {
-            Load::CLEAR
-        })
+        .stencil_load_op(stencil_load)
         .stencil_store_op(if keeps_stencil {
             Store::STORE
         } else {
@@ -235,7 +223,11 @@ pub fn create_render_pass(
                 | vk::AccessFlags::COLOR_ATTACHMENT_READ
                 | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ,
         )];
-    if kind.is_final() {
+    // Every pass carries the outgoing dependency, the reflection pass too: one pipeline serves
+    // all three passes only if they are compatible, and compatible render passes have identical
+    // dependencies. For the reflection pass it orders its writes before transfers, which the
+    // next pass's incoming dependency already does before anything that reads them.
+    {
         let (consumer_stage, consumer_access) = target.output_consumer;
         dependencies.push(
             vk::SubpassDependency2::default()

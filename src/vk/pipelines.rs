@@ -1,177 +1,25 @@
-//! The scene's pipelines as a table of the states that differ between them.
+//! The scene's pipelines, made from the plan's table of states (`crate::plan::states`): one per
+//! [`PipelineId`], created against the single-pass render pass and used in every pass, since all
+//! three are compatible (same attachments' formats and samples, one subpass each, for which
+//! Vulkan ignores the resolve attachments in compatibility).
 
-use std::collections::HashMap;
 use std::io::Cursor;
 
 use ash::vk;
 
-use super::passes::PassKind;
 use super::Context;
-use crate::gpu_data::{DrawConstants, GroundVertex, MeshVertex};
+use crate::gpu_data::{GroundVertex, MeshVertex};
+use crate::plan::states::{states_with, PipelineId, PipelineState, Shaders, StencilUse};
 use crate::Result;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum PipelineId {
-    /// The ground into stencil only: marks where the mirror is.
-    Mask,
-    /// The reflected teapot everywhere (stages 1 and 2).
-    ReflectedTeapot,
-    /// The reflected teapot where the mask is (stages 3 and 4).
-    ReflectedTeapotMasked,
-    /// Stage 4's fallbacks: clipped at the plane by `gl_ClipDistance`, or by `discard`.
-    ReflectedTeapotClipDistance,
-    ReflectedTeapotDiscard,
-    /// The textured ground, blended over the reflection.
-    Ground,
-    /// The real teapot.
-    Teapot,
-}
+/// The pipelines, indexed by [`PipelineId::index`]; null where the device lacks what one needs
+/// (clip distances).
+pub type Pipelines = [vk::Pipeline; PipelineId::ALL.len()];
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Shaders {
-    Mesh,
-    /// The mesh with `gl_ClipDistance[0]` against the clip plane.
-    MeshClipDistance,
-    /// The mesh with its fragments behind the clip plane discarded.
-    MeshDiscard,
-    Ground,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum StencilUse {
-    Off,
-    /// ALWAYS / REPLACE with reference 1, both faces.
-    WriteMask,
-    /// EQUAL 1, both faces, no writes.
-    InsideMask,
-}
-
-/// The states that set the scene's pipelines apart.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct PipelineState {
-    pub shaders: Shaders,
-    pub color_write: bool,
-    pub blend: bool,
-    pub depth_write: bool,
-    pub stencil: StencilUse,
-    /// No draw culls. The Utah teapot is an open surface (the gap between lid and rim, the spout's
-    /// mouth) whose inside shows through, so culling back faces would punch holes; the ground is
-    /// seen from both sides. Were culling on, the reflected teapot would need the opposite face
-    /// culled: `det R = −1` turns its counter-clockwise triangles clockwise on screen.
-    pub cull: vk::CullModeFlags,
-}
-
-/// Every draw tests depth with LESS; the mask writes no depth so the reflection can lie behind it.
-pub const PIPELINES: [(PipelineId, PipelineState); 7] = [
-    (
-        PipelineId::Mask,
-        PipelineState {
-            shaders: Shaders::Ground,
-            color_write: false,
-            blend: false,
-            depth_write: false,
-            stencil: StencilUse::WriteMask,
-            cull: vk::CullModeFlags::NONE,
-        },
-    ),
-    (
-        PipelineId::ReflectedTeapot,
-        PipelineState {
-            shaders: Shaders::Mesh,
-            color_write: true,
-            blend: false,
-            depth_write: true,
-            stencil: StencilUse::Off,
-            cull: vk::CullModeFlags::NONE,
-        },
-    ),
-    (
-        PipelineId::ReflectedTeapotMasked,
-        PipelineState {
-            shaders: Shaders::Mesh,
-            color_write: true,
-            blend: false,
-            depth_write: true,
-            stencil: StencilUse::InsideMask,
-            cull: vk::CullModeFlags::NONE,
-        },
-    ),
-    (
-        PipelineId::ReflectedTeapotClipDistance,
-        PipelineState {
-            shaders: Shaders::MeshClipDistance,
-            color_write: true,
-            blend: false,
-            depth_write: true,
-            stencil: StencilUse::InsideMask,
-            cull: vk::CullModeFlags::NONE,
-        },
-    ),
-    (
-        PipelineId::ReflectedTeapotDiscard,
-        PipelineState {
-            shaders: Shaders::MeshDiscard,
-            color_write: true,
-            blend: false,
-            depth_write: true,
-            stencil: StencilUse::InsideMask,
-            cull: vk::CullModeFlags::NONE,
-        },
-    ),
-    (
-        PipelineId::Ground,
-        PipelineState {
-            shaders: Shaders::Ground,
-            color_write: true,
-            blend: true,
-            depth_write: true,
-            stencil: StencilUse::Off,
-            cull: vk::CullModeFlags::NONE,
-        },
-    ),
-    (
-        PipelineId::Teapot,
-        PipelineState {
-            shaders: Shaders::Mesh,
-            color_write: true,
-            blend: false,
-            depth_write: true,
-            stencil: StencilUse::Off,
-            cull: vk::CullModeFlags::NONE,
-        },
-    ),
-];
-
-/// Which pipelines each pass draws with.
-pub fn pipelines_of(kind: PassKind) -> &'static [PipelineId] {
-    match kind {
-        PassKind::Single => &[
-            PipelineId::Mask,
-            PipelineId::ReflectedTeapot,
-            PipelineId::ReflectedTeapotMasked,
-            PipelineId::Ground,
-            PipelineId::Teapot,
-        ],
-        PassKind::Reflection => &[
-            PipelineId::Mask,
-            PipelineId::ReflectedTeapotMasked,
-            PipelineId::ReflectedTeapotClipDistance,
-            PipelineId::ReflectedTeapotDiscard,
-        ],
-        PassKind::Composition => &[PipelineId::Ground, PipelineId::Teapot],
-    }
-}
-
-pub fn state_of(id: PipelineId) -> PipelineState {
-    PIPELINES
-        .iter()
-        .find(|(i, _)| *i == id)
-        .map(|(_, s)| *s)
-        .expect("every pipeline id is in the table")
-}
-
-/// Set 0: binding 0 the shading block (dynamic offset: real or mirror world), binding 1 the
-/// ground texture. One push-constant block for the vertex stage.
+/// Set 0: binding 0 the world block (dynamic offset: the real world, or the mirror world with the
+/// ordinary or the oblique projection), binding 1 the ground texture, binding 2 the frame's
+/// instances (a storage buffer, one per frame in flight). No push constants: per-draw data is the
+/// instance range of an instanced draw.
 pub struct PipelineLayout {
     pub set_layout: vk::DescriptorSetLayout,
     pub layout: vk::PipelineLayout,
@@ -198,19 +46,18 @@ impl PipelineLayout {
                 .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
                 .descriptor_count(1)
                 .stage_flags(vk::ShaderStageFlags::FRAGMENT),
+            vk::DescriptorSetLayoutBinding::default()
+                .binding(2)
+                .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                .descriptor_count(1)
+                .stage_flags(vk::ShaderStageFlags::VERTEX),
         ];
         let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
         // SAFETY: valid create infos; destroyed in `destroy`.
         unsafe {
             let set_layout = ctx.device.create_descriptor_set_layout(&info, None)?;
             let set_layouts = [set_layout];
-            let ranges = [vk::PushConstantRange::default()
-                .stage_flags(vk::ShaderStageFlags::VERTEX)
-                .offset(0)
-                .size(std::mem::size_of::<DrawConstants>() as u32)];
-            let layout_info = vk::PipelineLayoutCreateInfo::default()
-                .set_layouts(&set_layouts)
-                .push_constant_ranges(&ranges);
+            let layout_info = vk::PipelineLayoutCreateInfo::default().set_layouts(&set_layouts);
             match ctx.device.create_pipeline_layout(&layout_info, None) {
                 Ok(layout) => Ok(PipelineLayout { set_layout, layout }),
                 Err(err) => {
@@ -256,9 +103,9 @@ impl ShaderModules {
     fn new(ctx: &Context) -> Result<ShaderModules> {
         let mut modules = Vec::with_capacity(5);
         for spirv in [
-            &spirv!("teapot_clip.vert")[..],
-            &spirv!("teapot.vert")[..],
-            &spirv!("teapot.frag")[..],
+            &spirv!("mesh_clip.vert")[..],
+            &spirv!("mesh.vert")[..],
+            &spirv!("mesh.frag")[..],
             &spirv!("ground.vert")[..],
             &spirv!("ground.frag")[..],
         ] {
@@ -296,47 +143,52 @@ impl ShaderModules {
     }
 }
 
-/// Creates every pipeline of every pass in `render_passes`.
-/// `overrides` replaces table entries: tests break a state on purpose to prove they notice.
+/// Creates every pipeline of the table against `render_pass` (any pass of the frame: they are
+/// compatible). `overrides` replaces table entries: tests break a state on purpose to prove they
+/// notice. On failure nothing is left behind.
 pub fn create_pipelines(
     ctx: &Context,
     layout: &PipelineLayout,
-    render_passes: &[(PassKind, vk::RenderPass)],
+    render_pass: vk::RenderPass,
     samples: vk::SampleCountFlags,
     overrides: &[(PipelineId, PipelineState)],
-) -> Result<HashMap<(PassKind, PipelineId), vk::Pipeline>> {
+) -> Result<Pipelines> {
     let modules = ShaderModules::new(ctx)?;
-    let mut pipelines = HashMap::new();
+    let states = states_with(overrides);
+    let mut pipelines: Pipelines = [vk::Pipeline::null(); PipelineId::ALL.len()];
     let mut result = Ok(());
-    'outer: for &(kind, render_pass) in render_passes {
-        for &id in pipelines_of(kind) {
-            if id == PipelineId::ReflectedTeapotClipDistance && !ctx.shader_clip_distance {
-                continue;
-            }
-            let state = overrides
-                .iter()
-                .find(|(o, _)| *o == id)
-                .map_or_else(|| state_of(id), |(_, state)| *state);
-            match create_pipeline(ctx, layout, &modules, render_pass, samples, state) {
-                Ok(pipeline) => {
-                    pipelines.insert((kind, id), pipeline);
-                }
-                Err(err) => {
-                    result = Err(err);
-                    break 'outer;
-                }
+    for id in PipelineId::ALL {
+        if id == PipelineId::ReflectedClipDistance && !ctx.shader_clip_distance {
+            continue;
+        }
+        match create_pipeline(
+            ctx,
+            layout,
+            &modules,
+            render_pass,
+            samples,
+            states[id.index()],
+        ) {
+            Ok(pipeline) => pipelines[id.index()] = pipeline,
+            Err(err) => {
+                result = Err(err);
+                break;
             }
         }
     }
     modules.destroy(ctx);
     if let Err(err) = result {
-        for pipeline in pipelines.into_values() {
-            // SAFETY: unused pipeline.
-            unsafe { ctx.device.destroy_pipeline(pipeline, None) };
-        }
+        destroy_pipelines(ctx, &pipelines);
         return Err(err);
     }
     Ok(pipelines)
+}
+
+pub fn destroy_pipelines(ctx: &Context, pipelines: &Pipelines) {
+    for &pipeline in pipelines {
+        // SAFETY: no command buffer that uses it is pending; null handles are ignored.
+        unsafe { ctx.device.destroy_pipeline(pipeline, None) };
+    }
 }
 
 fn create_pipeline(
@@ -352,7 +204,7 @@ fn create_pipeline(
         Shaders::MeshClipDistance => (modules.mesh_clip_vert, modules.mesh_frag),
         Shaders::Ground => (modules.ground_vert, modules.ground_frag),
     };
-    // teapot.frag's constant 0: DISCARD_BEHIND_PLANE (a 32-bit bool).
+    // mesh.frag's constant 0: DISCARD_BEHIND_PLANE (a 32-bit bool).
     let discard = [u32::from(state.shaders == Shaders::MeshDiscard)];
     let entries = [vk::SpecializationMapEntry {
         constant_id: 0,
@@ -411,7 +263,7 @@ fn create_pipeline(
         .scissor_count(1);
     let rasterization = vk::PipelineRasterizationStateCreateInfo::default()
         .polygon_mode(vk::PolygonMode::FILL)
-        .cull_mode(state.cull)
+        .cull_mode(vk::CullModeFlags::NONE)
         .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
         .line_width(1.0);
     let multisample =

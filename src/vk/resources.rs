@@ -102,6 +102,14 @@ impl Buffer {
         mapped[offset..offset + bytes.len()].copy_from_slice(bytes);
     }
 
+    /// The mapped contents, writable (host-visible buffers only).
+    pub fn mapped_mut(&mut self) -> &mut [u8] {
+        self.allocation
+            .as_mut()
+            .and_then(|a| a.mapped_slice_mut())
+            .expect("write to a host-visible buffer")
+    }
+
     /// The mapped contents (host-visible buffers only).
     pub fn read(&self) -> &[u8] {
         let mapped = self

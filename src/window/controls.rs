@@ -11,7 +11,7 @@ use crate::scene::{ClipChoice, Scene, Stage};
 pub enum Input {
     /// Keys 1–4.
     SelectStage(Stage),
-    /// Space: jump on or off (off freezes the teapot at y = −1.8, as in the seed).
+    /// Space: jumps on or off (off freezes each object at its lowest, the seed's teapot at y = −1.8).
     ToggleJump,
     /// Mouse drag by this many pixels: orbit around the look-at point.
     Drag { dx: f32, dy: f32 },
@@ -107,7 +107,10 @@ impl ViewState {
     pub fn apply(&mut self, input: Input) {
         match input {
             Input::SelectStage(stage) => self.stage = stage,
-            Input::ToggleJump => self.scene.teapot.jump.enabled = !self.scene.teapot.jump.enabled,
+            Input::ToggleJump => {
+                let jumping = self.jumping();
+                self.scene.set_jumps(!jumping);
+            }
             Input::Drag { dx, dy } => {
                 self.orbit.yaw -= dx * ORBIT_SPEED;
                 self.orbit.pitch =
@@ -127,6 +130,14 @@ impl ViewState {
         }
     }
 
+    /// Whether any object jumps (Space turns all of them on or off).
+    pub fn jumping(&self) -> bool {
+        self.scene
+            .objects
+            .iter()
+            .any(|o| o.jump.is_some_and(|j| j.enabled))
+    }
+
     /// Advances the animation by `dt` seconds when it runs.
     pub fn advance(&mut self, dt: f32) {
         if self.animate {
@@ -136,7 +147,7 @@ impl ViewState {
 
     /// The scene with the orbiting camera.
     pub fn current_scene(&self) -> Scene {
-        let mut scene = self.scene;
+        let mut scene = self.scene.clone();
         let Orbit {
             yaw,
             pitch,
@@ -182,8 +193,8 @@ mod tests {
         s.apply(Input::SelectStage(Stage::Blend));
         assert_eq!(s.stage, Stage::Blend);
         s.apply(key(Key::Named(NamedKey::Space)));
-        assert!(!s.scene.teapot.jump.enabled);
-        assert_eq!(s.current_scene().teapot.model(1.3).w_axis.y, -1.8);
+        assert!(!s.jumping());
+        assert_eq!(s.current_scene().objects[0].model(1.3).w_axis.y, -1.8);
         s.apply(key(Key::Character("h".into())));
         assert!(!s.panel_visible);
     }

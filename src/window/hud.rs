@@ -1,8 +1,10 @@
 //! The control panel: the seed's sliders with its ranges, the stage, MSAA, animation, and the
-//! frame's timings (frames per second, CPU time per frame, GPU time of each part of the frame).
+//! frame's timings (frames per second, CPU time per frame, GPU time of each part of the frame) and
+//! what each part drew and skipped.
 
 use std::collections::VecDeque;
 
+use crate::plan::{DrawCounts, PlanStats};
 use crate::scene::Stage;
 use crate::vk::timing::PassTimes;
 
@@ -13,6 +15,8 @@ use super::controls::ViewState;
 pub struct HudStats {
     frames: VecDeque<(f32, f64, Option<PassTimes>)>,
     has_timestamps: bool,
+    /// What the last frame's plan drew and skipped.
+    pub plan: PlanStats,
 }
 
 impl HudStats {
@@ -65,7 +69,15 @@ pub fn panel(
                 }
             };
             ui.label(format!("GPU mask + reflection: {}", ms(gpu(|p| p.reflection_ms))));
-            ui.label(format!("GPU ground + teapot: {}", ms(gpu(|p| p.main_ms))));
+            ui.label(format!("GPU ground + objects: {}", ms(gpu(|p| p.main_ms))));
+            let counts = |c: &DrawCounts| {
+                format!(
+                    "{} instances in {} draws, {} skipped, {} triangles",
+                    c.instances, c.draws, c.skipped, c.triangles
+                )
+            };
+            ui.label(format!("reflection: {}", counts(&stats.plan.reflection)));
+            ui.label(format!("main: {}", counts(&stats.plan.main)));
             ui.label(format!("reflection clipping: {clip_method}"));
             ui.separator();
             ui.horizontal(|ui| {
@@ -81,7 +93,10 @@ pub fn panel(
                 }
             });
             ui.checkbox(&mut state.animate, "animate");
-            ui.checkbox(&mut state.scene.teapot.jump.enabled, "jump (Space)");
+            let mut jumping = state.jumping();
+            if ui.checkbox(&mut jumping, "jump (Space)").changed() {
+                state.scene.set_jumps(jumping);
+            }
             // The jump's period is π; time runs on past the slider's end, so no clamping.
             ui.add(
                 egui::Slider::new(&mut state.time, 0.0..=std::f32::consts::TAU)
@@ -92,9 +107,18 @@ pub fn panel(
             let s = &mut state.scene;
             ui.add(egui::Slider::new(&mut s.light.emitted, 0.0..=5.0).text("Le"));
             ui.add(egui::Slider::new(&mut s.light.ambient, 0.0..=1.0).text("La"));
-            ui.add(egui::Slider::new(&mut s.material.kd, 0.0..=2.0).text("kd"));
-            ui.add(egui::Slider::new(&mut s.material.ks, 0.0..=2.0).text("ks"));
-            ui.add(egui::Slider::new(&mut s.material.shininess, 1.0..=200.0).text("shininess"));
+            // The material sliders show the first object's and set every object's.
+            if let Some(first) = s.objects.first() {
+                let mut m = first.material;
+                ui.add(egui::Slider::new(&mut m.kd, 0.0..=2.0).text("kd"));
+                ui.add(egui::Slider::new(&mut m.ks, 0.0..=2.0).text("ks"));
+                ui.add(egui::Slider::new(&mut m.shininess, 1.0..=200.0).text("shininess"));
+                if m != first.material {
+                    for object in &mut s.objects {
+                        object.material = m;
+                    }
+                }
+            }
             ui.add(egui::Slider::new(&mut s.reflector.alpha, 0.0..=1.0).text("ground alpha"));
             ui.separator();
             ui.label("1–4 stage · Space jump · drag orbit · wheel zoom · R reset · F12 screenshot · H hide · Esc quit");

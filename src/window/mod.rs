@@ -24,10 +24,13 @@ use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
 use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
 use winit::window::{Window, WindowId};
 
-use crate::renderer::{Attachments, Framebuffers, Renderer};
-use crate::scene::{ClipChoice, FrameState, Scene, Stage};
-use crate::teapot::Mesh;
+use crate::assets::SceneAssets;
+use crate::frame::FrameState;
+use crate::plan::PlanStats;
+use crate::renderer::Renderer;
+use crate::scene::{ClipChoice, Scene, Stage};
 use crate::vk::context::Validation;
+use crate::vk::framebuffers::{Attachments, Framebuffers};
 use crate::vk::passes::TargetFormat;
 use crate::vk::resources::{color_image_barrier, whole_image_copy, Buffer};
 use crate::vk::swapchain::{create_swapchain, PresentMode, Swapchain};
@@ -59,8 +62,7 @@ pub struct WindowOptions {
     pub cycle_stages: bool,
     /// Scripted checks: ask for these window sizes in turn, one every 3 frames.
     pub resize_sequence: Vec<(u32, u32)>,
-    pub mesh: Mesh,
-    pub texture: RgbaImage,
+    pub assets: SceneAssets,
 }
 
 /// What a run did, for scripted checks.
@@ -96,7 +98,12 @@ pub fn run(options: WindowOptions) -> Result<WindowReport> {
     let state = ViewState {
         animate: options.animate,
         clip: options.clip,
-        ..ViewState::new(options.scene, options.stage, options.time, options.msaa)
+        ..ViewState::new(
+            options.scene.clone(),
+            options.stage,
+            options.time,
+            options.msaa,
+        )
     };
     let mut app = App {
         options,
@@ -260,9 +267,11 @@ impl App {
             Ok(FrameOutcome::Presented {
                 cpu_ms,
                 gpu_passes,
+                plan,
                 screenshot: shot,
             }) => {
                 self.report.frames += 1;
+                self.hud.plan = plan;
                 self.hud.record(dt, cpu_ms, gpu_passes, gpu.timer.is_some());
                 if let Some(image) = shot {
                     let path = if self.state.screenshot_requested {
@@ -395,6 +404,7 @@ enum FrameOutcome {
     Presented {
         cpu_ms: f64,
         gpu_passes: Option<PassTimes>,
+        plan: PlanStats,
         screenshot: Option<RgbaImage>,
     },
     Recreated,
@@ -528,14 +538,7 @@ impl WindowGpu {
             options.depth_format,
         );
         let renderer = target.and_then(|target| {
-            Renderer::new(
-                ctx.clone(),
-                target,
-                &options.mesh,
-                &options.texture,
-                FRAMES_IN_FLIGHT,
-                &[],
-            )
+            Renderer::new(ctx.clone(), target, &options.assets, FRAMES_IN_FLIGHT, &[])
         });
         let renderer = match renderer {
             Ok(renderer) => renderer,
@@ -711,8 +714,7 @@ impl WindowGpu {
         self.renderer = Renderer::new(
             self.ctx.clone(),
             target,
-            &options.mesh,
-            &options.texture,
+            &options.assets,
             FRAMES_IN_FLIGHT,
             &[],
         )?;
@@ -794,7 +796,6 @@ impl WindowGpu {
         let image = image_index as usize;
         // SAFETY: the slot's previous submission has completed (fence waited above).
         unsafe {
-            device.reset_fences(&[slot.in_flight])?;
             device.reset_command_buffer(cmd, vk::CommandBufferResetFlags::empty())?;
             device.begin_command_buffer(
                 cmd,
@@ -804,13 +805,15 @@ impl WindowGpu {
         }
         let marks = self.timer.as_ref().map(|t| t.marks(slot_index));
         slot.timed = marks.is_some();
+        let plan = self.renderer.plan(frame_state, self.swapchain.extent, true);
         self.renderer.record(
             cmd,
             &self.framebuffers[image],
             frame_state,
+            &plan,
             slot_index,
             marks,
-        );
+        )?;
         let screenshot = want_screenshot && self.screenshot_buffer.is_some();
         if screenshot {
             self.record_screenshot_copy(cmd, image);
@@ -847,6 +850,9 @@ impl WindowGpu {
                 .wait_dst_stage_mask(&stages)
                 .command_buffers(&cmds)
                 .signal_semaphores(&signals)];
+            // Reset only now: an error between the wait and here leaves the fence signalled,
+            // so the next wait on it cannot hang.
+            device.reset_fences(&[slot.in_flight])?;
             device.queue_submit(ctx.queue, &submit, slot.in_flight)?;
         }
         let cpu_ms = started.elapsed().as_secs_f64() * 1e3;
@@ -874,6 +880,7 @@ impl WindowGpu {
         Ok(FrameOutcome::Presented {
             cpu_ms,
             gpu_passes,
+            plan: plan.stats,
             screenshot: shot,
         })
     }

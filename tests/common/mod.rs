@@ -6,12 +6,14 @@ use std::sync::Arc;
 use glam::{Vec2, Vec3};
 use image::{Rgba, RgbaImage};
 
+use planar_reflector::assets::SceneAssets;
 use planar_reflector::coverage::{classify, screen_polygon, Coverage};
+use planar_reflector::frame::FrameState;
 use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
-use planar_reflector::scene::FrameState;
+use planar_reflector::plan::{state_of, PipelineId, StencilUse};
+use planar_reflector::scene::Scene;
 use planar_reflector::teapot::Mesh;
 use planar_reflector::vk::context::Validation;
-use planar_reflector::vk::pipelines::{state_of, PipelineId, StencilUse};
 use planar_reflector::vk::{Context, ContextOptions};
 use planar_reflector::{assets, scene};
 
@@ -49,28 +51,44 @@ pub fn seed_texture() -> RgbaImage {
     assets::load_texture(&assets::default_texture_path()).unwrap()
 }
 
+/// The seed's teapot with `texture` on the ground.
+pub fn seed_assets(texture: &RgbaImage) -> SceneAssets {
+    SceneAssets {
+        meshes: vec![seed_mesh()],
+        texture: texture.clone(),
+    }
+}
+
+/// The assets of `scene` (its meshes and texture, loaded).
+pub fn assets_of(scene: &Scene) -> SceneAssets {
+    SceneAssets::load(scene).unwrap()
+}
+
 /// An offscreen renderer of the seed's assets (or a flat texture) with `settings`.
 pub fn offscreen(
     ctx: &Arc<Context>,
     settings: OffscreenSettings,
     texture: &RgbaImage,
 ) -> OffscreenRenderer {
-    OffscreenRenderer::new(ctx.clone(), settings, &seed_mesh(), texture).unwrap()
+    OffscreenRenderer::new(ctx.clone(), settings, &seed_assets(texture)).unwrap()
 }
 
 /// The seed's renderer with a deliberately broken state: the reflected teapot's stencil test
 /// switched off, so stage 3's reflection leaks out of the mirror as in stage 2.
+/// Culling is off: the plan scissors the reflection to the mirror's screen rectangle, which would
+/// hide most of the leak; what these tests check is the stencil state itself.
 pub fn broken_stencil_offscreen(ctx: &Arc<Context>) -> OffscreenRenderer {
-    let mut broken = state_of(PipelineId::ReflectedTeapotMasked);
+    let mut broken = state_of(PipelineId::ReflectedMasked);
     broken.stencil = StencilUse::Off;
-    OffscreenRenderer::with_overrides(
+    let mut renderer = OffscreenRenderer::with_overrides(
         ctx.clone(),
         OffscreenSettings::default(),
-        &seed_mesh(),
-        &seed_texture(),
-        &[(PipelineId::ReflectedTeapotMasked, broken)],
+        &seed_assets(&seed_texture()),
+        &[(PipelineId::ReflectedMasked, broken)],
     )
-    .unwrap()
+    .unwrap();
+    renderer.set_culling(false);
+    renderer
 }
 
 /// A one-colour texture: every ground pixel is then predictable.
@@ -88,7 +106,7 @@ pub fn ground_footprint(frame: &FrameState, width: u32, height: u32, margin: f32
         Vec3::new(1.0, 0.0, 1.0),
         Vec3::new(0.0, 0.0, 1.0),
     ];
-    let polygon = screen_polygon(frame.ground.clip_from_model, &unit_quad, width, height);
+    let polygon = screen_polygon(frame.clip_from_ground(), &unit_quad, width, height);
     classify(&polygon, width, height, margin)
 }
 
@@ -106,7 +124,7 @@ pub fn teapot_screen_box(frame: &FrameState, width: u32, height: u32) -> (Vec2, 
     let mut min = Vec2::splat(f32::MAX);
     let mut max = Vec2::splat(f32::MIN);
     for c in corners {
-        let clip = frame.teapot.clip_from_model * c.extend(1.0);
+        let clip = frame.clip_from_object(0) * c.extend(1.0);
         let ndc = clip.truncate().truncate() / clip.w;
         let p = Vec2::new(
             (ndc.x * 0.5 + 0.5) * width as f32,

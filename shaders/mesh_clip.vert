@@ -8,5 +8,5 @@
 
 void main() {
     vec3 p = mesh_vertex();
-    gl_ClipDistance[0] = dot(shading.clip_plane, vec4(p, 1.0));
+    gl_ClipDistance[0] = dot(world.clip_plane, vec4(p, 1.0));
 }

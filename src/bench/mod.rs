@@ -1,0 +1,8 @@
+//! Benchmarks of the renderer and the files they write.
+//!
+//! [`stats`] summarises timing samples (median and percentiles); [`report`] writes the results
+//! as CSV, Markdown and PNG plots and shows progress while they are measured.
+
+pub mod report;
+pub mod scale;
+pub mod stats;

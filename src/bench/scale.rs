@@ -1,0 +1,477 @@
+//! `reflector bench --scale`: what the reflection costs as the scene grows. For N teapots on a grid
+//! over the mirror (`Scene::teapots`), both backends, with and without the reflection, it times
+//! frames of the animated scene and records what the plan drew and skipped and the device memory
+//! held, then derives the reflection's overhead, the backends' ratios and the CPU cost of one more
+//! instance.
+//!
+//! Each frame's CPU time is split three ways: `scene_ms` evaluates the scene at the frame's time
+//! (`FrameState::new`: every object's matrices in f64), `plan_ms` builds the plan (culling, the
+//! instance order), and `cpu_ms`, the figure the backends are compared on, records and submits the
+//! frame's commands with its uniforms and instances written. `frame_ms` runs until the frame is
+//! read back; `gpu_ms` is from timestamp queries.
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use crate::assets::{self, SceneAssets};
+use crate::bench::report::{progress_bar, Cell, Plot, Series, Table};
+use crate::bench::stats::{median, percentiles, Percentiles};
+use crate::capture::Capture;
+use crate::frame::FrameState;
+use crate::offscreen::{OffscreenRenderer, OffscreenSettings};
+use crate::plan::{DrawCounts, PlanStats};
+use crate::scene::{Scene, Stage};
+use crate::teapot;
+use crate::vk::context::Validation;
+use crate::vk::{Context, ContextOptions};
+use crate::wgpu_renderer::{WgpuRenderer, WgpuSettings};
+use crate::{Error, Result};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Backend {
+    Vulkan,
+    Wgpu,
+}
+
+impl Backend {
+    pub const ALL: [Backend; 2] = [Backend::Vulkan, Backend::Wgpu];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Backend::Vulkan => "vulkan",
+            Backend::Wgpu => "wgpu",
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct ScaleOptions {
+    pub counts: Vec<usize>,
+    /// Timed frames per setting, after `warmup` untimed ones.
+    pub frames: usize,
+    pub warmup: usize,
+    pub width: u32,
+    pub height: u32,
+    pub samples: u32,
+    /// The teapot's tessellation level (the committed asset is level 10).
+    pub level: u32,
+    pub gpu: Option<String>,
+    pub validation: bool,
+}
+
+impl ScaleOptions {
+    /// The full sweep: N = 1, 10, 100, 1 000, 10 000 with 200 frames each.
+    pub fn full() -> ScaleOptions {
+        ScaleOptions {
+            counts: vec![1, 10, 100, 1_000, 10_000],
+            frames: 200,
+            warmup: 10,
+            width: 860,
+            height: 540,
+            samples: 4,
+            level: teapot::DEFAULT_LEVEL,
+            gpu: None,
+            validation: false,
+        }
+    }
+
+    /// A couple of minutes on lavapipe: N = 1 and 100, 50 frames each.
+    pub fn quick() -> ScaleOptions {
+        ScaleOptions {
+            counts: vec![1, 100],
+            frames: 50,
+            warmup: 5,
+            ..ScaleOptions::full()
+        }
+    }
+}
+
+/// One setting's measurements (medians unless named otherwise), in milliseconds.
+#[derive(Clone, Debug)]
+pub struct ScaleRow {
+    pub backend: Backend,
+    pub teapots: usize,
+    pub reflection: bool,
+    pub cpu_ms: Percentiles,
+    pub plan_ms: f64,
+    pub scene_ms: f64,
+    pub gpu_ms: Option<f64>,
+    pub gpu_reflection_ms: Option<f64>,
+    pub gpu_main_ms: Option<f64>,
+    pub frame_ms: f64,
+    pub stats: PlanStats,
+    pub memory_bytes: Option<u64>,
+}
+
+pub struct ScaleRun {
+    pub rows: Vec<ScaleRow>,
+    pub device: String,
+    pub options: ScaleOptions,
+}
+
+/// The frame's time: the animation runs at 60 frames a second from t = 0.5.
+fn frame_time(i: usize) -> f32 {
+    0.5 + i as f32 / 60.0
+}
+
+/// A renderer of either backend.
+enum AnyRenderer {
+    Vulkan(Box<OffscreenRenderer>),
+    Wgpu(Box<WgpuRenderer>),
+}
+
+impl AnyRenderer {
+    fn render(&mut self, frame: &FrameState) -> Result<Capture> {
+        match self {
+            AnyRenderer::Vulkan(r) => r.render_frame(frame),
+            AnyRenderer::Wgpu(r) => r.render_frame(frame),
+        }
+    }
+}
+
+pub fn run(options: &ScaleOptions) -> Result<ScaleRun> {
+    if options.frames == 0 {
+        return Err(Error::InvalidArgument("--frames must be at least 1".into()));
+    }
+    let ctx = Arc::new(Context::new(&ContextOptions {
+        validation: if options.validation {
+            Validation::Required
+        } else {
+            Validation::Off
+        },
+        gpu: options.gpu.clone(),
+        ..ContextOptions::default()
+    })?);
+    let log = ctx.validation_log();
+    let device = ctx.gpu.name.clone();
+    let assets = SceneAssets {
+        meshes: vec![teapot::tessellate(options.level)],
+        texture: assets::load_texture(&assets::default_texture_path())?,
+    };
+    let aspect = options.width as f32 / options.height as f32;
+    let settings = OffscreenSettings {
+        width: options.width,
+        height: options.height,
+        samples: options.samples,
+        depth_format: None,
+        stencil_readback: false,
+    };
+    let bar = progress_bar((options.counts.len() * 4) as u64, "settings");
+    let mut rows = Vec::new();
+    for &n in &options.counts {
+        let scene = Scene::teapots(n);
+        for backend in Backend::ALL {
+            let mut renderer = match backend {
+                Backend::Vulkan => AnyRenderer::Vulkan(Box::new(OffscreenRenderer::new(
+                    ctx.clone(),
+                    settings,
+                    &assets,
+                )?)),
+                Backend::Wgpu => {
+                    let wgpu_settings = WgpuSettings {
+                        width: options.width,
+                        height: options.height,
+                        samples: options.samples,
+                        stencil_readback: false,
+                    };
+                    let r = WgpuRenderer::new(
+                        Some(device.as_str()),
+                        options.validation,
+                        wgpu_settings,
+                        &assets,
+                        &[],
+                    )?;
+                    AnyRenderer::Wgpu(Box::new(r))
+                }
+            };
+            for reflection in [true, false] {
+                bar.set_message(format!(
+                    "{} N={n} reflection {}",
+                    backend.name(),
+                    if reflection { "on" } else { "off" }
+                ));
+                let mut samples = Vec::with_capacity(options.frames);
+                let mut scene_ms = Vec::with_capacity(options.frames);
+                for i in 0..options.warmup + options.frames {
+                    let started = Instant::now();
+                    let mut frame = FrameState::new(&scene, Stage::Oblique, frame_time(i), aspect);
+                    if !reflection {
+                        frame = frame.without_reflection();
+                    }
+                    let scene_time = started.elapsed().as_secs_f64() * 1e3;
+                    let capture = renderer.render(&frame)?;
+                    if i >= options.warmup {
+                        samples.push(capture);
+                        scene_ms.push(scene_time);
+                    }
+                }
+                let memory_bytes = match &renderer {
+                    AnyRenderer::Vulkan(_) => Some(ctx.allocated_bytes()),
+                    AnyRenderer::Wgpu(r) => r.allocated_bytes(),
+                };
+                rows.push(summarize(
+                    backend,
+                    n,
+                    reflection,
+                    &samples,
+                    &scene_ms,
+                    memory_bytes,
+                ));
+                bar.inc(1);
+            }
+        }
+    }
+    bar.finish_and_clear();
+    drop(ctx);
+    if let Some(first) = log.errors().first() {
+        return Err(Error::Unsupported(format!(
+            "Vulkan validation reported an error: {first}"
+        )));
+    }
+    Ok(ScaleRun {
+        rows,
+        device,
+        options: options.clone(),
+    })
+}
+
+fn summarize(
+    backend: Backend,
+    teapots: usize,
+    reflection: bool,
+    captures: &[Capture],
+    scene_ms: &[f64],
+    memory_bytes: Option<u64>,
+) -> ScaleRow {
+    let of = |f: fn(&Capture) -> f64| median(&captures.iter().map(f).collect::<Vec<_>>());
+    let of_optional = |f: fn(&Capture) -> Option<f64>| {
+        let values: Vec<f64> = captures.iter().filter_map(f).collect();
+        median(&values)
+    };
+    let cpu: Vec<f64> = captures.iter().map(|c| c.timing.cpu_ms).collect();
+    ScaleRow {
+        backend,
+        teapots,
+        reflection,
+        cpu_ms: percentiles(&cpu).expect("at least one frame, finite times"),
+        plan_ms: of(|c| c.timing.plan_ms).unwrap_or(f64::NAN),
+        scene_ms: median(scene_ms).unwrap_or(f64::NAN),
+        gpu_ms: of_optional(|c| c.timing.gpu_ms),
+        gpu_reflection_ms: of_optional(|c| c.timing.passes.map(|p| p.reflection_ms)),
+        gpu_main_ms: of_optional(|c| c.timing.passes.map(|p| p.main_ms)),
+        frame_ms: of(|c| c.timing.frame_ms).unwrap_or(f64::NAN),
+        stats: captures.last().map(|c| c.stats).unwrap_or_default(),
+        memory_bytes,
+    }
+}
+
+/// One row per setting, with at least the columns the issue names.
+pub fn table(rows: &[ScaleRow]) -> Table {
+    let mut table = Table::new(&[
+        "backend",
+        "teapots",
+        "reflection",
+        "cpu_ms_p5",
+        "cpu_ms_p50",
+        "cpu_ms_p95",
+        "plan_ms_p50",
+        "scene_ms_p50",
+        "gpu_ms_p50",
+        "gpu_reflection_ms_p50",
+        "gpu_main_ms_p50",
+        "frame_ms_p50",
+        "instances_reflection",
+        "skipped_reflection",
+        "triangles_reflection",
+        "instances_main",
+        "skipped_main",
+        "triangles_main",
+        "device_memory_mib",
+    ]);
+    let ms = |v: f64| Cell::Float {
+        value: v,
+        digits: 3,
+    };
+    let optional = |v: Option<f64>| v.map_or(Cell::Missing, ms);
+    for r in rows {
+        let counts = |c: &DrawCounts| {
+            [
+                Cell::Int(c.instances as i64),
+                Cell::Int(c.skipped as i64),
+                Cell::Int(c.triangles as i64),
+            ]
+        };
+        let mut row = vec![
+            Cell::Text(r.backend.name().into()),
+            Cell::Int(r.teapots as i64),
+            Cell::Text(if r.reflection { "on" } else { "off" }.into()),
+            ms(r.cpu_ms.p5),
+            ms(r.cpu_ms.p50),
+            ms(r.cpu_ms.p95),
+            ms(r.plan_ms),
+            ms(r.scene_ms),
+            optional(r.gpu_ms),
+            optional(r.gpu_reflection_ms),
+            optional(r.gpu_main_ms),
+            ms(r.frame_ms),
+        ];
+        row.extend(counts(&r.stats.reflection));
+        row.extend(counts(&r.stats.main));
+        row.push(r.memory_bytes.map_or(Cell::Missing, |b| Cell::Float {
+            value: b as f64 / (1024.0 * 1024.0),
+            digits: 1,
+        }));
+        table.push(row);
+    }
+    table
+}
+
+fn find(
+    rows: &[ScaleRow],
+    backend: Backend,
+    teapots: usize,
+    reflection: bool,
+) -> Option<&ScaleRow> {
+    rows.iter()
+        .find(|r| r.backend == backend && r.teapots == teapots && r.reflection == reflection)
+}
+
+/// The derived figures: per N the backends' CPU and GPU ratios and each backend's reflection
+/// overhead; per backend the CPU cost of one more instance (the slope between the smallest and
+/// the largest N).
+pub fn derived(run: &ScaleRun) -> Table {
+    let rows = &run.rows;
+    let mut table = Table::new(&[
+        "teapots",
+        "cpu_vulkan_over_wgpu",
+        "gpu_vulkan_over_wgpu",
+        "frame_overhead_vulkan",
+        "gpu_overhead_vulkan",
+        "frame_overhead_wgpu",
+        "gpu_overhead_wgpu",
+    ]);
+    let ratio = |a: Option<f64>, b: Option<f64>| match (a, b) {
+        (Some(a), Some(b)) if b > 0.0 => Cell::Float {
+            value: a / b,
+            digits: 2,
+        },
+        _ => Cell::Missing,
+    };
+    for &n in &run.options.counts {
+        let v = find(rows, Backend::Vulkan, n, true);
+        let w = find(rows, Backend::Wgpu, n, true);
+        let v_off = find(rows, Backend::Vulkan, n, false);
+        let w_off = find(rows, Backend::Wgpu, n, false);
+        table.push(vec![
+            Cell::Int(n as i64),
+            ratio(v.map(|r| r.cpu_ms.p50), w.map(|r| r.cpu_ms.p50)),
+            ratio(v.and_then(|r| r.gpu_ms), w.and_then(|r| r.gpu_ms)),
+            ratio(v.map(|r| r.frame_ms), v_off.map(|r| r.frame_ms)),
+            ratio(v.and_then(|r| r.gpu_ms), v_off.and_then(|r| r.gpu_ms)),
+            ratio(w.map(|r| r.frame_ms), w_off.map(|r| r.frame_ms)),
+            ratio(w.and_then(|r| r.gpu_ms), w_off.and_then(|r| r.gpu_ms)),
+        ]);
+    }
+    table
+}
+
+/// CPU cost of one more instance in microseconds (slope of `f` between the smallest and largest
+/// N, reflection on): `None` with fewer than two counts.
+pub fn per_instance_us(run: &ScaleRun, backend: Backend, f: fn(&ScaleRow) -> f64) -> Option<f64> {
+    let (lo, hi) = (
+        *run.options.counts.iter().min()?,
+        *run.options.counts.iter().max()?,
+    );
+    if hi == lo {
+        return None;
+    }
+    let a = find(&run.rows, backend, lo, true)?;
+    let b = find(&run.rows, backend, hi, true)?;
+    // Instances per frame: each teapot is drawn in both passes where visible; count teapots.
+    Some((f(b) - f(a)) * 1e3 / (hi - lo) as f64)
+}
+
+/// Time against N, log–log: per backend its CPU time and its GPU time per pass (reflection on).
+pub fn plot(run: &ScaleRun) -> Plot {
+    let mut series = Vec::new();
+    let mut add = |label: String, f: &dyn Fn(&ScaleRow) -> Option<f64>, backend: Backend| {
+        let points: Vec<(f64, f64)> = run
+            .rows
+            .iter()
+            .filter(|r| r.backend == backend && r.reflection)
+            .filter_map(|r| f(r).filter(|v| *v > 0.0).map(|v| (r.teapots as f64, v)))
+            .collect();
+        if !points.is_empty() {
+            series.push(Series {
+                label,
+                points,
+                point_labels: Vec::new(),
+                line: true,
+                highlight: false,
+            });
+        }
+    };
+    for backend in Backend::ALL {
+        let name = backend.name();
+        add(
+            format!("{name} CPU record+submit"),
+            &|r| Some(r.cpu_ms.p50),
+            backend,
+        );
+        add(format!("{name} CPU plan"), &|r| Some(r.plan_ms), backend);
+        add(
+            format!("{name} GPU reflection pass"),
+            &|r| r.gpu_reflection_ms,
+            backend,
+        );
+        add(format!("{name} GPU main pass"), &|r| r.gpu_main_ms, backend);
+        add(format!("{name} GPU frame"), &|r| r.gpu_ms, backend);
+    }
+    Plot {
+        title: format!("Scene scale on {}", run.device),
+        x_label: "teapots".into(),
+        y_label: "milliseconds per frame (median)".into(),
+        log_x: true,
+        log_y: true,
+        series,
+    }
+}
+
+/// The Markdown report: the settings, the table, the derived figures and the targets.
+pub fn markdown(run: &ScaleRun, command: &str) -> String {
+    use std::fmt::Write as _;
+    let o = &run.options;
+    let mut text = String::new();
+    let _ = writeln!(
+        text,
+        "# `reflector bench --scale` on {}\n\n`{command}`: {}×{}, MSAA {}, teapot level {} ({} triangles), stage 4, {} timed frames after {} warm-up frames per setting; medians unless a column says otherwise.\n",
+        run.device,
+        o.width,
+        o.height,
+        o.samples,
+        o.level,
+        teapot::tessellate(o.level).indices.len() / 3,
+        o.frames,
+        o.warmup
+    );
+    let _ = writeln!(text, "{}", table(&run.rows).to_markdown());
+    let _ = writeln!(
+        text,
+        "\nRatios (reflection on unless an overhead: frame or GPU time with the reflection over without it):\n"
+    );
+    let _ = writeln!(text, "{}", derived(run).to_markdown());
+    for backend in Backend::ALL {
+        let us = |f: fn(&ScaleRow) -> f64| {
+            per_instance_us(run, backend, f).map_or("n/a".to_string(), |v| format!("{v:.4} µs"))
+        };
+        let _ = writeln!(
+            text,
+            "\n{}: CPU cost of one more teapot: record+submit {}, plan {}, scene evaluation {}.",
+            backend.name(),
+            us(|r| r.cpu_ms.p50),
+            us(|r| r.plan_ms),
+            us(|r| r.scene_ms),
+        );
+    }
+    text
+}

@@ -1,0 +1,243 @@
+//! One frame of a scene: every matrix and uniform a renderer draws with, computed once on the CPU
+//! from the scene at a time, with no graphics API in it.
+//!
+//! Everything is composed in f64 in a world re-centred on the eye and rounded to f32 at the end:
+//! far from the origin f32 positions would lose the reflection's precision long before the GPU
+//! sees them. The GPU then computes `clip = clip_from_world · world_transform · model · p` per
+//! vertex, where `world_transform` is the identity in the real world and the reflection `R` in the
+//! mirror world, so one instance buffer serves the real and the reflected draws.
+
+use glam::{DMat4, DVec3, DVec4, Mat4, Vec4};
+
+use crate::gpu_data::{InstanceData, WorldUniforms};
+use crate::mirror;
+use crate::scene::{ClipChoice, ClipMethod, Scene, Stage, OBLIQUE_CONDITION_LIMIT};
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct FrameState {
+    pub stage: Stage,
+    /// One per object of the scene, in its order: eye-relative model, normal matrix, material.
+    pub objects: Vec<InstanceData>,
+    /// The mesh (index into the scene's meshes) of each object.
+    pub object_meshes: Vec<u32>,
+    /// The ground quad (the unit quad mapped by `Reflector::model`), eye-relative.
+    pub ground: InstanceData,
+    /// The real world: `P·V`, no world transform.
+    pub real: WorldUniforms,
+    /// The mirror world with the ordinary projection (stages 1–3, and the clip-distance and
+    /// discard methods of stage 4).
+    pub mirrored: WorldUniforms,
+    /// The mirror world with the oblique projection `P′·V`; `None` where Lengyel's
+    /// preconditions fail (the camera not in front of the mirror).
+    pub mirrored_oblique: Option<WorldUniforms>,
+    /// `P·V` in f64, eye-relative: culling and footprints use it.
+    pub clip_from_world: DMat4,
+    /// The reflection through the mirror plane, eye-relative, in f64.
+    pub reflection_transform: DMat4,
+    /// The mirror plane `(n, d)`, `n` the unit front normal, eye-relative.
+    pub mirror_plane: DVec4,
+    /// The mirror's corners, eye-relative, in the order of `Reflector::corners`.
+    pub mirror_corners: [DVec3; 4],
+    pub clear_color: [f32; 4],
+    /// Draw the reflected objects at all (tests compare frames with and without them).
+    pub reflection: bool,
+    /// The camera is strictly on the mirror's reflecting side; otherwise stage 4 reflects
+    /// nothing (a mirror seen from behind or edge-on).
+    pub mirror_in_front: bool,
+    /// `ρ = κ(P′)/κ(P)` (see [`OBLIQUE_CONDITION_LIMIT`]), where the oblique matrix exists.
+    pub oblique_conditioning: Option<f64>,
+    pub clip: ClipChoice,
+}
+
+/// Matrices in the layout of the uniform blocks.
+fn world(clip_from_world: DMat4, world_transform: DMat4) -> WorldUniforms {
+    WorldUniforms {
+        clip_from_world: clip_from_world.as_mat4().to_cols_array(),
+        world_transform: world_transform.as_mat4().to_cols_array(),
+        light_position: [0.0, 0.0, 0.0, 1.0],
+        light_terms: [0.0; 4],
+        clip_plane: [0.0, 0.0, 0.0, 1.0],
+        _pad: [0.0; 4],
+    }
+}
+
+impl FrameState {
+    pub fn new(scene: &Scene, stage: Stage, time: f32, aspect: f32) -> FrameState {
+        let eye = scene.camera.eye.as_dvec3();
+        // World → eye-relative world; every transform below ends in this frame.
+        let recentre = DMat4::from_translation(-eye);
+        let view = scene.camera.rotation_f64();
+        let projection = scene.camera.projection_f64(aspect);
+        let view_projection = projection * view;
+        let plane = scene.reflector.plane().as_dvec4();
+        let plane_relative = DVec4::new(
+            plane.x,
+            plane.y,
+            plane.z,
+            plane.w + plane.truncate().dot(eye),
+        );
+        let reflection = mirror::f64::reflection_matrix(plane_relative);
+
+        // Keep what lies behind the mirror: the negative side of its front-facing plane.
+        let keep_relative = -plane_relative;
+        let clip_plane_eye = mirror::f64::transform_plane(view, keep_relative);
+        let oblique = mirror::f64::oblique_projection(projection, clip_plane_eye);
+        let oblique_conditioning = oblique.map(|o| {
+            mirror::f64::frobenius_condition(o) / mirror::f64::frobenius_condition(projection)
+        });
+
+        let light = scene.light.position.as_dvec3() - eye;
+        let terms = [
+            scene.light.emitted,
+            scene.light.ambient,
+            scene.reflector.alpha,
+            0.0,
+        ];
+        let mut real = world(view_projection, DMat4::IDENTITY);
+        real.light_position = light.as_vec3().extend(1.0).to_array();
+        real.light_terms = terms;
+        let mirror_world = |clip_from_world: DMat4| {
+            let mut w = world(clip_from_world, reflection);
+            w.light_position = reflection
+                .transform_point3(light)
+                .as_vec3()
+                .extend(1.0)
+                .to_array();
+            w.light_terms = terms;
+            w.clip_plane = keep_relative.as_vec4().to_array();
+            w
+        };
+
+        let objects = scene
+            .objects
+            .iter()
+            .map(|o| InstanceData::new(recentre * o.model_f64(time), &o.material))
+            .collect();
+        let ground_material = crate::scene::Material::SEED;
+        let corners = scene.reflector.corners().map(|c| c.as_dvec3() - eye);
+        FrameState {
+            stage,
+            objects,
+            object_meshes: scene.objects.iter().map(|o| o.mesh as u32).collect(),
+            ground: InstanceData::new(
+                recentre * scene.reflector.model().as_dmat4(),
+                &ground_material,
+            ),
+            real,
+            mirrored: mirror_world(view_projection),
+            mirrored_oblique: oblique.map(|o| mirror_world(o * view)),
+            clip_from_world: view_projection,
+            reflection_transform: reflection,
+            mirror_plane: plane_relative,
+            mirror_corners: corners,
+            clear_color: scene.clear_color,
+            reflection: true,
+            mirror_in_front: mirror::f64::signed_distance(plane, eye) > 0.0,
+            oblique_conditioning,
+            clip: ClipChoice::Auto,
+        }
+    }
+
+    /// The same frame without the reflected objects.
+    pub fn without_reflection(mut self) -> FrameState {
+        self.reflection = false;
+        self
+    }
+
+    pub fn with_clip(mut self, clip: ClipChoice) -> FrameState {
+        self.clip = clip;
+        self
+    }
+
+    /// The method stage 4 clips the reflection with, given whether the device can use clip
+    /// distances; `None` when nothing is reflected (the mirror is not seen from the front).
+    pub fn clip_method(&self, clip_distance_supported: bool) -> Option<ClipMethod> {
+        if !self.mirror_in_front {
+            return None;
+        }
+        let fallback = if clip_distance_supported {
+            ClipMethod::ClipDistance
+        } else {
+            ClipMethod::Discard
+        };
+        let well_conditioned = self
+            .oblique_conditioning
+            .is_some_and(|rho| rho <= OBLIQUE_CONDITION_LIMIT);
+        Some(match self.clip {
+            ClipChoice::Auto if well_conditioned => ClipMethod::Oblique,
+            ClipChoice::Auto => fallback,
+            // Lengyel's matrix does not exist here: clip another way rather than not at all.
+            ClipChoice::Forced(ClipMethod::Oblique) if self.mirrored_oblique.is_none() => fallback,
+            ClipChoice::Forced(ClipMethod::ClipDistance) => fallback,
+            ClipChoice::Forced(method) => method,
+        })
+    }
+
+    /// Clip space from the ground quad's model space (the unit quad), in f32.
+    pub fn clip_from_ground(&self) -> Mat4 {
+        self.clip_from_world.as_mat4() * self.ground.model()
+    }
+
+    /// Clip space from object `index`'s model space, in the real world.
+    pub fn clip_from_object(&self, index: usize) -> Mat4 {
+        self.clip_from_world.as_mat4() * self.objects[index].model()
+    }
+
+    /// Clip space from object `index`'s model space, mirrored, with the ordinary projection.
+    pub fn clip_from_reflected_object(&self, index: usize) -> Mat4 {
+        (self.clip_from_world * self.reflection_transform).as_mat4() * self.objects[index].model()
+    }
+
+    /// The mirror plane as an f32 `Vec4`, eye-relative.
+    pub fn mirror_plane_f32(&self) -> Vec4 {
+        self.mirror_plane.as_vec4()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mirrored_light_is_below_the_floor() {
+        let frame = FrameState::new(&Scene::default(), Stage::Oblique, 0.5, 1.6);
+        // Eye-relative: the eye is at y = 0, the reflected light at y = −4.
+        let light = frame.mirrored.light_position;
+        assert!((light[1] + 4.0).abs() < 1e-6, "{light:?}");
+        assert!(frame.mirrored_oblique.is_some());
+        assert_eq!(frame.clip_method(true), Some(ClipMethod::Oblique));
+    }
+
+    #[test]
+    fn the_reflected_object_is_the_mirror_image_of_the_real_one() {
+        let scene = Scene::default();
+        let frame = FrameState::new(&scene, Stage::Oblique, 0.5, 1.6);
+        // A point of the teapot at height h above the floor y = −1 maps to −2 − y.
+        let real = frame.objects[0].model().transform_point3(glam::Vec3::ZERO);
+        let mirrored = frame
+            .reflection_transform
+            .transform_point3(real.as_dvec3())
+            .as_vec3();
+        let eye_y = scene.camera.eye.y;
+        assert!(((real.y + eye_y) + (mirrored.y + eye_y) + 2.0).abs() < 1e-5);
+        assert_eq!((real.x, real.z), (mirrored.x, mirrored.z));
+    }
+
+    #[test]
+    fn the_normal_matrix_is_the_inverse_transpose() {
+        let mut scene = Scene::default();
+        scene.objects[0].scale = glam::Vec3::new(1.0, 2.0, 4.0);
+        scene.objects[0].rotation_degrees = glam::Vec3::new(10.0, 20.0, 30.0);
+        let frame = FrameState::new(&scene, Stage::Oblique, 0.5, 1.6);
+        let instance = &frame.objects[0];
+        let m = glam::Mat3::from_mat4(instance.model());
+        let n = glam::Mat3::from_cols(
+            glam::Vec4::from_array(instance.normal_from_model[0]).truncate(),
+            glam::Vec4::from_array(instance.normal_from_model[1]).truncate(),
+            glam::Vec4::from_array(instance.normal_from_model[2]).truncate(),
+        );
+        // Nᵀ·M = I: normals stay perpendicular to transformed tangents.
+        let product = n.transpose() * m;
+        assert!(product.abs_diff_eq(glam::Mat3::IDENTITY, 1e-5), "{product}");
+    }
+}

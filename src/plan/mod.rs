@@ -1,0 +1,532 @@
+//! The frame as data: its passes (what each clears, loads and stores) and, per pass, the ordered
+//! draws with their pipeline state, world and instances. Built once per frame from a
+//! [`FrameState`] by plain code, executed by the Vulkan and the wgpu backend alike, and tested
+//! without a GPU.
+//!
+//! Building the plan is also where a planar reflector skips work (each skip conservative, so the
+//! image is the unculled one):
+//! - the reflected draws take only the objects whose mirror image lies in the view frustum and,
+//!   from stage 3 on, within the mirror's portal (the pyramid from the eye through the mirror's
+//!   edges); in stage 4 also only those that reach above the mirror plane, since the rest is
+//!   clipped;
+//! - the mask and the reflected draws are scissored to the mirror's screen rectangle;
+//! - with the mirror off screen or seen from behind, stage 4 draws no reflection pass at all;
+//! - the real objects are culled against the view frustum.
+
+pub mod states;
+
+use std::ops::Range;
+
+use crate::culling::{self, Bounds, PixelRect, Sphere};
+use crate::frame::FrameState;
+use crate::gpu_data::{InstanceData, WorldUniforms};
+use crate::scene::{ClipMethod, Stage};
+pub use states::{state_of, states_with, PipelineId, PipelineState, Shaders, StencilUse};
+
+/// The render passes a frame can have.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum PassKind {
+    /// Stages 1–3, and stage 4 without a reflection: everything in one pass.
+    Single,
+    /// Stage 4's first pass: the mask and the reflection.
+    Reflection,
+    /// Stage 4's second pass: the ground and the real objects over the reflection, depth cleared.
+    Composition,
+}
+
+impl PassKind {
+    pub const ALL: [PassKind; 3] = [
+        PassKind::Single,
+        PassKind::Reflection,
+        PassKind::Composition,
+    ];
+
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
+    /// Whether this pass ends the frame (and so resolves and hands the output on).
+    pub fn is_final(self) -> bool {
+        self != PassKind::Reflection
+    }
+
+    /// The pass's attachment operations, at their cheapest: depth is never stored (the oblique
+    /// projection's depths mean nothing to the main view, and nothing reads depth after the
+    /// frame); stencil is kept past a pass only where the frame's stencil is read back, since
+    /// the composition pass does not test it.
+    pub fn ops(self, stencil_readback: bool) -> PassOps {
+        let kept = if stencil_readback {
+            StoreOp::Store
+        } else {
+            StoreOp::DontCare
+        };
+        match self {
+            PassKind::Single | PassKind::Reflection => PassOps {
+                color: (LoadOp::Clear, StoreOp::Store),
+                depth: (LoadOp::Clear, StoreOp::DontCare),
+                stencil: (LoadOp::Clear, kept),
+            },
+            PassKind::Composition => PassOps {
+                color: (LoadOp::Load, StoreOp::Store),
+                depth: (LoadOp::Clear, StoreOp::DontCare),
+                stencil: (
+                    if stencil_readback {
+                        LoadOp::Load
+                    } else {
+                        LoadOp::DontCare
+                    },
+                    kept,
+                ),
+            },
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LoadOp {
+    Clear,
+    Load,
+    DontCare,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StoreOp {
+    Store,
+    DontCare,
+}
+
+/// Load and store operations of a pass's colour, depth and stencil.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PassOps {
+    pub color: (LoadOp, StoreOp),
+    pub depth: (LoadOp, StoreOp),
+    pub stencil: (LoadOp, StoreOp),
+}
+
+/// Which world uniform block a draw reads.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum World {
+    Real = 0,
+    /// The mirror world with the ordinary projection.
+    Mirrored = 1,
+    /// The mirror world with Lengyel's oblique projection.
+    MirroredOblique = 2,
+}
+
+/// What a draw rasterizes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Geometry {
+    Ground,
+    /// A mesh of the scene, by index.
+    Mesh(u32),
+}
+
+/// One instanced draw.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Draw {
+    pub pipeline: PipelineId,
+    pub world: World,
+    pub geometry: Geometry,
+    /// Range into the frame's instance array ([`FramePlan::instance_objects`] after the ground).
+    pub instances: Range<u32>,
+    /// `None`: the whole target.
+    pub scissor: Option<PixelRect>,
+}
+
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct PassPlan {
+    pub kind: PassKind,
+    pub draws: Vec<Draw>,
+    /// How many leading draws belong to the reflection part of the frame (the mask and the
+    /// reflected objects), for the timestamp between the two parts.
+    pub reflection_draws: usize,
+}
+
+/// What a pass of the frame drew and skipped.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct DrawCounts {
+    pub draws: u32,
+    pub instances: u32,
+    pub skipped: u32,
+    pub triangles: u64,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct PlanStats {
+    /// The mask and the reflected objects.
+    pub reflection: DrawCounts,
+    /// The ground and the real objects.
+    pub main: DrawCounts,
+    /// The mirror's screen rectangle, where it is on screen.
+    pub mirror_rect: Option<PixelRect>,
+}
+
+/// A mesh as the plan needs it: its bounds (model space) and its triangle count.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MeshInfo {
+    /// For the frustum and portal tests.
+    pub bounds: Sphere,
+    /// For the test against the mirror plane, where a sphere would keep much that is submerged.
+    pub extent: Bounds,
+    pub triangles: u32,
+}
+
+impl MeshInfo {
+    pub fn of(mesh: &crate::teapot::Mesh) -> MeshInfo {
+        MeshInfo {
+            bounds: Sphere::of_mesh(mesh),
+            extent: Bounds::of_mesh(mesh),
+            triangles: mesh.indices.len() as u32 / 3,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PlanOptions {
+    pub width: u32,
+    pub height: u32,
+    /// The device can clip with `gl_ClipDistance` (the fallback is then clip distances, else
+    /// discard).
+    pub clip_distance: bool,
+    /// Skip the work a planar reflector can skip (off: every object in every pass, the
+    /// reference the culling tests compare against).
+    pub cull: bool,
+}
+
+/// The frame to execute.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FramePlan {
+    pub passes: Vec<PassPlan>,
+    /// The instance array after its first element, the ground: object indices into
+    /// [`FrameState::objects`], so that instance `k + 1` is object `instance_objects[k]`.
+    pub instance_objects: Vec<u32>,
+    /// Indexed by [`World`].
+    pub worlds: [WorldUniforms; 3],
+    pub clear_color: [f32; 4],
+    /// Stage 4's clip method; `None` in stages 1–3 and where nothing is reflected.
+    pub clip_method: Option<ClipMethod>,
+    pub stats: PlanStats,
+}
+
+impl FramePlan {
+    /// Instances the frame uploads: the ground and every listed object.
+    pub fn instance_count(&self) -> usize {
+        1 + self.instance_objects.len()
+    }
+
+    /// The instance data in upload order (the backends write the same into mapped memory).
+    pub fn instances<'a>(
+        &'a self,
+        frame: &'a FrameState,
+    ) -> impl Iterator<Item = &'a InstanceData> + 'a {
+        std::iter::once(&frame.ground).chain(
+            self.instance_objects
+                .iter()
+                .map(|&i| &frame.objects[i as usize]),
+        )
+    }
+}
+
+/// Builds the frame's plan from its state, the scene's meshes and the target.
+pub fn build(frame: &FrameState, meshes: &[MeshInfo], options: &PlanOptions) -> FramePlan {
+    Builder::new(frame, meshes, options).build()
+}
+
+/// The ground's instance index (first in the array).
+const GROUND: Range<u32> = 0..1;
+
+struct Builder<'a> {
+    frame: &'a FrameState,
+    meshes: &'a [MeshInfo],
+    options: &'a PlanOptions,
+    /// Object indices ordered by mesh, so each mesh's visible objects are contiguous.
+    by_mesh: Vec<u32>,
+    instance_objects: Vec<u32>,
+    stats: PlanStats,
+}
+
+impl<'a> Builder<'a> {
+    fn new(frame: &'a FrameState, meshes: &'a [MeshInfo], options: &'a PlanOptions) -> Self {
+        let mut by_mesh: Vec<u32> = (0..frame.objects.len() as u32).collect();
+        by_mesh.sort_by_key(|&i| frame.object_meshes[i as usize]);
+        Builder {
+            frame,
+            meshes,
+            options,
+            by_mesh,
+            instance_objects: Vec::with_capacity(frame.objects.len() * 2),
+            stats: PlanStats::default(),
+        }
+    }
+
+    fn sphere(&self, object: u32) -> Sphere {
+        let mesh = self.frame.object_meshes[object as usize] as usize;
+        let model = self.frame.objects[object as usize].model().as_dmat4();
+        self.meshes[mesh].bounds.transformed(model)
+    }
+
+    /// Whether any of the object's box lies on the front side of `plane`.
+    fn reaches_above(&self, object: u32, plane: culling::Plane) -> bool {
+        let mesh = self.frame.object_meshes[object as usize] as usize;
+        let model = self.frame.objects[object as usize].model().as_dmat4();
+        self.meshes[mesh].extent.max_distance(model, plane) > 0.0
+    }
+
+    /// One draw per mesh of the objects `keep` accepts, appended to the instance array.
+    fn object_draws(
+        &mut self,
+        pipeline: PipelineId,
+        world: World,
+        scissor: Option<PixelRect>,
+        reflection: bool,
+        keep: impl Fn(&Self, u32) -> bool,
+    ) -> Vec<Draw> {
+        let mut draws = Vec::new();
+        let mut i = 0;
+        let by_mesh = std::mem::take(&mut self.by_mesh);
+        while i < by_mesh.len() {
+            let mesh = self.frame.object_meshes[by_mesh[i] as usize];
+            let first = self.instance_objects.len() as u32 + 1;
+            let mut skipped = 0;
+            while i < by_mesh.len() && self.frame.object_meshes[by_mesh[i] as usize] == mesh {
+                let object = by_mesh[i];
+                if keep(self, object) {
+                    self.instance_objects.push(object);
+                } else {
+                    skipped += 1;
+                }
+                i += 1;
+            }
+            let end = self.instance_objects.len() as u32 + 1;
+            let counts = if reflection {
+                &mut self.stats.reflection
+            } else {
+                &mut self.stats.main
+            };
+            counts.skipped += skipped;
+            if end > first {
+                counts.draws += 1;
+                counts.instances += end - first;
+                counts.triangles +=
+                    (end - first) as u64 * self.meshes[mesh as usize].triangles as u64;
+                draws.push(Draw {
+                    pipeline,
+                    world,
+                    geometry: Geometry::Mesh(mesh),
+                    instances: first..end,
+                    scissor,
+                });
+            }
+        }
+        self.by_mesh = by_mesh;
+        draws
+    }
+
+    fn ground_draw(&mut self, pipeline: PipelineId, scissor: Option<PixelRect>) -> Draw {
+        let counts = if pipeline == PipelineId::Mask {
+            &mut self.stats.reflection
+        } else {
+            &mut self.stats.main
+        };
+        counts.draws += 1;
+        counts.instances += 1;
+        counts.triangles += 2;
+        Draw {
+            pipeline,
+            world: World::Real,
+            geometry: Geometry::Ground,
+            instances: GROUND,
+            scissor,
+        }
+    }
+
+    fn build(mut self) -> FramePlan {
+        let frame = self.frame;
+        let cull = self.options.cull;
+        let frustum = culling::frustum_planes(frame.clip_from_world);
+        let mirror_rect = culling::screen_rect(
+            frame.clip_from_world,
+            &frame.mirror_corners,
+            self.options.width,
+            self.options.height,
+        );
+        self.stats.mirror_rect = mirror_rect;
+        // The eye on the mirror's plane sees no portal.
+        let eye_off_plane = frame.mirror_plane.w.abs() > 1e-12;
+        let portal = culling::portal_planes(&frame.mirror_corners);
+        let method = match frame.stage {
+            Stage::Oblique => frame.clip_method(self.options.clip_distance),
+            _ => None,
+        };
+        let mirror_seen = !cull || mirror_rect.is_some();
+        let scissor = if cull { mirror_rect } else { None };
+        let reflection = frame.reflection;
+        let reflection_transform = frame.reflection_transform;
+        let plane = frame.mirror_plane;
+        let stage = frame.stage;
+
+        // The reflected objects a stage draws, each test conservative.
+        let reflected_visible = move |b: &Self, object: u32| {
+            if !cull {
+                return true;
+            }
+            let real = b.sphere(object);
+            let mirrored = real.transformed(reflection_transform);
+            if culling::outside_any(&frustum, &mirrored) {
+                return false;
+            }
+            if stage >= Stage::Stencil && eye_off_plane && culling::outside_any(&portal, &mirrored)
+            {
+                return false;
+            }
+            // Stage 4 clips everything below the plane away.
+            stage < Stage::Oblique || b.reaches_above(object, plane)
+        };
+        let real_visible = move |b: &Self, object: u32| {
+            !cull || !culling::outside_any(&frustum, &b.sphere(object))
+        };
+
+        let mut passes = Vec::new();
+        match stage {
+            Stage::Mirror | Stage::Blend => {
+                let mut draws = Vec::new();
+                if reflection {
+                    draws = self.object_draws(
+                        PipelineId::Reflected,
+                        World::Mirrored,
+                        None,
+                        true,
+                        reflected_visible,
+                    );
+                }
+                let reflection_draws = draws.len();
+                if stage == Stage::Blend && mirror_seen {
+                    draws.push(self.ground_draw(PipelineId::Ground, None));
+                }
+                draws.extend(self.object_draws(
+                    PipelineId::Object,
+                    World::Real,
+                    None,
+                    false,
+                    real_visible,
+                ));
+                passes.push(PassPlan {
+                    kind: PassKind::Single,
+                    draws,
+                    reflection_draws,
+                });
+            }
+            Stage::Stencil => {
+                let mut draws = Vec::new();
+                if mirror_seen {
+                    draws.push(self.ground_draw(PipelineId::Mask, scissor));
+                    if reflection {
+                        draws.extend(self.object_draws(
+                            PipelineId::ReflectedMasked,
+                            World::Mirrored,
+                            scissor,
+                            true,
+                            reflected_visible,
+                        ));
+                    }
+                }
+                let reflection_draws = draws.len();
+                if mirror_seen {
+                    draws.push(self.ground_draw(PipelineId::Ground, None));
+                }
+                draws.extend(self.object_draws(
+                    PipelineId::Object,
+                    World::Real,
+                    None,
+                    false,
+                    real_visible,
+                ));
+                passes.push(PassPlan {
+                    kind: PassKind::Single,
+                    draws,
+                    reflection_draws,
+                });
+            }
+            Stage::Oblique => {
+                // Without reflected objects (a frame drawn without the reflection) the mask has
+                // nothing to keep in, so culling drops the whole pass.
+                let reflects = method.is_some() && mirror_seen && reflection;
+                if reflects || !cull {
+                    let mut draws = vec![self.ground_draw(PipelineId::Mask, scissor)];
+                    if let (Some(method), true) = (method, reflection) {
+                        let (pipeline, world) = match method {
+                            ClipMethod::Oblique => {
+                                (PipelineId::ReflectedMasked, World::MirroredOblique)
+                            }
+                            ClipMethod::ClipDistance => {
+                                (PipelineId::ReflectedClipDistance, World::Mirrored)
+                            }
+                            ClipMethod::Discard => (PipelineId::ReflectedDiscard, World::Mirrored),
+                            ClipMethod::None => (PipelineId::ReflectedMasked, World::Mirrored),
+                        };
+                        draws.extend(self.object_draws(
+                            pipeline,
+                            world,
+                            scissor,
+                            true,
+                            reflected_visible,
+                        ));
+                    }
+                    let reflection_draws = draws.len();
+                    passes.push(PassPlan {
+                        kind: PassKind::Reflection,
+                        draws,
+                        reflection_draws,
+                    });
+                    let mut draws = vec![self.ground_draw(PipelineId::Ground, None)];
+                    draws.extend(self.object_draws(
+                        PipelineId::Object,
+                        World::Real,
+                        None,
+                        false,
+                        real_visible,
+                    ));
+                    passes.push(PassPlan {
+                        kind: PassKind::Composition,
+                        draws,
+                        reflection_draws: 0,
+                    });
+                } else {
+                    // Nothing to reflect: no mask, no reflection pass, depth never cleared twice.
+                    self.stats.reflection.skipped += frame.objects.len() as u32;
+                    let mut draws = Vec::new();
+                    if mirror_seen {
+                        draws.push(self.ground_draw(PipelineId::Ground, None));
+                    }
+                    draws.extend(self.object_draws(
+                        PipelineId::Object,
+                        World::Real,
+                        None,
+                        false,
+                        real_visible,
+                    ));
+                    passes.push(PassPlan {
+                        kind: PassKind::Single,
+                        draws,
+                        reflection_draws: 0,
+                    });
+                }
+            }
+        }
+        FramePlan {
+            passes,
+            instance_objects: self.instance_objects,
+            worlds: [
+                frame.real,
+                frame.mirrored,
+                frame.mirrored_oblique.unwrap_or(frame.mirrored),
+            ],
+            clear_color: frame.clear_color,
+            clip_method: method,
+            stats: self.stats,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests;

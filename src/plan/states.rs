@@ -1,0 +1,138 @@
+//! The table of pipeline states: the one place that says how each draw of the frame tests,
+//! writes and blends. Both backends translate these states into their API's; neither has a table
+//! of its own.
+
+/// Every pipeline the frame draws with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum PipelineId {
+    /// The ground into stencil only: marks where the mirror is.
+    Mask,
+    /// The reflected objects everywhere (stages 1 and 2).
+    Reflected,
+    /// The reflected objects where the mask is (stages 3 and 4).
+    ReflectedMasked,
+    /// Stage 4's fallbacks: clipped at the plane by `gl_ClipDistance`, or by `discard`.
+    ReflectedClipDistance,
+    ReflectedDiscard,
+    /// The textured ground, blended over the reflection.
+    Ground,
+    /// The real objects.
+    Object,
+}
+
+impl PipelineId {
+    pub const ALL: [PipelineId; 7] = [
+        PipelineId::Mask,
+        PipelineId::Reflected,
+        PipelineId::ReflectedMasked,
+        PipelineId::ReflectedClipDistance,
+        PipelineId::ReflectedDiscard,
+        PipelineId::Ground,
+        PipelineId::Object,
+    ];
+
+    /// Position in [`PipelineId::ALL`], for enum-indexed arrays.
+    pub fn index(self) -> usize {
+        self as usize
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Shaders {
+    Mesh,
+    /// The mesh with `gl_ClipDistance[0]` against the clip plane.
+    MeshClipDistance,
+    /// The mesh with its fragments behind the clip plane discarded.
+    MeshDiscard,
+    Ground,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StencilUse {
+    Off,
+    /// ALWAYS / REPLACE with reference 1, both faces.
+    WriteMask,
+    /// EQUAL 1, both faces, no writes.
+    InsideMask,
+}
+
+/// The states that set the scene's pipelines apart. Every draw tests depth with LESS.
+///
+/// No draw culls. The Utah teapot is an open surface (the gap between lid and rim, the spout's
+/// mouth) whose inside shows through, so culling back faces would punch holes; the ground is seen
+/// from both sides. Were culling on, the reflected objects would need the opposite face culled:
+/// `det R = −1` turns their counter-clockwise triangles clockwise on screen.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PipelineState {
+    pub shaders: Shaders,
+    pub color_write: bool,
+    /// Source alpha over one minus source alpha (alpha: one, one minus source alpha).
+    pub blend: bool,
+    pub depth_write: bool,
+    pub stencil: StencilUse,
+}
+
+const fn state(
+    shaders: Shaders,
+    color_write: bool,
+    blend: bool,
+    depth_write: bool,
+    stencil: StencilUse,
+) -> PipelineState {
+    PipelineState {
+        shaders,
+        color_write,
+        blend,
+        depth_write,
+        stencil,
+    }
+}
+
+/// The table, in the order of [`PipelineId::ALL`]. The mask writes no depth so that the
+/// reflection can lie behind it.
+pub const PIPELINES: [PipelineState; 7] = {
+    use Shaders::*;
+    use StencilUse::*;
+    [
+        //    shaders            colour blend  depth  stencil
+        state(Ground, false, false, false, WriteMask),
+        state(Mesh, true, false, true, Off),
+        state(Mesh, true, false, true, InsideMask),
+        state(MeshClipDistance, true, false, true, InsideMask),
+        state(MeshDiscard, true, false, true, InsideMask),
+        state(Ground, true, true, true, Off),
+        state(Mesh, true, false, true, Off),
+    ]
+};
+
+pub fn state_of(id: PipelineId) -> PipelineState {
+    PIPELINES[id.index()]
+}
+
+/// The table with some states replaced (tests break one on purpose to prove they notice).
+pub fn states_with(overrides: &[(PipelineId, PipelineState)]) -> [PipelineState; 7] {
+    let mut states = PIPELINES;
+    for &(id, state) in overrides {
+        states[id.index()] = state;
+    }
+    states
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ids_index_the_table_in_order() {
+        for (i, id) in PipelineId::ALL.iter().enumerate() {
+            assert_eq!(id.index(), i);
+        }
+        assert_eq!(state_of(PipelineId::Mask).stencil, StencilUse::WriteMask);
+        assert!(!state_of(PipelineId::Mask).color_write);
+        assert!(state_of(PipelineId::Ground).blend);
+        assert_eq!(
+            state_of(PipelineId::ReflectedMasked).stencil,
+            StencilUse::InsideMask
+        );
+    }
+}

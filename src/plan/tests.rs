@@ -1,0 +1,281 @@
+//! The plan without a GPU: for each stage its passes, their operations, the draw order and the
+//! states; what culling skips and what it must keep.
+
+use glam::Vec3;
+
+use super::*;
+use crate::scene::{ClipChoice, Scene};
+use crate::teapot;
+
+const WIDTH: u32 = 860;
+const HEIGHT: u32 = 540;
+
+fn meshes() -> Vec<MeshInfo> {
+    let mesh = teapot::tessellate(4);
+    vec![MeshInfo {
+        triangles: 1000,
+        ..MeshInfo::of(&mesh)
+    }]
+}
+
+fn plan_of(scene: &Scene, stage: Stage, time: f32, cull: bool) -> FramePlan {
+    let frame = FrameState::new(scene, stage, time, WIDTH as f32 / HEIGHT as f32);
+    build(
+        &frame,
+        &meshes(),
+        &PlanOptions {
+            width: WIDTH,
+            height: HEIGHT,
+            clip_distance: true,
+            cull,
+        },
+    )
+}
+
+/// A draw as the shape tests see it.
+type DrawShape = (PipelineId, World, Geometry);
+
+/// (pass kind, [(pipeline, world, geometry)]) of a plan.
+fn shape(plan: &FramePlan) -> Vec<(PassKind, Vec<DrawShape>)> {
+    plan.passes
+        .iter()
+        .map(|p| {
+            (
+                p.kind,
+                p.draws
+                    .iter()
+                    .map(|d| (d.pipeline, d.world, d.geometry))
+                    .collect(),
+            )
+        })
+        .collect()
+}
+
+use Geometry::{Ground, Mesh};
+use PipelineId as P;
+use World::{Mirrored, MirroredOblique, Real};
+
+#[test]
+fn each_stage_has_the_seeds_passes_and_draw_order() {
+    let scene = Scene::default();
+    let t = 1.4; // the teapot above the floor: everything is drawn
+    assert_eq!(
+        shape(&plan_of(&scene, Stage::Mirror, t, true)),
+        vec![(
+            PassKind::Single,
+            vec![
+                (P::Reflected, Mirrored, Mesh(0)),
+                (P::Object, Real, Mesh(0))
+            ]
+        )]
+    );
+    assert_eq!(
+        shape(&plan_of(&scene, Stage::Blend, t, true)),
+        vec![(
+            PassKind::Single,
+            vec![
+                (P::Reflected, Mirrored, Mesh(0)),
+                (P::Ground, Real, Ground),
+                (P::Object, Real, Mesh(0))
+            ]
+        )]
+    );
+    assert_eq!(
+        shape(&plan_of(&scene, Stage::Stencil, t, true)),
+        vec![(
+            PassKind::Single,
+            vec![
+                (P::Mask, Real, Ground),
+                (P::ReflectedMasked, Mirrored, Mesh(0)),
+                (P::Ground, Real, Ground),
+                (P::Object, Real, Mesh(0))
+            ]
+        )]
+    );
+    assert_eq!(
+        shape(&plan_of(&scene, Stage::Oblique, t, true)),
+        vec![
+            (
+                PassKind::Reflection,
+                vec![
+                    (P::Mask, Real, Ground),
+                    (P::ReflectedMasked, MirroredOblique, Mesh(0))
+                ]
+            ),
+            (
+                PassKind::Composition,
+                vec![(P::Ground, Real, Ground), (P::Object, Real, Mesh(0))]
+            ),
+        ]
+    );
+}
+
+#[test]
+fn the_reflection_part_is_counted_for_the_timestamp() {
+    let scene = Scene::default();
+    let stencil = plan_of(&scene, Stage::Stencil, 1.4, true);
+    assert_eq!(stencil.passes[0].reflection_draws, 2);
+    let oblique = plan_of(&scene, Stage::Oblique, 1.4, true);
+    assert_eq!(oblique.passes[0].reflection_draws, 2);
+    assert_eq!(oblique.passes[1].reflection_draws, 0);
+}
+
+#[test]
+fn pass_operations_are_the_cheapest_that_work() {
+    for readback in [false, true] {
+        for kind in PassKind::ALL {
+            let ops = kind.ops(readback);
+            assert_eq!(ops.depth.1, StoreOp::DontCare, "depth is never stored");
+            assert_eq!(ops.depth.0, LoadOp::Clear, "every pass clears depth");
+            let stencil_kept = ops.stencil.1 == StoreOp::Store;
+            assert_eq!(stencil_kept, readback, "{kind:?}");
+        }
+    }
+    assert_eq!(PassKind::Composition.ops(false).color.0, LoadOp::Load);
+    assert_eq!(PassKind::Composition.ops(true).stencil.0, LoadOp::Load);
+    assert_eq!(PassKind::Composition.ops(false).stencil.0, LoadOp::DontCare);
+    assert_eq!(PassKind::Reflection.ops(false).color.1, StoreOp::Store);
+}
+
+#[test]
+fn the_clip_method_picks_pipeline_and_world() {
+    let scene = Scene::default();
+    let frame = |clip| {
+        FrameState::new(&scene, Stage::Oblique, 1.4, 1.6).with_clip(ClipChoice::Forced(clip))
+    };
+    let options = |clip_distance| PlanOptions {
+        width: WIDTH,
+        height: HEIGHT,
+        clip_distance,
+        cull: true,
+    };
+    let reflected = |plan: &FramePlan| {
+        let d = &plan.passes[0].draws[1];
+        (d.pipeline, d.world)
+    };
+    let m = meshes();
+    let distance = build(&frame(ClipMethod::ClipDistance), &m, &options(true));
+    assert_eq!(reflected(&distance), (P::ReflectedClipDistance, Mirrored));
+    let no_distances = build(&frame(ClipMethod::ClipDistance), &m, &options(false));
+    assert_eq!(reflected(&no_distances), (P::ReflectedDiscard, Mirrored));
+    let discard = build(&frame(ClipMethod::Discard), &m, &options(true));
+    assert_eq!(reflected(&discard), (P::ReflectedDiscard, Mirrored));
+    assert_eq!(discard.clip_method, Some(ClipMethod::Discard));
+}
+
+#[test]
+fn instances_are_grouped_by_mesh_and_ranges_index_the_array() {
+    let mut scene = Scene::teapots(9);
+    scene.meshes.push(MeshSource::Teapot);
+    for (i, object) in scene.objects.iter_mut().enumerate() {
+        object.mesh = i % 2;
+    }
+    let frame = FrameState::new(&scene, Stage::Mirror, 1.4, 1.6);
+    let two = vec![meshes()[0], meshes()[0]];
+    let plan = build(
+        &frame,
+        &two,
+        &PlanOptions {
+            width: WIDTH,
+            height: HEIGHT,
+            clip_distance: true,
+            cull: false,
+        },
+    );
+    let draws = &plan.passes[0].draws;
+    // Reflected mesh 0, reflected mesh 1, real mesh 0, real mesh 1.
+    assert_eq!(draws.len(), 4);
+    assert_eq!(plan.instance_count(), 1 + 18);
+    for d in draws {
+        let Geometry::Mesh(m) = d.geometry else {
+            panic!("no ground in stage 1")
+        };
+        for k in d.instances.clone() {
+            let object = plan.instance_objects[k as usize - 1] as usize;
+            assert_eq!(frame.object_meshes[object], m);
+        }
+    }
+    assert_eq!(draws[0].instances, 1..6);
+    assert_eq!(draws[1].instances, 6..10);
+}
+
+use crate::scene::MeshSource;
+
+#[test]
+fn culling_skips_objects_out_of_view_and_keeps_the_rest() {
+    let mut scene = Scene::default();
+    let mut behind = scene.objects[0];
+    behind.position = Vec3::new(0.0, 0.0, 8.0); // behind the camera
+    scene.objects.push(behind);
+    let culled = plan_of(&scene, Stage::Oblique, 1.4, true);
+    // The ground and the teapot in front.
+    assert_eq!(culled.stats.main.instances, 2);
+    assert_eq!(culled.stats.main.skipped, 1);
+    // Its mirror image is behind the camera too.
+    assert_eq!(culled.stats.reflection.skipped, 1);
+    let unculled = plan_of(&scene, Stage::Oblique, 1.4, false);
+    assert_eq!(unculled.stats.main.instances, 3);
+    assert_eq!(unculled.stats.main.skipped, 0);
+}
+
+#[test]
+fn a_submerged_object_is_reflected_in_stage_3_but_not_in_stage_4() {
+    // t = 0: the teapot is wholly under the floor.
+    let scene = Scene::default();
+    let stage3 = plan_of(&scene, Stage::Stencil, 0.0, true);
+    assert_eq!(stage3.stats.reflection.instances, 2); // the mask and the mirrored teapot
+    let stage4 = plan_of(&scene, Stage::Oblique, 0.0, true);
+    assert_eq!(stage4.stats.reflection.instances, 1); // the mask alone
+    assert_eq!(stage4.stats.reflection.skipped, 1);
+}
+
+#[test]
+fn the_reflection_is_scissored_to_the_mirror() {
+    let plan = plan_of(&Scene::default(), Stage::Oblique, 1.4, true);
+    let rect = plan.stats.mirror_rect.expect("the mirror is on screen");
+    assert!(rect.area() < PixelRect::full(WIDTH, HEIGHT).area());
+    assert!(plan.passes[0].draws.iter().all(|d| d.scissor == Some(rect)));
+    assert!(plan.passes[1].draws.iter().all(|d| d.scissor.is_none()));
+    let unculled = plan_of(&Scene::default(), Stage::Oblique, 1.4, false);
+    assert!(unculled
+        .passes
+        .iter()
+        .all(|p| p.draws.iter().all(|d| d.scissor.is_none())));
+}
+
+#[test]
+fn no_reflection_pass_without_a_mirror_in_front_or_on_screen() {
+    let mut below = Scene::default();
+    below.camera.eye = Vec3::new(0.0, -1.6, 1.0);
+    below.camera.look_at = Vec3::new(0.0, -1.0, -3.0);
+    let plan = plan_of(&below, Stage::Oblique, 1.4, true);
+    assert_eq!(shape(&plan)[0].0, PassKind::Single);
+    assert_eq!(plan.passes.len(), 1);
+    // Looking away from the mirror: it is off screen.
+    let mut away = Scene::default();
+    away.camera.look_at = Vec3::new(0.0, 1.0, 5.0);
+    let plan = plan_of(&away, Stage::Oblique, 1.4, true);
+    assert_eq!(plan.passes.len(), 1);
+    assert_eq!(plan.stats.mirror_rect, None);
+    assert!(plan.passes[0]
+        .draws
+        .iter()
+        .all(|d| d.geometry != Geometry::Ground));
+    // Unculled, the seed's two passes stay.
+    assert_eq!(plan_of(&below, Stage::Oblique, 1.4, false).passes.len(), 2);
+}
+
+#[test]
+fn a_grid_of_teapots_is_culled_to_what_the_mirror_shows() {
+    // The grid over the seed's 4×4 quad, the mirror shrunk to its middle 2×2: the reflections of
+    // the outer teapots fall outside the mirror's portal.
+    let mut scene = Scene::teapots(100);
+    scene.reflector.origin += Vec3::new(1.0, 0.0, -1.0);
+    scene.reflector.u_edge *= 0.5;
+    scene.reflector.v_edge *= 0.5;
+    let plan = plan_of(&scene, Stage::Oblique, 0.3, true);
+    let s = plan.stats;
+    assert_eq!(s.main.instances + s.main.skipped, 1 + 100);
+    assert!(s.reflection.skipped > 0, "{s:?}");
+    assert!(s.reflection.instances < s.main.instances, "{s:?}");
+}

@@ -1,0 +1,224 @@
+//! The per-frame data on the GPU: the plan's three world blocks and the frame's instance array in
+//! one buffer, and the bind group that names them with the ground texture. As in the Vulkan
+//! renderer, a draw picks its world block by dynamic offset and its instances by instance range.
+
+use std::num::NonZeroU64;
+
+use crate::frame::FrameState;
+use crate::gpu_data::{InstanceData, WorldUniforms};
+use crate::plan::{FramePlan, World};
+use crate::{Error, Result};
+
+/// Instances the buffer holds before it first grows.
+const INITIAL_INSTANCES: usize = 64;
+
+pub(super) struct FrameData {
+    /// The three world blocks `uniform_stride` apart, then the instances from
+    /// `instances_offset`.
+    buffer: wgpu::Buffer,
+    /// Instances the buffer holds.
+    capacity: usize,
+    group: wgpu::BindGroup,
+    uniform_stride: u64,
+    instances_offset: u64,
+    /// The bytes of the next write, kept so that a frame allocates nothing.
+    staging: Vec<u8>,
+    layout: wgpu::BindGroupLayout,
+    texture: wgpu::TextureView,
+    sampler: wgpu::Sampler,
+}
+
+fn align(value: u64, alignment: u64) -> u64 {
+    value.div_ceil(alignment.max(1)) * alignment.max(1)
+}
+
+/// The scene's matrices map to Vulkan's clip space, y down. WebGPU's points y up (wgpu draws with
+/// a flipped viewport on Vulkan), so the wgpu renderer negates clip-space y: row 1 of
+/// `clip_from_world`. Negation is exact and commutes with every rounding on the way to the
+/// viewport, so pixels land where Vulkan's do, to the bit; depth (0..1) and w are the same in both,
+/// so the oblique near plane is unchanged, and nothing else in the block is in clip space.
+pub(super) fn webgpu_clip(world: &WorldUniforms) -> WorldUniforms {
+    let mut flipped = *world;
+    // Column-major: row 1 is element 1 of each column.
+    for column in 0..4 {
+        flipped.clip_from_world[4 * column + 1] = -world.clip_from_world[4 * column + 1];
+    }
+    flipped
+}
+
+impl FrameData {
+    pub(super) fn new(
+        device: &wgpu::Device,
+        layout: wgpu::BindGroupLayout,
+        texture: wgpu::TextureView,
+        sampler: wgpu::Sampler,
+    ) -> FrameData {
+        let limits = device.limits();
+        let uniform_stride = align(
+            std::mem::size_of::<WorldUniforms>() as u64,
+            limits.min_uniform_buffer_offset_alignment as u64,
+        );
+        let instances_offset = align(
+            3 * uniform_stride,
+            limits.min_storage_buffer_offset_alignment as u64,
+        );
+        let (buffer, group) = Self::create(
+            device,
+            &layout,
+            &texture,
+            &sampler,
+            instances_offset,
+            INITIAL_INSTANCES,
+        );
+        FrameData {
+            buffer,
+            capacity: INITIAL_INSTANCES,
+            group,
+            uniform_stride,
+            instances_offset,
+            staging: Vec::new(),
+            layout,
+            texture,
+            sampler,
+        }
+    }
+
+    fn create(
+        device: &wgpu::Device,
+        layout: &wgpu::BindGroupLayout,
+        texture: &wgpu::TextureView,
+        sampler: &wgpu::Sampler,
+        instances_offset: u64,
+        capacity: usize,
+    ) -> (wgpu::Buffer, wgpu::BindGroup) {
+        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("frame worlds and instances"),
+            size: instances_offset + (capacity * std::mem::size_of::<InstanceData>()) as u64,
+            usage: wgpu::BufferUsages::UNIFORM
+                | wgpu::BufferUsages::STORAGE
+                | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("frame"),
+            layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                        buffer: &buffer,
+                        offset: 0,
+                        size: NonZeroU64::new(std::mem::size_of::<WorldUniforms>() as u64),
+                    }),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(texture),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    // The rest of the buffer: the shader's array is as long as the capacity.
+                    resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                        buffer: &buffer,
+                        offset: instances_offset,
+                        size: None,
+                    }),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: wgpu::BindingResource::Sampler(sampler),
+                },
+            ],
+        });
+        (buffer, group)
+    }
+
+    /// Writes the plan's world blocks (y flipped for WebGPU) and the frame's instances, growing
+    /// the buffer first if the frame has more instances than it holds. The queue orders the write
+    /// before the next submission and after the previous one, so one buffer serves every frame.
+    pub(super) fn write(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        frame: &FrameState,
+        plan: &FramePlan,
+    ) -> Result<()> {
+        let needed = plan.instance_count();
+        if needed > self.capacity {
+            let capacity = needed.next_power_of_two();
+            let bytes = (capacity * std::mem::size_of::<InstanceData>()) as u64;
+            if bytes > device.limits().max_storage_buffer_binding_size {
+                return Err(Error::Unsupported(format!(
+                    "wgpu: {needed} instances exceed the device's storage buffer binding size"
+                )));
+            }
+            let (buffer, group) = Self::create(
+                device,
+                &self.layout,
+                &self.texture,
+                &self.sampler,
+                self.instances_offset,
+                capacity,
+            );
+            self.buffer = buffer;
+            self.group = group;
+            self.capacity = capacity;
+        }
+        let stride = self.uniform_stride as usize;
+        let offset = self.instances_offset as usize;
+        let instance_size = std::mem::size_of::<InstanceData>();
+        self.staging.clear();
+        self.staging.resize(offset + needed * instance_size, 0);
+        for (i, world) in plan.worlds.iter().enumerate() {
+            self.staging[i * stride..i * stride + std::mem::size_of::<WorldUniforms>()]
+                .copy_from_slice(bytemuck::bytes_of(&webgpu_clip(world)));
+        }
+        for (i, instance) in plan.instances(frame).enumerate() {
+            let at = offset + i * instance_size;
+            self.staging[at..at + instance_size].copy_from_slice(bytemuck::bytes_of(instance));
+        }
+        queue.write_buffer(&self.buffer, 0, &self.staging);
+        Ok(())
+    }
+
+    pub(super) fn group(&self) -> &wgpu::BindGroup {
+        &self.group
+    }
+
+    /// The dynamic offset of `world`'s block.
+    pub(super) fn world_offset(&self, world: World) -> u32 {
+        (world as u64 * self.uniform_stride) as u32
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::{Mat4, Vec4};
+
+    #[test]
+    fn the_flip_negates_clip_y_and_nothing_else() {
+        let m = Mat4::perspective_rh(1.0, 1.6, 0.1, 100.0)
+            * Mat4::from_rotation_x(0.3)
+            * Mat4::from_translation(glam::Vec3::new(0.5, -1.0, 2.0));
+        let world = WorldUniforms {
+            clip_from_world: m.to_cols_array(),
+            world_transform: Mat4::IDENTITY.to_cols_array(),
+            light_position: [1.0, 2.0, 3.0, 1.0],
+            light_terms: [0.5, 0.25, 0.75, 0.0],
+            clip_plane: [0.0, 1.0, 0.0, 1.0],
+            _pad: [0.0; 4],
+        };
+        let flipped = webgpu_clip(&world);
+        let p = Vec4::new(0.3, -0.7, -5.0, 1.0);
+        let (a, b) = (m * p, Mat4::from_cols_array(&flipped.clip_from_world) * p);
+        assert_eq!((b.x, b.y, b.z, b.w), (a.x, -a.y, a.z, a.w));
+        assert_eq!(
+            WorldUniforms {
+                clip_from_world: world.clip_from_world,
+                ..flipped
+            },
+            world
+        );
+    }
+}

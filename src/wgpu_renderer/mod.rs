@@ -1,0 +1,373 @@
+//! The same scene on wgpu, the seed's own API (WebGPU) run natively: WGSL shaders
+//! (`shaders/scene.wgsl`) and `Depth24PlusStencil8`. It executes the same backend-neutral
+//! [`FramePlan`] as the Vulkan renderer, with pipelines translated from the same table of
+//! [`PipelineState`]s, and shares the scene, its math and the asset loading, not its Vulkan code,
+//! so a difference between the two images is a bug in one of them or a precision effect.
+//!
+//! As in the Vulkan renderer, every mesh lives in one vertex and one index buffer (a mesh is an
+//! index range and a base vertex), the frame's three world blocks and its instances in one buffer
+//! written each frame, each draw picks its world block by dynamic offset and draws an instance
+//! range. WebGPU has no clip distances, so plans are built with `clip_distance: false` and stage 4
+//! falls back on the discard method. WebGPU's clip space points y up: the world blocks are
+//! uploaded with clip-space y negated (see `frame_data::webgpu_clip`), which puts every pixel
+//! where Vulkan puts it, so the plan's scissor rectangles apply unchanged.
+
+mod frame_data;
+mod pipelines;
+mod record;
+mod targets;
+
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+use wgpu::util::DeviceExt as _;
+
+use crate::assets::SceneAssets;
+use crate::capture::{Capture, FrameTiming};
+use crate::frame::FrameState;
+use crate::gpu_data::{GROUND_INDICES, GROUND_QUAD};
+use crate::plan::{self, FramePlan, MeshInfo, PipelineId, PipelineState, PlanOptions};
+use crate::scene::ClipMethod;
+use crate::{Error, Result};
+
+use frame_data::FrameData;
+use pipelines::Pipelines;
+use targets::{Targets, Timestamps};
+
+pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth24PlusStencil8;
+pub const OUTPUT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct WgpuSettings {
+    pub width: u32,
+    pub height: u32,
+    pub samples: u32,
+    /// Read the stencil back (single-sample only: WebGPU cannot copy a multisampled texture).
+    pub stencil_readback: bool,
+}
+
+/// Where a mesh lies in the shared vertex and index buffers.
+#[derive(Clone, Copy, Debug)]
+struct MeshRange {
+    first_index: u32,
+    index_count: u32,
+    base_vertex: i32,
+}
+
+pub struct WgpuRenderer {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    pub adapter_info: wgpu::AdapterInfo,
+    settings: WgpuSettings,
+    /// Build plans with culling (the default); off, every object is drawn in every pass.
+    cull: bool,
+    pipelines: Pipelines,
+    frame_data: FrameData,
+    mesh_vertices: wgpu::Buffer,
+    mesh_indices: wgpu::Buffer,
+    meshes: Vec<MeshRange>,
+    mesh_info: Vec<MeshInfo>,
+    ground_vertices: wgpu::Buffer,
+    ground_indices: wgpu::Buffer,
+    targets: Targets,
+    timestamps: Option<Timestamps>,
+    errors: Arc<Mutex<Vec<String>>>,
+}
+
+fn wgpu_error(what: &str, err: impl std::fmt::Display) -> Error {
+    Error::Unsupported(format!("wgpu: {what}: {err}"))
+}
+
+/// The Vulkan adapters wgpu sees, optionally filtered by a name substring.
+pub fn vulkan_adapters(instance: &wgpu::Instance, gpu: Option<&str>) -> Vec<wgpu::Adapter> {
+    let adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::VULKAN));
+    adapters
+        .into_iter()
+        .filter(|a| {
+            gpu.is_none_or(|s| a.get_info().name.to_lowercase().contains(&s.to_lowercase()))
+        })
+        .collect()
+}
+
+/// The adapter to draw with: the best kind among those `gpu` names.
+fn choose_adapter(instance: &wgpu::Instance, gpu: Option<&str>) -> Result<wgpu::Adapter> {
+    vulkan_adapters(instance, gpu)
+        .into_iter()
+        .max_by_key(|a| match a.get_info().device_type {
+            wgpu::DeviceType::DiscreteGpu => 4,
+            wgpu::DeviceType::IntegratedGpu => 3,
+            wgpu::DeviceType::VirtualGpu => 2,
+            wgpu::DeviceType::Cpu => 1,
+            wgpu::DeviceType::Other => 0,
+        })
+        .ok_or_else(|| {
+            Error::Unsupported(match gpu {
+                Some(s) => format!("wgpu: no Vulkan adapter matches --gpu {s:?}"),
+                None => "wgpu: no Vulkan adapter".into(),
+            })
+        })
+}
+
+impl WgpuRenderer {
+    /// Opens a device on the adapter `gpu` names (the best one if `None`) and uploads `assets`.
+    /// `overrides` replaces pipeline states of the table (tests only: a deliberately broken state
+    /// must be caught).
+    pub fn new(
+        gpu: Option<&str>,
+        validation: bool,
+        settings: WgpuSettings,
+        assets: &SceneAssets,
+        overrides: &[(PipelineId, PipelineState)],
+    ) -> Result<WgpuRenderer> {
+        if settings.stencil_readback && settings.samples != 1 {
+            return Err(Error::InvalidArgument(
+                "wgpu reads the stencil back only at MSAA 1 (WebGPU cannot copy a multisampled texture)".into(),
+            ));
+        }
+        // VALIDATION turns on wgpu's checks and the Khronos layer, whose messages wgpu-hal logs.
+        // Not DEBUG: its shader debug info names WGSL as the OpSource language, which the
+        // 1.3.239 layer of Debian 12 predates and rejects as invalid SPIR-V.
+        let mut flags = wgpu::InstanceFlags::empty();
+        if validation {
+            flags |= wgpu::InstanceFlags::VALIDATION;
+        }
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
+            backends: wgpu::Backends::VULKAN,
+            flags,
+            ..wgpu::InstanceDescriptor::new_without_display_handle()
+        });
+        let adapter = choose_adapter(&instance, gpu)?;
+        let adapter_info = adapter.get_info();
+        let sample_flags = adapter.get_texture_format_features(OUTPUT_FORMAT).flags;
+        let depth_flags = adapter.get_texture_format_features(DEPTH_FORMAT).flags;
+        if settings.samples != 1
+            && !(sample_flags.sample_count_supported(settings.samples)
+                && depth_flags.sample_count_supported(settings.samples))
+        {
+            return Err(Error::Unsupported(format!(
+                "wgpu on {} does not support --msaa {}",
+                adapter_info.name, settings.samples
+            )));
+        }
+        let timestamps_available = adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY);
+        let required_features = if timestamps_available {
+            wgpu::Features::TIMESTAMP_QUERY
+        } else {
+            wgpu::Features::empty()
+        };
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("planar-reflector"),
+            required_features,
+            required_limits: wgpu::Limits::default().using_resolution(adapter.limits()),
+            ..Default::default()
+        }))
+        .map_err(|e| wgpu_error("cannot open the device", e))?;
+        let errors = Arc::new(Mutex::new(Vec::new()));
+        let sink = errors.clone();
+        device.on_uncaptured_error(Arc::new(move |err: wgpu::Error| {
+            if let Ok(mut errors) = sink.lock() {
+                errors.push(err.to_string());
+            }
+        }));
+
+        let shader = device.create_shader_module(wgpu::include_wgsl!("../../shaders/scene.wgsl"));
+        let bind_group_layout = pipelines::bind_group_layout(&device);
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("scene"),
+            bind_group_layouts: &[Some(&bind_group_layout)],
+            immediate_size: 0,
+        });
+        let pipelines =
+            pipelines::create_pipelines(&device, &layout, &shader, settings.samples, overrides);
+
+        // The ground texture, flipped in y on upload as the seed does.
+        let texture = &assets.texture;
+        let (tw, th) = texture.dimensions();
+        let ground_texture = device.create_texture_with_data(
+            &queue,
+            &wgpu::TextureDescriptor {
+                label: Some("ground"),
+                size: wgpu::Extent3d {
+                    width: tw,
+                    height: th,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: wgpu::TextureFormat::Rgba8Unorm,
+                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+                view_formats: &[],
+            },
+            wgpu::util::TextureDataOrder::LayerMajor,
+            &crate::assets::rows_bottom_up(texture),
+        );
+        // Linear filtering and repeat addressing, as the seed samples its ground.
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("ground"),
+            address_mode_u: wgpu::AddressMode::Repeat,
+            address_mode_v: wgpu::AddressMode::Repeat,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            ..Default::default()
+        });
+        let frame_data = FrameData::new(
+            &device,
+            bind_group_layout,
+            ground_texture.create_view(&Default::default()),
+            sampler,
+        );
+
+        let buffer = |label, contents: &[u8], usage| {
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents,
+                usage,
+            })
+        };
+        // Every mesh into one vertex and one index buffer.
+        let mut vertices = Vec::new();
+        let mut indices = Vec::new();
+        let mut meshes = Vec::with_capacity(assets.meshes.len());
+        let mut mesh_info = Vec::with_capacity(assets.meshes.len());
+        for mesh in &assets.meshes {
+            meshes.push(MeshRange {
+                first_index: indices.len() as u32,
+                index_count: mesh.indices.len() as u32,
+                base_vertex: vertices.len() as i32,
+            });
+            mesh_info.push(MeshInfo::of(mesh));
+            vertices.extend_from_slice(&mesh.vertices);
+            indices.extend_from_slice(&mesh.indices);
+        }
+        let mesh_vertices = buffer(
+            "mesh vertices",
+            bytemuck::cast_slice(&vertices),
+            wgpu::BufferUsages::VERTEX,
+        );
+        let mesh_indices = buffer(
+            "mesh indices",
+            bytemuck::cast_slice(&indices),
+            wgpu::BufferUsages::INDEX,
+        );
+        let ground_vertices = buffer(
+            "ground vertices",
+            bytemuck::cast_slice(&GROUND_QUAD),
+            wgpu::BufferUsages::VERTEX,
+        );
+        // Index buffers are padded to 4 bytes in WebGPU.
+        let mut ground_index_bytes = bytemuck::cast_slice::<u16, u8>(&GROUND_INDICES).to_vec();
+        ground_index_bytes.resize(ground_index_bytes.len().div_ceil(4) * 4, 0);
+        let ground_indices = buffer(
+            "ground indices",
+            &ground_index_bytes,
+            wgpu::BufferUsages::INDEX,
+        );
+
+        let targets = Targets::new(&device, &settings);
+        let timestamps = timestamps_available.then(|| Timestamps::new(&device, &queue));
+        Ok(WgpuRenderer {
+            device,
+            queue,
+            adapter_info,
+            settings,
+            cull: true,
+            pipelines,
+            frame_data,
+            mesh_vertices,
+            mesh_indices,
+            meshes,
+            mesh_info,
+            ground_vertices,
+            ground_indices,
+            targets,
+            timestamps,
+            errors,
+        })
+    }
+
+    /// wgpu validation errors reported so far (Vulkan layer messages go to the log).
+    pub fn errors(&self) -> Vec<String> {
+        self.errors.lock().map(|e| e.clone()).unwrap_or_default()
+    }
+
+    pub fn settings(&self) -> &WgpuSettings {
+        &self.settings
+    }
+
+    /// GPU memory wgpu's allocator holds for this device, where the backend reports it.
+    pub fn allocated_bytes(&self) -> Option<u64> {
+        self.device
+            .generate_allocator_report()
+            .map(|report| report.total_allocated_bytes)
+    }
+
+    /// Turns the plan's culling on or off for the frames that follow.
+    pub fn set_culling(&mut self, cull: bool) {
+        self.cull = cull;
+    }
+
+    /// The scene's meshes as the plan sees them.
+    pub fn mesh_info(&self) -> &[MeshInfo] {
+        &self.mesh_info
+    }
+
+    /// The clip method stage 4 uses for `frame` here: never clip distances, which WebGPU lacks.
+    pub fn clip_method(&self, frame: &FrameState) -> Option<ClipMethod> {
+        frame.clip_method(false)
+    }
+
+    /// The plan [`WgpuRenderer::render_frame`] executes for `frame`.
+    pub fn plan(&self, frame: &FrameState) -> FramePlan {
+        plan::build(
+            frame,
+            &self.mesh_info,
+            &PlanOptions {
+                width: self.settings.width,
+                height: self.settings.height,
+                clip_distance: false,
+                cull: self.cull,
+            },
+        )
+    }
+
+    /// Plans and renders a prepared frame and reads it back.
+    pub fn render_frame(&mut self, frame: &FrameState) -> Result<Capture> {
+        let planning = Instant::now();
+        let plan = self.plan(frame);
+        let plan_ms = planning.elapsed().as_secs_f64() * 1e3;
+        let started = Instant::now();
+        self.frame_data
+            .write(&self.device, &self.queue, frame, &plan)?;
+        let mut encoder = self.device.create_command_encoder(&Default::default());
+        self.record_passes(&mut encoder, &plan)?;
+        self.targets.copy_out(&mut encoder);
+        if let Some(t) = &self.timestamps {
+            t.resolve(&mut encoder);
+        }
+        self.queue.submit([encoder.finish()]);
+        let cpu_ms = started.elapsed().as_secs_f64() * 1e3;
+
+        let (color, stencil) = self.targets.read(&self.device)?;
+        let gpu_ms = match &self.timestamps {
+            Some(t) => Some(t.read(&self.device)?),
+            None => None,
+        };
+        let errors = self.errors();
+        if let Some(first) = errors.first() {
+            return Err(wgpu_error("validation error", first));
+        }
+        Ok(Capture {
+            color,
+            stencil,
+            timing: FrameTiming {
+                plan_ms,
+                cpu_ms,
+                frame_ms: started.elapsed().as_secs_f64() * 1e3,
+                gpu_ms,
+                passes: None,
+            },
+            stats: plan.stats,
+        })
+    }
+}

@@ -1,0 +1,276 @@
+//! The plan's pipeline states ([`crate::plan::states`]) in WebGPU's terms: one render pipeline
+//! per [`PipelineId`], all sharing one bind group layout. There is no state table here; every
+//! pipeline is a translation of its [`PipelineState`].
+
+use std::num::NonZeroU64;
+
+use crate::gpu_data::{GroundVertex, InstanceData, MeshVertex, WorldUniforms};
+use crate::plan::states::states_with;
+use crate::plan::{PipelineId, PipelineState, Shaders, StencilUse};
+
+use super::{DEPTH_FORMAT, OUTPUT_FORMAT};
+
+/// Indexed by [`PipelineId::index`]. `ReflectedClipDistance` has none: WebGPU has no clip
+/// distances, and a plan built with `clip_distance: false` never names it.
+pub(super) type Pipelines = [Option<wgpu::RenderPipeline>; PipelineId::ALL.len()];
+
+/// The frame's one bind group: 0 the world block (dynamic offset), 1 the ground texture, 2 the
+/// instances, 3 the ground sampler (`shaders/scene.wgsl`).
+pub(super) fn bind_group_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+    let size = |bytes: usize| NonZeroU64::new(bytes as u64);
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("frame"),
+        entries: &[
+            wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: true,
+                    min_binding_size: size(std::mem::size_of::<WorldUniforms>()),
+                },
+                count: None,
+            },
+            wgpu::BindGroupLayoutEntry {
+                binding: 1,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
+                },
+                count: None,
+            },
+            wgpu::BindGroupLayoutEntry {
+                binding: 2,
+                visibility: wgpu::ShaderStages::VERTEX,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Storage { read_only: true },
+                    has_dynamic_offset: false,
+                    min_binding_size: size(std::mem::size_of::<InstanceData>()),
+                },
+                count: None,
+            },
+            wgpu::BindGroupLayoutEntry {
+                binding: 3,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                count: None,
+            },
+        ],
+    })
+}
+
+/// Every pipeline the plan can name, from the table with `overrides` applied.
+pub(super) fn create_pipelines(
+    device: &wgpu::Device,
+    layout: &wgpu::PipelineLayout,
+    shader: &wgpu::ShaderModule,
+    samples: u32,
+    overrides: &[(PipelineId, PipelineState)],
+) -> Pipelines {
+    let states = states_with(overrides);
+    PipelineId::ALL.map(|id| {
+        (id != PipelineId::ReflectedClipDistance)
+            .then(|| create_pipeline(device, layout, shader, states[id.index()], samples))
+    })
+}
+
+/// Whether the fragment stage discards behind the clip plane. A state asking for clip distances
+/// (only an override can) gets the discard method, WebGPU's stand-in for them.
+fn discards(shaders: Shaders) -> bool {
+    matches!(shaders, Shaders::MeshDiscard | Shaders::MeshClipDistance)
+}
+
+/// Source alpha over one minus source alpha; alpha: one over one minus source alpha.
+const BLEND: wgpu::BlendState = wgpu::BlendState {
+    color: wgpu::BlendComponent {
+        src_factor: wgpu::BlendFactor::SrcAlpha,
+        dst_factor: wgpu::BlendFactor::OneMinusSrcAlpha,
+        operation: wgpu::BlendOperation::Add,
+    },
+    alpha: wgpu::BlendComponent {
+        src_factor: wgpu::BlendFactor::One,
+        dst_factor: wgpu::BlendFactor::OneMinusSrcAlpha,
+        operation: wgpu::BlendOperation::Add,
+    },
+};
+
+fn color_target(state: &PipelineState) -> wgpu::ColorTargetState {
+    wgpu::ColorTargetState {
+        format: OUTPUT_FORMAT,
+        blend: state.blend.then_some(BLEND),
+        write_mask: if state.color_write {
+            wgpu::ColorWrites::ALL
+        } else {
+            wgpu::ColorWrites::empty()
+        },
+    }
+}
+
+/// Both faces alike (nothing is culled), reference 1 (set per pass).
+fn stencil_state(stencil: StencilUse) -> wgpu::StencilState {
+    let face = |compare, pass_op| wgpu::StencilFaceState {
+        compare,
+        fail_op: wgpu::StencilOperation::Keep,
+        depth_fail_op: wgpu::StencilOperation::Keep,
+        pass_op,
+    };
+    let (face, write_mask) = match stencil {
+        StencilUse::Off => return wgpu::StencilState::default(),
+        StencilUse::WriteMask => (
+            face(
+                wgpu::CompareFunction::Always,
+                wgpu::StencilOperation::Replace,
+            ),
+            0xff,
+        ),
+        StencilUse::InsideMask => (
+            face(wgpu::CompareFunction::Equal, wgpu::StencilOperation::Keep),
+            0,
+        ),
+    };
+    wgpu::StencilState {
+        front: face,
+        back: face,
+        read_mask: 0xff,
+        write_mask,
+    }
+}
+
+fn depth_stencil(state: &PipelineState) -> wgpu::DepthStencilState {
+    wgpu::DepthStencilState {
+        format: DEPTH_FORMAT,
+        depth_write_enabled: Some(state.depth_write),
+        depth_compare: Some(wgpu::CompareFunction::Less),
+        stencil: stencil_state(state.stencil),
+        bias: Default::default(),
+    }
+}
+
+fn create_pipeline(
+    device: &wgpu::Device,
+    layout: &wgpu::PipelineLayout,
+    shader: &wgpu::ShaderModule,
+    state: PipelineState,
+    samples: u32,
+) -> wgpu::RenderPipeline {
+    let ground = state.shaders == Shaders::Ground;
+    let (vs, fs, stride, second, second_offset) = if ground {
+        (
+            "vs_ground",
+            "fs_ground",
+            std::mem::size_of::<GroundVertex>(),
+            wgpu::VertexFormat::Float32x2,
+            std::mem::offset_of!(GroundVertex, uv),
+        )
+    } else {
+        (
+            "vs_mesh",
+            "fs_mesh",
+            std::mem::size_of::<MeshVertex>(),
+            wgpu::VertexFormat::Float32x3,
+            std::mem::offset_of!(MeshVertex, normal),
+        )
+    };
+    let attributes = [
+        wgpu::VertexAttribute {
+            format: wgpu::VertexFormat::Float32x3,
+            offset: 0,
+            shader_location: 0,
+        },
+        wgpu::VertexAttribute {
+            format: second,
+            offset: second_offset as u64,
+            shader_location: 1,
+        },
+    ];
+    let constants: &[(&str, f64)] = if discards(state.shaders) {
+        &[("DISCARD_BEHIND_PLANE", 1.0)]
+    } else {
+        &[]
+    };
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: None,
+        layout: Some(layout),
+        vertex: wgpu::VertexState {
+            module: shader,
+            entry_point: Some(vs),
+            compilation_options: Default::default(),
+            buffers: &[Some(wgpu::VertexBufferLayout {
+                array_stride: stride as u64,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &attributes,
+            })],
+        },
+        // No culling (see `PipelineState`); the winding is moot.
+        primitive: wgpu::PrimitiveState {
+            topology: wgpu::PrimitiveTopology::TriangleList,
+            front_face: wgpu::FrontFace::Ccw,
+            cull_mode: None,
+            ..Default::default()
+        },
+        depth_stencil: Some(depth_stencil(&state)),
+        multisample: wgpu::MultisampleState {
+            count: samples,
+            ..Default::default()
+        },
+        fragment: Some(wgpu::FragmentState {
+            module: shader,
+            entry_point: Some(fs),
+            compilation_options: wgpu::PipelineCompilationOptions {
+                constants,
+                ..Default::default()
+            },
+            targets: &[Some(color_target(&state))],
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plan::state_of;
+
+    #[test]
+    fn the_mask_writes_stencil_and_nothing_else() {
+        let mask = state_of(PipelineId::Mask);
+        let stencil = stencil_state(mask.stencil);
+        assert_eq!(stencil.front, stencil.back);
+        assert_eq!(stencil.front.compare, wgpu::CompareFunction::Always);
+        assert_eq!(stencil.front.pass_op, wgpu::StencilOperation::Replace);
+        assert_eq!(stencil.write_mask, 0xff);
+        assert_eq!(color_target(&mask).write_mask, wgpu::ColorWrites::empty());
+        assert_eq!(depth_stencil(&mask).depth_write_enabled, Some(false));
+    }
+
+    #[test]
+    fn the_masked_reflection_tests_equal_and_writes_no_stencil() {
+        let stencil = stencil_state(state_of(PipelineId::ReflectedMasked).stencil);
+        assert_eq!(stencil.back.compare, wgpu::CompareFunction::Equal);
+        assert_eq!(stencil.back.pass_op, wgpu::StencilOperation::Keep);
+        assert_eq!(stencil.write_mask, 0);
+        assert!(stencil.is_enabled());
+        assert!(!stencil_state(StencilUse::Off).is_enabled());
+    }
+
+    #[test]
+    fn only_the_ground_blends_and_only_discard_pipelines_discard() {
+        for id in PipelineId::ALL {
+            let state = state_of(id);
+            assert_eq!(
+                color_target(&state).blend.is_some(),
+                id == PipelineId::Ground
+            );
+            assert_eq!(
+                discards(state.shaders),
+                matches!(
+                    id,
+                    PipelineId::ReflectedDiscard | PipelineId::ReflectedClipDistance
+                )
+            );
+        }
+    }
+}

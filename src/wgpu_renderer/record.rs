@@ -1,0 +1,169 @@
+//! Executing a [`FramePlan`] on wgpu: one render pass per planned pass with the plan's load and
+//! store operations, one `draw_indexed` of an instance range per planned draw, binding only what
+//! changes from one draw to the next (the model is the Vulkan renderer's `FrameRecorder`).
+
+use crate::culling::PixelRect;
+use crate::gpu_data::GROUND_INDICES;
+use crate::plan::{self, FramePlan, Geometry, LoadOp, PassKind, PipelineId, StoreOp, World};
+use crate::{Error, Result};
+
+use super::WgpuRenderer;
+
+/// The plan's load operation; WebGPU has no "don't care" load, a clear stands in for it.
+fn load<V>(op: LoadOp, clear: V) -> wgpu::LoadOp<V> {
+    match op {
+        LoadOp::Load => wgpu::LoadOp::Load,
+        LoadOp::Clear | LoadOp::DontCare => wgpu::LoadOp::Clear(clear),
+    }
+}
+
+fn store(op: StoreOp) -> wgpu::StoreOp {
+    match op {
+        StoreOp::Store => wgpu::StoreOp::Store,
+        StoreOp::DontCare => wgpu::StoreOp::Discard,
+    }
+}
+
+/// What is bound in the current pass (a new pass starts with nothing bound and the scissor on
+/// the whole target).
+#[derive(Default)]
+struct Bound {
+    pipeline: Option<PipelineId>,
+    world: Option<World>,
+    ground_buffers: Option<bool>,
+    scissor: Option<PixelRect>,
+}
+
+impl WgpuRenderer {
+    /// Records the plan's passes into `encoder`; the frame's data must have been written.
+    pub(super) fn record_passes(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        plan: &FramePlan,
+    ) -> Result<()> {
+        let c = plan.clear_color;
+        let clear = wgpu::Color {
+            r: c[0] as f64,
+            g: c[1] as f64,
+            b: c[2] as f64,
+            a: c[3] as f64,
+        };
+        let full = PixelRect::full(self.settings.width, self.settings.height);
+        let targets = &self.targets;
+        let pass_count = plan.passes.len();
+        for (index, pass) in plan.passes.iter().enumerate() {
+            let ops = pass.kind.ops(self.settings.stencil_readback);
+            // A multisampled final pass resolves into the output; its samples are needed no
+            // further.
+            let (view, resolve_target, color_store) = match &targets.multisampled {
+                Some(ms) if pass.kind.is_final() => {
+                    (ms, Some(&targets.output_view), wgpu::StoreOp::Discard)
+                }
+                Some(ms) => (ms, None, store(ops.color.1)),
+                None => (&targets.output_view, None, store(ops.color.1)),
+            };
+            // Only the frame's total is timed: splitting it where the reflection ends would take
+            // a timestamp inside a pass in stages 1–3, beyond WebGPU (wgpu's native
+            // TIMESTAMP_QUERY_INSIDE_PASSES).
+            let timestamp_writes =
+                self.timestamps
+                    .as_ref()
+                    .map(|t| wgpu::RenderPassTimestampWrites {
+                        query_set: &t.queries,
+                        beginning_of_pass_write_index: (index == 0).then_some(0),
+                        end_of_pass_write_index: (index + 1 == pass_count).then_some(1),
+                    });
+            let mut rpass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some(match pass.kind {
+                    PassKind::Single => "single pass",
+                    PassKind::Reflection => "reflection pass",
+                    PassKind::Composition => "composition pass",
+                }),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view,
+                    depth_slice: None,
+                    resolve_target,
+                    ops: wgpu::Operations {
+                        load: load(ops.color.0, clear),
+                        store: color_store,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &targets.depth_view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: load(ops.depth.0, 1.0),
+                        store: store(ops.depth.1),
+                    }),
+                    stencil_ops: Some(wgpu::Operations {
+                        load: load(ops.stencil.0, 0),
+                        store: store(ops.stencil.1),
+                    }),
+                }),
+                timestamp_writes,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            rpass.set_stencil_reference(1);
+            let mut bound = Bound::default();
+            for draw in &pass.draws {
+                self.draw(&mut rpass, draw, draw.scissor.unwrap_or(full), &mut bound)?;
+            }
+        }
+        Ok(())
+    }
+
+    fn draw(
+        &self,
+        rpass: &mut wgpu::RenderPass<'_>,
+        draw: &plan::Draw,
+        scissor: PixelRect,
+        bound: &mut Bound,
+    ) -> Result<()> {
+        if bound.pipeline != Some(draw.pipeline) {
+            let pipeline = self.pipelines[draw.pipeline.index()]
+                .as_ref()
+                .ok_or_else(|| {
+                    Error::Unsupported(format!(
+                        "wgpu has no {:?} pipeline (WebGPU has no clip distances)",
+                        draw.pipeline
+                    ))
+                })?;
+            rpass.set_pipeline(pipeline);
+            bound.pipeline = Some(draw.pipeline);
+        }
+        if bound.world != Some(draw.world) {
+            let data = &self.frame_data;
+            rpass.set_bind_group(0, data.group(), &[data.world_offset(draw.world)]);
+            bound.world = Some(draw.world);
+        }
+        if bound.scissor != Some(scissor) {
+            // The plan's rectangles are in y-down pixels, WebGPU's framebuffer coordinates too.
+            rpass.set_scissor_rect(scissor.x, scissor.y, scissor.width, scissor.height);
+            bound.scissor = Some(scissor);
+        }
+        let ground = draw.geometry == Geometry::Ground;
+        if bound.ground_buffers != Some(ground) {
+            if ground {
+                rpass.set_vertex_buffer(0, self.ground_vertices.slice(..));
+                rpass.set_index_buffer(self.ground_indices.slice(..), wgpu::IndexFormat::Uint16);
+            } else {
+                rpass.set_vertex_buffer(0, self.mesh_vertices.slice(..));
+                rpass.set_index_buffer(self.mesh_indices.slice(..), wgpu::IndexFormat::Uint32);
+            }
+            bound.ground_buffers = Some(ground);
+        }
+        let (first_index, index_count, base_vertex) = match draw.geometry {
+            Geometry::Ground => (0, GROUND_INDICES.len() as u32, 0),
+            Geometry::Mesh(m) => {
+                let mesh = self.meshes[m as usize];
+                (mesh.first_index, mesh.index_count, mesh.base_vertex)
+            }
+        };
+        rpass.draw_indexed(
+            first_index..first_index + index_count,
+            base_vertex,
+            draw.instances.clone(),
+        );
+        Ok(())
+    }
+}

@@ -1,0 +1,239 @@
+//! What a frame draws into and reads back: the output texture (and the multisampled colour it is
+//! resolved from), the depth-stencil texture, their read-back buffers, and the frame's timestamps.
+
+use image::{GrayImage, RgbaImage};
+
+use super::{wgpu_error, WgpuSettings, DEPTH_FORMAT, OUTPUT_FORMAT};
+use crate::Result;
+
+pub(super) struct Targets {
+    /// The multisampled colour, where MSAA is on; the final pass resolves it into `output`.
+    pub(super) multisampled: Option<wgpu::TextureView>,
+    output: wgpu::Texture,
+    pub(super) output_view: wgpu::TextureView,
+    depth: wgpu::Texture,
+    pub(super) depth_view: wgpu::TextureView,
+    color_readback: wgpu::Buffer,
+    /// Single-sample only: WebGPU cannot copy a multisampled texture.
+    stencil_readback: Option<wgpu::Buffer>,
+    width: u32,
+    height: u32,
+}
+
+/// Bytes per row of a buffer copy, padded to WebGPU's 256-byte alignment.
+fn padded_row(bytes: u32) -> u32 {
+    bytes.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT
+}
+
+fn readback_buffer(device: &wgpu::Device, label: &str, size: u64) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size,
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    })
+}
+
+impl Targets {
+    pub(super) fn new(device: &wgpu::Device, settings: &WgpuSettings) -> Targets {
+        let size = wgpu::Extent3d {
+            width: settings.width,
+            height: settings.height,
+            depth_or_array_layers: 1,
+        };
+        let target = |label, format, samples, usage| {
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size,
+                mip_level_count: 1,
+                sample_count: samples,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        let output = target(
+            "output",
+            OUTPUT_FORMAT,
+            1,
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        );
+        let output_view = output.create_view(&Default::default());
+        let multisampled = (settings.samples > 1).then(|| {
+            target(
+                "multisampled colour",
+                OUTPUT_FORMAT,
+                settings.samples,
+                wgpu::TextureUsages::RENDER_ATTACHMENT,
+            )
+            .create_view(&Default::default())
+        });
+        let mut depth_usage = wgpu::TextureUsages::RENDER_ATTACHMENT;
+        if settings.stencil_readback {
+            depth_usage |= wgpu::TextureUsages::COPY_SRC;
+        }
+        let depth = target("depth-stencil", DEPTH_FORMAT, settings.samples, depth_usage);
+        let depth_view = depth.create_view(&Default::default());
+        let rows = settings.height as u64;
+        let color_readback = readback_buffer(
+            device,
+            "colour read-back",
+            padded_row(settings.width * 4) as u64 * rows,
+        );
+        let stencil_readback = settings.stencil_readback.then(|| {
+            readback_buffer(
+                device,
+                "stencil read-back",
+                padded_row(settings.width) as u64 * rows,
+            )
+        });
+        Targets {
+            multisampled,
+            output,
+            output_view,
+            depth,
+            depth_view,
+            color_readback,
+            stencil_readback,
+            width: settings.width,
+            height: settings.height,
+        }
+    }
+
+    /// Copies the output (and the stencil, where it is read back) into the read-back buffers.
+    pub(super) fn copy_out(&self, encoder: &mut wgpu::CommandEncoder) {
+        let (w, h) = (self.width, self.height);
+        let copy = |encoder: &mut wgpu::CommandEncoder, texture, aspect, buffer, row| {
+            encoder.copy_texture_to_buffer(
+                wgpu::TexelCopyTextureInfo {
+                    texture,
+                    mip_level: 0,
+                    origin: wgpu::Origin3d::ZERO,
+                    aspect,
+                },
+                wgpu::TexelCopyBufferInfo {
+                    buffer,
+                    layout: wgpu::TexelCopyBufferLayout {
+                        offset: 0,
+                        bytes_per_row: Some(row),
+                        rows_per_image: Some(h),
+                    },
+                },
+                wgpu::Extent3d {
+                    width: w,
+                    height: h,
+                    depth_or_array_layers: 1,
+                },
+            );
+        };
+        copy(
+            encoder,
+            &self.output,
+            wgpu::TextureAspect::All,
+            &self.color_readback,
+            padded_row(w * 4),
+        );
+        if let Some(stencil) = &self.stencil_readback {
+            copy(
+                encoder,
+                &self.depth,
+                wgpu::TextureAspect::StencilOnly,
+                stencil,
+                padded_row(w),
+            );
+        }
+    }
+
+    /// The colour and stencil copied by [`Targets::copy_out`]; waits for the frame.
+    pub(super) fn read(&self, device: &wgpu::Device) -> Result<(RgbaImage, Option<GrayImage>)> {
+        let (w, h) = (self.width, self.height);
+        let color = read_rows(device, &self.color_readback, w * 4, h)?;
+        let color = RgbaImage::from_raw(w, h, color).expect("colour read-back size");
+        let stencil = match &self.stencil_readback {
+            Some(buffer) => Some(
+                GrayImage::from_raw(w, h, read_rows(device, buffer, w, h)?)
+                    .expect("stencil read-back size"),
+            ),
+            None => None,
+        };
+        Ok((color, stencil))
+    }
+}
+
+/// Two timestamps a frame: the start of its first pass and the end of its last.
+pub(super) struct Timestamps {
+    pub(super) queries: wgpu::QuerySet,
+    resolve: wgpu::Buffer,
+    readback: wgpu::Buffer,
+    period_ns: f32,
+}
+
+impl Timestamps {
+    pub(super) fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Timestamps {
+        Timestamps {
+            queries: device.create_query_set(&wgpu::QuerySetDescriptor {
+                label: Some("frame timestamps"),
+                ty: wgpu::QueryType::Timestamp,
+                count: 2,
+            }),
+            resolve: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("timestamp resolve"),
+                size: 16,
+                usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            }),
+            readback: readback_buffer(device, "timestamp read-back", 16),
+            period_ns: queue.get_timestamp_period(),
+        }
+    }
+
+    pub(super) fn resolve(&self, encoder: &mut wgpu::CommandEncoder) {
+        encoder.resolve_query_set(&self.queries, 0..2, &self.resolve, 0);
+        encoder.copy_buffer_to_buffer(&self.resolve, 0, &self.readback, 0, 16);
+    }
+
+    /// The frame's GPU milliseconds; waits for the frame.
+    pub(super) fn read(&self, device: &wgpu::Device) -> Result<f64> {
+        let bytes = read_rows(device, &self.readback, 16, 1)?;
+        let ticks: [u64; 2] = bytemuck::pod_read_unaligned(&bytes);
+        Ok(ticks[1].wrapping_sub(ticks[0]) as f64 * self.period_ns as f64 * 1e-6)
+    }
+}
+
+/// Maps `buffer`, copies out `height` rows of `row_bytes` (dropping the row padding), unmaps.
+fn read_rows(
+    device: &wgpu::Device,
+    buffer: &wgpu::Buffer,
+    row_bytes: u32,
+    height: u32,
+) -> Result<Vec<u8>> {
+    let slice = buffer.slice(..);
+    let (sender, receiver) = std::sync::mpsc::channel();
+    slice.map_async(wgpu::MapMode::Read, move |result| {
+        let _ = sender.send(result);
+    });
+    device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| wgpu_error("waiting for the frame", e))?;
+    receiver
+        .recv()
+        .map_err(|e| wgpu_error("mapping the read-back buffer", e))?
+        .map_err(|e| wgpu_error("mapping the read-back buffer", e))?;
+    let padded = if height == 1 {
+        row_bytes as usize
+    } else {
+        padded_row(row_bytes) as usize
+    };
+    let mut out = Vec::with_capacity(row_bytes as usize * height as usize);
+    {
+        let mapped = slice
+            .get_mapped_range()
+            .map_err(|e| wgpu_error("reading the read-back buffer", e))?;
+        for row in 0..height as usize {
+            out.extend_from_slice(&mapped[row * padded..row * padded + row_bytes as usize]);
+        }
+    }
+    buffer.unmap();
+    Ok(out)
+}

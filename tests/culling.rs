@@ -1,0 +1,192 @@
+//! The work a planar reflector skips, each skip checked against the unculled frame: the image must
+//! be the same pixel for pixel (culling only drops draws that produce no fragment, and scissors
+//! only pixels the mask never covers, so any conformant device gives identical images; lavapipe
+//! does), and the plan must say it skipped something, so that the test cannot pass by culling
+//! nothing. A deliberately wrong plan (the scissor shrunk into the mirror) must be caught.
+
+mod common;
+
+use common::*;
+use glam::Vec3;
+use planar_reflector::frame::FrameState;
+use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
+use planar_reflector::plan::{PassKind, PlanStats};
+use planar_reflector::scene::{Scene, Stage};
+use planar_reflector::wgpu_renderer::{WgpuRenderer, WgpuSettings};
+
+const W: u32 = 430;
+const H: u32 = 270;
+
+fn settings() -> OffscreenSettings {
+    OffscreenSettings {
+        width: W,
+        height: H,
+        ..OffscreenSettings::default()
+    }
+}
+
+fn frame(scene: &Scene, stage: Stage, time: f32) -> FrameState {
+    FrameState::new(scene, stage, time, W as f32 / H as f32)
+}
+
+/// Renders `frame` culled and unculled; returns the culled plan's statistics after checking the
+/// two images are identical.
+fn culled_equals_unculled(r: &mut OffscreenRenderer, frame: &FrameState, what: &str) -> PlanStats {
+    r.set_culling(false);
+    let reference = r.render_frame(frame).unwrap();
+    r.set_culling(true);
+    let culled = r.render_frame(frame).unwrap();
+    let differing = differing(&reference.color, &culled.color)
+        .iter()
+        .filter(|d| **d)
+        .count();
+    assert_eq!(differing, 0, "{what}: culling changed {differing} pixels");
+    culled.stats
+}
+
+/// A grid of teapots seen from the seed's camera: many reflections lie outside the mirror's
+/// portal, some teapots are off screen.
+fn grid() -> Scene {
+    let mut scene = Scene::teapots(49);
+    scene.camera.eye = Vec3::new(0.0, 0.2, 0.4);
+    scene
+}
+
+#[test]
+fn reflections_outside_the_portal_are_skipped_without_changing_the_image() {
+    with_validated_context(|ctx| {
+        let scene = grid();
+        let assets = assets_of(&scene);
+        let mut r = OffscreenRenderer::new(ctx.clone(), settings(), &assets).unwrap();
+        let mut skipped = 0;
+        for stage in Stage::ALL {
+            for time in [0.0, 0.7, 1.4] {
+                let s = culled_equals_unculled(&mut r, &frame(&scene, stage, time), "grid");
+                skipped += s.reflection.skipped + s.main.skipped;
+            }
+        }
+        assert!(
+            skipped > 0,
+            "nothing was culled: the test would prove nothing"
+        );
+    });
+}
+
+#[test]
+fn objects_behind_the_camera_are_skipped_in_both_passes() {
+    with_validated_context(|ctx| {
+        let mut scene = Scene::default();
+        let mut behind = scene.objects[0];
+        behind.position = Vec3::new(0.3, 0.0, 6.0);
+        scene.objects.push(behind);
+        let assets = assets_of(&scene);
+        let mut r = OffscreenRenderer::new(ctx.clone(), settings(), &assets).unwrap();
+        let s = culled_equals_unculled(&mut r, &frame(&scene, Stage::Oblique, 1.4), "behind");
+        assert_eq!(s.main.skipped, 1, "{s:?}");
+        assert_eq!(s.reflection.skipped, 1, "{s:?}");
+    });
+}
+
+#[test]
+fn submerged_objects_are_not_reflected_in_stage_4() {
+    with_validated_context(|ctx| {
+        let scene = Scene::default();
+        let assets = assets_of(&scene);
+        let mut r = OffscreenRenderer::new(ctx.clone(), settings(), &assets).unwrap();
+        // t = 0: the teapot is wholly under the floor.
+        let s = culled_equals_unculled(&mut r, &frame(&scene, Stage::Oblique, 0.0), "submerged");
+        assert_eq!(s.reflection.skipped, 1, "{s:?}");
+    });
+}
+
+#[test]
+fn no_reflection_pass_when_the_mirror_is_behind_or_off_screen() {
+    with_validated_context(|ctx| {
+        let mut below = Scene::default();
+        below.camera.eye = Vec3::new(0.0, -1.6, 1.0);
+        below.camera.look_at = Vec3::new(0.0, -1.0, -3.0);
+        let mut away = Scene::default();
+        away.camera.look_at = Vec3::new(0.0, 1.5, 5.0);
+        let assets = assets_of(&below);
+        let mut r = OffscreenRenderer::new(ctx.clone(), settings(), &assets).unwrap();
+        for (scene, what) in [
+            (below, "mirror seen from behind"),
+            (away, "mirror off screen"),
+        ] {
+            let f = frame(&scene, Stage::Oblique, 1.4);
+            r.set_culling(true);
+            let plan = r.plan(&f);
+            assert_eq!(plan.passes.len(), 1, "{what}");
+            assert_eq!(plan.passes[0].kind, PassKind::Single, "{what}");
+            culled_equals_unculled(&mut r, &f, what);
+        }
+    });
+}
+
+#[test]
+fn the_scissor_is_the_mirrors_rectangle_and_a_smaller_one_is_caught() {
+    with_validated_context(|ctx| {
+        let scene = Scene::default();
+        let mut r = offscreen(ctx, settings(), &seed_texture());
+        let f = frame(&scene, Stage::Oblique, 1.4);
+        let s = culled_equals_unculled(&mut r, &f, "scissor");
+        let rect = s.mirror_rect.expect("the mirror is on screen");
+        assert!(rect.area() < (W * H) as u64 / 2, "{rect:?}");
+        // The broken plan: the reflection scissored 20 pixels short on every side.
+        r.set_culling(true);
+        let mut plan = r.plan(&f);
+        for draw in &mut plan.passes[0].draws {
+            let mut small = draw.scissor.expect("scissored");
+            small.x += 20;
+            small.y += 20;
+            small.width -= 40;
+            small.height -= 40;
+            draw.scissor = Some(small);
+        }
+        let good = r.render_frame(&f).unwrap().color;
+        let broken = r.render_planned(&f, &plan).unwrap().color;
+        let n = differing(&good, &broken).iter().filter(|d| **d).count();
+        assert!(
+            n > 100,
+            "a scissor cutting into the mirror went unnoticed ({n} pixels)"
+        );
+    });
+}
+
+#[test]
+fn the_wgpu_backend_culls_the_same_and_keeps_its_image() {
+    let scene = grid();
+    let assets = assets_of(&scene);
+    let mut r = WgpuRenderer::new(
+        None,
+        true,
+        WgpuSettings {
+            width: W,
+            height: H,
+            samples: 4,
+            stencil_readback: false,
+        },
+        &assets,
+        &[],
+    )
+    .unwrap();
+    let mut skipped = 0;
+    for stage in [Stage::Stencil, Stage::Oblique] {
+        let f = frame(&scene, stage, 0.7);
+        r.set_culling(false);
+        let reference = r.render_frame(&f).unwrap();
+        r.set_culling(true);
+        let culled = r.render_frame(&f).unwrap();
+        assert_eq!(
+            differing(&reference.color, &culled.color)
+                .iter()
+                .filter(|d| **d)
+                .count(),
+            0,
+            "stage {stage:?}"
+        );
+        skipped += culled.stats.reflection.skipped;
+    }
+    assert!(skipped > 0);
+    assert!(r.errors().is_empty(), "{:?}", r.errors());
+}

@@ -603,10 +603,16 @@ fn bench(args: BenchArgs) -> Result<()> {
     options.validation = args.device.validation;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
-    let run = scale::run(&options)?;
+    let csv = args.out.join("scale.csv");
+    let mut partial = Ok(());
+    let run = scale::run(&options, |rows| {
+        if partial.is_ok() {
+            partial = report::write_csv(&csv, &scale::table(rows));
+        }
+    })?;
+    partial?;
     let command: Vec<String> = std::env::args().collect();
     let command = format!("reflector {}", command[1..].join(" "));
-    let csv = args.out.join("scale.csv");
     let md = args.out.join("scale.md");
     let png = args.out.join("scale.png");
     report::write_csv(&csv, &scale::table(&run.rows))?;

@@ -129,7 +129,9 @@ impl AnyRenderer {
     }
 }
 
-pub fn run(options: &ScaleOptions) -> Result<ScaleRun> {
+/// Runs the sweep; `on_row` sees the rows so far after each setting (the command rewrites its CSV
+/// then, so that an interrupted sweep keeps what it measured).
+pub fn run(options: &ScaleOptions, mut on_row: impl FnMut(&[ScaleRow])) -> Result<ScaleRun> {
     if options.frames == 0 {
         return Err(Error::InvalidArgument("--frames must be at least 1".into()));
     }
@@ -217,6 +219,7 @@ pub fn run(options: &ScaleOptions) -> Result<ScaleRun> {
                     &scene_ms,
                     memory_bytes,
                 ));
+                on_row(&rows);
                 bar.inc(1);
             }
         }

@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# On the device machine (NVIDIA driver, no Vulkan loader, no registries), from the repository
+# root, with .gl (the loader and glvnd debs) and .dev (a stripped release `reflector`) carried:
+# scripts/gpu-check-prepare.sh makes both here. Runs the scale benchmark and the backend
+# comparison on the NVIDIA driver and leaves their files in $OUT.
+set -uo pipefail
+for f in .gl/*.deb; do dpkg -x "$f" /; done
+ldconfig
+# The binary names its assets by the path it was built in.
+mkdir -p /work
+[ -e /work/main ] || ln -s "$PWD" /work/main
+export RUST_LOG=warn
+if ! .dev/reflector info >/dev/null 2>&1; then
+  export VK_DRIVER_FILES=/usr/local/nvidia/share/vulkan/icd.d/nvidia_icd.json
+  export __EGL_VENDOR_LIBRARY_FILENAMES=/usr/local/nvidia/share/glvnd/egl_vendor.d/10_nvidia.json
+fi
+nvidia-smi --query-gpu=name,driver_version --format=csv,noheader
+.dev/reflector info
+.dev/reflector render --validation --out "$OUT/nv-stage4.png" --time 1.4
+.dev/reflector render --validation --teapots 1000 --out "$OUT/nv-1000.png" --time 1.4
+.dev/reflector compare --validation --frames 50 | tail -4
+.dev/reflector bench --scale --out "$OUT" ${BENCH_FLAGS:-}

@@ -11,7 +11,6 @@ use crate::frame::FrameState;
 use crate::image_compare::{compare, Comparison};
 use crate::offscreen::{OffscreenRenderer, OffscreenSettings};
 use crate::scene::{Scene, Stage};
-use crate::vk::context::Validation;
 use crate::vk::{Context, ContextOptions};
 use crate::wgpu_renderer::{WgpuRenderer, WgpuSettings};
 use crate::{Error, Result};
@@ -191,15 +190,10 @@ pub fn run(
     assets: &SceneAssets,
     wgpu_overrides: &[(crate::plan::PipelineId, crate::plan::PipelineState)],
 ) -> Result<CompareReport> {
-    let ctx = Arc::new(Context::new(&ContextOptions {
-        validation: if options.validation {
-            Validation::Required
-        } else {
-            Validation::Off
-        },
-        gpu: options.gpu.clone(),
-        ..ContextOptions::default()
-    })?);
+    let ctx = Arc::new(Context::new(&ContextOptions::measuring(
+        options.gpu.clone(),
+        options.validation,
+    ))?);
     let log = ctx.validation_log();
     let aspect = options.width as f32 / options.height as f32;
     let frame = FrameState::new(&options.scene, options.stage, options.time, aspect)

@@ -18,6 +18,7 @@ use crate::assets::SceneAssets;
 use crate::culling::PixelRect;
 use crate::frame::FrameState;
 use crate::gpu_data::{InstanceData, WorldUniforms, GROUND_INDICES, GROUND_QUAD};
+use crate::plan::meshes::{index_range, IndexRange, PackedMeshes};
 use crate::plan::{self, FramePlan, Geometry, MeshInfo, PassKind, PlanOptions, World};
 use crate::plan::{PipelineId, PipelineState};
 use crate::scene::ClipMethod;
@@ -29,14 +30,6 @@ use crate::vk::timing::TimestampMarks;
 use crate::vk::upload::{upload_buffer, upload_texture};
 use crate::vk::Context;
 use crate::Result;
-
-/// Where a mesh lies in the shared vertex and index buffers.
-#[derive(Clone, Copy, Debug)]
-struct MeshRange {
-    first_index: u32,
-    index_count: u32,
-    vertex_offset: i32,
-}
 
 /// A frame-in-flight slot's uniforms and instances, and the descriptor set that names them.
 struct FrameSlot {
@@ -63,7 +56,7 @@ pub struct Renderer {
     ground_vertices: Buffer,
     mesh_indices: Buffer,
     mesh_vertices: Buffer,
-    meshes: Vec<MeshRange>,
+    meshes: Vec<IndexRange>,
     mesh_info: Vec<MeshInfo>,
     pipelines: Pipelines,
     layout: PipelineLayout,
@@ -150,18 +143,14 @@ impl Renderer {
 
     /// Every mesh into one vertex and one index buffer.
     fn upload_meshes(&mut self, assets: &SceneAssets) -> Result<()> {
-        let mut vertices = Vec::new();
-        let mut indices = Vec::new();
-        for mesh in &assets.meshes {
-            self.meshes.push(MeshRange {
-                first_index: indices.len() as u32,
-                index_count: mesh.indices.len() as u32,
-                vertex_offset: vertices.len() as i32,
-            });
-            self.mesh_info.push(MeshInfo::of(mesh));
-            vertices.extend_from_slice(&mesh.vertices);
-            indices.extend_from_slice(&mesh.indices);
-        }
+        let PackedMeshes {
+            vertices,
+            indices,
+            ranges,
+            info,
+        } = PackedMeshes::new(&assets.meshes);
+        self.meshes = ranges;
+        self.mesh_info = info;
         self.mesh_indices = upload_buffer(
             &self.ctx,
             "mesh indices",
@@ -516,19 +505,13 @@ impl FrameRecorder<'_> {
                 device.cmd_bind_index_buffer(self.cmd, indices.raw, 0, index_type);
                 bound.ground_buffers = Some(ground);
             }
-            let (first_index, index_count, vertex_offset) = match draw.geometry {
-                Geometry::Ground => (0, GROUND_INDICES.len() as u32, 0),
-                Geometry::Mesh(m) => {
-                    let mesh = r.meshes[m as usize];
-                    (mesh.first_index, mesh.index_count, mesh.vertex_offset)
-                }
-            };
+            let range = index_range(draw.geometry, &r.meshes);
             device.cmd_draw_indexed(
                 self.cmd,
-                index_count,
+                range.index_count,
                 draw.instances.end - draw.instances.start,
-                first_index,
-                vertex_offset,
+                range.first_index,
+                range.base_vertex,
                 draw.instances.start,
             );
         }

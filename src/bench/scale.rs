@@ -22,7 +22,6 @@ use crate::offscreen::{OffscreenRenderer, OffscreenSettings};
 use crate::plan::{DrawCounts, PlanStats};
 use crate::scene::{Scene, Stage};
 use crate::teapot;
-use crate::vk::context::Validation;
 use crate::vk::{Context, ContextOptions};
 use crate::wgpu_renderer::{WgpuRenderer, WgpuSettings};
 use crate::{Error, Result};
@@ -135,15 +134,10 @@ pub fn run(options: &ScaleOptions, mut on_row: impl FnMut(&[ScaleRow])) -> Resul
     if options.frames == 0 {
         return Err(Error::InvalidArgument("--frames must be at least 1".into()));
     }
-    let ctx = Arc::new(Context::new(&ContextOptions {
-        validation: if options.validation {
-            Validation::Required
-        } else {
-            Validation::Off
-        },
-        gpu: options.gpu.clone(),
-        ..ContextOptions::default()
-    })?);
+    let ctx = Arc::new(Context::new(&ContextOptions::measuring(
+        options.gpu.clone(),
+        options.validation,
+    ))?);
     let log = ctx.validation_log();
     let device = ctx.gpu.name.clone();
     let assets = SceneAssets {

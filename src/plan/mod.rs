@@ -13,6 +13,7 @@
 //! - with the mirror off screen or seen from behind, stage 4 draws no reflection pass at all;
 //! - the real objects are culled against the view frustum.
 
+pub mod meshes;
 pub mod states;
 
 use std::ops::Range;
@@ -243,6 +244,10 @@ struct Builder<'a> {
     by_mesh: Vec<u32>,
     instance_objects: Vec<u32>,
     stats: PlanStats,
+    frustum: [culling::Plane; 6],
+    portal: [culling::Plane; 4],
+    /// The eye on the mirror's plane sees no portal.
+    eye_off_plane: bool,
 }
 
 impl<'a> Builder<'a> {
@@ -256,7 +261,56 @@ impl<'a> Builder<'a> {
             by_mesh,
             instance_objects: Vec::with_capacity(frame.objects.len() * 2),
             stats: PlanStats::default(),
+            frustum: culling::frustum_planes(frame.clip_from_world),
+            portal: culling::portal_planes(&frame.mirror_corners),
+            eye_off_plane: frame.mirror_plane.w.abs() > 1e-12,
         }
+    }
+
+    /// Whether a stage draws the mirror image of `object`; each test conservative.
+    fn reflected_visible(&self, object: u32) -> bool {
+        if !self.options.cull {
+            return true;
+        }
+        let stage = self.frame.stage;
+        let real = self.sphere(object);
+        let mirrored = real.transformed(self.frame.reflection_transform);
+        if culling::outside_any(&self.frustum, &mirrored) {
+            return false;
+        }
+        if stage >= Stage::Stencil
+            && self.eye_off_plane
+            && culling::outside_any(&self.portal, &mirrored)
+        {
+            return false;
+        }
+        // Stage 4 clips everything below the plane away.
+        stage < Stage::Oblique || self.reaches_above(object, self.frame.mirror_plane)
+    }
+
+    fn real_visible(&self, object: u32) -> bool {
+        !self.options.cull || !culling::outside_any(&self.frustum, &self.sphere(object))
+    }
+
+    /// The real objects, one draw per mesh.
+    fn real_draws(&mut self) -> Vec<Draw> {
+        self.object_draws(
+            PipelineId::Object,
+            World::Real,
+            None,
+            false,
+            Self::real_visible,
+        )
+    }
+
+    /// The reflected objects, one draw per mesh.
+    fn reflected_draws(
+        &mut self,
+        pipeline: PipelineId,
+        world: World,
+        scissor: Option<PixelRect>,
+    ) -> Vec<Draw> {
+        self.object_draws(pipeline, world, scissor, true, Self::reflected_visible)
     }
 
     fn sphere(&self, object: u32) -> Sphere {
@@ -343,7 +397,6 @@ impl<'a> Builder<'a> {
     fn build(mut self) -> FramePlan {
         let frame = self.frame;
         let cull = self.options.cull;
-        let frustum = culling::frustum_planes(frame.clip_from_world);
         let mirror_rect = culling::screen_rect(
             frame.clip_from_world,
             &frame.mirror_corners,
@@ -351,9 +404,6 @@ impl<'a> Builder<'a> {
             self.options.height,
         );
         self.stats.mirror_rect = mirror_rect;
-        // The eye on the mirror's plane sees no portal.
-        let eye_off_plane = frame.mirror_plane.w.abs() > 1e-12;
-        let portal = culling::portal_planes(&frame.mirror_corners);
         let method = match frame.stage {
             Stage::Oblique => frame.clip_method(self.options.clip_distance),
             _ => None,
@@ -361,72 +411,35 @@ impl<'a> Builder<'a> {
         let mirror_seen = !cull || mirror_rect.is_some();
         let scissor = if cull { mirror_rect } else { None };
         let reflection = frame.reflection;
-        let reflection_transform = frame.reflection_transform;
-        let plane = frame.mirror_plane;
-        let stage = frame.stage;
-
-        // The reflected objects a stage draws, each test conservative.
-        let reflected_visible = move |b: &Self, object: u32| {
-            if !cull {
-                return true;
-            }
-            let real = b.sphere(object);
-            let mirrored = real.transformed(reflection_transform);
-            if culling::outside_any(&frustum, &mirrored) {
-                return false;
-            }
-            if stage >= Stage::Stencil && eye_off_plane && culling::outside_any(&portal, &mirrored)
-            {
-                return false;
-            }
-            // Stage 4 clips everything below the plane away.
-            stage < Stage::Oblique || b.reaches_above(object, plane)
-        };
-        let real_visible = move |b: &Self, object: u32| {
-            !cull || !culling::outside_any(&frustum, &b.sphere(object))
+        let single = |draws: Vec<Draw>, reflection_draws| PassPlan {
+            kind: PassKind::Single,
+            draws,
+            reflection_draws,
         };
 
         let mut passes = Vec::new();
-        match stage {
+        match frame.stage {
             Stage::Mirror | Stage::Blend => {
                 let mut draws = Vec::new();
                 if reflection {
-                    draws = self.object_draws(
-                        PipelineId::Reflected,
-                        World::Mirrored,
-                        None,
-                        true,
-                        reflected_visible,
-                    );
+                    draws = self.reflected_draws(PipelineId::Reflected, World::Mirrored, None);
                 }
                 let reflection_draws = draws.len();
-                if stage == Stage::Blend && mirror_seen {
+                if frame.stage == Stage::Blend && mirror_seen {
                     draws.push(self.ground_draw(PipelineId::Ground, None));
                 }
-                draws.extend(self.object_draws(
-                    PipelineId::Object,
-                    World::Real,
-                    None,
-                    false,
-                    real_visible,
-                ));
-                passes.push(PassPlan {
-                    kind: PassKind::Single,
-                    draws,
-                    reflection_draws,
-                });
+                draws.extend(self.real_draws());
+                passes.push(single(draws, reflection_draws));
             }
             Stage::Stencil => {
                 let mut draws = Vec::new();
                 if mirror_seen {
                     draws.push(self.ground_draw(PipelineId::Mask, scissor));
                     if reflection {
-                        draws.extend(self.object_draws(
+                        draws.extend(self.reflected_draws(
                             PipelineId::ReflectedMasked,
                             World::Mirrored,
                             scissor,
-                            true,
-                            reflected_visible,
                         ));
                     }
                 }
@@ -434,18 +447,8 @@ impl<'a> Builder<'a> {
                 if mirror_seen {
                     draws.push(self.ground_draw(PipelineId::Ground, None));
                 }
-                draws.extend(self.object_draws(
-                    PipelineId::Object,
-                    World::Real,
-                    None,
-                    false,
-                    real_visible,
-                ));
-                passes.push(PassPlan {
-                    kind: PassKind::Single,
-                    draws,
-                    reflection_draws,
-                });
+                draws.extend(self.real_draws());
+                passes.push(single(draws, reflection_draws));
             }
             Stage::Oblique => {
                 // Without reflected objects (a frame drawn without the reflection) the mask has
@@ -464,13 +467,7 @@ impl<'a> Builder<'a> {
                             ClipMethod::Discard => (PipelineId::ReflectedDiscard, World::Mirrored),
                             ClipMethod::None => (PipelineId::ReflectedMasked, World::Mirrored),
                         };
-                        draws.extend(self.object_draws(
-                            pipeline,
-                            world,
-                            scissor,
-                            true,
-                            reflected_visible,
-                        ));
+                        draws.extend(self.reflected_draws(pipeline, world, scissor));
                     }
                     let reflection_draws = draws.len();
                     passes.push(PassPlan {
@@ -479,13 +476,7 @@ impl<'a> Builder<'a> {
                         reflection_draws,
                     });
                     let mut draws = vec![self.ground_draw(PipelineId::Ground, None)];
-                    draws.extend(self.object_draws(
-                        PipelineId::Object,
-                        World::Real,
-                        None,
-                        false,
-                        real_visible,
-                    ));
+                    draws.extend(self.real_draws());
                     passes.push(PassPlan {
                         kind: PassKind::Composition,
                         draws,
@@ -498,18 +489,8 @@ impl<'a> Builder<'a> {
                     if mirror_seen {
                         draws.push(self.ground_draw(PipelineId::Ground, None));
                     }
-                    draws.extend(self.object_draws(
-                        PipelineId::Object,
-                        World::Real,
-                        None,
-                        false,
-                        real_visible,
-                    ));
-                    passes.push(PassPlan {
-                        kind: PassKind::Single,
-                        draws,
-                        reflection_draws: 0,
-                    });
+                    draws.extend(self.real_draws());
+                    passes.push(single(draws, 0));
                 }
             }
         }

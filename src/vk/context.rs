@@ -117,6 +117,22 @@ impl Default for ContextOptions {
     }
 }
 
+impl ContextOptions {
+    /// For measurements and comparisons: validation exactly as asked (required or off, never the
+    /// debug builds' default, which would distort timings), on the device `gpu` names.
+    pub fn measuring(gpu: Option<String>, validation: bool) -> ContextOptions {
+        ContextOptions {
+            validation: if validation {
+                Validation::Required
+            } else {
+                Validation::Off
+            },
+            gpu,
+            ..ContextOptions::default()
+        }
+    }
+}
+
 /// A physical device as `reflector info` lists it.
 #[derive(Clone, Debug)]
 pub struct GpuInfo {

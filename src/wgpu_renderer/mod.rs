@@ -26,6 +26,7 @@ use crate::assets::SceneAssets;
 use crate::capture::{Capture, FrameTiming};
 use crate::frame::FrameState;
 use crate::gpu_data::{GROUND_INDICES, GROUND_QUAD};
+use crate::plan::meshes::{IndexRange, PackedMeshes};
 use crate::plan::{self, FramePlan, MeshInfo, PipelineId, PipelineState, PlanOptions};
 use crate::scene::ClipMethod;
 use crate::{Error, Result};
@@ -46,14 +47,6 @@ pub struct WgpuSettings {
     pub stencil_readback: bool,
 }
 
-/// Where a mesh lies in the shared vertex and index buffers.
-#[derive(Clone, Copy, Debug)]
-struct MeshRange {
-    first_index: u32,
-    index_count: u32,
-    base_vertex: i32,
-}
-
 pub struct WgpuRenderer {
     device: wgpu::Device,
     queue: wgpu::Queue,
@@ -65,7 +58,7 @@ pub struct WgpuRenderer {
     frame_data: FrameData,
     mesh_vertices: wgpu::Buffer,
     mesh_indices: wgpu::Buffer,
-    meshes: Vec<MeshRange>,
+    meshes: Vec<IndexRange>,
     mesh_info: Vec<MeshInfo>,
     ground_vertices: wgpu::Buffer,
     ground_indices: wgpu::Buffer,
@@ -226,20 +219,12 @@ impl WgpuRenderer {
             })
         };
         // Every mesh into one vertex and one index buffer.
-        let mut vertices = Vec::new();
-        let mut indices = Vec::new();
-        let mut meshes = Vec::with_capacity(assets.meshes.len());
-        let mut mesh_info = Vec::with_capacity(assets.meshes.len());
-        for mesh in &assets.meshes {
-            meshes.push(MeshRange {
-                first_index: indices.len() as u32,
-                index_count: mesh.indices.len() as u32,
-                base_vertex: vertices.len() as i32,
-            });
-            mesh_info.push(MeshInfo::of(mesh));
-            vertices.extend_from_slice(&mesh.vertices);
-            indices.extend_from_slice(&mesh.indices);
-        }
+        let PackedMeshes {
+            vertices,
+            indices,
+            ranges: meshes,
+            info: mesh_info,
+        } = PackedMeshes::new(&assets.meshes);
         let mesh_vertices = buffer(
             "mesh vertices",
             bytemuck::cast_slice(&vertices),

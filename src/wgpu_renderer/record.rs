@@ -3,7 +3,7 @@
 //! changes from one draw to the next (the model is the Vulkan renderer's `FrameRecorder`).
 
 use crate::culling::PixelRect;
-use crate::gpu_data::GROUND_INDICES;
+use crate::plan::meshes::index_range;
 use crate::plan::{self, FramePlan, Geometry, LoadOp, PassKind, PipelineId, StoreOp, World};
 use crate::{Error, Result};
 
@@ -152,16 +152,10 @@ impl WgpuRenderer {
             }
             bound.ground_buffers = Some(ground);
         }
-        let (first_index, index_count, base_vertex) = match draw.geometry {
-            Geometry::Ground => (0, GROUND_INDICES.len() as u32, 0),
-            Geometry::Mesh(m) => {
-                let mesh = self.meshes[m as usize];
-                (mesh.first_index, mesh.index_count, mesh.base_vertex)
-            }
-        };
+        let range = index_range(draw.geometry, &self.meshes);
         rpass.draw_indexed(
-            first_index..first_index + index_count,
-            base_vertex,
+            range.first_index..range.first_index + range.index_count,
+            range.base_vertex,
             draw.instances.clone(),
         );
         Ok(())

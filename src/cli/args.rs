@@ -1,0 +1,374 @@
+//! The command line's arguments: what each command takes, parsed and checked by clap, and the
+//! scene, stage and assets the frame flags ask for.
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Result};
+use clap::{Args, ValueEnum};
+use glam::Vec3;
+
+use planar_reflector::assets::SceneAssets;
+use planar_reflector::scene::{self, ClipChoice, ClipMethod, MeshSource, Scene, Stage};
+use planar_reflector::teapot;
+
+#[derive(Args)]
+pub(crate) struct DeviceArgs {
+    /// Use the first device whose name contains this (case-insensitive).
+    #[arg(long, value_name = "NAME-SUBSTRING")]
+    pub(crate) gpu: Option<String>,
+    /// Enable VK_LAYER_KHRONOS_validation with synchronization validation (default in debug
+    /// builds); any validation error makes the command fail.
+    #[arg(long)]
+    pub(crate) validation: bool,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub(crate) enum DepthFormatArg {
+    D24s8,
+    D32s8,
+}
+
+#[derive(Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub(crate) enum Backend {
+    Vulkan,
+    Wgpu,
+}
+
+/// What frame to draw: shared by `render` and `compare`.
+#[derive(Args)]
+pub(crate) struct FrameArgs {
+    /// The seed's part: 1 mirror, 2 blend, 3 stencil, 4 oblique clipping.
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=4))]
+    pub(crate) stage: u32,
+    /// Animation time in seconds.
+    #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
+    pub(crate) time: f32,
+    #[arg(long, default_value = "860x540", value_parser = parse_size, value_name = "WxH")]
+    pub(crate) size: (u32, u32),
+    /// MSAA sample count (lavapipe: 1 or 4).
+    #[arg(long, default_value_t = 4)]
+    pub(crate) msaa: u32,
+    /// A scene file (TOML; see assets/seed.toml) in place of the seed's scene. The other flags
+    /// then change that scene.
+    #[arg(long, value_name = "FILE.toml", conflicts_with = "teapots")]
+    pub(crate) scene: Option<PathBuf>,
+    /// The seed's scene with N jumping teapots on a grid over the mirror (1 to 100000), for
+    /// benchmarks.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=scene::MAX_TEAPOTS as i64))]
+    pub(crate) teapots: Option<u32>,
+    /// OBJ mesh in place of the teapot (every object that draws the teapot draws it).
+    #[arg(long, value_name = "FILE.obj")]
+    pub(crate) mesh: Option<PathBuf>,
+    /// Scale and move the --mesh so that its bounds sit where the teapot's do.
+    #[arg(long, requires = "mesh")]
+    pub(crate) fit: bool,
+    /// PNG or JPEG ground texture in place of assets/ground.png.
+    #[arg(long, value_name = "FILE")]
+    pub(crate) texture: Option<PathBuf>,
+    /// Ground alpha, 0 to 1.
+    #[arg(long, value_parser = parse_unit)]
+    pub(crate) alpha: Option<f32>,
+    #[arg(long, value_parser = parse_vec3, value_name = "X,Y,Z", allow_hyphen_values = true)]
+    pub(crate) eye: Option<Vec3>,
+    #[arg(long, value_parser = parse_vec3, value_name = "X,Y,Z", allow_hyphen_values = true)]
+    pub(crate) look_at: Option<Vec3>,
+    /// Vertical field of view in degrees.
+    #[arg(long, value_parser = parse_fov, value_name = "DEG")]
+    pub(crate) fov: Option<f32>,
+    /// Near and far plane distances; the seed's are 0.1 and 50.
+    #[arg(long, value_parser = parse_positive, value_name = "D")]
+    pub(crate) near: Option<f32>,
+    #[arg(long, value_parser = parse_positive, value_name = "D")]
+    pub(crate) far: Option<f32>,
+    /// The first object's position (its jump is added to y).
+    #[arg(long, value_parser = parse_vec3, value_name = "X,Y,Z", allow_hyphen_values = true)]
+    pub(crate) teapot: Option<Vec3>,
+    #[arg(long, value_parser = parse_positive, value_name = "S")]
+    pub(crate) teapot_scale: Option<f32>,
+    /// The mirror's width (x) and depth (−z) from its near-left corner; the seed's is 4x4.
+    #[arg(long, value_parser = parse_mirror_size, value_name = "WxD")]
+    pub(crate) mirror_size: Option<(f32, f32)>,
+    /// Tilt the mirror about its near edge by this many degrees (far edge up).
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true, value_parser = parse_tilt)]
+    pub(crate) mirror_tilt: Option<f32>,
+    /// Move the whole scene (camera, light, mirror, teapot) by this vector.
+    #[arg(long, value_parser = parse_vec3, value_name = "X,Y,Z", allow_hyphen_values = true)]
+    pub(crate) offset: Option<Vec3>,
+    /// How stage 4 clips the reflection at the mirror: auto is the oblique near plane, falling
+    /// back to clip distances (or discard) where the oblique matrix is ill-conditioned.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub(crate) clip: ClipArg,
+    #[command(flatten)]
+    pub(crate) device: DeviceArgs,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub(crate) enum ClipArg {
+    Auto,
+    Oblique,
+    ClipDistance,
+    Discard,
+    None,
+}
+
+impl ClipArg {
+    pub(crate) fn choice(self) -> ClipChoice {
+        match self {
+            ClipArg::Auto => ClipChoice::Auto,
+            ClipArg::Oblique => ClipChoice::Forced(ClipMethod::Oblique),
+            ClipArg::ClipDistance => ClipChoice::Forced(ClipMethod::ClipDistance),
+            ClipArg::Discard => ClipChoice::Forced(ClipMethod::Discard),
+            ClipArg::None => ClipChoice::Forced(ClipMethod::None),
+        }
+    }
+}
+
+#[derive(Args)]
+pub(crate) struct RenderArgs {
+    /// Output PNG file (written through a temporary file and a rename).
+    #[arg(long)]
+    pub(crate) out: PathBuf,
+    /// Depth-stencil format; default D24S8 where supported, else D32S8 (Vulkan backend only:
+    /// wgpu's Depth24PlusStencil8 chooses for itself).
+    #[arg(long, value_enum)]
+    pub(crate) depth_format: Option<DepthFormatArg>,
+    #[arg(long, value_enum, default_value = "vulkan")]
+    pub(crate) backend: Backend,
+    #[command(flatten)]
+    pub(crate) frame: FrameArgs,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub(crate) enum PresentModeArg {
+    Fifo,
+    Mailbox,
+    Immediate,
+}
+
+#[derive(Args)]
+pub(crate) struct WindowArgs {
+    #[arg(long, value_enum, default_value = "fifo")]
+    pub(crate) present_mode: PresentModeArg,
+    /// Exit after this many frames.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    pub(crate) frames: Option<u64>,
+    /// Save the last frame (without the panel) as this PNG on exit.
+    #[arg(long, value_name = "FILE.png")]
+    pub(crate) screenshot: Option<PathBuf>,
+    /// Start with the animation paused at --time.
+    #[arg(long)]
+    pub(crate) paused: bool,
+    #[arg(long, value_enum)]
+    pub(crate) depth_format: Option<DepthFormatArg>,
+    /// Scripted checks: step through the four stages, three frames each.
+    #[arg(long, hide = true)]
+    pub(crate) cycle_stages: bool,
+    /// Scripted checks: window sizes to ask for, one every three frames.
+    #[arg(long, hide = true, value_delimiter = ',', value_parser = parse_size)]
+    pub(crate) resize_sequence: Vec<(u32, u32)>,
+    #[command(flatten)]
+    pub(crate) frame: FrameArgs,
+}
+
+#[derive(Args)]
+pub(crate) struct BenchArgs {
+    /// The scene-scale sweep (the only benchmark so far).
+    #[arg(long)]
+    pub(crate) scale: bool,
+    /// N = 1 and 100 with 50 frames each instead of the full sweep.
+    #[arg(long)]
+    pub(crate) quick: bool,
+    /// Folder for the CSV, Markdown and PNG files (created if missing).
+    #[arg(long, value_name = "DIR")]
+    pub(crate) out: PathBuf,
+    /// Timed frames per setting (default 200, or 50 with --quick).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=100000))]
+    pub(crate) frames: Option<u32>,
+    /// Teapot counts to sweep, comma-separated.
+    #[arg(long, value_delimiter = ',', value_name = "N,N,...", value_parser = clap::value_parser!(u32).range(1..=scene::MAX_TEAPOTS as i64))]
+    pub(crate) counts: Vec<u32>,
+    /// The teapot's tessellation level (10 is the committed asset).
+    #[arg(long, default_value_t = teapot::DEFAULT_LEVEL, value_parser = clap::value_parser!(u32).range(1..=64))]
+    pub(crate) level: u32,
+    #[arg(long, default_value = "860x540", value_parser = parse_size, value_name = "WxH")]
+    pub(crate) size: (u32, u32),
+    #[arg(long, default_value_t = 4)]
+    pub(crate) msaa: u32,
+    #[command(flatten)]
+    pub(crate) device: DeviceArgs,
+}
+
+#[derive(Args)]
+pub(crate) struct CompareArgs {
+    /// Frames timed per backend, after two warm-up frames; times are medians.
+    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..=10000))]
+    pub(crate) frames: u32,
+    /// Write |Vulkan − wgpu| ×16 here (PNG).
+    #[arg(long, value_name = "FILE.png")]
+    pub(crate) diff: Option<PathBuf>,
+    /// Print one JSON object instead of the table.
+    #[arg(long)]
+    pub(crate) json: bool,
+    #[command(flatten)]
+    pub(crate) frame: FrameArgs,
+}
+
+/// The scene, stage and assets a `FrameArgs` asks for, checked.
+pub(crate) struct Frame {
+    pub(crate) scene: Scene,
+    pub(crate) stage: Stage,
+    pub(crate) clip: ClipChoice,
+    pub(crate) assets: SceneAssets,
+}
+
+impl FrameArgs {
+    pub(crate) fn load(&self) -> Result<Frame> {
+        let mut scene = match (&self.scene, self.teapots) {
+            (Some(path), _) => planar_reflector::scene_file::load(path)?,
+            (None, Some(n)) => Scene::teapots(n as usize),
+            (None, None) => Scene::default(),
+        };
+        if let Some(path) = &self.mesh {
+            let source = MeshSource::File {
+                path: path.clone(),
+                fit: self.fit,
+            };
+            // The teapot's objects draw the mesh instead; a scene without the teapot gets it as
+            // the first object's mesh.
+            match scene.meshes.iter().position(|m| *m == MeshSource::Teapot) {
+                Some(i) => scene.meshes[i] = source,
+                None if !scene.objects.is_empty() => {
+                    scene.meshes.push(source);
+                    scene.objects[0].mesh = scene.meshes.len() - 1;
+                }
+                None => bail!("--mesh: the scene has no object to draw it"),
+            }
+        }
+        if let Some(path) = &self.texture {
+            scene.ground_texture = Some(path.clone());
+        }
+        if let Some(alpha) = self.alpha {
+            scene.reflector.alpha = alpha;
+        }
+        if let Some(eye) = self.eye {
+            scene.camera.eye = eye;
+        }
+        if let Some(look_at) = self.look_at {
+            scene.camera.look_at = look_at;
+        }
+        if let Some(fov) = self.fov {
+            scene.camera.fov_y_degrees = fov;
+        }
+        if let Some(near) = self.near {
+            scene.camera.near = near;
+        }
+        if let Some(far) = self.far {
+            scene.camera.far = far;
+        }
+        if scene.camera.far <= scene.camera.near {
+            bail!("--far must be greater than --near");
+        }
+        if self.teapot.is_some() || self.teapot_scale.is_some() {
+            let Some(first) = scene.objects.first_mut() else {
+                bail!("--teapot and --teapot-scale move the first object, and the scene has none");
+            };
+            if let Some(position) = self.teapot {
+                first.position = position;
+            }
+            if let Some(scale) = self.teapot_scale {
+                first.scale = Vec3::splat(scale);
+            }
+        }
+        let (width, depth) = self.mirror_size.unwrap_or((
+            scene.reflector.u_edge.length(),
+            scene.reflector.v_edge.length(),
+        ));
+        let tilt = self.mirror_tilt.unwrap_or(0.0).to_radians();
+        scene.reflector.u_edge = Vec3::new(width, 0.0, 0.0);
+        scene.reflector.v_edge = Vec3::new(0.0, depth * tilt.sin(), -depth * tilt.cos());
+        if let Some(offset) = self.offset {
+            scene.translate(offset);
+        }
+        let forward = scene.camera.look_at - scene.camera.eye;
+        if forward.length() < 1e-6 {
+            bail!("--eye and --look-at must differ");
+        }
+        if forward.normalize().cross(scene.camera.up).length() < 1e-6 {
+            bail!(
+                "the view direction is parallel to the up vector (0,1,0): move --eye or --look-at"
+            );
+        }
+        if !self.time.is_finite() {
+            bail!("--time must be a finite number of seconds");
+        }
+        let stage = Stage::from_number(self.stage).expect("clap checks the range");
+        let assets = SceneAssets::load(&scene)?;
+        Ok(Frame {
+            scene,
+            stage,
+            clip: self.clip.choice(),
+            assets,
+        })
+    }
+}
+
+pub(crate) fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let err = || format!("expected WIDTHxHEIGHT such as 860x540, got {s:?}");
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(err)?;
+    let w: u32 = w.trim().parse().map_err(|_| err())?;
+    let h: u32 = h.trim().parse().map_err(|_| err())?;
+    if w == 0 || h == 0 || w > 8192 || h > 8192 {
+        return Err(format!("each side must be 1 to 8192, got {s:?}"));
+    }
+    Ok((w, h))
+}
+
+pub(crate) fn parse_vec3(s: &str) -> Result<Vec3, String> {
+    let parts: Vec<f32> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f32>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("expected X,Y,Z such as 0,0,1, got {s:?}"))?;
+    match parts[..] {
+        [x, y, z] if parts.iter().all(|c| c.is_finite()) => Ok(Vec3::new(x, y, z)),
+        _ => Err(format!("expected three finite numbers X,Y,Z, got {s:?}")),
+    }
+}
+
+pub(crate) fn parse_positive(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(v) if v > 0.0 && v.is_finite() => Ok(v),
+        _ => Err(format!("expected a positive number, got {s:?}")),
+    }
+}
+
+pub(crate) fn parse_mirror_size(s: &str) -> Result<(f32, f32), String> {
+    let err = || format!("expected WIDTHxDEPTH such as 4x4, got {s:?}");
+    let (w, d) = s.split_once(['x', 'X']).ok_or_else(err)?;
+    let w = parse_positive(w.trim()).map_err(|_| err())?;
+    let d = parse_positive(d.trim()).map_err(|_| err())?;
+    Ok((w, d))
+}
+
+pub(crate) fn parse_tilt(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(t) if t.abs() < 90.0 => Ok(t),
+        _ => Err(format!(
+            "expected degrees strictly between -90 and 90, got {s:?}"
+        )),
+    }
+}
+
+pub(crate) fn parse_unit(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(a) if (0.0..=1.0).contains(&a) => Ok(a),
+        _ => Err(format!("expected a number from 0 to 1, got {s:?}")),
+    }
+}
+
+pub(crate) fn parse_fov(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(f) if f > 0.0 && f < 180.0 => Ok(f),
+        _ => Err(format!("expected degrees between 0 and 180, got {s:?}")),
+    }
+}

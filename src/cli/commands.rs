@@ -1,0 +1,318 @@
+//! What each command does with its arguments.
+
+use std::sync::Arc;
+
+use anyhow::{bail, Context as _, Result};
+
+use planar_reflector::compare::{self, CompareOptions};
+use planar_reflector::frame::FrameState;
+use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
+use planar_reflector::output::write_png;
+use planar_reflector::scene::{ClipMethod, Stage};
+use planar_reflector::vk::context::Validation;
+use planar_reflector::vk::swapchain::PresentMode;
+use planar_reflector::vk::{Context, ContextOptions, DepthFormat};
+use planar_reflector::wgpu_renderer::{WgpuRenderer, WgpuSettings};
+use planar_reflector::window::WindowOptions;
+
+use super::args::*;
+
+/// The line that says which clipping a frame used.
+pub(crate) fn clip_line(frame: &FrameState, method: Option<ClipMethod>) -> String {
+    match (frame.stage, method) {
+        (Stage::Oblique, Some(method)) => format!(
+            "reflection clipped by {}{}",
+            method.name(),
+            frame
+                .oblique_conditioning
+                .map(|rho| format!(" (oblique conditioning ratio {rho:.3e})"))
+                .unwrap_or_default()
+        ),
+        (Stage::Oblique, None) => "no reflection: the camera is not in front of the mirror".into(),
+        (stage, _) => format!("no clipping in stage {}", stage.number()),
+    }
+}
+
+pub(crate) fn context(args: &DeviceArgs) -> Result<Arc<Context>> {
+    let mut options = ContextOptions {
+        gpu: args.gpu.clone(),
+        ..ContextOptions::default()
+    };
+    if args.validation {
+        options.validation = Validation::Required;
+    }
+    Ok(Arc::new(Context::new(&options)?))
+}
+
+pub(crate) fn check_png(path: &std::path::Path) -> Result<()> {
+    Ok(planar_reflector::output::require_png(path)?)
+}
+
+pub(crate) fn render(args: RenderArgs) -> Result<()> {
+    check_png(&args.out)?;
+    let f = &args.frame;
+    let frame = f.load()?;
+    let (width, height) = f.size;
+    let validation = f.device.validation || cfg!(debug_assertions);
+    let state = FrameState::new(
+        &frame.scene,
+        frame.stage,
+        f.time,
+        width as f32 / height as f32,
+    )
+    .with_clip(frame.clip);
+    let (capture, method) = match args.backend {
+        Backend::Vulkan => {
+            let ctx = context(&f.device)?;
+            let log = ctx.validation_log();
+            let settings = OffscreenSettings {
+                width,
+                height,
+                samples: f.msaa,
+                depth_format: args.depth_format.map(|f| match f {
+                    DepthFormatArg::D24s8 => DepthFormat::D24S8,
+                    DepthFormatArg::D32s8 => DepthFormat::D32S8,
+                }),
+                stencil_readback: false,
+            };
+            let (capture, method) = {
+                let mut offscreen = OffscreenRenderer::new(ctx.clone(), settings, &frame.assets)?;
+                (
+                    offscreen.render_frame(&state)?,
+                    offscreen.clip_method(&state),
+                )
+            };
+            drop(ctx);
+            let errors = log.errors();
+            if !errors.is_empty() {
+                bail!(
+                    "the validation layer reported {} error(s); the first: {}",
+                    errors.len(),
+                    errors[0]
+                );
+            }
+            (capture, method)
+        }
+        Backend::Wgpu => {
+            if args.depth_format.is_some() {
+                bail!(
+                    "--depth-format applies to the Vulkan backend; wgpu uses Depth24PlusStencil8"
+                );
+            }
+            let settings = WgpuSettings {
+                width,
+                height,
+                samples: f.msaa,
+                stencil_readback: false,
+            };
+            let mut renderer = WgpuRenderer::new(
+                f.device.gpu.as_deref(),
+                validation,
+                settings,
+                &frame.assets,
+                &[],
+            )?;
+            (renderer.render_frame(&state)?, state.clip_method(false))
+        }
+    };
+    log::info!("{}", clip_line(&state, method));
+    write_png(&args.out, &capture.color)?;
+    println!(
+        "wrote {} ({} backend, stage {}, t = {}, {width}x{height}, MSAA {})",
+        args.out.display(),
+        match args.backend {
+            Backend::Vulkan => "Vulkan",
+            Backend::Wgpu => "wgpu",
+        },
+        frame.stage.number(),
+        f.time,
+        f.msaa,
+    );
+    println!("{}", clip_line(&state, method));
+    Ok(())
+}
+
+pub(crate) fn compare_backends(args: CompareArgs) -> Result<()> {
+    if let Some(diff) = &args.diff {
+        check_png(diff)?;
+    }
+    let f = &args.frame;
+    let frame = f.load()?;
+    let options = CompareOptions {
+        scene: frame.scene,
+        stage: frame.stage,
+        time: f.time,
+        width: f.size.0,
+        height: f.size.1,
+        samples: f.msaa,
+        frames: args.frames as usize,
+        clip: frame.clip,
+        gpu: f.device.gpu.clone(),
+        validation: f.device.validation,
+    };
+    let report = compare::run(&options, &frame.assets, &[])?;
+    if let Some(diff) = &args.diff {
+        let image = image::DynamicImage::ImageRgb8(report.difference_image()).to_rgba8();
+        write_png(diff, &image)?;
+    }
+    if args.json {
+        println!("{}", report.to_json(&options));
+    } else {
+        print!("{}", report.to_table(&options));
+    }
+    Ok(())
+}
+
+pub(crate) fn bench(args: BenchArgs) -> Result<()> {
+    use planar_reflector::bench::{report, scale};
+    if !args.scale {
+        bail!("bench: say which benchmark: --scale (scene size against frame cost)");
+    }
+    let mut options = if args.quick {
+        scale::ScaleOptions::quick()
+    } else {
+        scale::ScaleOptions::full()
+    };
+    if let Some(frames) = args.frames {
+        options.frames = frames as usize;
+    }
+    if !args.counts.is_empty() {
+        options.counts = args.counts.iter().map(|&n| n as usize).collect();
+    }
+    options.level = args.level;
+    (options.width, options.height) = args.size;
+    options.samples = args.msaa;
+    options.gpu = args.device.gpu.clone();
+    options.validation = args.device.validation;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    let csv = args.out.join("scale.csv");
+    let mut partial = Ok(());
+    let run = scale::run(&options, |rows| {
+        if partial.is_ok() {
+            partial = report::write_csv(&csv, &scale::table(rows));
+        }
+    })?;
+    partial?;
+    let command: Vec<String> = std::env::args().collect();
+    let command = format!("reflector {}", command[1..].join(" "));
+    let md = args.out.join("scale.md");
+    let png = args.out.join("scale.png");
+    report::write_csv(&csv, &scale::table(&run.rows))?;
+    let text = scale::markdown(&run, &command);
+    report::write_markdown(&md, &text)?;
+    report::write_plot_png(&png, &scale::plot(&run), 1200, 800)?;
+    print!("{text}");
+    println!(
+        "wrote {}, {} and {}",
+        csv.display(),
+        md.display(),
+        png.display()
+    );
+    Ok(())
+}
+
+pub(crate) fn info(args: DeviceArgs) -> Result<()> {
+    let ctx = context(&args)?;
+    println!("Vulkan devices:");
+    for gpu in &ctx.all_gpus {
+        println!("  {gpu}");
+    }
+    println!("chosen: {}", ctx.gpu);
+    match ctx.choose_depth_format(None) {
+        Ok(format) => println!("depth-stencil format: {:?}", format.vk()),
+        Err(err) => println!("depth-stencil format: none ({err})"),
+    }
+    for format in [DepthFormat::D24S8, DepthFormat::D32S8] {
+        let supported = ctx.choose_depth_format(Some(format)).is_ok();
+        println!(
+            "  {}: {}",
+            format.name(),
+            if supported {
+                "supported"
+            } else {
+                "not supported"
+            }
+        );
+    }
+    let counts: Vec<String> = ctx
+        .supported_sample_counts()
+        .iter()
+        .map(u32::to_string)
+        .collect();
+    println!("MSAA sample counts: {}", counts.join(", "));
+    println!(
+        "timestamp period: {} ns",
+        ctx.properties.limits.timestamp_period
+    );
+    println!(
+        "validation: {}",
+        if ctx.validation_enabled() {
+            "on"
+        } else {
+            "off"
+        }
+    );
+    Ok(())
+}
+
+pub(crate) fn depth_format(arg: Option<DepthFormatArg>) -> Option<DepthFormat> {
+    arg.map(|f| match f {
+        DepthFormatArg::D24s8 => DepthFormat::D24S8,
+        DepthFormatArg::D32s8 => DepthFormat::D32S8,
+    })
+}
+
+pub(crate) fn window(args: WindowArgs) -> Result<()> {
+    // Before loading anything: without a display there is nothing to do.
+    planar_reflector::window::check_display()?;
+    if let Some(path) = &args.screenshot {
+        check_png(path)?;
+    }
+    let f = &args.frame;
+    let frame = f.load()?;
+    let options = WindowOptions {
+        scene: frame.scene,
+        stage: frame.stage,
+        clip: frame.clip,
+        time: f.time,
+        animate: !args.paused,
+        msaa: f.msaa,
+        size: f.size,
+        present_mode: match args.present_mode {
+            PresentModeArg::Fifo => PresentMode::Fifo,
+            PresentModeArg::Mailbox => PresentMode::Mailbox,
+            PresentModeArg::Immediate => PresentMode::Immediate,
+        },
+        depth_format: depth_format(args.depth_format),
+        gpu: f.device.gpu.clone(),
+        validation: if f.device.validation {
+            Validation::Required
+        } else {
+            ContextOptions::default().validation
+        },
+        frames: args.frames,
+        screenshot: args.screenshot.clone(),
+        cycle_stages: args.cycle_stages,
+        resize_sequence: args.resize_sequence.clone(),
+        assets: frame.assets,
+    };
+    let report = planar_reflector::window::run(options)?;
+    if let Some(first) = report.validation_errors.first() {
+        bail!(
+            "the validation layer reported {} error(s); the first: {first}",
+            report.validation_errors.len()
+        );
+    }
+    println!(
+        "window: {} frames, {} resize events, {} swapchain recreations{}",
+        report.frames,
+        report.resize_events,
+        report.swapchain_recreations,
+        report
+            .screenshot
+            .map(|p| format!(", screenshot {}", p.display()))
+            .unwrap_or_default()
+    );
+    Ok(())
+}

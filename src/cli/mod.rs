@@ -1,0 +1,6 @@
+//! The `reflector` command line, apart from `main`: the arguments, the commands and the
+//! precision table.
+
+pub(crate) mod args;
+pub(crate) mod commands;
+pub(crate) mod precision;

@@ -33,10 +33,13 @@ pub enum Error {
         column: usize,
         message: String,
     },
-    #[error("{}: {source}", path.display())]
+    /// Reading or writing a file failed. The cause is in the message, not in the error chain
+    /// (`error` is deliberately not a `source`), so the one line a user reads does not say it
+    /// twice.
+    #[error("{}: {error}", path.display())]
     Io {
         path: PathBuf,
-        source: std::io::Error,
+        error: std::io::Error,
     },
 }
 

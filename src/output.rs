@@ -38,9 +38,9 @@ pub fn require_png(path: &Path) -> Result<()> {
 
 /// Writes `bytes` to `path` through a temporary file next to it and a rename.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
-    let io = |source| Error::Io {
+    let io = |error| Error::Io {
         path: path.to_path_buf(),
-        source,
+        error,
     };
     let dir = match path.parent() {
         Some(dir) if !dir.as_os_str().is_empty() => dir,

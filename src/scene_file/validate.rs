@@ -1,0 +1,367 @@
+//! From the file's shape to a checked scene: the checks and their messages.
+
+use std::collections::BTreeMap;
+
+use glam::{DVec3, Vec3};
+use toml::Spanned;
+
+use super::location::{first_given, At, Checker, Table};
+use super::schema::{
+    CameraFile, LightFile, MaterialFile, MeshFile, ObjectFile, ReflectorFile, SceneFile,
+};
+use super::TEAPOT;
+use crate::scene::{
+    Camera, Jump, Material, MeshSource, Object, PointLight, Reflector, Scene, MAX_TEAPOTS,
+};
+use crate::Result;
+
+impl Checker<'_> {
+    pub(super) fn scene(&self, file: SceneFile) -> Result<Scene> {
+        let seed = Scene::default();
+        let top = self.table("", None::<&Spanned<()>>);
+        let clear_color = top
+            .numbers(&file.clear_color, "clear_color", seed.clear_color)?
+            .value;
+        let camera = self.camera(file.camera.as_ref(), &seed.camera)?;
+        let light = self.light(file.light.as_ref(), &seed.light)?;
+        let (reflector, ground_texture) =
+            self.reflector(file.reflector.as_ref(), &seed.reflector)?;
+        let declared = self.meshes(file.meshes.as_ref())?;
+
+        let objects = file.object.unwrap_or_default();
+        if let Some(first_too_many) = objects.get(MAX_TEAPOTS) {
+            return Err(self.error(
+                Some(first_too_many.span()),
+                format!(
+                    "{} objects; a scene holds at most {MAX_TEAPOTS}",
+                    objects.len()
+                ),
+            ));
+        }
+        let mut meshes = Vec::new();
+        let mut mesh_index: BTreeMap<&str, usize> = BTreeMap::new();
+        let mut scene_objects = Vec::with_capacity(objects.len());
+        for (i, object) in objects.iter().enumerate() {
+            let table = self.table(format!("object {}: ", i + 1), Some(object));
+            let fields = object.get_ref();
+            let name = fields.mesh.as_ref().map_or(TEAPOT, |name| name.get_ref());
+            let mesh = match mesh_index.get(name) {
+                Some(&index) => index,
+                None => {
+                    let source = match declared.get(name) {
+                        Some(source) => source.clone(),
+                        None if name == TEAPOT => MeshSource::Teapot,
+                        None => {
+                            let mut names: Vec<&str> =
+                                declared.keys().map(String::as_str).collect();
+                            if !declared.contains_key(TEAPOT) {
+                                names.push(TEAPOT);
+                            }
+                            names.sort_unstable();
+                            let list: Vec<String> =
+                                names.iter().map(|name| format!("`{name}`")).collect();
+                            return Err(self.error(
+                                fields.mesh.as_ref().map(Spanned::span),
+                                format!(
+                                    "object {}: mesh `{name}` is not defined; defined meshes: {}",
+                                    i + 1,
+                                    list.join(", ")
+                                ),
+                            ));
+                        }
+                    };
+                    meshes.push(source);
+                    mesh_index.insert(name, meshes.len() - 1);
+                    meshes.len() - 1
+                }
+            };
+            scene_objects.push(self.object(&table, fields, mesh)?);
+        }
+        Ok(Scene {
+            camera,
+            light,
+            reflector,
+            ground_texture,
+            meshes,
+            objects: scene_objects,
+            clear_color,
+        })
+    }
+
+    fn camera(&self, file: Option<&Spanned<CameraFile>>, seed: &Camera) -> Result<Camera> {
+        let table = self.table("camera.", file);
+        let default = CameraFile::default();
+        let fields = file.map_or(&default, Spanned::get_ref);
+        let eye = table.vec3(&fields.eye, "eye", seed.eye)?;
+        let look_at = table.vec3(&fields.look_at, "look_at", seed.look_at)?;
+        let up = table.vec3(&fields.up, "up", seed.up)?;
+        let fov = table.number(&fields.fov_y_degrees, "fov_y_degrees", seed.fov_y_degrees)?;
+        let near = table.number(&fields.near, "near", seed.near)?;
+        let far = table.number(&fields.far, "far", seed.far)?;
+        // Every value is finite by now, so plain comparisons are complete.
+        if fov.value <= 0.0 || fov.value >= 180.0 {
+            return Err(table.error(
+                &fov,
+                format!(
+                    "{}fov_y_degrees must be in (0, 180), got {}",
+                    table.prefix, fov.value
+                ),
+            ));
+        }
+        if near.value <= 0.0 {
+            return Err(table.error(
+                &near,
+                format!("{}near must be > 0, got {}", table.prefix, near.value),
+            ));
+        }
+        if far.value <= near.value {
+            return Err(self.error(
+                first_given(&[far.place(), near.place()]),
+                format!(
+                    "{0}far ({1}) must be greater than {0}near ({2})",
+                    table.prefix, far.value, near.value
+                ),
+            ));
+        }
+        // In f64, so that a difference of large coordinates cannot overflow.
+        let view = look_at.value.as_dvec3() - eye.value.as_dvec3();
+        if view == DVec3::ZERO {
+            return Err(self.error(
+                first_given(&[look_at.place(), eye.place()]),
+                format!("{0}look_at must differ from {0}eye", table.prefix),
+            ));
+        }
+        if up.value == Vec3::ZERO {
+            return Err(table.error(&up, format!("{}up must be non-zero", table.prefix)));
+        }
+        if parallel(view, up.value.as_dvec3()) {
+            return Err(self.error(
+                first_given(&[up.place(), look_at.place(), eye.place()]),
+                format!(
+                    "{0}up is parallel to the view direction {0}look_at − {0}eye",
+                    table.prefix
+                ),
+            ));
+        }
+        Ok(Camera {
+            eye: eye.value,
+            look_at: look_at.value,
+            up: up.value,
+            fov_y_degrees: fov.value,
+            near: near.value,
+            far: far.value,
+        })
+    }
+
+    fn light(&self, file: Option<&Spanned<LightFile>>, seed: &PointLight) -> Result<PointLight> {
+        let table = self.table("light.", file);
+        let default = LightFile::default();
+        let fields = file.map_or(&default, Spanned::get_ref);
+        Ok(PointLight {
+            position: table
+                .vec3(&fields.position, "position", seed.position)?
+                .value,
+            emitted: table
+                .number(&fields.emitted, "emitted", seed.emitted)?
+                .value,
+            ambient: table
+                .number(&fields.ambient, "ambient", seed.ambient)?
+                .value,
+        })
+    }
+
+    fn reflector(
+        &self,
+        file: Option<&Spanned<ReflectorFile>>,
+        seed: &Reflector,
+    ) -> Result<(Reflector, Option<std::path::PathBuf>)> {
+        let table = self.table("reflector.", file);
+        let default = ReflectorFile::default();
+        let fields = file.map_or(&default, Spanned::get_ref);
+        let origin = table.vec3(&fields.origin, "origin", seed.origin)?;
+        let u_edge = table.vec3(&fields.u_edge, "u_edge", seed.u_edge)?;
+        let v_edge = table.vec3(&fields.v_edge, "v_edge", seed.v_edge)?;
+        let alpha = table.number(&fields.alpha, "alpha", seed.alpha)?;
+        for (edge, name) in [(&u_edge, "u_edge"), (&v_edge, "v_edge")] {
+            if edge.value == Vec3::ZERO {
+                return Err(table.error(edge, format!("{}{name} must be non-zero", table.prefix)));
+            }
+        }
+        if parallel(u_edge.value.as_dvec3(), v_edge.value.as_dvec3()) {
+            return Err(self.error(
+                first_given(&[v_edge.place(), u_edge.place()]),
+                format!(
+                    "{0}v_edge is parallel to {0}u_edge: the quad has no area",
+                    table.prefix
+                ),
+            ));
+        }
+        if !(0.0..=1.0).contains(&alpha.value) {
+            return Err(table.error(
+                &alpha,
+                format!(
+                    "{}alpha must be in [0, 1], got {}",
+                    table.prefix, alpha.value
+                ),
+            ));
+        }
+        let texture = match &fields.texture {
+            None => None,
+            Some(texture) => {
+                let path = self.folder().join(texture.get_ref());
+                if !path.is_file() {
+                    return Err(self.error(
+                        Some(texture.span()),
+                        format!(
+                            "{}texture: no such texture file {}",
+                            table.prefix,
+                            path.display()
+                        ),
+                    ));
+                }
+                Some(path)
+            }
+        };
+        let reflector = Reflector {
+            origin: origin.value,
+            u_edge: u_edge.value,
+            v_edge: v_edge.value,
+            alpha: alpha.value,
+        };
+        Ok((reflector, texture))
+    }
+
+    /// The `[meshes]` table, each path resolved and checked to exist (used or not: a misspelt
+    /// path is worth knowing about either way).
+    fn meshes(
+        &self,
+        file: Option<&Spanned<BTreeMap<String, Spanned<MeshFile>>>>,
+    ) -> Result<BTreeMap<String, MeshSource>> {
+        let mut meshes = BTreeMap::new();
+        for (name, mesh) in file.into_iter().flat_map(|table| table.get_ref()) {
+            let path = self.folder().join(&mesh.get_ref().path);
+            if !path.is_file() {
+                return Err(self.error(
+                    Some(mesh.span()),
+                    format!("meshes.{name}: no such mesh file {}", path.display()),
+                ));
+            }
+            let fit = mesh.get_ref().fit;
+            meshes.insert(name.clone(), MeshSource::File { path, fit });
+        }
+        Ok(meshes)
+    }
+
+    fn object(&self, table: &Table, fields: &ObjectFile, mesh: usize) -> Result<Object> {
+        let seed = Object::seed_teapot();
+        let position = table.vec3(&fields.position, "position", Vec3::ZERO)?;
+        let rotation = table.vec3(&fields.rotation_degrees, "rotation_degrees", Vec3::ZERO)?;
+        let scale = match &fields.scale {
+            None => At {
+                value: seed.scale.to_array(),
+                span: table.span.clone(),
+                given: false,
+            },
+            Some(scale) => table.check_finite("scale", scale.get_ref().0, Some(scale.span()))?,
+        };
+        if scale.value.contains(&0.0) {
+            return Err(table.error(
+                &scale,
+                format!(
+                    "{}scale must have no zero component, got {:?}",
+                    table.prefix, scale.value
+                ),
+            ));
+        }
+
+        let material_table = Table {
+            checker: self,
+            prefix: format!("{}material.", table.prefix),
+            span: fields
+                .material
+                .as_ref()
+                .map(Spanned::span)
+                .or_else(|| table.span.clone()),
+        };
+        let default = MaterialFile::default();
+        let material = fields.material.as_ref().map_or(&default, Spanned::get_ref);
+        let base_color =
+            material_table.vec3(&material.base_color, "base_color", seed.material.base_color)?;
+        let kd = material_table.number(&material.kd, "kd", seed.material.kd)?;
+        let ks = material_table.number(&material.ks, "ks", seed.material.ks)?;
+        let shininess =
+            material_table.number(&material.shininess, "shininess", seed.material.shininess)?;
+        if base_color.value.min_element() < 0.0 {
+            return Err(material_table.error(
+                &base_color,
+                format!(
+                    "{}base_color must be ≥ 0, got {:?}",
+                    material_table.prefix,
+                    base_color.value.to_array()
+                ),
+            ));
+        }
+        for (term, name) in [(&kd, "kd"), (&ks, "ks")] {
+            if term.value < 0.0 {
+                return Err(material_table.error(
+                    term,
+                    format!(
+                        "{}{name} must be ≥ 0, got {}",
+                        material_table.prefix, term.value
+                    ),
+                ));
+            }
+        }
+        if shininess.value < 1.0 {
+            return Err(material_table.error(
+                &shininess,
+                format!(
+                    "{}shininess must be ≥ 1, got {}",
+                    material_table.prefix, shininess.value
+                ),
+            ));
+        }
+
+        let jump = match &fields.jump {
+            None => None,
+            Some(jump) => {
+                let jump_table = self.table(format!("{}jump.", table.prefix), Some(jump));
+                let fields = jump.get_ref();
+                let seed = Jump::SEED;
+                Some(Jump {
+                    base_y: jump_table
+                        .number(&fields.base_y, "base_y", seed.base_y)?
+                        .value,
+                    amplitude: jump_table
+                        .number(&fields.amplitude, "amplitude", seed.amplitude)?
+                        .value,
+                    phase: jump_table.number(&fields.phase, "phase", seed.phase)?.value,
+                    enabled: fields
+                        .enabled
+                        .as_ref()
+                        .map_or(seed.enabled, |enabled| *enabled.get_ref()),
+                })
+            }
+        };
+
+        Ok(Object {
+            mesh,
+            position: position.value,
+            rotation_degrees: rotation.value,
+            scale: Vec3::from_array(scale.value),
+            material: Material {
+                base_color: base_color.value,
+                kd: kd.value,
+                ks: ks.value,
+                shininess: shininess.value,
+            },
+            jump,
+        })
+    }
+}
+
+/// Whether two non-zero vectors are parallel, to a relative tolerance: `|a × b| ≤ 10⁻⁶·|a|·|b|`
+/// (the sine of the angle between them below 10⁻⁶).
+fn parallel(a: DVec3, b: DVec3) -> bool {
+    a.cross(b).length() <= 1e-6 * a.length() * b.length()
+}

@@ -117,7 +117,12 @@ proptest! {
 
     #[test]
     fn near_plane_is_the_mirror_in_f64(c in cases(), ndc in (-1.0..1.0f64, -1.0..1.0f64, 0.0..1.0f64)) {
-        let Some(s) = setup(&c) else { return Ok(()) };
+        let s = setup(&c);
+        // About a quarter of the generated cameras admit no oblique matrix (22.7 % in a re-run of
+        // the generator): they are rejected, not counted, so every property checks 512 cases that
+        // have one.
+        prop_assume!(s.is_some());
+        let s = s.expect("assumed above");
         let v = frustum_point(&s, ndc);
         let side = relative_distance(&s, v);
         prop_assume!(side.abs() > 1e-9);
@@ -134,7 +139,12 @@ proptest! {
         c in cases(),
         ndc in (-1.0..1.0f64, -1.0..1.0f64, 0.0..1.0f64),
     ) {
-        let Some(s) = setup(&c) else { return Ok(()) };
+        let s = setup(&c);
+        // About a quarter of the generated cameras admit no oblique matrix (22.7 % in a re-run of
+        // the generator): they are rejected, not counted, so every property checks 512 cases that
+        // have one.
+        prop_assume!(s.is_some());
+        let s = s.expect("assumed above");
         let plane_clip = s.projection.inverse().transpose() * s.keep_eye;
         prop_assume!(plane_clip.z >= 0.0);
         let v = frustum_point(&s, ndc);
@@ -152,7 +162,12 @@ proptest! {
         c in cases(),
         xy in (-1.0..1.0f64, -1.0..1.0f64),
     ) {
-        let Some(s) = setup(&c) else { return Ok(()) };
+        let s = setup(&c);
+        // About a quarter of the generated cameras admit no oblique matrix (22.7 % in a re-run of
+        // the generator): they are rejected, not counted, so every property checks 512 cases that
+        // have one.
+        prop_assume!(s.is_some());
+        let s = s.expect("assumed above");
         prop_assume!(s.rho <= 256.0);
         let oblique32 = s.oblique.as_mat4();
         let rows = oblique32.transpose();
@@ -188,7 +203,12 @@ proptest! {
         c in cases(),
         ndc in (-1.0..1.0f64, -1.0..1.0f64, 0.0..1.0f64),
     ) {
-        let Some(s) = setup(&c) else { return Ok(()) };
+        let s = setup(&c);
+        // About a quarter of the generated cameras admit no oblique matrix (22.7 % in a re-run of
+        // the generator): they are rejected, not counted, so every property checks 512 cases that
+        // have one.
+        prop_assume!(s.is_some());
+        let s = s.expect("assumed above");
         prop_assume!(s.rho <= 256.0);
         // The f32 pipeline on f32 inputs made as `FrameState` makes them: the world re-centred
         // on the eye, so the plane's offset is the eye's height above it, not a difference of

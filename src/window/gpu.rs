@@ -1,0 +1,618 @@
+//! The window's Vulkan side: the swapchain and its framebuffers, the frames in flight, the
+//! renderer and the egui overlay, and one frame's recording, submission and presentation.
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+use image::RgbaImage;
+use raw_window_handle::{HasDisplayHandle, HasWindowHandle};
+use winit::window::Window;
+
+use crate::frame::FrameState;
+use crate::plan::PlanStats;
+use crate::renderer::Renderer;
+use crate::vk::framebuffers::{Attachments, Framebuffers};
+use crate::vk::passes::TargetFormat;
+use crate::vk::resources::{color_image_barrier, whole_image_copy, Buffer};
+use crate::vk::swapchain::{create_swapchain, PresentMode, Swapchain};
+use crate::vk::timing::{GpuTimer, PassTimes};
+use crate::vk::{Context, ContextOptions, DepthFormat};
+use crate::{Error, Result};
+
+use super::overlay::*;
+use super::*;
+
+pub(super) enum FrameOutcome {
+    Presented {
+        cpu_ms: f64,
+        gpu_passes: Option<PassTimes>,
+        plan: PlanStats,
+        screenshot: Option<RgbaImage>,
+    },
+    Recreated,
+}
+
+/// Per frame slot: its command buffer, the fence its submission signals (waited on before the slot
+/// is reused), and the semaphore the acquire signals and the submission waits on.
+pub(super) struct FrameSlot {
+    pub(super) cmd: vk::CommandBuffer,
+    pub(super) in_flight: vk::Fence,
+    pub(super) image_available: vk::Semaphore,
+    /// egui textures freed by a later frame, released once this slot's fence has signalled.
+    pub(super) pending_frees: Vec<egui::TextureId>,
+    /// Whether this slot's last submission wrote timestamps not read yet.
+    pub(super) timed: bool,
+}
+
+pub(super) struct WindowGpu {
+    // Fields in reverse creation order; `Drop` destroys them top to bottom after a wait.
+    egui_renderer:
+        Option<egui_ash_renderer::Renderer<egui_ash_renderer::allocator::DefaultAllocator>>,
+    pub(super) overlay_framebuffers: Vec<vk::Framebuffer>,
+    pub(super) overlay_pass: vk::RenderPass,
+    pub(super) framebuffers: Vec<Framebuffers>,
+    pub(super) attachments: Option<Attachments>,
+    pub(super) screenshot_buffer: Option<Buffer>,
+    pub(super) timer: Option<GpuTimer>,
+    pub(super) slots: Vec<FrameSlot>,
+    pub(super) current: usize,
+    pub(super) command_pool: vk::CommandPool,
+    pub(super) renderer: Renderer,
+    pub(super) swapchain: Swapchain,
+    pub(super) swapchain_loader: ash::khr::swapchain::Device,
+    pub(super) surface: vk::SurfaceKHR,
+    pub(super) surface_loader: ash::khr::surface::Instance,
+    pub(super) needs_recreate: bool,
+    pub(super) ctx: Arc<Context>,
+}
+
+pub(super) fn target_format(
+    ctx: &Context,
+    format: vk::Format,
+    msaa: u32,
+    depth: Option<DepthFormat>,
+) -> Result<TargetFormat> {
+    Ok(TargetFormat {
+        color_format: format,
+        depth_format: ctx.choose_depth_format(depth)?.vk(),
+        samples: ctx.sample_count(msaa)?,
+        // The overlay pass follows and ends in PRESENT_SRC_KHR; a screenshot copies before it.
+        output_layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+        output_consumer: (
+            vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT | vk::PipelineStageFlags::TRANSFER,
+            vk::AccessFlags::COLOR_ATTACHMENT_READ
+                | vk::AccessFlags::COLOR_ATTACHMENT_WRITE
+                | vk::AccessFlags::TRANSFER_READ,
+        ),
+        stencil_readback: false,
+    })
+}
+
+impl WindowGpu {
+    pub(super) fn new(options: &WindowOptions, window: &Window) -> Result<WindowGpu> {
+        let display = window
+            .display_handle()
+            .map_err(|e| Error::Unsupported(format!("no display handle: {e}")))?;
+        let handle = window
+            .window_handle()
+            .map_err(|e| Error::Unsupported(format!("no window handle: {e}")))?;
+        let extensions = ash_window::enumerate_required_extensions(display.as_raw())?
+            .iter()
+            // SAFETY: ash-window returns pointers to static NUL-terminated names.
+            .map(|&p| unsafe { std::ffi::CStr::from_ptr(p) })
+            .collect();
+        let ctx = Arc::new(Context::new(&ContextOptions {
+            validation: options.validation,
+            gpu: options.gpu.clone(),
+            instance_extensions: extensions,
+            device_extensions: vec![ash::khr::swapchain::NAME],
+        })?);
+        let surface_loader = ash::khr::surface::Instance::new(&ctx.entry, &ctx.instance);
+        // SAFETY: the window outlives the surface (App drops the GPU state first).
+        let surface = unsafe {
+            ash_window::create_surface(
+                &ctx.entry,
+                &ctx.instance,
+                display.as_raw(),
+                handle.as_raw(),
+                None,
+            )?
+        };
+        let cleanup_surface = |err: Error| {
+            // SAFETY: nothing else uses the surface yet.
+            unsafe { surface_loader.destroy_surface(surface, None) };
+            err
+        };
+        // SAFETY: plain query.
+        let presentable = unsafe {
+            surface_loader.get_physical_device_surface_support(
+                ctx.physical_device,
+                ctx.queue_family,
+                surface,
+            )
+        }
+        .map_err(|e| cleanup_surface(e.into()))?;
+        if !presentable {
+            return Err(cleanup_surface(Error::Unsupported(format!(
+                "{}'s graphics queue cannot present to this window",
+                ctx.gpu.name
+            ))));
+        }
+        let swapchain_loader = ash::khr::swapchain::Device::new(&ctx.instance, &ctx.device);
+        let size = window.inner_size();
+        let swapchain = create_swapchain(
+            &ctx,
+            &surface_loader,
+            &swapchain_loader,
+            surface,
+            vk::Extent2D {
+                width: size.width.max(1),
+                height: size.height.max(1),
+            },
+            options.present_mode,
+            vk::SwapchainKHR::null(),
+        )
+        .map_err(cleanup_surface)?;
+        let target = target_format(
+            &ctx,
+            swapchain.format.format,
+            options.msaa,
+            options.depth_format,
+        );
+        let renderer = target.and_then(|target| {
+            Renderer::new(ctx.clone(), target, &options.assets, FRAMES_IN_FLIGHT, &[])
+        });
+        let renderer = match renderer {
+            Ok(renderer) => renderer,
+            Err(err) => {
+                let mut swapchain = swapchain;
+                swapchain.destroy(&ctx, &swapchain_loader);
+                return Err(cleanup_surface(err));
+            }
+        };
+        let mut gpu = WindowGpu {
+            egui_renderer: None,
+            overlay_framebuffers: Vec::new(),
+            overlay_pass: vk::RenderPass::null(),
+            framebuffers: Vec::new(),
+            attachments: None,
+            screenshot_buffer: None,
+            timer: None,
+            slots: Vec::new(),
+            current: 0,
+            command_pool: vk::CommandPool::null(),
+            renderer,
+            swapchain,
+            swapchain_loader,
+            surface,
+            surface_loader,
+            needs_recreate: false,
+            ctx: ctx.clone(),
+        };
+        // From here on `Drop` cleans up whatever was made.
+        let pool_info = vk::CommandPoolCreateInfo::default()
+            .queue_family_index(ctx.queue_family)
+            .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
+        // SAFETY: valid create infos; destroyed in `Drop`.
+        unsafe {
+            gpu.command_pool = ctx.device.create_command_pool(&pool_info, None)?;
+            let alloc = vk::CommandBufferAllocateInfo::default()
+                .command_pool(gpu.command_pool)
+                .level(vk::CommandBufferLevel::PRIMARY)
+                .command_buffer_count(FRAMES_IN_FLIGHT as u32);
+            let cmds = ctx.device.allocate_command_buffers(&alloc)?;
+            for cmd in cmds {
+                let signalled =
+                    vk::FenceCreateInfo::default().flags(vk::FenceCreateFlags::SIGNALED);
+                let in_flight = ctx.device.create_fence(&signalled, None)?;
+                let image_available = ctx
+                    .device
+                    .create_semaphore(&vk::SemaphoreCreateInfo::default(), None);
+                let image_available = match image_available {
+                    Ok(s) => s,
+                    Err(err) => {
+                        ctx.device.destroy_fence(in_flight, None);
+                        return Err(err.into());
+                    }
+                };
+                gpu.slots.push(FrameSlot {
+                    cmd,
+                    in_flight,
+                    image_available,
+                    pending_frees: Vec::new(),
+                    timed: false,
+                });
+            }
+        }
+        gpu.timer = GpuTimer::new(&ctx, FRAMES_IN_FLIGHT)?;
+        gpu.overlay_pass = create_overlay_pass(&ctx, gpu.swapchain.format.format)?;
+        gpu.create_size_dependent()?;
+        let renderer = egui_ash_renderer::Renderer::with_default_allocator(
+            &ctx.instance,
+            ctx.physical_device,
+            ctx.device.clone(),
+            egui_ash_renderer::RenderMode::RenderPass(gpu.overlay_pass),
+            egui_ash_renderer::Options {
+                in_flight_frames: FRAMES_IN_FLIGHT,
+                srgb_framebuffer: false,
+                ..Default::default()
+            },
+        )
+        .map_err(|e| Error::Unsupported(format!("egui renderer: {e}")))?;
+        gpu.egui_renderer = Some(renderer);
+        Ok(gpu)
+    }
+
+    /// Attachments, scene framebuffers, overlay framebuffers and the screenshot buffer for the
+    /// swapchain's current extent.
+    pub(super) fn create_size_dependent(&mut self) -> Result<()> {
+        let ctx = self.ctx.clone();
+        let extent = self.swapchain.extent;
+        let attachments = self.renderer.create_attachments(extent)?;
+        for &view in &self.swapchain.views {
+            self.framebuffers
+                .push(self.renderer.create_framebuffers(&attachments, view)?);
+            let views = [view];
+            let info = vk::FramebufferCreateInfo::default()
+                .render_pass(self.overlay_pass)
+                .attachments(&views)
+                .width(extent.width)
+                .height(extent.height)
+                .layers(1);
+            // SAFETY: a view of a live swapchain image.
+            self.overlay_framebuffers
+                .push(unsafe { ctx.device.create_framebuffer(&info, None)? });
+        }
+        self.attachments = Some(attachments);
+        if self.swapchain.transfer_src {
+            self.screenshot_buffer = Some(Buffer::new(
+                &ctx,
+                "screenshot",
+                extent.width as u64 * extent.height as u64 * 4,
+                vk::BufferUsageFlags::TRANSFER_DST,
+                MemoryLocation::GpuToCpu,
+            )?);
+        }
+        Ok(())
+    }
+
+    pub(super) fn destroy_size_dependent(&mut self) {
+        let ctx = self.ctx.clone();
+        // SAFETY: the caller waited for the device to be idle.
+        unsafe {
+            for framebuffer in self.overlay_framebuffers.drain(..) {
+                ctx.device.destroy_framebuffer(framebuffer, None);
+            }
+        }
+        self.framebuffers.clear();
+        self.attachments = None;
+        if let Some(mut buffer) = self.screenshot_buffer.take() {
+            buffer.destroy(&ctx);
+        }
+    }
+
+    pub(super) fn wait_idle(&self) -> Result<()> {
+        // SAFETY: plain wait.
+        unsafe { self.ctx.device.device_wait_idle()? };
+        Ok(())
+    }
+
+    pub(super) fn recreate_swapchain(&mut self, size: (u32, u32), mode: PresentMode) -> Result<()> {
+        self.wait_idle()?;
+        self.destroy_size_dependent();
+        let old_format = self.swapchain.format.format;
+        let new = create_swapchain(
+            &self.ctx,
+            &self.surface_loader,
+            &self.swapchain_loader,
+            self.surface,
+            vk::Extent2D {
+                width: size.0.max(1),
+                height: size.1.max(1),
+            },
+            mode,
+            self.swapchain.raw,
+        )?;
+        let mut old = std::mem::replace(&mut self.swapchain, new);
+        old.destroy(&self.ctx, &self.swapchain_loader);
+        if self.swapchain.format.format != old_format {
+            return Err(Error::Unsupported(
+                "the surface changed its format; restart the demo".into(),
+            ));
+        }
+        self.needs_recreate = false;
+        self.create_size_dependent()
+    }
+
+    pub(super) fn rebuild_renderer(&mut self, options: &WindowOptions, msaa: u32) -> Result<()> {
+        self.wait_idle()?;
+        self.destroy_size_dependent();
+        let target = target_format(
+            &self.ctx,
+            self.swapchain.format.format,
+            msaa,
+            options.depth_format,
+        )?;
+        self.renderer = Renderer::new(
+            self.ctx.clone(),
+            target,
+            &options.assets,
+            FRAMES_IN_FLIGHT,
+            &[],
+        )?;
+        log::info!("MSAA {msaa}");
+        self.create_size_dependent()
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn frame(
+        &mut self,
+        frame_state: &FrameState,
+        size: (u32, u32),
+        textures: &mut egui::TexturesDelta,
+        primitives: &[egui::ClippedPrimitive],
+        pixels_per_point: f32,
+        want_screenshot: bool,
+    ) -> Result<FrameOutcome> {
+        if self.needs_recreate
+            || self.swapchain.extent
+                != (vk::Extent2D {
+                    width: size.0,
+                    height: size.1,
+                })
+        {
+            let mode = present_mode_of(self.swapchain.present_mode);
+            self.recreate_swapchain(size, mode)?;
+            return Ok(FrameOutcome::Recreated);
+        }
+        let started = Instant::now();
+        let ctx = self.ctx.clone();
+        let device = &ctx.device;
+        let slot_index = self.current;
+        let slot = &mut self.slots[slot_index];
+        // SAFETY: the fence belongs to this slot's last submission (or starts signalled).
+        unsafe { device.wait_for_fences(&[slot.in_flight], true, u64::MAX)? };
+        let gpu_passes = match (&self.timer, slot.timed) {
+            (Some(timer), true) => Some(timer.read(&ctx, slot_index)?),
+            _ => None,
+        };
+        let egui_renderer = self.egui_renderer.as_mut().expect("made in new");
+        for id in slot.pending_frees.drain(..) {
+            egui_renderer
+                .free_texture(id)
+                .map_err(|e| Error::Unsupported(format!("egui: {e}")))?;
+        }
+        // SAFETY: acquiring with this slot's semaphore, unsignalled since its last wait.
+        let acquired = unsafe {
+            self.swapchain_loader.acquire_next_image(
+                self.swapchain.raw,
+                u64::MAX,
+                slot.image_available,
+                vk::Fence::null(),
+            )
+        };
+        let (image_index, suboptimal) = match acquired {
+            Ok(acquired) => acquired,
+            Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => {
+                let mode = present_mode_of(self.swapchain.present_mode);
+                self.recreate_swapchain(size, mode)?;
+                return Ok(FrameOutcome::Recreated);
+            }
+            Err(err) => return Err(err.into()),
+        };
+        if suboptimal {
+            self.needs_recreate = true;
+        }
+        for (id, deltas) in textures.set.drain() {
+            for delta in &deltas {
+                egui_renderer
+                    .set_texture(ctx.queue, self.command_pool, id, delta)
+                    .map_err(|e| Error::Unsupported(format!("egui: {e}")))?;
+            }
+        }
+        let slot = &mut self.slots[slot_index];
+        // Freed textures may still be used by frames in flight: release them when this slot
+        // comes round again.
+        slot.pending_frees.extend(textures.free.drain());
+        let cmd = slot.cmd;
+        let image = image_index as usize;
+        // SAFETY: the slot's previous submission has completed (fence waited above).
+        unsafe {
+            device.reset_command_buffer(cmd, vk::CommandBufferResetFlags::empty())?;
+            device.begin_command_buffer(
+                cmd,
+                &vk::CommandBufferBeginInfo::default()
+                    .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
+            )?;
+        }
+        let marks = self.timer.as_ref().map(|t| t.marks(slot_index));
+        slot.timed = marks.is_some();
+        let plan = self.renderer.plan(frame_state, self.swapchain.extent, true);
+        self.renderer.record(
+            cmd,
+            &self.framebuffers[image],
+            frame_state,
+            &plan,
+            slot_index,
+            marks,
+        )?;
+        let screenshot = want_screenshot && self.screenshot_buffer.is_some();
+        if screenshot {
+            self.record_screenshot_copy(cmd, image);
+        }
+        let extent = self.swapchain.extent;
+        let begin = vk::RenderPassBeginInfo::default()
+            .render_pass(self.overlay_pass)
+            .framebuffer(self.overlay_framebuffers[image])
+            .render_area(vk::Rect2D {
+                offset: vk::Offset2D::default(),
+                extent,
+            });
+        // SAFETY: recording; the overlay pass draws egui over the finished scene.
+        unsafe {
+            device.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE);
+        }
+        self.egui_renderer
+            .as_mut()
+            .expect("made in new")
+            .cmd_draw(cmd, extent, pixels_per_point, primitives)
+            .map_err(|e| Error::Unsupported(format!("egui: {e}")))?;
+        let slot = &self.slots[slot_index];
+        let render_finished = self.swapchain.render_finished[image];
+        // SAFETY: ends the pass begun above; the semaphores and fence are this frame's.
+        unsafe {
+            device.cmd_end_render_pass(cmd);
+            device.end_command_buffer(cmd)?;
+            let waits = [slot.image_available];
+            let stages = [vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT];
+            let cmds = [cmd];
+            let signals = [render_finished];
+            let submit = [vk::SubmitInfo::default()
+                .wait_semaphores(&waits)
+                .wait_dst_stage_mask(&stages)
+                .command_buffers(&cmds)
+                .signal_semaphores(&signals)];
+            // Reset only now: an error between the wait and here leaves the fence signalled,
+            // so the next wait on it cannot hang.
+            device.reset_fences(&[slot.in_flight])?;
+            device.queue_submit(ctx.queue, &submit, slot.in_flight)?;
+        }
+        let cpu_ms = started.elapsed().as_secs_f64() * 1e3;
+        let swapchains = [self.swapchain.raw];
+        let indices = [image_index];
+        let waits = [render_finished];
+        let present = vk::PresentInfoKHR::default()
+            .wait_semaphores(&waits)
+            .swapchains(&swapchains)
+            .image_indices(&indices);
+        // SAFETY: presenting the image rendered above, after its semaphore.
+        match unsafe { self.swapchain_loader.queue_present(ctx.queue, &present) } {
+            Ok(false) => {}
+            Ok(true) | Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => self.needs_recreate = true,
+            Err(err) => return Err(err.into()),
+        }
+        self.current = (self.current + 1) % FRAMES_IN_FLIGHT;
+        let shot = if screenshot {
+            // SAFETY: wait for this frame only; its copy is then in the host-visible buffer.
+            unsafe { device.wait_for_fences(&[slot.in_flight], true, u64::MAX)? };
+            Some(self.read_screenshot())
+        } else {
+            None
+        };
+        Ok(FrameOutcome::Presented {
+            cpu_ms,
+            gpu_passes,
+            plan: plan.stats,
+            screenshot: shot,
+        })
+    }
+
+    /// Copies swapchain image `image` (in COLOR_ATTACHMENT_OPTIMAL after the scene passes) into
+    /// the screenshot buffer and returns it to COLOR_ATTACHMENT_OPTIMAL for the overlay pass.
+    pub(super) fn record_screenshot_copy(&self, cmd: vk::CommandBuffer, image: usize) {
+        let device = &self.ctx.device;
+        let raw = self.swapchain.images[image];
+        let buffer = self.screenshot_buffer.as_ref().expect("checked by caller");
+        let extent = self.swapchain.extent;
+        let region = [whole_image_copy(vk::ImageAspectFlags::COLOR, extent)];
+        // SAFETY: recording outside a render pass; layouts match the scene pass's final layout.
+        unsafe {
+            device.cmd_pipeline_barrier(
+                cmd,
+                vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::DependencyFlags::empty(),
+                &[],
+                &[],
+                &[color_image_barrier(
+                    raw,
+                    (
+                        vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+                        vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                    ),
+                    (
+                        vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
+                        vk::AccessFlags::TRANSFER_READ,
+                    ),
+                )],
+            );
+            device.cmd_copy_image_to_buffer(
+                cmd,
+                raw,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                buffer.raw,
+                &region,
+            );
+            device.cmd_pipeline_barrier(
+                cmd,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT | vk::PipelineStageFlags::HOST,
+                vk::DependencyFlags::empty(),
+                &[vk::MemoryBarrier::default()
+                    .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+                    .dst_access_mask(vk::AccessFlags::HOST_READ)],
+                &[],
+                &[color_image_barrier(
+                    raw,
+                    (
+                        vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                        vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+                    ),
+                    (
+                        vk::AccessFlags::empty(),
+                        vk::AccessFlags::COLOR_ATTACHMENT_READ
+                            | vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
+                    ),
+                )],
+            );
+        }
+    }
+
+    /// The screenshot buffer as RGBA (swapchain images are often BGRA).
+    pub(super) fn read_screenshot(&self) -> RgbaImage {
+        let extent = self.swapchain.extent;
+        let mut bytes = self
+            .screenshot_buffer
+            .as_ref()
+            .expect("checked by caller")
+            .read()
+            .to_vec();
+        if matches!(
+            self.swapchain.format.format,
+            vk::Format::B8G8R8A8_UNORM | vk::Format::B8G8R8A8_SRGB
+        ) {
+            for pixel in bytes.chunks_exact_mut(4) {
+                pixel.swap(0, 2);
+            }
+        }
+        RgbaImage::from_raw(extent.width, extent.height, bytes).expect("screenshot size")
+    }
+}
+
+impl Drop for WindowGpu {
+    fn drop(&mut self) {
+        let _ = self.wait_idle();
+        let ctx = self.ctx.clone();
+        // egui's renderer destroys its own objects when dropped.
+        self.egui_renderer = None;
+        self.destroy_size_dependent();
+        // SAFETY: the device is idle; these objects are ours alone.
+        unsafe {
+            ctx.device.destroy_render_pass(self.overlay_pass, None);
+            for slot in self.slots.drain(..) {
+                ctx.device.destroy_fence(slot.in_flight, None);
+                ctx.device.destroy_semaphore(slot.image_available, None);
+            }
+            ctx.device.destroy_command_pool(self.command_pool, None);
+        }
+        if let Some(timer) = &mut self.timer {
+            timer.destroy(&ctx);
+        }
+        self.swapchain.destroy(&ctx, &self.swapchain_loader);
+        // SAFETY: the swapchain made from the surface is gone.
+        unsafe { self.surface_loader.destroy_surface(self.surface, None) };
+        // The renderer drops with the fields, after this, and the context after it.
+    }
+}

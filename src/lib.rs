@@ -9,6 +9,7 @@
 //! module per Vulkan concept; [`renderer`] records the frame into a target it is given, and
 //! [`offscreen`] is the headless target with read-back that `reflector render` and the tests use.
 
+pub mod accuracy;
 pub mod assets;
 pub mod bench;
 pub mod capture;
@@ -24,6 +25,7 @@ pub mod offscreen;
 pub mod output;
 pub mod plan;
 pub mod precision;
+pub mod reference;
 pub mod renderer;
 pub mod scene;
 pub mod scene_file;

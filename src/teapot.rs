@@ -250,6 +250,16 @@ impl Patch {
     }
 }
 
+impl Patch {
+    /// The patch turned into the scene's y-up frame (a rotation, so the Bezier surface, its
+    /// derivatives and its outward orientation turn with it).
+    pub fn y_up(&self) -> Patch {
+        Patch {
+            points: self.points.map(|row| row.map(to_y_up)),
+        }
+    }
+}
+
 /// Newell's z-up to the scene's y-up: a rotation (x, y, z) → (x, z, −y), which keeps winding.
 fn to_y_up(v: DVec3) -> DVec3 {
     DVec3::new(v.x, v.z, -v.y)

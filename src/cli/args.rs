@@ -9,7 +9,7 @@ use glam::Vec3;
 
 use planar_reflector::assets::SceneAssets;
 use planar_reflector::scene::{self, ClipChoice, ClipMethod, MeshSource, Scene, Stage};
-use planar_reflector::teapot;
+use planar_reflector::{reference, teapot};
 
 #[derive(Args)]
 pub(crate) struct DeviceArgs {
@@ -32,6 +32,41 @@ pub(crate) enum DepthFormatArg {
 pub(crate) enum Backend {
     Vulkan,
     Wgpu,
+    /// The CPU ray tracer of the same scene, the ground truth (see --spp).
+    Reference,
+}
+
+/// The reference renderer's settings.
+#[derive(Args)]
+pub(crate) struct ReferenceArgs {
+    /// Reference: samples per pixel, a square (n × n stratified).
+    #[arg(long, default_value_t = reference::DEFAULT_SPP, value_parser = parse_spp)]
+    pub(crate) spp: u32,
+    /// Reference: the jitter's seed (the same seed gives the same image).
+    #[arg(long, default_value_t = 0)]
+    pub(crate) seed: u64,
+    /// Reference: the teapot's tessellation for the ray search (normals come from the patches).
+    #[arg(long, default_value_t = reference::DEFAULT_LEVEL, value_parser = clap::value_parser!(u32).range(1..=512))]
+    pub(crate) reference_level: u32,
+}
+
+impl ReferenceArgs {
+    pub(crate) fn options(&self) -> reference::ReferenceOptions {
+        reference::ReferenceOptions {
+            spp: self.spp,
+            seed: self.seed,
+        }
+    }
+}
+
+pub(crate) fn parse_spp(s: &str) -> Result<u32, String> {
+    match s.parse::<u32>() {
+        Ok(n) if reference::sampling::strata(n).is_some() && n <= reference::MAX_SPP => Ok(n),
+        _ => Err(format!(
+            "expected a square number of samples from 1 to {} (1, 4, 16, 64, 256, ...), got {s:?}",
+            reference::MAX_SPP
+        )),
+    }
 }
 
 /// What frame to draw: shared by `render` and `compare`.
@@ -134,6 +169,8 @@ pub(crate) struct RenderArgs {
     pub(crate) depth_format: Option<DepthFormatArg>,
     #[arg(long, value_enum, default_value = "vulkan")]
     pub(crate) backend: Backend,
+    #[command(flatten)]
+    pub(crate) reference: ReferenceArgs,
     #[command(flatten)]
     pub(crate) frame: FrameArgs,
 }

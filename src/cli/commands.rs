@@ -8,6 +8,7 @@ use planar_reflector::compare::{self, CompareOptions};
 use planar_reflector::frame::FrameState;
 use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::output::write_png;
+use planar_reflector::reference::ReferenceScene;
 use planar_reflector::scene::{ClipMethod, Stage};
 use planar_reflector::vk::context::Validation;
 use planar_reflector::vk::swapchain::PresentMode;
@@ -62,6 +63,30 @@ pub(crate) fn render(args: RenderArgs) -> Result<()> {
     )
     .with_clip(frame.clip);
     let (capture, method) = match args.backend {
+        Backend::Reference => {
+            if frame.stage != Stage::Oblique {
+                bail!(
+                    "the reference renders the finished technique, stage 4 (got --stage {})",
+                    frame.stage.number()
+                );
+            }
+            let started = std::time::Instant::now();
+            let scene =
+                ReferenceScene::new(&frame.scene, &frame.assets, args.reference.reference_level)?;
+            let traced = scene.render(&state, width, height, &args.reference.options())?;
+            write_png(&args.out, &traced.image)?;
+            println!(
+                "wrote {} (reference, {} spp, seed {}, teapot level {}, {} triangles, t = {}, {width}x{height}) in {:.1} s",
+                args.out.display(),
+                args.reference.spp,
+                args.reference.seed,
+                args.reference.reference_level,
+                scene.triangle_count(),
+                f.time,
+                started.elapsed().as_secs_f64(),
+            );
+            return Ok(());
+        }
         Backend::Vulkan => {
             let ctx = context(&f.device)?;
             let log = ctx.validation_log();
@@ -123,6 +148,7 @@ pub(crate) fn render(args: RenderArgs) -> Result<()> {
         match args.backend {
             Backend::Vulkan => "Vulkan",
             Backend::Wgpu => "wgpu",
+            Backend::Reference => unreachable!("written above"),
         },
         frame.stage.number(),
         f.time,

@@ -1,0 +1,364 @@
+//! The reference renderer: a CPU ray tracer of the scene model that the four rasterized
+//! techniques approximate, the ground truth that `compare --against reference` and
+//! `bench` measure every setting's error against.
+//!
+//! What it computes, per sample of a stratified n × n grid in each pixel (box filter, as MSAA's
+//! resolve):
+//! - a primary ray from the eye through the sample, between the near and the far plane;
+//! - the nearest of the objects (the teapot as its exact Bezier surface: triangles of
+//!   [`DEFAULT_LEVEL`] found through a BVH, normals from the patches; other meshes as given) and
+//!   the ground rectangle;
+//! - an object: the seed's Blinn-Phong, clamped as an 8-bit target clamps;
+//! - the ground: `alpha·texture + (1 − alpha)·mirror`, the texture bilinear at the hit, and the
+//!   mirror one ideal bounce off the plane onto the objects (the clear colour where it meets
+//!   none, or where the camera is behind the mirror). What lies beyond the ground stays hidden,
+//!   as the composition pass's depth test hides it.
+//!
+//! No shadows, no interreflection between objects, no light through the ground: the rasterizer
+//! has none of them, and the reference measures its approximations (tessellation, sampling,
+//! texture filtering, depth precision), not a different scene.
+
+pub mod geometry;
+pub mod sampling;
+pub mod shading;
+
+use glam::{DMat4, DVec2, DVec3, DVec4, Vec4Swizzles};
+use image::RgbaImage;
+use rayon::prelude::*;
+
+use crate::accuracy::Coverage;
+use crate::assets::SceneAssets;
+use crate::frame::FrameState;
+use crate::scene::{MeshSource, Scene};
+use crate::{Error, Result};
+use geometry::{Instances, MeshBvh};
+use shading::{saturate, shade_object, Light, Texture};
+
+/// Samples per pixel by default: 8 × 8 strata.
+pub const DEFAULT_SPP: u32 = 64;
+/// The teapot's tessellation for the search: far finer than any rasterized level (the bench's
+/// finest is 32), and fine enough that doubling it changes no pixel visibly (docs/speed-vs-error.md).
+pub const DEFAULT_LEVEL: u32 = 64;
+/// The largest sample count a pixel takes (64 × 64 strata).
+pub const MAX_SPP: u32 = 4096;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ReferenceOptions {
+    /// Samples per pixel, a square (stratified n × n).
+    pub spp: u32,
+    /// The jitter's seed: the same seed gives the same image.
+    pub seed: u64,
+}
+
+impl Default for ReferenceOptions {
+    fn default() -> Self {
+        ReferenceOptions {
+            spp: DEFAULT_SPP,
+            seed: 0,
+        }
+    }
+}
+
+/// A traced frame: the image (8-bit, as the rasterizer's target) and each pixel's coverage by
+/// the four classes of surface.
+pub struct ReferenceImage {
+    pub image: RgbaImage,
+    pub coverage: Vec<Coverage>,
+}
+
+/// The scene's meshes behind their BVHs, built once and traced in any frame.
+pub struct ReferenceScene {
+    meshes: Vec<MeshBvh>,
+    texture: Texture,
+    teapot_level: u32,
+}
+
+impl ReferenceScene {
+    /// The meshes of `scene` (loaded as `assets`): the teapot from its patches at `teapot_level`,
+    /// every other mesh as loaded.
+    pub fn new(scene: &Scene, assets: &SceneAssets, teapot_level: u32) -> Result<ReferenceScene> {
+        if teapot_level < 1 {
+            return Err(Error::InvalidArgument(
+                "the reference's teapot level must be at least 1".into(),
+            ));
+        }
+        let meshes = scene
+            .meshes
+            .iter()
+            .zip(&assets.meshes)
+            .map(|(source, mesh)| match source {
+                MeshSource::Teapot => MeshBvh::teapot(teapot_level),
+                MeshSource::File { .. } => MeshBvh::from_mesh(mesh),
+            })
+            .collect();
+        Ok(ReferenceScene {
+            meshes,
+            texture: Texture::new(&assets.texture),
+            teapot_level,
+        })
+    }
+
+    pub fn teapot_level(&self) -> u32 {
+        self.teapot_level
+    }
+
+    /// Triangles searched, over all meshes.
+    pub fn triangle_count(&self) -> usize {
+        self.meshes.iter().map(MeshBvh::triangle_count).sum()
+    }
+
+    /// Traces `frame` at `width × height`, in parallel over rows.
+    pub fn render(
+        &self,
+        frame: &FrameState,
+        width: u32,
+        height: u32,
+        options: &ReferenceOptions,
+    ) -> Result<ReferenceImage> {
+        let n = sampling::strata(options.spp)
+            .filter(|_| options.spp <= MAX_SPP)
+            .ok_or_else(|| {
+                Error::InvalidArgument(format!(
+                    "--spp must be a square from 1 to {MAX_SPP} (n × n strata), got {}",
+                    options.spp
+                ))
+            })?;
+        if width == 0 || height == 0 {
+            return Err(Error::InvalidArgument("the image must not be empty".into()));
+        }
+        let view = FrameView::new(self, frame);
+        let row_len = width as usize;
+        let mut pixels = vec![0u8; row_len * height as usize * 4];
+        let mut coverage = vec![Coverage::default(); row_len * height as usize];
+        let samples = (n * n) as f64;
+        pixels
+            .par_chunks_mut(row_len * 4)
+            .zip(coverage.par_chunks_mut(row_len))
+            .enumerate()
+            .for_each(|(y, (row, row_coverage))| {
+                for x in 0..width as usize {
+                    let mut colour = DVec3::ZERO;
+                    let mut cover = [0u32; 3];
+                    for k in 0..n * n {
+                        let (dx, dy) = sampling::offset(options.seed, x as u32, y as u32, k, n);
+                        let ndc = DVec2::new(
+                            2.0 * (x as f64 + dx) / width as f64 - 1.0,
+                            2.0 * (y as f64 + dy) / height as f64 - 1.0,
+                        );
+                        let sample = view.trace(ndc);
+                        colour += sample.colour;
+                        cover[0] += sample.object as u32;
+                        cover[1] += sample.reflection as u32;
+                        cover[2] += sample.ground as u32;
+                    }
+                    let c = colour / samples;
+                    let to_byte = |v: f64| (v * 255.0).round().clamp(0.0, 255.0) as u8;
+                    row[x * 4..x * 4 + 4].copy_from_slice(&[
+                        to_byte(c.x),
+                        to_byte(c.y),
+                        to_byte(c.z),
+                        255,
+                    ]);
+                    row_coverage[x] = Coverage {
+                        object: (cover[0] as f64 / samples) as f32,
+                        reflection: (cover[1] as f64 / samples) as f32,
+                        ground: (cover[2] as f64 / samples) as f32,
+                    };
+                }
+            });
+        let image =
+            RgbaImage::from_raw(width, height, pixels).expect("the buffer has the image's size");
+        Ok(ReferenceImage { image, coverage })
+    }
+
+    /// Where the reference's primary ray through normalized device coordinates `ndc` ends: for
+    /// tests that check the tracer against the reflection matrix.
+    pub fn trace_point(&self, frame: &FrameState, ndc: DVec2) -> TracedPoint {
+        FrameView::new(self, frame).trace_point(ndc)
+    }
+}
+
+/// Where a primary ray ended: on an object, or on the ground with the mirror's bounce.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum TracedPoint {
+    Nothing,
+    Object(DVec3),
+    /// The ground point, and the object point its reflected ray reaches (if any).
+    Ground(DVec3, Option<DVec3>),
+}
+
+/// One sample's colour and what it hit.
+struct Sample {
+    colour: DVec3,
+    object: bool,
+    ground: bool,
+    reflection: bool,
+}
+
+/// One frame of a [`ReferenceScene`]: the objects placed, the camera's inverse, the ground.
+struct FrameView<'a> {
+    meshes: &'a [MeshBvh],
+    texture: &'a Texture,
+    instances: Instances,
+    world_from_clip: DMat4,
+    clip_from_world: DMat4,
+    reflection: DMat4,
+    /// `(n, d)`, the unit front normal, eye-relative.
+    plane: DVec4,
+    ground_from_world: DMat4,
+    light: Light,
+    alpha: f64,
+    clear: DVec3,
+    /// The mirror shows the reflection: the camera in front of it and the frame reflecting.
+    reflects: bool,
+}
+
+impl<'a> FrameView<'a> {
+    fn new(scene: &'a ReferenceScene, frame: &FrameState) -> FrameView<'a> {
+        let light = frame.real.light_position;
+        let terms = frame.real.light_terms;
+        FrameView {
+            meshes: &scene.meshes,
+            texture: &scene.texture,
+            instances: Instances::new(&frame.objects, &frame.object_meshes, &scene.meshes),
+            world_from_clip: frame.clip_from_world.inverse(),
+            clip_from_world: frame.clip_from_world,
+            reflection: frame.reflection_transform,
+            plane: frame.mirror_plane,
+            ground_from_world: frame.ground.model().as_dmat4().inverse(),
+            light: Light {
+                position: DVec3::new(light[0] as f64, light[1] as f64, light[2] as f64),
+                emitted: terms[0] as f64,
+                ambient: terms[1] as f64,
+            },
+            alpha: terms[2] as f64,
+            clear: DVec3::new(
+                frame.clear_color[0] as f64,
+                frame.clear_color[1] as f64,
+                frame.clear_color[2] as f64,
+            ),
+            reflects: frame.reflection && frame.mirror_in_front,
+        }
+    }
+
+    /// The primary ray through `ndc`: a unit direction from the eye (the origin) and the
+    /// parameters where it crosses the near and the far plane.
+    fn primary(&self, ndc: DVec2) -> (DVec3, f64, f64) {
+        let unproject = |z: f64| {
+            let p = self.world_from_clip * DVec4::new(ndc.x, ndc.y, z, 1.0);
+            p.xyz() / p.w
+        };
+        let (near, far) = (unproject(0.0), unproject(1.0));
+        let direction = near.normalize();
+        (direction, near.length(), far.dot(direction))
+    }
+
+    /// The ground rectangle along a ray: `(t, point, (u, v), seen from the front)`.
+    fn ground(
+        &self,
+        origin: DVec3,
+        direction: DVec3,
+        t_min: f64,
+        t_max: f64,
+    ) -> Option<(f64, DVec3, DVec2, bool)> {
+        let n = self.plane.xyz();
+        let facing = n.dot(direction);
+        if facing == 0.0 {
+            return None;
+        }
+        let t = -(n.dot(origin) + self.plane.w) / facing;
+        if !(t > t_min && t < t_max) {
+            return None;
+        }
+        let p = origin + t * direction;
+        let q = self.ground_from_world.transform_point3(p);
+        ((0.0..=1.0).contains(&q.x) && (0.0..=1.0).contains(&q.z))
+            .then(|| (t, p, DVec2::new(q.x, q.z), facing < 0.0))
+    }
+
+    /// The object a ray off the mirror at `point` reaches, within the virtual camera's far plane.
+    fn bounce(&self, point: DVec3, direction: DVec3) -> Option<geometry::ObjectHit> {
+        let n = self.plane.xyz();
+        let reflected = direction - 2.0 * n.dot(direction) * n;
+        // Start a hair above the plane: the mirror itself is not an object.
+        let t_min = 1e-9 * (1.0 + point.length());
+        let hit = self
+            .instances
+            .closest(self.meshes, point, reflected, t_min, f64::INFINITY)?;
+        // The virtual camera sees the hit where the real one sees its mirror image.
+        let clip =
+            self.clip_from_world * self.reflection.transform_point3(hit.position).extend(1.0);
+        (clip.z <= clip.w).then_some(hit)
+    }
+
+    fn trace(&self, ndc: DVec2) -> Sample {
+        let (direction, t_near, t_far) = self.primary(ndc);
+        let object = self
+            .instances
+            .closest(self.meshes, DVec3::ZERO, direction, t_near, t_far);
+        let t_object = object.map_or(t_far, |o| o.t);
+        if let Some((_, point, uv, front)) = self.ground(DVec3::ZERO, direction, t_near, t_object) {
+            let mut reflection = false;
+            let mirror = if self.reflects && front {
+                match self.bounce(point, direction) {
+                    Some(hit) => {
+                        reflection = true;
+                        let n = self.plane.xyz();
+                        let reflected = direction - 2.0 * n.dot(direction) * n;
+                        let instance = self.instances.get(hit.instance);
+                        saturate(shade_object(
+                            &hit,
+                            instance,
+                            &self.light,
+                            -reflected.normalize(),
+                        ))
+                    }
+                    None => self.clear,
+                }
+            } else {
+                self.clear
+            };
+            let texture = self.texture.sample(uv.x, uv.y);
+            return Sample {
+                colour: saturate(self.alpha * texture + (1.0 - self.alpha) * mirror),
+                object: false,
+                ground: true,
+                reflection,
+            };
+        }
+        match object {
+            Some(hit) => Sample {
+                colour: saturate(shade_object(
+                    &hit,
+                    self.instances.get(hit.instance),
+                    &self.light,
+                    -direction,
+                )),
+                object: true,
+                ground: false,
+                reflection: false,
+            },
+            None => Sample {
+                colour: self.clear,
+                object: false,
+                ground: false,
+                reflection: false,
+            },
+        }
+    }
+
+    fn trace_point(&self, ndc: DVec2) -> TracedPoint {
+        let (direction, t_near, t_far) = self.primary(ndc);
+        let object = self
+            .instances
+            .closest(self.meshes, DVec3::ZERO, direction, t_near, t_far);
+        let t_object = object.map_or(t_far, |o| o.t);
+        if let Some((_, point, _, front)) = self.ground(DVec3::ZERO, direction, t_near, t_object) {
+            let bounce = (self.reflects && front)
+                .then(|| self.bounce(point, direction))
+                .flatten();
+            return TracedPoint::Ground(point, bounce.map(|h| h.position));
+        }
+        object.map_or(TracedPoint::Nothing, |o| TracedPoint::Object(o.position))
+    }
+}

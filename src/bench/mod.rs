@@ -3,6 +3,8 @@
 //! [`stats`] summarises timing samples (median and percentiles); [`report`] writes the results
 //! as CSV, Markdown and PNG plots and shows progress while they are measured.
 
+pub mod measure;
 pub mod report;
 pub mod scale;
+pub mod setting;
 pub mod stats;

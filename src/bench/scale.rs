@@ -18,30 +18,14 @@ use crate::bench::report::{progress_bar, Cell, Plot, Series, Table};
 use crate::bench::stats::{median, percentiles, Percentiles};
 use crate::capture::Capture;
 use crate::frame::FrameState;
-use crate::offscreen::{OffscreenRenderer, OffscreenSettings};
 use crate::plan::{DrawCounts, PlanStats};
-use crate::scene::{Scene, Stage};
+use crate::scene::{ClipMethod, Scene, Stage};
 use crate::teapot;
 use crate::vk::{Context, ContextOptions};
-use crate::wgpu_renderer::{WgpuRenderer, WgpuSettings};
 use crate::{Error, Result};
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Backend {
-    Vulkan,
-    Wgpu,
-}
-
-impl Backend {
-    pub const ALL: [Backend; 2] = [Backend::Vulkan, Backend::Wgpu];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Backend::Vulkan => "vulkan",
-            Backend::Wgpu => "wgpu",
-        }
-    }
-}
+pub use super::setting::Backend;
+use super::setting::{AnyRenderer, Setting};
 
 #[derive(Clone, Debug)]
 pub struct ScaleOptions {
@@ -113,21 +97,6 @@ fn frame_time(i: usize) -> f32 {
     0.5 + i as f32 / 60.0
 }
 
-/// A renderer of either backend.
-enum AnyRenderer {
-    Vulkan(Box<OffscreenRenderer>),
-    Wgpu(Box<WgpuRenderer>),
-}
-
-impl AnyRenderer {
-    fn render(&mut self, frame: &FrameState) -> Result<Capture> {
-        match self {
-            AnyRenderer::Vulkan(r) => r.render_frame(frame),
-            AnyRenderer::Wgpu(r) => r.render_frame(frame),
-        }
-    }
-}
-
 /// Runs the sweep; `on_row` sees the rows so far after each setting (the command rewrites its CSV
 /// then, so that an interrupted sweep keeps what it measured).
 pub fn run(options: &ScaleOptions, mut on_row: impl FnMut(&[ScaleRow])) -> Result<ScaleRun> {
@@ -145,41 +114,22 @@ pub fn run(options: &ScaleOptions, mut on_row: impl FnMut(&[ScaleRow])) -> Resul
         texture: assets::load_texture(&assets::default_texture_path())?,
     };
     let aspect = options.width as f32 / options.height as f32;
-    let settings = OffscreenSettings {
-        width: options.width,
-        height: options.height,
-        samples: options.samples,
-        depth_format: None,
-        stencil_readback: false,
-    };
     let bar = progress_bar((options.counts.len() * 4) as u64, "settings");
     let mut rows = Vec::new();
     for &n in &options.counts {
         let scene = Scene::teapots(n);
         for backend in Backend::ALL {
-            let mut renderer = match backend {
-                Backend::Vulkan => AnyRenderer::Vulkan(Box::new(OffscreenRenderer::new(
-                    ctx.clone(),
-                    settings,
-                    &assets,
-                )?)),
-                Backend::Wgpu => {
-                    let wgpu_settings = WgpuSettings {
-                        width: options.width,
-                        height: options.height,
-                        samples: options.samples,
-                        stencil_readback: false,
-                    };
-                    let r = WgpuRenderer::new(
-                        Some(device.as_str()),
-                        options.validation,
-                        wgpu_settings,
-                        &assets,
-                        &[],
-                    )?;
-                    AnyRenderer::Wgpu(Box::new(r))
-                }
+            let setting = Setting {
+                backend,
+                samples: options.samples,
+                level: options.level,
+                // The context's choice (D24S8 where supported); the plan's own clip choice.
+                depth_format: None,
+                clip: ClipMethod::Oblique,
+                width: options.width,
+                height: options.height,
             };
+            let mut renderer = AnyRenderer::new(&ctx, options.validation, &setting, &assets)?;
             for reflection in [true, false] {
                 bar.set_message(format!(
                     "{} N={n} reflection {}",
@@ -201,10 +151,7 @@ pub fn run(options: &ScaleOptions, mut on_row: impl FnMut(&[ScaleRow])) -> Resul
                         scene_ms.push(scene_time);
                     }
                 }
-                let memory_bytes = match &renderer {
-                    AnyRenderer::Vulkan(_) => Some(ctx.allocated_bytes()),
-                    AnyRenderer::Wgpu(r) => r.allocated_bytes(),
-                };
+                let memory_bytes = renderer.memory_bytes(&ctx);
                 rows.push(summarize(
                     backend,
                     n,

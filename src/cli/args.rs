@@ -237,10 +237,16 @@ pub(crate) struct BenchArgs {
 
 #[derive(Args)]
 pub(crate) struct CompareArgs {
+    /// What to compare the Vulkan renderer with: the wgpu renderer, or (both backends against)
+    /// the ray-traced reference.
+    #[arg(long, value_enum, default_value = "wgpu")]
+    pub(crate) against: Against,
+    #[command(flatten)]
+    pub(crate) reference: ReferenceArgs,
     /// Frames timed per backend, after two warm-up frames; times are medians.
     #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..=10000))]
     pub(crate) frames: u32,
-    /// Write |Vulkan − wgpu| ×16 here (PNG).
+    /// Write |Vulkan − wgpu| ×16 (with --against reference: |Vulkan − reference| ×16) here (PNG).
     #[arg(long, value_name = "FILE.png")]
     pub(crate) diff: Option<PathBuf>,
     /// Print one JSON object instead of the table.
@@ -248,6 +254,12 @@ pub(crate) struct CompareArgs {
     pub(crate) json: bool,
     #[command(flatten)]
     pub(crate) frame: FrameArgs,
+}
+
+#[derive(Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub(crate) enum Against {
+    Wgpu,
+    Reference,
 }
 
 /// The scene, stage and assets a `FrameArgs` asks for, checked.

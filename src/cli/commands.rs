@@ -164,6 +164,9 @@ pub(crate) fn compare_backends(args: CompareArgs) -> Result<()> {
     }
     let f = &args.frame;
     let frame = f.load()?;
+    if args.against == Against::Reference {
+        return super::against_reference::compare(&args, frame);
+    }
     let options = CompareOptions {
         scene: frame.scene,
         stage: frame.stage,

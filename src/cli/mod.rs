@@ -1,6 +1,7 @@
 //! The `reflector` command line, apart from `main`: the arguments, the commands and the
 //! precision table.
 
+pub(crate) mod against_reference;
 pub(crate) mod args;
 pub(crate) mod commands;
 pub(crate) mod precision;

@@ -1,0 +1,126 @@
+//! Measuring one setting: its frame times over the animated scene, and its error against the
+//! reference at one frame (the image and each pixel's class coverage, read from two renders of
+//! the class scene, see `accuracy`).
+
+use std::sync::Arc;
+
+use image::RgbaImage;
+
+use super::setting::{AnyRenderer, Setting};
+use super::stats::{median, percentiles, Percentiles};
+use crate::accuracy::{self, Coverage, ErrorFigures};
+use crate::assets::SceneAssets;
+use crate::frame::FrameState;
+use crate::plan::PlanStats;
+use crate::reference::ReferenceImage;
+use crate::scene::{Scene, Stage};
+use crate::vk::Context;
+use crate::{Error, Result};
+
+/// A frame's time in the animation: 60 frames a second from t = `start`.
+pub fn frame_time(start: f32, i: usize) -> f32 {
+    start + i as f32 / 60.0
+}
+
+/// Frame times of one setting, in milliseconds.
+#[derive(Clone, Copy, Debug)]
+pub struct Timing {
+    /// From timestamp queries; `None` where the queue has none.
+    pub gpu_ms: Option<Percentiles>,
+    /// Recording and submitting the frame (uniforms and instances written).
+    pub cpu_ms: Percentiles,
+    /// Until the frame is read back.
+    pub frame_ms: f64,
+    pub memory_bytes: Option<u64>,
+    pub stats: PlanStats,
+}
+
+/// Times `frames` frames of the animated scene from t = `start`, after `warmup` untimed ones.
+pub fn time_frames(
+    ctx: &Context,
+    renderer: &mut AnyRenderer,
+    setting: &Setting,
+    scene: &Scene,
+    start: f32,
+    warmup: usize,
+    frames: usize,
+) -> Result<Timing> {
+    if frames == 0 {
+        return Err(Error::InvalidArgument(
+            "at least one frame must be timed".into(),
+        ));
+    }
+    let aspect = setting.width as f32 / setting.height as f32;
+    let (mut gpu, mut cpu, mut wall) = (Vec::new(), Vec::new(), Vec::new());
+    let mut stats = PlanStats::default();
+    for i in 0..warmup + frames {
+        let frame = setting.frame(FrameState::new(
+            scene,
+            Stage::Oblique,
+            frame_time(start, i),
+            aspect,
+        ));
+        let capture = renderer.render(&frame)?;
+        if i >= warmup {
+            gpu.extend(capture.timing.gpu_ms);
+            cpu.push(capture.timing.cpu_ms);
+            wall.push(capture.timing.frame_ms);
+            stats = capture.stats;
+        }
+    }
+    let invalid = || Error::Unsupported("a frame time was not a finite number".into());
+    Ok(Timing {
+        gpu_ms: if gpu.len() == frames {
+            Some(percentiles(&gpu).ok_or_else(invalid)?)
+        } else {
+            None
+        },
+        cpu_ms: percentiles(&cpu).ok_or_else(invalid)?,
+        frame_ms: median(&wall).ok_or_else(invalid)?,
+        memory_bytes: renderer.memory_bytes(ctx),
+        stats,
+    })
+}
+
+/// One frame of a setting and its coverage by class.
+pub struct Rendered {
+    pub image: RgbaImage,
+    pub coverage: Vec<Coverage>,
+}
+
+/// Renders `scene` at `time` with `renderer`, and the class scene with and without the
+/// reflection with a second renderer of the same setting (its texture differs).
+pub fn render_with_coverage(
+    ctx: &Arc<Context>,
+    validation: bool,
+    renderer: &mut AnyRenderer,
+    setting: &Setting,
+    scene: &Scene,
+    assets: &SceneAssets,
+    time: f32,
+) -> Result<Rendered> {
+    let aspect = setting.width as f32 / setting.height as f32;
+    let frame = |scene: &Scene| setting.frame(FrameState::new(scene, Stage::Oblique, time, aspect));
+    let image = renderer.render(&frame(scene))?.color;
+    let class_scene = accuracy::class_scene(scene);
+    let mut class_renderer =
+        AnyRenderer::new(ctx, validation, setting, &accuracy::class_assets(assets))?;
+    let with = class_renderer.render(&frame(&class_scene))?.color;
+    let without = class_renderer
+        .render(&frame(&class_scene).without_reflection())?
+        .color;
+    Ok(Rendered {
+        image,
+        coverage: accuracy::coverage_from_class_renders(&with, &without),
+    })
+}
+
+/// A rendered frame's error against the reference's.
+pub fn error_against(reference: &ReferenceImage, rendered: &Rendered) -> ErrorFigures {
+    accuracy::error_figures(
+        &reference.image,
+        &reference.coverage,
+        &rendered.image,
+        &rendered.coverage,
+    )
+}

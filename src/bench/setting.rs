@@ -1,0 +1,173 @@
+//! One setting of a rasterizer (backend, MSAA, the teapot's tessellation, depth format, clip
+//! method, resolution) and a renderer of either backend made for it. The benchmarks and
+//! `compare --against reference` measure settings through these.
+
+use std::sync::Arc;
+
+use crate::assets::SceneAssets;
+use crate::capture::Capture;
+use crate::frame::FrameState;
+use crate::offscreen::{OffscreenRenderer, OffscreenSettings};
+use crate::scene::{ClipChoice, ClipMethod};
+use crate::teapot;
+use crate::vk::{Context, DepthFormat};
+use crate::wgpu_renderer::{WgpuRenderer, WgpuSettings};
+use crate::Result;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Backend {
+    Vulkan,
+    Wgpu,
+}
+
+impl Backend {
+    pub const ALL: [Backend; 2] = [Backend::Vulkan, Backend::Wgpu];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Backend::Vulkan => "vulkan",
+            Backend::Wgpu => "wgpu",
+        }
+    }
+}
+
+/// What trades a rasterizer's speed for its accuracy.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Setting {
+    pub backend: Backend,
+    pub samples: u32,
+    /// The teapot's tessellation level (quads per patch side).
+    pub level: u32,
+    /// Vulkan's depth-stencil format; `None` for wgpu, whose `Depth24PlusStencil8` the
+    /// implementation picks.
+    pub depth_format: Option<DepthFormat>,
+    pub clip: ClipMethod,
+    pub width: u32,
+    pub height: u32,
+}
+
+impl Setting {
+    /// The renderer's defaults: Vulkan, MSAA 4, level 10, D24S8, oblique clipping, 860 × 540.
+    pub const DEFAULT: Setting = Setting {
+        backend: Backend::Vulkan,
+        samples: 4,
+        level: teapot::DEFAULT_LEVEL,
+        depth_format: Some(DepthFormat::D24S8),
+        clip: ClipMethod::Oblique,
+        width: 860,
+        height: 540,
+    };
+
+    pub fn depth_format_name(&self) -> &'static str {
+        self.depth_format
+            .map_or("Depth24PlusStencil8", |f| match f {
+                DepthFormat::D24S8 => "D24S8",
+                DepthFormat::D32S8 => "D32S8",
+            })
+    }
+
+    pub fn clip_name(&self) -> &'static str {
+        match self.clip {
+            ClipMethod::Oblique => "oblique",
+            ClipMethod::ClipDistance => "clip-distance",
+            ClipMethod::Discard => "discard",
+            ClipMethod::None => "none",
+        }
+    }
+
+    /// A short label for plots: what sets it apart from the default, at its resolution.
+    pub fn label(&self) -> String {
+        let mut parts = vec![
+            if self.backend == Backend::Vulkan {
+                "vk"
+            } else {
+                "wgpu"
+            }
+            .to_string(),
+            format!("{}x", self.samples),
+            format!("L{}", self.level),
+        ];
+        if self.backend == Backend::Vulkan && self.depth_format != Setting::DEFAULT.depth_format {
+            parts.push(self.depth_format_name().into());
+        }
+        if self.clip != ClipMethod::Oblique {
+            parts.push(self.clip_name().into());
+        }
+        parts.join(" ")
+    }
+
+    /// The scene's assets with the teapot (every mesh that is the teapot) at this level.
+    pub fn assets(&self, scene: &crate::scene::Scene, assets: &SceneAssets) -> SceneAssets {
+        let mut assets = assets.clone();
+        for (source, mesh) in scene.meshes.iter().zip(&mut assets.meshes) {
+            if *source == crate::scene::MeshSource::Teapot {
+                *mesh = teapot::tessellate(self.level);
+            }
+        }
+        assets
+    }
+
+    /// `frame` with this setting's clip method.
+    pub fn frame(&self, frame: FrameState) -> FrameState {
+        frame.with_clip(ClipChoice::Forced(self.clip))
+    }
+}
+
+/// A renderer of either backend.
+pub enum AnyRenderer {
+    Vulkan(Box<OffscreenRenderer>),
+    Wgpu(Box<WgpuRenderer>),
+}
+
+impl AnyRenderer {
+    /// A renderer for `setting` drawing `assets` (already at the setting's level); wgpu runs on
+    /// the device `ctx` chose.
+    pub fn new(
+        ctx: &Arc<Context>,
+        validation: bool,
+        setting: &Setting,
+        assets: &SceneAssets,
+    ) -> Result<AnyRenderer> {
+        Ok(match setting.backend {
+            Backend::Vulkan => AnyRenderer::Vulkan(Box::new(OffscreenRenderer::new(
+                ctx.clone(),
+                OffscreenSettings {
+                    width: setting.width,
+                    height: setting.height,
+                    samples: setting.samples,
+                    depth_format: setting.depth_format,
+                    stencil_readback: false,
+                },
+                assets,
+            )?)),
+            Backend::Wgpu => AnyRenderer::Wgpu(Box::new(WgpuRenderer::new(
+                Some(ctx.gpu.name.as_str()),
+                validation,
+                WgpuSettings {
+                    width: setting.width,
+                    height: setting.height,
+                    samples: setting.samples,
+                    stencil_readback: false,
+                },
+                assets,
+                &[],
+            )?)),
+        })
+    }
+
+    pub fn render(&mut self, frame: &FrameState) -> Result<Capture> {
+        match self {
+            AnyRenderer::Vulkan(r) => r.render_frame(frame),
+            AnyRenderer::Wgpu(r) => r.render_frame(frame),
+        }
+    }
+
+    /// Device memory held: the Vulkan allocator's total (shared by the context), or what wgpu
+    /// reports.
+    pub fn memory_bytes(&self, ctx: &Context) -> Option<u64> {
+        match self {
+            AnyRenderer::Vulkan(_) => Some(ctx.allocated_bytes()),
+            AnyRenderer::Wgpu(r) => r.allocated_bytes(),
+        }
+    }
+}

@@ -4,7 +4,9 @@
 //! as CSV, Markdown and PNG plots and shows progress while they are measured.
 
 pub mod measure;
+pub mod pareto;
 pub mod report;
 pub mod scale;
 pub mod setting;
 pub mod stats;
+pub mod sweep;

@@ -209,27 +209,36 @@ pub(crate) struct WindowArgs {
 
 #[derive(Args)]
 pub(crate) struct BenchArgs {
-    /// The scene-scale sweep (the only benchmark so far).
+    /// The scene-scale sweep (N teapots) instead of speed against error.
     #[arg(long)]
     pub(crate) scale: bool,
-    /// N = 1 and 100 with 50 frames each instead of the full sweep.
+    /// A small sweep of a few settings (speed against error: 430x270, levels 4 and 10, 20
+    /// frames, 16 spp; --scale: N = 1 and 100, 50 frames).
     #[arg(long)]
     pub(crate) quick: bool,
+    /// Speed against error: a scene file (TOML) in place of the seed's scene.
+    #[arg(long, value_name = "FILE.toml", conflicts_with = "scale")]
+    pub(crate) scene: Option<PathBuf>,
+    #[command(flatten)]
+    pub(crate) reference: ReferenceArgs,
     /// Folder for the CSV, Markdown and PNG files (created if missing).
     #[arg(long, value_name = "DIR")]
     pub(crate) out: PathBuf,
-    /// Timed frames per setting (default 200, or 50 with --quick).
+    /// Timed frames per setting (speed against error: 100, or 20 with --quick; --scale: 200,
+    /// or 50 with --quick).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=100000))]
     pub(crate) frames: Option<u32>,
-    /// Teapot counts to sweep, comma-separated.
-    #[arg(long, value_delimiter = ',', value_name = "N,N,...", value_parser = clap::value_parser!(u32).range(1..=scene::MAX_TEAPOTS as i64))]
+    /// --scale: teapot counts to sweep, comma-separated.
+    #[arg(long, requires = "scale", value_delimiter = ',', value_name = "N,N,...", value_parser = clap::value_parser!(u32).range(1..=scene::MAX_TEAPOTS as i64))]
     pub(crate) counts: Vec<u32>,
-    /// The teapot's tessellation level (10 is the committed asset).
-    #[arg(long, default_value_t = teapot::DEFAULT_LEVEL, value_parser = clap::value_parser!(u32).range(1..=64))]
+    /// --scale: the teapot's tessellation level (10 is the committed asset).
+    #[arg(long, requires = "scale", default_value_t = teapot::DEFAULT_LEVEL, value_parser = clap::value_parser!(u32).range(1..=64))]
     pub(crate) level: u32,
-    #[arg(long, default_value = "860x540", value_parser = parse_size, value_name = "WxH")]
+    /// --scale: the frame size.
+    #[arg(long, requires = "scale", default_value = "860x540", value_parser = parse_size, value_name = "WxH")]
     pub(crate) size: (u32, u32),
-    #[arg(long, default_value_t = 4)]
+    /// --scale: the sample count.
+    #[arg(long, requires = "scale", default_value_t = 4)]
     pub(crate) msaa: u32,
     #[command(flatten)]
     pub(crate) device: DeviceArgs,

@@ -195,7 +195,7 @@ pub(crate) fn compare_backends(args: CompareArgs) -> Result<()> {
 pub(crate) fn bench(args: BenchArgs) -> Result<()> {
     use planar_reflector::bench::{report, scale};
     if !args.scale {
-        bail!("bench: say which benchmark: --scale (scene size against frame cost)");
+        return speed_against_error(args);
     }
     let mut options = if args.quick {
         scale::ScaleOptions::quick()
@@ -231,6 +231,60 @@ pub(crate) fn bench(args: BenchArgs) -> Result<()> {
     let text = scale::markdown(&run, &command);
     report::write_markdown(&md, &text)?;
     report::write_plot_png(&png, &scale::plot(&run), 1200, 800)?;
+    print!("{text}");
+    println!(
+        "wrote {}, {} and {}",
+        csv.display(),
+        md.display(),
+        png.display()
+    );
+    Ok(())
+}
+
+/// `reflector bench`: every setting's time against its error; writes sweep.csv, sweep.md and
+/// sweep.png into --out.
+fn speed_against_error(args: BenchArgs) -> Result<()> {
+    use planar_reflector::bench::{report, sweep};
+    let mut options = if args.quick {
+        sweep::SweepOptions::quick()
+    } else {
+        sweep::SweepOptions::full()
+    };
+    if let Some(frames) = args.frames {
+        options.frames = frames as usize;
+    }
+    // --spp given or not: the quick sweep's 16 unless asked for.
+    if args.quick && args.reference.spp == planar_reflector::reference::DEFAULT_SPP {
+        options.reference.seed = args.reference.seed;
+    } else {
+        options.reference = args.reference.options();
+    }
+    options.reference_level = args.reference.reference_level;
+    options.gpu = args.device.gpu.clone();
+    options.validation = args.device.validation;
+    let scene = match &args.scene {
+        Some(path) => planar_reflector::scene_file::load(path)?,
+        None => planar_reflector::scene::Scene::default(),
+    };
+    let assets = planar_reflector::assets::SceneAssets::load(&scene)?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    let csv = args.out.join("sweep.csv");
+    let mut partial = Ok(());
+    let run = sweep::run(&options, &scene, &assets, |rows| {
+        if partial.is_ok() {
+            partial = report::write_csv(&csv, &sweep::table(rows));
+        }
+    })?;
+    partial?;
+    let command: Vec<String> = std::env::args().collect();
+    let command = format!("reflector {}", command[1..].join(" "));
+    let md = args.out.join("sweep.md");
+    let png = args.out.join("sweep.png");
+    report::write_csv(&csv, &sweep::table(&run.rows))?;
+    let text = sweep::markdown(&run, &command);
+    report::write_markdown(&md, &text)?;
+    report::write_plot_png(&png, &sweep::plot(&run), 1400, 900)?;
     print!("{text}");
     println!(
         "wrote {}, {} and {}",

@@ -1,0 +1,507 @@
+//! `reflector bench`: speed against error. Every setting that trades one for the other (backend,
+//! MSAA, the teapot's tessellation, depth format, clip method, resolution) is timed over the
+//! animated scene and its default frame compared with the ray-traced reference of the same size;
+//! the report draws time against mean FLIP with the Pareto front of each resolution.
+//!
+//! The sweep is a grid over backend × resolution × MSAA × level at the default depth format and
+//! clip method, plus every depth format and clip method at the default MSAA, level and
+//! resolution: depth and clipping change the image only where depth precision or the clip plane
+//! does, so crossing them with the whole grid would multiply the run time for settings the grid
+//! already tells apart.
+//!
+//! Resolution is the user's output size rather than a quality knob, and FLIP of an image is
+//! against the reference at its own size: so each resolution has its own front.
+
+use std::collections::BTreeMap;
+use std::sync::Arc;
+use std::time::Instant;
+
+use super::measure::{self, Timing};
+use super::pareto;
+use super::report::{progress_bar, Cell, Plot, Series, Table};
+use super::setting::{AnyRenderer, Backend, Setting};
+use crate::accuracy::ErrorFigures;
+use crate::assets::SceneAssets;
+use crate::frame::FrameState;
+use crate::reference::{ReferenceImage, ReferenceOptions, ReferenceScene};
+use crate::scene::{ClipMethod, Scene, Stage};
+use crate::vk::{Context, ContextOptions, DepthFormat};
+use crate::{Error, Result};
+
+/// The tessellation levels swept (the committed asset is 10).
+pub const LEVELS: [u32; 6] = [2, 4, 6, 10, 16, 32];
+pub const RESOLUTIONS: [(u32, u32); 3] = [(430, 270), (860, 540), (1720, 1080)];
+const QUICK_LEVELS: [u32; 2] = [4, 10];
+const QUICK_RESOLUTION: (u32, u32) = (430, 270);
+
+#[derive(Clone, Debug)]
+pub struct SweepOptions {
+    pub quick: bool,
+    /// Timed frames per setting, after `warmup` untimed ones.
+    pub frames: usize,
+    pub warmup: usize,
+    /// The frame whose error is measured (and where the timed animation starts).
+    pub time: f32,
+    pub reference: ReferenceOptions,
+    pub reference_level: u32,
+    pub gpu: Option<String>,
+    pub validation: bool,
+}
+
+impl SweepOptions {
+    pub fn full() -> SweepOptions {
+        SweepOptions {
+            quick: false,
+            frames: 100,
+            warmup: 10,
+            time: 0.5,
+            reference: ReferenceOptions::default(),
+            reference_level: crate::reference::DEFAULT_LEVEL,
+            gpu: None,
+            validation: false,
+        }
+    }
+
+    /// A few settings at a small size: a check that the sweep works, in well under a minute.
+    pub fn quick() -> SweepOptions {
+        SweepOptions {
+            quick: true,
+            frames: 20,
+            warmup: 3,
+            reference: ReferenceOptions {
+                spp: 16,
+                ..ReferenceOptions::default()
+            },
+            ..SweepOptions::full()
+        }
+    }
+}
+
+/// The settings of a sweep on a device with these sample counts, clip-distance support and
+/// depth formats.
+pub fn settings(
+    quick: bool,
+    sample_counts: &[u32],
+    clip_distance: bool,
+    depth_formats: &[DepthFormat],
+) -> Vec<Setting> {
+    let (resolutions, levels): (&[(u32, u32)], &[u32]) = if quick {
+        (&[QUICK_RESOLUTION], &QUICK_LEVELS)
+    } else {
+        (&RESOLUTIONS, &LEVELS)
+    };
+    let mut settings = Vec::new();
+    for backend in Backend::ALL {
+        // wgpu offers 1 and 4 samples everywhere, other counts only through adapter features.
+        let counts: Vec<u32> = sample_counts
+            .iter()
+            .copied()
+            .filter(|&s| backend == Backend::Vulkan || s == 1 || s == 4)
+            .collect();
+        for &(width, height) in resolutions {
+            for &samples in &counts {
+                for &level in levels {
+                    settings.push(Setting {
+                        backend,
+                        samples,
+                        level,
+                        // The device's default: D24S8 where it has it.
+                        depth_format: depth_formats
+                            .first()
+                            .copied()
+                            .filter(|_| backend == Backend::Vulkan),
+                        width,
+                        height,
+                        ..Setting::DEFAULT
+                    });
+                }
+            }
+        }
+    }
+    let (width, height) = if quick {
+        QUICK_RESOLUTION
+    } else {
+        (Setting::DEFAULT.width, Setting::DEFAULT.height)
+    };
+    let base = Setting {
+        width,
+        height,
+        depth_format: depth_formats.first().copied(),
+        ..Setting::DEFAULT
+    };
+    let mut clips = vec![ClipMethod::Oblique, ClipMethod::Discard];
+    if clip_distance {
+        clips.insert(1, ClipMethod::ClipDistance);
+    }
+    for &format in depth_formats {
+        for &clip in &clips {
+            settings.push(Setting {
+                depth_format: Some(format),
+                clip,
+                ..base
+            });
+        }
+    }
+    // wgpu has no clip distances (WebGPU core) and one depth format.
+    settings.push(Setting {
+        backend: Backend::Wgpu,
+        depth_format: None,
+        clip: ClipMethod::Discard,
+        ..base
+    });
+    // The grid already holds the defaults; keep every setting once, in order.
+    let mut unique = Vec::new();
+    for s in settings {
+        let format_supported = s.depth_format.is_none_or(|f| depth_formats.contains(&f));
+        if !unique.contains(&s) && format_supported {
+            unique.push(s);
+        }
+    }
+    unique
+}
+
+#[derive(Clone, Debug)]
+pub struct SweepRow {
+    pub setting: Setting,
+    pub timing: Timing,
+    pub error: ErrorFigures,
+}
+
+impl SweepRow {
+    /// The time the front is drawn on: the GPU's, or the frame's wall time where the queue has
+    /// no timestamps.
+    pub fn time_ms(&self) -> f64 {
+        self.timing.gpu_ms.map_or(self.timing.frame_ms, |g| g.p50)
+    }
+}
+
+pub struct SweepRun {
+    pub rows: Vec<SweepRow>,
+    pub device: String,
+    pub options: SweepOptions,
+    /// Per resolution, the seconds the reference took to trace.
+    pub reference_seconds: Vec<((u32, u32), f64)>,
+    pub reference_triangles: usize,
+}
+
+/// Runs the sweep over `scene`; `on_row` sees the rows so far after each setting.
+pub fn run(
+    options: &SweepOptions,
+    scene: &Scene,
+    assets: &SceneAssets,
+    mut on_row: impl FnMut(&[SweepRow]),
+) -> Result<SweepRun> {
+    let ctx = Arc::new(Context::new(&ContextOptions::measuring(
+        options.gpu.clone(),
+        options.validation,
+    ))?);
+    let log = ctx.validation_log();
+    let validation = ctx.validation_enabled();
+    let depth_formats: Vec<DepthFormat> = [DepthFormat::D24S8, DepthFormat::D32S8]
+        .into_iter()
+        .filter(|&f| ctx.choose_depth_format(Some(f)).is_ok())
+        .collect();
+    let settings = settings(
+        options.quick,
+        &ctx.supported_sample_counts(),
+        ctx.shader_clip_distance,
+        &depth_formats,
+    );
+    let reference_scene = ReferenceScene::new(scene, assets, options.reference_level)?;
+    let mut references: BTreeMap<(u32, u32), ReferenceImage> = BTreeMap::new();
+    let mut reference_seconds = Vec::new();
+    let bar = progress_bar(settings.len() as u64, "settings");
+    let mut rows = Vec::new();
+    for setting in settings {
+        let size = (setting.width, setting.height);
+        if !references.contains_key(&size) {
+            bar.set_message(format!("reference {}x{}", size.0, size.1));
+            let started = Instant::now();
+            let frame = FrameState::new(
+                scene,
+                Stage::Oblique,
+                options.time,
+                size.0 as f32 / size.1 as f32,
+            );
+            let traced = reference_scene.render(&frame, size.0, size.1, &options.reference)?;
+            reference_seconds.push((size, started.elapsed().as_secs_f64()));
+            references.insert(size, traced);
+        }
+        bar.set_message(format!("{} {}x{}", setting.label(), size.0, size.1));
+        let level_assets = setting.assets(scene, assets);
+        let mut renderer = AnyRenderer::new(&ctx, validation, &setting, &level_assets)?;
+        let timing = measure::time_frames(
+            &ctx,
+            &mut renderer,
+            &setting,
+            scene,
+            options.time,
+            options.warmup,
+            options.frames,
+        )?;
+        let rendered = measure::render_with_coverage(
+            &ctx,
+            validation,
+            &mut renderer,
+            &setting,
+            scene,
+            &level_assets,
+            options.time,
+        )?;
+        drop(renderer);
+        let error = measure::error_against(&references[&size], &rendered);
+        rows.push(SweepRow {
+            setting,
+            timing,
+            error,
+        });
+        on_row(&rows);
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    let device = ctx.gpu.name.clone();
+    drop(ctx);
+    if let Some(first) = log.errors().first() {
+        return Err(Error::Unsupported(format!(
+            "Vulkan validation reported an error: {first}"
+        )));
+    }
+    Ok(SweepRun {
+        rows,
+        device,
+        options: options.clone(),
+        reference_seconds,
+        reference_triangles: reference_scene.triangle_count(),
+    })
+}
+
+/// Per resolution (in the order met), the indices of the rows on its front.
+pub fn fronts(rows: &[SweepRow]) -> Vec<((u32, u32), Vec<usize>)> {
+    let mut sizes: Vec<(u32, u32)> = Vec::new();
+    for r in rows {
+        let size = (r.setting.width, r.setting.height);
+        if !sizes.contains(&size) {
+            sizes.push(size);
+        }
+    }
+    sizes
+        .into_iter()
+        .map(|size| {
+            let members: Vec<usize> = (0..rows.len())
+                .filter(|&i| (rows[i].setting.width, rows[i].setting.height) == size)
+                .collect();
+            let points: Vec<(f64, f64)> = members
+                .iter()
+                .map(|&i| (rows[i].time_ms(), rows[i].error.flip_mean as f64))
+                .collect();
+            (
+                size,
+                pareto::front(&points)
+                    .into_iter()
+                    .map(|k| members[k])
+                    .collect(),
+            )
+        })
+        .collect()
+}
+
+/// One row per setting, with the columns the issue names first.
+pub fn table(rows: &[SweepRow]) -> Table {
+    let on_front: Vec<usize> = fronts(rows).into_iter().flat_map(|(_, f)| f).collect();
+    let mut table = Table::new(&[
+        "backend",
+        "msaa",
+        "level",
+        "depth_format",
+        "clip",
+        "width",
+        "height",
+        "gpu_ms_p50",
+        "cpu_ms_p50",
+        "flip_mean",
+        "flip_p99",
+        "psnr",
+        "class_mismatch_pct",
+        "gpu_ms_p5",
+        "gpu_ms_p95",
+        "cpu_ms_p5",
+        "cpu_ms_p95",
+        "frame_ms_p50",
+        "triangles",
+        "device_memory_mib",
+        "pareto",
+    ]);
+    let float = |value: f64, digits: usize| Cell::Float { value, digits };
+    let gpu = |r: &SweepRow, f: fn(&crate::bench::stats::Percentiles) -> f64| {
+        r.timing
+            .gpu_ms
+            .as_ref()
+            .map_or(Cell::Missing, |g| float(f(g), 3))
+    };
+    for (i, r) in rows.iter().enumerate() {
+        let s = &r.setting;
+        let stats = &r.timing.stats;
+        table.push(vec![
+            Cell::Text(s.backend.name().into()),
+            Cell::Int(s.samples as i64),
+            Cell::Int(s.level as i64),
+            Cell::Text(s.depth_format_name().into()),
+            Cell::Text(s.clip_name().into()),
+            Cell::Int(s.width as i64),
+            Cell::Int(s.height as i64),
+            gpu(r, |g| g.p50),
+            float(r.timing.cpu_ms.p50, 3),
+            float(r.error.flip_mean as f64, 4),
+            float(r.error.flip_p99 as f64, 4),
+            if r.error.psnr_db.is_finite() {
+                float(r.error.psnr_db, 2)
+            } else {
+                Cell::Missing
+            },
+            float(100.0 * r.error.class_mismatch, 3),
+            gpu(r, |g| g.p5),
+            gpu(r, |g| g.p95),
+            float(r.timing.cpu_ms.p5, 3),
+            float(r.timing.cpu_ms.p95, 3),
+            float(r.timing.frame_ms, 3),
+            Cell::Int((stats.main.triangles + stats.reflection.triangles) as i64),
+            r.timing
+                .memory_bytes
+                .map_or(Cell::Missing, |b| float(b as f64 / (1024.0 * 1024.0), 1)),
+            Cell::Text(if on_front.contains(&i) { "yes" } else { "" }.into()),
+        ]);
+    }
+    table
+}
+
+/// Time against mean FLIP: every setting, and each resolution's front drawn and labelled.
+pub fn plot(run: &SweepRun) -> Plot {
+    let mut series = Vec::new();
+    let fronts = fronts(&run.rows);
+    for (size, _) in &fronts {
+        let at_size = |r: &&SweepRow| (r.setting.width, r.setting.height) == *size;
+        series.push(Series {
+            label: format!("{}x{} settings", size.0, size.1),
+            points: run
+                .rows
+                .iter()
+                .filter(at_size)
+                .map(|r| (r.time_ms(), r.error.flip_mean as f64))
+                .collect(),
+            point_labels: Vec::new(),
+            line: false,
+            highlight: false,
+        });
+    }
+    for (size, front) in &fronts {
+        series.push(Series {
+            label: format!("{}x{} Pareto front", size.0, size.1),
+            points: front
+                .iter()
+                .map(|&i| (run.rows[i].time_ms(), run.rows[i].error.flip_mean as f64))
+                .collect(),
+            point_labels: front.iter().map(|&i| run.rows[i].setting.label()).collect(),
+            line: true,
+            highlight: true,
+        });
+    }
+    let timestamps = run.rows.iter().all(|r| r.timing.gpu_ms.is_some());
+    Plot {
+        title: format!("Speed against error on {}", run.device),
+        x_label: if timestamps {
+            "GPU time per frame, median (ms)".into()
+        } else {
+            "frame time, median (ms)".into()
+        },
+        y_label: "mean FLIP against the ray-traced reference".into(),
+        log_x: true,
+        log_y: true,
+        series,
+    }
+}
+
+/// The Markdown report: how it was measured, every setting, and each front.
+pub fn markdown(run: &SweepRun, command: &str) -> String {
+    use std::fmt::Write as _;
+    let o = &run.options;
+    let mut text = String::new();
+    let _ = writeln!(
+        text,
+        "# `reflector bench` on {}\n\n`{command}`: stage 4, {} timed frames after {} warm-up frames per setting (medians and 5th/95th percentiles); error of the frame at t = {} against the reference ({} spp, seed {}, teapot level {}, {} triangles; traced in {}).\n",
+        run.device,
+        o.frames,
+        o.warmup,
+        o.time,
+        o.reference.spp,
+        o.reference.seed,
+        o.reference_level,
+        run.reference_triangles,
+        run.reference_seconds
+            .iter()
+            .map(|((w, h), s)| format!("{s:.1} s at {w}x{h}"))
+            .collect::<Vec<_>>()
+            .join(", "),
+    );
+    let _ = writeln!(text, "{}", table(&run.rows).to_markdown());
+    for (size, front) in fronts(&run.rows) {
+        let _ = writeln!(
+            text,
+            "\nPareto front at {}x{} (time, mean FLIP):\n",
+            size.0, size.1
+        );
+        for i in front {
+            let r = &run.rows[i];
+            let _ = writeln!(
+                text,
+                "- {}: {:.3} ms, {:.4}",
+                r.setting.label(),
+                r.time_ms(),
+                r.error.flip_mean
+            );
+        }
+    }
+    text
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_full_sweep_covers_every_axis_once() {
+        let s = settings(
+            false,
+            &[1, 4],
+            true,
+            &[DepthFormat::D24S8, DepthFormat::D32S8],
+        );
+        // Grid: 2 backends × 3 sizes × 2 counts × 6 levels; then Vulkan's 2 formats × 3 clips and
+        // wgpu's discard, less the default already in the grid.
+        assert_eq!(s.len(), 2 * 3 * 2 * 6 + 6 + 1 - 1);
+        for level in LEVELS {
+            assert!(s.iter().any(|x| x.level == level));
+        }
+        for size in RESOLUTIONS {
+            assert!(s.iter().any(|x| (x.width, x.height) == size));
+        }
+        assert!(s.iter().any(|x| x.clip == ClipMethod::ClipDistance));
+        assert!(s.iter().any(|x| x.depth_format == Some(DepthFormat::D32S8)));
+        assert!(s.contains(&Setting::DEFAULT));
+        for (i, a) in s.iter().enumerate() {
+            assert!(!s[i + 1..].contains(a), "{a:?} twice");
+        }
+        // Nothing the device lacks.
+        let s = settings(false, &[1], false, &[DepthFormat::D32S8]);
+        assert!(s.iter().all(|x| x.samples == 1
+            && x.clip != ClipMethod::ClipDistance
+            && x.depth_format != Some(DepthFormat::D24S8)));
+        // wgpu never gets a sample count outside 1 and 4.
+        let s = settings(true, &[1, 2, 4, 8], true, &[DepthFormat::D24S8]);
+        assert!(s
+            .iter()
+            .any(|x| x.backend == Backend::Vulkan && x.samples == 8));
+        assert!(!s
+            .iter()
+            .any(|x| x.backend == Backend::Wgpu && (x.samples == 2 || x.samples == 8)));
+    }
+}

@@ -214,18 +214,13 @@ pub fn run(
     let mut rows = Vec::new();
     for setting in settings {
         let size = (setting.width, setting.height);
-        if !references.contains_key(&size) {
+        if let std::collections::btree_map::Entry::Vacant(slot) = references.entry(size) {
             bar.set_message(format!("reference {}x{}", size.0, size.1));
             let started = Instant::now();
-            let frame = FrameState::new(
-                scene,
-                Stage::Oblique,
-                options.time,
-                size.0 as f32 / size.1 as f32,
-            );
-            let traced = reference_scene.render(&frame, size.0, size.1, &options.reference)?;
+            let aspect = size.0 as f32 / size.1 as f32;
+            let frame = FrameState::new(scene, Stage::Oblique, options.time, aspect);
+            slot.insert(reference_scene.render(&frame, size.0, size.1, &options.reference)?);
             reference_seconds.push((size, started.elapsed().as_secs_f64()));
-            references.insert(size, traced);
         }
         bar.set_message(format!("{} {}x{}", setting.label(), size.0, size.1));
         let level_assets = setting.assets(scene, assets);

@@ -120,6 +120,11 @@ pub struct ErrorFigures {
     pub psnr_db: f64,
     /// The share of pixels whose class differs from the reference's, 0 to 1.
     pub class_mismatch: f64,
+    /// Mean FLIP over the pixels of each of the reference's classes (object, reflection, ground,
+    /// background; NaN for a class with no pixel): where the error comes from.
+    pub flip_by_class: [f32; 4],
+    /// Pixels with a FLIP error over 0.5, out of every pixel.
+    pub share_over_half: f64,
 }
 
 /// `test` (with its coverage) against the reference's image and coverage.
@@ -130,11 +135,20 @@ pub fn error_figures(
     test_coverage: &[Coverage],
 ) -> ErrorFigures {
     let comparison = image_compare::compare(reference, test);
+    let mut sums = [0f64; 4];
+    let mut counts = [0usize; 4];
+    for (e, c) in comparison.flip.iter().zip(reference_coverage) {
+        let k = c.class() as usize;
+        sums[k] += *e as f64;
+        counts[k] += 1;
+    }
     ErrorFigures {
         flip_mean: comparison.mean_flip,
         flip_p99: comparison.p99_flip,
         psnr_db: comparison.psnr_db,
         class_mismatch: class_mismatch(reference_coverage, test_coverage),
+        flip_by_class: std::array::from_fn(|k| (sums[k] / counts[k] as f64) as f32),
+        share_over_half: comparison.count_over(0.5) as f64 / comparison.flip.len().max(1) as f64,
     }
 }
 

@@ -16,6 +16,15 @@ pub struct Comparison {
     pub psnr_db: f64,
     /// FLIP error map, coloured with the magma palette.
     pub flip_map: RgbImage,
+    /// Each pixel's FLIP error, row by row.
+    pub flip: Vec<f32>,
+}
+
+impl Comparison {
+    /// Pixels whose FLIP error exceeds `level`: a local defect that a mean hides.
+    pub fn count_over(&self, level: f32) -> usize {
+        self.flip.iter().filter(|&&e| e > level).count()
+    }
 }
 
 /// Compares `test` with `reference` (same size, RGB; alpha is ignored: renders are opaque).
@@ -36,6 +45,7 @@ pub fn compare(reference: &RgbaImage, test: &RgbaImage) -> Comparison {
         PIXELS_PER_DEGREE,
     );
     let mut pool = nv_flip::FlipPool::from_image(&flip);
+    let flip_values = flip.to_vec();
     let flip_map = flip.apply_color_lut(&nv_flip::magma_lut());
     let flip_map = RgbImage::from_raw(w, h, flip_map.to_vec()).expect("FLIP map size");
 
@@ -62,6 +72,7 @@ pub fn compare(reference: &RgbaImage, test: &RgbaImage) -> Comparison {
             10.0 * (255.0f64 * 255.0 / mse).log10()
         },
         flip_map,
+        flip: flip_values,
     }
 }
 

@@ -317,6 +317,11 @@ pub fn table(rows: &[SweepRow]) -> Table {
         "flip_p99",
         "psnr",
         "class_mismatch_pct",
+        "flip_object",
+        "flip_reflection",
+        "flip_ground",
+        "flip_background",
+        "over_half_pct",
         "gpu_ms_p5",
         "gpu_ms_p95",
         "cpu_ms_p5",
@@ -332,6 +337,13 @@ pub fn table(rows: &[SweepRow]) -> Table {
             .gpu_ms
             .as_ref()
             .map_or(Cell::Missing, |g| float(f(g), 3))
+    };
+    let by_class = |v: f32| {
+        if v.is_finite() {
+            float(v as f64, 4)
+        } else {
+            Cell::Missing
+        }
     };
     for (i, r) in rows.iter().enumerate() {
         let s = &r.setting;
@@ -354,6 +366,11 @@ pub fn table(rows: &[SweepRow]) -> Table {
                 Cell::Missing
             },
             float(100.0 * r.error.class_mismatch, 3),
+            by_class(r.error.flip_by_class[0]),
+            by_class(r.error.flip_by_class[1]),
+            by_class(r.error.flip_by_class[2]),
+            by_class(r.error.flip_by_class[3]),
+            float(100.0 * r.error.share_over_half, 3),
             gpu(r, |g| g.p5),
             gpu(r, |g| g.p95),
             float(r.timing.cpu_ms.p5, 3),

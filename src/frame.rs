@@ -20,6 +20,9 @@ pub struct FrameState {
     pub objects: Vec<InstanceData>,
     /// The mesh (index into the scene's meshes) of each object.
     pub object_meshes: Vec<u32>,
+    /// The mesh each object's reflection draws: the same, unless `--lod auto` chose a coarser
+    /// one (see `lod`).
+    pub reflected_meshes: Vec<u32>,
     /// The ground quad (the unit quad mapped by `Reflector::model`), eye-relative.
     pub ground: InstanceData,
     /// The real world: `P·V`, no world transform.
@@ -119,6 +122,7 @@ impl FrameState {
             stage,
             objects,
             object_meshes: scene.objects.iter().map(|o| o.mesh as u32).collect(),
+            reflected_meshes: scene.objects.iter().map(|o| o.mesh as u32).collect(),
             ground: InstanceData::new(
                 recentre * scene.reflector.model().as_dmat4(),
                 &ground_material,

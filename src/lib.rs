@@ -20,6 +20,7 @@ pub mod error;
 pub mod frame;
 pub mod gpu_data;
 pub mod image_compare;
+pub mod lod;
 pub mod mirror;
 pub mod offscreen;
 pub mod output;

@@ -195,7 +195,7 @@ fn vulkan_is_within_the_error_budget_and_a_broken_blend_is_not() {
             height: H,
             ..Setting::DEFAULT
         };
-        let mut renderer = AnyRenderer::new(ctx, true, &setting, &assets).unwrap();
+        let mut renderer = AnyRenderer::new(ctx, true, &setting, &assets, None).unwrap();
         let rendered =
             measure::render_with_coverage(ctx, true, &mut renderer, &setting, &scene, &assets, 0.5)
                 .unwrap();
@@ -217,7 +217,7 @@ fn vulkan_is_within_the_error_budget_and_a_broken_blend_is_not() {
         // The ground drawn opaque: no reflection shows through it.
         let mut broken = state_of(PipelineId::Ground);
         broken.blend = false;
-        let mut renderer = AnyRenderer::Vulkan(Box::new(
+        let mut renderer = AnyRenderer::from_vulkan(
             OffscreenRenderer::with_overrides(
                 Arc::clone(ctx),
                 OffscreenSettings {
@@ -229,7 +229,8 @@ fn vulkan_is_within_the_error_budget_and_a_broken_blend_is_not() {
                 &[(PipelineId::Ground, broken)],
             )
             .unwrap(),
-        ));
+            H,
+        );
         let broken = renderer
             .render(&setting.frame(frame(&scene, W, H)))
             .unwrap()

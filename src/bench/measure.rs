@@ -103,8 +103,13 @@ pub fn render_with_coverage(
     let frame = |scene: &Scene| setting.frame(FrameState::new(scene, Stage::Oblique, time, aspect));
     let image = renderer.render(&frame(scene))?.color;
     let class_scene = accuracy::class_scene(scene);
-    let mut class_renderer =
-        AnyRenderer::new(ctx, validation, setting, &accuracy::class_assets(assets))?;
+    let mut class_renderer = AnyRenderer::new(
+        ctx,
+        validation,
+        setting,
+        &accuracy::class_assets(assets),
+        renderer.lod().cloned(),
+    )?;
     let with = class_renderer.render(&frame(&class_scene))?.color;
     let without = class_renderer
         .render(&frame(&class_scene).without_reflection())?

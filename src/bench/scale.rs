@@ -25,7 +25,7 @@ use crate::vk::{Context, ContextOptions};
 use crate::{Error, Result};
 
 pub use super::setting::Backend;
-use super::setting::{AnyRenderer, Setting};
+use super::setting::{AnyRenderer, Level, Setting};
 
 #[derive(Clone, Debug)]
 pub struct ScaleOptions {
@@ -122,14 +122,14 @@ pub fn run(options: &ScaleOptions, mut on_row: impl FnMut(&[ScaleRow])) -> Resul
             let setting = Setting {
                 backend,
                 samples: options.samples,
-                level: options.level,
+                level: Level::Fixed(options.level),
                 // The context's choice (D24S8 where supported); the plan's own clip choice.
                 depth_format: None,
                 clip: ClipMethod::Oblique,
                 width: options.width,
                 height: options.height,
             };
-            let mut renderer = AnyRenderer::new(&ctx, options.validation, &setting, &assets)?;
+            let mut renderer = AnyRenderer::new(&ctx, options.validation, &setting, &assets, None)?;
             for reflection in [true, false] {
                 bar.set_message(format!(
                     "{} N={n} reflection {}",

@@ -7,6 +7,7 @@ use std::sync::Arc;
 use crate::assets::SceneAssets;
 use crate::capture::Capture;
 use crate::frame::FrameState;
+use crate::lod::{self, Lod};
 use crate::offscreen::{OffscreenRenderer, OffscreenSettings};
 use crate::scene::{ClipChoice, ClipMethod};
 use crate::teapot;
@@ -31,13 +32,30 @@ impl Backend {
     }
 }
 
+/// The teapot's tessellation: one level for every object, or `--lod auto`'s choice per object and
+/// per pass (see `lod`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Level {
+    Fixed(u32),
+    Auto,
+}
+
+impl Level {
+    pub fn name(&self) -> String {
+        match self {
+            Level::Fixed(level) => level.to_string(),
+            Level::Auto => "auto".into(),
+        }
+    }
+}
+
 /// What trades a rasterizer's speed for its accuracy.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Setting {
     pub backend: Backend,
     pub samples: u32,
-    /// The teapot's tessellation level (quads per patch side).
-    pub level: u32,
+    /// The teapot's tessellation level (quads per patch side), or `auto`.
+    pub level: Level,
     /// Vulkan's depth-stencil format; `None` for wgpu, whose `Depth24PlusStencil8` the
     /// implementation picks.
     pub depth_format: Option<DepthFormat>,
@@ -51,7 +69,7 @@ impl Setting {
     pub const DEFAULT: Setting = Setting {
         backend: Backend::Vulkan,
         samples: 4,
-        level: teapot::DEFAULT_LEVEL,
+        level: Level::Fixed(teapot::DEFAULT_LEVEL),
         depth_format: Some(DepthFormat::D24S8),
         clip: ClipMethod::Oblique,
         width: 860,
@@ -85,7 +103,7 @@ impl Setting {
             }
             .to_string(),
             format!("{}x", self.samples),
-            format!("L{}", self.level),
+            format!("L{}", self.level.name()),
         ];
         if self.backend == Backend::Vulkan && self.depth_format != Setting::DEFAULT.depth_format {
             parts.push(self.depth_format_name().into());
@@ -96,15 +114,30 @@ impl Setting {
         parts.join(" ")
     }
 
-    /// The scene's assets with the teapot (every mesh that is the teapot) at this level.
-    pub fn assets(&self, scene: &crate::scene::Scene, assets: &SceneAssets) -> SceneAssets {
+    /// The scene's assets with the teapot (every mesh that is the teapot) at this level; for
+    /// `auto`, with every level appended and the table that picks them.
+    pub fn assets(
+        &self,
+        scene: &crate::scene::Scene,
+        assets: &SceneAssets,
+    ) -> (SceneAssets, Option<Lod>) {
         let mut assets = assets.clone();
+        let level = match self.level {
+            Level::Fixed(level) => level,
+            Level::Auto => teapot::DEFAULT_LEVEL,
+        };
         for (source, mesh) in scene.meshes.iter().zip(&mut assets.meshes) {
             if *source == crate::scene::MeshSource::Teapot {
-                *mesh = teapot::tessellate(self.level);
+                *mesh = teapot::tessellate(level);
             }
         }
-        assets
+        match self.level {
+            Level::Fixed(_) => (assets, None),
+            Level::Auto => {
+                let (extended, lod) = Lod::new(scene, &assets, lod::DEFAULT_BUDGET_PX);
+                (extended, Some(lod))
+            }
+        }
     }
 
     /// `frame` with this setting's clip method.
@@ -113,23 +146,79 @@ impl Setting {
     }
 }
 
-/// A renderer of either backend.
-pub enum AnyRenderer {
+/// A renderer of either backend, and the level-of-detail table it applies to every frame.
+pub struct AnyRenderer {
+    inner: Inner,
+    lod: Option<Lod>,
+    height: u32,
+}
+
+pub enum Inner {
     Vulkan(Box<OffscreenRenderer>),
     Wgpu(Box<WgpuRenderer>),
 }
 
 impl AnyRenderer {
-    /// A renderer for `setting` drawing `assets` (already at the setting's level); wgpu runs on
-    /// the device `ctx` chose.
+    /// A renderer for `setting` drawing `assets` (already at the setting's level, with `lod`'s
+    /// levels for `auto`); wgpu runs on the device `ctx` chose.
     pub fn new(
         ctx: &Arc<Context>,
         validation: bool,
         setting: &Setting,
         assets: &SceneAssets,
+        lod: Option<Lod>,
     ) -> Result<AnyRenderer> {
+        let inner = Inner::new(ctx, validation, setting, assets)?;
+        Ok(AnyRenderer {
+            inner,
+            lod,
+            height: setting.height,
+        })
+    }
+
+    /// A renderer that is already made (one with a deliberately broken state, in tests).
+    pub fn from_vulkan(renderer: OffscreenRenderer, height: u32) -> AnyRenderer {
+        AnyRenderer {
+            inner: Inner::Vulkan(Box::new(renderer)),
+            lod: None,
+            height,
+        }
+    }
+
+    pub fn lod(&self) -> Option<&Lod> {
+        self.lod.as_ref()
+    }
+
+    pub fn render(&mut self, frame: &FrameState) -> Result<Capture> {
+        match &self.lod {
+            Some(lod) => {
+                let mut frame = frame.clone();
+                lod.apply(&mut frame, self.height);
+                self.inner.render(&frame)
+            }
+            None => self.inner.render(frame),
+        }
+    }
+
+    /// Device memory held: the Vulkan allocator's total (shared by the context), or what wgpu
+    /// reports.
+    pub fn memory_bytes(&self, ctx: &Context) -> Option<u64> {
+        match &self.inner {
+            Inner::Vulkan(_) => Some(ctx.allocated_bytes()),
+            Inner::Wgpu(r) => r.allocated_bytes(),
+        }
+    }
+}
+
+impl Inner {
+    fn new(
+        ctx: &Arc<Context>,
+        validation: bool,
+        setting: &Setting,
+        assets: &SceneAssets,
+    ) -> Result<Inner> {
         Ok(match setting.backend {
-            Backend::Vulkan => AnyRenderer::Vulkan(Box::new(OffscreenRenderer::new(
+            Backend::Vulkan => Inner::Vulkan(Box::new(OffscreenRenderer::new(
                 ctx.clone(),
                 OffscreenSettings {
                     width: setting.width,
@@ -140,7 +229,7 @@ impl AnyRenderer {
                 },
                 assets,
             )?)),
-            Backend::Wgpu => AnyRenderer::Wgpu(Box::new(WgpuRenderer::new(
+            Backend::Wgpu => Inner::Wgpu(Box::new(WgpuRenderer::new(
                 Some(ctx.gpu.name.as_str()),
                 validation,
                 WgpuSettings {
@@ -155,19 +244,10 @@ impl AnyRenderer {
         })
     }
 
-    pub fn render(&mut self, frame: &FrameState) -> Result<Capture> {
+    fn render(&mut self, frame: &FrameState) -> Result<Capture> {
         match self {
-            AnyRenderer::Vulkan(r) => r.render_frame(frame),
-            AnyRenderer::Wgpu(r) => r.render_frame(frame),
-        }
-    }
-
-    /// Device memory held: the Vulkan allocator's total (shared by the context), or what wgpu
-    /// reports.
-    pub fn memory_bytes(&self, ctx: &Context) -> Option<u64> {
-        match self {
-            AnyRenderer::Vulkan(_) => Some(ctx.allocated_bytes()),
-            AnyRenderer::Wgpu(r) => r.allocated_bytes(),
+            Inner::Vulkan(r) => r.render_frame(frame),
+            Inner::Wgpu(r) => r.render_frame(frame),
         }
     }
 }

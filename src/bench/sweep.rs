@@ -19,7 +19,7 @@ use std::time::Instant;
 use super::measure::{self, Timing};
 use super::pareto;
 use super::report::{progress_bar, Cell, Plot, Series, Table};
-use super::setting::{AnyRenderer, Backend, Setting};
+use super::setting::{AnyRenderer, Backend, Level, Setting};
 use crate::accuracy::ErrorFigures;
 use crate::assets::SceneAssets;
 use crate::frame::FrameState;
@@ -100,7 +100,7 @@ pub fn settings(
             .collect();
         for &(width, height) in resolutions {
             for &samples in &counts {
-                for &level in levels {
+                for level in levels.iter().map(|&l| Level::Fixed(l)).chain([Level::Auto]) {
                     settings.push(Setting {
                         backend,
                         samples,
@@ -127,6 +127,11 @@ pub fn settings(
         width,
         height,
         depth_format: depth_formats.first().copied(),
+        samples: if sample_counts.contains(&4) {
+            4
+        } else {
+            sample_counts.iter().copied().max().unwrap_or(1)
+        },
         ..Setting::DEFAULT
     };
     let mut clips = vec![ClipMethod::Oblique, ClipMethod::Discard];
@@ -223,8 +228,8 @@ pub fn run(
             reference_seconds.push((size, started.elapsed().as_secs_f64()));
         }
         bar.set_message(format!("{} {}x{}", setting.label(), size.0, size.1));
-        let level_assets = setting.assets(scene, assets);
-        let mut renderer = AnyRenderer::new(&ctx, validation, &setting, &level_assets)?;
+        let (level_assets, lod) = setting.assets(scene, assets);
+        let mut renderer = AnyRenderer::new(&ctx, validation, &setting, &level_assets, lod)?;
         let timing = measure::time_frames(
             &ctx,
             &mut renderer,
@@ -351,7 +356,10 @@ pub fn table(rows: &[SweepRow]) -> Table {
         table.push(vec![
             Cell::Text(s.backend.name().into()),
             Cell::Int(s.samples as i64),
-            Cell::Int(s.level as i64),
+            match s.level {
+                Level::Fixed(level) => Cell::Int(level as i64),
+                Level::Auto => Cell::Text("auto".into()),
+            },
             Cell::Text(s.depth_format_name().into()),
             Cell::Text(s.clip_name().into()),
             Cell::Int(s.width as i64),
@@ -489,10 +497,11 @@ mod tests {
         );
         // Grid: 2 backends × 3 sizes × 2 counts × 6 levels; then Vulkan's 2 formats × 3 clips and
         // wgpu's discard, less the default already in the grid.
-        assert_eq!(s.len(), 2 * 3 * 2 * 6 + 6 + 1 - 1);
+        assert_eq!(s.len(), 2 * 3 * 2 * 7 + 6 + 1 - 1);
         for level in LEVELS {
-            assert!(s.iter().any(|x| x.level == level));
+            assert!(s.iter().any(|x| x.level == Level::Fixed(level)));
         }
+        assert!(s.iter().any(|x| x.level == Level::Auto));
         for size in RESOLUTIONS {
             assert!(s.iter().any(|x| (x.width, x.height) == size));
         }

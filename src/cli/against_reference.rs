@@ -9,7 +9,7 @@ use anyhow::{bail, Result};
 
 use planar_reflector::accuracy::ErrorFigures;
 use planar_reflector::bench::measure::{self, Timing};
-use planar_reflector::bench::setting::{AnyRenderer, Backend, Setting};
+use planar_reflector::bench::setting::{AnyRenderer, Backend, Level, Setting};
 use planar_reflector::frame::FrameState;
 use planar_reflector::image_compare::difference_image;
 use planar_reflector::output::write_png;
@@ -57,7 +57,7 @@ pub(crate) fn compare(args: &CompareArgs, frame: Frame) -> Result<()> {
         let setting = Setting {
             backend,
             samples: f.msaa,
-            level: teapot::DEFAULT_LEVEL,
+            level: Level::Fixed(teapot::DEFAULT_LEVEL),
             depth_format: match backend {
                 Backend::Vulkan => Some(ctx.choose_depth_format(None)?),
                 Backend::Wgpu => None,
@@ -68,7 +68,8 @@ pub(crate) fn compare(args: &CompareArgs, frame: Frame) -> Result<()> {
             width,
             height,
         };
-        let mut renderer = AnyRenderer::new(&ctx, validation, &setting, &frame.assets)?;
+        let mut renderer =
+            AnyRenderer::new(&ctx, validation, &setting, &frame.assets, frame.lod.clone())?;
         let timing = measure::time_frames(
             &ctx,
             &mut renderer,

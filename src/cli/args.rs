@@ -8,6 +8,7 @@ use clap::{Args, ValueEnum};
 use glam::Vec3;
 
 use planar_reflector::assets::SceneAssets;
+use planar_reflector::lod::{self, Lod};
 use planar_reflector::scene::{self, ClipChoice, ClipMethod, MeshSource, Scene, Stage};
 use planar_reflector::{reference, teapot};
 
@@ -59,6 +60,13 @@ impl ReferenceArgs {
     }
 }
 
+pub(crate) fn parse_budget(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v > 0.0 && v.is_finite() => Ok(v),
+        _ => Err(format!("expected a positive number of pixels, got {s:?}")),
+    }
+}
+
 pub(crate) fn parse_spp(s: &str) -> Result<u32, String> {
     match s.parse::<u32>() {
         Ok(n) if reference::sampling::strata(n).is_some() && n <= reference::MAX_SPP => Ok(n),
@@ -100,6 +108,14 @@ pub(crate) struct FrameArgs {
     /// PNG or JPEG ground texture in place of assets/ground.png.
     #[arg(long, value_name = "FILE")]
     pub(crate) texture: Option<PathBuf>,
+    /// The teapot's tessellation: as loaded (level 10), or chosen per object and per pass so
+    /// that its geometric error on screen stays within --lod-budget pixels (the reflection's
+    /// budget divided by 1 − alpha).
+    #[arg(long, value_enum, default_value = "fixed")]
+    pub(crate) lod: LodArg,
+    /// --lod auto's budget in pixels.
+    #[arg(long, default_value_t = lod::DEFAULT_BUDGET_PX, value_parser = parse_budget, value_name = "PX")]
+    pub(crate) lod_budget: f64,
     /// Ground alpha, 0 to 1.
     #[arg(long, value_parser = parse_unit)]
     pub(crate) alpha: Option<f32>,
@@ -276,7 +292,17 @@ pub(crate) struct Frame {
     pub(crate) scene: Scene,
     pub(crate) stage: Stage,
     pub(crate) clip: ClipChoice,
+    /// With `--lod auto`, every level of the teapot is among the meshes.
     pub(crate) assets: SceneAssets,
+    pub(crate) lod: Option<Lod>,
+}
+
+#[derive(Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub(crate) enum LodArg {
+    /// Every object draws its mesh as loaded.
+    Fixed,
+    /// The teapot's tessellation chosen per object and per pass from its size on screen.
+    Auto,
 }
 
 impl FrameArgs {
@@ -361,11 +387,19 @@ impl FrameArgs {
         }
         let stage = Stage::from_number(self.stage).expect("clap checks the range");
         let assets = SceneAssets::load(&scene)?;
+        let (assets, lod) = match self.lod {
+            LodArg::Fixed => (assets, None),
+            LodArg::Auto => {
+                let (assets, lod) = Lod::new(&scene, &assets, self.lod_budget);
+                (assets, Some(lod))
+            }
+        };
         Ok(Frame {
             scene,
             stage,
             clip: self.clip.choice(),
             assets,
+            lod,
         })
     }
 }

@@ -62,6 +62,15 @@ pub(crate) fn render(args: RenderArgs) -> Result<()> {
         width as f32 / height as f32,
     )
     .with_clip(frame.clip);
+    let mut state = state;
+    // The reference traces the exact surface: --lod is the rasterizers' choice.
+    if let (Some(lod), false) = (&frame.lod, args.backend == Backend::Reference) {
+        let chosen = lod.apply(&mut state, height);
+        println!(
+            "--lod auto: {} triangles for the objects, {} for their reflections",
+            chosen.real_triangles, chosen.reflected_triangles
+        );
+    }
     let (capture, method) = match args.backend {
         Backend::Reference => {
             if frame.stage != Stage::Oblique {
@@ -166,6 +175,9 @@ pub(crate) fn compare_backends(args: CompareArgs) -> Result<()> {
     let frame = f.load()?;
     if args.against == Against::Reference {
         return super::against_reference::compare(&args, frame);
+    }
+    if frame.lod.is_some() {
+        bail!("--lod auto: compare it with --against reference (the backends' comparison draws the scene's own meshes)");
     }
     let options = CompareOptions {
         scene: frame.scene,
@@ -379,6 +391,7 @@ pub(crate) fn window(args: WindowArgs) -> Result<()> {
         cycle_stages: args.cycle_stages,
         resize_sequence: args.resize_sequence.clone(),
         assets: frame.assets,
+        lod: frame.lod,
     };
     let report = planar_reflector::window::run(options)?;
     if let Some(first) = report.validation_errors.first() {

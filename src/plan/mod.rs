@@ -17,6 +17,7 @@ pub mod meshes;
 pub mod states;
 
 use std::ops::Range;
+use std::rc::Rc;
 
 use crate::culling::{self, Bounds, PixelRect, Sphere};
 use crate::frame::FrameState;
@@ -241,7 +242,9 @@ struct Builder<'a> {
     meshes: &'a [MeshInfo],
     options: &'a PlanOptions,
     /// Object indices ordered by mesh, so each mesh's visible objects are contiguous.
-    by_mesh: Vec<u32>,
+    by_mesh: Rc<[u32]>,
+    /// The same by the mesh of each object's reflection, where that differs (`--lod auto`).
+    by_reflected_mesh: Option<Rc<[u32]>>,
     instance_objects: Vec<u32>,
     stats: PlanStats,
     frustum: [culling::Plane; 6],
@@ -252,13 +255,18 @@ struct Builder<'a> {
 
 impl<'a> Builder<'a> {
     fn new(frame: &'a FrameState, meshes: &'a [MeshInfo], options: &'a PlanOptions) -> Self {
-        let mut by_mesh: Vec<u32> = (0..frame.objects.len() as u32).collect();
-        by_mesh.sort_by_key(|&i| frame.object_meshes[i as usize]);
+        let order = |meshes: &[u32]| {
+            let mut order: Vec<u32> = (0..frame.objects.len() as u32).collect();
+            order.sort_by_key(|&i| meshes[i as usize]);
+            Rc::<[u32]>::from(order)
+        };
         Builder {
             frame,
             meshes,
             options,
-            by_mesh,
+            by_mesh: order(&frame.object_meshes),
+            by_reflected_mesh: (frame.reflected_meshes != frame.object_meshes)
+                .then(|| order(&frame.reflected_meshes)),
             instance_objects: Vec::with_capacity(frame.objects.len() * 2),
             stats: PlanStats::default(),
             frustum: culling::frustum_planes(frame.clip_from_world),
@@ -337,12 +345,18 @@ impl<'a> Builder<'a> {
     ) -> Vec<Draw> {
         let mut draws = Vec::new();
         let mut i = 0;
-        let by_mesh = std::mem::take(&mut self.by_mesh);
+        let frame = self.frame;
+        let (mesh_of, by_mesh) = if reflection {
+            let order = self.by_reflected_mesh.as_ref().unwrap_or(&self.by_mesh);
+            (&frame.reflected_meshes, order.clone())
+        } else {
+            (&frame.object_meshes, self.by_mesh.clone())
+        };
         while i < by_mesh.len() {
-            let mesh = self.frame.object_meshes[by_mesh[i] as usize];
+            let mesh = mesh_of[by_mesh[i] as usize];
             let first = self.instance_objects.len() as u32 + 1;
             let mut skipped = 0;
-            while i < by_mesh.len() && self.frame.object_meshes[by_mesh[i] as usize] == mesh {
+            while i < by_mesh.len() && mesh_of[by_mesh[i] as usize] == mesh {
                 let object = by_mesh[i];
                 if keep(self, object) {
                     self.instance_objects.push(object);
@@ -372,7 +386,6 @@ impl<'a> Builder<'a> {
                 });
             }
         }
-        self.by_mesh = by_mesh;
         draws
     }
 

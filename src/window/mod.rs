@@ -57,6 +57,9 @@ pub struct WindowOptions {
     /// Scripted checks: ask for these window sizes in turn, one every 3 frames.
     pub resize_sequence: Vec<(u32, u32)>,
     pub assets: SceneAssets,
+    /// `--lod auto`: the table that picks each object's tessellation per frame (`assets` then
+    /// holds every level).
+    pub lod: Option<crate::lod::Lod>,
 }
 
 /// What a run did, for scripted checks.
@@ -211,13 +214,16 @@ impl App {
         let supported_msaa = gpu.ctx.supported_sample_counts();
         // The frame is composed once: the panel shows its clip method, the GPU draws it.
         let aspect = size.width as f32 / size.height as f32;
-        let frame_state = FrameState::new(
+        let mut frame_state = FrameState::new(
             &self.state.current_scene(),
             self.state.stage,
             self.state.time,
             aspect,
         )
         .with_clip(self.state.clip);
+        if let Some(lod) = &self.options.lod {
+            lod.apply(&mut frame_state, size.height);
+        }
         let method = gpu.renderer.clip_method(&frame_state);
         let clip_method = match (self.state.stage, method) {
             (Stage::Oblique, Some(m)) => m.name(),

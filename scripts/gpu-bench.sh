@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # On the device machine (NVIDIA driver, no Vulkan loader, no registries), from the repository
 # root, with .gl (the loader and glvnd debs) and .dev (a stripped release `reflector`) carried:
-# scripts/gpu-check-prepare.sh makes both here. Runs the scale benchmark and the backend
-# comparison on the NVIDIA driver and leaves their files in $OUT.
+# scripts/gpu-check-prepare.sh makes both here. Leaves its files in $OUT.
+#   PART=frame (default): device info, renders, both comparisons, the scale benchmark.
+#   PART=sweep: the speed-against-error sweep (`reflector bench`), into $OUT/sweep.
 set -uo pipefail
 for f in .gl/*.deb; do dpkg -x "$f" /; done
 ldconfig
@@ -15,8 +16,17 @@ if ! .dev/reflector info >/dev/null 2>&1; then
   export __EGL_VENDOR_LIBRARY_FILENAMES=/usr/local/nvidia/share/glvnd/egl_vendor.d/10_nvidia.json
 fi
 nvidia-smi --query-gpu=name,driver_version --format=csv,noheader
-.dev/reflector info
-.dev/reflector render --validation --out "$OUT/nv-stage4.png" --time 1.4
-.dev/reflector render --validation --teapots 1000 --out "$OUT/nv-1000.png" --time 1.4
-.dev/reflector compare --validation --frames 50 | tail -4
-.dev/reflector bench --scale --out "$OUT" ${BENCH_FLAGS:-}
+nproc
+case "${PART:-frame}" in
+  frame)
+    .dev/reflector info
+    .dev/reflector render --validation --out "$OUT/nv-stage4.png" --time 1.4
+    .dev/reflector render --validation --teapots 1000 --out "$OUT/nv-1000.png" --time 1.4
+    .dev/reflector compare --validation --frames 50 | tail -4
+    .dev/reflector compare --against reference --validation --frames 100
+    .dev/reflector bench --scale --out "$OUT" ${BENCH_FLAGS:-}
+    ;;
+  sweep)
+    .dev/reflector bench --out "$OUT/sweep" ${BENCH_FLAGS:-}
+    ;;
+esac

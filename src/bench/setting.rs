@@ -37,14 +37,27 @@ impl Backend {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Level {
     Fixed(u32),
-    Auto,
+    /// `--lod auto` with a budget in hundredths of a pixel (an integer, so settings compare
+    /// exactly).
+    Auto {
+        budget_centipixels: u32,
+    },
 }
 
 impl Level {
+    /// `--lod-budget`'s default, in hundredths of a pixel.
+    pub const AUTO_BUDGET: u32 = (lod::DEFAULT_BUDGET_PX * 100.0) as u32;
+    /// `auto` at `--lod-budget`'s default.
+    pub const AUTO: Level = Level::Auto {
+        budget_centipixels: Level::AUTO_BUDGET,
+    };
+
     pub fn name(&self) -> String {
         match self {
             Level::Fixed(level) => level.to_string(),
-            Level::Auto => "auto".into(),
+            Level::Auto { budget_centipixels } => {
+                format!("auto {}px", *budget_centipixels as f64 / 100.0)
+            }
         }
     }
 }
@@ -103,7 +116,10 @@ impl Setting {
             }
             .to_string(),
             format!("{}x", self.samples),
-            format!("L{}", self.level.name()),
+            match self.level {
+                Level::Fixed(level) => format!("L{level}"),
+                Level::Auto { .. } => format!("L{}", self.level.name()),
+            },
         ];
         if self.backend == Backend::Vulkan && self.depth_format != Setting::DEFAULT.depth_format {
             parts.push(self.depth_format_name().into());
@@ -124,7 +140,7 @@ impl Setting {
         let mut assets = assets.clone();
         let level = match self.level {
             Level::Fixed(level) => level,
-            Level::Auto => teapot::DEFAULT_LEVEL,
+            Level::Auto { .. } => teapot::DEFAULT_LEVEL,
         };
         for (source, mesh) in scene.meshes.iter().zip(&mut assets.meshes) {
             if *source == crate::scene::MeshSource::Teapot {
@@ -133,8 +149,9 @@ impl Setting {
         }
         match self.level {
             Level::Fixed(_) => (assets, None),
-            Level::Auto => {
-                let (extended, lod) = Lod::new(scene, &assets, lod::DEFAULT_BUDGET_PX);
+            Level::Auto { budget_centipixels } => {
+                let budget = budget_centipixels as f64 / 100.0;
+                let (extended, lod) = Lod::new(scene, &assets, budget);
                 (extended, Some(lod))
             }
         }

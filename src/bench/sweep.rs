@@ -32,6 +32,8 @@ use crate::{Error, Result};
 pub const LEVELS: [u32; 6] = [2, 4, 6, 10, 16, 32];
 pub const RESOLUTIONS: [(u32, u32); 3] = [(430, 270), (860, 540), (1720, 1080)];
 const QUICK_LEVELS: [u32; 2] = [4, 10];
+/// `--lod auto`'s budgets swept, in hundredths of a pixel.
+pub const AUTO_BUDGETS: [u32; 4] = [25, 50, 100, 200];
 const QUICK_RESOLUTION: (u32, u32) = (430, 270);
 
 #[derive(Clone, Debug)]
@@ -85,10 +87,11 @@ pub fn settings(
     clip_distance: bool,
     depth_formats: &[DepthFormat],
 ) -> Vec<Setting> {
-    let (resolutions, levels): (&[(u32, u32)], &[u32]) = if quick {
-        (&[QUICK_RESOLUTION], &QUICK_LEVELS)
+    let default_budget = [Level::AUTO_BUDGET];
+    let (resolutions, levels, auto_budgets): (&[(u32, u32)], &[u32], &[u32]) = if quick {
+        (&[QUICK_RESOLUTION], &QUICK_LEVELS, &default_budget)
     } else {
-        (&RESOLUTIONS, &LEVELS)
+        (&RESOLUTIONS, &LEVELS, &AUTO_BUDGETS)
     };
     let mut settings = Vec::new();
     for backend in Backend::ALL {
@@ -100,7 +103,10 @@ pub fn settings(
             .collect();
         for &(width, height) in resolutions {
             for &samples in &counts {
-                for level in levels.iter().map(|&l| Level::Fixed(l)).chain([Level::Auto]) {
+                let fixed = levels.iter().map(|&l| Level::Fixed(l));
+                for level in fixed.chain(auto_budgets.iter().map(|&b| Level::Auto {
+                    budget_centipixels: b,
+                })) {
                     settings.push(Setting {
                         backend,
                         samples,
@@ -358,7 +364,9 @@ pub fn table(rows: &[SweepRow]) -> Table {
             Cell::Int(s.samples as i64),
             match s.level {
                 Level::Fixed(level) => Cell::Int(level as i64),
-                Level::Auto => Cell::Text("auto".into()),
+                Level::Auto { budget_centipixels } => {
+                    Cell::Text(format!("auto:{}", budget_centipixels as f64 / 100.0))
+                }
             },
             Cell::Text(s.depth_format_name().into()),
             Cell::Text(s.clip_name().into()),
@@ -497,11 +505,11 @@ mod tests {
         );
         // Grid: 2 backends × 3 sizes × 2 counts × 6 levels; then Vulkan's 2 formats × 3 clips and
         // wgpu's discard, less the default already in the grid.
-        assert_eq!(s.len(), 2 * 3 * 2 * 7 + 6 + 1 - 1);
+        assert_eq!(s.len(), 2 * 3 * 2 * (6 + AUTO_BUDGETS.len()) + 6 + 1 - 1);
         for level in LEVELS {
             assert!(s.iter().any(|x| x.level == Level::Fixed(level)));
         }
-        assert!(s.iter().any(|x| x.level == Level::Auto));
+        assert!(s.iter().any(|x| x.level == Level::AUTO));
         for size in RESOLUTIONS {
             assert!(s.iter().any(|x| (x.width, x.height) == size));
         }

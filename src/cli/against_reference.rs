@@ -142,17 +142,30 @@ pub(crate) fn compare(args: &CompareArgs, frame: Frame) -> Result<()> {
         args.reference.seed,
         reference_scene.triangle_count(),
     );
-    println!("| backend | clip | mean FLIP | p99 FLIP | PSNR (dB) | class mismatch | GPU ms (p50) | CPU ms (p50) |");
-    println!("|---|---|---|---|---|---|---|---|");
+    println!("| backend | clip | mean FLIP | p99 FLIP | PSNR (dB) | class mismatch | mean FLIP: object / reflection / ground / background | GPU ms (p50) | CPU ms (p50) |");
+    println!("|---|---|---|---|---|---|---|---|---|");
     for r in &rows {
+        let by_class: Vec<String> = r
+            .error
+            .flip_by_class
+            .iter()
+            .map(|v| {
+                if v.is_finite() {
+                    format!("{v:.4}")
+                } else {
+                    "n/a".into()
+                }
+            })
+            .collect();
         println!(
-            "| {} | {} | {:.4} | {:.4} | {:.2} | {:.3} % | {} | {:.3} |",
+            "| {} | {} | {:.4} | {:.4} | {:.2} | {:.3} % | {} | {} | {:.3} |",
             r.setting.backend.name(),
             r.setting.clip_name(),
             r.error.flip_mean,
             r.error.flip_p99,
             r.error.psnr_db,
             100.0 * r.error.class_mismatch,
+            by_class.join(" / "),
             r.timing
                 .gpu_ms
                 .map_or("n/a".into(), |g| format!("{:.3}", g.p50)),

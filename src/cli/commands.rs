@@ -164,6 +164,13 @@ pub(crate) fn render(args: RenderArgs) -> Result<()> {
         f.msaa,
     );
     println!("{}", clip_line(&state, method));
+    let stats = &capture.stats;
+    println!(
+        "drew {} triangles: {} in the reflection (mask included), {} in the main pass",
+        stats.reflection.triangles + stats.main.triangles,
+        stats.reflection.triangles,
+        stats.main.triangles
+    );
     Ok(())
 }
 

@@ -242,14 +242,40 @@ pub(crate) fn bench(args: BenchArgs) -> Result<()> {
         }
     })?;
     partial?;
-    let command: Vec<String> = std::env::args().collect();
-    let command = format!("reflector {}", command[1..].join(" "));
-    let md = args.out.join("scale.md");
-    let png = args.out.join("scale.png");
-    report::write_csv(&csv, &scale::table(&run.rows))?;
-    let text = scale::markdown(&run, &command);
-    report::write_markdown(&md, &text)?;
-    report::write_plot_png(&png, &scale::plot(&run), 1200, 800)?;
+    let text = scale::markdown(&run, &command_line());
+    write_bench_files(
+        &args.out,
+        "scale",
+        &scale::table(&run.rows),
+        &text,
+        &scale::plot(&run),
+        (1200, 800),
+    )
+}
+
+/// The command line as run, for a report's heading.
+fn command_line() -> String {
+    let args: Vec<String> = std::env::args().collect();
+    format!("reflector {}", args[1..].join(" "))
+}
+
+/// Writes a benchmark's `NAME.csv`, `NAME.md` and `NAME.png` into `out`, prints the Markdown and
+/// says what it wrote.
+fn write_bench_files(
+    out: &std::path::Path,
+    name: &str,
+    table: &planar_reflector::bench::report::Table,
+    text: &str,
+    plot: &planar_reflector::bench::report::Plot,
+    (width, height): (u32, u32),
+) -> Result<()> {
+    use planar_reflector::bench::report;
+    let csv = out.join(format!("{name}.csv"));
+    let md = out.join(format!("{name}.md"));
+    let png = out.join(format!("{name}.png"));
+    report::write_csv(&csv, table)?;
+    report::write_markdown(&md, text)?;
+    report::write_plot_png(&png, plot, width, height)?;
     print!("{text}");
     println!(
         "wrote {}, {} and {}",
@@ -296,22 +322,15 @@ fn speed_against_error(args: BenchArgs) -> Result<()> {
         }
     })?;
     partial?;
-    let command: Vec<String> = std::env::args().collect();
-    let command = format!("reflector {}", command[1..].join(" "));
-    let md = args.out.join("sweep.md");
-    let png = args.out.join("sweep.png");
-    report::write_csv(&csv, &sweep::table(&run.rows))?;
-    let text = sweep::markdown(&run, &command);
-    report::write_markdown(&md, &text)?;
-    report::write_plot_png(&png, &sweep::plot(&run), 1400, 900)?;
-    print!("{text}");
-    println!(
-        "wrote {}, {} and {}",
-        csv.display(),
-        md.display(),
-        png.display()
-    );
-    Ok(())
+    let text = sweep::markdown(&run, &command_line());
+    write_bench_files(
+        &args.out,
+        "sweep",
+        &sweep::table(&run.rows),
+        &text,
+        &sweep::plot(&run),
+        (1400, 900),
+    )
 }
 
 pub(crate) fn info(args: DeviceArgs) -> Result<()> {

@@ -195,6 +195,9 @@ struct Sample {
     reflection: bool,
 }
 
+/// Where a ray meets the ground: `(t, point, (u, v), seen from the front)`.
+type GroundHit = (f64, DVec3, DVec2, bool);
+
 /// One frame of a [`ReferenceScene`]: the objects placed, the camera's inverse, the ground.
 struct FrameView<'a> {
     meshes: &'a [MeshBvh],
@@ -254,13 +257,7 @@ impl<'a> FrameView<'a> {
     }
 
     /// The ground rectangle along a ray: `(t, point, (u, v), seen from the front)`.
-    fn ground(
-        &self,
-        origin: DVec3,
-        direction: DVec3,
-        t_min: f64,
-        t_max: f64,
-    ) -> Option<(f64, DVec3, DVec2, bool)> {
+    fn ground(&self, origin: DVec3, direction: DVec3, t_min: f64, t_max: f64) -> Option<GroundHit> {
         let n = self.plane.xyz();
         let facing = n.dot(direction);
         if facing == 0.0 {
@@ -291,13 +288,21 @@ impl<'a> FrameView<'a> {
         (clip.z <= clip.w).then_some(hit)
     }
 
-    fn trace(&self, ndc: DVec2) -> Sample {
+    /// The primary ray through `ndc`: its direction, the nearest object, and the ground where
+    /// that is nearer.
+    fn first_hits(&self, ndc: DVec2) -> (DVec3, Option<geometry::ObjectHit>, Option<GroundHit>) {
         let (direction, t_near, t_far) = self.primary(ndc);
         let object = self
             .instances
             .closest(self.meshes, DVec3::ZERO, direction, t_near, t_far);
         let t_object = object.map_or(t_far, |o| o.t);
-        if let Some((_, point, uv, front)) = self.ground(DVec3::ZERO, direction, t_near, t_object) {
+        let ground = self.ground(DVec3::ZERO, direction, t_near, t_object);
+        (direction, object, ground)
+    }
+
+    fn trace(&self, ndc: DVec2) -> Sample {
+        let (direction, object, ground) = self.first_hits(ndc);
+        if let Some((_, point, uv, front)) = ground {
             let mut reflection = false;
             let mirror = if self.reflects && front {
                 match self.bounce(point, direction) {
@@ -348,12 +353,8 @@ impl<'a> FrameView<'a> {
     }
 
     fn trace_point(&self, ndc: DVec2) -> TracedPoint {
-        let (direction, t_near, t_far) = self.primary(ndc);
-        let object = self
-            .instances
-            .closest(self.meshes, DVec3::ZERO, direction, t_near, t_far);
-        let t_object = object.map_or(t_far, |o| o.t);
-        if let Some((_, point, _, front)) = self.ground(DVec3::ZERO, direction, t_near, t_object) {
+        let (direction, object, ground) = self.first_hits(ndc);
+        if let Some((_, point, _, front)) = ground {
             let bounce = (self.reflects && front)
                 .then(|| self.bounce(point, direction))
                 .flatten();

@@ -95,7 +95,8 @@ impl OffscreenRenderer {
             )));
         }
         let samples = ctx.sample_count(settings.samples)?;
-        let depth_format = ctx.choose_depth_format(settings.depth_format)?;
+        let depth_format =
+            ctx.choose_depth_format(settings.depth_format, settings.stencil_readback)?;
         let target = TargetFormat {
             color_format: OUTPUT_FORMAT,
             depth_format: depth_format.vk(),
@@ -131,6 +132,29 @@ impl OffscreenRenderer {
                 return Err(err);
             }
         };
+        log::info!(
+            "offscreen target {width}x{height}, MSAA {}, {:?}",
+            settings.samples,
+            depth_format.vk()
+        );
+        // From here on the renderer owns each object as soon as it exists: an error drops it,
+        // and `Drop` destroys what was made (null handles and placeholders are skipped).
+        let mut this = OffscreenRenderer {
+            timer: None,
+            fence: vk::Fence::null(),
+            command_pool: vk::CommandPool::null(),
+            command_buffer: vk::CommandBuffer::null(),
+            stencil_buffer: None,
+            color_buffer: Buffer::null(),
+            framebuffers,
+            attachments,
+            output,
+            renderer,
+            cull: true,
+            depth_format,
+            settings,
+            ctx: ctx.clone(),
+        };
         let pixels = width as u64 * height as u64;
         let readback = |name, size| {
             Buffer::new(
@@ -141,94 +165,27 @@ impl OffscreenRenderer {
                 MemoryLocation::GpuToCpu,
             )
         };
-        let color_buffer = readback("colour read-back", pixels * 4);
-        let stencil_buffer = if settings.stencil_readback {
-            Some(readback("stencil read-back", pixels))
-        } else {
-            None
-        };
-        let (mut color_buffer, stencil_buffer) = match (color_buffer, stencil_buffer.transpose()) {
-            (Ok(c), Ok(s)) => (c, s),
-            (c, s) => {
-                if let Ok(mut c) = c {
-                    c.destroy(&ctx);
-                }
-                if let Ok(Some(mut s)) = s {
-                    s.destroy(&ctx);
-                }
-                output.destroy(&ctx);
-                return Err(Error::Unsupported(
-                    "cannot allocate read-back buffers".into(),
-                ));
-            }
-        };
+        this.color_buffer = readback("colour read-back", pixels * 4)?;
+        if settings.stencil_readback {
+            this.stencil_buffer = Some(readback("stencil read-back", pixels)?);
+        }
         let pool_info = vk::CommandPoolCreateInfo::default()
             .queue_family_index(ctx.queue_family)
             .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
-        // SAFETY: valid create infos; destroyed in `Drop`.
-        let made = unsafe {
-            ctx.device
-                .create_command_pool(&pool_info, None)
-                .and_then(|pool| {
-                    let alloc = vk::CommandBufferAllocateInfo::default()
-                        .command_pool(pool)
-                        .level(vk::CommandBufferLevel::PRIMARY)
-                        .command_buffer_count(1);
-                    let cmd = ctx.device.allocate_command_buffers(&alloc)?[0];
-                    let fence = ctx
-                        .device
-                        .create_fence(&vk::FenceCreateInfo::default(), None)?;
-                    Ok((pool, cmd, fence))
-                })
-        };
-        let (command_pool, command_buffer, fence) = match made {
-            Ok(made) => made,
-            Err(err) => {
-                color_buffer.destroy(&ctx);
-                if let Some(mut s) = stencil_buffer {
-                    s.destroy(&ctx);
-                }
-                output.destroy(&ctx);
-                return Err(err.into());
-            }
-        };
-        let timer = match GpuTimer::new(&ctx, 1) {
-            Ok(timer) => timer,
-            Err(err) => {
-                // SAFETY: nothing was submitted with these objects yet.
-                unsafe {
-                    ctx.device.destroy_fence(fence, None);
-                    ctx.device.destroy_command_pool(command_pool, None);
-                }
-                color_buffer.destroy(&ctx);
-                if let Some(mut s) = stencil_buffer {
-                    s.destroy(&ctx);
-                }
-                output.destroy(&ctx);
-                return Err(err);
-            }
-        };
-        log::info!(
-            "offscreen target {width}x{height}, MSAA {}, {:?}",
-            settings.samples,
-            depth_format.vk()
-        );
-        Ok(OffscreenRenderer {
-            timer,
-            fence,
-            command_pool,
-            command_buffer,
-            stencil_buffer,
-            color_buffer,
-            framebuffers,
-            attachments,
-            output,
-            renderer,
-            cull: true,
-            depth_format,
-            settings,
-            ctx,
-        })
+        // SAFETY: valid create infos; each object is destroyed in `Drop`.
+        unsafe {
+            this.command_pool = ctx.device.create_command_pool(&pool_info, None)?;
+            let alloc = vk::CommandBufferAllocateInfo::default()
+                .command_pool(this.command_pool)
+                .level(vk::CommandBufferLevel::PRIMARY)
+                .command_buffer_count(1);
+            this.command_buffer = ctx.device.allocate_command_buffers(&alloc)?[0];
+            this.fence = ctx
+                .device
+                .create_fence(&vk::FenceCreateInfo::default(), None)?;
+        }
+        this.timer = GpuTimer::new(&ctx, 1)?;
+        Ok(this)
     }
 
     /// Turns the plan's culling on or off for the frames that follow.

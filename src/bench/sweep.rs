@@ -210,7 +210,7 @@ pub fn run(
     let validation = ctx.validation_enabled();
     let depth_formats: Vec<DepthFormat> = [DepthFormat::D24S8, DepthFormat::D32S8]
         .into_iter()
-        .filter(|&f| ctx.choose_depth_format(Some(f)).is_ok())
+        .filter(|&f| ctx.choose_depth_format(Some(f), false).is_ok())
         .collect();
     let settings = settings(
         options.quick,

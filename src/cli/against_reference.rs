@@ -59,7 +59,7 @@ pub(crate) fn compare(args: &CompareArgs, frame: Frame) -> Result<()> {
             samples: f.msaa,
             level: Level::Fixed(teapot::DEFAULT_LEVEL),
             depth_format: match backend {
-                Backend::Vulkan => Some(ctx.choose_depth_format(None)?),
+                Backend::Vulkan => Some(ctx.choose_depth_format(None, false)?),
                 Backend::Wgpu => None,
             },
             clip: state

@@ -340,12 +340,12 @@ pub(crate) fn info(args: DeviceArgs) -> Result<()> {
         println!("  {gpu}");
     }
     println!("chosen: {}", ctx.gpu);
-    match ctx.choose_depth_format(None) {
+    match ctx.choose_depth_format(None, false) {
         Ok(format) => println!("depth-stencil format: {:?}", format.vk()),
         Err(err) => println!("depth-stencil format: none ({err})"),
     }
     for format in [DepthFormat::D24S8, DepthFormat::D32S8] {
-        let supported = ctx.choose_depth_format(Some(format)).is_ok();
+        let supported = ctx.choose_depth_format(Some(format), false).is_ok();
         println!(
             "  {}: {}",
             format.name(),

@@ -13,6 +13,7 @@ use std::sync::{Arc, Mutex};
 use ash::vk;
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 
+use super::device_choice::{self, ChosenDevice};
 use crate::{Error, Result};
 
 const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
@@ -181,17 +182,6 @@ impl DepthFormat {
     }
 }
 
-/// What `create_device` chose and made.
-struct ChosenDevice {
-    physical_device: vk::PhysicalDevice,
-    queue_family: u32,
-    device: ash::Device,
-    gpu: GpuInfo,
-    all_gpus: Vec<GpuInfo>,
-    properties: vk::PhysicalDeviceProperties,
-    features: vk::PhysicalDeviceFeatures,
-}
-
 struct DebugMessenger {
     loader: ash::ext::debug_utils::Instance,
     messenger: vk::DebugUtilsMessengerEXT,
@@ -259,9 +249,27 @@ impl Context {
             .map(|e| e.as_ptr())
             .collect();
         let mut layers: Vec<*const c_char> = Vec::new();
+        // VkValidationFeaturesEXT may only be chained with VK_EXT_validation_features enabled;
+        // the Khronos layer provides that extension itself.
+        let sync_validation = validation_enabled && {
+            // SAFETY: plain query of the layer's own instance extensions.
+            let layer_extensions =
+                unsafe { entry.enumerate_instance_extension_properties(Some(VALIDATION_LAYER)) }
+                    .unwrap_or_default();
+            layer_extensions.iter().any(|e| {
+                e.extension_name_as_c_str().ok() == Some(ash::ext::validation_features::NAME)
+            })
+        };
         if validation_enabled {
             extensions.push(ash::ext::debug_utils::NAME.as_ptr());
             layers.push(VALIDATION_LAYER.as_ptr());
+            if sync_validation {
+                extensions.push(ash::ext::validation_features::NAME.as_ptr());
+            } else {
+                log::warn!(
+                    "the validation layer lacks VK_EXT_validation_features: running without synchronization validation"
+                );
+            }
         }
         let mut messenger_info = vk::DebugUtilsMessengerCreateInfoEXT::default()
             .message_severity(
@@ -283,9 +291,10 @@ impl Context {
             .enabled_layer_names(&layers)
             .enabled_extension_names(&extensions);
         if validation_enabled {
-            instance_info = instance_info
-                .push_next(&mut messenger_info)
-                .push_next(&mut validation_features);
+            instance_info = instance_info.push_next(&mut messenger_info);
+        }
+        if sync_validation {
+            instance_info = instance_info.push_next(&mut validation_features);
         }
         // SAFETY: every pointer in `instance_info` outlives the call.
         let instance = unsafe { entry.create_instance(&instance_info, None)? };
@@ -306,7 +315,7 @@ impl Context {
         };
 
         // From here on, a failure must destroy what was made: build the rest in a helper.
-        match Self::create_device(&instance, options) {
+        match device_choice::create_device(&instance, options) {
             Ok(ChosenDevice {
                 physical_device,
                 queue_family,
@@ -362,82 +371,6 @@ impl Context {
         }
     }
 
-    fn create_device(instance: &ash::Instance, options: &ContextOptions) -> Result<ChosenDevice> {
-        // SAFETY: plain queries on a live instance.
-        let physical_devices = unsafe { instance.enumerate_physical_devices()? };
-        let mut all_gpus = Vec::new();
-        let mut candidates = Vec::new();
-        for &pd in &physical_devices {
-            let info = gpu_info(instance, pd);
-            // SAFETY: plain query.
-            let families = unsafe { instance.get_physical_device_queue_family_properties(pd) };
-            let graphics = families
-                .iter()
-                .position(|f| f.queue_flags.contains(vk::QueueFlags::GRAPHICS));
-            let matches = options
-                .gpu
-                .as_ref()
-                .is_none_or(|s| info.name.to_lowercase().contains(&s.to_lowercase()));
-            if matches && info.api_version >= vk::API_VERSION_1_2 {
-                if let Some(family) = graphics {
-                    candidates.push((pd, family as u32, info.clone()));
-                }
-            }
-            all_gpus.push(info);
-        }
-        let rank = |t: vk::PhysicalDeviceType| match t {
-            vk::PhysicalDeviceType::DISCRETE_GPU => 0,
-            vk::PhysicalDeviceType::INTEGRATED_GPU => 1,
-            vk::PhysicalDeviceType::VIRTUAL_GPU => 2,
-            vk::PhysicalDeviceType::CPU => 3,
-            _ => 4,
-        };
-        candidates.sort_by_key(|(_, _, info)| rank(info.device_type));
-        let Some((physical_device, queue_family, gpu)) = candidates.into_iter().next() else {
-            let names: Vec<String> = all_gpus.iter().map(|g| g.name.clone()).collect();
-            return Err(Error::Unsupported(match &options.gpu {
-                Some(filter) => format!(
-                    "no Vulkan 1.2 device with a graphics queue matches --gpu {filter:?}; devices: {}",
-                    if names.is_empty() { "none".into() } else { names.join(", ") }
-                ),
-                None => format!(
-                    "no Vulkan 1.2 device with a graphics queue; devices: {}",
-                    if names.is_empty() { "none".into() } else { names.join(", ") }
-                ),
-            }));
-        };
-        let priorities = [1.0];
-        let queue_infos = [vk::DeviceQueueCreateInfo::default()
-            .queue_family_index(queue_family)
-            .queue_priorities(&priorities)];
-        let extensions: Vec<*const c_char> = options
-            .device_extensions
-            .iter()
-            .map(|e| e.as_ptr())
-            .collect();
-        // SAFETY: plain query.
-        let supported = unsafe { instance.get_physical_device_features(physical_device) };
-        let features = vk::PhysicalDeviceFeatures::default()
-            .shader_clip_distance(supported.shader_clip_distance == vk::TRUE);
-        let device_info = vk::DeviceCreateInfo::default()
-            .queue_create_infos(&queue_infos)
-            .enabled_extension_names(&extensions)
-            .enabled_features(&features);
-        // SAFETY: valid create info; the device is destroyed by `Context::drop`.
-        let device = unsafe { instance.create_device(physical_device, &device_info, None)? };
-        // SAFETY: plain query.
-        let properties = unsafe { instance.get_physical_device_properties(physical_device) };
-        Ok(ChosenDevice {
-            physical_device,
-            queue_family,
-            device,
-            gpu,
-            all_gpus,
-            properties,
-            features,
-        })
-    }
-
     /// The log the validation layer writes into; it outlives the context.
     pub fn validation_log(&self) -> Arc<ValidationLog> {
         self.validation.clone()
@@ -461,18 +394,25 @@ impl Context {
     }
 
     /// `D24_UNORM_S8_UINT` where the device supports it as an optimal-tiling depth-stencil
-    /// attachment, else `D32_SFLOAT_S8_UINT` with a log line; `requested` forces one.
-    pub fn choose_depth_format(&self, requested: Option<DepthFormat>) -> Result<DepthFormat> {
+    /// attachment, else `D32_SFLOAT_S8_UINT` with a log line; `requested` forces one. Copying
+    /// out of it (`TRANSFER_SRC`) is asked of the format only where the stencil is `read_back`.
+    pub fn choose_depth_format(
+        &self,
+        requested: Option<DepthFormat>,
+        read_back: bool,
+    ) -> Result<DepthFormat> {
+        let needed = if read_back {
+            vk::FormatFeatureFlags::DEPTH_STENCIL_ATTACHMENT | vk::FormatFeatureFlags::TRANSFER_SRC
+        } else {
+            vk::FormatFeatureFlags::DEPTH_STENCIL_ATTACHMENT
+        };
         let supported = |format: DepthFormat| {
             // SAFETY: plain query.
             let props = unsafe {
                 self.instance
                     .get_physical_device_format_properties(self.physical_device, format.vk())
             };
-            props.optimal_tiling_features.contains(
-                vk::FormatFeatureFlags::DEPTH_STENCIL_ATTACHMENT
-                    | vk::FormatFeatureFlags::TRANSFER_SRC,
-            )
+            props.optimal_tiling_features.contains(needed)
         };
         match requested {
             Some(format) if supported(format) => Ok(format),
@@ -563,30 +503,6 @@ impl Context {
             self.device.destroy_command_pool(pool, None);
             result.map_err(Error::from)
         }
-    }
-}
-
-fn gpu_info(instance: &ash::Instance, pd: vk::PhysicalDevice) -> GpuInfo {
-    let mut driver_props = vk::PhysicalDeviceDriverProperties::default();
-    let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut driver_props);
-    // SAFETY: plain query; the chained struct is core in Vulkan 1.2 (older devices leave it zeroed).
-    unsafe { instance.get_physical_device_properties2(pd, &mut props2) };
-    let props = props2.properties;
-    let text = |s: Result<&CStr, _>| {
-        s.map(|c: &CStr| c.to_string_lossy().into_owned())
-            .unwrap_or_default()
-    };
-    GpuInfo {
-        name: text(props.device_name_as_c_str()),
-        device_type: props.device_type,
-        api_version: props.api_version,
-        driver: format!(
-            "{} {}",
-            text(driver_props.driver_name_as_c_str()),
-            text(driver_props.driver_info_as_c_str())
-        )
-        .trim()
-        .to_string(),
     }
 }
 

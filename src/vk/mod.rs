@@ -3,6 +3,7 @@
 //! pipelines, the swapchain and timestamps.
 
 pub mod context;
+mod device_choice;
 pub mod framebuffers;
 pub mod passes;
 pub mod pipelines;

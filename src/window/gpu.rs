@@ -76,7 +76,7 @@ pub(super) fn target_format(
 ) -> Result<TargetFormat> {
     Ok(TargetFormat {
         color_format: format,
-        depth_format: ctx.choose_depth_format(depth)?.vk(),
+        depth_format: ctx.choose_depth_format(depth, false)?.vk(),
         samples: ctx.sample_count(msaa)?,
         // The overlay pass follows and ends in PRESENT_SRC_KHR; a screenshot copies before it.
         output_layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
@@ -192,6 +192,11 @@ impl WindowGpu {
             ctx: ctx.clone(),
         };
         // From here on `Drop` cleans up whatever was made.
+        if options.screenshot.is_some() && !gpu.swapchain.transfer_src {
+            return Err(Error::Unsupported(
+                "--screenshot: this window's swapchain images cannot be copied from (the surface does not offer TRANSFER_SRC usage)".into(),
+            ));
+        }
         let pool_info = vk::CommandPoolCreateInfo::default()
             .queue_family_index(ctx.queue_family)
             .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
@@ -356,13 +361,10 @@ impl WindowGpu {
         pixels_per_point: f32,
         want_screenshot: bool,
     ) -> Result<FrameOutcome> {
-        if self.needs_recreate
-            || self.swapchain.extent
-                != (vk::Extent2D {
-                    width: size.0,
-                    height: size.1,
-                })
-        {
+        // Only a resize, an out-of-date or a suboptimal swapchain recreate it: its extent is
+        // clamped to what the surface allows, so comparing it with the window's size could ask
+        // for a new swapchain every frame and present none.
+        if self.needs_recreate {
             let mode = present_mode_of(self.swapchain.present_mode);
             self.recreate_swapchain(size, mode)?;
             return Ok(FrameOutcome::Recreated);

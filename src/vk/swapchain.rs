@@ -62,18 +62,38 @@ pub fn create_swapchain(
             surface_loader.get_physical_device_surface_present_modes(pd, surface)?,
         )
     };
-    // Colours are written as computed, like the seed's bgra8unorm canvas: prefer a UNORM format.
+    // Colours are written as computed, like the seed's bgra8unorm canvas: a 4-byte UNORM format
+    // (the screenshot path reads 4 bytes a pixel, in BGRA or RGBA order), in the usual colour
+    // space where offered. Nothing else is taken silently: an sRGB or wider format would change
+    // every colour the seed's scene defines.
+    let unorm = |f: &vk::SurfaceFormatKHR| {
+        matches!(
+            f.format,
+            vk::Format::B8G8R8A8_UNORM | vk::Format::R8G8B8A8_UNORM
+        )
+    };
     let format = formats
         .iter()
         .copied()
-        .find(|f| {
-            matches!(
-                f.format,
-                vk::Format::B8G8R8A8_UNORM | vk::Format::R8G8B8A8_UNORM
-            ) && f.color_space == vk::ColorSpaceKHR::SRGB_NONLINEAR
-        })
-        .or_else(|| formats.first().copied())
-        .ok_or_else(|| Error::Unsupported("the surface reports no formats".into()))?;
+        .find(|f| unorm(f) && f.color_space == vk::ColorSpaceKHR::SRGB_NONLINEAR)
+        .or_else(|| formats.iter().copied().find(unorm))
+        .ok_or_else(|| {
+            Error::Unsupported(format!(
+                "the window's surface offers no B8G8R8A8_UNORM or R8G8B8A8_UNORM format (it offers {:?})",
+                formats.iter().map(|f| f.format).collect::<Vec<_>>()
+            ))
+        })?;
+    // The frame's alpha is 1 everywhere, so any way of compositing it shows the same; take the
+    // first the surface supports.
+    let composite_alpha = [
+        vk::CompositeAlphaFlagsKHR::OPAQUE,
+        vk::CompositeAlphaFlagsKHR::INHERIT,
+        vk::CompositeAlphaFlagsKHR::PRE_MULTIPLIED,
+        vk::CompositeAlphaFlagsKHR::POST_MULTIPLIED,
+    ]
+    .into_iter()
+    .find(|&mode| capabilities.supported_composite_alpha.contains(mode))
+    .ok_or_else(|| Error::Unsupported("the surface supports no composite alpha mode".into()))?;
     let mode = if modes.contains(&present_mode.vk()) {
         present_mode.vk()
     } else {
@@ -116,7 +136,7 @@ pub fn create_swapchain(
         .image_usage(usage)
         .image_sharing_mode(vk::SharingMode::EXCLUSIVE)
         .pre_transform(capabilities.current_transform)
-        .composite_alpha(vk::CompositeAlphaFlagsKHR::OPAQUE)
+        .composite_alpha(composite_alpha)
         .present_mode(mode)
         .clipped(true)
         .old_swapchain(old);

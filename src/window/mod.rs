@@ -212,8 +212,10 @@ impl App {
             None => egui::RawInput::default(),
         };
         let supported_msaa = gpu.ctx.supported_sample_counts();
-        // The frame is composed once: the panel shows its clip method, the GPU draws it.
-        let aspect = size.width as f32 / size.height as f32;
+        // The frame is composed once: the panel shows its clip method, the GPU draws it. Its
+        // shape is the swapchain's, which the surface may clamp away from the window's.
+        let extent = gpu.swapchain.extent;
+        let aspect = extent.width as f32 / extent.height as f32;
         let mut frame_state = FrameState::new(
             &self.state.current_scene(),
             self.state.stage,
@@ -222,7 +224,7 @@ impl App {
         )
         .with_clip(self.state.clip);
         if let Some(lod) = &self.options.lod {
-            lod.apply(&mut frame_state, size.height);
+            lod.apply(&mut frame_state, extent.height);
         }
         let method = gpu.renderer.clip_method(&frame_state);
         let clip_method = match (self.state.stage, method) {

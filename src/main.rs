@@ -49,6 +49,9 @@ enum Command {
     /// Benchmarks. `--scale`: N teapots (1 to 10 000), both backends, with and without the
     /// reflection; writes scale.csv, scale.md and scale.png into --out.
     Bench(BenchArgs),
+    /// Render many offscreen frames with validation on, reporting resident and device memory
+    /// every --every frames (a leak shows as growth).
+    Soak(cli::soak::SoakArgs),
     /// Generate the Utah teapot OBJ from Newell's patches (the committed assets/teapot.obj).
     Teapot {
         /// Quads per patch side.
@@ -79,6 +82,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Compare(args) => compare_backends(args),
         Command::Info(args) => info(args),
         Command::Bench(args) => bench(args),
+        Command::Soak(args) => cli::soak::soak(args),
         Command::Precision { out, device } => {
             let table = precision_table(&device)?;
             match out {
@@ -128,7 +132,32 @@ fn default_command() -> Command {
         .expect("the default command parses")
 }
 
+/// libwayland-client prints `error: XDG_RUNTIME_DIR is invalid or not set in the environment`
+/// whenever a library probes for a Wayland display (wgpu's Vulkan instance does) without that
+/// variable, which a user reads as a failure. Without `WAYLAND_DISPLAY` there is no compositor
+/// to reach anyway, so give the probe a private, empty runtime directory (mode 0700, ours): it
+/// then finds no socket and fails silently. Called first thing, while the process has one thread.
+fn quiet_wayland_probe() {
+    use std::os::unix::fs::{DirBuilderExt, MetadataExt, PermissionsExt};
+    let set = |name: &str| std::env::var_os(name).is_some_and(|v| !v.is_empty());
+    if set("XDG_RUNTIME_DIR") || set("WAYLAND_DISPLAY") {
+        return;
+    }
+    let Ok(uid) = std::fs::metadata("/proc/self").map(|m| m.uid()) else {
+        return;
+    };
+    let dir = std::env::temp_dir().join(format!("reflector-runtime-{uid}"));
+    let _ = std::fs::DirBuilder::new().mode(0o700).create(&dir);
+    // Only a directory that is ours and private, never one someone else prepared.
+    let private = std::fs::symlink_metadata(&dir)
+        .is_ok_and(|m| m.is_dir() && m.uid() == uid && m.permissions().mode() & 0o077 == 0);
+    if private {
+        std::env::set_var("XDG_RUNTIME_DIR", &dir);
+    }
+}
+
 fn main() -> ExitCode {
+    quiet_wayland_probe();
     env_logger::Builder::from_env(
         env_logger::Env::default().default_filter_or("planar_reflector=info,reflector=info"),
     )

@@ -22,6 +22,9 @@ use planar_reflector::wgpu_renderer::{WgpuRenderer, WgpuSettings};
 /// (mean 0) on all 20 frames; the bound is what another driver's shader compilers may add from
 /// WGSL and GLSL taking different paths to SPIR-V.
 const MEAN_FLIP_THRESHOLD: f32 = 0.005;
+/// Pixels allowed over FLIP 0.5 between the backends (0.01 % of a frame): the mean alone would
+/// let a local defect of a few thousand pixels through.
+const MAX_PIXELS_OVER_HALF: usize = 12;
 
 /// Fully under the floor, crossing it (y(t) = −1.35, −0.94), and above it.
 const TIMES: [f32; 5] = [0.0, 0.25, 0.5, 1.0, 1.4];
@@ -116,10 +119,11 @@ fn backends_agree_on_every_stage_and_time() {
                 let c = compare(&vulkan, &other);
                 worst = worst.max(c.mean_flip);
                 assert!(
-                    c.mean_flip <= MEAN_FLIP_THRESHOLD,
-                    "stage {}, t = {time}: mean FLIP {}",
+                    c.mean_flip <= MEAN_FLIP_THRESHOLD && c.count_over(0.5) <= MAX_PIXELS_OVER_HALF,
+                    "stage {}, t = {time}: mean FLIP {}, {} pixels over 0.5",
                     stage.number(),
-                    c.mean_flip
+                    c.mean_flip,
+                    c.count_over(0.5)
                 );
                 // Stencil at one sample: WebGPU cannot copy a multisampled stencil aspect.
                 let vulkan_stencil = vulkan_single.render_frame(&frame).unwrap().stencil.unwrap();
@@ -162,9 +166,10 @@ fn a_wrong_stencil_compare_in_one_backend_is_caught() {
             &wgpu_broken.render_frame(&frame).unwrap().color,
         );
         assert!(
-            c.mean_flip > MEAN_FLIP_THRESHOLD,
-            "the broken state went unnoticed: mean FLIP {}",
-            c.mean_flip
+            c.mean_flip > MEAN_FLIP_THRESHOLD && c.count_over(0.5) > MAX_PIXELS_OVER_HALF,
+            "the broken state went unnoticed: mean FLIP {}, {} pixels over 0.5",
+            c.mean_flip,
+            c.count_over(0.5)
         );
     });
 }

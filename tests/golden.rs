@@ -21,6 +21,10 @@ use planar_reflector::scene::{Scene, Stage};
 /// highlights by a level or two, and stays below what a changed state produces: the stencil test
 /// switched off in stage 3 measures 0.016 (`the_golden_comparison_catches_a_broken_stencil_state`).
 const MEAN_FLIP_THRESHOLD: f32 = 0.005;
+/// Pixels allowed over FLIP 0.5 against a golden: a mean cannot see a local defect (at 0.005
+/// over 464 400 pixels some 2 300 fully wrong pixels would pass). A highlight moved by a level or
+/// two stays far below 0.5; 50 pixels (0.01 %) is a short broken edge.
+const MAX_PIXELS_OVER_HALF: usize = 50;
 
 /// Times that show what the seed's figures show: the teapot high above the floor for parts 1–3
 /// (its reflection reaching past the quad's near edge), crossing the floor for part 4.
@@ -62,7 +66,8 @@ fn every_stage_matches_its_golden_image() {
             };
             let golden = golden.to_rgba8();
             let comparison = compare(&golden, &actual);
-            if comparison.mean_flip > MEAN_FLIP_THRESHOLD {
+            let over = comparison.count_over(0.5);
+            if comparison.mean_flip > MEAN_FLIP_THRESHOLD || over > MAX_PIXELS_OVER_HALF {
                 let out = output_dir();
                 let name = format!("stage{}", stage.number());
                 write_png(&out.join(format!("{name}-actual.png")), &actual).unwrap();
@@ -71,7 +76,7 @@ fn every_stage_matches_its_golden_image() {
                     .save(out.join(format!("{name}-difference.png")))
                     .unwrap();
                 failures.push(format!(
-                    "stage {}: mean FLIP {:.5} > {MEAN_FLIP_THRESHOLD} (images in {})",
+                    "stage {}: mean FLIP {:.5} (bound {MEAN_FLIP_THRESHOLD}), {over} pixels over FLIP 0.5 (bound {MAX_PIXELS_OVER_HALF}) (images in {})",
                     stage.number(),
                     comparison.mean_flip,
                     out.display()
@@ -96,9 +101,11 @@ fn the_golden_comparison_catches_a_broken_stencil_state() {
             .color
     });
     let c = compare(&golden, &actual);
+    // Both bounds see it on their own.
     assert!(
-        c.mean_flip > MEAN_FLIP_THRESHOLD,
-        "mean FLIP {}",
-        c.mean_flip
+        c.mean_flip > MEAN_FLIP_THRESHOLD && c.count_over(0.5) > MAX_PIXELS_OVER_HALF,
+        "mean FLIP {}, {} pixels over 0.5",
+        c.mean_flip,
+        c.count_over(0.5)
     );
 }

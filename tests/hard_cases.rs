@@ -11,6 +11,7 @@ use planar_reflector::coverage::Coverage;
 use planar_reflector::frame::FrameState;
 use planar_reflector::image_compare::compare;
 use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
+use planar_reflector::reference::{ReferenceOptions, ReferenceScene};
 use planar_reflector::scene::{ClipChoice, ClipMethod, Scene, Stage, OBLIQUE_CONDITION_LIMIT};
 
 const W: u32 = 430;
@@ -64,8 +65,9 @@ fn eye_above_mirror(height: f32) -> Scene {
 }
 
 /// ρ grows as 1/h when the eye nears the plane. At 10⁻¹ and 10⁻³ the oblique matrix is kept
-/// (ρ ≈ 0.8 and 74); at 10⁻⁵ (ρ ≈ 7400) `Auto` falls back to clip distances, and the image agrees
-/// with the clip-distance method's wherever the reflection is.
+/// (ρ ≈ 0.8 and 74); at 10⁻⁵ (ρ ≈ 7400) `Auto` falls back to clip distances. At every height the
+/// method chosen is held to the ray-traced reference of the same frame, not to another method
+/// (at 10⁻⁵ that other method would be itself).
 #[test]
 fn eye_near_the_mirror_falls_back_when_ill_conditioned() {
     with_validated_context(|ctx| {
@@ -88,18 +90,23 @@ fn eye_near_the_mirror_falls_back_when_ill_conditioned() {
                 expected != ClipMethod::Oblique
             );
             let chosen = render(&mut r, &auto);
-            let clipped = render(
-                &mut r,
-                &frame(&scene, 1.4, ClipChoice::Forced(ClipMethod::ClipDistance)),
-            );
             assert_eq!(
                 chosen.outside, 0,
                 "h = {height}: reflection outside the mirror"
             );
-            let c = compare(&clipped.image, &chosen.image);
+            let reference = ReferenceScene::new(&scene, &seed_assets(&seed_texture()), 32)
+                .unwrap()
+                .render(&auto, W, H, &ReferenceOptions { spp: 16, seed: 0 })
+                .unwrap();
+            let c = compare(&reference.image, &chosen.image);
+            let over = c.count_over(0.5);
+            println!(
+                "h = {height}: mean FLIP {} against the reference, {over} pixels over 0.5",
+                c.mean_flip
+            );
             assert!(
-                c.mean_flip < 0.01,
-                "h = {height}: mean FLIP {} against clip distances",
+                c.mean_flip < 0.01 && over < (W * H) as usize / 200,
+                "h = {height}: mean FLIP {} against the reference, {over} pixels over 0.5",
                 c.mean_flip
             );
         }

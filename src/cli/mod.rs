@@ -5,3 +5,4 @@ pub(crate) mod against_reference;
 pub(crate) mod args;
 pub(crate) mod commands;
 pub(crate) mod precision;
+pub(crate) mod soak;

@@ -8,6 +8,13 @@ use ash::vk;
 pub enum Error {
     #[error("Vulkan call failed: {0}")]
     Vulkan(#[from] vk::Result),
+    /// A failing Vulkan call at a boundary that names itself (submissions, allocations).
+    #[error("{call} failed for {what}: {result:?} ({result})")]
+    VulkanCall {
+        call: &'static str,
+        what: String,
+        result: vk::Result,
+    },
     #[error("GPU memory allocation failed: {0}")]
     Allocation(#[from] gpu_allocator::AllocationError),
     #[error("cannot load the Vulkan loader (libvulkan.so.1): {0}; install a Vulkan driver, e.g. `apt-get install mesa-vulkan-drivers libvulkan1`")]

@@ -283,7 +283,14 @@ impl OffscreenRenderer {
             let cmds = [cmd];
             let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
             device.reset_fences(&[self.fence])?;
-            device.queue_submit(self.ctx.queue, &submit, self.fence)?;
+            self.ctx.before_submit()?;
+            device
+                .queue_submit(self.ctx.queue, &submit, self.fence)
+                .map_err(|result| Error::VulkanCall {
+                    call: "vkQueueSubmit",
+                    what: "a frame's commands".into(),
+                    result,
+                })?;
         }
         let cpu_ms = started.elapsed().as_secs_f64() * 1e3;
         // SAFETY: the fence was submitted above.

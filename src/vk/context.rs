@@ -14,6 +14,7 @@ use ash::vk;
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 
 use super::device_choice::{self, ChosenDevice};
+use super::faults::Faults;
 use crate::{Error, Result};
 
 const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
@@ -101,6 +102,8 @@ pub struct ContextOptions {
     pub gpu: Option<String>,
     pub instance_extensions: Vec<&'static CStr>,
     pub device_extensions: Vec<&'static CStr>,
+    /// Tests only: allocations and submissions to fail on purpose.
+    pub faults: Option<Arc<Faults>>,
 }
 
 impl Default for ContextOptions {
@@ -114,6 +117,7 @@ impl Default for ContextOptions {
             gpu: None,
             instance_extensions: Vec::new(),
             device_extensions: Vec::new(),
+            faults: None,
         }
     }
 }
@@ -205,6 +209,7 @@ pub struct Context {
     pub entry: ash::Entry,
     validation: Arc<ValidationLog>,
     validation_enabled: bool,
+    faults: Option<Arc<Faults>>,
 }
 
 impl Context {
@@ -350,6 +355,7 @@ impl Context {
                     entry,
                     validation,
                     validation_enabled,
+                    faults: options.faults.clone(),
                 };
                 // Dropping `context` on error cleans up the device and instance.
                 *context.allocator.lock().unwrap() = Some(allocator?);
@@ -369,6 +375,16 @@ impl Context {
                 Err(err)
             }
         }
+    }
+
+    /// Before each memory allocation: fails where a test injected a fault.
+    pub(crate) fn before_allocation(&self, name: &str) -> Result<()> {
+        self.faults.as_ref().map_or(Ok(()), |f| f.allocation(name))
+    }
+
+    /// Before each queue submission: fails where a test injected a lost device.
+    pub(crate) fn before_submit(&self) -> Result<()> {
+        self.faults.as_ref().map_or(Ok(()), |f| f.submit())
     }
 
     /// The log the validation layer writes into; it outlives the context.
@@ -477,7 +493,7 @@ impl Context {
         // SAFETY: the pool and fence are destroyed below, after the wait.
         unsafe {
             let pool = self.device.create_command_pool(&pool_info, None)?;
-            let result = (|| {
+            let result = (|| -> Result<()> {
                 let alloc = vk::CommandBufferAllocateInfo::default()
                     .command_pool(pool)
                     .level(vk::CommandBufferLevel::PRIMARY)
@@ -493,15 +509,21 @@ impl Context {
                     .create_fence(&vk::FenceCreateInfo::default(), None)?;
                 let cmds = [cmd];
                 let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
-                let submitted = self
-                    .device
-                    .queue_submit(self.queue, &submit, fence)
-                    .and_then(|()| self.device.wait_for_fences(&[fence], true, u64::MAX));
+                let submitted = self.before_submit().and_then(|()| {
+                    self.device
+                        .queue_submit(self.queue, &submit, fence)
+                        .and_then(|()| self.device.wait_for_fences(&[fence], true, u64::MAX))
+                        .map_err(|result| Error::VulkanCall {
+                            call: "vkQueueSubmit",
+                            what: "an upload".into(),
+                            result,
+                        })
+                });
                 self.device.destroy_fence(fence, None);
                 submitted
             })();
             self.device.destroy_command_pool(pool, None);
-            result.map_err(Error::from)
+            result
         }
     }
 }

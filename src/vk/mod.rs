@@ -4,6 +4,7 @@
 
 pub mod context;
 mod device_choice;
+pub mod faults;
 pub mod framebuffers;
 pub mod passes;
 pub mod pipelines;

@@ -36,6 +36,7 @@ impl Buffer {
             .size(size)
             .usage(usage)
             .sharing_mode(vk::SharingMode::EXCLUSIVE);
+        ctx.before_allocation(name)?;
         // SAFETY: valid create info; destroyed in `destroy`.
         let raw = unsafe { ctx.device.create_buffer(&info, None)? };
         // SAFETY: `raw` is a live buffer.
@@ -177,6 +178,7 @@ impl Image {
             .usage(desc.usage)
             .sharing_mode(vk::SharingMode::EXCLUSIVE)
             .initial_layout(vk::ImageLayout::UNDEFINED);
+        ctx.before_allocation(desc.name)?;
         // SAFETY: valid create info; destroyed in `destroy`.
         let raw = unsafe { ctx.device.create_image(&info, None)? };
         // SAFETY: `raw` is a live image.

@@ -108,6 +108,7 @@ impl WindowGpu {
             gpu: options.gpu.clone(),
             instance_extensions: extensions,
             device_extensions: vec![ash::khr::swapchain::NAME],
+            faults: None,
         })?);
         let surface_loader = ash::khr::surface::Instance::new(&ctx.entry, &ctx.instance);
         // SAFETY: the window outlives the surface (App drops the GPU state first).

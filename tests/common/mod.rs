@@ -20,9 +20,17 @@ use planar_reflector::{assets, scene};
 /// Runs `f` with a context that has validation and synchronization validation on, then destroys
 /// everything and fails on any validation error (leak reports at device destruction included).
 pub fn with_validated_context<T>(f: impl FnOnce(&Arc<Context>) -> T) -> T {
+    with_validated_context_options(ContextOptions::default(), f)
+}
+
+/// As [`with_validated_context`], with other options (validation is required whatever they say).
+pub fn with_validated_context_options<T>(
+    options: ContextOptions,
+    f: impl FnOnce(&Arc<Context>) -> T,
+) -> T {
     let options = ContextOptions {
         validation: Validation::Required,
-        ..ContextOptions::default()
+        ..options
     };
     let ctx = Arc::new(Context::new(&options).expect("a Vulkan device with validation layers"));
     let log = ctx.validation_log();

@@ -104,6 +104,16 @@ pub struct ContextOptions {
     pub device_extensions: Vec<&'static CStr>,
     /// Tests only: allocations and submissions to fail on purpose.
     pub faults: Option<Arc<Faults>>,
+    /// A window to present to: the context makes its surface (`Context::surface`) and takes only
+    /// a device and queue family that can present to it.
+    pub window: Option<WindowHandles>,
+}
+
+/// The raw handles of a window (they must outlive the context).
+#[derive(Clone, Copy, Debug)]
+pub struct WindowHandles {
+    pub display: raw_window_handle::RawDisplayHandle,
+    pub window: raw_window_handle::RawWindowHandle,
 }
 
 impl Default for ContextOptions {
@@ -118,6 +128,7 @@ impl Default for ContextOptions {
             instance_extensions: Vec::new(),
             device_extensions: Vec::new(),
             faults: None,
+            window: None,
         }
     }
 }
@@ -210,6 +221,10 @@ pub struct Context {
     validation: Arc<ValidationLog>,
     validation_enabled: bool,
     faults: Option<Arc<Faults>>,
+    /// The window's surface (null without one), destroyed with the context, after everything made
+    /// from it (a swapchain holds an `Arc<Context>`).
+    pub surface: vk::SurfaceKHR,
+    surface_loader: ash::khr::surface::Instance,
 }
 
 impl Context {
@@ -319,8 +334,39 @@ impl Context {
             None
         };
 
+        let surface_loader = ash::khr::surface::Instance::new(&entry, &instance);
+        let surface = match options.window {
+            // SAFETY: the caller keeps the window alive longer than the context.
+            Some(w) => match unsafe {
+                ash_window::create_surface(&entry, &instance, w.display, w.window, None)
+            } {
+                Ok(surface) => surface,
+                Err(err) => {
+                    // SAFETY: the messenger and instance have no other users.
+                    unsafe {
+                        if let Some(debug) = &debug {
+                            debug
+                                .loader
+                                .destroy_debug_utils_messenger(debug.messenger, None);
+                        }
+                        instance.destroy_instance(None);
+                    }
+                    return Err(err.into());
+                }
+            },
+            None => vk::SurfaceKHR::null(),
+        };
+        let presents = |pd: vk::PhysicalDevice, family: u32| {
+            // SAFETY: plain query on a live surface; an error counts as no support.
+            unsafe { surface_loader.get_physical_device_surface_support(pd, family, surface) }
+                .unwrap_or(false)
+        };
+        let present_check: Option<&dyn Fn(vk::PhysicalDevice, u32) -> bool> = options
+            .window
+            .map(|_| &presents as &dyn Fn(vk::PhysicalDevice, u32) -> bool);
+
         // From here on, a failure must destroy what was made: build the rest in a helper.
-        match device_choice::create_device(&instance, options) {
+        match device_choice::create_device(&instance, options, present_check) {
             Ok(ChosenDevice {
                 physical_device,
                 queue_family,
@@ -356,6 +402,8 @@ impl Context {
                     validation,
                     validation_enabled,
                     faults: options.faults.clone(),
+                    surface,
+                    surface_loader,
                 };
                 // Dropping `context` on error cleans up the device and instance.
                 *context.allocator.lock().unwrap() = Some(allocator?);
@@ -363,8 +411,11 @@ impl Context {
                 Ok(context)
             }
             Err(err) => {
-                // SAFETY: the messenger and instance have no other users.
+                // SAFETY: the surface, messenger and instance have no other users.
                 unsafe {
+                    if surface != vk::SurfaceKHR::null() {
+                        surface_loader.destroy_surface(surface, None);
+                    }
                     if let Some(debug) = &debug {
                         debug
                             .loader
@@ -541,6 +592,9 @@ impl Drop for Context {
                     .take(),
             );
             self.device.destroy_device(None);
+            if self.surface != vk::SurfaceKHR::null() {
+                self.surface_loader.destroy_surface(self.surface, None);
+            }
             if let Some(debug) = self.debug.take() {
                 debug
                     .loader

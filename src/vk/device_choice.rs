@@ -20,10 +20,13 @@ pub(super) struct ChosenDevice {
 }
 
 /// Chooses the device (a Vulkan 1.2 device with a graphics queue, matching `--gpu`, discrete
-/// before integrated before virtual before CPU) and creates it with one queue.
+/// before integrated before virtual before CPU) and creates it with one queue. Where the context
+/// is for a window, `presents(device, family)` says whether a family can present to its
+/// surface, and only a family that can draw and present is taken.
 pub(super) fn create_device(
     instance: &ash::Instance,
     options: &ContextOptions,
+    presents: Option<&dyn Fn(vk::PhysicalDevice, u32) -> bool>,
 ) -> Result<ChosenDevice> {
     // SAFETY: plain queries on a live instance.
     let physical_devices = unsafe { instance.enumerate_physical_devices()? };
@@ -33,9 +36,10 @@ pub(super) fn create_device(
         let info = gpu_info(instance, pd);
         // SAFETY: plain query.
         let families = unsafe { instance.get_physical_device_queue_family_properties(pd) };
-        let graphics = families
-            .iter()
-            .position(|f| f.queue_flags.contains(vk::QueueFlags::GRAPHICS));
+        let graphics = families.iter().enumerate().position(|(i, f)| {
+            f.queue_flags.contains(vk::QueueFlags::GRAPHICS)
+                && presents.is_none_or(|presents| presents(pd, i as u32))
+        });
         let matches = options
             .gpu
             .as_ref()
@@ -57,15 +61,22 @@ pub(super) fn create_device(
     candidates.sort_by_key(|(_, _, info)| rank(info.device_type));
     let Some((physical_device, queue_family, gpu)) = candidates.into_iter().next() else {
         let names: Vec<String> = all_gpus.iter().map(|g| g.name.clone()).collect();
+        let present_note = if presents.is_some() {
+            " that can present to this window"
+        } else {
+            ""
+        };
         return Err(Error::Unsupported(match &options.gpu {
             Some(filter) => {
                 format!(
-                "no Vulkan 1.2 device with a graphics queue matches --gpu {filter:?}; devices: {}",
+                "no Vulkan 1.2 device with a graphics queue{} matches --gpu {filter:?}; devices: {}",
+                present_note,
                 if names.is_empty() { "none".into() } else { names.join(", ") }
             )
             }
             None => format!(
-                "no Vulkan 1.2 device with a graphics queue; devices: {}",
+                "no Vulkan 1.2 device with a graphics queue{}; devices: {}",
+                present_note,
                 if names.is_empty() {
                     "none".into()
                 } else {

@@ -13,6 +13,7 @@ use winit::window::Window;
 use crate::frame::FrameState;
 use crate::plan::PlanStats;
 use crate::renderer::Renderer;
+use crate::vk::context::WindowHandles;
 use crate::vk::framebuffers::{Attachments, Framebuffers};
 use crate::vk::passes::TargetFormat;
 use crate::vk::resources::{color_image_barrier, whole_image_copy, Buffer};
@@ -103,44 +104,21 @@ impl WindowGpu {
             // SAFETY: ash-window returns pointers to static NUL-terminated names.
             .map(|&p| unsafe { std::ffi::CStr::from_ptr(p) })
             .collect();
+        // The context makes the surface and takes a device and queue family that can present
+        // to it; it destroys the surface after everything made from it.
         let ctx = Arc::new(Context::new(&ContextOptions {
             validation: options.validation,
             gpu: options.gpu.clone(),
             instance_extensions: extensions,
             device_extensions: vec![ash::khr::swapchain::NAME],
             faults: None,
+            window: Some(WindowHandles {
+                display: display.as_raw(),
+                window: handle.as_raw(),
+            }),
         })?);
         let surface_loader = ash::khr::surface::Instance::new(&ctx.entry, &ctx.instance);
-        // SAFETY: the window outlives the surface (App drops the GPU state first).
-        let surface = unsafe {
-            ash_window::create_surface(
-                &ctx.entry,
-                &ctx.instance,
-                display.as_raw(),
-                handle.as_raw(),
-                None,
-            )?
-        };
-        let cleanup_surface = |err: Error| {
-            // SAFETY: nothing else uses the surface yet.
-            unsafe { surface_loader.destroy_surface(surface, None) };
-            err
-        };
-        // SAFETY: plain query.
-        let presentable = unsafe {
-            surface_loader.get_physical_device_surface_support(
-                ctx.physical_device,
-                ctx.queue_family,
-                surface,
-            )
-        }
-        .map_err(|e| cleanup_surface(e.into()))?;
-        if !presentable {
-            return Err(cleanup_surface(Error::Unsupported(format!(
-                "{}'s graphics queue cannot present to this window",
-                ctx.gpu.name
-            ))));
-        }
+        let surface = ctx.surface;
         let swapchain_loader = ash::khr::swapchain::Device::new(&ctx.instance, &ctx.device);
         let size = window.inner_size();
         let swapchain = create_swapchain(
@@ -154,8 +132,7 @@ impl WindowGpu {
             },
             options.present_mode,
             vk::SwapchainKHR::null(),
-        )
-        .map_err(cleanup_surface)?;
+        )?;
         let target = target_format(
             &ctx,
             swapchain.format.format,
@@ -170,7 +147,7 @@ impl WindowGpu {
             Err(err) => {
                 let mut swapchain = swapchain;
                 swapchain.destroy(&ctx, &swapchain_loader);
-                return Err(cleanup_surface(err));
+                return Err(err);
             }
         };
         let mut gpu = WindowGpu {
@@ -614,8 +591,7 @@ impl Drop for WindowGpu {
             timer.destroy(&ctx);
         }
         self.swapchain.destroy(&ctx, &self.swapchain_loader);
-        // SAFETY: the swapchain made from the surface is gone.
-        unsafe { self.surface_loader.destroy_surface(self.surface, None) };
+        // The surface is the context's, destroyed with it.
         // The renderer drops with the fields, after this, and the context after it.
     }
 }

@@ -209,6 +209,29 @@ pub fn load_texture(path: &Path) -> Result<RgbaImage> {
     Ok(image.to_rgba8())
 }
 
+/// `texture` scaled down (aspect kept, a triangle filter) so that neither side exceeds
+/// `max_side`, the device's largest 2D image, with a log line; as it is where it fits. Sampled
+/// over the ground quad, the detail lost is below what a texel a pixel could show anyway.
+pub fn fit_texture(texture: &RgbaImage, max_side: u32) -> std::borrow::Cow<'_, RgbaImage> {
+    if texture.width() <= max_side && texture.height() <= max_side {
+        return std::borrow::Cow::Borrowed(texture);
+    }
+    let scale = max_side as f64 / texture.width().max(texture.height()) as f64;
+    let side = |v: u32| ((v as f64 * scale).floor() as u32).clamp(1, max_side);
+    let (w, h) = (side(texture.width()), side(texture.height()));
+    log::info!(
+        "the ground texture is {}x{}, larger than this device's {max_side}: scaled to {w}x{h}",
+        texture.width(),
+        texture.height()
+    );
+    std::borrow::Cow::Owned(image::imageops::resize(
+        texture,
+        w,
+        h,
+        image::imageops::FilterType::Triangle,
+    ))
+}
+
 /// The texture's RGBA bytes with the rows in reverse order: textures are uploaded flipped in y,
 /// as the seed does, so that uv (0, 0) is the image's bottom-left corner.
 pub fn rows_bottom_up(texture: &RgbaImage) -> Vec<u8> {

@@ -242,3 +242,33 @@ fn output_into_a_missing_or_read_only_folder_is_refused() {
         "/sys/",
     );
 }
+
+/// A texture wider than the device's `maxImageDimension2D` is scaled to fit, in both backends
+/// (`tests/limits.rs` draws a mesh of 5 million triangles).
+#[test]
+fn a_texture_past_the_device_limit_is_scaled_to_fit() {
+    let out = scratch("huge.png");
+    let o = out.to_str().unwrap();
+    // lavapipe's limit is 16384; a 16385 × 2 strip is just past it.
+    let wide = scratch("wide.png");
+    image::RgbImage::from_pixel(16385, 2, Rgb([90, 140, 200]))
+        .save(&wide)
+        .unwrap();
+    renders(
+        &render_args(o, &["--texture", wide.to_str().unwrap(), "--validation"]),
+        &out,
+    );
+    renders(
+        &render_args(
+            o,
+            &[
+                "--texture",
+                wide.to_str().unwrap(),
+                "--backend",
+                "wgpu",
+                "--validation",
+            ],
+        ),
+        &out,
+    );
+}

@@ -74,7 +74,11 @@ pub fn upload_buffer(
 
 /// The ground texture as `R8G8B8A8_UNORM` (sampled as stored, like the seed's canvas), flipped in
 /// y on upload so that uv (0, 0) is the image's bottom-left corner.
+/// A texture larger than the device's `maxImageDimension2D` is scaled to fit
+/// ([`assets::fit_texture`]).
 pub fn upload_texture(ctx: &Context, texture: &RgbaImage) -> Result<Image> {
+    let texture = assets::fit_texture(texture, ctx.properties.limits.max_image_dimension2_d);
+    let texture = texture.as_ref();
     let (width, height) = texture.dimensions();
     let flipped = assets::rows_bottom_up(texture);
     let mut staging = Buffer::with_data(

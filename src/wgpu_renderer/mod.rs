@@ -174,7 +174,9 @@ impl WgpuRenderer {
             pipelines::create_pipelines(&device, &layout, &shader, settings.samples, overrides);
 
         // The ground texture, flipped in y on upload as the seed does.
-        let texture = &assets.texture;
+        let texture =
+            crate::assets::fit_texture(&assets.texture, device.limits().max_texture_dimension_2d);
+        let texture = texture.as_ref();
         let (tw, th) = texture.dimensions();
         let ground_texture = device.create_texture_with_data(
             &queue,

@@ -204,3 +204,26 @@ fn synthetic_input_changes_what_is_drawn() {
         assert!(compare(&opaque, &frozen).fraction_over_2 > 0.005);
     });
 }
+
+/// A hundred swapchain recreations, alternating out-of-date at acquire (reported before
+/// acquiring) and after a present: each recreates, frames go on being presented, validation
+/// stays quiet and the run ends cleanly.
+#[test]
+fn a_hundred_out_of_date_swapchains_are_survived() {
+    let output = under_xvfb(&[
+        "--frames",
+        "80",
+        "--inject-out-of-date",
+        "100",
+        "--validation",
+    ]);
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{stdout}\n{stderr}");
+    assert!(!stderr.contains("rror"), "{stderr}");
+    assert_eq!(number_before(&stdout, "frames"), 80);
+    assert!(
+        number_before(&stdout, "swapchain recreations") >= 100,
+        "{stdout}"
+    );
+}

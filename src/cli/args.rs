@@ -219,6 +219,9 @@ pub(crate) struct WindowArgs {
     /// Scripted checks: window sizes to ask for, one every three frames.
     #[arg(long, hide = true, value_delimiter = ',', value_parser = parse_size)]
     pub(crate) resize_sequence: Vec<(u32, u32)>,
+    /// Scripted checks: this many out-of-date swapchains, alternately at acquire and present.
+    #[arg(long, hide = true, default_value_t = 0)]
+    pub(crate) inject_out_of_date: u64,
     #[command(flatten)]
     pub(crate) frame: FrameArgs,
 }

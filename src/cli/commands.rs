@@ -416,6 +416,7 @@ pub(crate) fn window(args: WindowArgs) -> Result<()> {
         screenshot: args.screenshot.clone(),
         cycle_stages: args.cycle_stages,
         resize_sequence: args.resize_sequence.clone(),
+        inject_out_of_date: args.inject_out_of_date,
         assets: frame.assets,
         lod: frame.lod,
     };

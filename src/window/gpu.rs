@@ -66,6 +66,10 @@ pub(super) struct WindowGpu {
     pub(super) surface: vk::SurfaceKHR,
     pub(super) surface_loader: ash::khr::surface::Instance,
     pub(super) needs_recreate: bool,
+    /// Out-of-date results still to report on purpose (scripted checks), and whether the next
+    /// is at acquire (else after a present).
+    pub(super) inject_out_of_date: u64,
+    inject_at_acquire: bool,
     pub(super) ctx: Arc<Context>,
 }
 
@@ -167,6 +171,8 @@ impl WindowGpu {
             surface,
             surface_loader,
             needs_recreate: false,
+            inject_out_of_date: options.inject_out_of_date,
+            inject_at_acquire: true,
             ctx: ctx.clone(),
         };
         // From here on `Drop` cleans up whatever was made.
@@ -364,6 +370,14 @@ impl WindowGpu {
                 .free_texture(id)
                 .map_err(|e| Error::Unsupported(format!("egui: {e}")))?;
         }
+        if self.inject_out_of_date > 0 && self.inject_at_acquire {
+            // As if the acquire had returned ERROR_OUT_OF_DATE_KHR: nothing was acquired.
+            self.inject_out_of_date -= 1;
+            self.inject_at_acquire = false;
+            let mode = present_mode_of(self.swapchain.present_mode);
+            self.recreate_swapchain(size, mode)?;
+            return Ok(FrameOutcome::Recreated);
+        }
         // SAFETY: acquiring with this slot's semaphore, unsignalled since its last wait.
         let acquired = unsafe {
             self.swapchain_loader.acquire_next_image(
@@ -472,6 +486,12 @@ impl WindowGpu {
             Ok(false) => {}
             Ok(true) | Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => self.needs_recreate = true,
             Err(err) => return Err(err.into()),
+        }
+        if self.inject_out_of_date > 0 && !self.inject_at_acquire {
+            // As if the present had returned ERROR_OUT_OF_DATE_KHR (the image was presented).
+            self.inject_out_of_date -= 1;
+            self.inject_at_acquire = true;
+            self.needs_recreate = true;
         }
         self.current = (self.current + 1) % FRAMES_IN_FLIGHT;
         let shot = if screenshot {

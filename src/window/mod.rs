@@ -56,6 +56,9 @@ pub struct WindowOptions {
     pub cycle_stages: bool,
     /// Scripted checks: ask for these window sizes in turn, one every 3 frames.
     pub resize_sequence: Vec<(u32, u32)>,
+    /// Scripted checks: report this many out-of-date swapchains, alternately at acquire (before
+    /// acquiring, as if the call had returned it) and after a present, each recreating.
+    pub inject_out_of_date: u64,
     pub assets: SceneAssets,
     /// `--lod auto`: the table that picks each object's tessellation per frame (`assets` then
     /// holds every level).

@@ -21,6 +21,7 @@ pub mod frame;
 pub mod gpu_data;
 pub mod image_compare;
 pub mod lod;
+pub mod memory;
 pub mod mirror;
 pub mod offscreen;
 pub mod output;

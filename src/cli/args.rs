@@ -219,6 +219,9 @@ pub(crate) struct WindowArgs {
     /// Scripted checks: window sizes to ask for, one every three frames.
     #[arg(long, hide = true, value_delimiter = ',', value_parser = parse_size)]
     pub(crate) resize_sequence: Vec<(u32, u32)>,
+    /// Print resident and device memory every N presented frames (a windowed soak).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    pub(crate) memory_every: Option<u64>,
     /// Scripted checks: this many out-of-date swapchains, alternately at acquire and present.
     #[arg(long, hide = true, default_value_t = 0)]
     pub(crate) inject_out_of_date: u64,

@@ -417,6 +417,7 @@ pub(crate) fn window(args: WindowArgs) -> Result<()> {
         cycle_stages: args.cycle_stages,
         resize_sequence: args.resize_sequence.clone(),
         inject_out_of_date: args.inject_out_of_date,
+        memory_every: args.memory_every,
         assets: frame.assets,
         lod: frame.lod,
     };

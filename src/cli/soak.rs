@@ -28,13 +28,6 @@ pub(crate) struct SoakArgs {
     pub(crate) frame: FrameArgs,
 }
 
-/// Resident set size of this process, from /proc/self/statm, in bytes.
-fn resident_bytes() -> Option<u64> {
-    let statm = std::fs::read_to_string("/proc/self/statm").ok()?;
-    let pages: u64 = statm.split_whitespace().nth(1)?.parse().ok()?;
-    Some(pages * 4096)
-}
-
 const MIB: f64 = 1024.0 * 1024.0;
 
 pub(crate) fn soak(args: SoakArgs) -> Result<()> {
@@ -69,7 +62,7 @@ pub(crate) fn soak(args: SoakArgs) -> Result<()> {
             }
             renderer.render_frame(&state)?;
             if (i + 1) % args.every == 0 || i + 1 == args.frames {
-                let rss = resident_bytes().unwrap_or(0) as f64 / MIB;
+                let rss = planar_reflector::memory::resident_bytes().unwrap_or(0) as f64 / MIB;
                 let device = ctx.allocated_bytes() as f64 / MIB;
                 println!(
                     "{:>5}  {:>7.1}  {rss:>7.1}  {device:>10.1}",

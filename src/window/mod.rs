@@ -59,6 +59,8 @@ pub struct WindowOptions {
     /// Scripted checks: report this many out-of-date swapchains, alternately at acquire (before
     /// acquiring, as if the call had returned it) and after a present, each recreating.
     pub inject_out_of_date: u64,
+    /// Print resident and device memory every this many presented frames (a windowed soak).
+    pub memory_every: Option<u64>,
     pub assets: SceneAssets,
     /// `--lod auto`: the table that picks each object's tessellation per frame (`assets` then
     /// holds every level).
@@ -276,6 +278,18 @@ impl App {
                 screenshot: shot,
             }) => {
                 self.report.frames += 1;
+                if let Some(every) = self.options.memory_every {
+                    if self.report.frames % every == 0 {
+                        let mib = |b: u64| b as f64 / (1024.0 * 1024.0);
+                        println!(
+                            "frame {}: resident {:.1} MiB, device {:.1} MiB, {} swapchain recreations",
+                            self.report.frames,
+                            mib(crate::memory::resident_bytes().unwrap_or(0)),
+                            mib(gpu.ctx.allocated_bytes()),
+                            self.report.swapchain_recreations
+                        );
+                    }
+                }
                 self.hud.plan = plan;
                 self.hud.record(dt, cpu_ms, gpu_passes, gpu.timer.is_some());
                 if let Some(image) = shot {

@@ -3,24 +3,19 @@
 //! (a 1×1 texture, a 16-bit or grey PNG) render.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
+
+mod common;
+use common::{run_reflector, scratch_path};
 
 use image::{ImageBuffer, Luma, Rgb};
 
 fn reflector(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_reflector"))
-        .args(args)
-        .env("RUST_LOG", "error")
-        .output()
-        .expect("the reflector binary runs")
+    run_reflector(args)
 }
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("bad-input");
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join(name);
-    let _ = std::fs::remove_file(&path);
-    path
+    scratch_path("bad-input", name)
 }
 
 fn file(name: &str, bytes: &[u8]) -> String {

@@ -2,22 +2,17 @@
 //! exit and no output file. Every render runs with `--validation`.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
+
+mod common;
+use common::{run_reflector, scratch_path};
 
 fn reflector(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_reflector"))
-        .args(args)
-        .env("RUST_LOG", "error")
-        .output()
-        .expect("the reflector binary runs")
+    run_reflector(args)
 }
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("cli");
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join(name);
-    let _ = std::fs::remove_file(&path);
-    path
+    scratch_path("cli", name)
 }
 
 /// Fails with exactly one line on stderr that contains `needle`, and writes no `out`.

@@ -12,5 +12,6 @@ pub mod resources;
 pub mod swapchain;
 pub mod timing;
 pub mod upload;
+pub mod validation;
 
 pub use context::{Context, ContextOptions, DepthFormat, GpuInfo, ValidationLog};

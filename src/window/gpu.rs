@@ -16,7 +16,7 @@ use crate::renderer::Renderer;
 use crate::vk::context::WindowHandles;
 use crate::vk::framebuffers::{Attachments, Framebuffers};
 use crate::vk::passes::TargetFormat;
-use crate::vk::resources::{color_image_barrier, whole_image_copy, Buffer};
+use crate::vk::resources::Buffer;
 use crate::vk::swapchain::{create_swapchain, PresentMode, Swapchain};
 use crate::vk::timing::{GpuTimer, PassTimes};
 use crate::vk::{Context, ContextOptions, DepthFormat};
@@ -507,87 +507,6 @@ impl WindowGpu {
             plan: plan.stats,
             screenshot: shot,
         })
-    }
-
-    /// Copies swapchain image `image` (in COLOR_ATTACHMENT_OPTIMAL after the scene passes) into
-    /// the screenshot buffer and returns it to COLOR_ATTACHMENT_OPTIMAL for the overlay pass.
-    pub(super) fn record_screenshot_copy(&self, cmd: vk::CommandBuffer, image: usize) {
-        let device = &self.ctx.device;
-        let raw = self.swapchain.images[image];
-        let buffer = self.screenshot_buffer.as_ref().expect("checked by caller");
-        let extent = self.swapchain.extent;
-        let region = [whole_image_copy(vk::ImageAspectFlags::COLOR, extent)];
-        // SAFETY: recording outside a render pass; layouts match the scene pass's final layout.
-        unsafe {
-            device.cmd_pipeline_barrier(
-                cmd,
-                vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
-                vk::PipelineStageFlags::TRANSFER,
-                vk::DependencyFlags::empty(),
-                &[],
-                &[],
-                &[color_image_barrier(
-                    raw,
-                    (
-                        vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-                        vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                    ),
-                    (
-                        vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
-                        vk::AccessFlags::TRANSFER_READ,
-                    ),
-                )],
-            );
-            device.cmd_copy_image_to_buffer(
-                cmd,
-                raw,
-                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                buffer.raw,
-                &region,
-            );
-            device.cmd_pipeline_barrier(
-                cmd,
-                vk::PipelineStageFlags::TRANSFER,
-                vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT | vk::PipelineStageFlags::HOST,
-                vk::DependencyFlags::empty(),
-                &[vk::MemoryBarrier::default()
-                    .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
-                    .dst_access_mask(vk::AccessFlags::HOST_READ)],
-                &[],
-                &[color_image_barrier(
-                    raw,
-                    (
-                        vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                        vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-                    ),
-                    (
-                        vk::AccessFlags::empty(),
-                        vk::AccessFlags::COLOR_ATTACHMENT_READ
-                            | vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
-                    ),
-                )],
-            );
-        }
-    }
-
-    /// The screenshot buffer as RGBA (swapchain images are often BGRA).
-    pub(super) fn read_screenshot(&self) -> RgbaImage {
-        let extent = self.swapchain.extent;
-        let mut bytes = self
-            .screenshot_buffer
-            .as_ref()
-            .expect("checked by caller")
-            .read()
-            .to_vec();
-        if matches!(
-            self.swapchain.format.format,
-            vk::Format::B8G8R8A8_UNORM | vk::Format::B8G8R8A8_SRGB
-        ) {
-            for pixel in bytes.chunks_exact_mut(4) {
-                pixel.swap(0, 2);
-            }
-        }
-        RgbaImage::from_raw(extent.width, extent.height, bytes).expect("screenshot size")
     }
 }
 

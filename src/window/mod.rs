@@ -13,6 +13,7 @@ mod hud;
 
 mod gpu;
 mod overlay;
+mod screenshot;
 
 use gpu::{FrameOutcome, WindowGpu};
 use std::path::PathBuf;

@@ -99,6 +99,24 @@ pub fn broken_stencil_offscreen(ctx: &Arc<Context>) -> OffscreenRenderer {
     renderer
 }
 
+/// Runs the `reflector` binary with `args`, logging errors only.
+pub fn run_reflector(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_reflector"))
+        .args(args)
+        .env("RUST_LOG", "error")
+        .output()
+        .expect("the reflector binary runs")
+}
+
+/// `name` in the folder `folder` of the target's temporary directory, with no file there yet.
+pub fn scratch_path(folder: &str, name: &str) -> std::path::PathBuf {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(folder);
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(name);
+    let _ = std::fs::remove_file(&path);
+    path
+}
+
 /// A one-colour texture: every ground pixel is then predictable.
 pub const FLAT: [u8; 3] = [200, 120, 60];
 

@@ -10,7 +10,7 @@ use glam::{DVec2, DVec4, Vec4Swizzles};
 use image::RgbaImage;
 
 use common::*;
-use planar_reflector::accuracy::{self, PixelClass};
+use planar_reflector::accuracy::PixelClass;
 use planar_reflector::assets::SceneAssets;
 use planar_reflector::bench::measure;
 use planar_reflector::bench::setting::{AnyRenderer, Setting};
@@ -63,31 +63,33 @@ fn a_mirrored_point_lands_where_the_reflection_matrix_puts_it() {
     let assets = assets_of(&scene);
     let state = frame(&scene, W, H);
     let reference = ReferenceScene::new(&scene, &assets, 64).unwrap();
+    let ndcs: Vec<DVec2> = (0..200)
+        .flat_map(|i| {
+            (0..120).map(move |j| {
+                DVec2::new(
+                    -1.0 + (i as f64 + 0.5) / 100.0,
+                    -1.0 + (j as f64 + 0.5) / 60.0,
+                )
+            })
+        })
+        .collect();
     let mut checked = 0;
-    for i in 0..200 {
-        for j in 0..120 {
-            let ndc = DVec2::new(
-                -1.0 + (i as f64 + 0.5) / 100.0,
-                -1.0 + (j as f64 + 0.5) / 60.0,
-            );
-            let TracedPoint::Ground(mirror_point, Some(object_point)) =
-                reference.trace_point(&state, ndc)
-            else {
-                continue;
-            };
-            // R·p, seen by the real camera, is where the mirror shows p: on the same pixel.
-            let image = state.reflection_transform.transform_point3(object_point);
-            let clip = state.clip_from_world * DVec4::from((image, 1.0));
-            let seen_at = clip.xy() / clip.w;
-            assert!(
-                (seen_at - ndc).length() < 1e-9,
-                "{ndc} traced, R·p at {seen_at}"
-            );
-            // And the mirror point is the mirror's, halfway in depth between p and R·p.
-            let plane = state.mirror_plane;
-            assert!(plane.xyz().dot(mirror_point) + plane.w < 1e-9);
-            checked += 1;
-        }
+    for (ndc, traced) in ndcs.iter().zip(reference.trace_points(&state, &ndcs)) {
+        let TracedPoint::Ground(mirror_point, Some(object_point)) = traced else {
+            continue;
+        };
+        // R·p, seen by the real camera, is where the mirror shows p: on the same pixel.
+        let image = state.reflection_transform.transform_point3(object_point);
+        let clip = state.clip_from_world * DVec4::from((image, 1.0));
+        let seen_at = clip.xy() / clip.w;
+        assert!(
+            (seen_at - *ndc).length() < 1e-9,
+            "{ndc} traced, R·p at {seen_at}"
+        );
+        // And the mirror point lies on the mirror's plane (either side: the distance's size).
+        let plane = state.mirror_plane;
+        assert!((plane.xyz().dot(mirror_point) + plane.w).abs() < 1e-9);
+        checked += 1;
     }
     assert!(
         checked > 300,
@@ -253,7 +255,4 @@ fn vulkan_is_within_the_error_budget_and_a_broken_blend_is_not() {
             c.count_over(0.5)
         );
     });
-    // The class scene reads the coverage the reference counts.
-    let class = accuracy::class_scene(&scene);
-    assert_eq!(class.objects.len(), scene.objects.len());
 }

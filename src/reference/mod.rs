@@ -171,10 +171,11 @@ impl ReferenceScene {
         Ok(ReferenceImage { image, coverage })
     }
 
-    /// Where the reference's primary ray through normalized device coordinates `ndc` ends: for
-    /// tests that check the tracer against the reflection matrix.
-    pub fn trace_point(&self, frame: &FrameState, ndc: DVec2) -> TracedPoint {
-        FrameView::new(self, frame).trace_point(ndc)
+    /// Where the reference's primary rays through normalized device coordinates `ndcs` end: for
+    /// tests that check the tracer against the reflection matrix. The frame is placed once.
+    pub fn trace_points(&self, frame: &FrameState, ndcs: &[DVec2]) -> Vec<TracedPoint> {
+        let view = FrameView::new(self, frame);
+        ndcs.iter().map(|&ndc| view.trace_point(ndc)).collect()
     }
 }
 

@@ -120,6 +120,63 @@ pub fn render_with_coverage(
     })
 }
 
+/// What one setting measured: its frame times, its frame and that frame's error.
+pub struct Measured {
+    pub timing: Timing,
+    pub rendered: Rendered,
+    pub error: ErrorFigures,
+}
+
+/// How many frames to time, and from when.
+#[derive(Clone, Copy, Debug)]
+pub struct Frames {
+    /// The animation's start, and the frame whose error is measured.
+    pub time: f32,
+    pub warmup: usize,
+    pub timed: usize,
+}
+
+/// The whole measurement of `setting` (a renderer made for it from `assets`, already at its
+/// level, with `lod` for `auto`): times over the animation, then the frame at `frames.time`
+/// against `reference`. The one path the sweep and `compare --against reference` share.
+#[allow(clippy::too_many_arguments)]
+pub fn measure_setting(
+    ctx: &Arc<Context>,
+    validation: bool,
+    setting: &Setting,
+    scene: &Scene,
+    assets: &SceneAssets,
+    lod: Option<crate::lod::Lod>,
+    reference: &ReferenceImage,
+    frames: Frames,
+) -> Result<Measured> {
+    let mut renderer = AnyRenderer::new(ctx, validation, setting, assets, lod)?;
+    let timing = time_frames(
+        ctx,
+        &mut renderer,
+        setting,
+        scene,
+        frames.time,
+        frames.warmup,
+        frames.timed,
+    )?;
+    let rendered = render_with_coverage(
+        ctx,
+        validation,
+        &mut renderer,
+        setting,
+        scene,
+        assets,
+        frames.time,
+    )?;
+    let error = error_against(reference, &rendered);
+    Ok(Measured {
+        timing,
+        rendered,
+        error,
+    })
+}
+
 /// A rendered frame's error against the reference's.
 pub fn error_against(reference: &ReferenceImage, rendered: &Rendered) -> ErrorFigures {
     accuracy::error_figures(

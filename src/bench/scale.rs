@@ -24,6 +24,7 @@ use crate::teapot;
 use crate::vk::{Context, ContextOptions};
 use crate::{Error, Result};
 
+use super::measure::frame_time;
 pub use super::setting::Backend;
 use super::setting::{AnyRenderer, Level, Setting};
 
@@ -92,11 +93,6 @@ pub struct ScaleRun {
     pub options: ScaleOptions,
 }
 
-/// The frame's time: the animation runs at 60 frames a second from t = 0.5.
-fn frame_time(i: usize) -> f32 {
-    0.5 + i as f32 / 60.0
-}
-
 /// Runs the sweep; `on_row` sees the rows so far after each setting (the command rewrites its CSV
 /// then, so that an interrupted sweep keeps what it measured).
 pub fn run(options: &ScaleOptions, mut on_row: impl FnMut(&[ScaleRow])) -> Result<ScaleRun> {
@@ -140,7 +136,8 @@ pub fn run(options: &ScaleOptions, mut on_row: impl FnMut(&[ScaleRow])) -> Resul
                 let mut scene_ms = Vec::with_capacity(options.frames);
                 for i in 0..options.warmup + options.frames {
                     let started = Instant::now();
-                    let mut frame = FrameState::new(&scene, Stage::Oblique, frame_time(i), aspect);
+                    let mut frame =
+                        FrameState::new(&scene, Stage::Oblique, frame_time(0.5, i), aspect);
                     if !reflection {
                         frame = frame.without_reflection();
                     }

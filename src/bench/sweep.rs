@@ -19,7 +19,7 @@ use std::time::Instant;
 use super::measure::{self, Timing};
 use super::pareto;
 use super::report::{progress_bar, Cell, Plot, Series, Table};
-use super::setting::{AnyRenderer, Backend, Level, Setting};
+use super::setting::{Backend, Level, Setting};
 use crate::accuracy::ErrorFigures;
 use crate::assets::SceneAssets;
 use crate::frame::FrameState;
@@ -235,27 +235,22 @@ pub fn run(
         }
         bar.set_message(format!("{} {}x{}", setting.label(), size.0, size.1));
         let (level_assets, lod) = setting.assets(scene, assets);
-        let mut renderer = AnyRenderer::new(&ctx, validation, &setting, &level_assets, lod)?;
-        let timing = measure::time_frames(
-            &ctx,
-            &mut renderer,
-            &setting,
-            scene,
-            options.time,
-            options.warmup,
-            options.frames,
-        )?;
-        let rendered = measure::render_with_coverage(
+        let frames = measure::Frames {
+            time: options.time,
+            warmup: options.warmup,
+            timed: options.frames,
+        };
+        let measured = measure::measure_setting(
             &ctx,
             validation,
-            &mut renderer,
             &setting,
             scene,
             &level_assets,
-            options.time,
+            lod,
+            &references[&size],
+            frames,
         )?;
-        drop(renderer);
-        let error = measure::error_against(&references[&size], &rendered);
+        let (timing, error) = (measured.timing, measured.error);
         rows.push(SweepRow {
             setting,
             timing,

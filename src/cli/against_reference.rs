@@ -9,7 +9,7 @@ use anyhow::{bail, Result};
 
 use planar_reflector::accuracy::ErrorFigures;
 use planar_reflector::bench::measure::{self, Timing};
-use planar_reflector::bench::setting::{AnyRenderer, Backend, Level, Setting};
+use planar_reflector::bench::setting::{Backend, Level, Setting};
 use planar_reflector::frame::FrameState;
 use planar_reflector::image_compare::difference_image;
 use planar_reflector::output::write_png;
@@ -68,27 +68,22 @@ pub(crate) fn compare(args: &CompareArgs, frame: Frame) -> Result<()> {
             width,
             height,
         };
-        let mut renderer =
-            AnyRenderer::new(&ctx, validation, &setting, &frame.assets, frame.lod.clone())?;
-        let timing = measure::time_frames(
-            &ctx,
-            &mut renderer,
-            &setting,
-            &frame.scene,
-            f.time,
-            2,
-            args.frames as usize,
-        )?;
-        let rendered = measure::render_with_coverage(
+        let frames = measure::Frames {
+            time: f.time,
+            warmup: 2,
+            timed: args.frames as usize,
+        };
+        let measured = measure::measure_setting(
             &ctx,
             validation,
-            &mut renderer,
             &setting,
             &frame.scene,
             &frame.assets,
-            f.time,
+            frame.lod.clone(),
+            &reference,
+            frames,
         )?;
-        let error = measure::error_against(&reference, &rendered);
+        let (timing, error, rendered) = (measured.timing, measured.error, measured.rendered);
         if backend == Backend::Vulkan {
             vulkan_image = Some(rendered.image);
         }

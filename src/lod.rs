@@ -8,7 +8,7 @@
 //! upper bound on how far the surface lies from the triangles (the surface's nearest point is at
 //! most that far).
 
-use glam::{DMat4, DVec2, DVec3, DVec4};
+use glam::{DMat4, DVec3, DVec4};
 
 use crate::assets::SceneAssets;
 use crate::culling::Sphere;
@@ -24,29 +24,20 @@ pub const DEFAULT_BUDGET_PX: f64 = 0.5;
 
 /// The largest distance between `level`'s triangles and the teapot's surface, in model units.
 pub fn geometric_error(level: u32) -> f64 {
-    let n = level.max(1) as usize;
+    let patches: Vec<Patch> = teapot::patches().iter().map(Patch::y_up).collect();
     let mut worst = 0f64;
-    for patch in teapot::patches().iter().map(Patch::y_up) {
-        let at = |i: usize, j: usize| DVec2::new(j as f64 / n as f64, i as f64 / n as f64);
-        for i in 0..n {
-            for j in 0..n {
-                let quad = [at(i, j), at(i, j + 1), at(i + 1, j + 1), at(i + 1, j)];
-                for [a, b, c] in [[0, 1, 3], [1, 2, 3]] {
-                    let st = [quad[a], quad[b], quad[c]];
-                    let p = st.map(|q| patch.evaluate(q.x, q.y).0);
-                    for w in [
-                        [1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0],
-                        [0.5, 0.5, 0.0],
-                        [0.0, 0.5, 0.5],
-                        [0.5, 0.0, 0.5],
-                    ] {
-                        let on_triangle = w[0] * p[0] + w[1] * p[1] + w[2] * p[2];
-                        let q = w[0] * st[0] + w[1] * st[1] + w[2] * st[2];
-                        let on_surface = patch.evaluate(q.x, q.y).0;
-                        worst = worst.max((on_triangle - on_surface).length());
-                    }
-                }
-            }
+    for (index, st) in teapot::parametric_triangles(level) {
+        let patch = &patches[index];
+        let p = st.map(|q| patch.evaluate(q.x, q.y).0);
+        for w in [
+            [1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0],
+            [0.5, 0.5, 0.0],
+            [0.0, 0.5, 0.5],
+            [0.5, 0.0, 0.5],
+        ] {
+            let on_triangle = w[0] * p[0] + w[1] * p[1] + w[2] * p[2];
+            let q = w[0] * st[0] + w[1] * st[1] + w[2] * st[2];
+            worst = worst.max((on_triangle - patch.evaluate(q.x, q.y).0).length());
         }
     }
     worst

@@ -260,6 +260,22 @@ impl Patch {
     }
 }
 
+/// The (s, t) corners of every triangle `tessellate(level)` cuts each patch into (before the
+/// collapsed ones are dropped), patch by patch: `(patch index, corners)`, counter-clockwise seen
+/// from outside. The reference's search mesh and the level-of-detail error walk the same cut.
+pub fn parametric_triangles(level: u32) -> impl Iterator<Item = (usize, [glam::DVec2; 3])> {
+    let n = level.max(1) as usize;
+    let at = move |i: usize, j: usize| glam::DVec2::new(j as f64 / n as f64, i as f64 / n as f64);
+    (0..patches().len()).flat_map(move |patch| {
+        (0..n).flat_map(move |i| {
+            (0..n).flat_map(move |j| {
+                let quad = [at(i, j), at(i, j + 1), at(i + 1, j + 1), at(i + 1, j)];
+                [[0, 1, 3], [1, 2, 3]].map(|[a, b, c]| (patch, [quad[a], quad[b], quad[c]]))
+            })
+        })
+    })
+}
+
 /// Newell's z-up to the scene's y-up: a rotation (x, y, z) → (x, z, −y), which keeps winding.
 fn to_y_up(v: DVec3) -> DVec3 {
     DVec3::new(v.x, v.z, -v.y)

@@ -127,28 +127,16 @@ impl MeshBvh {
     /// `level × level` quads a patch for the search; normals come from the patches themselves.
     pub fn teapot(level: u32) -> MeshBvh {
         let patches: Vec<Patch> = teapot::patches().iter().map(Patch::y_up).collect();
-        let n = level.max(1) as usize;
         let mut triangles = Vec::new();
         let mut corners = Vec::new();
-        for (index, patch) in patches.iter().enumerate() {
-            let at = |i: usize, j: usize| {
-                let st = DVec2::new(j as f64 / n as f64, i as f64 / n as f64);
-                (patch.evaluate(st.x, st.y).0, st)
-            };
-            for i in 0..n {
-                for j in 0..n {
-                    let quad = [at(i, j), at(i, j + 1), at(i + 1, j + 1), at(i + 1, j)];
-                    for [a, b, c] in [[0, 1, 3], [1, 2, 3]] {
-                        let positions = [quad[a].0, quad[b].0, quad[c].0];
-                        let area = (positions[1] - positions[0])
-                            .cross(positions[2] - positions[0])
-                            .length();
-                        if area > 1e-14 {
-                            triangles.push(positions);
-                            corners.push((index as u16, [quad[a].1, quad[b].1, quad[c].1]));
-                        }
-                    }
-                }
+        for (index, st) in teapot::parametric_triangles(level) {
+            let positions = st.map(|q| patches[index].evaluate(q.x, q.y).0);
+            let area = (positions[1] - positions[0])
+                .cross(positions[2] - positions[0])
+                .length();
+            if area > 1e-14 {
+                triangles.push(positions);
+                corners.push((index as u16, st));
             }
         }
         MeshBvh::new(triangles, Normals::Patch { patches, corners })

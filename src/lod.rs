@@ -43,6 +43,13 @@ pub fn geometric_error(level: u32) -> f64 {
     worst
 }
 
+/// [`geometric_error`] of each of [`LEVELS`], computed once per process (the sweep makes a table
+/// for every `auto` setting).
+fn level_errors() -> &'static [f64; LEVELS.len()] {
+    static ERRORS: std::sync::OnceLock<[f64; LEVELS.len()]> = std::sync::OnceLock::new();
+    ERRORS.get_or_init(|| LEVELS.map(geometric_error))
+}
+
 /// One level of a mesh: the mesh's index in the assets and its geometric error.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LevelMesh {
@@ -72,12 +79,12 @@ impl Lod {
     pub fn new(scene: &Scene, assets: &SceneAssets, budget_px: f64) -> (SceneAssets, Lod) {
         let mut extended = assets.clone();
         let mut levels = vec![Vec::new(); assets.meshes.len()];
-        let errors: Vec<f64> = LEVELS.iter().map(|&l| geometric_error(l)).collect();
+        let errors = level_errors();
         for (m, source) in scene.meshes.iter().enumerate().take(assets.meshes.len()) {
             if *source != MeshSource::Teapot {
                 continue;
             }
-            for (&level, &error) in LEVELS.iter().zip(&errors) {
+            for (&level, &error) in LEVELS.iter().zip(errors) {
                 extended.meshes.push(teapot::tessellate(level));
                 levels[m].push(LevelMesh {
                     level,

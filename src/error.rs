@@ -6,8 +6,12 @@ use ash::vk;
 
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    #[error("Vulkan call failed: {0}")]
-    Vulkan(#[from] vk::Result),
+    /// A Vulkan call that failed, named as the specification names it.
+    #[error("{call} failed: {result:?} ({result})")]
+    Vulkan {
+        call: &'static str,
+        result: vk::Result,
+    },
     /// A failing Vulkan call at a boundary that names itself (submissions, allocations).
     #[error("{call} failed for {what}: {result:?} ({result})")]
     VulkanCall {
@@ -58,5 +62,37 @@ impl Error {
             path: path.into(),
             message: message.to_string(),
         }
+    }
+}
+
+/// Names the Vulkan call a `vk::Result` came from, so that no failure reaches the user as a bare
+/// result code. There is deliberately no `From<vk::Result>` for [`Error`]: `?` on an unnamed
+/// call does not compile.
+pub(crate) trait VkResultExt<T> {
+    fn named(self, call: &'static str) -> Result<T>;
+}
+
+impl<T> VkResultExt<T> for std::result::Result<T, vk::Result> {
+    fn named(self, call: &'static str) -> Result<T> {
+        self.map_err(|result| Error::Vulkan { call, result })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_failed_call_names_itself_and_its_result() {
+        let err = Err::<(), _>(vk::Result::ERROR_OUT_OF_DEVICE_MEMORY)
+            .named("vkCreateImage")
+            .unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            format!(
+                "vkCreateImage failed: ERROR_OUT_OF_DEVICE_MEMORY ({})",
+                vk::Result::ERROR_OUT_OF_DEVICE_MEMORY
+            )
+        );
     }
 }

@@ -11,6 +11,7 @@ use image::{GrayImage, RgbaImage};
 pub use crate::capture::{Capture, FrameTiming};
 
 use crate::assets::SceneAssets;
+use crate::error::VkResultExt;
 use crate::frame::FrameState;
 use crate::plan::{FramePlan, PipelineId, PipelineState};
 use crate::renderer::Renderer;
@@ -174,15 +175,22 @@ impl OffscreenRenderer {
             .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
         // SAFETY: valid create infos; each object is destroyed in `Drop`.
         unsafe {
-            this.command_pool = ctx.device.create_command_pool(&pool_info, None)?;
+            this.command_pool = ctx
+                .device
+                .create_command_pool(&pool_info, None)
+                .named("vkCreateCommandPool")?;
             let alloc = vk::CommandBufferAllocateInfo::default()
                 .command_pool(this.command_pool)
                 .level(vk::CommandBufferLevel::PRIMARY)
                 .command_buffer_count(1);
-            this.command_buffer = ctx.device.allocate_command_buffers(&alloc)?[0];
+            this.command_buffer = ctx
+                .device
+                .allocate_command_buffers(&alloc)
+                .named("vkAllocateCommandBuffers")?[0];
             this.fence = ctx
                 .device
-                .create_fence(&vk::FenceCreateInfo::default(), None)?;
+                .create_fence(&vk::FenceCreateInfo::default(), None)
+                .named("vkCreateFence")?;
         }
         this.timer = GpuTimer::new(&ctx, 1)?;
         Ok(this)
@@ -240,8 +248,12 @@ impl OffscreenRenderer {
             .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
         // SAFETY: the previous submission of `cmd` has completed (we waited on the fence).
         unsafe {
-            device.reset_command_buffer(cmd, vk::CommandBufferResetFlags::empty())?;
-            device.begin_command_buffer(cmd, &begin)?;
+            device
+                .reset_command_buffer(cmd, vk::CommandBufferResetFlags::empty())
+                .named("vkResetCommandBuffer")?;
+            device
+                .begin_command_buffer(cmd, &begin)
+                .named("vkBeginCommandBuffer")?;
         }
         let marks = self.timer.as_ref().map(|t| t.marks(0));
         self.renderer
@@ -279,10 +291,10 @@ impl OffscreenRenderer {
                 &[],
                 &[],
             );
-            device.end_command_buffer(cmd)?;
+            device.end_command_buffer(cmd).named("vkEndCommandBuffer")?;
             let cmds = [cmd];
             let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
-            device.reset_fences(&[self.fence])?;
+            device.reset_fences(&[self.fence]).named("vkResetFences")?;
             self.ctx.before_submit()?;
             device
                 .queue_submit(self.ctx.queue, &submit, self.fence)
@@ -294,7 +306,11 @@ impl OffscreenRenderer {
         }
         let cpu_ms = started.elapsed().as_secs_f64() * 1e3;
         // SAFETY: the fence was submitted above.
-        unsafe { device.wait_for_fences(&[self.fence], true, u64::MAX)? };
+        unsafe {
+            device
+                .wait_for_fences(&[self.fence], true, u64::MAX)
+                .named("vkWaitForFences")?
+        };
         let passes = match &self.timer {
             Some(t) => Some(t.read(&self.ctx, 0)?),
             None => None,

@@ -16,6 +16,7 @@ use gpu_allocator::MemoryLocation;
 
 use crate::assets::SceneAssets;
 use crate::culling::PixelRect;
+use crate::error::VkResultExt;
 use crate::frame::FrameState;
 use crate::gpu_data::{InstanceData, WorldUniforms, GROUND_INDICES, GROUND_QUAD};
 use crate::plan::meshes::{index_range, IndexRange, PackedMeshes};
@@ -187,13 +188,21 @@ impl Renderer {
             .max_sets(n)
             .pool_sizes(&sizes);
         // SAFETY: valid create info; the pool is destroyed in `Drop`.
-        self.descriptor_pool = unsafe { ctx.device.create_descriptor_pool(&pool_info, None)? };
+        self.descriptor_pool = unsafe {
+            ctx.device
+                .create_descriptor_pool(&pool_info, None)
+                .named("vkCreateDescriptorPool")?
+        };
         let layouts = vec![self.layout.set_layout; count];
         let alloc = vk::DescriptorSetAllocateInfo::default()
             .descriptor_pool(self.descriptor_pool)
             .set_layouts(&layouts);
         // SAFETY: the pool has room for `count` sets of this layout.
-        let sets = unsafe { ctx.device.allocate_descriptor_sets(&alloc)? };
+        let sets = unsafe {
+            ctx.device
+                .allocate_descriptor_sets(&alloc)
+                .named("vkAllocateDescriptorSets")?
+        };
         for set in sets {
             self.slots.push(FrameSlot {
                 buffer: Buffer::null(),
@@ -578,5 +587,9 @@ fn create_sampler(ctx: &Context) -> Result<vk::Sampler> {
         .address_mode_w(vk::SamplerAddressMode::REPEAT)
         .max_lod(0.0);
     // SAFETY: valid create info; destroyed with the renderer.
-    Ok(unsafe { ctx.device.create_sampler(&info, None)? })
+    Ok(unsafe {
+        ctx.device
+            .create_sampler(&info, None)
+            .named("vkCreateSampler")?
+    })
 }

@@ -17,6 +17,7 @@ use super::device_choice::{self, ChosenDevice};
 use super::faults::Faults;
 use super::validation::debug_callback;
 pub use super::validation::{ValidationLog, ValidationMessage};
+use crate::error::VkResultExt;
 use crate::{Error, Result};
 
 const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
@@ -170,7 +171,11 @@ impl Context {
         let validation = Arc::new(ValidationLog::default());
         let layer_available = {
             // SAFETY: plain query.
-            let layers = unsafe { entry.enumerate_instance_layer_properties()? };
+            let layers = unsafe {
+                entry
+                    .enumerate_instance_layer_properties()
+                    .named("vkEnumerateInstanceLayerProperties")?
+            };
             layers
                 .iter()
                 .any(|l| l.layer_name_as_c_str().ok() == Some(VALIDATION_LAYER))
@@ -253,7 +258,11 @@ impl Context {
             instance_info = instance_info.push_next(&mut validation_features);
         }
         // SAFETY: every pointer in `instance_info` outlives the call.
-        let instance = unsafe { entry.create_instance(&instance_info, None)? };
+        let instance = unsafe {
+            entry
+                .create_instance(&instance_info, None)
+                .named("vkCreateInstance")?
+        };
 
         let debug = if validation_enabled {
             let loader = ash::ext::debug_utils::Instance::new(&entry, &instance);
@@ -263,7 +272,10 @@ impl Context {
                 Err(err) => {
                     // SAFETY: nothing was created from the instance yet.
                     unsafe { instance.destroy_instance(None) };
-                    return Err(err.into());
+                    return Err(Error::Vulkan {
+                        call: "vkCreateDebugUtilsMessengerEXT",
+                        result: err,
+                    });
                 }
             }
         } else {
@@ -287,7 +299,10 @@ impl Context {
                         }
                         instance.destroy_instance(None);
                     }
-                    return Err(err.into());
+                    return Err(Error::Vulkan {
+                        call: "ash_window::create_surface (vkCreate*SurfaceKHR)",
+                        result: err,
+                    });
                 }
             },
             None => vk::SurfaceKHR::null(),
@@ -479,21 +494,32 @@ impl Context {
             .flags(vk::CommandPoolCreateFlags::TRANSIENT);
         // SAFETY: the pool and fence are destroyed below, after the wait.
         unsafe {
-            let pool = self.device.create_command_pool(&pool_info, None)?;
+            let pool = self
+                .device
+                .create_command_pool(&pool_info, None)
+                .named("vkCreateCommandPool")?;
             let result = (|| -> Result<()> {
                 let alloc = vk::CommandBufferAllocateInfo::default()
                     .command_pool(pool)
                     .level(vk::CommandBufferLevel::PRIMARY)
                     .command_buffer_count(1);
-                let cmd = self.device.allocate_command_buffers(&alloc)?[0];
+                let cmd = self
+                    .device
+                    .allocate_command_buffers(&alloc)
+                    .named("vkAllocateCommandBuffers")?[0];
                 let begin = vk::CommandBufferBeginInfo::default()
                     .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
-                self.device.begin_command_buffer(cmd, &begin)?;
+                self.device
+                    .begin_command_buffer(cmd, &begin)
+                    .named("vkBeginCommandBuffer")?;
                 record(cmd);
-                self.device.end_command_buffer(cmd)?;
+                self.device
+                    .end_command_buffer(cmd)
+                    .named("vkEndCommandBuffer")?;
                 let fence = self
                     .device
-                    .create_fence(&vk::FenceCreateInfo::default(), None)?;
+                    .create_fence(&vk::FenceCreateInfo::default(), None)
+                    .named("vkCreateFence")?;
                 let cmds = [cmd];
                 let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
                 let submitted = self.before_submit().and_then(|()| {

@@ -6,6 +6,7 @@ use std::ffi::{c_char, CStr};
 use ash::vk;
 
 use super::context::{ContextOptions, GpuInfo};
+use crate::error::VkResultExt;
 use crate::{Error, Result};
 
 /// What `create_device` chose and made.
@@ -29,7 +30,11 @@ pub(super) fn create_device(
     presents: Option<&dyn Fn(vk::PhysicalDevice, u32) -> bool>,
 ) -> Result<ChosenDevice> {
     // SAFETY: plain queries on a live instance.
-    let physical_devices = unsafe { instance.enumerate_physical_devices()? };
+    let physical_devices = unsafe {
+        instance
+            .enumerate_physical_devices()
+            .named("vkEnumeratePhysicalDevices")?
+    };
     let mut all_gpus = Vec::new();
     let mut candidates = Vec::new();
     for &pd in &physical_devices {
@@ -103,7 +108,11 @@ pub(super) fn create_device(
         .enabled_extension_names(&extensions)
         .enabled_features(&features);
     // SAFETY: valid create info; the device is destroyed by `Context::drop`.
-    let device = unsafe { instance.create_device(physical_device, &device_info, None)? };
+    let device = unsafe {
+        instance
+            .create_device(physical_device, &device_info, None)
+            .named("vkCreateDevice")?
+    };
     // SAFETY: plain query.
     let properties = unsafe { instance.get_physical_device_properties(physical_device) };
     Ok(ChosenDevice {

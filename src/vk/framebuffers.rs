@@ -8,6 +8,7 @@ use ash::vk;
 use super::passes::{PassKind, TargetFormat};
 use super::resources::{Image, ImageDesc, DEPTH_STENCIL};
 use super::Context;
+use crate::error::VkResultExt;
 use crate::Result;
 
 /// The attachments a frame draws into besides its output: multisampled colour, depth-stencil and
@@ -136,7 +137,11 @@ impl Framebuffers {
                 .height(extent.height)
                 .layers(1);
             // SAFETY: views of live images matching the pass's attachments.
-            let framebuffer = unsafe { ctx.device.create_framebuffer(&info, None)? };
+            let framebuffer = unsafe {
+                ctx.device
+                    .create_framebuffer(&info, None)
+                    .named("vkCreateFramebuffer")?
+            };
             this.framebuffers[kind.index()] = framebuffer;
         }
         Ok(this)

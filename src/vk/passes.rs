@@ -30,6 +30,7 @@ use ash::vk;
 use super::Context;
 use crate::Result;
 
+use crate::error::VkResultExt;
 pub use crate::plan::PassKind;
 use crate::plan::{LoadOp, StoreOp};
 
@@ -245,5 +246,9 @@ pub fn create_render_pass(
         .subpasses(&subpasses)
         .dependencies(&dependencies);
     // SAFETY: every array the create info points to lives until the call returns.
-    Ok(unsafe { ctx.device.create_render_pass2(&info, None)? })
+    Ok(unsafe {
+        ctx.device
+            .create_render_pass2(&info, None)
+            .named("vkCreateRenderPass2")?
+    })
 }

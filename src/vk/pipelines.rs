@@ -8,9 +8,10 @@ use std::io::Cursor;
 use ash::vk;
 
 use super::Context;
+use crate::error::VkResultExt;
 use crate::gpu_data::{GroundVertex, MeshVertex};
 use crate::plan::states::{states_with, PipelineId, PipelineState, Shaders, StencilUse};
-use crate::Result;
+use crate::{Error, Result};
 
 /// The pipelines, indexed by [`PipelineId::index`]; null where the device lacks what one needs
 /// (clip distances).
@@ -55,14 +56,20 @@ impl PipelineLayout {
         let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
         // SAFETY: valid create infos; destroyed in `destroy`.
         unsafe {
-            let set_layout = ctx.device.create_descriptor_set_layout(&info, None)?;
+            let set_layout = ctx
+                .device
+                .create_descriptor_set_layout(&info, None)
+                .named("vkCreateDescriptorSetLayout")?;
             let set_layouts = [set_layout];
             let layout_info = vk::PipelineLayoutCreateInfo::default().set_layouts(&set_layouts);
             match ctx.device.create_pipeline_layout(&layout_info, None) {
                 Ok(layout) => Ok(PipelineLayout { set_layout, layout }),
                 Err(err) => {
                     ctx.device.destroy_descriptor_set_layout(set_layout, None);
-                    Err(err.into())
+                    Err(Error::Vulkan {
+                        call: "vkCreatePipelineLayout",
+                        result: err,
+                    })
                 }
             }
         }
@@ -90,7 +97,11 @@ fn shader_module(ctx: &Context, spirv: &[u8]) -> Result<vk::ShaderModule> {
     let words = ash::util::read_spv(&mut Cursor::new(spirv)).expect("build.rs writes valid SPIR-V");
     let info = vk::ShaderModuleCreateInfo::default().code(&words);
     // SAFETY: valid SPIR-V from shaderc.
-    Ok(unsafe { ctx.device.create_shader_module(&info, None)? })
+    Ok(unsafe {
+        ctx.device
+            .create_shader_module(&info, None)
+            .named("vkCreateShaderModule")?
+    })
 }
 
 macro_rules! spirv {
@@ -330,7 +341,10 @@ fn create_pipeline(
     let pipelines = unsafe {
         ctx.device
             .create_graphics_pipelines(vk::PipelineCache::null(), &info, None)
-            .map_err(|(_, err)| err)?
+            .map_err(|(_, result)| Error::Vulkan {
+                call: "vkCreateGraphicsPipelines",
+                result,
+            })?
     };
     Ok(pipelines[0])
 }

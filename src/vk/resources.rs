@@ -7,7 +7,8 @@ use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
 use gpu_allocator::MemoryLocation;
 
 use super::Context;
-use crate::Result;
+use crate::error::VkResultExt;
+use crate::{Error, Result};
 
 pub struct Buffer {
     pub raw: vk::Buffer,
@@ -38,7 +39,11 @@ impl Buffer {
             .sharing_mode(vk::SharingMode::EXCLUSIVE);
         ctx.before_allocation(name)?;
         // SAFETY: valid create info; destroyed in `destroy`.
-        let raw = unsafe { ctx.device.create_buffer(&info, None)? };
+        let raw = unsafe {
+            ctx.device
+                .create_buffer(&info, None)
+                .named("vkCreateBuffer")?
+        };
         // SAFETY: `raw` is a live buffer.
         let requirements = unsafe { ctx.device.get_buffer_memory_requirements(raw) };
         let allocation = ctx.with_allocator(|a| {
@@ -70,7 +75,10 @@ impl Buffer {
                 .bind_buffer_memory(raw, alloc.memory(), alloc.offset())
         } {
             buffer.destroy(ctx);
-            return Err(err.into());
+            return Err(Error::Vulkan {
+                call: "vkBindBufferMemory",
+                result: err,
+            });
         }
         Ok(buffer)
     }
@@ -180,7 +188,11 @@ impl Image {
             .initial_layout(vk::ImageLayout::UNDEFINED);
         ctx.before_allocation(desc.name)?;
         // SAFETY: valid create info; destroyed in `destroy`.
-        let raw = unsafe { ctx.device.create_image(&info, None)? };
+        let raw = unsafe {
+            ctx.device
+                .create_image(&info, None)
+                .named("vkCreateImage")?
+        };
         // SAFETY: `raw` is a live image.
         let requirements = unsafe { ctx.device.get_image_memory_requirements(raw) };
         let allocation = ctx.with_allocator(|a| {
@@ -213,14 +225,17 @@ impl Image {
         let bound = unsafe {
             ctx.device
                 .bind_image_memory(raw, alloc.memory(), alloc.offset())
-        };
+        }
+        .named("vkBindImageMemory");
         let view_info = vk::ImageViewCreateInfo::default()
             .image(raw)
             .view_type(vk::ImageViewType::TYPE_2D)
             .format(desc.format)
             .subresource_range(subresource_range(desc.aspect));
         // SAFETY: the image is bound to memory when `bound` is Ok.
-        let view = bound.and_then(|()| unsafe { ctx.device.create_image_view(&view_info, None) });
+        let view = bound.and_then(|()| {
+            unsafe { ctx.device.create_image_view(&view_info, None) }.named("vkCreateImageView")
+        });
         match view {
             Ok(view) => {
                 image.view = view;
@@ -228,7 +243,7 @@ impl Image {
             }
             Err(err) => {
                 image.destroy(ctx);
-                Err(err.into())
+                Err(err)
             }
         }
     }

@@ -9,6 +9,7 @@
 use ash::vk;
 
 use super::Context;
+use crate::error::VkResultExt;
 use crate::{Error, Result};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -57,9 +58,15 @@ pub fn create_swapchain(
     // SAFETY: plain queries on a live surface.
     let (capabilities, formats, modes) = unsafe {
         (
-            surface_loader.get_physical_device_surface_capabilities(pd, surface)?,
-            surface_loader.get_physical_device_surface_formats(pd, surface)?,
-            surface_loader.get_physical_device_surface_present_modes(pd, surface)?,
+            surface_loader
+                .get_physical_device_surface_capabilities(pd, surface)
+                .named("vkGetPhysicalDeviceSurfaceCapabilitiesKHR")?,
+            surface_loader
+                .get_physical_device_surface_formats(pd, surface)
+                .named("vkGetPhysicalDeviceSurfaceFormatsKHR")?,
+            surface_loader
+                .get_physical_device_surface_present_modes(pd, surface)
+                .named("vkGetPhysicalDeviceSurfacePresentModesKHR")?,
         )
     };
     // Colours are written as computed, like the seed's bgra8unorm canvas: a 4-byte UNORM format
@@ -141,7 +148,11 @@ pub fn create_swapchain(
         .clipped(true)
         .old_swapchain(old);
     // SAFETY: valid create info; the old swapchain is retired, not destroyed, by this call.
-    let raw = unsafe { swapchain_loader.create_swapchain(&info, None)? };
+    let raw = unsafe {
+        swapchain_loader
+            .create_swapchain(&info, None)
+            .named("vkCreateSwapchainKHR")?
+    };
     let mut swapchain = Swapchain {
         raw,
         format,
@@ -154,7 +165,11 @@ pub fn create_swapchain(
     };
     let made = (|| -> Result<()> {
         // SAFETY: a live swapchain.
-        swapchain.images = unsafe { swapchain_loader.get_swapchain_images(raw)? };
+        swapchain.images = unsafe {
+            swapchain_loader
+                .get_swapchain_images(raw)
+                .named("vkGetSwapchainImagesKHR")?
+        };
         for &image in &swapchain.images {
             let view_info = vk::ImageViewCreateInfo::default()
                 .image(image)
@@ -164,13 +179,16 @@ pub fn create_swapchain(
                     vk::ImageAspectFlags::COLOR,
                 ));
             // SAFETY: a swapchain image of this format.
-            swapchain
-                .views
-                .push(unsafe { ctx.device.create_image_view(&view_info, None)? });
+            swapchain.views.push(unsafe {
+                ctx.device
+                    .create_image_view(&view_info, None)
+                    .named("vkCreateImageView")?
+            });
             // SAFETY: valid create info.
             swapchain.render_finished.push(unsafe {
                 ctx.device
-                    .create_semaphore(&vk::SemaphoreCreateInfo::default(), None)?
+                    .create_semaphore(&vk::SemaphoreCreateInfo::default(), None)
+                    .named("vkCreateSemaphore")?
             });
         }
         Ok(())

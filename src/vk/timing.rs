@@ -6,6 +6,7 @@
 use ash::vk;
 
 use super::Context;
+use crate::error::VkResultExt;
 use crate::Result;
 
 /// Where a frame writes its three timestamps.
@@ -54,7 +55,11 @@ impl GpuTimer {
             .query_type(vk::QueryType::TIMESTAMP)
             .query_count(3 * slots as u32);
         // SAFETY: valid create info; destroyed in `destroy`.
-        let pool = unsafe { ctx.device.create_query_pool(&info, None)? };
+        let pool = unsafe {
+            ctx.device
+                .create_query_pool(&info, None)
+                .named("vkCreateQueryPool")?
+        };
         Ok(Some(GpuTimer {
             pool,
             slots: slots as u32,
@@ -76,12 +81,14 @@ impl GpuTimer {
         let mut ticks = [0u64; 3];
         // SAFETY: the three queries of `slot` were written by a submission that has completed.
         unsafe {
-            ctx.device.get_query_pool_results(
-                self.pool,
-                self.marks(slot).first,
-                &mut ticks,
-                vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
-            )?
+            ctx.device
+                .get_query_pool_results(
+                    self.pool,
+                    self.marks(slot).first,
+                    &mut ticks,
+                    vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
+                )
+                .named("vkGetQueryPoolResults")?
         };
         let mask = if self.valid_bits >= 64 {
             u64::MAX

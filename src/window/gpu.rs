@@ -24,6 +24,7 @@ use crate::{Error, Result};
 
 use super::overlay::*;
 use super::*;
+use crate::error::VkResultExt;
 
 pub(super) enum FrameOutcome {
     Presented {
@@ -103,7 +104,8 @@ impl WindowGpu {
         let handle = window
             .window_handle()
             .map_err(|e| Error::Unsupported(format!("no window handle: {e}")))?;
-        let extensions = ash_window::enumerate_required_extensions(display.as_raw())?
+        let extensions = ash_window::enumerate_required_extensions(display.as_raw())
+            .named("ash_window::enumerate_required_extensions")?
             .iter()
             // SAFETY: ash-window returns pointers to static NUL-terminated names.
             .map(|&p| unsafe { std::ffi::CStr::from_ptr(p) })
@@ -186,16 +188,25 @@ impl WindowGpu {
             .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
         // SAFETY: valid create infos; destroyed in `Drop`.
         unsafe {
-            gpu.command_pool = ctx.device.create_command_pool(&pool_info, None)?;
+            gpu.command_pool = ctx
+                .device
+                .create_command_pool(&pool_info, None)
+                .named("vkCreateCommandPool")?;
             let alloc = vk::CommandBufferAllocateInfo::default()
                 .command_pool(gpu.command_pool)
                 .level(vk::CommandBufferLevel::PRIMARY)
                 .command_buffer_count(FRAMES_IN_FLIGHT as u32);
-            let cmds = ctx.device.allocate_command_buffers(&alloc)?;
+            let cmds = ctx
+                .device
+                .allocate_command_buffers(&alloc)
+                .named("vkAllocateCommandBuffers")?;
             for cmd in cmds {
                 let signalled =
                     vk::FenceCreateInfo::default().flags(vk::FenceCreateFlags::SIGNALED);
-                let in_flight = ctx.device.create_fence(&signalled, None)?;
+                let in_flight = ctx
+                    .device
+                    .create_fence(&signalled, None)
+                    .named("vkCreateFence")?;
                 let image_available = ctx
                     .device
                     .create_semaphore(&vk::SemaphoreCreateInfo::default(), None);
@@ -203,7 +214,10 @@ impl WindowGpu {
                     Ok(s) => s,
                     Err(err) => {
                         ctx.device.destroy_fence(in_flight, None);
-                        return Err(err.into());
+                        return Err(Error::Vulkan {
+                            call: "vkCreateSemaphore",
+                            result: err,
+                        });
                     }
                 };
                 gpu.slots.push(FrameSlot {
@@ -251,8 +265,11 @@ impl WindowGpu {
                 .height(extent.height)
                 .layers(1);
             // SAFETY: a view of a live swapchain image.
-            self.overlay_framebuffers
-                .push(unsafe { ctx.device.create_framebuffer(&info, None)? });
+            self.overlay_framebuffers.push(unsafe {
+                ctx.device
+                    .create_framebuffer(&info, None)
+                    .named("vkCreateFramebuffer")?
+            });
         }
         self.attachments = Some(attachments);
         if self.swapchain.transfer_src {
@@ -284,7 +301,12 @@ impl WindowGpu {
 
     pub(super) fn wait_idle(&self) -> Result<()> {
         // SAFETY: plain wait.
-        unsafe { self.ctx.device.device_wait_idle()? };
+        unsafe {
+            self.ctx
+                .device
+                .device_wait_idle()
+                .named("vkDeviceWaitIdle")?
+        };
         Ok(())
     }
 
@@ -359,7 +381,11 @@ impl WindowGpu {
         let slot_index = self.current;
         let slot = &mut self.slots[slot_index];
         // SAFETY: the fence belongs to this slot's last submission (or starts signalled).
-        unsafe { device.wait_for_fences(&[slot.in_flight], true, u64::MAX)? };
+        unsafe {
+            device
+                .wait_for_fences(&[slot.in_flight], true, u64::MAX)
+                .named("vkWaitForFences")?
+        };
         let gpu_passes = match (&self.timer, slot.timed) {
             (Some(timer), true) => Some(timer.read(&ctx, slot_index)?),
             _ => None,
@@ -394,7 +420,12 @@ impl WindowGpu {
                 self.recreate_swapchain(size, mode)?;
                 return Ok(FrameOutcome::Recreated);
             }
-            Err(err) => return Err(err.into()),
+            Err(result) => {
+                return Err(Error::Vulkan {
+                    call: "vkAcquireNextImageKHR",
+                    result,
+                })
+            }
         };
         if suboptimal {
             self.needs_recreate = true;
@@ -414,12 +445,16 @@ impl WindowGpu {
         let image = image_index as usize;
         // SAFETY: the slot's previous submission has completed (fence waited above).
         unsafe {
-            device.reset_command_buffer(cmd, vk::CommandBufferResetFlags::empty())?;
-            device.begin_command_buffer(
-                cmd,
-                &vk::CommandBufferBeginInfo::default()
-                    .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
-            )?;
+            device
+                .reset_command_buffer(cmd, vk::CommandBufferResetFlags::empty())
+                .named("vkResetCommandBuffer")?;
+            device
+                .begin_command_buffer(
+                    cmd,
+                    &vk::CommandBufferBeginInfo::default()
+                        .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
+                )
+                .named("vkBeginCommandBuffer")?;
         }
         let marks = self.timer.as_ref().map(|t| t.marks(slot_index));
         slot.timed = marks.is_some();
@@ -458,7 +493,7 @@ impl WindowGpu {
         // SAFETY: ends the pass begun above; the semaphores and fence are this frame's.
         unsafe {
             device.cmd_end_render_pass(cmd);
-            device.end_command_buffer(cmd)?;
+            device.end_command_buffer(cmd).named("vkEndCommandBuffer")?;
             let waits = [slot.image_available];
             let stages = [vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT];
             let cmds = [cmd];
@@ -470,8 +505,12 @@ impl WindowGpu {
                 .signal_semaphores(&signals)];
             // Reset only now: an error between the wait and here leaves the fence signalled,
             // so the next wait on it cannot hang.
-            device.reset_fences(&[slot.in_flight])?;
-            device.queue_submit(ctx.queue, &submit, slot.in_flight)?;
+            device
+                .reset_fences(&[slot.in_flight])
+                .named("vkResetFences")?;
+            device
+                .queue_submit(ctx.queue, &submit, slot.in_flight)
+                .named("vkQueueSubmit")?;
         }
         let cpu_ms = started.elapsed().as_secs_f64() * 1e3;
         let swapchains = [self.swapchain.raw];
@@ -485,7 +524,12 @@ impl WindowGpu {
         match unsafe { self.swapchain_loader.queue_present(ctx.queue, &present) } {
             Ok(false) => {}
             Ok(true) | Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => self.needs_recreate = true,
-            Err(err) => return Err(err.into()),
+            Err(result) => {
+                return Err(Error::Vulkan {
+                    call: "vkQueuePresentKHR",
+                    result,
+                })
+            }
         }
         if self.inject_out_of_date > 0 && !self.inject_at_acquire {
             // As if the present had returned ERROR_OUT_OF_DATE_KHR (the image was presented).
@@ -496,7 +540,11 @@ impl WindowGpu {
         self.current = (self.current + 1) % FRAMES_IN_FLIGHT;
         let shot = if screenshot {
             // SAFETY: wait for this frame only; its copy is then in the host-visible buffer.
-            unsafe { device.wait_for_fences(&[slot.in_flight], true, u64::MAX)? };
+            unsafe {
+                device
+                    .wait_for_fences(&[slot.in_flight], true, u64::MAX)
+                    .named("vkWaitForFences")?
+            };
             Some(self.read_screenshot())
         } else {
             None

@@ -2,6 +2,7 @@
 
 use ash::vk;
 
+use crate::error::VkResultExt;
 use crate::vk::swapchain::PresentMode;
 use crate::vk::Context;
 use crate::Result;
@@ -60,5 +61,9 @@ pub(super) fn create_overlay_pass(ctx: &Context, format: vk::Format) -> Result<v
         .subpasses(&subpasses)
         .dependencies(&dependencies);
     // SAFETY: the arrays live until the call returns.
-    Ok(unsafe { ctx.device.create_render_pass(&info, None)? })
+    Ok(unsafe {
+        ctx.device
+            .create_render_pass(&info, None)
+            .named("vkCreateRenderPass")?
+    })
 }

@@ -28,17 +28,3 @@ pub struct FrameTiming {
     /// The GPU time split at the end of the reflection (Vulkan renderer only).
     pub passes: Option<crate::vk::timing::PassTimes>,
 }
-
-/// The median of `values` (`None` when empty); NaNs sort last.
-pub fn median(values: &mut [f64]) -> Option<f64> {
-    if values.is_empty() {
-        return None;
-    }
-    values.sort_by(|a, b| a.total_cmp(b));
-    let n = values.len();
-    Some(if n % 2 == 1 {
-        values[n / 2]
-    } else {
-        0.5 * (values[n / 2 - 1] + values[n / 2])
-    })
-}

@@ -6,7 +6,8 @@ use std::sync::Arc;
 use image::{GrayImage, RgbImage, RgbaImage};
 
 use crate::assets::SceneAssets;
-use crate::capture::{median, Capture};
+use crate::bench::stats::median;
+use crate::capture::Capture;
 use crate::frame::FrameState;
 use crate::image_compare::{compare, Comparison};
 use crate::offscreen::{OffscreenRenderer, OffscreenSettings};
@@ -153,14 +154,14 @@ impl CompareReport {
 }
 
 fn summarize(captures: &[Capture]) -> TimingSummary {
-    let mut cpu: Vec<f64> = captures.iter().map(|c| c.timing.cpu_ms).collect();
-    let mut frame: Vec<f64> = captures.iter().map(|c| c.timing.frame_ms).collect();
-    let mut gpu: Vec<f64> = captures.iter().filter_map(|c| c.timing.gpu_ms).collect();
+    let cpu: Vec<f64> = captures.iter().map(|c| c.timing.cpu_ms).collect();
+    let frame: Vec<f64> = captures.iter().map(|c| c.timing.frame_ms).collect();
+    let gpu: Vec<f64> = captures.iter().filter_map(|c| c.timing.gpu_ms).collect();
     TimingSummary {
-        cpu_ms: median(&mut cpu).unwrap_or(0.0),
-        frame_ms: median(&mut frame).unwrap_or(0.0),
+        cpu_ms: median(&cpu).unwrap_or(0.0),
+        frame_ms: median(&frame).unwrap_or(0.0),
         gpu_ms: if gpu.len() == captures.len() {
-            median(&mut gpu)
+            median(&gpu)
         } else {
             None
         },

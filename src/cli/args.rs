@@ -222,6 +222,10 @@ pub(crate) struct WindowArgs {
     /// Print resident and device memory every N presented frames (a windowed soak).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     pub(crate) memory_every: Option<u64>,
+    /// Measure the panel's texture uploads: load a new 512×512 panel texture every N frames and
+    /// print the median and largest frame time with and without an upload.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    pub(crate) upload_probe_every: Option<u64>,
     /// Scripted checks: this many out-of-date swapchains, alternately at acquire and present.
     #[arg(long, hide = true, default_value_t = 0)]
     pub(crate) inject_out_of_date: u64,

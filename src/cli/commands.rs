@@ -418,6 +418,7 @@ pub(crate) fn window(args: WindowArgs) -> Result<()> {
         resize_sequence: args.resize_sequence.clone(),
         inject_out_of_date: args.inject_out_of_date,
         memory_every: args.memory_every,
+        upload_probe_every: args.upload_probe_every,
         assets: frame.assets,
         lod: frame.lod,
     };
@@ -438,5 +439,26 @@ pub(crate) fn window(args: WindowArgs) -> Result<()> {
             .map(|p| format!(", screenshot {}", p.display()))
             .unwrap_or_default()
     );
+    if let Some(probe) = &report.upload_probe {
+        println!(
+            "panel texture uploads: frame time with an upload {}, without {}",
+            median_and_max(&probe.with_upload_ms),
+            median_and_max(&probe.without_upload_ms)
+        );
+    }
     Ok(())
+}
+
+/// "median X ms, p95 Y ms, largest Z ms over N frames" of frame times in milliseconds.
+fn median_and_max(ms: &[f64]) -> String {
+    match planar_reflector::bench::stats::percentiles(ms) {
+        Some(p) => format!(
+            "median {:.2} ms, p95 {:.2} ms, largest {:.2} ms over {} frames",
+            p.p50,
+            p.p95,
+            ms.iter().copied().fold(f64::MIN, f64::max),
+            ms.len()
+        ),
+        None => "(no frames)".into(),
+    }
 }

@@ -62,6 +62,9 @@ pub struct WindowOptions {
     pub inject_out_of_date: u64,
     /// Print resident and device memory every this many presented frames (a windowed soak).
     pub memory_every: Option<u64>,
+    /// Measure the panel's texture uploads: load a new 512×512 panel texture every this many
+    /// frames, and report the frame times of frames with and without an upload.
+    pub upload_probe_every: Option<u64>,
     pub assets: SceneAssets,
     /// `--lod auto`: the table that picks each object's tessellation per frame (`assets` then
     /// holds every level).
@@ -76,6 +79,15 @@ pub struct WindowReport {
     pub resize_events: u64,
     pub validation_errors: Vec<String>,
     pub screenshot: Option<PathBuf>,
+    /// With `upload_probe_every`: each presented frame's duration (from the start of its
+    /// drawing to its present) in milliseconds, split by whether it uploaded a panel texture.
+    pub upload_probe: Option<UploadProbe>,
+}
+
+#[derive(Debug, Default)]
+pub struct UploadProbe {
+    pub with_upload_ms: Vec<f64>,
+    pub without_upload_ms: Vec<f64>,
 }
 
 /// Whether a display is reachable; the message says what to do otherwise.
@@ -124,6 +136,7 @@ pub fn run(options: WindowOptions) -> Result<WindowReport> {
         validation_log: None,
         pending_textures: egui::TexturesDelta::default(),
         last_clip_method: None,
+        probe_texture: None,
     };
     event_loop
         .run_app(&mut app)
@@ -159,6 +172,8 @@ struct App {
     validation_log: Option<Arc<ValidationLog>>,
     pending_textures: egui::TexturesDelta,
     last_clip_method: Option<&'static str>,
+    /// The texture `upload_probe_every` loads; replacing it frees the previous one.
+    probe_texture: Option<egui::TextureHandle>,
 }
 
 impl Drop for App {
@@ -255,6 +270,7 @@ impl App {
             .tessellate(full_output.shapes, full_output.pixels_per_point);
         // Texture changes wait here until a frame applies them (a recreated swapchain skips one).
         self.pending_textures.append(full_output.textures_delta);
+        let uploads = !self.pending_textures.set.is_empty();
 
         if self.state.msaa != gpu.renderer.target_format().samples.as_raw() {
             if let Err(err) = gpu.rebuild_renderer(&self.options, self.state.msaa) {
@@ -293,6 +309,24 @@ impl App {
                 }
                 self.hud.plan = plan;
                 self.hud.record(dt, cpu_ms, gpu_passes, gpu.timer.is_some());
+                if self.options.upload_probe_every.is_some() {
+                    let probe = self
+                        .report
+                        .upload_probe
+                        .get_or_insert_with(Default::default);
+                    let took = now.elapsed().as_secs_f64() * 1e3;
+                    match uploads {
+                        true => probe.with_upload_ms.push(took),
+                        false => probe.without_upload_ms.push(took),
+                    }
+                }
+                // The next frame's probe texture, made outside any measured frame.
+                let frames = self.report.frames;
+                if let Some(every) = self.options.upload_probe_every {
+                    if frames % every == 0 {
+                        self.probe_texture = Some(probe_texture(&self.egui_ctx, frames));
+                    }
+                }
                 if let Some(image) = shot {
                     let path = if self.state.screenshot_requested {
                         PathBuf::from(format!("screenshot-{}.png", self.report.frames))
@@ -418,4 +452,18 @@ impl ApplicationHandler for App {
             window.request_redraw();
         }
     }
+}
+
+/// A 512×512 texture that differs each time (so nothing can cache it), loaded into egui's
+/// texture manager the way a panel image would be.
+fn probe_texture(ctx: &egui::Context, n: u64) -> egui::TextureHandle {
+    let side = 512;
+    let pixels = (0..side * side)
+        .map(|i| {
+            let v = ((i as u64).wrapping_mul(2_654_435_761) ^ n) as u8;
+            egui::Color32::from_rgb(v, v.wrapping_add(85), v.wrapping_add(170))
+        })
+        .collect();
+    let image = egui::ColorImage::new([side, side], pixels);
+    ctx.load_texture("upload probe", image, egui::TextureOptions::LINEAR)
 }

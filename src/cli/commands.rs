@@ -441,9 +441,10 @@ pub(crate) fn window(args: WindowArgs) -> Result<()> {
     );
     if let Some(probe) = &report.upload_probe {
         println!(
-            "panel texture uploads: frame time with an upload {}, without {}",
+            "panel texture uploads: frame time with an upload {}, without {}; the upload step itself {}",
             median_and_max(&probe.with_upload_ms),
-            median_and_max(&probe.without_upload_ms)
+            median_and_max(&probe.without_upload_ms),
+            median_and_max(&probe.upload_step_ms)
         );
     }
     Ok(())

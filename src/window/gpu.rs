@@ -29,6 +29,8 @@ use crate::error::VkResultExt;
 pub(super) enum FrameOutcome {
     Presented {
         cpu_ms: f64,
+        /// CPU time spent applying the panel's texture changes.
+        upload_ms: f64,
         gpu_passes: Option<PassTimes>,
         plan: PlanStats,
         screenshot: Option<RgbaImage>,
@@ -430,6 +432,7 @@ impl WindowGpu {
         if suboptimal {
             self.needs_recreate = true;
         }
+        let uploading = Instant::now();
         for (id, deltas) in textures.set.drain() {
             for delta in &deltas {
                 egui_renderer
@@ -437,6 +440,7 @@ impl WindowGpu {
                     .map_err(|e| Error::Unsupported(format!("egui: {e}")))?;
             }
         }
+        let upload_ms = uploading.elapsed().as_secs_f64() * 1e3;
         let slot = &mut self.slots[slot_index];
         // Freed textures may still be used by frames in flight: release them when this slot
         // comes round again.
@@ -551,6 +555,7 @@ impl WindowGpu {
         };
         Ok(FrameOutcome::Presented {
             cpu_ms,
+            upload_ms,
             gpu_passes,
             plan: plan.stats,
             screenshot: shot,

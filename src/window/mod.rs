@@ -88,6 +88,8 @@ pub struct WindowReport {
 pub struct UploadProbe {
     pub with_upload_ms: Vec<f64>,
     pub without_upload_ms: Vec<f64>,
+    /// Of the frames with an upload: the CPU time the upload step took.
+    pub upload_step_ms: Vec<f64>,
 }
 
 /// Whether a display is reachable; the message says what to do otherwise.
@@ -290,6 +292,7 @@ impl App {
         match outcome {
             Ok(FrameOutcome::Presented {
                 cpu_ms,
+                upload_ms,
                 gpu_passes,
                 plan,
                 screenshot: shot,
@@ -316,7 +319,10 @@ impl App {
                         .get_or_insert_with(Default::default);
                     let took = now.elapsed().as_secs_f64() * 1e3;
                     match uploads {
-                        true => probe.with_upload_ms.push(took),
+                        true => {
+                            probe.with_upload_ms.push(took);
+                            probe.upload_step_ms.push(upload_ms);
+                        }
                         false => probe.without_upload_ms.push(took),
                     }
                 }

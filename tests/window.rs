@@ -227,3 +227,54 @@ fn a_hundred_out_of_date_swapchains_are_survived() {
         "{stdout}"
     );
 }
+
+/// The panel's textures go through the renderer's own upload path (staging copies recorded in the
+/// frame, no queue wait): its text is drawn from the font atlas uploaded that way, and a new
+/// panel texture every third frame passes synchronization validation.
+#[test]
+fn the_panel_draws_its_text_from_textures_uploaded_in_the_frame() {
+    let shot = scratch("with-panel.png");
+    let output = under_xvfb(&[
+        "--frames",
+        "30",
+        "--paused",
+        "--size",
+        "860x540",
+        "--upload-probe-every",
+        "3",
+        "--with-panel",
+        "--screenshot",
+        shot.to_str().unwrap(),
+        "--validation",
+    ]);
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{stdout}\n{stderr}");
+    assert!(!stderr.contains("rror"), "{stderr}");
+    let uploads = stdout
+        .split("the upload step itself")
+        .nth(1)
+        .unwrap_or_else(|| panic!("the probe's line in {stdout}"));
+    assert!(number_before(uploads, "frames") >= 10, "{stdout}");
+
+    // The panel's first lines of text (fps, timings) lie in its top-left corner: light glyphs
+    // on the panel's dark fill, where the scene behind is the blue clear colour.
+    let image = image::open(&shot).unwrap().to_rgba8();
+    let (mut light, mut dark) = (0, 0);
+    for y in 50..190 {
+        for x in 15..300 {
+            let [r, g, b, _] = image.get_pixel(x, y).0;
+            if r > 110 && g > 110 && b > 110 {
+                light += 1;
+            }
+            if r < 60 && g < 60 && b < 60 {
+                dark += 1;
+            }
+        }
+    }
+    assert!(
+        light > 400,
+        "{light} light text pixels in the panel ({dark} dark)"
+    );
+    assert!(dark > 20_000, "{dark} dark panel pixels");
+}

@@ -208,6 +208,9 @@ pub(crate) struct WindowArgs {
     /// Save the last frame (without the panel) as this PNG on exit.
     #[arg(long, value_name = "FILE.png")]
     pub(crate) screenshot: Option<PathBuf>,
+    /// Screenshots (--screenshot and the S key) include the panel.
+    #[arg(long)]
+    pub(crate) with_panel: bool,
     /// Start with the animation paused at --time.
     #[arg(long)]
     pub(crate) paused: bool,

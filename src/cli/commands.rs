@@ -414,6 +414,7 @@ pub(crate) fn window(args: WindowArgs) -> Result<()> {
         },
         frames: args.frames,
         screenshot: args.screenshot.clone(),
+        screenshot_with_panel: args.with_panel,
         cycle_stages: args.cycle_stages,
         resize_sequence: args.resize_sequence.clone(),
         inject_out_of_date: args.inject_out_of_date,

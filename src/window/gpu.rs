@@ -23,6 +23,7 @@ use crate::vk::{Context, ContextOptions, DepthFormat};
 use crate::{Error, Result};
 
 use super::overlay::*;
+use super::panel_textures::PanelTextures;
 use super::*;
 use crate::error::VkResultExt;
 
@@ -44,14 +45,13 @@ pub(super) struct FrameSlot {
     pub(super) cmd: vk::CommandBuffer,
     pub(super) in_flight: vk::Fence,
     pub(super) image_available: vk::Semaphore,
-    /// egui textures freed by a later frame, released once this slot's fence has signalled.
-    pub(super) pending_frees: Vec<egui::TextureId>,
     /// Whether this slot's last submission wrote timestamps not read yet.
     pub(super) timed: bool,
 }
 
 pub(super) struct WindowGpu {
     // Fields in reverse creation order; `Drop` destroys them top to bottom after a wait.
+    panel_textures: Option<PanelTextures>,
     egui_renderer:
         Option<egui_ash_renderer::Renderer<egui_ash_renderer::allocator::DefaultAllocator>>,
     pub(super) overlay_framebuffers: Vec<vk::Framebuffer>,
@@ -69,6 +69,8 @@ pub(super) struct WindowGpu {
     pub(super) surface: vk::SurfaceKHR,
     pub(super) surface_loader: ash::khr::surface::Instance,
     pub(super) needs_recreate: bool,
+    /// Screenshots copy the image after the panel is drawn, not before.
+    screenshot_with_panel: bool,
     /// Out-of-date results still to report on purpose (scripted checks), and whether the next
     /// is at acquire (else after a present).
     pub(super) inject_out_of_date: u64,
@@ -159,12 +161,14 @@ impl WindowGpu {
             }
         };
         let mut gpu = WindowGpu {
+            panel_textures: None,
             egui_renderer: None,
             overlay_framebuffers: Vec::new(),
             overlay_pass: vk::RenderPass::null(),
             framebuffers: Vec::new(),
             attachments: None,
             screenshot_buffer: None,
+            screenshot_with_panel: options.screenshot_with_panel,
             timer: None,
             slots: Vec::new(),
             current: 0,
@@ -226,7 +230,6 @@ impl WindowGpu {
                     cmd,
                     in_flight,
                     image_available,
-                    pending_frees: Vec::new(),
                     timed: false,
                 });
             }
@@ -247,6 +250,7 @@ impl WindowGpu {
         )
         .map_err(|e| Error::Unsupported(format!("egui renderer: {e}")))?;
         gpu.egui_renderer = Some(renderer);
+        gpu.panel_textures = Some(PanelTextures::new(&ctx, FRAMES_IN_FLIGHT)?);
         Ok(gpu)
     }
 
@@ -365,7 +369,7 @@ impl WindowGpu {
         frame_state: &FrameState,
         size: (u32, u32),
         textures: &mut egui::TexturesDelta,
-        primitives: &[egui::ClippedPrimitive],
+        primitives: &mut [egui::ClippedPrimitive],
         pixels_per_point: f32,
         want_screenshot: bool,
     ) -> Result<FrameOutcome> {
@@ -393,11 +397,8 @@ impl WindowGpu {
             _ => None,
         };
         let egui_renderer = self.egui_renderer.as_mut().expect("made in new");
-        for id in slot.pending_frees.drain(..) {
-            egui_renderer
-                .free_texture(id)
-                .map_err(|e| Error::Unsupported(format!("egui: {e}")))?;
-        }
+        let panel_textures = self.panel_textures.as_mut().expect("made in new");
+        panel_textures.release(&ctx, slot_index, egui_renderer);
         if self.inject_out_of_date > 0 && self.inject_at_acquire {
             // As if the acquire had returned ERROR_OUT_OF_DATE_KHR: nothing was acquired.
             self.inject_out_of_date -= 1;
@@ -432,19 +433,7 @@ impl WindowGpu {
         if suboptimal {
             self.needs_recreate = true;
         }
-        let uploading = Instant::now();
-        for (id, deltas) in textures.set.drain() {
-            for delta in &deltas {
-                egui_renderer
-                    .set_texture(ctx.queue, self.command_pool, id, delta)
-                    .map_err(|e| Error::Unsupported(format!("egui: {e}")))?;
-            }
-        }
-        let upload_ms = uploading.elapsed().as_secs_f64() * 1e3;
         let slot = &mut self.slots[slot_index];
-        // Freed textures may still be used by frames in flight: release them when this slot
-        // comes round again.
-        slot.pending_frees.extend(textures.free.drain());
         let cmd = slot.cmd;
         let image = image_index as usize;
         // SAFETY: the slot's previous submission has completed (fence waited above).
@@ -460,6 +449,16 @@ impl WindowGpu {
                 )
                 .named("vkBeginCommandBuffer")?;
         }
+        // The panel's new and changed textures, before anything in the frame samples them.
+        let uploading = Instant::now();
+        let uploads = std::mem::take(&mut textures.set)
+            .into_iter()
+            .flat_map(|(id, deltas)| deltas.into_iter().map(move |delta| (id, delta)));
+        let egui_renderer = self.egui_renderer.as_mut().expect("made in new");
+        let panel_textures = self.panel_textures.as_mut().expect("made in new");
+        panel_textures.record_uploads(&ctx, cmd, slot_index, uploads, egui_renderer)?;
+        panel_textures.rename(primitives);
+        let upload_ms = uploading.elapsed().as_secs_f64() * 1e3;
         let marks = self.timer.as_ref().map(|t| t.marks(slot_index));
         slot.timed = marks.is_some();
         let plan = self.renderer.plan(frame_state, self.swapchain.extent, true);
@@ -472,8 +471,8 @@ impl WindowGpu {
             marks,
         )?;
         let screenshot = want_screenshot && self.screenshot_buffer.is_some();
-        if screenshot {
-            self.record_screenshot_copy(cmd, image);
+        if screenshot && !self.screenshot_with_panel {
+            self.record_screenshot_copy(cmd, image, false);
         }
         let extent = self.swapchain.extent;
         let begin = vk::RenderPassBeginInfo::default()
@@ -492,11 +491,21 @@ impl WindowGpu {
             .expect("made in new")
             .cmd_draw(cmd, extent, pixels_per_point, primitives)
             .map_err(|e| Error::Unsupported(format!("egui: {e}")))?;
+        // This frame may still have drawn what egui frees after it.
+        let freed = std::mem::take(&mut textures.free);
+        self.panel_textures
+            .as_mut()
+            .expect("made in new")
+            .free(slot_index, freed);
         let slot = &self.slots[slot_index];
         let render_finished = self.swapchain.render_finished[image];
         // SAFETY: ends the pass begun above; the semaphores and fence are this frame's.
+        unsafe { device.cmd_end_render_pass(cmd) };
+        if screenshot && self.screenshot_with_panel {
+            self.record_screenshot_copy(cmd, image, true);
+        }
+        // SAFETY: as above.
         unsafe {
-            device.cmd_end_render_pass(cmd);
             device.end_command_buffer(cmd).named("vkEndCommandBuffer")?;
             let waits = [slot.image_available];
             let stages = [vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT];
@@ -567,6 +576,9 @@ impl Drop for WindowGpu {
     fn drop(&mut self) {
         let _ = self.wait_idle();
         let ctx = self.ctx.clone();
+        if let Some(mut panel_textures) = self.panel_textures.take() {
+            panel_textures.destroy(&ctx);
+        }
         // egui's renderer destroys its own objects when dropped.
         self.egui_renderer = None;
         self.destroy_size_dependent();

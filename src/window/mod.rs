@@ -13,6 +13,7 @@ mod hud;
 
 mod gpu;
 mod overlay;
+mod panel_textures;
 mod screenshot;
 
 use gpu::{FrameOutcome, WindowGpu};
@@ -53,6 +54,8 @@ pub struct WindowOptions {
     pub frames: Option<u64>,
     /// Save the last frame here on exit (the scene without the panel).
     pub screenshot: Option<PathBuf>,
+    /// Screenshots include the panel.
+    pub screenshot_with_panel: bool,
     /// Scripted checks: stage `(n / 3) % 4 + 1` at frame n.
     pub cycle_stages: bool,
     /// Scripted checks: ask for these window sizes in turn, one every 3 frames.
@@ -267,7 +270,7 @@ impl App {
         if let Some(state) = self.egui_state.as_mut() {
             state.handle_platform_output(&window, full_output.platform_output.clone());
         }
-        let primitives = self
+        let mut primitives = self
             .egui_ctx
             .tessellate(full_output.shapes, full_output.pixels_per_point);
         // Texture changes wait here until a frame applies them (a recreated swapchain skips one).
@@ -285,7 +288,7 @@ impl App {
             &frame_state,
             (size.width, size.height),
             &mut self.pending_textures,
-            &primitives,
+            &mut primitives,
             full_output.pixels_per_point,
             screenshot,
         );

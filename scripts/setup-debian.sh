@@ -2,8 +2,9 @@
 # Installs what a fresh Debian 12 machine lacks to build, run and test planar-reflector:
 # Mesa's lavapipe (a conformant CPU Vulkan driver) and the loader, the Khronos validation layers,
 # Debian's shaderc with the glslang and SPIRV-Tools archives it links against (so `build.rs` needs
-# no 7-minute source build of shaderc), Xvfb with xauth, which xvfb-run needs, for the window
-# tests, and the X libraries winit opens at run time (a desktop has them; a server does not).
+# no 7-minute source build of shaderc), Xvfb with xauth, which xvfb-run needs, and xdotool, which
+# sends real X input, for the window tests, and the X libraries winit opens at run time (a desktop
+# has them; a server does not).
 # Run as root or with sudo; safe to run again.
 set -euo pipefail
 
@@ -11,7 +12,7 @@ packages=(
   mesa-vulkan-drivers libvulkan1 vulkan-validationlayers vulkan-tools
   libshaderc-dev glslang-dev spirv-tools
   g++ pkg-config
-  xvfb xauth
+  xvfb xauth xdotool
   libx11-6 libx11-xcb1 libxcursor1 libxrandr2 libxi6 libxkbcommon0 libxkbcommon-x11-0
 )
 missing=()
@@ -25,7 +26,7 @@ if [ ${#missing[@]} -gt 0 ]; then
   $sudo apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 fi
-for program in xvfb-run xauth Xvfb pkg-config c++; do
+for program in xvfb-run xauth Xvfb xdotool pkg-config c++; do
   if ! command -v "$program" >/dev/null; then
     echo "setup: $program is still missing after the install" >&2
     exit 1

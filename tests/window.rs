@@ -1,6 +1,7 @@
 //! The windowed demo under a real X server (Xvfb, started per test with `xvfb-run -a`), with
 //! validation on: frames of every stage through many resizes, the screenshot against the offscreen
-//! render, the refusal without a display, and synthetic input changing what is drawn.
+//! render, the refusal without a display, the view state's inputs changing what is drawn, and
+//! real X input (xdotool) through winit changing exactly what each input means.
 
 mod common;
 
@@ -27,11 +28,15 @@ fn scratch(name: &str) -> PathBuf {
 
 /// The programs `xvfb-run` needs, with the Debian package of each; `scripts/setup-debian.sh`
 /// installs them all.
-const XVFB_PROGRAMS: [(&str, &str); 3] =
-    [("xvfb-run", "xvfb"), ("Xvfb", "xvfb"), ("xauth", "xauth")];
+const XVFB_PROGRAMS: [(&str, &str); 4] = [
+    ("xvfb-run", "xvfb"),
+    ("Xvfb", "xvfb"),
+    ("xauth", "xauth"),
+    ("xdotool", "xdotool"),
+];
 
-/// Runs the demo in its own Xvfb, failing first with the name of any program that is missing.
-fn under_xvfb(args: &[&str]) -> Output {
+/// Fails with the name of any program the window tests need that is missing.
+fn require_xvfb_programs() {
     let path = std::env::var_os("PATH").unwrap_or_default();
     let missing: Vec<String> = XVFB_PROGRAMS
         .iter()
@@ -43,6 +48,11 @@ fn under_xvfb(args: &[&str]) -> Output {
         "the window tests need {}: run scripts/setup-debian.sh",
         missing.join(", ")
     );
+}
+
+/// Runs the demo in its own Xvfb.
+fn under_xvfb(args: &[&str]) -> Output {
+    require_xvfb_programs();
     Command::new("xvfb-run")
         .args(["-a", "-s", "-screen 0 1280x1024x24", reflector(), "window"])
         .args(args)
@@ -170,7 +180,7 @@ fn without_a_display_the_default_command_renders_the_default_frame() {
 
 /// Synthetic input drives the demo's state, and the frames drawn from it change as they should.
 #[test]
-fn synthetic_input_changes_what_is_drawn() {
+fn view_state_inputs_change_what_is_drawn() {
     with_validated_context(|ctx| {
         let mut r = offscreen(ctx, OffscreenSettings::default(), &seed_texture());
         let mut state = ViewState::new(Scene::default(), Stage::Oblique, 1.4, 4);
@@ -277,4 +287,53 @@ fn the_panel_draws_its_text_from_textures_uploaded_in_the_frame() {
         "{light} light text pixels in the panel ({dark} dark)"
     );
     assert!(dark > 20_000, "{dark} dark panel pixels");
+}
+
+/// Real input through winit: keys, a drag, the wheel and a resize sent by xdotool to the demo's
+/// window in Xvfb (`tests/scripts/drive-window.sh`), each checked for exactly what it must change.
+#[test]
+fn real_x_input_changes_exactly_what_each_input_means() {
+    require_xvfb_programs();
+    let out = scratch("driven.out");
+    let err = scratch("driven.err");
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scripts/drive-window.sh");
+    let status = Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 1280x1024x24"])
+        .arg(&script)
+        .args([reflector(), out.to_str().unwrap(), err.to_str().unwrap()])
+        .env("RUST_LOG", "error")
+        .status()
+        .expect("xvfb-run");
+    let stdout = std::fs::read_to_string(&out).unwrap_or_default();
+    let stderr = std::fs::read_to_string(&err).unwrap_or_default();
+    assert!(status.success(), "{stdout}\n{stderr}");
+    assert!(!stderr.contains("rror"), "{stderr}");
+    let view = stdout
+        .lines()
+        .find(|l| l.starts_with("view: "))
+        .unwrap_or_else(|| panic!("the view line in {stdout}"));
+    let field = |name: &str| -> &str {
+        view.split(", ")
+            .find_map(|part| part.trim_start_matches("view: ").strip_prefix(name))
+            .unwrap_or_else(|| panic!("{name} in {view}"))
+            .trim()
+    };
+    let number = |name: &str| -> f32 { field(name).parse().unwrap() };
+    let start = ViewState::new(Scene::default(), Stage::Oblique, 0.5, 4).orbit;
+
+    // Key 2: stage 2; H: the panel hidden; Space: the jump off.
+    assert_eq!(field("stage"), "2", "{view}");
+    assert_eq!(field("panel"), "hidden", "{view}");
+    assert_eq!(field("jump"), "off", "{view}");
+    // The drag: +100 px to the right turns the yaw by -100 x 0.005 rad; no vertical motion.
+    assert!((number("yaw") - (start.yaw - 0.5)).abs() < 1e-4, "{view}");
+    assert!((number("pitch") - start.pitch).abs() < 1e-5, "{view}");
+    // The wheel: each line up zooms by 0.9. winit 0.30's X11 backend reports a wheel button on
+    // its press and again on its release when the server does not mark it as emulated (XTEST's
+    // are not), so each of xdotool's two clicks is two lines.
+    let zoomed = start.distance * 0.9f32.powi(4);
+    assert!((number("distance") - zoomed).abs() < 1e-4, "{view}");
+    // The resize: the swapchain follows the window.
+    assert_eq!(field("swapchain"), "500x300", "{view}");
+    assert!(number_before(&stdout, "resize events") >= 1, "{stdout}");
 }

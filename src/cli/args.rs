@@ -229,6 +229,9 @@ pub(crate) struct WindowArgs {
     /// print the median and largest frame time with and without an upload.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     pub(crate) upload_probe_every: Option<u64>,
+    /// Scripted checks: print the view the inputs left (stage, orbit, panel, jump, size) on exit.
+    #[arg(long, hide = true)]
+    pub(crate) report_view: bool,
     /// Scripted checks: this many out-of-date swapchains, alternately at acquire and present.
     #[arg(long, hide = true, default_value_t = 0)]
     pub(crate) inject_out_of_date: u64,

@@ -440,6 +440,9 @@ pub(crate) fn window(args: WindowArgs) -> Result<()> {
             .map(|p| format!(", screenshot {}", p.display()))
             .unwrap_or_default()
     );
+    if let (true, Some(view)) = (args.report_view, &report.view) {
+        println!("{view}");
+    }
     if let Some(probe) = &report.upload_probe {
         println!(
             "panel texture uploads: frame time with an upload {}, without {}; the upload step itself {}",

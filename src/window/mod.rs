@@ -85,6 +85,36 @@ pub struct WindowReport {
     /// With `upload_probe_every`: each presented frame's duration (from the start of its
     /// drawing to its present) in milliseconds, split by whether it uploaded a panel texture.
     pub upload_probe: Option<UploadProbe>,
+    /// The view when the run ended: what the inputs left it at.
+    pub view: Option<ViewReport>,
+}
+
+/// The state the window's inputs change, as it was at the end of a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ViewReport {
+    pub stage: Stage,
+    pub orbit: controls::Orbit,
+    pub panel_visible: bool,
+    pub jumping: bool,
+    /// The swapchain's extent, which follows the window's size.
+    pub extent: (u32, u32),
+}
+
+impl std::fmt::Display for ViewReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "view: stage {}, yaw {:.6}, pitch {:.6}, distance {:.6}, panel {}, jump {}, swapchain {}x{}",
+            self.stage as u32,
+            self.orbit.yaw,
+            self.orbit.pitch,
+            self.orbit.distance,
+            if self.panel_visible { "shown" } else { "hidden" },
+            if self.jumping { "on" } else { "off" },
+            self.extent.0,
+            self.extent.1
+        )
+    }
 }
 
 #[derive(Debug, Default)]
@@ -147,6 +177,13 @@ pub fn run(options: WindowOptions) -> Result<WindowReport> {
         .run_app(&mut app)
         .map_err(|e| Error::Unsupported(format!("the window's event loop failed: {e}")))?;
     let mut report = std::mem::take(&mut app.report);
+    report.view = app.gpu.as_ref().map(|gpu| ViewReport {
+        stage: app.state.stage,
+        orbit: app.state.orbit,
+        panel_visible: app.state.panel_visible,
+        jumping: app.state.jumping(),
+        extent: (gpu.swapchain.extent.width, gpu.swapchain.extent.height),
+    });
     let error = app.error.take();
     let log = app.validation_log.take();
     // The GPU objects go before the context; the log outlives both.

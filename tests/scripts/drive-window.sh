@@ -1,0 +1,43 @@
+#!/bin/sh
+# Drives the demo with real X input (xdotool, through the XTEST extension) inside an X server
+# started by xvfb-run: `xvfb-run -a tests/scripts/drive-window.sh REFLECTOR OUT ERR`. The window
+# gets the keys 2 and h, a left-button drag of +100 px to the right, two wheel clicks up, Space,
+# a resize to 500x300 and Escape, in that order; the demo's stdout goes to OUT, stderr to ERR.
+set -u
+reflector=$1
+out=$2
+err=$3
+"$reflector" window --paused --report-view --size 640x400 --validation >"$out" 2>"$err" &
+pid=$!
+wid=""
+for _ in $(seq 300); do
+  wid=$(xdotool search --name '^planar-reflector$' 2>/dev/null | head -n 1)
+  [ -n "$wid" ] && break
+  sleep 0.1
+done
+if [ -z "$wid" ]; then
+  echo "drive-window: the demo's window did not appear in 30 s" >&2
+  kill "$pid" 2>/dev/null
+  exit 1
+fi
+# Let the first frames present before anything is sent.
+sleep 1
+xdotool windowfocus --sync "$wid"
+xdotool key 2
+xdotool key h
+xdotool mousemove --window "$wid" 500 200
+sleep 0.2
+xdotool mousedown 1
+for x in 520 540 560 580 600; do
+  xdotool mousemove --window "$wid" "$x" 200
+  sleep 0.05
+done
+xdotool mouseup 1
+xdotool click 4
+xdotool click 4
+xdotool key space
+xdotool windowsize "$wid" 500 300
+# The resize takes effect at the next frame.
+sleep 2
+xdotool key Escape
+wait "$pid"

@@ -294,8 +294,8 @@ impl OffscreenRenderer {
             device.end_command_buffer(cmd).named("vkEndCommandBuffer")?;
             let cmds = [cmd];
             let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
+            self.ctx.before_submit("a frame's commands")?;
             device.reset_fences(&[self.fence]).named("vkResetFences")?;
-            self.ctx.before_submit()?;
             device
                 .queue_submit(self.ctx.queue, &submit, self.fence)
                 .map_err(|result| Error::VulkanCall {

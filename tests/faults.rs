@@ -104,3 +104,30 @@ fn a_lost_device_at_a_frame_ends_it_with_an_error_and_no_hang() {
         // Dropping the renderer waits for nothing that was never submitted.
     });
 }
+
+/// The wgpu version's device lost between frames (destroyed, as a driver reset would lose it):
+/// the next frames end in an error naming the loss, with no hang and no panic.
+#[test]
+fn a_lost_wgpu_device_ends_each_frame_with_an_error_and_no_hang() {
+    use planar_reflector::frame::FrameState;
+    use planar_reflector::wgpu_renderer::{WgpuRenderer, WgpuSettings};
+    let settings = WgpuSettings {
+        width: 64,
+        height: 40,
+        samples: 4,
+        stencil_readback: false,
+    };
+    let mut r = WgpuRenderer::new(None, true, settings, &seed_assets(&seed_texture()), &[])
+        .expect("wgpu on a Vulkan adapter");
+    let frame = FrameState::new(&Scene::default(), Stage::Oblique, 0.5, 64.0 / 40.0);
+    r.render_frame(&frame).expect("a frame before the loss");
+    r.lose_device();
+    for _ in 0..3 {
+        let err = r
+            .render_frame(&frame)
+            .err()
+            .expect("a frame after the loss");
+        let text = err.to_string();
+        assert!(text.starts_with("wgpu: the device was lost: "), "{text}");
+    }
+}

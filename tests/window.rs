@@ -337,3 +337,97 @@ fn real_x_input_changes_exactly_what_each_input_means() {
     assert_eq!(field("swapchain"), "500x300", "{view}");
     assert!(number_before(&stdout, "resize events") >= 1, "{stdout}");
 }
+
+/// Runs the demo in its own Xvfb, failing the test if it has not exited within `limit`.
+/// Returns the exit code and stderr.
+fn under_xvfb_within(args: &[&str], limit: std::time::Duration, name: &str) -> (i32, String) {
+    require_xvfb_programs();
+    let err_path = scratch(&format!("{name}.err"));
+    let err = std::fs::File::create(&err_path).unwrap();
+    let mut child = Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 1280x1024x24", reflector(), "window"])
+        .args(args)
+        .env("RUST_LOG", "error")
+        .stdout(std::process::Stdio::null())
+        .stderr(err)
+        .spawn()
+        .expect("xvfb-run");
+    let started = std::time::Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if started.elapsed() > limit {
+            let _ = child.kill();
+            panic!(
+                "`reflector window {}` hung: still running after {limit:?}",
+                args.join(" ")
+            );
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    };
+    let stderr = std::fs::read_to_string(&err_path).unwrap();
+    (status.code().unwrap_or(-1), stderr)
+}
+
+/// An out-of-memory injected at each device allocation the window makes in turn (its renderer,
+/// attachments, screenshot buffer, the panel's textures and their staging), counted until a run
+/// makes no allocation that fails: each ends in exit code 1 and one line naming the allocation,
+/// within 60 s, with no validation message (an object left at device destruction is one).
+#[test]
+fn every_allocation_failure_in_the_window_is_named_and_leaks_nothing() {
+    let limit = std::time::Duration::from_secs(60);
+    let mut failed = 0;
+    for k in 1..=80u64 {
+        let n = k.to_string();
+        let args = [
+            "--frames",
+            "5",
+            "--validation",
+            "--inject-allocation-failure",
+            &n,
+        ];
+        let (code, stderr) = under_xvfb_within(&args, limit, &format!("alloc-{k}"));
+        if code == 0 {
+            assert!(stderr.trim().is_empty(), "{stderr}");
+            break;
+        }
+        failed += 1;
+        assert_eq!(code, 1, "allocation {k}: {stderr}");
+        let lines: Vec<&str> = stderr.lines().collect();
+        assert_eq!(lines.len(), 1, "allocation {k}: {stderr}");
+        assert!(
+            lines[0].starts_with("reflector: allocating device memory failed for ")
+                && lines[0].contains("ERROR_OUT_OF_DEVICE_MEMORY"),
+            "allocation {k}: {stderr}"
+        );
+    }
+    assert!(
+        (15..80).contains(&failed),
+        "{failed} allocations failed before a run went through"
+    );
+}
+
+/// A device lost at a window run's first submission (an upload), its first frame's (the sixth:
+/// five uploads come first) and a later frame's: exit code 1 and one line naming vkQueueSubmit,
+/// what it submitted and the result, no hang, no validation message.
+#[test]
+fn a_lost_device_ends_the_window_with_one_line_and_no_hang() {
+    for (n, what) in [
+        ("1", "an upload"),
+        ("6", "a frame's commands"),
+        ("15", "a frame's commands"),
+    ] {
+        let args = ["--frames", "30", "--validation", "--inject-device-lost", n];
+        let (code, stderr) = under_xvfb_within(
+            &args,
+            std::time::Duration::from_secs(60),
+            &format!("lost-{n}"),
+        );
+        assert_eq!(code, 1, "submission {n}: {stderr}");
+        let lines: Vec<&str> = stderr.lines().collect();
+        assert_eq!(lines.len(), 1, "submission {n}: {stderr}");
+        let expected = format!("reflector: vkQueueSubmit failed for {what}: ERROR_DEVICE_LOST");
+        assert!(lines[0].starts_with(&expected), "submission {n}: {stderr}");
+    }
+}

@@ -229,6 +229,12 @@ pub(crate) struct WindowArgs {
     /// print the median and largest frame time with and without an upload.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     pub(crate) upload_probe_every: Option<u64>,
+    /// Scripted checks: fail the N-th device memory allocation as out of memory.
+    #[arg(long, hide = true, value_name = "N")]
+    pub(crate) inject_allocation_failure: Option<u64>,
+    /// Scripted checks: lose the device at the N-th queue submission and every later one.
+    #[arg(long, hide = true, value_name = "N")]
+    pub(crate) inject_device_lost: Option<u64>,
     /// Scripted checks: print the view the inputs left (stage, orbit, panel, jump, size) on exit.
     #[arg(long, hide = true)]
     pub(crate) report_view: bool,

@@ -418,6 +418,13 @@ pub(crate) fn window(args: WindowArgs) -> Result<()> {
         cycle_stages: args.cycle_stages,
         resize_sequence: args.resize_sequence.clone(),
         inject_out_of_date: args.inject_out_of_date,
+        faults: (args.inject_allocation_failure.is_some() || args.inject_device_lost.is_some())
+            .then(|| {
+                std::sync::Arc::new(planar_reflector::vk::faults::Faults::new(
+                    args.inject_allocation_failure,
+                    args.inject_device_lost,
+                ))
+            }),
         memory_every: args.memory_every,
         upload_probe_every: args.upload_probe_every,
         assets: frame.assets,

@@ -384,9 +384,9 @@ impl Context {
         self.faults.as_ref().map_or(Ok(()), |f| f.allocation(name))
     }
 
-    /// Before each queue submission: fails where a test injected a lost device.
-    pub(crate) fn before_submit(&self) -> Result<()> {
-        self.faults.as_ref().map_or(Ok(()), |f| f.submit())
+    /// Before each queue submission of `what`: fails where a test injected a lost device.
+    pub(crate) fn before_submit(&self, what: &str) -> Result<()> {
+        self.faults.as_ref().map_or(Ok(()), |f| f.submit(what))
     }
 
     /// The log the validation layer writes into; it outlives the context.
@@ -522,7 +522,7 @@ impl Context {
                     .named("vkCreateFence")?;
                 let cmds = [cmd];
                 let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
-                let submitted = self.before_submit().and_then(|()| {
+                let submitted = self.before_submit("an upload").and_then(|()| {
                     self.device
                         .queue_submit(self.queue, &submit, fence)
                         .and_then(|()| self.device.wait_for_fences(&[fence], true, u64::MAX))

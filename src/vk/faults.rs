@@ -49,12 +49,12 @@ impl Faults {
         Ok(())
     }
 
-    pub(crate) fn submit(&self) -> Result<()> {
+    pub(crate) fn submit(&self, what: &str) -> Result<()> {
         let n = self.submits.fetch_add(1, Ordering::Relaxed) + 1;
         if self.fail_submit != 0 && n >= self.fail_submit {
             return Err(Error::VulkanCall {
                 call: "vkQueueSubmit",
-                what: "a frame's commands".into(),
+                what: what.to_string(),
                 result: vk::Result::ERROR_DEVICE_LOST,
             });
         }

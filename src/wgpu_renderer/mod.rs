@@ -65,6 +65,8 @@ pub struct WgpuRenderer {
     targets: Targets,
     timestamps: Option<Timestamps>,
     errors: Arc<Mutex<Vec<String>>>,
+    /// Why the device was lost, once it has been (wgpu's device-lost callback).
+    lost: Arc<Mutex<Option<String>>>,
 }
 
 fn wgpu_error(what: &str, err: impl std::fmt::Display) -> Error {
@@ -158,10 +160,21 @@ impl WgpuRenderer {
         let errors = Arc::new(Mutex::new(Vec::new()));
         let sink = errors.clone();
         device.on_uncaptured_error(Arc::new(move |err: wgpu::Error| {
+            let line = match &err {
+                wgpu::Error::OutOfMemory { .. } => format!("out of GPU memory: {err}"),
+                _ => err.to_string(),
+            };
             if let Ok(mut errors) = sink.lock() {
-                errors.push(err.to_string());
+                errors.push(line);
             }
         }));
+        let lost = Arc::new(Mutex::new(None));
+        let lost_sink = lost.clone();
+        device.set_device_lost_callback(move |reason, message| {
+            if let Ok(mut lost) = lost_sink.lock() {
+                *lost = Some(format!("{reason:?}: {message}"));
+            }
+        });
 
         let shader = device.create_shader_module(wgpu::include_wgsl!("../../shaders/scene.wgsl"));
         let bind_group_layout = pipelines::bind_group_layout(&device);
@@ -270,7 +283,22 @@ impl WgpuRenderer {
             targets,
             timestamps,
             errors,
+            lost,
         })
+    }
+
+    /// Destroys the device, as a driver reset or a removed GPU would lose it (fault tests: every
+    /// later frame must end in an error naming the loss, without a hang or a panic).
+    pub fn lose_device(&self) {
+        self.device.destroy();
+    }
+
+    /// An error naming the device's loss, once wgpu has reported it.
+    fn check_lost(&self) -> Result<()> {
+        match self.lost.lock().ok().and_then(|l| l.clone()) {
+            Some(reason) => Err(wgpu_error("the device was lost", reason)),
+            None => Ok(()),
+        }
     }
 
     /// wgpu validation errors reported so far (Vulkan layer messages go to the log).
@@ -320,6 +348,7 @@ impl WgpuRenderer {
 
     /// Plans and renders a prepared frame and reads it back.
     pub fn render_frame(&mut self, frame: &FrameState) -> Result<Capture> {
+        self.check_lost()?;
         let planning = Instant::now();
         let plan = self.plan(frame);
         let plan_ms = planning.elapsed().as_secs_f64() * 1e3;
@@ -335,7 +364,10 @@ impl WgpuRenderer {
         self.queue.submit([encoder.finish()]);
         let cpu_ms = started.elapsed().as_secs_f64() * 1e3;
 
-        let (color, stencil) = self.targets.read(&self.device)?;
+        // A lost device fails the read back; its loss is the cause to report.
+        let read = self.targets.read(&self.device);
+        self.check_lost()?;
+        let (color, stencil) = read?;
         let gpu_ms = match &self.timestamps {
             Some(t) => Some(t.read(&self.device)?),
             None => None,

@@ -121,7 +121,7 @@ impl WindowGpu {
             gpu: options.gpu.clone(),
             instance_extensions: extensions,
             device_extensions: vec![ash::khr::swapchain::NAME],
-            faults: None,
+            faults: options.faults.clone(),
             window: Some(WindowHandles {
                 display: display.as_raw(),
                 window: handle.as_raw(),
@@ -518,6 +518,7 @@ impl WindowGpu {
                 .signal_semaphores(&signals)];
             // Reset only now: an error between the wait and here leaves the fence signalled,
             // so the next wait on it cannot hang.
+            ctx.before_submit("a frame's commands")?;
             device
                 .reset_fences(&[slot.in_flight])
                 .named("vkResetFences")?;

@@ -63,6 +63,9 @@ pub struct WindowOptions {
     /// Scripted checks: report this many out-of-date swapchains, alternately at acquire (before
     /// acquiring, as if the call had returned it) and after a present, each recreating.
     pub inject_out_of_date: u64,
+    /// Faults to inject (tests): an allocation that fails, a submission from which the device is
+    /// lost.
+    pub faults: Option<Arc<crate::vk::faults::Faults>>,
     /// Print resident and device memory every this many presented frames (a windowed soak).
     pub memory_every: Option<u64>,
     /// Measure the panel's texture uploads: load a new 512×512 panel texture every this many

@@ -151,6 +151,9 @@ impl PanelTextures {
                 vk::BufferUsageFlags::TRANSFER_SRC,
                 &bytes,
             )?;
+            let staging_raw = staging.raw;
+            // Owned by the slot from here, so that a failure below leaves nothing behind.
+            self.retired[slot].push(Retired::Staging(staging));
             let (target, offset, fresh) = match delta.pos {
                 Some([x, y]) => {
                     let texture = self.textures.get(&id).ok_or_else(|| {
@@ -170,13 +173,12 @@ impl PanelTextures {
             record_copy(
                 ctx,
                 cmd,
-                staging.raw,
+                staging_raw,
                 target,
                 offset,
                 (width, height),
                 fresh,
             );
-            self.retired[slot].push(Retired::Staging(staging));
         }
         Ok(())
     }

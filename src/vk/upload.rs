@@ -100,58 +100,15 @@ pub fn upload_texture(ctx: &Context, texture: &RgbaImage) -> Result<Image> {
     )
     .and_then(|mut image| {
         let copied = ctx.submit_and_wait(|cmd| {
-            let to_transfer = [color_image_barrier(
+            record_texture_copy(
+                ctx,
+                cmd,
+                staging.raw,
                 image.raw,
-                (
-                    vk::ImageLayout::UNDEFINED,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                ),
-                (vk::AccessFlags::empty(), vk::AccessFlags::TRANSFER_WRITE),
-            )];
-            let region = [whole_image_copy(
-                vk::ImageAspectFlags::COLOR,
-                vk::Extent2D { width, height },
-            )];
-            let to_shader = [color_image_barrier(
-                image.raw,
-                (
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-                ),
-                (
-                    vk::AccessFlags::TRANSFER_WRITE,
-                    vk::AccessFlags::SHADER_READ,
-                ),
-            )];
-            // SAFETY: recording into a fresh command buffer; image and staging are live.
-            unsafe {
-                let d = &ctx.device;
-                d.cmd_pipeline_barrier(
-                    cmd,
-                    vk::PipelineStageFlags::TOP_OF_PIPE,
-                    vk::PipelineStageFlags::TRANSFER,
-                    vk::DependencyFlags::empty(),
-                    &[],
-                    &[],
-                    &to_transfer,
-                );
-                d.cmd_copy_buffer_to_image(
-                    cmd,
-                    staging.raw,
-                    image.raw,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    &region,
-                );
-                d.cmd_pipeline_barrier(
-                    cmd,
-                    vk::PipelineStageFlags::TRANSFER,
-                    vk::PipelineStageFlags::FRAGMENT_SHADER,
-                    vk::DependencyFlags::empty(),
-                    &[],
-                    &[],
-                    &to_shader,
-                );
-            }
+                [0, 0],
+                (width, height),
+                vk::ImageLayout::UNDEFINED,
+            );
         });
         match copied {
             Ok(()) => Ok(image),
@@ -163,4 +120,71 @@ pub fn upload_texture(ctx: &Context, texture: &RgbaImage) -> Result<Image> {
     });
     staging.destroy(ctx);
     result
+}
+
+/// Records a copy of `width × height` texels from `staging` into `image` at `offset`, leaving
+/// the image in `SHADER_READ_ONLY_OPTIMAL` for fragment shaders. `old_layout` is the image's
+/// layout now (`UNDEFINED` for a fresh one, which discards nothing that matters). The first
+/// barrier waits for earlier fragment shaders (an image still sampled by frames in flight), the
+/// second makes the copy visible to the fragment shaders after it.
+pub fn record_texture_copy(
+    ctx: &Context,
+    cmd: vk::CommandBuffer,
+    staging: vk::Buffer,
+    image: vk::Image,
+    offset: [i32; 2],
+    (width, height): (u32, u32),
+    old_layout: vk::ImageLayout,
+) {
+    let to_transfer = color_image_barrier(
+        image,
+        (old_layout, vk::ImageLayout::TRANSFER_DST_OPTIMAL),
+        (vk::AccessFlags::empty(), vk::AccessFlags::TRANSFER_WRITE),
+    );
+    let to_shader = color_image_barrier(
+        image,
+        (
+            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+            vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+        ),
+        (
+            vk::AccessFlags::TRANSFER_WRITE,
+            vk::AccessFlags::SHADER_READ,
+        ),
+    );
+    let region = whole_image_copy(vk::ImageAspectFlags::COLOR, vk::Extent2D { width, height })
+        .image_offset(vk::Offset3D {
+            x: offset[0],
+            y: offset[1],
+            z: 0,
+        });
+    // SAFETY: recording outside a render pass; the buffer holds width × height texels and the
+    // region lies inside the image (the callers' deltas and textures do).
+    unsafe {
+        ctx.device.cmd_pipeline_barrier(
+            cmd,
+            vk::PipelineStageFlags::FRAGMENT_SHADER,
+            vk::PipelineStageFlags::TRANSFER,
+            vk::DependencyFlags::empty(),
+            &[],
+            &[],
+            &[to_transfer],
+        );
+        ctx.device.cmd_copy_buffer_to_image(
+            cmd,
+            staging,
+            image,
+            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+            &[region],
+        );
+        ctx.device.cmd_pipeline_barrier(
+            cmd,
+            vk::PipelineStageFlags::TRANSFER,
+            vk::PipelineStageFlags::FRAGMENT_SHADER,
+            vk::DependencyFlags::empty(),
+            &[],
+            &[],
+            &[to_shader],
+        );
+    }
 }

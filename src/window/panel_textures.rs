@@ -30,7 +30,8 @@ use egui::{ClippedPrimitive, ImageData, TextureId, TextureOptions};
 use egui_ash_renderer::allocator::DefaultAllocator;
 
 use crate::error::VkResultExt;
-use crate::vk::resources::{color_image_barrier, Buffer, Image, ImageDesc};
+use crate::vk::resources::{Buffer, Image, ImageDesc};
+use crate::vk::upload::record_texture_copy;
 use crate::vk::Context;
 use crate::{Error, Result};
 
@@ -170,14 +171,19 @@ impl PanelTextures {
                     (raw, [0, 0], true)
                 }
             };
-            record_copy(
+            let old_layout = if fresh {
+                vk::ImageLayout::UNDEFINED
+            } else {
+                vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL
+            };
+            record_texture_copy(
                 ctx,
                 cmd,
                 staging_raw,
                 target,
                 offset,
                 (width, height),
-                fresh,
+                old_layout,
             );
         }
         Ok(())
@@ -324,84 +330,4 @@ fn destroy_texture(ctx: &Context, pool: vk::DescriptorPool, texture: &mut PanelT
         let _ = ctx.device.free_descriptor_sets(pool, &[texture.set]);
     }
     texture.image.destroy(ctx);
-}
-
-/// Copies `extent` texels from `staging` into `image` at `offset`, between the barriers the module
-/// docs describe. `fresh`: the image has no contents yet (its layout is `UNDEFINED`).
-fn record_copy(
-    ctx: &Context,
-    cmd: vk::CommandBuffer,
-    staging: vk::Buffer,
-    image: vk::Image,
-    offset: [i32; 2],
-    (width, height): (u32, u32),
-    fresh: bool,
-) {
-    let old_layout = if fresh {
-        vk::ImageLayout::UNDEFINED
-    } else {
-        vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL
-    };
-    let to_transfer = color_image_barrier(
-        image,
-        (old_layout, vk::ImageLayout::TRANSFER_DST_OPTIMAL),
-        (vk::AccessFlags::empty(), vk::AccessFlags::TRANSFER_WRITE),
-    );
-    let to_shader = color_image_barrier(
-        image,
-        (
-            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-            vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-        ),
-        (
-            vk::AccessFlags::TRANSFER_WRITE,
-            vk::AccessFlags::SHADER_READ,
-        ),
-    );
-    let region = vk::BufferImageCopy::default()
-        .image_subresource(vk::ImageSubresourceLayers {
-            aspect_mask: vk::ImageAspectFlags::COLOR,
-            mip_level: 0,
-            base_array_layer: 0,
-            layer_count: 1,
-        })
-        .image_offset(vk::Offset3D {
-            x: offset[0],
-            y: offset[1],
-            z: 0,
-        })
-        .image_extent(vk::Extent3D {
-            width,
-            height,
-            depth: 1,
-        });
-    // SAFETY: recording outside a render pass; the buffer holds width × height texels and the
-    // region lies inside the image (egui's deltas do).
-    unsafe {
-        ctx.device.cmd_pipeline_barrier(
-            cmd,
-            vk::PipelineStageFlags::FRAGMENT_SHADER,
-            vk::PipelineStageFlags::TRANSFER,
-            vk::DependencyFlags::empty(),
-            &[],
-            &[],
-            &[to_transfer],
-        );
-        ctx.device.cmd_copy_buffer_to_image(
-            cmd,
-            staging,
-            image,
-            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-            &[region],
-        );
-        ctx.device.cmd_pipeline_barrier(
-            cmd,
-            vk::PipelineStageFlags::TRANSFER,
-            vk::PipelineStageFlags::FRAGMENT_SHADER,
-            vk::DependencyFlags::empty(),
-            &[],
-            &[],
-            &[to_shader],
-        );
-    }
 }

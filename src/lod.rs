@@ -75,7 +75,9 @@ pub struct LodChoice {
 }
 
 impl Lod {
-    /// `assets` with every level of the teapot appended, and the table that picks among them.
+    /// `assets` with every level of the teapot appended, and the table that picks among them. A
+    /// level the scene's teapot mesh already is (the default level, as loaded) is that mesh,
+    /// not a second copy of it.
     pub fn new(scene: &Scene, assets: &SceneAssets, budget_px: f64) -> (SceneAssets, Lod) {
         let mut extended = assets.clone();
         let mut levels = vec![Vec::new(); assets.meshes.len()];
@@ -85,12 +87,14 @@ impl Lod {
                 continue;
             }
             for (&level, &error) in LEVELS.iter().zip(errors) {
-                extended.meshes.push(teapot::tessellate(level));
-                levels[m].push(LevelMesh {
-                    level,
-                    mesh: extended.meshes.len() as u32 - 1,
-                    error,
-                });
+                let tessellated = teapot::tessellate(level);
+                let mesh = if tessellated == assets.meshes[m] {
+                    m as u32
+                } else {
+                    extended.meshes.push(tessellated);
+                    extended.meshes.len() as u32 - 1
+                };
+                levels[m].push(LevelMesh { level, mesh, error });
             }
         }
         let bounds = assets.meshes.iter().map(Sphere::of_mesh).collect();
@@ -215,7 +219,10 @@ mod tests {
     fn nearer_and_larger_gets_finer_and_the_reflection_coarser() {
         let (scene, assets) = seed();
         let (extended, lod) = Lod::new(&scene, &assets, DEFAULT_BUDGET_PX);
-        assert_eq!(extended.meshes.len(), 1 + LEVELS.len());
+        // Level 10 is the loaded mesh itself, not a copy.
+        assert_eq!(extended.meshes.len(), LEVELS.len());
+        let ten = lod.levels[0].iter().find(|l| l.level == 10).unwrap();
+        assert_eq!(ten.mesh, 0);
         let level_of = |mesh: u32| lod.levels[0].iter().find(|l| l.mesh == mesh).unwrap().level;
         let chosen = |scene: &Scene, height: u32| {
             let mut frame = FrameState::new(scene, Stage::Oblique, 0.5, 1.6);

@@ -26,6 +26,13 @@ pub enum Error {
     /// A device or layer lacks what was asked for; the message names what would work.
     #[error("{0}")]
     Unsupported(String),
+    /// The window system or the panel's renderer failed at `what`; the cause follows in the chain.
+    #[error("{what}")]
+    Window {
+        what: &'static str,
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync + 'static>,
+    },
     /// A flag or parameter out of its range; the message names the valid values.
     #[error("{0}")]
     InvalidArgument(String),
@@ -57,6 +64,16 @@ pub enum Error {
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 impl Error {
+    pub(crate) fn window(
+        what: &'static str,
+        source: impl std::error::Error + Send + Sync + 'static,
+    ) -> Self {
+        Error::Window {
+            what,
+            source: Box::new(source),
+        }
+    }
+
     pub(crate) fn asset(path: impl Into<PathBuf>, message: impl std::fmt::Display) -> Self {
         Error::Asset {
             path: path.into(),

@@ -104,10 +104,10 @@ impl WindowGpu {
     pub(super) fn new(options: &WindowOptions, window: &Window) -> Result<WindowGpu> {
         let display = window
             .display_handle()
-            .map_err(|e| Error::Unsupported(format!("no display handle: {e}")))?;
+            .map_err(|e| Error::window("the window has no display handle", e))?;
         let handle = window
             .window_handle()
-            .map_err(|e| Error::Unsupported(format!("no window handle: {e}")))?;
+            .map_err(|e| Error::window("the window has no window handle", e))?;
         let extensions = ash_window::enumerate_required_extensions(display.as_raw())
             .named("ash_window::enumerate_required_extensions")?
             .iter()
@@ -248,7 +248,7 @@ impl WindowGpu {
                 ..Default::default()
             },
         )
-        .map_err(|e| Error::Unsupported(format!("egui renderer: {e}")))?;
+        .map_err(|e| Error::window("cannot make the panel's renderer", e))?;
         gpu.egui_renderer = Some(renderer);
         gpu.panel_textures = Some(PanelTextures::new(&ctx, FRAMES_IN_FLIGHT)?);
         Ok(gpu)
@@ -490,7 +490,7 @@ impl WindowGpu {
             .as_mut()
             .expect("made in new")
             .cmd_draw(cmd, extent, pixels_per_point, primitives)
-            .map_err(|e| Error::Unsupported(format!("egui: {e}")))?;
+            .map_err(|e| Error::window("the panel's renderer failed to draw", e))?;
         // This frame may still have drawn what egui frees after it.
         let freed = std::mem::take(&mut textures.free);
         self.panel_textures

@@ -178,7 +178,7 @@ pub fn run(options: WindowOptions) -> Result<WindowReport> {
     };
     event_loop
         .run_app(&mut app)
-        .map_err(|e| Error::Unsupported(format!("the window's event loop failed: {e}")))?;
+        .map_err(|e| Error::window("the window's event loop failed", e))?;
     let mut report = std::mem::take(&mut app.report);
     report.view = app.gpu.as_ref().map(|gpu| ViewReport {
         stage: app.state.stage,
@@ -415,12 +415,7 @@ impl ApplicationHandler for App {
             .with_inner_size(winit::dpi::PhysicalSize::new(w, h));
         let window = match event_loop.create_window(attributes) {
             Ok(window) => Arc::new(window),
-            Err(err) => {
-                return self.fail(
-                    event_loop,
-                    Error::Unsupported(format!("cannot create a window: {err}")),
-                )
-            }
+            Err(err) => return self.fail(event_loop, Error::window("cannot create a window", err)),
         };
         match WindowGpu::new(&self.options, &window) {
             Ok(gpu) => {

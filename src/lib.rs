@@ -33,6 +33,7 @@ pub mod scene;
 pub mod scene_file;
 pub mod teapot;
 pub mod texture;
+pub mod texture_filter;
 pub mod vk;
 pub mod wgpu_renderer;
 pub mod window;

@@ -16,6 +16,7 @@ use crate::frame::FrameState;
 use crate::plan::{FramePlan, PipelineId, PipelineState};
 use crate::renderer::Renderer;
 use crate::scene::{Scene, Stage};
+use crate::texture_filter::TextureFilter;
 use crate::vk::framebuffers::{Attachments, Framebuffers};
 use crate::vk::passes::TargetFormat;
 use crate::vk::resources::{whole_image_copy, Buffer, Image, ImageDesc};
@@ -37,6 +38,8 @@ pub struct OffscreenSettings {
     /// `None` chooses D24S8, falling back to D32S8.
     pub depth_format: Option<DepthFormat>,
     pub stencil_readback: bool,
+    /// `None` takes the best the device has (`TextureFilter::resolve`).
+    pub texture_filter: Option<TextureFilter>,
 }
 
 impl Default for OffscreenSettings {
@@ -48,6 +51,7 @@ impl Default for OffscreenSettings {
             samples: 4,
             depth_format: None,
             stencil_readback: false,
+            texture_filter: None,
         }
     }
 }
@@ -109,7 +113,14 @@ impl OffscreenRenderer {
             ),
             stencil_readback: settings.stencil_readback,
         };
-        let renderer = Renderer::new(ctx.clone(), target, assets, 1, overrides)?;
+        let renderer = Renderer::new(
+            ctx.clone(),
+            target,
+            assets,
+            settings.texture_filter,
+            1,
+            overrides,
+        )?;
         let extent = vk::Extent2D { width, height };
         let mut output = Image::new(
             &ctx,
@@ -120,6 +131,7 @@ impl OffscreenRenderer {
                 samples: vk::SampleCountFlags::TYPE_1,
                 usage: vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
                 aspect: vk::ImageAspectFlags::COLOR,
+                mip_levels: 1,
             },
         )?;
         let made = renderer.create_attachments(extent).and_then(|attachments| {
@@ -203,6 +215,11 @@ impl OffscreenRenderer {
 
     pub fn depth_format(&self) -> DepthFormat {
         self.depth_format
+    }
+
+    /// How the ground's texture is filtered (the settings' request, resolved for the device).
+    pub fn texture_filter(&self) -> TextureFilter {
+        self.renderer.texture_filter()
     }
 
     /// The clip method stage 4 uses for `frame` on this device.

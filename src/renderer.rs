@@ -23,12 +23,14 @@ use crate::plan::meshes::{index_range, IndexRange, PackedMeshes};
 use crate::plan::{self, FramePlan, Geometry, MeshInfo, PassKind, PlanOptions, World};
 use crate::plan::{PipelineId, PipelineState};
 use crate::scene::ClipMethod;
+use crate::texture_filter::TextureFilter;
 use crate::vk::framebuffers::{Attachments, Framebuffers};
+use crate::vk::ground_texture::{create_sampler, upload_texture};
 use crate::vk::passes::{create_render_pass, TargetFormat};
 use crate::vk::pipelines::{create_pipelines, destroy_pipelines, PipelineLayout, Pipelines};
 use crate::vk::resources::{Buffer, Image};
 use crate::vk::timing::TimestampMarks;
-use crate::vk::upload::{upload_buffer, upload_texture};
+use crate::vk::upload::upload_buffer;
 use crate::vk::Context;
 use crate::Result;
 
@@ -64,6 +66,7 @@ pub struct Renderer {
     /// Indexed by [`PassKind::index`].
     render_passes: [vk::RenderPass; 3],
     target: TargetFormat,
+    texture_filter: TextureFilter,
     ctx: Arc<Context>,
 }
 
@@ -79,9 +82,11 @@ impl Renderer {
         ctx: Arc<Context>,
         target: TargetFormat,
         assets: &SceneAssets,
+        texture_filter: Option<TextureFilter>,
         frames_in_flight: usize,
         overrides: &[(PipelineId, PipelineState)],
     ) -> Result<Renderer> {
+        let texture_filter = TextureFilter::resolve(texture_filter, ctx.sampler_anisotropy)?;
         let limits = &ctx.properties.limits;
         let uniform_stride = align(
             std::mem::size_of::<WorldUniforms>() as u64,
@@ -110,10 +115,11 @@ impl Renderer {
             layout: PipelineLayout::null(),
             render_passes: [vk::RenderPass::null(); 3],
             target,
+            texture_filter,
             ctx: ctx.clone(),
         };
         renderer.upload_meshes(assets)?;
-        renderer.texture = upload_texture(&ctx, &assets.texture)?;
+        renderer.texture = upload_texture(&ctx, &assets.texture, texture_filter)?;
         renderer.ground_indices = upload_buffer(
             &ctx,
             "ground indices",
@@ -137,7 +143,7 @@ impl Renderer {
             target.samples,
             overrides,
         )?;
-        renderer.sampler = create_sampler(&ctx)?;
+        renderer.sampler = create_sampler(&ctx, texture_filter)?;
         renderer.create_slots(frames_in_flight.max(1))?;
         Ok(renderer)
     }
@@ -266,6 +272,11 @@ impl Renderer {
         // SAFETY: no pending command buffer uses this set (the caller's guarantee).
         unsafe { self.ctx.device.update_descriptor_sets(&writes, &[]) };
         Ok(())
+    }
+
+    /// How the ground's texture is filtered (the requested filter, resolved for the device).
+    pub fn texture_filter(&self) -> TextureFilter {
+        self.texture_filter
     }
 
     pub fn target_format(&self) -> &TargetFormat {
@@ -574,22 +585,4 @@ impl Drop for Renderer {
             buffer.destroy(&ctx);
         }
     }
-}
-
-/// Linear filtering and repeat addressing, as the seed samples its ground.
-fn create_sampler(ctx: &Context) -> Result<vk::Sampler> {
-    let info = vk::SamplerCreateInfo::default()
-        .mag_filter(vk::Filter::LINEAR)
-        .min_filter(vk::Filter::LINEAR)
-        .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
-        .address_mode_u(vk::SamplerAddressMode::REPEAT)
-        .address_mode_v(vk::SamplerAddressMode::REPEAT)
-        .address_mode_w(vk::SamplerAddressMode::REPEAT)
-        .max_lod(0.0);
-    // SAFETY: valid create info; destroyed with the renderer.
-    Ok(unsafe {
-        ctx.device
-            .create_sampler(&info, None)
-            .named("vkCreateSampler")?
-    })
 }

@@ -78,6 +78,7 @@ fn wgpu(
         height: H,
         samples,
         stencil_readback,
+        texture_filter: None,
     };
     WgpuRenderer::new(
         None,

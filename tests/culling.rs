@@ -165,6 +165,7 @@ fn the_wgpu_backend_culls_the_same_and_keeps_its_image() {
             height: H,
             samples: 4,
             stencil_readback: false,
+            texture_filter: None,
         },
         &assets,
         &[],

@@ -116,6 +116,7 @@ fn a_lost_wgpu_device_ends_each_frame_with_an_error_and_no_hang() {
         height: 40,
         samples: 4,
         stencil_readback: false,
+        texture_filter: None,
     };
     let mut r = WgpuRenderer::new(None, true, settings, &seed_assets(&seed_texture()), &[])
         .expect("wgpu on a Vulkan adapter");

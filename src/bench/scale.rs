@@ -122,6 +122,7 @@ pub fn run(options: &ScaleOptions, mut on_row: impl FnMut(&[ScaleRow])) -> Resul
                 // The context's choice (D24S8 where supported); the plan's own clip choice.
                 depth_format: None,
                 clip: ClipMethod::Oblique,
+                texture_filter: Setting::DEFAULT.texture_filter,
                 width: options.width,
                 height: options.height,
             };

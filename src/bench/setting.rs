@@ -2,6 +2,7 @@
 //! method, resolution) and a renderer of either backend made for it. The benchmarks and
 //! `compare --against reference` measure settings through these.
 
+use crate::texture_filter::TextureFilter;
 use std::sync::Arc;
 
 use crate::assets::SceneAssets;
@@ -73,18 +74,21 @@ pub struct Setting {
     /// implementation picks.
     pub depth_format: Option<DepthFormat>,
     pub clip: ClipMethod,
+    pub texture_filter: TextureFilter,
     pub width: u32,
     pub height: u32,
 }
 
 impl Setting {
-    /// The renderer's defaults: Vulkan, MSAA 4, level 10, D24S8, oblique clipping, 860 × 540.
+    /// The renderer's defaults: Vulkan, MSAA 4, level 10, D24S8, oblique clipping, anisotropic
+    /// texture filtering, 860 × 540.
     pub const DEFAULT: Setting = Setting {
         backend: Backend::Vulkan,
         samples: 4,
         level: Level::Fixed(teapot::DEFAULT_LEVEL),
         depth_format: Some(DepthFormat::D24S8),
         clip: ClipMethod::Oblique,
+        texture_filter: TextureFilter::Anisotropic,
         width: 860,
         height: 540,
     };
@@ -126,6 +130,9 @@ impl Setting {
         }
         if self.clip != ClipMethod::Oblique {
             parts.push(self.clip_name().into());
+        }
+        if self.texture_filter != Setting::DEFAULT.texture_filter {
+            parts.push(self.texture_filter.name().into());
         }
         parts.join(" ")
     }
@@ -243,6 +250,7 @@ impl Inner {
                     samples: setting.samples,
                     depth_format: setting.depth_format,
                     stencil_readback: false,
+                    texture_filter: Some(setting.texture_filter),
                 },
                 assets,
             )?)),
@@ -254,6 +262,7 @@ impl Inner {
                     height: setting.height,
                     samples: setting.samples,
                     stencil_readback: false,
+                    texture_filter: Some(setting.texture_filter),
                 },
                 assets,
                 &[],

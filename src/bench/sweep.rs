@@ -25,6 +25,7 @@ use crate::assets::SceneAssets;
 use crate::frame::FrameState;
 use crate::reference::{ReferenceImage, ReferenceOptions, ReferenceScene};
 use crate::scene::{ClipMethod, Scene, Stage};
+use crate::texture_filter::TextureFilter;
 use crate::vk::{Context, ContextOptions, DepthFormat};
 use crate::{Error, Result};
 
@@ -160,6 +161,18 @@ pub fn settings(
         clip: ClipMethod::Discard,
         ..base
     });
+    // The texture filters at the default, in both backends: the ground's error is mostly the
+    // texture's, which no other axis changes.
+    for backend in Backend::ALL {
+        for texture_filter in TextureFilter::ALL {
+            settings.push(Setting {
+                backend,
+                depth_format: base.depth_format.filter(|_| backend == Backend::Vulkan),
+                texture_filter,
+                ..base
+            });
+        }
+    }
     // The grid already holds the defaults; keep every setting once, in order.
     let mut unique = Vec::new();
     for s in settings {
@@ -315,6 +328,7 @@ pub fn table(rows: &[SweepRow]) -> Table {
         "level",
         "depth_format",
         "clip",
+        "texture_filter",
         "width",
         "height",
         "gpu_ms_p50",
@@ -365,6 +379,7 @@ pub fn table(rows: &[SweepRow]) -> Table {
             },
             Cell::Text(s.depth_format_name().into()),
             Cell::Text(s.clip_name().into()),
+            Cell::Text(s.texture_filter.name().into()),
             Cell::Int(s.width as i64),
             Cell::Int(s.height as i64),
             gpu(r, |g| g.p50),

@@ -19,6 +19,7 @@ use planar_reflector::teapot;
 use planar_reflector::vk::{Context, ContextOptions};
 
 use super::args::{CompareArgs, Frame};
+use planar_reflector::texture_filter::TextureFilter;
 
 struct Row {
     setting: Setting,
@@ -65,6 +66,9 @@ pub(crate) fn compare(args: &CompareArgs, frame: Frame) -> Result<()> {
             clip: state
                 .clip_method(clip_distance)
                 .unwrap_or(ClipMethod::Oblique),
+            texture_filter: frame
+                .texture_filter
+                .unwrap_or(TextureFilter::resolve(None, ctx.sampler_anisotropy)?),
             width,
             height,
         };

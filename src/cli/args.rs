@@ -10,6 +10,7 @@ use glam::Vec3;
 use planar_reflector::assets::SceneAssets;
 use planar_reflector::lod::{self, Lod};
 use planar_reflector::scene::{self, ClipChoice, ClipMethod, MeshSource, Scene, Stage};
+use planar_reflector::texture_filter::TextureFilter;
 use planar_reflector::{reference, teapot};
 
 #[derive(Args)]
@@ -145,6 +146,11 @@ pub(crate) struct FrameArgs {
     /// Move the whole scene (camera, light, mirror, teapot) by this vector.
     #[arg(long, value_parser = parse_vec3, value_name = "X,Y,Z", allow_hyphen_values = true)]
     pub(crate) offset: Option<Vec3>,
+    /// How the ground's texture is filtered: bilinear is the seed's (one level); trilinear reads
+    /// a mip chain; anisotropic adds up to 16 samples along a grazing footprint. Default: the best
+    /// the device has (anisotropic, else trilinear).
+    #[arg(long, value_enum, value_name = "FILTER")]
+    pub(crate) texture_filter: Option<TextureFilterArg>,
     /// How stage 4 clips the reflection at the mirror: auto is the oblique near plane, falling
     /// back to clip distances (or discard) where the oblique matrix is ill-conditioned.
     #[arg(long, value_enum, default_value = "auto")]
@@ -309,11 +315,30 @@ pub(crate) enum Against {
     Reference,
 }
 
+#[derive(Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub(crate) enum TextureFilterArg {
+    Bilinear,
+    Trilinear,
+    Anisotropic,
+}
+
+impl TextureFilterArg {
+    pub(crate) fn filter(self) -> TextureFilter {
+        match self {
+            TextureFilterArg::Bilinear => TextureFilter::Bilinear,
+            TextureFilterArg::Trilinear => TextureFilter::Trilinear,
+            TextureFilterArg::Anisotropic => TextureFilter::Anisotropic,
+        }
+    }
+}
+
 /// The scene, stage and assets a `FrameArgs` asks for, checked.
 pub(crate) struct Frame {
     pub(crate) scene: Scene,
     pub(crate) stage: Stage,
     pub(crate) clip: ClipChoice,
+    /// `None`: the best the device has.
+    pub(crate) texture_filter: Option<TextureFilter>,
     /// With `--lod auto`, every level of the teapot is among the meshes.
     pub(crate) assets: SceneAssets,
     pub(crate) lod: Option<Lod>,
@@ -420,6 +445,7 @@ impl FrameArgs {
             scene,
             stage,
             clip: self.clip.choice(),
+            texture_filter: self.texture_filter.map(TextureFilterArg::filter),
             assets,
             lod,
         })

@@ -59,6 +59,7 @@ pub(crate) fn precision_table(device: &DeviceArgs) -> Result<String> {
             samples: 4,
             depth_format: Some(format),
             stencil_readback: false,
+            texture_filter: None,
         };
         let assets = SceneAssets::load(&Scene::default())?;
         renderers.push(OffscreenRenderer::new(ctx.clone(), settings, &assets)?);

@@ -152,6 +152,8 @@ pub struct Context {
     pub properties: vk::PhysicalDeviceProperties,
     /// `shaderClipDistance`, enabled where the device has it (the clip-distance method).
     pub shader_clip_distance: bool,
+    /// `samplerAnisotropy`, enabled where the device has it (anisotropic texture filtering).
+    pub sampler_anisotropy: bool,
     debug: Option<DebugMessenger>,
     pub instance: ash::Instance,
     pub entry: ash::Entry,
@@ -347,6 +349,7 @@ impl Context {
                     all_gpus,
                     properties,
                     shader_clip_distance: features.shader_clip_distance == vk::TRUE,
+                    sampler_anisotropy: features.sampler_anisotropy == vk::TRUE,
                     debug,
                     instance,
                     entry,

@@ -102,7 +102,8 @@ pub(super) fn create_device(
     // SAFETY: plain query.
     let supported = unsafe { instance.get_physical_device_features(physical_device) };
     let features = vk::PhysicalDeviceFeatures::default()
-        .shader_clip_distance(supported.shader_clip_distance == vk::TRUE);
+        .shader_clip_distance(supported.shader_clip_distance == vk::TRUE)
+        .sampler_anisotropy(supported.sampler_anisotropy == vk::TRUE);
     let device_info = vk::DeviceCreateInfo::default()
         .queue_create_infos(&queue_infos)
         .enabled_extension_names(&extensions)

@@ -48,6 +48,7 @@ impl Attachments {
                 samples: target.samples,
                 usage: depth_usage,
                 aspect: DEPTH_STENCIL,
+                mip_levels: 1,
             },
         )?;
         if target.multisampled() {
@@ -60,6 +61,7 @@ impl Attachments {
                     samples: target.samples,
                     usage: vk::ImageUsageFlags::COLOR_ATTACHMENT,
                     aspect: vk::ImageAspectFlags::COLOR,
+                    mip_levels: 1,
                 },
             )?);
             if target.stencil_readback {
@@ -73,6 +75,7 @@ impl Attachments {
                         usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT
                             | vk::ImageUsageFlags::TRANSFER_SRC,
                         aspect: DEPTH_STENCIL,
+                        mip_levels: 1,
                     },
                 )?);
             }

@@ -1,11 +1,13 @@
 //! Vulkan, one module per concept: the context (instance, validation messenger, device, queue,
-//! allocator), buffers and images, uploads, attachments and framebuffers, render passes,
+//! allocator), buffers and images, uploads, the ground texture and its sampler, attachments and
+//! framebuffers, render passes,
 //! pipelines, the swapchain and timestamps.
 
 pub mod context;
 mod device_choice;
 pub mod faults;
 pub mod framebuffers;
+pub mod ground_texture;
 pub mod passes;
 pub mod pipelines;
 pub mod resources;

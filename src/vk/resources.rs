@@ -145,6 +145,7 @@ pub struct Image {
     pub format: vk::Format,
     pub extent: vk::Extent2D,
     pub samples: vk::SampleCountFlags,
+    pub mip_levels: u32,
     allocation: Option<Allocation>,
 }
 
@@ -155,6 +156,8 @@ pub struct ImageDesc<'a> {
     pub samples: vk::SampleCountFlags,
     pub usage: vk::ImageUsageFlags,
     pub aspect: vk::ImageAspectFlags,
+    /// Mip levels (1: the image alone); the view covers them all.
+    pub mip_levels: u32,
 }
 
 impl Image {
@@ -166,6 +169,7 @@ impl Image {
             format: vk::Format::UNDEFINED,
             extent: vk::Extent2D::default(),
             samples: vk::SampleCountFlags::TYPE_1,
+            mip_levels: 1,
             allocation: None,
         }
     }
@@ -179,7 +183,7 @@ impl Image {
                 height: desc.extent.height,
                 depth: 1,
             })
-            .mip_levels(1)
+            .mip_levels(desc.mip_levels)
             .array_layers(1)
             .samples(desc.samples)
             .tiling(vk::ImageTiling::OPTIMAL)
@@ -210,6 +214,7 @@ impl Image {
             format: desc.format,
             extent: desc.extent,
             samples: desc.samples,
+            mip_levels: desc.mip_levels,
             allocation: None,
         };
         match allocation {
@@ -231,7 +236,10 @@ impl Image {
             .image(raw)
             .view_type(vk::ImageViewType::TYPE_2D)
             .format(desc.format)
-            .subresource_range(subresource_range(desc.aspect));
+            .subresource_range(vk::ImageSubresourceRange {
+                level_count: desc.mip_levels,
+                ..subresource_range(desc.aspect)
+            });
         // SAFETY: the image is bound to memory when `bound` is Ok.
         let view = bound.and_then(|()| {
             unsafe { ctx.device.create_image_view(&view_info, None) }.named("vkCreateImageView")

@@ -3,11 +3,9 @@
 
 use ash::vk;
 use gpu_allocator::MemoryLocation;
-use image::RgbaImage;
 
-use super::resources::{color_image_barrier, whole_image_copy, Buffer, Image, ImageDesc};
+use super::resources::{color_image_barrier, subresource_range, Buffer};
 use super::Context;
-use crate::assets;
 use crate::Result;
 
 /// A device-local buffer filled through a staging buffer.
@@ -72,75 +70,29 @@ pub fn upload_buffer(
     result
 }
 
-/// The ground texture as `R8G8B8A8_UNORM` (sampled as stored, like the seed's canvas), flipped in
-/// y on upload so that uv (0, 0) is the image's bottom-left corner.
-/// A texture larger than the device's `maxImageDimension2D` is scaled to fit
-/// ([`assets::fit_texture`]).
-pub fn upload_texture(ctx: &Context, texture: &RgbaImage) -> Result<Image> {
-    let texture = assets::fit_texture(texture, ctx.properties.limits.max_image_dimension2_d);
-    let texture = texture.as_ref();
-    let (width, height) = texture.dimensions();
-    let flipped = assets::rows_bottom_up(texture);
-    let mut staging = Buffer::with_data(
-        ctx,
-        "texture staging",
-        vk::BufferUsageFlags::TRANSFER_SRC,
-        &flipped,
-    )?;
-    let result = Image::new(
-        ctx,
-        &ImageDesc {
-            name: "ground texture",
-            format: vk::Format::R8G8B8A8_UNORM,
-            extent: vk::Extent2D { width, height },
-            samples: vk::SampleCountFlags::TYPE_1,
-            usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
-            aspect: vk::ImageAspectFlags::COLOR,
-        },
-    )
-    .and_then(|mut image| {
-        let copied = ctx.submit_and_wait(|cmd| {
-            record_texture_copy(
-                ctx,
-                cmd,
-                staging.raw,
-                image.raw,
-                [0, 0],
-                (width, height),
-                vk::ImageLayout::UNDEFINED,
-            );
-        });
-        match copied {
-            Ok(()) => Ok(image),
-            Err(err) => {
-                image.destroy(ctx);
-                Err(err)
-            }
-        }
-    });
-    staging.destroy(ctx);
-    result
-}
-
-/// Records a copy of `width × height` texels from `staging` into `image` at `offset`, leaving
-/// the image in `SHADER_READ_ONLY_OPTIMAL` for fragment shaders. `old_layout` is the image's
-/// layout now (`UNDEFINED` for a fresh one, which discards nothing that matters). The first
-/// barrier waits for earlier fragment shaders (an image still sampled by frames in flight), the
-/// second makes the copy visible to the fragment shaders after it.
+/// Records the copies `regions` from `staging` into `image` (with its `levels` mip levels),
+/// leaving all its levels in `SHADER_READ_ONLY_OPTIMAL` for fragment shaders. `old_layout` is
+/// the image's layout now (`UNDEFINED` for a fresh one). The first barrier waits for earlier
+/// fragment shaders (an image still sampled by frames in flight), the second makes the copies
+/// visible to the fragment shaders after them.
 pub fn record_texture_copy(
     ctx: &Context,
     cmd: vk::CommandBuffer,
     staging: vk::Buffer,
-    image: vk::Image,
-    offset: [i32; 2],
-    (width, height): (u32, u32),
+    (image, levels): (vk::Image, u32),
+    regions: &[vk::BufferImageCopy],
     old_layout: vk::ImageLayout,
 ) {
+    let range = vk::ImageSubresourceRange {
+        level_count: levels,
+        ..subresource_range(vk::ImageAspectFlags::COLOR)
+    };
     let to_transfer = color_image_barrier(
         image,
         (old_layout, vk::ImageLayout::TRANSFER_DST_OPTIMAL),
         (vk::AccessFlags::empty(), vk::AccessFlags::TRANSFER_WRITE),
-    );
+    )
+    .subresource_range(range);
     let to_shader = color_image_barrier(
         image,
         (
@@ -151,15 +103,10 @@ pub fn record_texture_copy(
             vk::AccessFlags::TRANSFER_WRITE,
             vk::AccessFlags::SHADER_READ,
         ),
-    );
-    let region = whole_image_copy(vk::ImageAspectFlags::COLOR, vk::Extent2D { width, height })
-        .image_offset(vk::Offset3D {
-            x: offset[0],
-            y: offset[1],
-            z: 0,
-        });
-    // SAFETY: recording outside a render pass; the buffer holds width × height texels and the
-    // region lies inside the image (the callers' deltas and textures do).
+    )
+    .subresource_range(range);
+    // SAFETY: recording outside a render pass; the regions lie inside the buffer and the image
+    // (the callers' deltas and mip chains do).
     unsafe {
         ctx.device.cmd_pipeline_barrier(
             cmd,
@@ -175,7 +122,7 @@ pub fn record_texture_copy(
             staging,
             image,
             vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-            &[region],
+            regions,
         );
         ctx.device.cmd_pipeline_barrier(
             cmd,

@@ -17,6 +17,7 @@ mod pipelines;
 mod record;
 mod targets;
 
+use crate::texture_filter::{self, TextureFilter};
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
@@ -45,6 +46,8 @@ pub struct WgpuSettings {
     pub samples: u32,
     /// Read the stencil back (single-sample only: WebGPU cannot copy a multisampled texture).
     pub stencil_readback: bool,
+    /// `None` takes the best the adapter has (`TextureFilter::resolve`).
+    pub texture_filter: Option<TextureFilter>,
 }
 
 pub struct WgpuRenderer {
@@ -65,6 +68,7 @@ pub struct WgpuRenderer {
     targets: Targets,
     timestamps: Option<Timestamps>,
     errors: Arc<Mutex<Vec<String>>>,
+    texture_filter: TextureFilter,
     /// Why the device was lost, once it has been (wgpu's device-lost callback).
     lost: Arc<Mutex<Option<String>>>,
 }
@@ -186,11 +190,21 @@ impl WgpuRenderer {
         let pipelines =
             pipelines::create_pipelines(&device, &layout, &shader, settings.samples, overrides);
 
-        // The ground texture, flipped in y on upload as the seed does.
+        // The ground texture, flipped in y on upload as the seed does, with the mip chain the
+        // Vulkan renderer uploads (`texture_filter::mip_chain`), level after level.
+        let anisotropy = adapter
+            .get_downlevel_capabilities()
+            .flags
+            .contains(wgpu::DownlevelFlags::ANISOTROPIC_FILTERING);
+        let texture_filter = TextureFilter::resolve(settings.texture_filter, anisotropy)?;
         let texture =
             crate::assets::fit_texture(&assets.texture, device.limits().max_texture_dimension_2d);
-        let texture = texture.as_ref();
-        let (tw, th) = texture.dimensions();
+        let chain = texture_filter::mip_chain(texture.as_ref(), texture_filter.mipmapped());
+        let (tw, th) = chain[0].dimensions();
+        let levels: Vec<u8> = chain
+            .iter()
+            .flat_map(crate::assets::rows_bottom_up)
+            .collect();
         let ground_texture = device.create_texture_with_data(
             &queue,
             &wgpu::TextureDescriptor {
@@ -200,7 +214,7 @@ impl WgpuRenderer {
                     height: th,
                     depth_or_array_layers: 1,
                 },
-                mip_level_count: 1,
+                mip_level_count: chain.len() as u32,
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D2,
                 format: wgpu::TextureFormat::Rgba8Unorm,
@@ -208,15 +222,26 @@ impl WgpuRenderer {
                 view_formats: &[],
             },
             wgpu::util::TextureDataOrder::LayerMajor,
-            &crate::assets::rows_bottom_up(texture),
+            &levels,
         );
-        // Linear filtering and repeat addressing, as the seed samples its ground.
+        // Repeat addressing and linear filtering, as the seed samples its ground, with the
+        // filter's use of the mip chain.
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("ground"),
             address_mode_u: wgpu::AddressMode::Repeat,
             address_mode_v: wgpu::AddressMode::Repeat,
             mag_filter: wgpu::FilterMode::Linear,
             min_filter: wgpu::FilterMode::Linear,
+            mipmap_filter: if texture_filter.mipmapped() {
+                wgpu::MipmapFilterMode::Linear
+            } else {
+                wgpu::MipmapFilterMode::Nearest
+            },
+            anisotropy_clamp: if texture_filter == TextureFilter::Anisotropic {
+                texture_filter::MAX_ANISOTROPY as u16
+            } else {
+                1
+            },
             ..Default::default()
         });
         let frame_data = FrameData::new(
@@ -283,8 +308,14 @@ impl WgpuRenderer {
             targets,
             timestamps,
             errors,
+            texture_filter,
             lost,
         })
+    }
+
+    /// How the ground's texture is filtered (the requested filter, resolved for the adapter).
+    pub fn texture_filter(&self) -> TextureFilter {
+        self.texture_filter
     }
 
     /// Destroys the device, as a driver reset or a removed GPU would lose it (fault tests: every

@@ -150,7 +150,14 @@ impl WindowGpu {
             options.depth_format,
         );
         let renderer = target.and_then(|target| {
-            Renderer::new(ctx.clone(), target, &options.assets, FRAMES_IN_FLIGHT, &[])
+            Renderer::new(
+                ctx.clone(),
+                target,
+                &options.assets,
+                options.texture_filter,
+                FRAMES_IN_FLIGHT,
+                &[],
+            )
         });
         let renderer = match renderer {
             Ok(renderer) => renderer,
@@ -356,6 +363,7 @@ impl WindowGpu {
             self.ctx.clone(),
             target,
             &options.assets,
+            options.texture_filter,
             FRAMES_IN_FLIGHT,
             &[],
         )?;

@@ -48,6 +48,8 @@ pub struct WindowOptions {
     pub size: (u32, u32),
     pub present_mode: PresentMode,
     pub depth_format: Option<DepthFormat>,
+    /// `None` takes the best the device has.
+    pub texture_filter: Option<crate::texture_filter::TextureFilter>,
     pub gpu: Option<String>,
     pub validation: Validation,
     /// Exit after this many presented frames.

@@ -30,7 +30,7 @@ use egui::{ClippedPrimitive, ImageData, TextureId, TextureOptions};
 use egui_ash_renderer::allocator::DefaultAllocator;
 
 use crate::error::VkResultExt;
-use crate::vk::resources::{Buffer, Image, ImageDesc};
+use crate::vk::resources::{whole_image_copy, Buffer, Image, ImageDesc};
 use crate::vk::upload::record_texture_copy;
 use crate::vk::Context;
 use crate::{Error, Result};
@@ -176,15 +176,14 @@ impl PanelTextures {
             } else {
                 vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL
             };
-            record_texture_copy(
-                ctx,
-                cmd,
-                staging_raw,
-                target,
-                offset,
-                (width, height),
-                old_layout,
-            );
+            let region =
+                whole_image_copy(vk::ImageAspectFlags::COLOR, vk::Extent2D { width, height })
+                    .image_offset(vk::Offset3D {
+                        x: offset[0],
+                        y: offset[1],
+                        z: 0,
+                    });
+            record_texture_copy(ctx, cmd, staging_raw, (target, 1), &[region], old_layout);
         }
         Ok(())
     }
@@ -228,6 +227,7 @@ impl PanelTextures {
                 samples: vk::SampleCountFlags::TYPE_1,
                 usage: vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::SAMPLED,
                 aspect: vk::ImageAspectFlags::COLOR,
+                mip_levels: 1,
             },
         )?;
         let layouts = [self.set_layout];

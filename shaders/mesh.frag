@@ -14,12 +14,19 @@ layout(location = 0) out vec4 out_color;
 layout(constant_id = 0) const bool DISCARD_BEHIND_PLANE = false;
 
 // Blinn-Phong in eye-relative world space (the eye at the origin) with the seed's terms:
-// La·base + Le·(kd·max(N·L, 0)·base + ks·max(N·H, 0)^s), point light without attenuation.
+// La·base + Le·(kd·max(N·L, 0)·base + ks·max(N·H, 0)^s·[N·L > 0]), point light without
+// attenuation. The highlight needs the light in front of the surface: without the gate a side
+// turned away from the light still shines where N·H > 0. Two-sided: a back face (the teapot's
+// inside) is shaded with the normal flipped toward the viewer; the mirrored pipelines count
+// clockwise triangles as front faces, so this holds in the reflection too.
 void main() {
     if (DISCARD_BEHIND_PLANE && dot(world.clip_plane, vec4(world_position, 1.0)) < 0.0) {
         discard;
     }
     vec3 n = normalize(world_normal);
+    if (!gl_FrontFacing) {
+        n = -n;
+    }
     vec3 l = normalize(world.light_position.xyz - world_position);
     vec3 v = normalize(-world_position);
     vec3 h = normalize(l + v);
@@ -28,7 +35,8 @@ void main() {
     float kd = material.x;
     float ks = material.y;
     float shininess = material.z;
-    vec3 diffuse = kd * max(dot(n, l), 0.0) * base_color;
-    vec3 specular = vec3(ks * pow(max(dot(n, h), 0.0), shininess));
+    float n_dot_l = dot(n, l);
+    vec3 diffuse = kd * max(n_dot_l, 0.0) * base_color;
+    vec3 specular = n_dot_l > 0.0 ? vec3(ks * pow(max(dot(n, h), 0.0), shininess)) : vec3(0.0);
     out_color = vec4(la * base_color + le * (diffuse + specular), 1.0);
 }

@@ -70,13 +70,17 @@ fn vs_mesh(
 }
 
 // Blinn-Phong in eye-relative world space (the eye at the origin) with the seed's terms:
-// La·base + Le·(kd·max(N·L, 0)·base + ks·max(N·H, 0)^s), point light without attenuation.
+// La·base + Le·(kd·max(N·L, 0)·base + ks·max(N·H, 0)^s·[N·L > 0]), point light without
+// attenuation, two-sided (shaders/mesh.frag says why).
 @fragment
-fn fs_mesh(in: MeshOut) -> @location(0) vec4<f32> {
+fn fs_mesh(in: MeshOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
     if (DISCARD_BEHIND_PLANE && dot(world.clip_plane, vec4<f32>(in.world_position, 1.0)) < 0.0) {
         discard;
     }
-    let n = normalize(in.world_normal);
+    var n = normalize(in.world_normal);
+    if (!front) {
+        n = -n;
+    }
     let l = normalize(world.light_position.xyz - in.world_position);
     let v = normalize(-in.world_position);
     let h = normalize(l + v);
@@ -85,8 +89,12 @@ fn fs_mesh(in: MeshOut) -> @location(0) vec4<f32> {
     let kd = in.material.x;
     let ks = in.material.y;
     let shininess = in.material.z;
-    let diffuse = kd * max(dot(n, l), 0.0) * in.base_color;
-    let specular = vec3<f32>(ks * pow(max(dot(n, h), 0.0), shininess));
+    let n_dot_l = dot(n, l);
+    let diffuse = kd * max(n_dot_l, 0.0) * in.base_color;
+    var specular = vec3<f32>(0.0);
+    if (n_dot_l > 0.0) {
+        specular = vec3<f32>(ks * pow(max(dot(n, h), 0.0), shininess));
+    }
     return vec4<f32>(la * in.base_color + le * (diffuse + specular), 1.0);
 }
 

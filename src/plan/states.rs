@@ -60,8 +60,11 @@ pub enum StencilUse {
 ///
 /// No draw culls. The Utah teapot is an open surface (the gap between lid and rim, the spout's
 /// mouth) whose inside shows through, so culling back faces would punch holes; the ground is seen
-/// from both sides. Were culling on, the reflected objects would need the opposite face culled:
-/// `det R = −1` turns their counter-clockwise triangles clockwise on screen.
+/// from both sides. The inside is shaded with the normal turned toward the viewer: a back face
+/// (`gl_FrontFacing` false) flips the interpolated normal. `det R = −1` turns the reflected
+/// objects' counter-clockwise triangles clockwise on screen, so their pipelines take the
+/// clockwise ones as front faces (`mirrored`), and the facing means in the reflection what it
+/// means in the real draw.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct PipelineState {
     pub shaders: Shaders,
@@ -70,6 +73,8 @@ pub struct PipelineState {
     pub blend: bool,
     pub depth_write: bool,
     pub stencil: StencilUse,
+    /// Drawn through the reflection: clockwise triangles are the front faces.
+    pub mirrored: bool,
 }
 
 const fn state(
@@ -78,6 +83,7 @@ const fn state(
     blend: bool,
     depth_write: bool,
     stencil: StencilUse,
+    mirrored: bool,
 ) -> PipelineState {
     PipelineState {
         shaders,
@@ -85,6 +91,7 @@ const fn state(
         blend,
         depth_write,
         stencil,
+        mirrored,
     }
 }
 
@@ -94,14 +101,14 @@ pub const PIPELINES: [PipelineState; 7] = {
     use Shaders::*;
     use StencilUse::*;
     [
-        //    shaders            colour blend  depth  stencil
-        state(Ground, false, false, false, WriteMask),
-        state(Mesh, true, false, true, Off),
-        state(Mesh, true, false, true, InsideMask),
-        state(MeshClipDistance, true, false, true, InsideMask),
-        state(MeshDiscard, true, false, true, InsideMask),
-        state(Ground, true, true, true, Off),
-        state(Mesh, true, false, true, Off),
+        //    shaders            colour blend  depth  stencil     mirrored
+        state(Ground, false, false, false, WriteMask, false),
+        state(Mesh, true, false, true, Off, true),
+        state(Mesh, true, false, true, InsideMask, true),
+        state(MeshClipDistance, true, false, true, InsideMask, true),
+        state(MeshDiscard, true, false, true, InsideMask, true),
+        state(Ground, true, true, true, Off, false),
+        state(Mesh, true, false, true, Off, false),
     ]
 };
 
@@ -134,5 +141,15 @@ mod tests {
             state_of(PipelineId::ReflectedMasked).stencil,
             StencilUse::InsideMask
         );
+        for id in PipelineId::ALL {
+            let reflected = matches!(
+                id,
+                PipelineId::Reflected
+                    | PipelineId::ReflectedMasked
+                    | PipelineId::ReflectedClipDistance
+                    | PipelineId::ReflectedDiscard
+            );
+            assert_eq!(state_of(id).mirrored, reflected, "{id:?}");
+        }
     }
 }

@@ -206,6 +206,13 @@ impl MeshBvh {
         best
     }
 
+    /// The hit triangle's normal by its winding, `(b − a) × (c − a)` (model frame, unnormalised):
+    /// the side a rasterizer's counter-clockwise front face looks toward.
+    pub fn winding_normal(&self, hit: &MeshHit) -> DVec3 {
+        let [a, b, c] = self.triangles[hit.triangle];
+        (b - a).cross(c - a)
+    }
+
     /// The position and the (unnormalised, model-frame) surface normal at a hit.
     pub fn surface(&self, hit: &MeshHit) -> (DVec3, DVec3) {
         let [a, b, c] = self.triangles[hit.triangle];
@@ -232,18 +239,23 @@ pub struct Instance {
     world_from_model: DMat4,
     model_from_world: DMat4,
     normal_from_model: DMat3,
+    /// Whether the placement mirrors (a negative determinant), which turns the winding.
+    mirrors: bool,
     pub base_color: DVec3,
     /// kd, ks, shininess.
     pub material: DVec3,
 }
 
-/// A hit on an object: the world position (eye-relative) and the unit world normal.
+/// A hit on an object: the world position (eye-relative), the unit world normal, and whether
+/// the ray met the triangle's front face (as a rasterizer would count it on screen: the
+/// triangle's winding normal against the ray, turned by a mirroring placement).
 #[derive(Clone, Copy, Debug)]
 pub struct ObjectHit {
     pub t: f64,
     pub instance: usize,
     pub position: DVec3,
     pub normal: DVec3,
+    pub front_facing: bool,
 }
 
 /// The objects of one frame.
@@ -264,6 +276,7 @@ impl Instances {
                     world_from_model,
                     model_from_world: world_from_model.inverse(),
                     normal_from_model: DMat3::from_mat4(world_from_model).inverse().transpose(),
+                    mirrors: world_from_model.determinant() < 0.0,
                     base_color: glam::DVec4::from(o.base_color.map(f64::from)).truncate(),
                     material: DVec3::new(
                         o.material[0] as f64,
@@ -335,12 +348,18 @@ impl Instances {
         });
         best.map(|(index, h)| {
             let instance = &self.instances[index];
-            let (_, normal) = meshes[instance.mesh].surface(&h);
+            let mesh = &meshes[instance.mesh];
+            let (_, normal) = mesh.surface(&h);
+            // In the model frame the winding normal and the ray keep their sign relation up to
+            // the placement's determinant: g_world · d = det(M) (g · M⁻¹d).
+            let d = instance.model_from_world.transform_vector3(direction);
+            let toward = mesh.winding_normal(&h).dot(d) < 0.0;
             ObjectHit {
                 t: h.t,
                 instance: index,
                 position: origin + h.t * direction,
                 normal: (instance.normal_from_model * normal).normalize_or_zero(),
+                front_facing: toward != instance.mirrors,
             }
         })
     }

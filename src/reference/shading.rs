@@ -16,22 +16,33 @@ pub struct Light {
     pub ambient: f64,
 }
 
-/// Blinn-Phong with the seed's terms, `La·base + Le·(kd·max(N·L, 0)·base + ks·max(N·H, 0)^s)`,
-/// seen from `toward_viewer` (unit): the eye for a primary ray, the mirror point for a reflected
-/// one (which lies on the line to the virtual eye, so this is what the mirrored draw computes).
+/// Blinn-Phong with the seed's terms,
+/// `La·base + Le·(kd·max(N·L, 0)·base + ks·max(N·H, 0)^s·[N·L > 0])`, two-sided (a back face is
+/// shaded with the normal flipped), seen from `toward_viewer` (unit): the eye for a primary ray,
+/// the mirror point for a reflected one (which lies on the line to the virtual eye, so this is
+/// what the mirrored draw computes).
 pub fn shade_object(
     hit: &ObjectHit,
     instance: &Instance,
     light: &Light,
     toward_viewer: DVec3,
 ) -> DVec3 {
-    let n = hit.normal;
+    let n = if hit.front_facing {
+        hit.normal
+    } else {
+        -hit.normal
+    };
     let l = (light.position - hit.position).normalize_or_zero();
     let h = (l + toward_viewer).normalize_or_zero();
     let [kd, ks, shininess] = instance.material.to_array();
     let base = instance.base_color;
-    let diffuse = kd * n.dot(l).max(0.0) * base;
-    let specular = DVec3::splat(ks * n.dot(h).max(0.0).powf(shininess));
+    let n_dot_l = n.dot(l);
+    let diffuse = kd * n_dot_l.max(0.0) * base;
+    let specular = if n_dot_l > 0.0 {
+        DVec3::splat(ks * n.dot(h).max(0.0).powf(shininess))
+    } else {
+        DVec3::ZERO
+    };
     light.ambient * base + light.emitted * (diffuse + specular)
 }
 

@@ -203,10 +203,14 @@ fn create_pipeline(
                 attributes: &attributes,
             })],
         },
-        // No culling (see `PipelineState`); the winding is moot.
+        // No culling (see `PipelineState`); the winding sets the facing two-sided shading uses.
         primitive: wgpu::PrimitiveState {
             topology: wgpu::PrimitiveTopology::TriangleList,
-            front_face: wgpu::FrontFace::Ccw,
+            front_face: if state.mirrored {
+                wgpu::FrontFace::Cw
+            } else {
+                wgpu::FrontFace::Ccw
+            },
             cull_mode: None,
             ..Default::default()
         },

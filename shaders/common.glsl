@@ -10,7 +10,7 @@ layout(set = 0, binding = 0) uniform World {
     mat4 clip_from_world;  // P·V, or P′·V for the oblique reflection
     mat4 world_transform;  // I, or R
     vec4 light_position;   // eye-relative, w = 1; the mirror world's is R·light
-    vec4 light_terms;      // x = Le, y = La, z = ground alpha
+    vec4 light_terms;      // x = Le, y = La, z = ground alpha, w = 1 for Fresnel weighting
     vec4 clip_plane;       // the clip-distance and discard methods keep dot(clip_plane, p) >= 0
     vec4 unused;
 } world;

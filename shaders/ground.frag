@@ -5,10 +5,20 @@
 layout(set = 0, binding = 1) uniform sampler2D ground_texture;
 
 layout(location = 0) in vec2 uv;
+layout(location = 1) in vec3 world_position;
+layout(location = 2) flat in vec3 normal;
 
 layout(location = 0) out vec4 out_color;
 
 // The ground is unlit: its texture colour with the ground alpha, blended over what lies beneath.
+// With Fresnel weighting (src/fresnel.rs) the alpha is 1 − F(θ), Schlick's reflectance with
+// F0 = 1 − alpha at the angle between the view ray and the normal.
 void main() {
-    out_color = vec4(texture(ground_texture, uv).rgb, world.light_terms.z);
+    float alpha = world.light_terms.z;
+    if (world.light_terms.w > 0.5) {
+        float cos_theta = min(abs(dot(normal, normalize(world_position))), 1.0);
+        float f0 = 1.0 - alpha;
+        alpha = 1.0 - (f0 + (1.0 - f0) * pow(1.0 - cos_theta, 5.0));
+    }
+    out_color = vec4(texture(ground_texture, uv).rgb, alpha);
 }

@@ -6,10 +6,16 @@ layout(location = 0) in vec3 in_position;
 layout(location = 1) in vec2 in_uv;
 
 layout(location = 0) out vec2 uv;
+layout(location = 1) out vec3 world_position;
+layout(location = 2) flat out vec3 normal;
 
-// The ground is instance 0 of the frame's array; it is drawn in the real world only.
+// The ground is instance 0 of the frame's array; it is drawn in the real world only. Its model
+// maps the unit quad's y axis onto the mirror's unit normal.
 void main() {
     uv = in_uv;
-    gl_Position = world.clip_from_world
-        * (instances[gl_InstanceIndex].world_from_model * vec4(in_position, 1.0));
+    mat4 model = instances[gl_InstanceIndex].world_from_model;
+    vec4 p = model * vec4(in_position, 1.0);
+    world_position = p.xyz;
+    normal = normalize(model[1].xyz);
+    gl_Position = world.clip_from_world * p;
 }

@@ -12,7 +12,7 @@ struct World {
     clip_from_world: mat4x4<f32>,  // P·V, or P′·V for the oblique reflection (y flipped)
     world_transform: mat4x4<f32>,  // I, or R
     light_position: vec4<f32>,     // eye-relative, w = 1; the mirror world's is R·light
-    light_terms: vec4<f32>,        // x = Le, y = La, z = ground alpha
+    light_terms: vec4<f32>,        // x = Le, y = La, z = ground alpha, w = 1 for Fresnel
     clip_plane: vec4<f32>,         // the discard method keeps dot(clip_plane, p) >= 0
     unused: vec4<f32>,
 };
@@ -101,9 +101,12 @@ fn fs_mesh(in: MeshOut, @builtin(front_facing) front: bool) -> @location(0) vec4
 struct GroundOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) uv: vec2<f32>,
+    @location(1) world_position: vec3<f32>,
+    @location(2) @interpolate(flat) normal: vec3<f32>,
 };
 
-// The ground is instance 0 of the frame's array; it is drawn in the real world only.
+// The ground is instance 0 of the frame's array; it is drawn in the real world only. Its model
+// maps the unit quad's y axis onto the mirror's unit normal.
 @vertex
 fn vs_ground(
     @builtin(instance_index) instance_index: u32,
@@ -111,14 +114,25 @@ fn vs_ground(
     @location(1) uv: vec2<f32>,
 ) -> GroundOut {
     var out: GroundOut;
+    let model = instances[instance_index].world_from_model;
+    let p = model * vec4<f32>(position, 1.0);
     out.uv = uv;
-    out.clip = world.clip_from_world
-        * (instances[instance_index].world_from_model * vec4<f32>(position, 1.0));
+    out.world_position = p.xyz;
+    out.normal = normalize(model[1].xyz);
+    out.clip = world.clip_from_world * p;
     return out;
 }
 
 // The ground is unlit: its texture colour with the ground alpha, blended over what lies beneath.
+// With Fresnel weighting (src/fresnel.rs) the alpha is 1 − F(θ), Schlick's reflectance with
+// F0 = 1 − alpha at the angle between the view ray and the normal.
 @fragment
 fn fs_ground(in: GroundOut) -> @location(0) vec4<f32> {
-    return vec4<f32>(textureSample(ground_texture, ground_sampler, in.uv).rgb, world.light_terms.z);
+    var alpha = world.light_terms.z;
+    if (world.light_terms.w > 0.5) {
+        let cos_theta = min(abs(dot(in.normal, normalize(in.world_position))), 1.0);
+        let f0 = 1.0 - alpha;
+        alpha = 1.0 - (f0 + (1.0 - f0) * pow(1.0 - cos_theta, 5.0));
+    }
+    return vec4<f32>(textureSample(ground_texture, ground_sampler, in.uv).rgb, alpha);
 }

@@ -94,7 +94,7 @@ impl FrameState {
             scene.light.emitted,
             scene.light.ambient,
             scene.reflector.alpha,
-            0.0,
+            if scene.reflector.fresnel { 1.0 } else { 0.0 },
         ];
         let mut real = world(view_projection, DMat4::IDENTITY);
         real.light_position = light.as_vec3().extend(1.0).to_array();

@@ -18,7 +18,7 @@ pub struct WorldUniforms {
     pub world_transform: [f32; 16],
     /// Eye-relative; the mirror world's is the light reflected through the plane (`R·light`).
     pub light_position: [f32; 4],
-    /// Le, La, ground alpha, unused.
+    /// Le, La, ground alpha, Fresnel weighting (1) or not (0).
     pub light_terms: [f32; 4],
     /// Points with `clip_plane · (p, 1) < 0` are clipped by the clip-distance and discard
     /// methods; (0, 0, 0, 1) keeps everything. Eye-relative world.

@@ -18,6 +18,7 @@ pub mod coverage;
 pub mod culling;
 pub mod error;
 pub mod frame;
+pub mod fresnel;
 pub mod gpu_data;
 pub mod image_compare;
 pub mod lod;

@@ -126,7 +126,11 @@ impl Lod {
         let row_y = clip.row(1).truncate().length() * height as f64 * 0.5;
         let row_w = clip.row(3);
         let alpha = frame.real.light_terms[2] as f64;
-        let reflected_budget = if alpha < 1.0 {
+        // With Fresnel weighting the reflection's weight reaches 1 at grazing angles.
+        let fresnel = frame.real.light_terms[3] > 0.5;
+        let reflected_budget = if fresnel {
+            self.budget_px
+        } else if alpha < 1.0 {
             self.budget_px / (1.0 - alpha)
         } else {
             f64::INFINITY

@@ -85,8 +85,12 @@ pub struct Reflector {
     pub origin: Vec3,
     pub u_edge: Vec3,
     pub v_edge: Vec3,
-    /// Ground alpha: the weight of the texture over the reflection.
+    /// Ground alpha: the weight of the texture over the reflection (with `fresnel`, at normal
+    /// incidence).
     pub alpha: f32,
+    /// The reflection's weight follows Schlick's Fresnel approximation with `F0 = 1 − alpha`
+    /// (`crate::fresnel`), growing toward glancing angles.
+    pub fresnel: bool,
 }
 
 impl Reflector {
@@ -357,6 +361,7 @@ impl Default for Scene {
                 u_edge: Vec3::new(4.0, 0.0, 0.0),
                 v_edge: Vec3::new(0.0, 0.0, -4.0),
                 alpha: 0.5,
+                fresnel: false,
             },
             ground_texture: None,
             meshes: vec![MeshSource::Teapot],

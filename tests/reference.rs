@@ -256,3 +256,44 @@ fn vulkan_is_within_the_error_budget_and_a_broken_blend_is_not() {
         );
     });
 }
+
+/// Fresnel weighting in the reference and in the rasterizer agree (the same Schlick weight per
+/// ray and per fragment); a reference without it is far from the Fresnel-weighted frame on the
+/// ground, where the weight changes.
+#[test]
+fn vulkan_with_fresnel_matches_the_reference_with_fresnel_and_not_without() {
+    let mut scene = Scene::default();
+    scene.reflector.fresnel = true;
+    let assets = assets_of(&scene);
+    let with = trace(&scene, &assets, 64, 64, 0, W, H);
+    let mut plain = scene.clone();
+    plain.reflector.fresnel = false;
+    let without = trace(&plain, &assets, 64, 64, 0, W, H);
+    with_validated_context(|ctx| {
+        let setting = Setting {
+            width: W,
+            height: H,
+            ..Setting::DEFAULT
+        };
+        let mut renderer = AnyRenderer::new(ctx, true, &setting, &assets, None).unwrap();
+        let rendered =
+            measure::render_with_coverage(ctx, true, &mut renderer, &setting, &scene, &assets, 0.5)
+                .unwrap();
+        let good = measure::error_against(&with, &rendered);
+        let bad = measure::error_against(&without, &rendered);
+        println!("fresnel: {good:?}\nagainst a reference without it: {bad:?}");
+        assert!(good.flip_mean < 0.01, "mean FLIP {}", good.flip_mean);
+        assert!(
+            good.share_over_half < 0.005,
+            "{} over 0.5",
+            good.share_over_half
+        );
+        let ground = |e: &planar_reflector::accuracy::ErrorFigures| e.flip_by_class[2];
+        assert!(
+            ground(&bad) > 2.0 * ground(&good),
+            "ground FLIP {} against {}",
+            ground(&bad),
+            ground(&good)
+        );
+    });
+}

@@ -117,6 +117,11 @@ pub(crate) struct FrameArgs {
     /// --lod auto's budget in pixels.
     #[arg(long, default_value_t = lod::DEFAULT_BUDGET_PX, value_parser = parse_budget, value_name = "PX")]
     pub(crate) lod_budget: f64,
+    /// Fresnel-weighted blending: the reflection's weight follows Schlick's approximation with
+    /// F0 = 1 − alpha, so it strengthens toward glancing angles (alpha is the texture's weight
+    /// seen straight on).
+    #[arg(long)]
+    pub(crate) fresnel: bool,
     /// Ground alpha, 0 to 1.
     #[arg(long, value_parser = parse_unit)]
     pub(crate) alpha: Option<f32>,
@@ -377,6 +382,9 @@ impl FrameArgs {
         }
         if let Some(path) = &self.texture {
             scene.ground_texture = Some(path.clone());
+        }
+        if self.fresnel {
+            scene.reflector.fresnel = true;
         }
         if let Some(alpha) = self.alpha {
             scene.reflector.alpha = alpha;

@@ -9,7 +9,8 @@
 //!   [`DEFAULT_LEVEL`] found through a BVH, normals from the patches; other meshes as given) and
 //!   the ground rectangle;
 //! - an object: the seed's Blinn-Phong, clamped as an 8-bit target clamps;
-//! - the ground: `alpha·texture + (1 − alpha)·mirror`, the texture bilinear at the hit, and the
+//! - the ground: `alpha·texture + (1 − alpha)·mirror` (alpha Fresnel-weighted per ray with
+//!   `--fresnel`, `crate::fresnel`), the texture bilinear at the hit, and the
 //!   mirror one ideal bounce off the plane onto the objects (the clear colour where it meets
 //!   none, or where the camera is behind the mirror). What lies beyond the ground stays hidden,
 //!   as the composition pass's depth test hides it.
@@ -29,6 +30,7 @@ use rayon::prelude::*;
 use crate::accuracy::Coverage;
 use crate::assets::SceneAssets;
 use crate::frame::FrameState;
+use crate::fresnel;
 use crate::scene::{MeshSource, Scene};
 use crate::{Error, Result};
 use geometry::{Instances, MeshBvh};
@@ -212,6 +214,8 @@ struct FrameView<'a> {
     ground_from_world: DMat4,
     light: Light,
     alpha: f64,
+    /// Fresnel-weighted blending (`crate::fresnel`).
+    fresnel: bool,
     clear: DVec3,
     /// The mirror shows the reflection: the camera in front of it and the frame reflecting.
     reflects: bool,
@@ -236,6 +240,7 @@ impl<'a> FrameView<'a> {
                 ambient: terms[1] as f64,
             },
             alpha: terms[2] as f64,
+            fresnel: terms[3] > 0.5,
             clear: DVec3::new(
                 frame.clear_color[0] as f64,
                 frame.clear_color[1] as f64,
@@ -325,8 +330,10 @@ impl<'a> FrameView<'a> {
                 self.clear
             };
             let texture = self.texture.sample(uv.x, uv.y);
+            let alpha =
+                fresnel::ground_alpha(self.alpha, self.fresnel, self.plane.xyz().dot(direction));
             return Sample {
-                colour: saturate(self.alpha * texture + (1.0 - self.alpha) * mirror),
+                colour: saturate(alpha * texture + (1.0 - alpha) * mirror),
                 object: false,
                 ground: true,
                 reflection,

@@ -25,6 +25,8 @@
 //! u_edge = [4.0, 0.0, 0.0]       # non-zero; u_edge × v_edge points to the reflecting side
 //! v_edge = [0.0, 0.0, -4.0]      # non-zero, not parallel to u_edge
 //! alpha = 0.5                    # the texture's weight over the reflection, in [0, 1]
+//! fresnel = false                # true: the reflection's weight follows Schlick's Fresnel
+//!                                # approximation with F0 = 1 − alpha (alpha: straight on)
 //! texture = "ground.png"         # PNG or JPEG; absent: the project's assets/ground.png
 //!
 //! [meshes]                       # each mesh declared once by name, loaded once, shared

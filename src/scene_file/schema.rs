@@ -47,6 +47,7 @@ pub(super) struct ReflectorFile {
     pub(super) u_edge: Field<[f32; 3]>,
     pub(super) v_edge: Field<[f32; 3]>,
     pub(super) alpha: Field<f32>,
+    pub(super) fresnel: Field<bool>,
     pub(super) texture: Field<String>,
 }
 

@@ -227,6 +227,10 @@ impl Checker<'_> {
             u_edge: u_edge.value,
             v_edge: v_edge.value,
             alpha: alpha.value,
+            fresnel: fields
+                .fresnel
+                .as_ref()
+                .map_or(seed.fresnel, |fresnel| *fresnel.get_ref()),
         };
         Ok((reflector, texture))
     }

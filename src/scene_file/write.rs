@@ -46,6 +46,9 @@ pub fn to_toml(scene: &Scene) -> String {
     line(format!("u_edge = {}", vec3(reflector.u_edge)));
     line(format!("v_edge = {}", vec3(reflector.v_edge)));
     line(format!("alpha = {}", number(reflector.alpha)));
+    if reflector.fresnel {
+        line("fresnel = true".into());
+    }
     if let Some(texture) = &scene.ground_texture {
         line(format!("texture = {}", string(&texture.to_string_lossy())));
     }

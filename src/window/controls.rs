@@ -5,6 +5,7 @@
 use glam::Vec3;
 
 use crate::scene::{ClipChoice, Scene, Stage};
+use crate::texture_filter::TextureFilter;
 
 /// What the user can do, in the window's terms.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -72,6 +73,8 @@ pub struct ViewState {
     pub animate: bool,
     pub orbit: Orbit,
     pub msaa: u32,
+    /// The ground's texture filter; the window sets it to what its renderer resolved.
+    pub texture_filter: TextureFilter,
     pub panel_visible: bool,
     pub screenshot_requested: bool,
     pub quit: bool,
@@ -87,6 +90,7 @@ impl ViewState {
             time,
             animate: true,
             msaa,
+            texture_filter: TextureFilter::Anisotropic,
             panel_visible: true,
             screenshot_requested: false,
             quit: false,

@@ -13,6 +13,7 @@ use winit::window::Window;
 use crate::frame::FrameState;
 use crate::plan::PlanStats;
 use crate::renderer::Renderer;
+use crate::texture_filter::TextureFilter;
 use crate::vk::context::WindowHandles;
 use crate::vk::framebuffers::{Attachments, Framebuffers};
 use crate::vk::passes::TargetFormat;
@@ -350,7 +351,13 @@ impl WindowGpu {
         self.create_size_dependent()
     }
 
-    pub(super) fn rebuild_renderer(&mut self, options: &WindowOptions, msaa: u32) -> Result<()> {
+    /// A new renderer at `msaa` samples with `texture_filter`, after the GPU is idle.
+    pub(super) fn rebuild_renderer(
+        &mut self,
+        options: &WindowOptions,
+        msaa: u32,
+        texture_filter: TextureFilter,
+    ) -> Result<()> {
         self.wait_idle()?;
         self.destroy_size_dependent();
         let target = target_format(
@@ -363,11 +370,11 @@ impl WindowGpu {
             self.ctx.clone(),
             target,
             &options.assets,
-            options.texture_filter,
+            Some(texture_filter),
             FRAMES_IN_FLIGHT,
             &[],
         )?;
-        log::info!("MSAA {msaa}");
+        log::info!("MSAA {msaa}, {} texture filtering", texture_filter.name());
         self.create_size_dependent()
     }
 

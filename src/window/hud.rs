@@ -6,6 +6,7 @@ use std::collections::VecDeque;
 
 use crate::plan::{DrawCounts, PlanStats};
 use crate::scene::Stage;
+use crate::texture_filter::TextureFilter;
 use crate::vk::timing::PassTimes;
 
 use super::controls::ViewState;
@@ -52,7 +53,7 @@ pub fn panel(
     ui: &mut egui::Ui,
     state: &mut ViewState,
     stats: &HudStats,
-    msaa_counts: &[u32],
+    (msaa_counts, anisotropy): (&[u32], bool),
     clip_method: &str,
 ) {
     egui::Window::new("planar-reflector")
@@ -92,6 +93,14 @@ pub fn panel(
                     ui.radio_value(&mut state.msaa, n, n.to_string());
                 }
             });
+            ui.horizontal(|ui| {
+                ui.label("texture");
+                for filter in TextureFilter::ALL {
+                    if filter != TextureFilter::Anisotropic || anisotropy {
+                        ui.radio_value(&mut state.texture_filter, filter, filter.name());
+                    }
+                }
+            });
             ui.checkbox(&mut state.animate, "animate");
             let mut jumping = state.jumping();
             if ui.checkbox(&mut jumping, "jump (Space)").changed() {
@@ -120,6 +129,10 @@ pub fn panel(
                 }
             }
             ui.add(egui::Slider::new(&mut s.reflector.alpha, 0.0..=1.0).text("ground alpha"));
+            ui.checkbox(
+                &mut s.reflector.fresnel,
+                "Fresnel (Schlick, F0 = 1 − alpha: alpha straight on)",
+            );
             ui.separator();
             ui.label("1–4 stage · Space jump · drag orbit · wheel zoom · R reset · F12 screenshot · H hide · Esc quit");
         });

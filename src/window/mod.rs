@@ -280,6 +280,7 @@ impl App {
             None => egui::RawInput::default(),
         };
         let supported_msaa = gpu.ctx.supported_sample_counts();
+        let anisotropy = gpu.ctx.sampler_anisotropy;
         // The frame is composed once: the panel shows its clip method, the GPU draws it. Its
         // shape is the swapchain's, which the surface may clamp away from the window's.
         let extent = gpu.swapchain.extent;
@@ -306,7 +307,13 @@ impl App {
         }
         let full_output = self.egui_ctx.run_ui(raw_input, |ui| {
             if self.state.panel_visible {
-                hud::panel(ui, &mut self.state, &self.hud, &supported_msaa, clip_method);
+                hud::panel(
+                    ui,
+                    &mut self.state,
+                    &self.hud,
+                    (&supported_msaa, anisotropy),
+                    clip_method,
+                );
             }
         });
         if let Some(state) = self.egui_state.as_mut() {
@@ -319,8 +326,11 @@ impl App {
         self.pending_textures.append(full_output.textures_delta);
         let uploads = !self.pending_textures.set.is_empty();
 
-        if self.state.msaa != gpu.renderer.target_format().samples.as_raw() {
-            if let Err(err) = gpu.rebuild_renderer(&self.options, self.state.msaa) {
+        if self.state.msaa != gpu.renderer.target_format().samples.as_raw()
+            || self.state.texture_filter != gpu.renderer.texture_filter()
+        {
+            let (msaa, filter) = (self.state.msaa, self.state.texture_filter);
+            if let Err(err) = gpu.rebuild_renderer(&self.options, msaa, filter) {
                 return self.fail(event_loop, err);
             }
         }
@@ -422,6 +432,7 @@ impl ApplicationHandler for App {
         match WindowGpu::new(&self.options, &window) {
             Ok(gpu) => {
                 self.validation_log = Some(gpu.ctx.validation_log());
+                self.state.texture_filter = gpu.renderer.texture_filter();
                 let max_side = gpu.ctx.properties.limits.max_image_dimension2_d as usize;
                 self.egui_state = Some(egui_winit::State::new(
                     self.egui_ctx.clone(),

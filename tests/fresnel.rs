@@ -102,6 +102,7 @@ fn the_blend_weight_follows_schlick_from_steep_to_grazing() {
         let (steep, grazing) = measured
             .iter()
             .fold((0.0f64, 1.0f64), |(hi, lo), &(c, _)| (hi.max(c), lo.min(c)));
+        println!("{backend}: cos θ in [{grazing:.3}, {steep:.3}]");
         assert!(
             steep > 0.7 && grazing < 0.3,
             "{backend}: cos θ in [{grazing}, {steep}]"

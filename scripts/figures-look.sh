@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# Renders the README's figures of the options beyond the seed's look (texture filtering,
+# Fresnel weighting) into docs/figures/look/, each with the command the README gives beside it.
+# Run from the repository root after `cargo build --release`.
+set -euo pipefail
+r=${REFLECTOR:-target/release/reflector}
+out=docs/figures/look
+mkdir -p "$out"
+# The seed's view: its look (bilinear, constant alpha) and the default (anisotropic).
+"$r" render --texture-filter bilinear --out "$out/seed.png"
+"$r" render --out "$out/default.png"
+"$r" render --fresnel --out "$out/fresnel.png"
+# A grazing view of the ground, where the filters differ.
+grazing=(--eye 0,-0.7,0 --look-at 0,-1,-3 --alpha 1)
+for filter in bilinear trilinear anisotropic; do
+  "$r" render "${grazing[@]}" --texture-filter "$filter" --out "$out/grazing-$filter.png"
+done

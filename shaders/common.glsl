@@ -19,7 +19,7 @@ struct Instance {
     mat4 world_from_model;
     vec4 normal_from_model[3];  // columns of the inverse transpose, computed on the CPU
     vec4 base_color;            // rgb
-    vec4 material;              // x = kd, y = ks, z = shininess
+    vec4 material;              // x = kd, y = ks, z = shininess, w = sign of det(model)
 };
 
 layout(std430, set = 0, binding = 2) readonly buffer Instances {

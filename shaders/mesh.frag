@@ -5,7 +5,7 @@
 layout(location = 0) in vec3 world_position;
 layout(location = 1) in vec3 world_normal;
 layout(location = 2) flat in vec3 base_color;
-layout(location = 3) flat in vec3 material;
+layout(location = 3) flat in vec4 material;
 
 layout(location = 0) out vec4 out_color;
 
@@ -16,15 +16,18 @@ layout(constant_id = 0) const bool DISCARD_BEHIND_PLANE = false;
 // Blinn-Phong in eye-relative world space (the eye at the origin) with the seed's terms:
 // La·base + Le·(kd·max(N·L, 0)·base + ks·max(N·H, 0)^s·[N·L > 0]), point light without
 // attenuation. The highlight needs the light in front of the surface: without the gate a side
-// turned away from the light still shines where N·H > 0. Two-sided: a back face (the teapot's
-// inside) is shaded with the normal flipped toward the viewer; the mirrored pipelines count
-// clockwise triangles as front faces, so this holds in the reflection too.
+// turned away from the light still shines where N·H > 0. Two-sided: the side the fragment shows
+// (the teapot's inside) is shaded with the normal turned toward the viewer. The fragment shows
+// the side the normal points to when it is front-facing, unless the object's placement mirrors
+// it (det < 0, material.w = −1), which turns its winding on screen and not its normals; the
+// mirrored pipelines count clockwise triangles as front faces, so this holds in the reflection.
 void main() {
     if (DISCARD_BEHIND_PLANE && dot(world.clip_plane, vec4(world_position, 1.0)) < 0.0) {
         discard;
     }
     vec3 n = normalize(world_normal);
-    if (!gl_FrontFacing) {
+    bool outside = gl_FrontFacing == (material.w > 0.0);
+    if (!outside) {
         n = -n;
     }
     vec3 l = normalize(world.light_position.xyz - world_position);

@@ -7,7 +7,7 @@ layout(location = 1) in vec3 in_normal;
 layout(location = 0) out vec3 world_position;
 layout(location = 1) out vec3 world_normal;
 layout(location = 2) flat out vec3 base_color;
-layout(location = 3) flat out vec3 material;
+layout(location = 3) flat out vec4 material;
 
 vec3 mesh_vertex() {
     Instance instance = instances[gl_InstanceIndex];
@@ -19,7 +19,7 @@ vec3 mesh_vertex() {
     world_position = p.xyz;
     world_normal = mat3(world.world_transform) * (normal_from_model * in_normal);
     base_color = instance.base_color.rgb;
-    material = instance.material.xyz;
+    material = instance.material;
     gl_Position = world.clip_from_world * p;
     return world_position;
 }

@@ -38,7 +38,7 @@ struct MeshOut {
     @location(0) world_position: vec3<f32>,
     @location(1) world_normal: vec3<f32>,
     @location(2) @interpolate(flat) base_color: vec3<f32>,
-    @location(3) @interpolate(flat) material: vec3<f32>,
+    @location(3) @interpolate(flat) material: vec4<f32>,
 };
 
 @vertex
@@ -64,7 +64,7 @@ fn vs_mesh(
     out.world_position = p.xyz;
     out.world_normal = world_linear * (normal_from_model * normal);
     out.base_color = object.base_color.rgb;
-    out.material = object.material.xyz;
+    out.material = object.material;
     out.clip = world.clip_from_world * p;
     return out;
 }
@@ -78,7 +78,8 @@ fn fs_mesh(in: MeshOut, @builtin(front_facing) front: bool) -> @location(0) vec4
         discard;
     }
     var n = normalize(in.world_normal);
-    if (!front) {
+    let outside = front == (in.material.w > 0.0);
+    if (!outside) {
         n = -n;
     }
     let l = normalize(world.light_position.xyz - in.world_position);

@@ -36,7 +36,8 @@ pub struct InstanceData {
     pub normal_from_model: [[f32; 4]; 3],
     /// rgb, a unused.
     pub base_color: [f32; 4],
-    /// kd, ks, shininess, unused.
+    /// kd, ks, shininess, and the sign of the model's determinant (−1 where the placement
+    /// mirrors the mesh).
     pub material: [f32; 4],
 }
 
@@ -54,7 +55,17 @@ impl InstanceData {
                 column(normal.z_axis),
             ],
             base_color: material.base_color.extend(1.0).to_array(),
-            material: [material.kd, material.ks, material.shininess, 0.0],
+            // The shaders' two-sided rule needs to know a mirroring placement.
+            material: [
+                material.kd,
+                material.ks,
+                material.shininess,
+                if linear.determinant() < 0.0 {
+                    -1.0
+                } else {
+                    1.0
+                },
+            ],
         }
     }
 

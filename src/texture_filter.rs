@@ -62,8 +62,10 @@ impl TextureFilter {
 }
 
 /// `texture`'s levels down to 1 × 1 (only `texture` itself unless `mipmapped`), each a 2 × 2
-/// box filter of the level above, rounded to nearest. An odd side's last row or column is
-/// averaged with itself (the level's side is half the one above, rounded down).
+/// box filter of the level above, rounded to nearest. A level's side is half the one above,
+/// rounded down, so an odd side's last row or column is left out of the level below (a side of 1
+/// stays 1, its texel counted twice). The project's textures are powers of two, where this never
+/// happens.
 pub fn mip_chain(texture: &RgbaImage, mipmapped: bool) -> Vec<RgbaImage> {
     let mut levels = vec![texture.clone()];
     if !mipmapped {
@@ -109,11 +111,11 @@ mod tests {
     }
 
     #[test]
-    fn odd_sides_round_down_and_reuse_their_last_texel() {
+    fn odd_sides_round_down_and_leave_their_last_texel_out() {
         let texture = RgbaImage::from_fn(3, 1, |x, _| image::Rgba([(x * 100) as u8, 0, 0, 255]));
         let chain = mip_chain(&texture, true);
         assert_eq!(chain[1].dimensions(), (1, 1));
-        // Texels 0 and 1 (rows clamp to the one row): (0 + 100 + 0 + 100) / 4 rounded.
+        // Texels 0 and 1, the one row counted twice: (0 + 100 + 0 + 100) / 4; texel 2 is left out.
         assert_eq!(chain[1].get_pixel(0, 0).0[0], 50);
     }
 

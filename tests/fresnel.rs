@@ -91,7 +91,8 @@ fn weights(scene: &Scene, image: &RgbaImage) -> Vec<(f64, f64)> {
 
 #[test]
 fn the_blend_weight_follows_schlick_from_steep_to_grazing() {
-    let scene = scene(true, 0.5);
+    // Alpha 0.7, not 0.5, where F0 = 1 − alpha and F0 = alpha would be the same.
+    let scene = scene(true, 0.7);
     for (backend, image) in ["vulkan", "wgpu"].iter().zip(renders(&scene)) {
         let measured = weights(&scene, &image);
         assert!(
@@ -109,7 +110,7 @@ fn the_blend_weight_follows_schlick_from_steep_to_grazing() {
         );
         let mut worst = 0.0f64;
         for &(cos, weight) in &measured {
-            let expected = fresnel::ground_alpha(0.5, true, cos);
+            let expected = fresnel::ground_alpha(0.7, true, cos);
             worst = worst.max((weight - expected).abs());
         }
         // One 8-bit level of the blue channel is 1/177 of the weight.
@@ -117,7 +118,7 @@ fn the_blend_weight_follows_schlick_from_steep_to_grazing() {
         // And it is not the constant alpha: at grazing angles the texture fades.
         let faded = measured
             .iter()
-            .filter(|&&(c, w)| c < 0.3 && w < 0.4)
+            .filter(|&&(c, w)| c < 0.2 && w < 0.5)
             .count();
         assert!(faded > 500, "{backend}: {faded} faded grazing pixels");
     }

@@ -264,6 +264,8 @@ fn vulkan_is_within_the_error_budget_and_a_broken_blend_is_not() {
 fn vulkan_with_fresnel_matches_the_reference_with_fresnel_and_not_without() {
     let mut scene = Scene::default();
     scene.reflector.fresnel = true;
+    // Not 0.5, where F0 = 1 − alpha and F0 = alpha would be the same.
+    scene.reflector.alpha = 0.7;
     let assets = assets_of(&scene);
     let with = trace(&scene, &assets, 64, 64, 0, W, H);
     let mut plain = scene.clone();

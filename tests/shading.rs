@@ -13,7 +13,7 @@ use glam::{DVec2, DVec3, DVec4, Vec3};
 use planar_reflector::accuracy::PixelClass;
 use planar_reflector::assets::SceneAssets;
 use planar_reflector::bench::measure;
-use planar_reflector::bench::setting::{AnyRenderer, Setting};
+use planar_reflector::bench::setting::{AnyRenderer, Backend, Setting};
 use planar_reflector::frame::FrameState;
 use planar_reflector::gpu_data::MeshVertex;
 use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
@@ -72,8 +72,8 @@ fn sphere(stacks: u32, slices: u32, keep: impl Fn(Vec3) -> bool) -> Mesh {
 }
 
 /// The seed's camera, ground and light terms with one object: `mesh` at `centre`, radius
-/// `radius`, not jumping, lit from `light`.
-fn scene_of(centre: Vec3, radius: f32, light: Vec3, shininess: f32) -> Scene {
+/// `radius` (mirrored in x by a negative scale where `mirrored`), not jumping, lit from `light`.
+fn scene_of(centre: Vec3, radius: f32, light: Vec3, shininess: f32, mirrored: bool) -> Scene {
     let mut scene = Scene::default();
     scene.light.position = light;
     scene.meshes = vec![MeshSource::File {
@@ -84,7 +84,7 @@ fn scene_of(centre: Vec3, radius: f32, light: Vec3, shininess: f32) -> Scene {
         mesh: 0,
         position: centre,
         rotation_degrees: Vec3::ZERO,
-        scale: Vec3::splat(radius),
+        scale: Vec3::new(if mirrored { -radius } else { radius }, radius, radius),
         material: Material {
             shininess,
             ..Material::SEED
@@ -126,7 +126,7 @@ fn expected(scene: &Scene, n: DVec3, p: DVec3, v: DVec3) -> [f64; 3] {
 fn sphere_pixels(scene: &Scene, frame: &FrameState) -> Vec<(u32, u32, DVec3, DVec3, DVec3)> {
     let world_from_clip = frame.clip_from_world.inverse();
     let centre = (scene.objects[0].position - scene.camera.eye).as_dvec3();
-    let radius = scene.objects[0].scale.x as f64;
+    let radius = scene.objects[0].scale.y as f64;
     let mut pixels = Vec::new();
     for y in 0..H {
         for x in 0..W {
@@ -159,11 +159,20 @@ fn sphere_pixels(scene: &Scene, frame: &FrameState) -> Vec<(u32, u32, DVec3, DVe
 /// ambient term alone.
 #[test]
 fn the_sphere_is_shaded_as_the_model_says_and_no_highlight_faces_away_from_the_light() {
+    // Also placed with a negative scale, which turns its triangles' winding on screen but not
+    // which side is outside: the same shading.
+    for mirrored in [false, true] {
+        shade_sphere(mirrored);
+    }
+}
+
+fn shade_sphere(mirrored: bool) {
     let scene = scene_of(
         Vec3::new(0.0, 0.0, -3.0),
         0.8,
         Vec3::new(3.0, 0.0, -3.0),
         1.0,
+        mirrored,
     );
     let assets = assets_with(sphere(192, 384, |_| true));
     let frame = FrameState::new(&scene, Stage::Oblique, 0.5, W as f32 / H as f32);
@@ -226,6 +235,7 @@ fn the_inside_of_an_open_surface_is_lit_facing_the_viewer_in_the_reflection_too(
         0.7,
         Vec3::new(0.5, 2.0, -1.0),
         20.0,
+        false,
     );
     let assets = assets_with(sphere(96, 192, |c| c.z < 0.0));
     let frame = FrameState::new(&scene, Stage::Oblique, 0.5, W as f32 / H as f32);
@@ -254,24 +264,34 @@ fn the_inside_of_an_open_surface_is_lit_facing_the_viewer_in_the_reflection_too(
             height: H,
             ..Setting::DEFAULT
         };
-        let error_of = |renderer: &mut AnyRenderer| {
+        let error_of = |renderer: &mut AnyRenderer, setting: &Setting| {
             let rendered =
-                measure::render_with_coverage(ctx, true, renderer, &setting, &scene, &assets, 0.5)
+                measure::render_with_coverage(ctx, true, renderer, setting, &scene, &assets, 0.5)
                     .unwrap();
             measure::error_against(&reference, &rendered)
         };
-        let mut renderer = AnyRenderer::new(ctx, true, &setting, &assets, None).unwrap();
-        let good = error_of(&mut renderer);
-        drop(renderer);
-        println!("two-sided: {good:?}");
-        let [object, reflection, _, _] = good.flip_by_class;
-        assert!(object < 0.02, "object mean FLIP {object}");
-        assert!(reflection < 0.02, "reflection mean FLIP {reflection}");
-        assert!(
-            good.share_over_half < 0.003,
-            "{} over 0.5",
-            good.share_over_half
-        );
+        let mut reflection = 0.0f32;
+        for backend in Backend::ALL {
+            let setting = Setting {
+                backend,
+                depth_format: setting.depth_format.filter(|_| backend == Backend::Vulkan),
+                ..setting
+            };
+            let mut renderer = AnyRenderer::new(ctx, true, &setting, &assets, None).unwrap();
+            let good = error_of(&mut renderer, &setting);
+            drop(renderer);
+            let name = backend.name();
+            println!("two-sided, {name}: {good:?}");
+            let [object, reflected, _, _] = good.flip_by_class;
+            assert!(object < 0.02, "{name}: object mean FLIP {object}");
+            assert!(reflected < 0.02, "{name}: reflection mean FLIP {reflected}");
+            assert!(
+                good.share_over_half < 0.003,
+                "{name}: {}",
+                good.share_over_half
+            );
+            reflection = reflection.max(reflected);
+        }
 
         let overrides: Vec<_> = [
             PipelineId::Reflected,
@@ -300,7 +320,7 @@ fn the_inside_of_an_open_surface_is_lit_facing_the_viewer_in_the_reflection_too(
             .unwrap(),
             H,
         );
-        let bad = error_of(&mut broken);
+        let bad = error_of(&mut broken, &setting);
         println!("mirrored front faces counter-clockwise: {bad:?}");
         assert!(
             bad.flip_by_class[1] > 3.0 * reflection.max(0.01),

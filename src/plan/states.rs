@@ -61,7 +61,8 @@ pub enum StencilUse {
 /// No draw culls. The Utah teapot is an open surface (the gap between lid and rim, the spout's
 /// mouth) whose inside shows through, so culling back faces would punch holes; the ground is seen
 /// from both sides. The inside is shaded with the normal turned toward the viewer: a back face
-/// (`gl_FrontFacing` false) flips the interpolated normal. `det R = −1` turns the reflected
+/// (`gl_FrontFacing` false, inverted for an instance whose placement mirrors) flips the
+/// interpolated normal. `det R = −1` turns the reflected
 /// objects' counter-clockwise triangles clockwise on screen, so their pipelines take the
 /// clockwise ones as front faces (`mirrored`), and the facing means in the reflection what it
 /// means in the real draw.

@@ -239,16 +239,14 @@ pub struct Instance {
     world_from_model: DMat4,
     model_from_world: DMat4,
     normal_from_model: DMat3,
-    /// Whether the placement mirrors (a negative determinant), which turns the winding.
-    mirrors: bool,
     pub base_color: DVec3,
     /// kd, ks, shininess.
     pub material: DVec3,
 }
 
 /// A hit on an object: the world position (eye-relative), the unit world normal, and whether
-/// the ray met the triangle's front face (as a rasterizer would count it on screen: the
-/// triangle's winding normal against the ray, turned by a mirroring placement).
+/// the ray met the side of the triangle its winding (counter-clockwise seen from that side) and
+/// its normal point to.
 #[derive(Clone, Copy, Debug)]
 pub struct ObjectHit {
     pub t: f64,
@@ -276,7 +274,6 @@ impl Instances {
                     world_from_model,
                     model_from_world: world_from_model.inverse(),
                     normal_from_model: DMat3::from_mat4(world_from_model).inverse().transpose(),
-                    mirrors: world_from_model.determinant() < 0.0,
                     base_color: glam::DVec4::from(o.base_color.map(f64::from)).truncate(),
                     material: DVec3::new(
                         o.material[0] as f64,
@@ -350,8 +347,9 @@ impl Instances {
             let instance = &self.instances[index];
             let mesh = &meshes[instance.mesh];
             let (_, normal) = mesh.surface(&h);
-            // In the model frame the winding normal and the ray keep their sign relation up to
-            // the placement's determinant: g_world · d = det(M) (g · M⁻¹d).
+            // Which side of the mesh the ray meets, in the model frame, where the winding normal
+            // and the vertex normals agree whatever the placement (a mirroring one turns the
+            // winding on screen, not the side).
             let d = instance.model_from_world.transform_vector3(direction);
             let toward = mesh.winding_normal(&h).dot(d) < 0.0;
             ObjectHit {
@@ -359,7 +357,7 @@ impl Instances {
                 instance: index,
                 position: origin + h.t * direction,
                 normal: (instance.normal_from_model * normal).normalize_or_zero(),
-                front_facing: toward != instance.mirrors,
+                front_facing: toward,
             }
         })
     }

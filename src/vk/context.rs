@@ -528,9 +528,15 @@ impl Context {
                 let submitted = self.before_submit("an upload").and_then(|()| {
                     self.device
                         .queue_submit(self.queue, &submit, fence)
-                        .and_then(|()| self.device.wait_for_fences(&[fence], true, u64::MAX))
                         .map_err(|result| Error::VulkanCall {
                             call: "vkQueueSubmit",
+                            what: "an upload".into(),
+                            result,
+                        })?;
+                    self.device
+                        .wait_for_fences(&[fence], true, u64::MAX)
+                        .map_err(|result| Error::VulkanCall {
+                            call: "vkWaitForFences",
                             what: "an upload".into(),
                             result,
                         })

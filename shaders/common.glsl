@@ -12,7 +12,7 @@ layout(set = 0, binding = 0) uniform World {
     vec4 light_position;   // eye-relative, w = 1; the mirror world's is R·light
     vec4 light_terms;      // x = Le, y = La, z = ground alpha, w = 1 for Fresnel weighting
     vec4 clip_plane;       // the clip-distance and discard methods keep dot(clip_plane, p) >= 0
-    vec4 unused;
+    vec4 target_size;      // width, height, 1/width, 1/height of the frame's target
 } world;
 
 struct Instance {

@@ -14,7 +14,7 @@ struct World {
     light_position: vec4<f32>,     // eye-relative, w = 1; the mirror world's is R·light
     light_terms: vec4<f32>,        // x = Le, y = La, z = ground alpha, w = 1 for Fresnel
     clip_plane: vec4<f32>,         // the discard method keeps dot(clip_plane, p) >= 0
-    unused: vec4<f32>,
+    target_size: vec4<f32>,        // width, height, 1/width, 1/height of the frame's target
 };
 
 struct Instance {
@@ -28,6 +28,12 @@ struct Instance {
 @group(0) @binding(1) var ground_texture: texture_2d<f32>;
 @group(0) @binding(2) var<storage, read> instances: array<Instance>;
 @group(0) @binding(3) var ground_sampler: sampler;
+// The texture method's reflection (GLSL's binding 3, split in two as the ground's is).
+@group(0) @binding(4) var reflection_texture: texture_2d<f32>;
+@group(0) @binding(5) var reflection_sampler: sampler;
+
+// The texture method: the ground drawn opaque, its texture mixed over the reflection itself.
+override SAMPLE_REFLECTION: bool = false;
 
 // The discard method, a pipeline-overridable constant as mesh.frag's specialization constant:
 // the other pipelines keep early depth tests.
@@ -135,5 +141,14 @@ fn fs_ground(in: GroundOut) -> @location(0) vec4<f32> {
         let f0 = 1.0 - alpha;
         alpha = 1.0 - (f0 + (1.0 - f0) * pow(1.0 - cos_theta, 5.0));
     }
-    return vec4<f32>(textureSample(ground_texture, ground_sampler, in.uv).rgb, alpha);
+    let texel = textureSample(ground_texture, ground_sampler, in.uv).rgb;
+    let mirror = textureSample(
+        reflection_texture,
+        reflection_sampler,
+        in.clip.xy * world.target_size.zw,
+    ).rgb;
+    if (SAMPLE_REFLECTION) {
+        return vec4<f32>(alpha * texel + (1.0 - alpha) * mirror, 1.0);
+    }
+    return vec4<f32>(texel, alpha);
 }

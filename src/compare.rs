@@ -27,8 +27,8 @@ pub struct CompareOptions {
     /// Frames timed per backend (after two warm-up frames); medians are reported.
     pub frames: usize,
     pub clip: crate::scene::ClipChoice,
-    /// `None`: the best the device has (the same filter in both backends).
-    pub texture_filter: Option<crate::texture_filter::TextureFilter>,
+    /// Texture filtering and the reflection method, the same in both backends.
+    pub render: crate::render_options::RenderOptions,
     pub gpu: Option<String>,
     pub validation: bool,
 }
@@ -207,7 +207,7 @@ pub fn run(
         samples: options.samples,
         depth_format: None,
         stencil_readback: false,
-        texture_filter: options.texture_filter,
+        render: options.render,
     };
     let (vulkan_captures, vulkan_stencil) = {
         let mut offscreen = OffscreenRenderer::new(ctx.clone(), vk_settings, assets)?;
@@ -244,7 +244,7 @@ pub fn run(
         height: options.height,
         samples: options.samples,
         stencil_readback: false,
-        texture_filter: options.texture_filter,
+        render: options.render,
     };
     let mut wgpu = WgpuRenderer::new(
         gpu,

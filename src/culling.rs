@@ -150,6 +150,26 @@ pub struct PixelRect {
 }
 
 impl PixelRect {
+    /// This rectangle of a `from`-sized target on a `to`-sized one covering the same view (the
+    /// texture method's reflection texture), rounded outward so that it keeps every pixel it
+    /// covered.
+    pub fn scaled(&self, from: (u32, u32), to: (u32, u32)) -> PixelRect {
+        let axis = |start: u32, len: u32, from: u32, to: u32| {
+            let s = to as f64 / from as f64;
+            let lo = ((start as f64 * s).floor() as u32).min(to);
+            let hi = (((start + len) as f64 * s).ceil() as u32).clamp(lo, to);
+            (lo, hi - lo)
+        };
+        let (x, width) = axis(self.x, self.width, from.0, to.0);
+        let (y, height) = axis(self.y, self.height, from.1, to.1);
+        PixelRect {
+            x,
+            y,
+            width,
+            height,
+        }
+    }
+
     pub fn full(width: u32, height: u32) -> PixelRect {
         PixelRect {
             x: 0,

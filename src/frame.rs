@@ -60,7 +60,7 @@ fn world(clip_from_world: DMat4, world_transform: DMat4) -> WorldUniforms {
         light_position: [0.0, 0.0, 0.0, 1.0],
         light_terms: [0.0; 4],
         clip_plane: [0.0, 0.0, 0.0, 1.0],
-        _pad: [0.0; 4],
+        target_size: [0.0; 4],
     }
 }
 

@@ -23,7 +23,9 @@ pub struct WorldUniforms {
     /// Points with `clip_plane · (p, 1) < 0` are clipped by the clip-distance and discard
     /// methods; (0, 0, 0, 1) keeps everything. Eye-relative world.
     pub clip_plane: [f32; 4],
-    pub _pad: [f32; 4],
+    /// The frame's target: width, height and their inverses, in pixels (the backends write it;
+    /// the texture method's ground turns `gl_FragCoord` into reflection-texture coordinates).
+    pub target_size: [f32; 4],
 }
 
 /// One drawn object, in the `Instances` storage buffer (std430): its eye-relative model matrix,
@@ -112,3 +114,9 @@ pub const GROUND_INDICES: [u16; 6] = [0, 1, 2, 0, 2, 3];
 
 const _: () = assert!(std::mem::size_of::<WorldUniforms>() == 192);
 const _: () = assert!(std::mem::size_of::<InstanceData>() == 144);
+
+/// [`WorldUniforms::target_size`] of a `width × height` target.
+pub fn target_size(width: u32, height: u32) -> [f32; 4] {
+    let (w, h) = (width as f32, height as f32);
+    [w, h, 1.0 / w, 1.0 / h]
+}

@@ -29,6 +29,7 @@ pub mod output;
 pub mod plan;
 pub mod precision;
 pub mod reference;
+pub mod render_options;
 pub mod renderer;
 pub mod scene;
 pub mod scene_file;

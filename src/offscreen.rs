@@ -14,6 +14,7 @@ use crate::assets::SceneAssets;
 use crate::error::VkResultExt;
 use crate::frame::FrameState;
 use crate::plan::{FramePlan, PipelineId, PipelineState};
+use crate::render_options::RenderOptions;
 use crate::renderer::Renderer;
 use crate::scene::{Scene, Stage};
 use crate::texture_filter::TextureFilter;
@@ -30,7 +31,7 @@ pub const OUTPUT_FORMAT: vk::Format = vk::Format::R8G8B8A8_UNORM;
 /// The largest side `--size` accepts.
 pub const MAX_SIZE: u32 = 8192;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct OffscreenSettings {
     pub width: u32,
     pub height: u32,
@@ -38,8 +39,8 @@ pub struct OffscreenSettings {
     /// `None` chooses D24S8, falling back to D32S8.
     pub depth_format: Option<DepthFormat>,
     pub stencil_readback: bool,
-    /// `None` takes the best the device has (`TextureFilter::resolve`).
-    pub texture_filter: Option<TextureFilter>,
+    /// Texture filtering and the reflection method.
+    pub render: RenderOptions,
 }
 
 impl Default for OffscreenSettings {
@@ -51,7 +52,7 @@ impl Default for OffscreenSettings {
             samples: 4,
             depth_format: None,
             stencil_readback: false,
-            texture_filter: None,
+            render: RenderOptions::default(),
         }
     }
 }
@@ -113,14 +114,8 @@ impl OffscreenRenderer {
             ),
             stencil_readback: settings.stencil_readback,
         };
-        let renderer = Renderer::new(
-            ctx.clone(),
-            target,
-            assets,
-            settings.texture_filter,
-            1,
-            overrides,
-        )?;
+        let mut renderer =
+            Renderer::new(ctx.clone(), target, assets, settings.render, 1, overrides)?;
         let extent = vk::Extent2D { width, height };
         let mut output = Image::new(
             &ctx,

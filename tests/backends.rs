@@ -15,6 +15,7 @@ use planar_reflector::frame::FrameState;
 use planar_reflector::image_compare::compare;
 use planar_reflector::offscreen::OffscreenSettings;
 use planar_reflector::plan::{state_of, PipelineId, PipelineState, StencilUse};
+use planar_reflector::render_options::RenderOptions;
 use planar_reflector::scene::{Scene, Stage};
 use planar_reflector::wgpu_renderer::{WgpuRenderer, WgpuSettings};
 
@@ -78,7 +79,7 @@ fn wgpu(
         height: H,
         samples,
         stencil_readback,
-        texture_filter: None,
+        render: RenderOptions::default(),
     };
     WgpuRenderer::new(
         None,

@@ -11,6 +11,7 @@ use glam::Vec3;
 use planar_reflector::frame::FrameState;
 use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::plan::{PassKind, PlanStats};
+use planar_reflector::render_options::RenderOptions;
 use planar_reflector::scene::{Scene, Stage};
 use planar_reflector::wgpu_renderer::{WgpuRenderer, WgpuSettings};
 
@@ -165,7 +166,7 @@ fn the_wgpu_backend_culls_the_same_and_keeps_its_image() {
             height: H,
             samples: 4,
             stencil_readback: false,
-            texture_filter: None,
+            render: RenderOptions::default(),
         },
         &assets,
         &[],

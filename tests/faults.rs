@@ -9,6 +9,7 @@ use std::sync::Arc;
 
 use common::*;
 use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
+use planar_reflector::render_options::RenderOptions;
 use planar_reflector::scene::{Scene, Stage};
 use planar_reflector::vk::faults::Faults;
 use planar_reflector::vk::ContextOptions;
@@ -116,7 +117,7 @@ fn a_lost_wgpu_device_ends_each_frame_with_an_error_and_no_hang() {
         height: 40,
         samples: 4,
         stencil_readback: false,
-        texture_filter: None,
+        render: RenderOptions::default(),
     };
     let mut r = WgpuRenderer::new(None, true, settings, &seed_assets(&seed_texture()), &[])
         .expect("wgpu on a Vulkan adapter");

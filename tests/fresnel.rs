@@ -14,6 +14,7 @@ use planar_reflector::coverage::Coverage;
 use planar_reflector::frame::FrameState;
 use planar_reflector::fresnel;
 use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
+use planar_reflector::render_options::RenderOptions;
 use planar_reflector::scene::{Scene, Stage};
 use planar_reflector::wgpu_renderer::{WgpuRenderer, WgpuSettings};
 
@@ -55,7 +56,7 @@ fn renders(scene: &Scene) -> [RgbaImage; 2] {
         height: H,
         samples: 4,
         stencil_readback: false,
-        texture_filter: None,
+        render: RenderOptions::default(),
     };
     let mut w = WgpuRenderer::new(None, true, settings, &assets, &[]).expect("wgpu");
     [vulkan, w.render_frame(&frame).unwrap().color]

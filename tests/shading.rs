@@ -19,6 +19,7 @@ use planar_reflector::gpu_data::MeshVertex;
 use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::plan::{state_of, PipelineId};
 use planar_reflector::reference::{ReferenceOptions, ReferenceScene};
+use planar_reflector::render_options::RenderOptions;
 use planar_reflector::scene::{Material, MeshSource, Object, Scene, Stage};
 use planar_reflector::teapot::Mesh;
 use planar_reflector::wgpu_renderer::{WgpuRenderer, WgpuSettings};
@@ -217,7 +218,7 @@ fn shade_sphere(mirrored: bool) {
         height: H,
         samples: 4,
         stencil_readback: false,
-        texture_filter: None,
+        render: RenderOptions::default(),
     };
     let mut w = WgpuRenderer::new(None, true, settings, &assets, &[]).expect("wgpu");
     check("wgpu", &w.render_frame(&frame).unwrap().color);

@@ -11,6 +11,7 @@ use image::{Rgba, RgbaImage};
 use planar_reflector::assets::SceneAssets;
 use planar_reflector::frame::FrameState;
 use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
+use planar_reflector::render_options::RenderOptions;
 use planar_reflector::scene::{Scene, Stage};
 use planar_reflector::texture_filter::TextureFilter;
 use planar_reflector::wgpu_renderer::{WgpuRenderer, WgpuSettings};
@@ -46,7 +47,10 @@ fn render(texture: &RgbaImage, filter: TextureFilter) -> [RgbaImage; 2] {
         let settings = OffscreenSettings {
             width: W,
             height: H,
-            texture_filter: Some(filter),
+            render: RenderOptions {
+                texture_filter: Some(filter),
+                ..RenderOptions::default()
+            },
             ..OffscreenSettings::default()
         };
         let mut r = OffscreenRenderer::new(ctx.clone(), settings, &assets).unwrap();
@@ -58,7 +62,10 @@ fn render(texture: &RgbaImage, filter: TextureFilter) -> [RgbaImage; 2] {
         height: H,
         samples: 4,
         stencil_readback: false,
-        texture_filter: Some(filter),
+        render: RenderOptions {
+            texture_filter: Some(filter),
+            ..RenderOptions::default()
+        },
     };
     let mut w = WgpuRenderer::new(None, true, settings, &assets, &[]).expect("wgpu");
     assert_eq!(w.texture_filter(), filter);

@@ -53,12 +53,44 @@ fn require_xvfb_programs() {
 /// Runs the demo in its own Xvfb.
 fn under_xvfb(args: &[&str]) -> Output {
     require_xvfb_programs();
-    Command::new("xvfb-run")
-        .args(["-a", "-s", "-screen 0 1280x1024x24", reflector(), "window"])
+    static RUNS: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+    let run = RUNS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let file = |what: &str| scratch(&format!("run-{run}.{what}"));
+    let (out, err, code) = (file("out"), file("err"), file("code"));
+    let status = Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 1280x1024x24"])
+        .args(inside_xvfb(&[&out, &err, &code]))
+        .args([reflector(), "window"])
         .args(args)
         .env("RUST_LOG", "error")
-        .output()
-        .expect("xvfb-run (Debian: apt-get install xvfb)")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .status()
+        .expect("xvfb-run (Debian: apt-get install xvfb)");
+    use std::os::unix::process::ExitStatusExt;
+    let code: i32 = std::fs::read_to_string(&code)
+        .ok()
+        .and_then(|c| c.trim().parse().ok())
+        .unwrap_or_else(|| panic!("no exit code from the demo (xvfb-run: {status})"));
+    Output {
+        status: std::process::ExitStatus::from_raw(code << 8),
+        stdout: std::fs::read(&out).unwrap_or_default(),
+        stderr: std::fs::read(&err).unwrap_or_default(),
+    }
+}
+
+/// The shell xvfb-run runs the demo in: it writes the demo's stdout, stderr and exit code to
+/// `files`, since xvfb-run replaces the exit code, and adds to stderr, when its own cleanup races
+/// another xvfb-run's (tests run in parallel).
+fn inside_xvfb(files: &[&PathBuf; 3]) -> Vec<String> {
+    let mut args = vec![
+        "sh".to_string(),
+        "-c".to_string(),
+        r#"out=$1; err=$2; code=$3; shift 3; "$@" >"$out" 2>"$err"; echo $? >"$code""#.to_string(),
+        "sh".to_string(),
+    ];
+    args.extend(files.iter().map(|f| f.to_str().unwrap().to_string()));
+    args
 }
 
 fn number_before(text: &str, what: &str) -> u64 {
@@ -297,16 +329,22 @@ fn real_x_input_changes_exactly_what_each_input_means() {
     let out = scratch("driven.out");
     let err = scratch("driven.err");
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scripts/drive-window.sh");
+    let code = scratch("driven.code");
     let status = Command::new("xvfb-run")
         .args(["-a", "-s", "-screen 0 1280x1024x24"])
         .arg(&script)
         .args([reflector(), out.to_str().unwrap(), err.to_str().unwrap()])
+        .arg(&code)
         .env("RUST_LOG", "error")
+        .stderr(std::process::Stdio::null())
         .status()
         .expect("xvfb-run");
     let stdout = std::fs::read_to_string(&out).unwrap_or_default();
     let stderr = std::fs::read_to_string(&err).unwrap_or_default();
-    assert!(status.success(), "{stdout}\n{stderr}");
+    // The script's own record of the demo's exit code: xvfb-run may replace its status.
+    let code = std::fs::read_to_string(&code)
+        .unwrap_or_else(|_| panic!("no exit code (xvfb-run: {status})\n{stdout}\n{stderr}"));
+    assert_eq!(code.trim(), "0", "{stdout}\n{stderr}");
     assert!(!stderr.contains("rror"), "{stderr}");
     let view = stdout
         .lines()
@@ -339,17 +377,20 @@ fn real_x_input_changes_exactly_what_each_input_means() {
 }
 
 /// Runs the demo in its own Xvfb, failing the test if it has not exited within `limit`.
-/// Returns the exit code and stderr.
+/// Returns the demo's exit code and stderr (through files: [`inside_xvfb`]).
 fn under_xvfb_within(args: &[&str], limit: std::time::Duration, name: &str) -> (i32, String) {
     require_xvfb_programs();
+    let out_path = scratch(&format!("{name}.out"));
     let err_path = scratch(&format!("{name}.err"));
-    let err = std::fs::File::create(&err_path).unwrap();
+    let code_path = scratch(&format!("{name}.code"));
     let mut child = Command::new("xvfb-run")
-        .args(["-a", "-s", "-screen 0 1280x1024x24", reflector(), "window"])
+        .args(["-a", "-s", "-screen 0 1280x1024x24"])
+        .args(inside_xvfb(&[&out_path, &err_path, &code_path]))
+        .args([reflector(), "window"])
         .args(args)
         .env("RUST_LOG", "error")
         .stdout(std::process::Stdio::null())
-        .stderr(err)
+        .stderr(std::process::Stdio::null())
         .spawn()
         .expect("xvfb-run");
     let started = std::time::Instant::now();
@@ -366,8 +407,12 @@ fn under_xvfb_within(args: &[&str], limit: std::time::Duration, name: &str) -> (
         }
         std::thread::sleep(std::time::Duration::from_millis(50));
     };
-    let stderr = std::fs::read_to_string(&err_path).unwrap();
-    (status.code().unwrap_or(-1), stderr)
+    let stderr = std::fs::read_to_string(&err_path).unwrap_or_default();
+    let code = std::fs::read_to_string(&code_path)
+        .ok()
+        .and_then(|c| c.trim().parse().ok())
+        .unwrap_or_else(|| panic!("no exit code from the demo (xvfb-run: {status})"));
+    (code, stderr)
 }
 
 /// An out-of-memory injected at each device allocation the window makes in turn (its renderer,
@@ -430,4 +475,31 @@ fn a_lost_device_ends_the_window_with_one_line_and_no_hang() {
         let expected = format!("reflector: vkQueueSubmit failed for {what}: ERROR_DEVICE_LOST");
         assert!(lines[0].starts_with(&expected), "submission {n}: {stderr}");
     }
+}
+
+/// The texture method in the window: its reflection target is made with each swapchain's
+/// attachments, through resizes (one to 1×1) and every stage, with validation on.
+#[test]
+fn the_texture_method_survives_resizes_and_stages() {
+    let output = under_xvfb(&[
+        "--frames",
+        "40",
+        "--method",
+        "texture",
+        "--reflection-scale",
+        "0.5",
+        "--cycle-stages",
+        "--resize-sequence",
+        "300x200,1x1,640x400,501x333",
+        "--validation",
+    ]);
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{stdout}\n{stderr}");
+    assert!(!stderr.contains("rror"), "{stderr}");
+    assert_eq!(number_before(&stdout, "frames"), 40);
+    assert!(
+        number_before(&stdout, "swapchain recreations") >= 4,
+        "{stdout}"
+    );
 }

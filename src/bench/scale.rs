@@ -123,6 +123,8 @@ pub fn run(options: &ScaleOptions, mut on_row: impl FnMut(&[ScaleRow])) -> Resul
                 depth_format: None,
                 clip: ClipMethod::Oblique,
                 texture_filter: Setting::DEFAULT.texture_filter,
+                method: Setting::DEFAULT.method,
+                reflection_scale: Setting::DEFAULT.reflection_scale,
                 width: options.width,
                 height: options.height,
             };

@@ -2,6 +2,8 @@
 //! method, resolution) and a renderer of either backend made for it. The benchmarks and
 //! `compare --against reference` measure settings through these.
 
+use crate::plan::ReflectionMethod;
+use crate::render_options::RenderOptions;
 use crate::texture_filter::TextureFilter;
 use std::sync::Arc;
 
@@ -75,8 +77,27 @@ pub struct Setting {
     pub depth_format: Option<DepthFormat>,
     pub clip: ClipMethod,
     pub texture_filter: TextureFilter,
+    pub method: ReflectionMethod,
+    /// The texture method's reflection scale (1 for the stencil method).
+    pub reflection_scale: ReflectionScale,
     pub width: u32,
     pub height: u32,
+}
+
+/// A reflection scale in hundredths, so that settings compare exactly.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ReflectionScale(pub u32);
+
+impl ReflectionScale {
+    pub const FULL: ReflectionScale = ReflectionScale(100);
+
+    pub fn of(scale: f32) -> ReflectionScale {
+        ReflectionScale((scale * 100.0).round() as u32)
+    }
+
+    pub fn value(self) -> f32 {
+        self.0 as f32 / 100.0
+    }
 }
 
 impl Setting {
@@ -89,6 +110,8 @@ impl Setting {
         depth_format: Some(DepthFormat::D24S8),
         clip: ClipMethod::Oblique,
         texture_filter: TextureFilter::Anisotropic,
+        method: ReflectionMethod::Stencil,
+        reflection_scale: ReflectionScale::FULL,
         width: 860,
         height: 540,
     };
@@ -134,6 +157,9 @@ impl Setting {
         if self.texture_filter != Setting::DEFAULT.texture_filter {
             parts.push(self.texture_filter.name().into());
         }
+        if self.method == ReflectionMethod::Texture {
+            parts.push(format!("texture {}", self.reflection_scale.value()));
+        }
         parts.join(" ")
     }
 
@@ -161,6 +187,15 @@ impl Setting {
                 let (extended, lod) = Lod::new(scene, &assets, budget);
                 (extended, Some(lod))
             }
+        }
+    }
+
+    /// The renderer options of this setting.
+    pub fn render(&self) -> RenderOptions {
+        RenderOptions {
+            texture_filter: Some(self.texture_filter),
+            method: self.method,
+            reflection_scale: self.reflection_scale.value(),
         }
     }
 
@@ -250,7 +285,7 @@ impl Inner {
                     samples: setting.samples,
                     depth_format: setting.depth_format,
                     stencil_readback: false,
-                    texture_filter: Some(setting.texture_filter),
+                    render: setting.render(),
                 },
                 assets,
             )?)),
@@ -262,7 +297,7 @@ impl Inner {
                     height: setting.height,
                     samples: setting.samples,
                     stencil_readback: false,
-                    texture_filter: Some(setting.texture_filter),
+                    render: setting.render(),
                 },
                 assets,
                 &[],

@@ -19,15 +19,20 @@ use std::time::Instant;
 use super::measure::{self, Timing};
 use super::pareto;
 use super::report::{progress_bar, Cell, Plot, Series, Table};
+use super::setting::ReflectionScale;
 use super::setting::{Backend, Level, Setting};
 use crate::accuracy::ErrorFigures;
 use crate::assets::SceneAssets;
 use crate::frame::FrameState;
+use crate::plan::ReflectionMethod;
 use crate::reference::{ReferenceImage, ReferenceOptions, ReferenceScene};
 use crate::scene::{ClipMethod, Scene, Stage};
 use crate::texture_filter::TextureFilter;
 use crate::vk::{Context, ContextOptions, DepthFormat};
 use crate::{Error, Result};
+
+/// The texture method's reflection scales the sweep measures, in hundredths.
+const REFLECTION_SCALES: [u32; 3] = [100, 50, 25];
 
 /// The tessellation levels swept (the committed asset is 10).
 pub const LEVELS: [u32; 6] = [2, 4, 6, 10, 16, 32];
@@ -161,15 +166,26 @@ pub fn settings(
         clip: ClipMethod::Discard,
         ..base
     });
-    // The texture filters at the default, in both backends: the ground's error is mostly the
-    // texture's, which no other axis changes.
+    // The texture filters and the texture method at its scales, at the default, in both
+    // backends: the ground's error is mostly the texture's, which no other axis changes, and the
+    // method's scale trades the reflection's sharpness for its cost.
     for backend in Backend::ALL {
+        let at_base = Setting {
+            backend,
+            depth_format: base.depth_format.filter(|_| backend == Backend::Vulkan),
+            ..base
+        };
         for texture_filter in TextureFilter::ALL {
             settings.push(Setting {
-                backend,
-                depth_format: base.depth_format.filter(|_| backend == Backend::Vulkan),
                 texture_filter,
-                ..base
+                ..at_base
+            });
+        }
+        for scale in REFLECTION_SCALES {
+            settings.push(Setting {
+                method: ReflectionMethod::Texture,
+                reflection_scale: ReflectionScale(scale),
+                ..at_base
             });
         }
     }
@@ -329,6 +345,7 @@ pub fn table(rows: &[SweepRow]) -> Table {
         "depth_format",
         "clip",
         "texture_filter",
+        "method",
         "width",
         "height",
         "gpu_ms_p50",
@@ -380,6 +397,10 @@ pub fn table(rows: &[SweepRow]) -> Table {
             Cell::Text(s.depth_format_name().into()),
             Cell::Text(s.clip_name().into()),
             Cell::Text(s.texture_filter.name().into()),
+            Cell::Text(match s.method {
+                ReflectionMethod::Stencil => "stencil".into(),
+                ReflectionMethod::Texture => format!("texture {}", s.reflection_scale.value()),
+            }),
             Cell::Int(s.width as i64),
             Cell::Int(s.height as i64),
             gpu(r, |g| g.p50),
@@ -513,9 +534,20 @@ mod tests {
             true,
             &[DepthFormat::D24S8, DepthFormat::D32S8],
         );
-        // Grid: 2 backends × 3 sizes × 2 counts × 6 levels; then Vulkan's 2 formats × 3 clips and
-        // wgpu's discard, less the default already in the grid.
-        assert_eq!(s.len(), 2 * 3 * 2 * (6 + AUTO_BUDGETS.len()) + 6 + 1 - 1);
+        // Grid: 2 backends × 3 sizes × 2 counts × (6 levels and the auto budgets); then Vulkan's
+        // 2 formats × 3 clips and wgpu's discard, less the default already in the grid; then per
+        // backend the two texture filters besides the default and the texture method at three
+        // scales.
+        assert_eq!(
+            s.len(),
+            2 * 3 * 2 * (6 + AUTO_BUDGETS.len()) + 6 + 1 - 1 + 2 * (2 + REFLECTION_SCALES.len())
+        );
+        for filter in TextureFilter::ALL {
+            assert!(s.iter().any(|x| x.texture_filter == filter));
+        }
+        assert!(s
+            .iter()
+            .any(|x| x.method == ReflectionMethod::Texture && x.reflection_scale.0 == 25));
         for level in LEVELS {
             assert!(s.iter().any(|x| x.level == Level::Fixed(level)));
         }

@@ -9,6 +9,8 @@ use glam::Vec3;
 
 use planar_reflector::assets::SceneAssets;
 use planar_reflector::lod::{self, Lod};
+use planar_reflector::plan::ReflectionMethod;
+use planar_reflector::render_options::RenderOptions;
 use planar_reflector::scene::{self, ClipChoice, ClipMethod, MeshSource, Scene, Stage};
 use planar_reflector::texture_filter::TextureFilter;
 use planar_reflector::{reference, teapot};
@@ -156,6 +158,14 @@ pub(crate) struct FrameArgs {
     /// the device has (anisotropic, else trilinear).
     #[arg(long, value_enum, value_name = "FILTER")]
     pub(crate) texture_filter: Option<TextureFilterArg>,
+    /// How stage 4 composes the reflection: stencil (the seed's: the reflected objects drawn
+    /// into the frame inside a stencil mask) or texture (drawn into a texture of their own, which
+    /// the ground samples at each fragment's screen position).
+    #[arg(long, value_enum, default_value = "stencil")]
+    pub(crate) method: MethodArg,
+    /// The texture method's reflection texture size, as a fraction of the frame's (0.25 to 1).
+    #[arg(long, default_value_t = 1.0, value_parser = parse_reflection_scale, value_name = "S")]
+    pub(crate) reflection_scale: f32,
     /// How stage 4 clips the reflection at the mirror: auto is the oblique near plane, falling
     /// back to clip distances (or discard) where the oblique matrix is ill-conditioned.
     #[arg(long, value_enum, default_value = "auto")]
@@ -321,6 +331,12 @@ pub(crate) enum Against {
 }
 
 #[derive(Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub(crate) enum MethodArg {
+    Stencil,
+    Texture,
+}
+
+#[derive(Clone, Copy, ValueEnum, PartialEq, Eq)]
 pub(crate) enum TextureFilterArg {
     Bilinear,
     Trilinear,
@@ -342,8 +358,8 @@ pub(crate) struct Frame {
     pub(crate) scene: Scene,
     pub(crate) stage: Stage,
     pub(crate) clip: ClipChoice,
-    /// `None`: the best the device has.
-    pub(crate) texture_filter: Option<TextureFilter>,
+    /// Texture filtering and the reflection method.
+    pub(crate) render: RenderOptions,
     /// With `--lod auto`, every level of the teapot is among the meshes.
     pub(crate) assets: SceneAssets,
     pub(crate) lod: Option<Lod>,
@@ -453,7 +469,14 @@ impl FrameArgs {
             scene,
             stage,
             clip: self.clip.choice(),
-            texture_filter: self.texture_filter.map(TextureFilterArg::filter),
+            render: RenderOptions {
+                texture_filter: self.texture_filter.map(TextureFilterArg::filter),
+                method: match self.method {
+                    MethodArg::Stencil => ReflectionMethod::Stencil,
+                    MethodArg::Texture => ReflectionMethod::Texture,
+                },
+                reflection_scale: self.reflection_scale,
+            },
             assets,
             lod,
         })
@@ -511,6 +534,18 @@ pub(crate) fn parse_unit(s: &str) -> Result<f32, String> {
     match s.parse::<f32>() {
         Ok(a) if (0.0..=1.0).contains(&a) => Ok(a),
         _ => Err(format!("expected a number from 0 to 1, got {s:?}")),
+    }
+}
+
+pub(crate) fn parse_reflection_scale(s: &str) -> Result<f32, String> {
+    let range = planar_reflector::plan::REFLECTION_SCALES;
+    match s.parse::<f32>() {
+        Ok(v) if range.contains(&v) => Ok(v),
+        _ => Err(format!(
+            "expected a number from {} to {}, got {s:?}",
+            range.start(),
+            range.end()
+        )),
     }
 }
 

@@ -108,7 +108,7 @@ pub(crate) fn render(args: RenderArgs) -> Result<()> {
                     DepthFormatArg::D32s8 => DepthFormat::D32S8,
                 }),
                 stencil_readback: false,
-                texture_filter: frame.texture_filter,
+                render: frame.render,
             };
             let (capture, method) = {
                 let mut offscreen = OffscreenRenderer::new(ctx.clone(), settings, &frame.assets)?;
@@ -139,7 +139,7 @@ pub(crate) fn render(args: RenderArgs) -> Result<()> {
                 height,
                 samples: f.msaa,
                 stencil_readback: false,
-                texture_filter: frame.texture_filter,
+                render: frame.render,
             };
             let mut renderer = WgpuRenderer::new(
                 f.device.gpu.as_deref(),
@@ -197,7 +197,7 @@ pub(crate) fn compare_backends(args: CompareArgs) -> Result<()> {
         samples: f.msaa,
         frames: args.frames as usize,
         clip: frame.clip,
-        texture_filter: frame.texture_filter,
+        render: frame.render,
         gpu: f.device.gpu.clone(),
         validation: f.device.validation,
     };
@@ -399,7 +399,7 @@ pub(crate) fn window(args: WindowArgs) -> Result<()> {
         scene: frame.scene,
         stage: frame.stage,
         clip: frame.clip,
-        texture_filter: frame.texture_filter,
+        render: frame.render,
         time: f.time,
         animate: !args.paused,
         msaa: f.msaa,

@@ -6,6 +6,7 @@ use clap::Parser;
 use planar_reflector::assets::SceneAssets;
 use planar_reflector::frame::FrameState;
 use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
+use planar_reflector::render_options::RenderOptions;
 use planar_reflector::scene::{ClipChoice, ClipMethod, Scene, Stage};
 use planar_reflector::vk::DepthFormat;
 
@@ -59,7 +60,7 @@ pub(crate) fn precision_table(device: &DeviceArgs) -> Result<String> {
             samples: 4,
             depth_format: Some(format),
             stencil_readback: false,
-            texture_filter: None,
+            render: RenderOptions::default(),
         };
         let assets = SceneAssets::load(&Scene::default())?;
         renderers.push(OffscreenRenderer::new(ctx.clone(), settings, &assets)?);

@@ -49,7 +49,7 @@ pub(crate) fn soak(args: SoakArgs) -> Result<()> {
             samples: f.msaa,
             depth_format: None,
             stencil_readback: false,
-            texture_filter: frame.texture_filter,
+            render: frame.render,
         };
         let mut renderer = OffscreenRenderer::new(ctx.clone(), settings, &frame.assets)?;
         let aspect = width as f32 / height as f32;

@@ -25,6 +25,9 @@ use crate::gpu_data::{InstanceData, WorldUniforms};
 use crate::scene::{ClipMethod, Stage};
 pub use states::{state_of, states_with, PipelineId, PipelineState, Shaders, StencilUse};
 
+/// The reflection scale's range (`--reflection-scale`).
+pub const REFLECTION_SCALES: std::ops::RangeInclusive<f32> = 0.25..=1.0;
+
 /// The render passes a frame can have.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum PassKind {
@@ -34,13 +37,17 @@ pub enum PassKind {
     Reflection,
     /// Stage 4's second pass: the ground and the real objects over the reflection, depth cleared.
     Composition,
+    /// The texture method's first pass: the reflected objects into the reflection texture, at its
+    /// own size (the frame's times the reflection scale); a `Single` pass follows.
+    ReflectionTexture,
 }
 
 impl PassKind {
-    pub const ALL: [PassKind; 3] = [
+    pub const ALL: [PassKind; 4] = [
         PassKind::Single,
         PassKind::Reflection,
         PassKind::Composition,
+        PassKind::ReflectionTexture,
     ];
 
     pub fn index(self) -> usize {
@@ -49,7 +56,7 @@ impl PassKind {
 
     /// Whether this pass ends the frame (and so resolves and hands the output on).
     pub fn is_final(self) -> bool {
-        self != PassKind::Reflection
+        !matches!(self, PassKind::Reflection | PassKind::ReflectionTexture)
     }
 
     /// The pass's attachment operations, at their cheapest: depth is never stored (the oblique
@@ -67,6 +74,13 @@ impl PassKind {
                 color: (LoadOp::Clear, StoreOp::Store),
                 depth: (LoadOp::Clear, StoreOp::DontCare),
                 stencil: (LoadOp::Clear, kept),
+            },
+            // Its stencil is cleared to 1, inside the mask everywhere: the mirror's shape masks
+            // the texture where the ground samples it.
+            PassKind::ReflectionTexture => PassOps {
+                color: (LoadOp::Clear, StoreOp::Store),
+                depth: (LoadOp::Clear, StoreOp::DontCare),
+                stencil: (LoadOp::Clear, StoreOp::DontCare),
             },
             PassKind::Composition => PassOps {
                 color: (LoadOp::Load, StoreOp::Store),
@@ -183,6 +197,18 @@ impl MeshInfo {
     }
 }
 
+/// How stage 4 composes the reflection.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum ReflectionMethod {
+    /// The seed's: the reflected objects into the frame where the stencil mask is, then the
+    /// ground blended over them.
+    #[default]
+    Stencil,
+    /// The engines': the reflected objects into a texture of their own, which the ground samples
+    /// where each of its fragments is on screen.
+    Texture,
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct PlanOptions {
     pub width: u32,
@@ -193,6 +219,7 @@ pub struct PlanOptions {
     /// Skip the work a planar reflector can skip (off: every object in every pass, the
     /// reference the culling tests compare against).
     pub cull: bool,
+    pub method: ReflectionMethod,
 }
 
 /// The frame to execute.
@@ -389,6 +416,16 @@ impl<'a> Builder<'a> {
         draws
     }
 
+    /// Stage 4's reflected pipeline and world for a clip method.
+    fn reflected_pipeline(method: ClipMethod) -> (PipelineId, World) {
+        match method {
+            ClipMethod::Oblique => (PipelineId::ReflectedMasked, World::MirroredOblique),
+            ClipMethod::ClipDistance => (PipelineId::ReflectedClipDistance, World::Mirrored),
+            ClipMethod::Discard => (PipelineId::ReflectedDiscard, World::Mirrored),
+            ClipMethod::None => (PipelineId::ReflectedMasked, World::Mirrored),
+        }
+    }
+
     fn ground_draw(&mut self, pipeline: PipelineId, scissor: Option<PixelRect>) -> Draw {
         let counts = if pipeline == PipelineId::Mask {
             &mut self.stats.reflection
@@ -467,19 +504,30 @@ impl<'a> Builder<'a> {
                 // Without reflected objects (a frame drawn without the reflection) the mask has
                 // nothing to keep in, so culling drops the whole pass.
                 let reflects = method.is_some() && mirror_seen && reflection;
-                if reflects || !cull {
+                let texture = self.options.method == ReflectionMethod::Texture;
+                if texture && (reflects || !cull) {
+                    // The reflected objects into their texture (no mask: its stencil is cleared
+                    // to 1), then the frame in one pass with the ground sampling it.
+                    let draws = match method {
+                        Some(method) if reflection => {
+                            let (pipeline, world) = Self::reflected_pipeline(method);
+                            self.reflected_draws(pipeline, world, scissor)
+                        }
+                        _ => Vec::new(),
+                    };
+                    let reflection_draws = draws.len();
+                    passes.push(PassPlan {
+                        kind: PassKind::ReflectionTexture,
+                        draws,
+                        reflection_draws,
+                    });
+                    let mut draws = vec![self.ground_draw(PipelineId::GroundReflected, None)];
+                    draws.extend(self.real_draws());
+                    passes.push(single(draws, 0));
+                } else if reflects || !cull {
                     let mut draws = vec![self.ground_draw(PipelineId::Mask, scissor)];
                     if let (Some(method), true) = (method, reflection) {
-                        let (pipeline, world) = match method {
-                            ClipMethod::Oblique => {
-                                (PipelineId::ReflectedMasked, World::MirroredOblique)
-                            }
-                            ClipMethod::ClipDistance => {
-                                (PipelineId::ReflectedClipDistance, World::Mirrored)
-                            }
-                            ClipMethod::Discard => (PipelineId::ReflectedDiscard, World::Mirrored),
-                            ClipMethod::None => (PipelineId::ReflectedMasked, World::Mirrored),
-                        };
+                        let (pipeline, world) = Self::reflected_pipeline(method);
                         draws.extend(self.reflected_draws(pipeline, world, scissor));
                     }
                     let reflection_draws = draws.len();

@@ -18,10 +18,13 @@ pub enum PipelineId {
     Ground,
     /// The real objects.
     Object,
+    /// The texture method's ground: opaque, its texture mixed with the reflection texture
+    /// sampled where the fragment is on screen.
+    GroundReflected,
 }
 
 impl PipelineId {
-    pub const ALL: [PipelineId; 7] = [
+    pub const ALL: [PipelineId; 8] = [
         PipelineId::Mask,
         PipelineId::Reflected,
         PipelineId::ReflectedMasked,
@@ -29,6 +32,7 @@ impl PipelineId {
         PipelineId::ReflectedDiscard,
         PipelineId::Ground,
         PipelineId::Object,
+        PipelineId::GroundReflected,
     ];
 
     /// Position in [`PipelineId::ALL`], for enum-indexed arrays.
@@ -45,6 +49,8 @@ pub enum Shaders {
     /// The mesh with its fragments behind the clip plane discarded.
     MeshDiscard,
     Ground,
+    /// The ground sampling the reflection texture (the texture method).
+    GroundReflected,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -98,7 +104,7 @@ const fn state(
 
 /// The table, in the order of [`PipelineId::ALL`]. The mask writes no depth so that the
 /// reflection can lie behind it.
-pub const PIPELINES: [PipelineState; 7] = {
+pub const PIPELINES: [PipelineState; PipelineId::ALL.len()] = {
     use Shaders::*;
     use StencilUse::*;
     [
@@ -110,6 +116,7 @@ pub const PIPELINES: [PipelineState; 7] = {
         state(MeshDiscard, true, false, true, InsideMask, true),
         state(Ground, true, true, true, Off, false),
         state(Mesh, true, false, true, Off, false),
+        state(GroundReflected, true, false, true, Off, false),
     ]
 };
 
@@ -118,7 +125,9 @@ pub fn state_of(id: PipelineId) -> PipelineState {
 }
 
 /// The table with some states replaced (tests break one on purpose to prove they notice).
-pub fn states_with(overrides: &[(PipelineId, PipelineState)]) -> [PipelineState; 7] {
+pub fn states_with(
+    overrides: &[(PipelineId, PipelineState)],
+) -> [PipelineState; PipelineId::ALL.len()] {
     let mut states = PIPELINES;
     for &(id, state) in overrides {
         states[id.index()] = state;

@@ -28,6 +28,7 @@ fn plan_of(scene: &Scene, stage: Stage, time: f32, cull: bool) -> FramePlan {
             height: HEIGHT,
             clip_distance: true,
             cull,
+            method: ReflectionMethod::Stencil,
         },
     )
 }
@@ -128,7 +129,9 @@ fn pass_operations_are_the_cheapest_that_work() {
             assert_eq!(ops.depth.1, StoreOp::DontCare, "depth is never stored");
             assert_eq!(ops.depth.0, LoadOp::Clear, "every pass clears depth");
             let stencil_kept = ops.stencil.1 == StoreOp::Store;
-            assert_eq!(stencil_kept, readback, "{kind:?}");
+            // The reflection texture's stencil is its own, never read back.
+            let read_back = readback && kind != PassKind::ReflectionTexture;
+            assert_eq!(stencil_kept, read_back, "{kind:?}");
         }
     }
     assert_eq!(PassKind::Composition.ops(false).color.0, LoadOp::Load);
@@ -148,6 +151,7 @@ fn the_clip_method_picks_pipeline_and_world() {
         height: HEIGHT,
         clip_distance,
         cull: true,
+        method: ReflectionMethod::Stencil,
     };
     let reflected = |plan: &FramePlan| {
         let d = &plan.passes[0].draws[1];
@@ -180,6 +184,7 @@ fn instances_are_grouped_by_mesh_and_ranges_index_the_array() {
             height: HEIGHT,
             clip_distance: true,
             cull: false,
+            method: ReflectionMethod::Stencil,
         },
     );
     let draws = &plan.passes[0].draws;
@@ -278,4 +283,52 @@ fn a_grid_of_teapots_is_culled_to_what_the_mirror_shows() {
     assert_eq!(s.main.instances + s.main.skipped, 1 + 100);
     assert!(s.reflection.skipped > 0, "{s:?}");
     assert!(s.reflection.instances < s.main.instances, "{s:?}");
+}
+
+#[test]
+fn the_texture_method_draws_the_reflection_into_its_texture_then_the_frame_in_one_pass() {
+    let frame = FrameState::new(&Scene::default(), Stage::Oblique, 1.4, 1.6);
+    let plan = build(
+        &frame,
+        &meshes(),
+        &PlanOptions {
+            width: WIDTH,
+            height: HEIGHT,
+            clip_distance: true,
+            cull: true,
+            method: ReflectionMethod::Texture,
+        },
+    );
+    let kinds: Vec<PassKind> = plan.passes.iter().map(|p| p.kind).collect();
+    assert_eq!(kinds, [PassKind::ReflectionTexture, PassKind::Single]);
+    // No mask: the texture's stencil is cleared inside the mask everywhere.
+    let reflection = &plan.passes[0].draws;
+    assert_eq!(reflection.len(), 1);
+    assert_eq!(
+        (reflection[0].pipeline, reflection[0].world),
+        (P::ReflectedMasked, MirroredOblique)
+    );
+    assert!(reflection[0].scissor.is_some());
+    let main: Vec<PipelineId> = plan.passes[1].draws.iter().map(|d| d.pipeline).collect();
+    assert_eq!(main, [P::GroundReflected, P::Object]);
+    // The texture pass keeps nothing but colour.
+    let ops = PassKind::ReflectionTexture.ops(true);
+    assert_eq!(ops.color, (LoadOp::Clear, StoreOp::Store));
+    assert_eq!(ops.stencil.1, StoreOp::DontCare);
+}
+
+#[test]
+fn a_scissor_scaled_to_the_reflection_texture_keeps_every_pixel_it_covered() {
+    let r = crate::culling::PixelRect {
+        x: 101,
+        y: 33,
+        width: 57,
+        height: 20,
+    };
+    let half = r.scaled((860, 540), (430, 270));
+    assert_eq!((half.x, half.y), (50, 16));
+    // 101..158 → 50.5..79 → 50..79; 33..53 → 16.5..26.5 → 16..27.
+    assert_eq!((half.width, half.height), (29, 11));
+    let same = r.scaled((860, 540), (860, 540));
+    assert_eq!(same, r);
 }

@@ -6,6 +6,7 @@ use std::sync::Arc;
 use ash::vk;
 
 use super::passes::{PassKind, TargetFormat};
+use super::reflection_target::ReflectionTarget;
 use super::resources::{Image, ImageDesc, DEPTH_STENCIL};
 use super::Context;
 use crate::error::VkResultExt;
@@ -17,6 +18,8 @@ use crate::Result;
 /// `EXTERNAL → 0` dependencies.
 pub struct Attachments {
     // Fields in reverse creation order.
+    /// The texture method's reflection target (its own extent).
+    pub reflection: Option<ReflectionTarget>,
     /// Single-sample depth-stencil the final stencil is resolved into (multisampled read-back).
     pub depth_resolve: Option<Image>,
     pub depth_stencil: Image,
@@ -27,12 +30,19 @@ pub struct Attachments {
 }
 
 impl Attachments {
-    pub fn new(ctx: &Arc<Context>, target: &TargetFormat, extent: vk::Extent2D) -> Result<Self> {
+    /// With `reflection`, also the texture method's reflection target of that extent.
+    pub fn new(
+        ctx: &Arc<Context>,
+        target: &TargetFormat,
+        extent: vk::Extent2D,
+        reflection: Option<vk::Extent2D>,
+    ) -> Result<Self> {
         let mut depth_usage = vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT;
         if target.stencil_readback && !target.multisampled() {
             depth_usage |= vk::ImageUsageFlags::TRANSFER_SRC;
         }
         let mut this = Attachments {
+            reflection: None,
             depth_resolve: None,
             depth_stencil: Image::null(),
             color: None,
@@ -80,6 +90,9 @@ impl Attachments {
                 )?);
             }
         }
+        if let Some(extent) = reflection {
+            this.reflection = Some(ReflectionTarget::new(ctx, target, extent)?);
+        }
         Ok(this)
     }
 
@@ -105,7 +118,9 @@ impl Drop for Attachments {
 /// A framebuffer for each pass, drawing into one output image with shared [`Attachments`].
 pub struct Framebuffers {
     /// Indexed by [`PassKind::index`].
-    framebuffers: [vk::Framebuffer; 3],
+    framebuffers: [vk::Framebuffer; PassKind::ALL.len()],
+    /// The reflection texture's, where the texture method has one.
+    pub reflection_extent: Option<vk::Extent2D>,
     pub extent: vk::Extent2D,
     ctx: Arc<Context>,
 }
@@ -114,25 +129,26 @@ impl Framebuffers {
     pub fn new(
         ctx: &Arc<Context>,
         target: &TargetFormat,
-        render_passes: &[vk::RenderPass; 3],
+        render_passes: &[vk::RenderPass; PassKind::ALL.len()],
         attachments: &Attachments,
         output: vk::ImageView,
     ) -> Result<Self> {
         let extent = attachments.extent;
         let mut this = Framebuffers {
-            framebuffers: [vk::Framebuffer::null(); 3],
+            framebuffers: [vk::Framebuffer::null(); PassKind::ALL.len()],
+            reflection_extent: attachments.reflection.as_ref().map(|r| r.extent),
             extent,
             ctx: ctx.clone(),
         };
         for kind in PassKind::ALL {
-            let mut views = match &attachments.color {
-                Some(color) => vec![color.view, attachments.depth_stencil.view, output],
-                None => vec![output, attachments.depth_stencil.view],
+            let (views, extent) = if kind == PassKind::ReflectionTexture {
+                match &attachments.reflection {
+                    Some(reflection) => (reflection.views(), reflection.extent),
+                    None => continue,
+                }
+            } else {
+                (attachments.views(target, kind, output), extent)
             };
-            if let Some(resolve) = &attachments.depth_resolve {
-                views.push(resolve.view);
-            }
-            views.truncate(target.attachment_count(kind));
             let info = vk::FramebufferCreateInfo::default()
                 .render_pass(render_passes[kind.index()])
                 .attachments(&views)
@@ -148,6 +164,33 @@ impl Framebuffers {
             this.framebuffers[kind.index()] = framebuffer;
         }
         Ok(this)
+    }
+}
+
+impl Attachments {
+    /// The views `kind`'s framebuffer binds, `output` among them.
+    fn views(
+        &self,
+        target: &TargetFormat,
+        kind: PassKind,
+        output: vk::ImageView,
+    ) -> Vec<vk::ImageView> {
+        {
+            let mut views = match &self.color {
+                Some(color) => vec![color.view, self.depth_stencil.view, output],
+                None => vec![output, self.depth_stencil.view],
+            };
+            if let Some(resolve) = &self.depth_resolve {
+                views.push(resolve.view);
+            }
+            views.truncate(target.attachment_count(kind));
+            views
+        }
+    }
+
+    /// The texture method's reflection texture, where the attachments have one.
+    pub fn reflection_texture(&self) -> Option<&Image> {
+        self.reflection.as_ref().map(|r| &r.texture)
     }
 }
 

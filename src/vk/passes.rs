@@ -8,6 +8,11 @@
 //! - [`PassKind::Composition`] loads colour (and stencil where it is read back), clears depth,
 //!   draws the ground and the objects, and resolves the multisampled colour into the output.
 //!
+//! The texture method's [`PassKind::ReflectionTexture`] clears colour, depth and stencil (to 1,
+//! so the masked pipelines draw everywhere), draws the reflected objects at the reflection
+//! texture's size, and resolves (or, at one sample, leaves) its colour in the texture, in
+//! `SHADER_READ_ONLY_OPTIMAL`, for the frame's single pass to sample.
+//!
 //! The load and store operations are the plan's ([`PassKind::ops`]).
 //!
 //! Attachments, in framebuffer order: 0 colour (multisampled, or the output itself at 1 sample),
@@ -55,6 +60,10 @@ impl TargetFormat {
 
     /// Attachment count of `kind`'s framebuffer.
     pub fn attachment_count(&self, kind: PassKind) -> usize {
+        if kind == PassKind::ReflectionTexture {
+            // Colour (multisampled, or the texture itself), depth-stencil, the texture resolved.
+            return if self.multisampled() { 3 } else { 2 };
+        }
         match (
             self.multisampled() && kind.is_final(),
             self.stencil_readback,
@@ -86,6 +95,14 @@ pub fn create_render_pass(
 
     let multisampled = target.multisampled();
     let clears_color = kind != PassKind::Composition;
+    // The texture method's reflection pass resolves into its texture, which the next pass samples.
+    let texture = kind == PassKind::ReflectionTexture;
+    let resolves = multisampled && (kind.is_final() || texture);
+    let resolved_layout = if texture {
+        Layout::SHADER_READ_ONLY_OPTIMAL
+    } else {
+        target.output_layout
+    };
     let color_attachment_layout = Layout::COLOR_ATTACHMENT_OPTIMAL;
     let depth_attachment_layout = Layout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL;
 
@@ -98,7 +115,7 @@ pub fn create_render_pass(
             Load::LOAD
         })
         // A multisampled colour attachment is only needed beyond a pass that does not resolve it.
-        .store_op(if multisampled && kind.is_final() {
+        .store_op(if resolves {
             Store::DONT_CARE
         } else {
             Store::STORE
@@ -110,8 +127,8 @@ pub fn create_render_pass(
         } else {
             color_attachment_layout
         })
-        .final_layout(if !multisampled && kind.is_final() {
-            target.output_layout
+        .final_layout(if !multisampled && (kind.is_final() || texture) {
+            resolved_layout
         } else {
             color_attachment_layout
         });
@@ -164,7 +181,7 @@ pub fn create_render_pass(
         .depth_stencil_attachment(&depth_ref);
 
     let mut depth_resolve;
-    if multisampled && kind.is_final() {
+    if resolves {
         attachments.push(
             vk::AttachmentDescription2::default()
                 .format(target.color_format)
@@ -174,14 +191,14 @@ pub fn create_render_pass(
                 .stencil_load_op(Load::DONT_CARE)
                 .stencil_store_op(Store::DONT_CARE)
                 .initial_layout(Layout::UNDEFINED)
-                .final_layout(target.output_layout),
+                .final_layout(resolved_layout),
         );
         resolve_ref = [vk::AttachmentReference2::default()
             .attachment(2)
             .layout(color_attachment_layout)
             .aspect_mask(vk::ImageAspectFlags::COLOR)];
         subpass = subpass.resolve_attachments(&resolve_ref);
-        if target.stencil_readback {
+        if target.stencil_readback && !texture {
             attachments.push(
                 vk::AttachmentDescription2::default()
                     .format(target.depth_format)
@@ -213,10 +230,16 @@ pub fn create_render_pass(
         | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS;
     let attachment_writes =
         vk::AccessFlags::COLOR_ATTACHMENT_WRITE | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE;
+    // Earlier fragment shaders too: the texture method's reflection pass overwrites the texture
+    // the previous frame's ground sampled (an execution dependency suffices for that hazard).
     let mut dependencies = vec![vk::SubpassDependency2::default()
         .src_subpass(vk::SUBPASS_EXTERNAL)
         .dst_subpass(0)
-        .src_stage_mask(attachment_stages | vk::PipelineStageFlags::TRANSFER)
+        .src_stage_mask(
+            attachment_stages
+                | vk::PipelineStageFlags::TRANSFER
+                | vk::PipelineStageFlags::FRAGMENT_SHADER,
+        )
         .src_access_mask(attachment_writes)
         .dst_stage_mask(attachment_stages)
         .dst_access_mask(
@@ -224,10 +247,12 @@ pub fn create_render_pass(
                 | vk::AccessFlags::COLOR_ATTACHMENT_READ
                 | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ,
         )];
-    // Every pass carries the outgoing dependency, the reflection pass too: one pipeline serves
-    // all three passes only if they are compatible, and compatible render passes have identical
-    // dependencies. For the reflection pass it orders its writes before transfers, which the
-    // next pass's incoming dependency already does before anything that reads them.
+    // Every pass carries the same outgoing dependency, the reflection passes too: one pipeline
+    // serves all four passes only if they are compatible, and compatible render passes have
+    // identical dependencies. It orders the pass's writes (resolves included) before the output's
+    // consumer and before fragment shaders' reads: the texture method's ground samples the
+    // reflection texture. For the stencil method's reflection pass the next pass's incoming
+    // dependency already orders its writes before anything that reads them.
     {
         let (consumer_stage, consumer_access) = target.output_consumer;
         dependencies.push(
@@ -236,8 +261,8 @@ pub fn create_render_pass(
                 .dst_subpass(vk::SUBPASS_EXTERNAL)
                 .src_stage_mask(attachment_stages)
                 .src_access_mask(attachment_writes)
-                .dst_stage_mask(consumer_stage)
-                .dst_access_mask(consumer_access),
+                .dst_stage_mask(consumer_stage | vk::PipelineStageFlags::FRAGMENT_SHADER)
+                .dst_access_mask(consumer_access | vk::AccessFlags::SHADER_READ),
         );
     }
     let subpasses = [subpass];

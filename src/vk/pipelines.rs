@@ -19,8 +19,9 @@ pub type Pipelines = [vk::Pipeline; PipelineId::ALL.len()];
 
 /// Set 0: binding 0 the world block (dynamic offset: the real world, or the mirror world with the
 /// ordinary or the oblique projection), binding 1 the ground texture, binding 2 the frame's
-/// instances (a storage buffer, one per frame in flight). No push constants: per-draw data is the
-/// instance range of an instanced draw.
+/// instances (a storage buffer, one per frame in flight), binding 3 the texture method's
+/// reflection texture. No push constants: per-draw data is the instance range of an instanced
+/// draw.
 pub struct PipelineLayout {
     pub set_layout: vk::DescriptorSetLayout,
     pub layout: vk::PipelineLayout,
@@ -52,6 +53,11 @@ impl PipelineLayout {
                 .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
                 .descriptor_count(1)
                 .stage_flags(vk::ShaderStageFlags::VERTEX),
+            vk::DescriptorSetLayoutBinding::default()
+                .binding(3)
+                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                .descriptor_count(1)
+                .stage_flags(vk::ShaderStageFlags::FRAGMENT),
         ];
         let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
         // SAFETY: valid create infos; destroyed in `destroy`.
@@ -213,10 +219,14 @@ fn create_pipeline(
     let (vert, frag) = match state.shaders {
         Shaders::Mesh | Shaders::MeshDiscard => (modules.mesh_vert, modules.mesh_frag),
         Shaders::MeshClipDistance => (modules.mesh_clip_vert, modules.mesh_frag),
-        Shaders::Ground => (modules.ground_vert, modules.ground_frag),
+        Shaders::Ground | Shaders::GroundReflected => (modules.ground_vert, modules.ground_frag),
     };
-    // mesh.frag's constant 0: DISCARD_BEHIND_PLANE (a 32-bit bool).
-    let discard = [u32::from(state.shaders == Shaders::MeshDiscard)];
+    // Fragment constant 0 (a 32-bit bool): mesh.frag's DISCARD_BEHIND_PLANE, ground.frag's
+    // SAMPLE_REFLECTION.
+    let discard = [u32::from(matches!(
+        state.shaders,
+        Shaders::MeshDiscard | Shaders::GroundReflected
+    ))];
     let entries = [vk::SpecializationMapEntry {
         constant_id: 0,
         offset: 0,
@@ -242,7 +252,7 @@ fn create_pipeline(
             vk::Format::R32G32B32_SFLOAT,
             std::mem::offset_of!(MeshVertex, normal),
         ),
-        Shaders::Ground => (
+        Shaders::Ground | Shaders::GroundReflected => (
             std::mem::size_of::<GroundVertex>(),
             vk::Format::R32G32_SFLOAT,
             std::mem::offset_of!(GroundVertex, uv),

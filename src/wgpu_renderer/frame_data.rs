@@ -18,7 +18,10 @@ pub(super) struct FrameData {
     buffer: wgpu::Buffer,
     /// Instances the buffer holds.
     capacity: usize,
-    group: wgpu::BindGroup,
+    /// The frame's bind group, and the same with the ground texture in the reflection
+    /// texture's place, for the pass that draws into the reflection texture (a texture may not
+    /// be bound and drawn into in one pass).
+    groups: [wgpu::BindGroup; 2],
     uniform_stride: u64,
     instances_offset: u64,
     /// The bytes of the next write, kept so that a frame allocates nothing.
@@ -26,6 +29,11 @@ pub(super) struct FrameData {
     layout: wgpu::BindGroupLayout,
     texture: wgpu::TextureView,
     sampler: wgpu::Sampler,
+    /// The texture method's reflection texture (the ground texture where there is none: a valid
+    /// view the stencil method never samples there), and its sampler.
+    reflection: (wgpu::TextureView, wgpu::Sampler),
+    /// [`WorldUniforms::target_size`] of the frame's target.
+    target_size: [f32; 4],
 }
 
 fn align(value: u64, alignment: u64) -> u64 {
@@ -52,6 +60,8 @@ impl FrameData {
         layout: wgpu::BindGroupLayout,
         texture: wgpu::TextureView,
         sampler: wgpu::Sampler,
+        reflection: (wgpu::TextureView, wgpu::Sampler),
+        (width, height): (u32, u32),
     ) -> FrameData {
         let limits = device.limits();
         let uniform_stride = align(
@@ -62,35 +72,37 @@ impl FrameData {
             3 * uniform_stride,
             limits.min_storage_buffer_offset_alignment as u64,
         );
-        let (buffer, group) = Self::create(
+        let (buffer, groups) = Self::create(
             device,
             &layout,
-            &texture,
-            &sampler,
+            (&texture, &sampler),
+            (&reflection.0, &reflection.1),
             instances_offset,
             INITIAL_INSTANCES,
         );
         FrameData {
             buffer,
             capacity: INITIAL_INSTANCES,
-            group,
+            groups,
             uniform_stride,
             instances_offset,
             staging: Vec::new(),
             layout,
             texture,
             sampler,
+            reflection,
+            target_size: crate::gpu_data::target_size(width, height),
         }
     }
 
     fn create(
         device: &wgpu::Device,
         layout: &wgpu::BindGroupLayout,
-        texture: &wgpu::TextureView,
-        sampler: &wgpu::Sampler,
+        (texture, sampler): (&wgpu::TextureView, &wgpu::Sampler),
+        reflection: (&wgpu::TextureView, &wgpu::Sampler),
         instances_offset: u64,
         capacity: usize,
-    ) -> (wgpu::Buffer, wgpu::BindGroup) {
+    ) -> (wgpu::Buffer, [wgpu::BindGroup; 2]) {
         let buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("frame worlds and instances"),
             size: instances_offset + (capacity * std::mem::size_of::<InstanceData>()) as u64,
@@ -99,38 +111,49 @@ impl FrameData {
                 | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("frame"),
-            layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                        buffer: &buffer,
-                        offset: 0,
-                        size: NonZeroU64::new(std::mem::size_of::<WorldUniforms>() as u64),
-                    }),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::TextureView(texture),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    // The rest of the buffer: the shader's array is as long as the capacity.
-                    resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                        buffer: &buffer,
-                        offset: instances_offset,
-                        size: None,
-                    }),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 3,
-                    resource: wgpu::BindingResource::Sampler(sampler),
-                },
-            ],
-        });
-        (buffer, group)
+        let group = |reflection_view: &wgpu::TextureView| {
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("frame"),
+                layout,
+                entries: &[
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                            buffer: &buffer,
+                            offset: 0,
+                            size: NonZeroU64::new(std::mem::size_of::<WorldUniforms>() as u64),
+                        }),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: wgpu::BindingResource::TextureView(texture),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 2,
+                        // The rest of the buffer: the shader's array is as long as the capacity.
+                        resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                            buffer: &buffer,
+                            offset: instances_offset,
+                            size: None,
+                        }),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 3,
+                        resource: wgpu::BindingResource::Sampler(sampler),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 4,
+                        resource: wgpu::BindingResource::TextureView(reflection_view),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 5,
+                        resource: wgpu::BindingResource::Sampler(reflection.1),
+                    },
+                ],
+            })
+        };
+        let groups = [group(reflection.0), group(texture)];
+        (buffer, groups)
     }
 
     /// Writes the plan's world blocks (y flipped for WebGPU) and the frame's instances, growing
@@ -152,16 +175,16 @@ impl FrameData {
                     "wgpu: {needed} instances exceed the device's storage buffer binding size"
                 )));
             }
-            let (buffer, group) = Self::create(
+            let (buffer, groups) = Self::create(
                 device,
                 &self.layout,
-                &self.texture,
-                &self.sampler,
+                (&self.texture, &self.sampler),
+                (&self.reflection.0, &self.reflection.1),
                 self.instances_offset,
                 capacity,
             );
             self.buffer = buffer;
-            self.group = group;
+            self.groups = groups;
             self.capacity = capacity;
         }
         let stride = self.uniform_stride as usize;
@@ -170,8 +193,12 @@ impl FrameData {
         self.staging.clear();
         self.staging.resize(offset + needed * instance_size, 0);
         for (i, world) in plan.worlds.iter().enumerate() {
+            let world = WorldUniforms {
+                target_size: self.target_size,
+                ..webgpu_clip(world)
+            };
             self.staging[i * stride..i * stride + std::mem::size_of::<WorldUniforms>()]
-                .copy_from_slice(bytemuck::bytes_of(&webgpu_clip(world)));
+                .copy_from_slice(bytemuck::bytes_of(&world));
         }
         for (i, instance) in plan.instances(frame).enumerate() {
             let at = offset + i * instance_size;
@@ -181,8 +208,10 @@ impl FrameData {
         Ok(())
     }
 
-    pub(super) fn group(&self) -> &wgpu::BindGroup {
-        &self.group
+    /// The bind group of a pass; `drawing_reflection`: the pass that draws into the reflection
+    /// texture, whose group names the ground texture in its place.
+    pub(super) fn group(&self, drawing_reflection: bool) -> &wgpu::BindGroup {
+        &self.groups[usize::from(drawing_reflection)]
     }
 
     /// The dynamic offset of `world`'s block.
@@ -207,7 +236,7 @@ mod tests {
             light_position: [1.0, 2.0, 3.0, 1.0],
             light_terms: [0.5, 0.25, 0.75, 0.0],
             clip_plane: [0.0, 1.0, 0.0, 1.0],
-            _pad: [0.0; 4],
+            target_size: [0.0; 4],
         };
         let flipped = webgpu_clip(&world);
         let p = Vec4::new(0.3, -0.7, -5.0, 1.0);

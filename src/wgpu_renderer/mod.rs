@@ -17,6 +17,7 @@ mod pipelines;
 mod record;
 mod targets;
 
+use crate::render_options::RenderOptions;
 use crate::texture_filter::{self, TextureFilter};
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
@@ -39,15 +40,15 @@ use targets::{Targets, Timestamps};
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth24PlusStencil8;
 pub const OUTPUT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WgpuSettings {
     pub width: u32,
     pub height: u32,
     pub samples: u32,
     /// Read the stencil back (single-sample only: WebGPU cannot copy a multisampled texture).
     pub stencil_readback: bool,
-    /// `None` takes the best the adapter has (`TextureFilter::resolve`).
-    pub texture_filter: Option<TextureFilter>,
+    /// Texture filtering and the reflection method.
+    pub render: RenderOptions,
 }
 
 pub struct WgpuRenderer {
@@ -196,7 +197,8 @@ impl WgpuRenderer {
             .get_downlevel_capabilities()
             .flags
             .contains(wgpu::DownlevelFlags::ANISOTROPIC_FILTERING);
-        let texture_filter = TextureFilter::resolve(settings.texture_filter, anisotropy)?;
+        settings.render.check()?;
+        let texture_filter = TextureFilter::resolve(settings.render.texture_filter, anisotropy)?;
         let texture =
             crate::assets::fit_texture(&assets.texture, device.limits().max_texture_dimension_2d);
         let chain = texture_filter::mip_chain(texture.as_ref(), texture_filter.mipmapped());
@@ -244,11 +246,26 @@ impl WgpuRenderer {
             },
             ..Default::default()
         });
+        let targets = Targets::new(&device, &settings);
+        // Linear and clamped: the reflection texture is read at ground fragments' screen
+        // positions, which it covers exactly.
+        let reflection_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("reflection"),
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            ..Default::default()
+        });
+        let reflection_view = match &targets.reflection {
+            Some(reflection) => reflection.texture_view.clone(),
+            None => ground_texture.create_view(&Default::default()),
+        };
         let frame_data = FrameData::new(
             &device,
             bind_group_layout,
             ground_texture.create_view(&Default::default()),
             sampler,
+            (reflection_view, reflection_sampler),
+            (settings.width, settings.height),
         );
 
         let buffer = |label, contents: &[u8], usage| {
@@ -289,7 +306,6 @@ impl WgpuRenderer {
             wgpu::BufferUsages::INDEX,
         );
 
-        let targets = Targets::new(&device, &settings);
         let timestamps = timestamps_available.then(|| Timestamps::new(&device, &queue));
         Ok(WgpuRenderer {
             device,
@@ -373,6 +389,7 @@ impl WgpuRenderer {
                 height: self.settings.height,
                 clip_distance: false,
                 cull: self.cull,
+                method: self.settings.render.method,
             },
         )
     }

@@ -15,7 +15,8 @@ use super::{DEPTH_FORMAT, OUTPUT_FORMAT};
 pub(super) type Pipelines = [Option<wgpu::RenderPipeline>; PipelineId::ALL.len()];
 
 /// The frame's one bind group: 0 the world block (dynamic offset), 1 the ground texture, 2 the
-/// instances, 3 the ground sampler (`shaders/scene.wgsl`).
+/// instances, 3 the ground sampler, 4 and 5 the texture method's reflection texture and its
+/// sampler (`shaders/scene.wgsl`).
 pub(super) fn bind_group_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
     let size = |bytes: usize| NonZeroU64::new(bytes as u64);
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -53,6 +54,22 @@ pub(super) fn bind_group_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout 
             },
             wgpu::BindGroupLayoutEntry {
                 binding: 3,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                count: None,
+            },
+            wgpu::BindGroupLayoutEntry {
+                binding: 4,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
+                },
+                count: None,
+            },
+            wgpu::BindGroupLayoutEntry {
+                binding: 5,
                 visibility: wgpu::ShaderStages::FRAGMENT,
                 ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
                 count: None,
@@ -155,7 +172,7 @@ fn create_pipeline(
     state: PipelineState,
     samples: u32,
 ) -> wgpu::RenderPipeline {
-    let ground = state.shaders == Shaders::Ground;
+    let ground = matches!(state.shaders, Shaders::Ground | Shaders::GroundReflected);
     let (vs, fs, stride, second, second_offset) = if ground {
         (
             "vs_ground",
@@ -187,6 +204,8 @@ fn create_pipeline(
     ];
     let constants: &[(&str, f64)] = if discards(state.shaders) {
         &[("DISCARD_BEHIND_PLANE", 1.0)]
+    } else if state.shaders == Shaders::GroundReflected {
+        &[("SAMPLE_REFLECTION", 1.0)]
     } else {
         &[]
     };

@@ -48,20 +48,39 @@ impl WgpuRenderer {
             b: c[2] as f64,
             a: c[3] as f64,
         };
-        let full = PixelRect::full(self.settings.width, self.settings.height);
+        let frame_size = (self.settings.width, self.settings.height);
         let targets = &self.targets;
         let pass_count = plan.passes.len();
         for (index, pass) in plan.passes.iter().enumerate() {
             let ops = pass.kind.ops(self.settings.stencil_readback);
+            // The texture method's reflection pass draws into its own target, resolved into the
+            // texture the ground samples, its scissors scaled from the frame's; its stencil
+            // starts at 1, inside the mask everywhere.
+            let reflection = match (pass.kind, &targets.reflection) {
+                (PassKind::ReflectionTexture, Some(r)) => Some(r),
+                (PassKind::ReflectionTexture, None) => {
+                    return Err(Error::Unsupported(
+                        "wgpu: a reflection-texture pass without its target".into(),
+                    ))
+                }
+                _ => None,
+            };
+            let size = reflection.map_or(frame_size, |r| (r.width, r.height));
+            let full = PixelRect::full(size.0, size.1);
             // A multisampled final pass resolves into the output; its samples are needed no
             // further.
-            let (view, resolve_target, color_store) = match &targets.multisampled {
-                Some(ms) if pass.kind.is_final() => {
+            let (view, resolve_target, color_store) = match (reflection, &targets.multisampled) {
+                (Some(r), _) => match &r.multisampled {
+                    Some(ms) => (ms, Some(&r.texture_view), wgpu::StoreOp::Discard),
+                    None => (&r.texture_view, None, wgpu::StoreOp::Store),
+                },
+                (None, Some(ms)) if pass.kind.is_final() => {
                     (ms, Some(&targets.output_view), wgpu::StoreOp::Discard)
                 }
-                Some(ms) => (ms, None, store(ops.color.1)),
-                None => (&targets.output_view, None, store(ops.color.1)),
+                (None, Some(ms)) => (ms, None, store(ops.color.1)),
+                (None, None) => (&targets.output_view, None, store(ops.color.1)),
             };
+            let depth_view = reflection.map_or(&targets.depth_view, |r| &r.depth_view);
             // Only the frame's total is timed: splitting it where the reflection ends would take
             // a timestamp inside a pass in stages 1–3, beyond WebGPU (wgpu's native
             // TIMESTAMP_QUERY_INSIDE_PASSES).
@@ -78,6 +97,7 @@ impl WgpuRenderer {
                     PassKind::Single => "single pass",
                     PassKind::Reflection => "reflection pass",
                     PassKind::Composition => "composition pass",
+                    PassKind::ReflectionTexture => "reflection texture pass",
                 }),
                 color_attachments: &[Some(wgpu::RenderPassColorAttachment {
                     view,
@@ -89,13 +109,13 @@ impl WgpuRenderer {
                     },
                 })],
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &targets.depth_view,
+                    view: depth_view,
                     depth_ops: Some(wgpu::Operations {
                         load: load(ops.depth.0, 1.0),
                         store: store(ops.depth.1),
                     }),
                     stencil_ops: Some(wgpu::Operations {
-                        load: load(ops.stencil.0, 0),
+                        load: load(ops.stencil.0, u32::from(reflection.is_some())),
                         store: store(ops.stencil.1),
                     }),
                 }),
@@ -106,7 +126,14 @@ impl WgpuRenderer {
             rpass.set_stencil_reference(1);
             let mut bound = Bound::default();
             for draw in &pass.draws {
-                self.draw(&mut rpass, draw, draw.scissor.unwrap_or(full), &mut bound)?;
+                let scissor = draw.scissor.map_or(full, |s| {
+                    if reflection.is_some() {
+                        s.scaled(frame_size, size)
+                    } else {
+                        s
+                    }
+                });
+                self.draw(&mut rpass, draw, scissor, reflection.is_some(), &mut bound)?;
             }
         }
         Ok(())
@@ -117,6 +144,7 @@ impl WgpuRenderer {
         rpass: &mut wgpu::RenderPass<'_>,
         draw: &plan::Draw,
         scissor: PixelRect,
+        drawing_reflection: bool,
         bound: &mut Bound,
     ) -> Result<()> {
         if bound.pipeline != Some(draw.pipeline) {
@@ -133,7 +161,11 @@ impl WgpuRenderer {
         }
         if bound.world != Some(draw.world) {
             let data = &self.frame_data;
-            rpass.set_bind_group(0, data.group(), &[data.world_offset(draw.world)]);
+            rpass.set_bind_group(
+                0,
+                data.group(drawing_reflection),
+                &[data.world_offset(draw.world)],
+            );
             bound.world = Some(draw.world);
         }
         if bound.scissor != Some(scissor) {

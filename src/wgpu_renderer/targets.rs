@@ -4,6 +4,7 @@
 use image::{GrayImage, RgbaImage};
 
 use super::{wgpu_error, WgpuSettings, DEPTH_FORMAT, OUTPUT_FORMAT};
+use crate::plan::ReflectionMethod;
 use crate::Result;
 
 pub(super) struct Targets {
@@ -18,6 +19,18 @@ pub(super) struct Targets {
     stencil_readback: Option<wgpu::Buffer>,
     width: u32,
     height: u32,
+    /// The texture method's reflection target.
+    pub(super) reflection: Option<ReflectionTargets>,
+}
+
+/// The texture method's reflection target: colour (multisampled where MSAA is on, resolved into
+/// the texture), depth-stencil, and the single-sample texture the ground samples.
+pub(super) struct ReflectionTargets {
+    pub(super) multisampled: Option<wgpu::TextureView>,
+    pub(super) texture_view: wgpu::TextureView,
+    pub(super) depth_view: wgpu::TextureView,
+    pub(super) width: u32,
+    pub(super) height: u32,
 }
 
 /// Bytes per row of a buffer copy, padded to WebGPU's 256-byte alignment.
@@ -88,6 +101,54 @@ impl Targets {
                 padded_row(settings.width) as u64 * rows,
             )
         });
+        let reflection = (settings.render.method == ReflectionMethod::Texture).then(|| {
+            let (width, height) = settings
+                .render
+                .reflection_extent(settings.width, settings.height);
+            let size = wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            };
+            let target = |label, format, samples, usage| {
+                device
+                    .create_texture(&wgpu::TextureDescriptor {
+                        label: Some(label),
+                        size,
+                        mip_level_count: 1,
+                        sample_count: samples,
+                        dimension: wgpu::TextureDimension::D2,
+                        format,
+                        usage,
+                        view_formats: &[],
+                    })
+                    .create_view(&Default::default())
+            };
+            ReflectionTargets {
+                multisampled: (settings.samples > 1).then(|| {
+                    target(
+                        "reflection multisampled colour",
+                        OUTPUT_FORMAT,
+                        settings.samples,
+                        wgpu::TextureUsages::RENDER_ATTACHMENT,
+                    )
+                }),
+                texture_view: target(
+                    "reflection texture",
+                    OUTPUT_FORMAT,
+                    1,
+                    wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+                ),
+                depth_view: target(
+                    "reflection depth-stencil",
+                    DEPTH_FORMAT,
+                    settings.samples,
+                    wgpu::TextureUsages::RENDER_ATTACHMENT,
+                ),
+                width,
+                height,
+            }
+        });
         Targets {
             multisampled,
             output,
@@ -98,6 +159,7 @@ impl Targets {
             stencil_readback,
             width: settings.width,
             height: settings.height,
+            reflection,
         }
     }
 

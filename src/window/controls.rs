@@ -4,6 +4,7 @@
 
 use glam::Vec3;
 
+use crate::plan::ReflectionMethod;
 use crate::scene::{ClipChoice, Scene, Stage};
 use crate::texture_filter::TextureFilter;
 
@@ -75,6 +76,9 @@ pub struct ViewState {
     pub msaa: u32,
     /// The ground's texture filter; the window sets it to what its renderer resolved.
     pub texture_filter: TextureFilter,
+    /// How stage 4 composes the reflection, and the texture method's reflection scale.
+    pub method: ReflectionMethod,
+    pub reflection_scale: f32,
     pub panel_visible: bool,
     pub screenshot_requested: bool,
     pub quit: bool,
@@ -91,6 +95,8 @@ impl ViewState {
             animate: true,
             msaa,
             texture_filter: TextureFilter::Anisotropic,
+            method: ReflectionMethod::Stencil,
+            reflection_scale: 1.0,
             panel_visible: true,
             screenshot_requested: false,
             quit: false,

@@ -2,7 +2,6 @@
 //! renderer and the egui overlay, and one frame's recording, submission and presentation.
 
 use std::sync::Arc;
-use std::time::Instant;
 
 use ash::vk;
 use gpu_allocator::MemoryLocation;
@@ -10,10 +9,9 @@ use image::RgbaImage;
 use raw_window_handle::{HasDisplayHandle, HasWindowHandle};
 use winit::window::Window;
 
-use crate::frame::FrameState;
 use crate::plan::PlanStats;
+use crate::render_options::RenderOptions;
 use crate::renderer::Renderer;
-use crate::texture_filter::TextureFilter;
 use crate::vk::context::WindowHandles;
 use crate::vk::framebuffers::{Attachments, Framebuffers};
 use crate::vk::passes::TargetFormat;
@@ -52,8 +50,8 @@ pub(super) struct FrameSlot {
 
 pub(super) struct WindowGpu {
     // Fields in reverse creation order; `Drop` destroys them top to bottom after a wait.
-    panel_textures: Option<PanelTextures>,
-    egui_renderer:
+    pub(super) panel_textures: Option<PanelTextures>,
+    pub(super) egui_renderer:
         Option<egui_ash_renderer::Renderer<egui_ash_renderer::allocator::DefaultAllocator>>,
     pub(super) overlay_framebuffers: Vec<vk::Framebuffer>,
     pub(super) overlay_pass: vk::RenderPass,
@@ -71,11 +69,11 @@ pub(super) struct WindowGpu {
     pub(super) surface_loader: ash::khr::surface::Instance,
     pub(super) needs_recreate: bool,
     /// Screenshots copy the image after the panel is drawn, not before.
-    screenshot_with_panel: bool,
+    pub(super) screenshot_with_panel: bool,
     /// Out-of-date results still to report on purpose (scripted checks), and whether the next
     /// is at acquire (else after a present).
     pub(super) inject_out_of_date: u64,
-    inject_at_acquire: bool,
+    pub(super) inject_at_acquire: bool,
     pub(super) ctx: Arc<Context>,
 }
 
@@ -155,7 +153,7 @@ impl WindowGpu {
                 ctx.clone(),
                 target,
                 &options.assets,
-                options.texture_filter,
+                options.render,
                 FRAMES_IN_FLIGHT,
                 &[],
             )
@@ -351,12 +349,12 @@ impl WindowGpu {
         self.create_size_dependent()
     }
 
-    /// A new renderer at `msaa` samples with `texture_filter`, after the GPU is idle.
+    /// A new renderer at `msaa` samples with `render`, after the GPU is idle.
     pub(super) fn rebuild_renderer(
         &mut self,
         options: &WindowOptions,
         msaa: u32,
-        texture_filter: TextureFilter,
+        render: RenderOptions,
     ) -> Result<()> {
         self.wait_idle()?;
         self.destroy_size_dependent();
@@ -370,221 +368,16 @@ impl WindowGpu {
             self.ctx.clone(),
             target,
             &options.assets,
-            Some(texture_filter),
+            render,
             FRAMES_IN_FLIGHT,
             &[],
         )?;
-        log::info!("MSAA {msaa}, {} texture filtering", texture_filter.name());
+        log::info!(
+            "MSAA {msaa}, {} texture filtering, {:?} method",
+            self.renderer.texture_filter().name(),
+            render.method
+        );
         self.create_size_dependent()
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    pub(super) fn frame(
-        &mut self,
-        frame_state: &FrameState,
-        size: (u32, u32),
-        textures: &mut egui::TexturesDelta,
-        primitives: &mut [egui::ClippedPrimitive],
-        pixels_per_point: f32,
-        want_screenshot: bool,
-    ) -> Result<FrameOutcome> {
-        // Only a resize, an out-of-date or a suboptimal swapchain recreate it: its extent is
-        // clamped to what the surface allows, so comparing it with the window's size could ask
-        // for a new swapchain every frame and present none.
-        if self.needs_recreate {
-            let mode = present_mode_of(self.swapchain.present_mode);
-            self.recreate_swapchain(size, mode)?;
-            return Ok(FrameOutcome::Recreated);
-        }
-        let started = Instant::now();
-        let ctx = self.ctx.clone();
-        let device = &ctx.device;
-        let slot_index = self.current;
-        let slot = &mut self.slots[slot_index];
-        // SAFETY: the fence belongs to this slot's last submission (or starts signalled).
-        unsafe {
-            device
-                .wait_for_fences(&[slot.in_flight], true, u64::MAX)
-                .named("vkWaitForFences")?
-        };
-        let gpu_passes = match (&self.timer, slot.timed) {
-            (Some(timer), true) => Some(timer.read(&ctx, slot_index)?),
-            _ => None,
-        };
-        let egui_renderer = self.egui_renderer.as_mut().expect("made in new");
-        let panel_textures = self.panel_textures.as_mut().expect("made in new");
-        panel_textures.release(&ctx, slot_index, egui_renderer);
-        if self.inject_out_of_date > 0 && self.inject_at_acquire {
-            // As if the acquire had returned ERROR_OUT_OF_DATE_KHR: nothing was acquired.
-            self.inject_out_of_date -= 1;
-            self.inject_at_acquire = false;
-            let mode = present_mode_of(self.swapchain.present_mode);
-            self.recreate_swapchain(size, mode)?;
-            return Ok(FrameOutcome::Recreated);
-        }
-        // SAFETY: acquiring with this slot's semaphore, unsignalled since its last wait.
-        let acquired = unsafe {
-            self.swapchain_loader.acquire_next_image(
-                self.swapchain.raw,
-                u64::MAX,
-                slot.image_available,
-                vk::Fence::null(),
-            )
-        };
-        let (image_index, suboptimal) = match acquired {
-            Ok(acquired) => acquired,
-            Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => {
-                let mode = present_mode_of(self.swapchain.present_mode);
-                self.recreate_swapchain(size, mode)?;
-                return Ok(FrameOutcome::Recreated);
-            }
-            Err(result) => {
-                return Err(Error::Vulkan {
-                    call: "vkAcquireNextImageKHR",
-                    result,
-                })
-            }
-        };
-        if suboptimal {
-            self.needs_recreate = true;
-        }
-        let slot = &mut self.slots[slot_index];
-        let cmd = slot.cmd;
-        let image = image_index as usize;
-        // SAFETY: the slot's previous submission has completed (fence waited above).
-        unsafe {
-            device
-                .reset_command_buffer(cmd, vk::CommandBufferResetFlags::empty())
-                .named("vkResetCommandBuffer")?;
-            device
-                .begin_command_buffer(
-                    cmd,
-                    &vk::CommandBufferBeginInfo::default()
-                        .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
-                )
-                .named("vkBeginCommandBuffer")?;
-        }
-        // The panel's new and changed textures, before anything in the frame samples them.
-        let uploading = Instant::now();
-        let uploads = std::mem::take(&mut textures.set)
-            .into_iter()
-            .flat_map(|(id, deltas)| deltas.into_iter().map(move |delta| (id, delta)));
-        let egui_renderer = self.egui_renderer.as_mut().expect("made in new");
-        let panel_textures = self.panel_textures.as_mut().expect("made in new");
-        panel_textures.record_uploads(&ctx, cmd, slot_index, uploads, egui_renderer)?;
-        panel_textures.rename(primitives);
-        let upload_ms = uploading.elapsed().as_secs_f64() * 1e3;
-        let marks = self.timer.as_ref().map(|t| t.marks(slot_index));
-        slot.timed = marks.is_some();
-        let plan = self.renderer.plan(frame_state, self.swapchain.extent, true);
-        self.renderer.record(
-            cmd,
-            &self.framebuffers[image],
-            frame_state,
-            &plan,
-            slot_index,
-            marks,
-        )?;
-        let screenshot = want_screenshot && self.screenshot_buffer.is_some();
-        if screenshot && !self.screenshot_with_panel {
-            self.record_screenshot_copy(cmd, image, false);
-        }
-        let extent = self.swapchain.extent;
-        let begin = vk::RenderPassBeginInfo::default()
-            .render_pass(self.overlay_pass)
-            .framebuffer(self.overlay_framebuffers[image])
-            .render_area(vk::Rect2D {
-                offset: vk::Offset2D::default(),
-                extent,
-            });
-        // SAFETY: recording; the overlay pass draws egui over the finished scene.
-        unsafe {
-            device.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE);
-        }
-        self.egui_renderer
-            .as_mut()
-            .expect("made in new")
-            .cmd_draw(cmd, extent, pixels_per_point, primitives)
-            .map_err(|e| Error::window("the panel's renderer failed to draw", e))?;
-        // This frame may still have drawn what egui frees after it.
-        let freed = std::mem::take(&mut textures.free);
-        self.panel_textures
-            .as_mut()
-            .expect("made in new")
-            .free(slot_index, freed);
-        let slot = &self.slots[slot_index];
-        let render_finished = self.swapchain.render_finished[image];
-        // SAFETY: ends the pass begun above; the semaphores and fence are this frame's.
-        unsafe { device.cmd_end_render_pass(cmd) };
-        if screenshot && self.screenshot_with_panel {
-            self.record_screenshot_copy(cmd, image, true);
-        }
-        // SAFETY: as above.
-        unsafe {
-            device.end_command_buffer(cmd).named("vkEndCommandBuffer")?;
-            let waits = [slot.image_available];
-            let stages = [vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT];
-            let cmds = [cmd];
-            let signals = [render_finished];
-            let submit = [vk::SubmitInfo::default()
-                .wait_semaphores(&waits)
-                .wait_dst_stage_mask(&stages)
-                .command_buffers(&cmds)
-                .signal_semaphores(&signals)];
-            // Reset only now: an error between the wait and here leaves the fence signalled,
-            // so the next wait on it cannot hang.
-            ctx.before_submit("a frame's commands")?;
-            device
-                .reset_fences(&[slot.in_flight])
-                .named("vkResetFences")?;
-            device
-                .queue_submit(ctx.queue, &submit, slot.in_flight)
-                .named("vkQueueSubmit")?;
-        }
-        let cpu_ms = started.elapsed().as_secs_f64() * 1e3;
-        let swapchains = [self.swapchain.raw];
-        let indices = [image_index];
-        let waits = [render_finished];
-        let present = vk::PresentInfoKHR::default()
-            .wait_semaphores(&waits)
-            .swapchains(&swapchains)
-            .image_indices(&indices);
-        // SAFETY: presenting the image rendered above, after its semaphore.
-        match unsafe { self.swapchain_loader.queue_present(ctx.queue, &present) } {
-            Ok(false) => {}
-            Ok(true) | Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => self.needs_recreate = true,
-            Err(result) => {
-                return Err(Error::Vulkan {
-                    call: "vkQueuePresentKHR",
-                    result,
-                })
-            }
-        }
-        if self.inject_out_of_date > 0 && !self.inject_at_acquire {
-            // As if the present had returned ERROR_OUT_OF_DATE_KHR (the image was presented).
-            self.inject_out_of_date -= 1;
-            self.inject_at_acquire = true;
-            self.needs_recreate = true;
-        }
-        self.current = (self.current + 1) % FRAMES_IN_FLIGHT;
-        let shot = if screenshot {
-            // SAFETY: wait for this frame only; its copy is then in the host-visible buffer.
-            unsafe {
-                device
-                    .wait_for_fences(&[slot.in_flight], true, u64::MAX)
-                    .named("vkWaitForFences")?
-            };
-            Some(self.read_screenshot())
-        } else {
-            None
-        };
-        Ok(FrameOutcome::Presented {
-            cpu_ms,
-            upload_ms,
-            gpu_passes,
-            plan: plan.stats,
-            screenshot: shot,
-        })
     }
 }
 

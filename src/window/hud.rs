@@ -4,6 +4,7 @@
 
 use std::collections::VecDeque;
 
+use crate::plan::ReflectionMethod;
 use crate::plan::{DrawCounts, PlanStats};
 use crate::scene::Stage;
 use crate::texture_filter::TextureFilter;
@@ -101,6 +102,20 @@ pub fn panel(
                     }
                 }
             });
+            ui.horizontal(|ui| {
+                ui.label("reflection");
+                ui.radio_value(&mut state.method, ReflectionMethod::Stencil, "stencil");
+                ui.radio_value(&mut state.method, ReflectionMethod::Texture, "texture");
+            });
+            if state.method == ReflectionMethod::Texture {
+                let range = crate::plan::REFLECTION_SCALES;
+                // In steps of 0.05: each change rebuilds the renderer and its targets.
+                ui.add(
+                    egui::Slider::new(&mut state.reflection_scale, *range.start()..=*range.end())
+                        .step_by(0.05)
+                        .text("reflection scale"),
+                );
+            }
             ui.checkbox(&mut state.animate, "animate");
             let mut jumping = state.jumping();
             if ui.checkbox(&mut jumping, "jump (Space)").changed() {

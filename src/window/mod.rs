@@ -11,6 +11,7 @@
 pub mod controls;
 mod hud;
 
+mod frame;
 mod gpu;
 mod overlay;
 mod panel_textures;
@@ -48,8 +49,8 @@ pub struct WindowOptions {
     pub size: (u32, u32),
     pub present_mode: PresentMode,
     pub depth_format: Option<DepthFormat>,
-    /// `None` takes the best the device has.
-    pub texture_filter: Option<crate::texture_filter::TextureFilter>,
+    /// Texture filtering (the panel changes it) and the reflection method.
+    pub render: crate::render_options::RenderOptions,
     pub gpu: Option<String>,
     pub validation: Validation,
     /// Exit after this many presented frames.
@@ -153,6 +154,8 @@ pub fn run(options: WindowOptions) -> Result<WindowReport> {
     let state = ViewState {
         animate: options.animate,
         clip: options.clip,
+        method: options.render.method,
+        reflection_scale: options.render.reflection_scale,
         ..ViewState::new(
             options.scene.clone(),
             options.stage,
@@ -326,11 +329,17 @@ impl App {
         self.pending_textures.append(full_output.textures_delta);
         let uploads = !self.pending_textures.set.is_empty();
 
+        let method = (self.state.method, self.state.reflection_scale);
         if self.state.msaa != gpu.renderer.target_format().samples.as_raw()
             || self.state.texture_filter != gpu.renderer.texture_filter()
+            || method != gpu.renderer.method()
         {
-            let (msaa, filter) = (self.state.msaa, self.state.texture_filter);
-            if let Err(err) = gpu.rebuild_renderer(&self.options, msaa, filter) {
+            let render = crate::render_options::RenderOptions {
+                texture_filter: Some(self.state.texture_filter),
+                method: method.0,
+                reflection_scale: method.1,
+            };
+            if let Err(err) = gpu.rebuild_renderer(&self.options, self.state.msaa, render) {
                 return self.fail(event_loop, err);
             }
         }

@@ -15,24 +15,29 @@ use ash::vk;
 use gpu_allocator::MemoryLocation;
 
 use crate::assets::SceneAssets;
-use crate::culling::PixelRect;
+
 use crate::error::VkResultExt;
 use crate::frame::FrameState;
-use crate::gpu_data::{InstanceData, WorldUniforms, GROUND_INDICES, GROUND_QUAD};
-use crate::plan::meshes::{index_range, IndexRange, PackedMeshes};
-use crate::plan::{self, FramePlan, Geometry, MeshInfo, PassKind, PlanOptions, World};
-use crate::plan::{PipelineId, PipelineState};
+use crate::gpu_data::{target_size, InstanceData, WorldUniforms, GROUND_INDICES, GROUND_QUAD};
+use crate::plan::meshes::{IndexRange, PackedMeshes};
+use crate::plan::{self, FramePlan, MeshInfo, PassKind, PlanOptions};
+use crate::plan::{PipelineId, PipelineState, ReflectionMethod};
+use crate::render_options::RenderOptions;
 use crate::scene::ClipMethod;
 use crate::texture_filter::TextureFilter;
 use crate::vk::framebuffers::{Attachments, Framebuffers};
 use crate::vk::ground_texture::{create_sampler, upload_texture};
 use crate::vk::passes::{create_render_pass, TargetFormat};
 use crate::vk::pipelines::{create_pipelines, destroy_pipelines, PipelineLayout, Pipelines};
+use crate::vk::reflection_target::create_reflection_sampler;
 use crate::vk::resources::{Buffer, Image};
 use crate::vk::timing::TimestampMarks;
 use crate::vk::upload::upload_buffer;
 use crate::vk::Context;
 use crate::Result;
+
+mod record;
+use record::FrameRecorder;
 
 /// A frame-in-flight slot's uniforms and instances, and the descriptor set that names them.
 struct FrameSlot {
@@ -53,6 +58,11 @@ pub struct Renderer {
     uniform_stride: u64,
     instances_offset: u64,
     descriptor_pool: vk::DescriptorPool,
+    /// Linear, clamped: the texture method's reflection texture, sampled at screen positions.
+    reflection_sampler: vk::Sampler,
+    /// What the sets' binding 3 names: the reflection texture of the current attachments, or
+    /// the ground texture (a valid image the stencil method never samples there).
+    reflection_view: vk::ImageView,
     sampler: vk::Sampler,
     texture: Image,
     ground_indices: Buffer,
@@ -64,9 +74,11 @@ pub struct Renderer {
     pipelines: Pipelines,
     layout: PipelineLayout,
     /// Indexed by [`PassKind::index`].
-    render_passes: [vk::RenderPass; 3],
+    render_passes: [vk::RenderPass; PassKind::ALL.len()],
     target: TargetFormat,
     texture_filter: TextureFilter,
+    method: ReflectionMethod,
+    reflection_scale: f32,
     ctx: Arc<Context>,
 }
 
@@ -82,11 +94,13 @@ impl Renderer {
         ctx: Arc<Context>,
         target: TargetFormat,
         assets: &SceneAssets,
-        texture_filter: Option<TextureFilter>,
+        options: RenderOptions,
         frames_in_flight: usize,
         overrides: &[(PipelineId, PipelineState)],
     ) -> Result<Renderer> {
-        let texture_filter = TextureFilter::resolve(texture_filter, ctx.sampler_anisotropy)?;
+        options.check()?;
+        let texture_filter =
+            TextureFilter::resolve(options.texture_filter, ctx.sampler_anisotropy)?;
         let limits = &ctx.properties.limits;
         let uniform_stride = align(
             std::mem::size_of::<WorldUniforms>() as u64,
@@ -113,9 +127,13 @@ impl Renderer {
             mesh_info: Vec::new(),
             pipelines: [vk::Pipeline::null(); PipelineId::ALL.len()],
             layout: PipelineLayout::null(),
-            render_passes: [vk::RenderPass::null(); 3],
+            render_passes: [vk::RenderPass::null(); PassKind::ALL.len()],
             target,
             texture_filter,
+            method: options.method,
+            reflection_scale: options.reflection_scale,
+            reflection_sampler: vk::Sampler::null(),
+            reflection_view: vk::ImageView::null(),
             ctx: ctx.clone(),
         };
         renderer.upload_meshes(assets)?;
@@ -144,6 +162,8 @@ impl Renderer {
             overrides,
         )?;
         renderer.sampler = create_sampler(&ctx, texture_filter)?;
+        renderer.reflection_sampler = create_reflection_sampler(&ctx)?;
+        renderer.reflection_view = renderer.texture.view;
         renderer.create_slots(frames_in_flight.max(1))?;
         Ok(renderer)
     }
@@ -181,9 +201,10 @@ impl Renderer {
                 ty: vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
                 descriptor_count: n,
             },
+            // The ground texture and the reflection texture.
             vk::DescriptorPoolSize {
                 ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-                descriptor_count: n,
+                descriptor_count: 2 * n,
             },
             vk::DescriptorPoolSize {
                 ty: vk::DescriptorType::STORAGE_BUFFER,
@@ -271,12 +292,18 @@ impl Renderer {
         ];
         // SAFETY: no pending command buffer uses this set (the caller's guarantee).
         unsafe { self.ctx.device.update_descriptor_sets(&writes, &[]) };
+        self.write_reflection_binding(index);
         Ok(())
     }
 
     /// How the ground's texture is filtered (the requested filter, resolved for the device).
     pub fn texture_filter(&self) -> TextureFilter {
         self.texture_filter
+    }
+
+    /// How stage 4 composes the reflection, and the texture method's scale.
+    pub fn method(&self) -> (ReflectionMethod, f32) {
+        (self.method, self.reflection_scale)
     }
 
     pub fn target_format(&self) -> &TargetFormat {
@@ -288,9 +315,42 @@ impl Renderer {
         &self.mesh_info
     }
 
-    /// Makes the attachments for outputs of `extent`.
-    pub fn create_attachments(&self, extent: vk::Extent2D) -> Result<Attachments> {
-        Attachments::new(&self.ctx, &self.target, extent)
+    /// Makes the attachments for outputs of `extent` (with the texture method, the reflection
+    /// texture's too, which the frame slots' sets then name). The caller guarantees that no
+    /// pending frame uses the renderer's descriptor sets.
+    pub fn create_attachments(&mut self, extent: vk::Extent2D) -> Result<Attachments> {
+        let reflection = (self.method == ReflectionMethod::Texture).then(|| {
+            let (width, height) = RenderOptions {
+                reflection_scale: self.reflection_scale,
+                ..RenderOptions::default()
+            }
+            .reflection_extent(extent.width, extent.height);
+            vk::Extent2D { width, height }
+        });
+        let attachments = Attachments::new(&self.ctx, &self.target, extent, reflection)?;
+        if let Some(texture) = attachments.reflection_texture() {
+            self.reflection_view = texture.view;
+            for index in 0..self.slots.len() {
+                self.write_reflection_binding(index);
+            }
+        }
+        Ok(attachments)
+    }
+
+    /// Points slot `index`'s binding 3 at the current reflection view.
+    fn write_reflection_binding(&self, index: usize) {
+        let image_info = [vk::DescriptorImageInfo {
+            sampler: self.reflection_sampler,
+            image_view: self.reflection_view,
+            image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+        }];
+        let write = [vk::WriteDescriptorSet::default()
+            .dst_set(self.slots[index].set)
+            .dst_binding(3)
+            .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+            .image_info(&image_info)];
+        // SAFETY: no pending command buffer uses this set (the callers' guarantee).
+        unsafe { self.ctx.device.update_descriptor_sets(&write, &[]) };
     }
 
     /// Makes the framebuffers for drawing into `output` (an image view of the target's colour
@@ -319,6 +379,7 @@ impl Renderer {
                 height: extent.height,
                 clip_distance: self.ctx.shader_clip_distance,
                 cull,
+                method: self.method,
             },
         )
     }
@@ -343,7 +404,7 @@ impl Renderer {
         if needed > self.slots[slot].capacity {
             self.grow_slot(slot, needed.next_power_of_two())?;
         }
-        self.write_slot(slot, frame, plan);
+        self.write_slot(slot, frame, plan, framebuffers.extent);
         let recorder = FrameRecorder {
             renderer: self,
             cmd,
@@ -366,13 +427,23 @@ impl Renderer {
     }
 
     /// The world blocks and the instances of the frame, into the slot's mapped buffer.
-    fn write_slot(&mut self, slot: usize, frame: &FrameState, plan: &FramePlan) {
+    fn write_slot(
+        &mut self,
+        slot: usize,
+        frame: &FrameState,
+        plan: &FramePlan,
+        extent: vk::Extent2D,
+    ) {
         let stride = self.uniform_stride as usize;
         let offset = self.instances_offset as usize;
         let mapped = self.slots[slot].buffer.mapped_mut();
         for (i, world) in plan.worlds.iter().enumerate() {
+            let world = WorldUniforms {
+                target_size: target_size(extent.width, extent.height),
+                ..*world
+            };
             mapped[i * stride..i * stride + std::mem::size_of::<WorldUniforms>()]
-                .copy_from_slice(bytemuck::bytes_of(world));
+                .copy_from_slice(bytemuck::bytes_of(&world));
         }
         let size = std::mem::size_of::<InstanceData>();
         let instances: &mut [InstanceData] =
@@ -385,169 +456,6 @@ impl Renderer {
     /// The clip method stage 4 uses for `frame` on this device (`None`: nothing reflected).
     pub fn clip_method(&self, frame: &FrameState) -> Option<ClipMethod> {
         frame.clip_method(self.ctx.shader_clip_distance)
-    }
-}
-
-/// Records one frame's commands.
-struct FrameRecorder<'a> {
-    renderer: &'a Renderer,
-    cmd: vk::CommandBuffer,
-    framebuffers: &'a Framebuffers,
-    set: vk::DescriptorSet,
-    marks: Option<TimestampMarks>,
-}
-
-/// What is bound, so that a draw binds only what changes.
-#[derive(Default)]
-struct Bound {
-    pipeline: Option<PipelineId>,
-    world: Option<World>,
-    ground_buffers: Option<bool>,
-    scissor: Option<PixelRect>,
-}
-
-impl FrameRecorder<'_> {
-    /// Writes timestamp `index` of the frame, if it is timed.
-    fn mark(&self, index: u32, stage: vk::PipelineStageFlags) {
-        if let Some(m) = self.marks {
-            // SAFETY: the query was reset at the start of the frame.
-            unsafe {
-                self.renderer.ctx.device.cmd_write_timestamp(
-                    self.cmd,
-                    stage,
-                    m.pool,
-                    m.first + index,
-                );
-            }
-        }
-    }
-
-    fn record(&self, plan: &FramePlan) {
-        let device = &self.renderer.ctx.device;
-        let extent = self.framebuffers.extent;
-        let full = PixelRect::full(extent.width, extent.height);
-        let mut reflection_marked = false;
-        for pass in &plan.passes {
-            let clears = [
-                vk::ClearValue {
-                    color: vk::ClearColorValue {
-                        float32: plan.clear_color,
-                    },
-                },
-                vk::ClearValue {
-                    depth_stencil: vk::ClearDepthStencilValue {
-                        depth: 1.0,
-                        stencil: 0,
-                    },
-                },
-            ];
-            let begin = vk::RenderPassBeginInfo::default()
-                .render_pass(self.renderer.render_passes[pass.kind.index()])
-                .framebuffer(self.framebuffers.of(pass.kind))
-                .render_area(rect(full))
-                .clear_values(&clears);
-            let viewport = [vk::Viewport {
-                x: 0.0,
-                y: 0.0,
-                width: extent.width as f32,
-                height: extent.height as f32,
-                min_depth: 0.0,
-                max_depth: 1.0,
-            }];
-            // SAFETY: the command buffer is recording, outside a render pass.
-            unsafe {
-                device.cmd_begin_render_pass(self.cmd, &begin, vk::SubpassContents::INLINE);
-                device.cmd_set_viewport(self.cmd, 0, &viewport);
-            }
-            let mut bound = Bound::default();
-            for (i, draw) in pass.draws.iter().enumerate() {
-                if pass.kind == PassKind::Single && i == pass.reflection_draws {
-                    self.mark(1, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
-                    reflection_marked = true;
-                }
-                let scissor = draw.scissor.unwrap_or(full);
-                self.draw(draw, scissor, &mut bound);
-            }
-            if pass.kind == PassKind::Single && pass.draws.len() == pass.reflection_draws {
-                self.mark(1, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
-                reflection_marked = true;
-            }
-            // SAFETY: inside the render pass begun above.
-            unsafe { device.cmd_end_render_pass(self.cmd) };
-            if pass.kind == PassKind::Reflection {
-                self.mark(1, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
-                reflection_marked = true;
-            }
-        }
-        if !reflection_marked {
-            self.mark(1, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
-        }
-    }
-
-    fn draw(&self, draw: &plan::Draw, scissor: PixelRect, bound: &mut Bound) {
-        let r = self.renderer;
-        let device = &r.ctx.device;
-        // SAFETY: recording inside a render pass compatible with every pipeline; the buffers and
-        // the set live as long as the renderer.
-        unsafe {
-            if bound.pipeline != Some(draw.pipeline) {
-                device.cmd_bind_pipeline(
-                    self.cmd,
-                    vk::PipelineBindPoint::GRAPHICS,
-                    r.pipelines[draw.pipeline.index()],
-                );
-                bound.pipeline = Some(draw.pipeline);
-            }
-            if bound.world != Some(draw.world) {
-                let offsets = [(draw.world as u64 * r.uniform_stride) as u32];
-                device.cmd_bind_descriptor_sets(
-                    self.cmd,
-                    vk::PipelineBindPoint::GRAPHICS,
-                    r.layout.layout,
-                    0,
-                    &[self.set],
-                    &offsets,
-                );
-                bound.world = Some(draw.world);
-            }
-            if bound.scissor != Some(scissor) {
-                device.cmd_set_scissor(self.cmd, 0, &[rect(scissor)]);
-                bound.scissor = Some(scissor);
-            }
-            let ground = draw.geometry == Geometry::Ground;
-            if bound.ground_buffers != Some(ground) {
-                let (vertices, indices, index_type) = if ground {
-                    (&r.ground_vertices, &r.ground_indices, vk::IndexType::UINT16)
-                } else {
-                    (&r.mesh_vertices, &r.mesh_indices, vk::IndexType::UINT32)
-                };
-                device.cmd_bind_vertex_buffers(self.cmd, 0, &[vertices.raw], &[0]);
-                device.cmd_bind_index_buffer(self.cmd, indices.raw, 0, index_type);
-                bound.ground_buffers = Some(ground);
-            }
-            let range = index_range(draw.geometry, &r.meshes);
-            device.cmd_draw_indexed(
-                self.cmd,
-                range.index_count,
-                draw.instances.end - draw.instances.start,
-                range.first_index,
-                range.base_vertex,
-                draw.instances.start,
-            );
-        }
-    }
-}
-
-fn rect(r: PixelRect) -> vk::Rect2D {
-    vk::Rect2D {
-        offset: vk::Offset2D {
-            x: r.x as i32,
-            y: r.y as i32,
-        },
-        extent: vk::Extent2D {
-            width: r.width,
-            height: r.height,
-        },
     }
 }
 
@@ -566,6 +474,7 @@ impl Drop for Renderer {
             ctx.device
                 .destroy_descriptor_pool(self.descriptor_pool, None);
             ctx.device.destroy_sampler(self.sampler, None);
+            ctx.device.destroy_sampler(self.reflection_sampler, None);
         }
         destroy_pipelines(&ctx, &self.pipelines);
         // SAFETY: as above.

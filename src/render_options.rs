@@ -1,0 +1,49 @@
+//! What a renderer of either backend does beyond the scene and the target: how the ground's
+//! texture is filtered (`texture_filter`) and how stage 4 composes the reflection
+//! ([`ReflectionMethod`]).
+
+use crate::plan::{self, ReflectionMethod};
+use crate::texture_filter::TextureFilter;
+use crate::{Error, Result};
+
+/// What a renderer does beyond the scene and the target: how the ground's texture is filtered,
+/// and how stage 4 composes the reflection (with the texture method, at what scale of the
+/// frame's size the reflection is drawn, in [`plan::REFLECTION_SCALES`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RenderOptions {
+    /// `None`: the best the device has.
+    pub texture_filter: Option<TextureFilter>,
+    pub method: ReflectionMethod,
+    pub reflection_scale: f32,
+}
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        RenderOptions {
+            texture_filter: None,
+            method: ReflectionMethod::Stencil,
+            reflection_scale: 1.0,
+        }
+    }
+}
+
+impl RenderOptions {
+    /// Refuses a reflection scale outside its range.
+    pub fn check(&self) -> Result<()> {
+        if !plan::REFLECTION_SCALES.contains(&self.reflection_scale) {
+            return Err(Error::InvalidArgument(format!(
+                "--reflection-scale must be in [{}, {}], got {}",
+                plan::REFLECTION_SCALES.start(),
+                plan::REFLECTION_SCALES.end(),
+                self.reflection_scale
+            )));
+        }
+        Ok(())
+    }
+
+    /// The reflection texture's size for a `width × height` frame (at least a pixel a side).
+    pub fn reflection_extent(&self, width: u32, height: u32) -> (u32, u32) {
+        let side = |s: u32| ((s as f32 * self.reflection_scale).round() as u32).max(1);
+        (side(width), side(height))
+    }
+}

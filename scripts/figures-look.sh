@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Renders the README's figures of the options beyond the seed's look (texture filtering,
-# Fresnel weighting) into docs/figures/look/, each with the command the README gives beside it.
+# Fresnel weighting, the texture method) into docs/figures/look/, each with the command the README gives beside it.
 # Run from the repository root after `cargo build --release`.
 set -euo pipefail
 r=${REFLECTOR:-target/release/reflector}
@@ -15,3 +15,6 @@ grazing=(--eye 0,-0.7,0 --look-at 0,-1,-3 --alpha 1)
 for filter in bilinear trilinear anisotropic; do
   "$r" render "${grazing[@]}" --texture-filter "$filter" --out "$out/grazing-$filter.png"
 done
+# The texture method at full and at a quarter scale.
+"$r" render --method texture --out "$out/texture-1.png"
+"$r" render --method texture --reflection-scale 0.25 --out "$out/texture-0.25.png"

@@ -16,7 +16,6 @@ use planar_reflector::fresnel;
 use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::render_options::RenderOptions;
 use planar_reflector::scene::{Scene, Stage};
-use planar_reflector::wgpu_renderer::{WgpuRenderer, WgpuSettings};
 
 const W: u32 = 430;
 const H: u32 = 270;
@@ -51,14 +50,7 @@ fn renders(scene: &Scene) -> [RgbaImage; 2] {
         let mut r = OffscreenRenderer::new(ctx.clone(), settings, &assets).unwrap();
         r.render_frame(&frame).unwrap().color
     });
-    let settings = WgpuSettings {
-        width: W,
-        height: H,
-        samples: 4,
-        stencil_readback: false,
-        render: RenderOptions::default(),
-    };
-    let mut w = WgpuRenderer::new(None, true, settings, &assets, &[]).expect("wgpu");
+    let mut w = wgpu_msaa4(W, H, RenderOptions::default(), &assets);
     [vulkan, w.render_frame(&frame).unwrap().color]
 }
 

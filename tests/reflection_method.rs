@@ -14,7 +14,6 @@ use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::plan::ReflectionMethod;
 use planar_reflector::render_options::RenderOptions;
 use planar_reflector::scene::{Scene, Stage};
-use planar_reflector::wgpu_renderer::{WgpuRenderer, WgpuSettings};
 
 const W: u32 = 430;
 const H: u32 = 270;
@@ -46,14 +45,7 @@ fn frames(render: RenderOptions) -> Vec<[RgbaImage; 2]> {
             .map(|&t| r.render_frame(&frame(t)).unwrap().color)
             .collect()
     });
-    let settings = WgpuSettings {
-        width: W,
-        height: H,
-        samples: 4,
-        stencil_readback: false,
-        render,
-    };
-    let mut w = WgpuRenderer::new(None, true, settings, &assets, &[]).expect("wgpu");
+    let mut w = wgpu_msaa4(W, H, render, &assets);
     vulkan
         .into_iter()
         .zip(TIMES)

@@ -22,7 +22,6 @@ use planar_reflector::reference::{ReferenceOptions, ReferenceScene};
 use planar_reflector::render_options::RenderOptions;
 use planar_reflector::scene::{Material, MeshSource, Object, Scene, Stage};
 use planar_reflector::teapot::Mesh;
-use planar_reflector::wgpu_renderer::{WgpuRenderer, WgpuSettings};
 
 const W: u32 = 430;
 const H: u32 = 270;
@@ -213,14 +212,7 @@ fn shade_sphere(mirrored: bool) {
         let mut r = OffscreenRenderer::new(ctx.clone(), settings, &assets).unwrap();
         check("vulkan", &r.render_frame(&frame).unwrap().color);
     });
-    let settings = WgpuSettings {
-        width: W,
-        height: H,
-        samples: 4,
-        stencil_readback: false,
-        render: RenderOptions::default(),
-    };
-    let mut w = WgpuRenderer::new(None, true, settings, &assets, &[]).expect("wgpu");
+    let mut w = wgpu_msaa4(W, H, RenderOptions::default(), &assets);
     check("wgpu", &w.render_frame(&frame).unwrap().color);
 }
 

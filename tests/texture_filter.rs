@@ -14,7 +14,6 @@ use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::render_options::RenderOptions;
 use planar_reflector::scene::{Scene, Stage};
 use planar_reflector::texture_filter::TextureFilter;
-use planar_reflector::wgpu_renderer::{WgpuRenderer, WgpuSettings};
 
 const W: u32 = 430;
 const H: u32 = 270;
@@ -57,17 +56,15 @@ fn render(texture: &RgbaImage, filter: TextureFilter) -> [RgbaImage; 2] {
         assert_eq!(r.texture_filter(), filter);
         r.render_frame(&frame).unwrap().color
     });
-    let settings = WgpuSettings {
-        width: W,
-        height: H,
-        samples: 4,
-        stencil_readback: false,
-        render: RenderOptions {
+    let mut w = wgpu_msaa4(
+        W,
+        H,
+        RenderOptions {
             texture_filter: Some(filter),
             ..RenderOptions::default()
         },
-    };
-    let mut w = WgpuRenderer::new(None, true, settings, &assets, &[]).expect("wgpu");
+        &assets,
+    );
     assert_eq!(w.texture_filter(), filter);
     [vulkan, w.render_frame(&frame).unwrap().color]
 }

@@ -11,10 +11,12 @@ use planar_reflector::coverage::{classify, screen_polygon, Coverage};
 use planar_reflector::frame::FrameState;
 use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::plan::{state_of, PipelineId, StencilUse};
+use planar_reflector::render_options::RenderOptions;
 use planar_reflector::scene::Scene;
 use planar_reflector::teapot::Mesh;
 use planar_reflector::vk::context::Validation;
 use planar_reflector::vk::{Context, ContextOptions};
+use planar_reflector::wgpu_renderer::{WgpuRenderer, WgpuSettings};
 use planar_reflector::{assets, scene};
 
 /// Runs `f` with a context that has validation and synchronization validation on, then destroys
@@ -197,4 +199,22 @@ pub fn output_dir() -> std::path::PathBuf {
     let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("test-output");
     std::fs::create_dir_all(&dir).unwrap();
     dir
+}
+
+/// The wgpu renderer at MSAA 4 on a `width × height` target with `render`, validated, drawing
+/// `assets`, on the first Vulkan adapter (the device the Vulkan tests take).
+pub fn wgpu_msaa4(
+    width: u32,
+    height: u32,
+    render: RenderOptions,
+    assets: &SceneAssets,
+) -> WgpuRenderer {
+    let settings = WgpuSettings {
+        width,
+        height,
+        samples: 4,
+        stencil_readback: false,
+        render,
+    };
+    WgpuRenderer::new(None, true, settings, assets, &[]).expect("wgpu on a Vulkan adapter")
 }

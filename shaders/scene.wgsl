@@ -142,12 +142,14 @@ fn fs_ground(in: GroundOut) -> @location(0) vec4<f32> {
         alpha = 1.0 - (f0 + (1.0 - f0) * pow(1.0 - cos_theta, 5.0));
     }
     let texel = textureSample(ground_texture, ground_sampler, in.uv).rgb;
-    let mirror = textureSample(
-        reflection_texture,
-        reflection_sampler,
-        in.clip.xy * world.target_size.zw,
-    ).rgb;
+    // An override is uniform, so the sample may sit under it: the stencil method's ground
+    // fetches no reflection texel.
     if (SAMPLE_REFLECTION) {
+        let mirror = textureSample(
+            reflection_texture,
+            reflection_sampler,
+            in.clip.xy * world.target_size.zw,
+        ).rgb;
         return vec4<f32>(alpha * texel + (1.0 - alpha) * mirror, 1.0);
     }
     return vec4<f32>(texel, alpha);

@@ -77,8 +77,8 @@ pub struct Renderer {
     render_passes: [vk::RenderPass; PassKind::ALL.len()],
     target: TargetFormat,
     texture_filter: TextureFilter,
-    method: ReflectionMethod,
-    reflection_scale: f32,
+    /// The options made with (the texture filter as asked for; `texture_filter` is resolved).
+    options: RenderOptions,
     ctx: Arc<Context>,
 }
 
@@ -130,8 +130,7 @@ impl Renderer {
             render_passes: [vk::RenderPass::null(); PassKind::ALL.len()],
             target,
             texture_filter,
-            method: options.method,
-            reflection_scale: options.reflection_scale,
+            options,
             reflection_sampler: vk::Sampler::null(),
             reflection_view: vk::ImageView::null(),
             ctx: ctx.clone(),
@@ -303,7 +302,7 @@ impl Renderer {
 
     /// How stage 4 composes the reflection, and the texture method's scale.
     pub fn method(&self) -> (ReflectionMethod, f32) {
-        (self.method, self.reflection_scale)
+        (self.options.method, self.options.reflection_scale)
     }
 
     pub fn target_format(&self) -> &TargetFormat {
@@ -319,12 +318,8 @@ impl Renderer {
     /// texture's too, which the frame slots' sets then name). The caller guarantees that no
     /// pending frame uses the renderer's descriptor sets.
     pub fn create_attachments(&mut self, extent: vk::Extent2D) -> Result<Attachments> {
-        let reflection = (self.method == ReflectionMethod::Texture).then(|| {
-            let (width, height) = RenderOptions {
-                reflection_scale: self.reflection_scale,
-                ..RenderOptions::default()
-            }
-            .reflection_extent(extent.width, extent.height);
+        let reflection = (self.options.method == ReflectionMethod::Texture).then(|| {
+            let (width, height) = self.options.reflection_extent(extent.width, extent.height);
             vk::Extent2D { width, height }
         });
         let attachments = Attachments::new(&self.ctx, &self.target, extent, reflection)?;
@@ -379,7 +374,7 @@ impl Renderer {
                 height: extent.height,
                 clip_distance: self.ctx.shader_clip_distance,
                 cull,
-                method: self.method,
+                method: self.options.method,
             },
         )
     }

@@ -33,6 +33,28 @@ pub(super) struct ReflectionTargets {
     pub(super) height: u32,
 }
 
+/// A single-level 2D texture of `size` to draw into (or sample, as `usage` says).
+fn attachment(
+    device: &wgpu::Device,
+    (width, height): (u32, u32),
+    (label, format, samples, usage): (&str, wgpu::TextureFormat, u32, wgpu::TextureUsages),
+) -> wgpu::Texture {
+    device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: samples,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage,
+        view_formats: &[],
+    })
+}
+
 /// Bytes per row of a buffer copy, padded to WebGPU's 256-byte alignment.
 fn padded_row(bytes: u32) -> u32 {
     bytes.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT
@@ -49,22 +71,9 @@ fn readback_buffer(device: &wgpu::Device, label: &str, size: u64) -> wgpu::Buffe
 
 impl Targets {
     pub(super) fn new(device: &wgpu::Device, settings: &WgpuSettings) -> Targets {
-        let size = wgpu::Extent3d {
-            width: settings.width,
-            height: settings.height,
-            depth_or_array_layers: 1,
-        };
+        let frame_size = (settings.width, settings.height);
         let target = |label, format, samples, usage| {
-            device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size,
-                mip_level_count: 1,
-                sample_count: samples,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage,
-                view_formats: &[],
-            })
+            attachment(device, frame_size, (label, format, samples, usage))
         };
         let output = target(
             "output",
@@ -105,23 +114,8 @@ impl Targets {
             let (width, height) = settings
                 .render
                 .reflection_extent(settings.width, settings.height);
-            let size = wgpu::Extent3d {
-                width,
-                height,
-                depth_or_array_layers: 1,
-            };
             let target = |label, format, samples, usage| {
-                device
-                    .create_texture(&wgpu::TextureDescriptor {
-                        label: Some(label),
-                        size,
-                        mip_level_count: 1,
-                        sample_count: samples,
-                        dimension: wgpu::TextureDimension::D2,
-                        format,
-                        usage,
-                        view_formats: &[],
-                    })
+                attachment(device, (width, height), (label, format, samples, usage))
                     .create_view(&Default::default())
             };
             ReflectionTargets {

@@ -186,22 +186,31 @@ fn a_finer_search_tessellation_no_longer_changes_the_image() {
     );
 }
 
+/// The default setting at W × H, and its frame at t = 0.5 with the classes of its pixels.
+fn default_rendered(
+    ctx: &Arc<planar_reflector::vk::Context>,
+    scene: &Scene,
+    assets: &planar_reflector::assets::SceneAssets,
+) -> (Setting, measure::Rendered) {
+    let setting = Setting {
+        width: W,
+        height: H,
+        ..Setting::DEFAULT
+    };
+    let mut renderer = AnyRenderer::new(ctx, true, &setting, assets, None).unwrap();
+    let rendered =
+        measure::render_with_coverage(ctx, true, &mut renderer, &setting, scene, assets, 0.5)
+            .unwrap();
+    (setting, rendered)
+}
+
 #[test]
 fn vulkan_is_within_the_error_budget_and_a_broken_blend_is_not() {
     let scene = Scene::default();
     let assets = assets_of(&scene);
     let reference = trace(&scene, &assets, 64, 64, 0, W, H);
     with_validated_context(|ctx| {
-        let setting = Setting {
-            width: W,
-            height: H,
-            ..Setting::DEFAULT
-        };
-        let mut renderer = AnyRenderer::new(ctx, true, &setting, &assets, None).unwrap();
-        let rendered =
-            measure::render_with_coverage(ctx, true, &mut renderer, &setting, &scene, &assets, 0.5)
-                .unwrap();
-        drop(renderer);
+        let (setting, rendered) = default_rendered(ctx, &scene, &assets);
         let error = measure::error_against(&reference, &rendered);
         println!("{error:?}");
         assert!(error.flip_mean < 0.01, "mean FLIP {}", error.flip_mean);
@@ -272,15 +281,7 @@ fn vulkan_with_fresnel_matches_the_reference_with_fresnel_and_not_without() {
     plain.reflector.fresnel = false;
     let without = trace(&plain, &assets, 64, 64, 0, W, H);
     with_validated_context(|ctx| {
-        let setting = Setting {
-            width: W,
-            height: H,
-            ..Setting::DEFAULT
-        };
-        let mut renderer = AnyRenderer::new(ctx, true, &setting, &assets, None).unwrap();
-        let rendered =
-            measure::render_with_coverage(ctx, true, &mut renderer, &setting, &scene, &assets, 0.5)
-                .unwrap();
+        let (_, rendered) = default_rendered(ctx, &scene, &assets);
         let good = measure::error_against(&with, &rendered);
         let bad = measure::error_against(&without, &rendered);
         println!("fresnel: {good:?}\nagainst a reference without it: {bad:?}");

@@ -416,7 +416,8 @@ fn under_xvfb_within(args: &[&str], limit: std::time::Duration, name: &str) -> (
 }
 
 /// An out-of-memory injected at each device allocation the window makes in turn (its renderer,
-/// attachments, screenshot buffer, the panel's textures and their staging), counted until a run
+/// attachments and the texture method's reflection target, screenshot buffer, the panel's
+/// textures and their staging), counted until a run
 /// makes no allocation that fails: each ends in exit code 1 and one line naming the allocation,
 /// within 60 s, with no validation message (an object left at device destruction is one).
 #[test]
@@ -425,9 +426,12 @@ fn every_allocation_failure_in_the_window_is_named_and_leaks_nothing() {
     let mut failed = 0;
     for k in 1..=80u64 {
         let n = k.to_string();
+        // The texture method: its reflection target's allocations come on top of the frame's.
         let args = [
             "--frames",
             "5",
+            "--method",
+            "texture",
             "--validation",
             "--inject-allocation-failure",
             &n,

@@ -19,7 +19,7 @@ use crate::Result;
 pub struct Attachments {
     // Fields in reverse creation order.
     /// The texture method's reflection target (its own extent).
-    pub reflection: Option<ReflectionTarget>,
+    pub reflection: Option<Box<ReflectionTarget>>,
     /// Single-sample depth-stencil the final stencil is resolved into (multisampled read-back).
     pub depth_resolve: Option<Image>,
     pub depth_stencil: Image,
@@ -91,7 +91,7 @@ impl Attachments {
             }
         }
         if let Some(extent) = reflection {
-            this.reflection = Some(ReflectionTarget::new(ctx, target, extent)?);
+            this.reflection = Some(Box::new(ReflectionTarget::new(ctx, target, extent)?));
         }
         Ok(this)
     }

@@ -8,8 +8,9 @@ use std::sync::Arc;
 
 use ash::vk;
 
+use super::framebuffers::Attachments;
 use super::passes::TargetFormat;
-use super::resources::{color_image_barrier, Image, ImageDesc, DEPTH_STENCIL};
+use super::resources::{color_image_barrier, Image, ImageDesc};
 use super::Context;
 use crate::error::VkResultExt;
 use crate::Result;
@@ -17,9 +18,9 @@ use crate::Result;
 /// Owns its images; destroyed with it (the owner has waited for the frames that used them).
 pub struct ReflectionTarget {
     // Fields in reverse creation order.
-    /// Multisampled colour; `None` at one sample, where the texture is the colour attachment.
-    pub color: Option<Image>,
-    pub depth_stencil: Image,
+    /// Multisampled colour (at more than one sample) and depth-stencil: the frame's kind of
+    /// attachments, at this target's extent.
+    attachments: Attachments,
     /// Single sample, sampled by the ground.
     pub texture: Image,
     pub extent: vk::Extent2D,
@@ -28,14 +29,7 @@ pub struct ReflectionTarget {
 
 impl ReflectionTarget {
     pub fn new(ctx: &Arc<Context>, target: &TargetFormat, extent: vk::Extent2D) -> Result<Self> {
-        let mut this = ReflectionTarget {
-            color: None,
-            depth_stencil: Image::null(),
-            texture: Image::null(),
-            extent,
-            ctx: ctx.clone(),
-        };
-        this.texture = Image::new(
+        let mut texture = Image::new(
             ctx,
             &ImageDesc {
                 name: "reflection texture",
@@ -47,79 +41,70 @@ impl ReflectionTarget {
                 mip_levels: 1,
             },
         )?;
-        this.depth_stencil = Image::new(
-            ctx,
-            &ImageDesc {
-                name: "reflection depth-stencil",
-                format: target.depth_format,
-                extent,
-                samples: target.samples,
-                usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
-                aspect: DEPTH_STENCIL,
-                mip_levels: 1,
-            },
-        )?;
         // Every pipeline's layout names the texture (binding 3), and the validation layer holds
         // a descriptor a shader declares to its layout even where a specialization constant
         // leaves it unread: the texture starts out in the layout it is sampled in.
-        let texture = this.texture.raw;
-        ctx.submit_and_wait(|cmd| {
-            let barrier = color_image_barrier(
-                texture,
-                (
-                    vk::ImageLayout::UNDEFINED,
-                    vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-                ),
-                (vk::AccessFlags::empty(), vk::AccessFlags::SHADER_READ),
-            );
-            // SAFETY: recording into a fresh command buffer; the image is live.
-            unsafe {
-                ctx.device.cmd_pipeline_barrier(
-                    cmd,
-                    vk::PipelineStageFlags::TOP_OF_PIPE,
-                    vk::PipelineStageFlags::FRAGMENT_SHADER,
-                    vk::DependencyFlags::empty(),
-                    &[],
-                    &[],
-                    &[barrier],
+        let raw = texture.raw;
+        let made = ctx
+            .submit_and_wait(|cmd| {
+                let barrier = color_image_barrier(
+                    raw,
+                    (
+                        vk::ImageLayout::UNDEFINED,
+                        vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                    ),
+                    (vk::AccessFlags::empty(), vk::AccessFlags::SHADER_READ),
                 );
+                // SAFETY: recording into a fresh command buffer; the image is live.
+                unsafe {
+                    ctx.device.cmd_pipeline_barrier(
+                        cmd,
+                        vk::PipelineStageFlags::TOP_OF_PIPE,
+                        vk::PipelineStageFlags::FRAGMENT_SHADER,
+                        vk::DependencyFlags::empty(),
+                        &[],
+                        &[],
+                        &[barrier],
+                    );
+                }
+            })
+            // Nothing of the reflection target's is read back.
+            .and_then(|()| {
+                let target = TargetFormat {
+                    stencil_readback: false,
+                    ..*target
+                };
+                Attachments::new(ctx, &target, extent, None)
+            });
+        match made {
+            Ok(attachments) => Ok(ReflectionTarget {
+                attachments,
+                texture,
+                extent,
+                ctx: ctx.clone(),
+            }),
+            Err(err) => {
+                texture.destroy(ctx);
+                Err(err)
             }
-        })?;
-        if target.multisampled() {
-            this.color = Some(Image::new(
-                ctx,
-                &ImageDesc {
-                    name: "reflection multisampled colour",
-                    format: target.color_format,
-                    extent,
-                    samples: target.samples,
-                    usage: vk::ImageUsageFlags::COLOR_ATTACHMENT,
-                    aspect: vk::ImageAspectFlags::COLOR,
-                    mip_levels: 1,
-                },
-            )?);
         }
-        Ok(this)
     }
 
     /// The views of the reflection pass's framebuffer, in its attachment order (colour,
     /// depth-stencil, resolve target).
     pub fn views(&self) -> Vec<vk::ImageView> {
-        match &self.color {
-            Some(color) => vec![color.view, self.depth_stencil.view, self.texture.view],
-            None => vec![self.texture.view, self.depth_stencil.view],
+        let depth_stencil = self.attachments.depth_stencil.view;
+        match &self.attachments.color {
+            Some(color) => vec![color.view, depth_stencil, self.texture.view],
+            None => vec![self.texture.view, depth_stencil],
         }
     }
 }
 
 impl Drop for ReflectionTarget {
     fn drop(&mut self) {
-        let ctx = self.ctx.clone();
-        if let Some(image) = &mut self.color {
-            image.destroy(&ctx);
-        }
-        self.depth_stencil.destroy(&ctx);
-        self.texture.destroy(&ctx);
+        // The attachments destroy themselves as a field, after this.
+        self.texture.destroy(&self.ctx.clone());
     }
 }
 

@@ -27,7 +27,7 @@
 //! what makes pass 2's loads see pass 1's stores, the hazard of wgpu issue 5231. Out of the final
 //! pass (`0 → EXTERNAL`): colour and depth-stencil writes, resolves included, before the consumer
 //! of the output (transfer for read-back, the presentation engine's semaphore for a swapchain).
-//! The reflection pass has the same outgoing dependency, so that the three passes stay
+//! The reflection pass has the same outgoing dependency, so that the four passes stay
 //! compatible and one pipeline per state serves them all.
 
 use ash::vk;

@@ -1,6 +1,6 @@
 //! The scene's pipelines, made from the plan's table of states (`crate::plan::states`): one per
 //! [`PipelineId`], created against the single-pass render pass and used in every pass, since all
-//! three are compatible (same attachments' formats and samples, one subpass each, for which
+//! four are compatible (same attachments' formats and samples, one subpass each, for which
 //! Vulkan ignores the resolve attachments in compatibility).
 
 use std::io::Cursor;

@@ -13,6 +13,7 @@ layout(set = 0, binding = 0) uniform World {
     vec4 light_terms;      // x = Le, y = La, z = ground alpha, w = 1 for Fresnel weighting
     vec4 clip_plane;       // the clip-distance and discard methods keep dot(clip_plane, p) >= 0
     vec4 target_size;      // width, height, 1/width, 1/height of the frame's target
+    vec4 gloss;            // x = lobe angle σθ (0: sharp), y = P₁₁, z = 1: write ρ in alpha
 } world;
 
 struct Instance {

@@ -17,6 +17,63 @@ layout(location = 0) out vec4 out_color;
 // texture over the reflection itself; otherwise it is blended over what lies beneath.
 layout(constant_id = 0) const bool SAMPLE_REFLECTION = false;
 
+// An alpha at least this is the clear colour's (ρ = 1): nothing reflected there.
+const float NOTHING_REFLECTED = 0.998;
+
+// The level of the reflection's pyramid that blurs by `sigma` level-0 texels (src/gloss.rs,
+// `lod_for_sigma`).
+float level_for(float sigma) {
+    float last = float(textureQueryLevels(reflection_texture) - 1);
+    return clamp(0.5 * log2((sigma * sigma + 0.25) / (5.0 / 12.0)), 0.0, last);
+}
+
+// The least blur factor of what is reflected in the 2 × 2 texels of the pyramid's level `k`
+// around `at` (each the least of its footprint), 1 where nothing is. Fetched, not filtered: a
+// filter would mix the clear colour's 1 into the factors.
+float least_near(vec2 at, int k) {
+    ivec2 size = textureSize(reflection_texture, k);
+    ivec2 base = ivec2(floor(at * vec2(size) - 0.5));
+    float rho = 1.0;
+    for (int i = 0; i < 4; i++) {
+        ivec2 texel = clamp(base + ivec2(i & 1, i >> 1), ivec2(0), size - 1);
+        rho = min(rho, texelFetch(reflection_texture, texel, k).a);
+    }
+    return rho;
+}
+
+// The blur factor of the reflections nearest to `at`, where nothing is reflected at `at` itself:
+// the least of the finest level whose texels around `at` hold some, 1 if none does. That level
+// is as coarse as the distance to the nearest reflection, so the factor is a local one, and the
+// least is what keeps a contact sharp from outside. (A scan: a bisection over the levels, which
+// holding some should be monotone in, left speckles where odd level sizes break the nesting.)
+float nearest_reflected(vec2 at) {
+    int levels = textureQueryLevels(reflection_texture);
+    for (int k = 0; k < levels; k++) {
+        float rho = least_near(at, k);
+        if (rho < NOTHING_REFLECTED) {
+            return rho;
+        }
+    }
+    return 1.0;
+}
+
+// The reflection at `at` (0..1 across the texture): level 0 for a sharp mirror; for a rough one
+// the level of a Gaussian of σθ·ρ·f texels (src/gloss.rs). ρ is the pixel's own blur factor
+// where something is reflected; where nothing is, that of the reflections nearest to it, so that
+// a reflection spreads over the clear colour as far as its own blur reaches, and no farther.
+vec3 reflection_at(vec2 at) {
+    if (world.gloss.x <= 0.0) {
+        return textureLod(reflection_texture, at, 0.0).rgb;
+    }
+    float focal = world.gloss.y * 0.5 * float(textureSize(reflection_texture, 0).y);
+    float texels = world.gloss.x * focal;
+    float rho = textureLod(reflection_texture, at, 0.0).a;
+    if (rho >= NOTHING_REFLECTED) {
+        rho = nearest_reflected(at);
+    }
+    return textureLod(reflection_texture, at, level_for(texels * rho)).rgb;
+}
+
 // The ground is unlit: its texture colour with the ground alpha, blended over what lies beneath.
 // With Fresnel weighting (src/fresnel.rs) the alpha is 1 − F(θ), Schlick's reflectance with
 // F0 = 1 − alpha at the angle between the view ray and the normal.
@@ -29,7 +86,7 @@ void main() {
     }
     vec3 texel = texture(ground_texture, uv).rgb;
     if (SAMPLE_REFLECTION) {
-        vec3 mirror = texture(reflection_texture, gl_FragCoord.xy * world.target_size.zw).rgb;
+        vec3 mirror = reflection_at(gl_FragCoord.xy * world.target_size.zw);
         out_color = vec4(alpha * texel + (1.0 - alpha) * mirror, 1.0);
     } else {
         out_color = vec4(texel, alpha);

@@ -15,6 +15,7 @@ struct World {
     light_terms: vec4<f32>,        // x = Le, y = La, z = ground alpha, w = 1 for Fresnel
     clip_plane: vec4<f32>,         // the discard method keeps dot(clip_plane, p) >= 0
     target_size: vec4<f32>,        // width, height, 1/width, 1/height of the frame's target
+    gloss: vec4<f32>,              // x = lobe angle σθ (0: sharp), y = P₁₁, z = 1: write ρ
 };
 
 struct Instance {
@@ -102,7 +103,13 @@ fn fs_mesh(in: MeshOut, @builtin(front_facing) front: bool) -> @location(0) vec4
     if (n_dot_l > 0.0) {
         specular = vec3<f32>(ks * pow(max(dot(n, h), 0.0), shininess));
     }
-    return vec4<f32>(la * in.base_color + le * (diffuse + specular), 1.0);
+    // The texture method's reflection keeps the blur factor ρ in alpha (shaders/mesh.frag).
+    var rho = 1.0;
+    if (world.gloss.z > 0.5) {
+        let h = max(dot(world.clip_plane, vec4<f32>(in.world_position, 1.0)), 0.0);
+        rho = h / (h - world.clip_plane.w);
+    }
+    return vec4<f32>(la * in.base_color + le * (diffuse + specular), rho);
 }
 
 struct GroundOut {
@@ -130,6 +137,54 @@ fn vs_ground(
     return out;
 }
 
+// An alpha at least this is the clear colour's (ρ = 1): nothing reflected there.
+const NOTHING_REFLECTED: f32 = 0.998;
+
+// The reflection's pyramid level for a blur of `sigma` level-0 texels (shaders/ground.frag).
+fn level_for(sigma: f32) -> f32 {
+    let last = f32(textureNumLevels(reflection_texture) - 1u);
+    return clamp(0.5 * log2((sigma * sigma + 0.25) / (5.0 / 12.0)), 0.0, last);
+}
+
+// The least blur factor in the 2 × 2 texels of level `k` around `at` (shaders/ground.frag).
+fn least_near(at: vec2<f32>, k: u32) -> f32 {
+    let size = vec2<i32>(textureDimensions(reflection_texture, k));
+    let base = vec2<i32>(floor(at * vec2<f32>(size) - 0.5));
+    var rho = 1.0;
+    for (var i = 0; i < 4; i++) {
+        let texel = clamp(base + vec2<i32>(i & 1, i >> 1u), vec2<i32>(0), size - 1);
+        rho = min(rho, textureLoad(reflection_texture, texel, k).a);
+    }
+    return rho;
+}
+
+// The blur factor of the reflections nearest to `at` (shaders/ground.frag).
+fn nearest_reflected(at: vec2<f32>) -> f32 {
+    let levels = textureNumLevels(reflection_texture);
+    for (var k = 0u; k < levels; k++) {
+        let rho = least_near(at, k);
+        if (rho < NOTHING_REFLECTED) {
+            return rho;
+        }
+    }
+    return 1.0;
+}
+
+// The reflection at `at`, sharp or blurred as a rough mirror's (shaders/ground.frag).
+fn reflection_at(at: vec2<f32>) -> vec3<f32> {
+    if (world.gloss.x <= 0.0) {
+        return textureSampleLevel(reflection_texture, reflection_sampler, at, 0.0).rgb;
+    }
+    let focal = world.gloss.y * 0.5 * f32(textureDimensions(reflection_texture).y);
+    let texels = world.gloss.x * focal;
+    var rho = textureSampleLevel(reflection_texture, reflection_sampler, at, 0.0).a;
+    if (rho >= NOTHING_REFLECTED) {
+        rho = nearest_reflected(at);
+    }
+    let level = level_for(texels * rho);
+    return textureSampleLevel(reflection_texture, reflection_sampler, at, level).rgb;
+}
+
 // The ground is unlit: its texture colour with the ground alpha, blended over what lies beneath.
 // With Fresnel weighting (src/fresnel.rs) the alpha is 1 − F(θ), Schlick's reflectance with
 // F0 = 1 − alpha at the angle between the view ray and the normal.
@@ -145,11 +200,7 @@ fn fs_ground(in: GroundOut) -> @location(0) vec4<f32> {
     // An override is uniform, so the sample may sit under it: the stencil method's ground
     // fetches no reflection texel.
     if (SAMPLE_REFLECTION) {
-        let mirror = textureSample(
-            reflection_texture,
-            reflection_sampler,
-            in.clip.xy * world.target_size.zw,
-        ).rgb;
+        let mirror = reflection_at(in.clip.xy * world.target_size.zw);
         return vec4<f32>(alpha * texel + (1.0 - alpha) * mirror, 1.0);
     }
     return vec4<f32>(texel, alpha);

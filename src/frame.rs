@@ -61,6 +61,7 @@ fn world(clip_from_world: DMat4, world_transform: DMat4) -> WorldUniforms {
         light_terms: [0.0; 4],
         clip_plane: [0.0, 0.0, 0.0, 1.0],
         target_size: [0.0; 4],
+        gloss: [0.0; 4],
     }
 }
 
@@ -96,9 +97,16 @@ impl FrameState {
             scene.reflector.alpha,
             if scene.reflector.fresnel { 1.0 } else { 0.0 },
         ];
+        let gloss = [
+            crate::gloss::lobe_angle(scene.reflector.roughness),
+            projection.y_axis.y.abs() as f32,
+            0.0,
+            0.0,
+        ];
         let mut real = world(view_projection, DMat4::IDENTITY);
         real.light_position = light.as_vec3().extend(1.0).to_array();
         real.light_terms = terms;
+        real.gloss = gloss;
         let mirror_world = |clip_from_world: DMat4| {
             let mut w = world(clip_from_world, reflection);
             w.light_position = reflection
@@ -107,6 +115,7 @@ impl FrameState {
                 .extend(1.0)
                 .to_array();
             w.light_terms = terms;
+            w.gloss = gloss;
             w.clip_plane = keep_relative.as_vec4().to_array();
             w
         };

@@ -26,6 +26,10 @@ pub struct WorldUniforms {
     /// The frame's target: width, height and their inverses, in pixels (the backends write it;
     /// the texture method's ground turns `gl_FragCoord` into reflection-texture coordinates).
     pub target_size: [f32; 4],
+    /// Rough reflections (`crate::gloss`): x = the lobe's angle σθ in radians (0: a sharp
+    /// mirror), y = the projection's `P₁₁`, z = 1 in a mirror world whose objects write their
+    /// blur factor ρ into alpha (the texture method's; the plan sets it), w unused.
+    pub gloss: [f32; 4],
 }
 
 /// One drawn object, in the `Instances` storage buffer (std430): its eye-relative model matrix,
@@ -112,7 +116,7 @@ pub const GROUND_QUAD: [GroundVertex; 4] = [
 ];
 pub const GROUND_INDICES: [u16; 6] = [0, 1, 2, 0, 2, 3];
 
-const _: () = assert!(std::mem::size_of::<WorldUniforms>() == 192);
+const _: () = assert!(std::mem::size_of::<WorldUniforms>() == 208);
 const _: () = assert!(std::mem::size_of::<InstanceData>() == 144);
 
 /// [`WorldUniforms::target_size`] of a `width × height` target.

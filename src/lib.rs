@@ -19,6 +19,7 @@ pub mod culling;
 pub mod error;
 pub mod frame;
 pub mod fresnel;
+pub mod gloss;
 pub mod gpu_data;
 pub mod image_compare;
 pub mod lod;

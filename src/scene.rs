@@ -91,6 +91,9 @@ pub struct Reflector {
     /// The reflection's weight follows Schlick's Fresnel approximation with `F0 = 1 − alpha`
     /// (`crate::fresnel`), growing toward glancing angles.
     pub fresnel: bool,
+    /// Roughness in [0, 1] (`crate::gloss`): 0 a perfect mirror, more a wider glossy lobe.
+    /// Rasterized by the texture method only.
+    pub roughness: f32,
 }
 
 impl Reflector {
@@ -362,6 +365,7 @@ impl Default for Scene {
                 v_edge: Vec3::new(0.0, 0.0, -4.0),
                 alpha: 0.5,
                 fresnel: false,
+                roughness: 0.0,
             },
             ground_texture: None,
             meshes: vec![MeshSource::Teapot],

@@ -127,6 +127,11 @@ pub(crate) struct FrameArgs {
     /// Ground alpha, 0 to 1.
     #[arg(long, value_parser = parse_unit)]
     pub(crate) alpha: Option<f32>,
+    /// A rough mirror, 0 (sharp) to 1: the reflection blurred by a glossy lobe of R × 0.2 rad,
+    /// sharp where objects touch the mirror and wider with their height above it. Needs
+    /// --method texture (the blur is a pyramid of the reflection texture).
+    #[arg(long, value_parser = parse_unit, value_name = "R")]
+    pub(crate) roughness: Option<f32>,
     #[arg(long, value_parser = parse_vec3, value_name = "X,Y,Z", allow_hyphen_values = true)]
     pub(crate) eye: Option<Vec3>,
     #[arg(long, value_parser = parse_vec3, value_name = "X,Y,Z", allow_hyphen_values = true)]
@@ -404,6 +409,16 @@ impl FrameArgs {
         }
         if let Some(alpha) = self.alpha {
             scene.reflector.alpha = alpha;
+        }
+        if let Some(roughness) = self.roughness {
+            scene.reflector.roughness = roughness;
+        }
+        if scene.reflector.roughness > 0.0 && self.method != MethodArg::Texture {
+            bail!(
+                "a rough mirror (roughness {}) needs --method texture: the blur is a pyramid of \
+                 the reflection texture",
+                scene.reflector.roughness
+            );
         }
         if let Some(eye) = self.eye {
             scene.camera.eye = eye;

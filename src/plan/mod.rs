@@ -234,6 +234,9 @@ pub struct FramePlan {
     pub clear_color: [f32; 4],
     /// Stage 4's clip method; `None` in stages 1–3 and where nothing is reflected.
     pub clip_method: Option<ClipMethod>,
+    /// The texture method's reflection is rough: the backends build the texture's pyramid
+    /// (`crate::gloss`) between its pass and the frame's.
+    pub blur: bool,
     pub stats: PlanStats,
 }
 
@@ -468,6 +471,7 @@ impl<'a> Builder<'a> {
         };
 
         let mut passes = Vec::new();
+        let mut blur = false;
         match frame.stage {
             Stage::Mirror | Stage::Blend => {
                 let mut draws = Vec::new();
@@ -507,7 +511,11 @@ impl<'a> Builder<'a> {
                 let texture = self.options.method == ReflectionMethod::Texture;
                 if texture && (reflects || !cull) {
                     // The reflected objects into their texture (no mask: its stencil is cleared
-                    // to 1), then the frame in one pass with the ground sampling it.
+                    // to 1), then the frame in one pass with the ground sampling it. A rough
+                    // mirror's blur reads the texture beyond the mirror's own pixels, so the
+                    // reflection is then drawn beyond the mirror's scissor too.
+                    blur = frame.real.gloss[0] > 0.0;
+                    let scissor = if blur { None } else { scissor };
                     let draws = match method {
                         Some(method) if reflection => {
                             let (pipeline, world) = Self::reflected_pipeline(method);
@@ -555,14 +563,22 @@ impl<'a> Builder<'a> {
                 }
             }
         }
+        let mut worlds = [
+            frame.real,
+            frame.mirrored,
+            frame.mirrored_oblique.unwrap_or(frame.mirrored),
+        ];
+        if self.options.method == ReflectionMethod::Texture {
+            // The texture method's reflected objects leave their blur factor in alpha.
+            for world in &mut worlds[1..] {
+                world.gloss[2] = 1.0;
+            }
+        }
         FramePlan {
             passes,
             instance_objects: self.instance_objects,
-            worlds: [
-                frame.real,
-                frame.mirrored,
-                frame.mirrored_oblique.unwrap_or(frame.mirrored),
-            ],
+            worlds,
+            blur,
             clear_color: frame.clear_color,
             clip_method: method,
             stats: self.stats,

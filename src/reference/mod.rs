@@ -11,8 +11,9 @@
 //! - an object: the seed's Blinn-Phong, clamped as an 8-bit target clamps;
 //! - the ground: `alpha·texture + (1 − alpha)·mirror` (alpha Fresnel-weighted per ray with
 //!   `--fresnel`, `crate::fresnel`), the texture bilinear at the hit, and the
-//!   mirror one ideal bounce off the plane onto the objects (the clear colour where it meets
-//!   none, or where the camera is behind the mirror). What lies beyond the ground stays hidden,
+//!   mirror one bounce off the plane onto the objects (ideal, or for a rough mirror scattered
+//!   by the glossy lobe, `crate::gloss::scatter`, one stratified lobe sample per pixel sample;
+//!   the clear colour where it meets none, or where the camera is behind the mirror). What lies beyond the ground stays hidden,
 //!   as the composition pass's depth test hides it.
 //!
 //! No shadows, no interreflection between objects, no light through the ground: the rasterizer
@@ -31,6 +32,7 @@ use crate::accuracy::Coverage;
 use crate::assets::SceneAssets;
 use crate::frame::FrameState;
 use crate::fresnel;
+use crate::gloss;
 use crate::scene::{MeshSource, Scene};
 use crate::{Error, Result};
 use geometry::{Instances, MeshBvh};
@@ -143,11 +145,12 @@ impl ReferenceScene {
                     let mut cover = [0u32; 3];
                     for k in 0..n * n {
                         let (dx, dy) = sampling::offset(options.seed, x as u32, y as u32, k, n);
+                        let lobe = sampling::lobe(options.seed, x as u32, y as u32, k, n);
                         let ndc = DVec2::new(
                             2.0 * (x as f64 + dx) / width as f64 - 1.0,
                             2.0 * (y as f64 + dy) / height as f64 - 1.0,
                         );
-                        let sample = view.trace(ndc);
+                        let sample = view.trace(ndc, lobe);
                         colour += sample.colour;
                         cover[0] += sample.object as u32;
                         cover[1] += sample.reflection as u32;
@@ -216,6 +219,8 @@ struct FrameView<'a> {
     alpha: f64,
     /// Fresnel-weighted blending (`crate::fresnel`).
     fresnel: bool,
+    /// The glossy lobe's σθ in radians (`crate::gloss`); 0 for a perfect mirror.
+    lobe_angle: f64,
     clear: DVec3,
     /// The mirror shows the reflection: the camera in front of it and the frame reflecting.
     reflects: bool,
@@ -241,6 +246,7 @@ impl<'a> FrameView<'a> {
             },
             alpha: terms[2] as f64,
             fresnel: terms[3] > 0.5,
+            lobe_angle: frame.real.gloss[0] as f64,
             clear: DVec3::new(
                 frame.clear_color[0] as f64,
                 frame.clear_color[1] as f64,
@@ -279,10 +285,18 @@ impl<'a> FrameView<'a> {
             .then(|| (t, p, DVec2::new(q.x, q.z), facing < 0.0))
     }
 
-    /// The object a ray off the mirror at `point` reaches, within the virtual camera's far plane.
-    fn bounce(&self, point: DVec3, direction: DVec3) -> Option<geometry::ObjectHit> {
+    /// The direction a ray along `direction` leaves the mirror in: the mirror direction,
+    /// scattered by a rough mirror's lobe at the uniform sample `lobe` ([`gloss::scatter`]).
+    fn leave(&self, direction: DVec3, lobe: (f64, f64)) -> DVec3 {
         let n = self.plane.xyz();
-        let reflected = direction - 2.0 * n.dot(direction) * n;
+        let reflected = (direction - 2.0 * n.dot(direction) * n).normalize();
+        gloss::scatter(reflected, n, self.lobe_angle, lobe)
+    }
+
+    /// The object a ray leaving the mirror at `point` along `leaving` reaches, within the
+    /// virtual camera's far plane.
+    fn bounce(&self, point: DVec3, leaving: DVec3) -> Option<geometry::ObjectHit> {
+        let reflected = leaving;
         // Start a hair above the plane: the mirror itself is not an object.
         let t_min = 1e-9 * (1.0 + point.length());
         let hit = self
@@ -306,23 +320,18 @@ impl<'a> FrameView<'a> {
         (direction, object, ground)
     }
 
-    fn trace(&self, ndc: DVec2) -> Sample {
+    /// The sample through `ndc`; `lobe` is the uniform sample a rough mirror scatters by.
+    fn trace(&self, ndc: DVec2, lobe: (f64, f64)) -> Sample {
         let (direction, object, ground) = self.first_hits(ndc);
         if let Some((_, point, uv, front)) = ground {
             let mut reflection = false;
             let mirror = if self.reflects && front {
-                match self.bounce(point, direction) {
+                let leaving = self.leave(direction, lobe);
+                match self.bounce(point, leaving) {
                     Some(hit) => {
                         reflection = true;
-                        let n = self.plane.xyz();
-                        let reflected = direction - 2.0 * n.dot(direction) * n;
                         let instance = self.instances.get(hit.instance);
-                        saturate(shade_object(
-                            &hit,
-                            instance,
-                            &self.light,
-                            -reflected.normalize(),
-                        ))
+                        saturate(shade_object(&hit, instance, &self.light, -leaving))
                     }
                     None => self.clear,
                 }
@@ -364,7 +373,7 @@ impl<'a> FrameView<'a> {
         let (direction, object, ground) = self.first_hits(ndc);
         if let Some((_, point, _, front)) = ground {
             let bounce = (self.reflects && front)
-                .then(|| self.bounce(point, direction))
+                .then(|| self.bounce(point, self.leave(direction, (0.0, 0.0))))
                 .flatten();
             return TracedPoint::Ground(point, bounce.map(|h| h.position));
         }

@@ -29,6 +29,17 @@ pub fn offset(seed: u64, x: u32, y: u32, k: u32, n: u32) -> (f64, f64) {
     ((i as f64 + jx) / n as f64, (j as f64 + jy) / n as f64)
 }
 
+/// The uniform 2-D sample a rough mirror scatters sample `k` of pixel `(x, y)` by: stratified
+/// over the n × n grid too, its stratum a per-pixel permutation of `k` (multiplying by a prime
+/// larger than any grid, plus an offset, is a bijection modulo n²), jittered independently of
+/// the pixel offset.
+pub fn lobe(seed: u64, x: u32, y: u32, k: u32, n: u32) -> (f64, f64) {
+    let cells = u64::from(n * n);
+    let shift = mix(seed ^ 0x6c6f_6265 ^ ((y as u64) << 32 | x as u64)) % cells;
+    let stratum = ((u64::from(k) * 7919 + shift) % cells) as u32;
+    offset(seed ^ 0x676c_6f73_7379, x, y, stratum, n)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -50,6 +61,19 @@ mod tests {
         assert_eq!(offset(1, 2, 3, 4, 8), offset(1, 2, 3, 4, 8));
         assert_ne!(offset(1, 2, 3, 4, 8), offset(2, 2, 3, 4, 8));
         assert_ne!(offset(1, 2, 3, 4, 8), offset(1, 3, 2, 4, 8));
+    }
+
+    #[test]
+    fn the_lobe_samples_of_a_pixel_cover_every_stratum_once() {
+        let n = 8;
+        let mut seen = [false; 64];
+        for k in 0..64 {
+            let (u, v) = lobe(3, 5, 7, k, n);
+            let cell = (v * 8.0) as usize * 8 + (u * 8.0) as usize;
+            assert!(!seen[cell], "stratum {cell} twice");
+            seen[cell] = true;
+        }
+        assert_ne!(lobe(3, 5, 7, 0, n), offset(3, 5, 7, 0, n));
     }
 
     #[test]

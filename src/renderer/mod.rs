@@ -29,9 +29,10 @@ use crate::vk::framebuffers::{Attachments, Framebuffers};
 use crate::vk::ground_texture::{create_sampler, upload_texture};
 use crate::vk::passes::{create_render_pass, TargetFormat};
 use crate::vk::pipelines::{create_pipelines, destroy_pipelines, PipelineLayout, Pipelines};
+use crate::vk::pyramid::PyramidPipeline;
 use crate::vk::reflection_target::create_reflection_sampler;
 use crate::vk::resources::{Buffer, Image};
-use crate::vk::timing::TimestampMarks;
+use crate::vk::timing::{TimestampMarks, MARKS};
 use crate::vk::upload::upload_buffer;
 use crate::vk::Context;
 use crate::Result;
@@ -60,6 +61,8 @@ pub struct Renderer {
     descriptor_pool: vk::DescriptorPool,
     /// Linear, clamped: the texture method's reflection texture, sampled at screen positions.
     reflection_sampler: vk::Sampler,
+    /// The texture method's pyramid pipeline (null with the stencil method).
+    pyramid: PyramidPipeline,
     /// What the sets' binding 3 names: the reflection texture of the current attachments, or
     /// the ground texture (a valid image the stencil method never samples there).
     reflection_view: vk::ImageView,
@@ -132,6 +135,7 @@ impl Renderer {
             texture_filter,
             options,
             reflection_sampler: vk::Sampler::null(),
+            pyramid: PyramidPipeline::null(),
             reflection_view: vk::ImageView::null(),
             ctx: ctx.clone(),
         };
@@ -162,6 +166,9 @@ impl Renderer {
         )?;
         renderer.sampler = create_sampler(&ctx, texture_filter)?;
         renderer.reflection_sampler = create_reflection_sampler(&ctx)?;
+        if options.method == ReflectionMethod::Texture {
+            renderer.pyramid = PyramidPipeline::new(&ctx, target.color_format)?;
+        }
         renderer.reflection_view = renderer.texture.view;
         renderer.create_slots(frames_in_flight.max(1))?;
         Ok(renderer)
@@ -320,7 +327,7 @@ impl Renderer {
     pub fn create_attachments(&mut self, extent: vk::Extent2D) -> Result<Attachments> {
         let reflection = (self.options.method == ReflectionMethod::Texture).then(|| {
             let (width, height) = self.options.reflection_extent(extent.width, extent.height);
-            vk::Extent2D { width, height }
+            (vk::Extent2D { width, height }, &self.pyramid)
         });
         let attachments = Attachments::new(&self.ctx, &self.target, extent, reflection)?;
         if let Some(texture) = attachments.reflection_texture() {
@@ -382,9 +389,9 @@ impl Renderer {
     /// Records `plan` (made from `frame` by [`Renderer::plan`]) into `framebuffers`. `slot`
     /// (below the renderer's frames in flight) picks the uniforms and instances this frame
     /// writes; the caller guarantees that the frame that last used it has finished. With `marks`,
-    /// three timestamps are written: after the wait for the output (colour-attachment output,
-    /// the stage a swapchain acquire blocks), at the end of the mask and reflection draws, and at
-    /// the frame's end.
+    /// four timestamps are written: after the wait for the output (colour-attachment output,
+    /// the stage a swapchain acquire blocks), at the end of the mask and reflection draws, at the
+    /// end of the rough reflection's pyramid, and at the frame's end.
     pub fn record(
         &mut self,
         cmd: vk::CommandBuffer,
@@ -412,12 +419,12 @@ impl Renderer {
             unsafe {
                 self.ctx
                     .device
-                    .cmd_reset_query_pool(cmd, m.pool, m.first, 3);
+                    .cmd_reset_query_pool(cmd, m.pool, m.first, MARKS);
             }
             recorder.mark(0, vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT);
         }
         recorder.record(plan);
-        recorder.mark(2, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
+        recorder.mark(3, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
         Ok(())
     }
 
@@ -471,6 +478,7 @@ impl Drop for Renderer {
             ctx.device.destroy_sampler(self.sampler, None);
             ctx.device.destroy_sampler(self.reflection_sampler, None);
         }
+        self.pyramid.destroy(&ctx);
         destroy_pipelines(&ctx, &self.pipelines);
         // SAFETY: as above.
         unsafe {

@@ -101,33 +101,42 @@ impl FrameRecorder<'_> {
             }
             let mut bound = Bound::default();
             for (i, draw) in pass.draws.iter().enumerate() {
-                if pass.kind == PassKind::Single && i == pass.reflection_draws && !reflection_marked
-                {
-                    self.mark(1, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
-                    reflection_marked = true;
+                if pass.kind == PassKind::Single && i == pass.reflection_draws {
+                    self.end_reflection(&mut reflection_marked);
                 }
                 let scissor = draw.scissor.map_or(full, scale);
                 self.draw(draw, scissor, &mut bound);
             }
-            if pass.kind == PassKind::Single
-                && pass.draws.len() == pass.reflection_draws
-                && !reflection_marked
-            {
-                self.mark(1, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
-                reflection_marked = true;
+            if pass.kind == PassKind::Single && pass.draws.len() == pass.reflection_draws {
+                self.end_reflection(&mut reflection_marked);
             }
             // SAFETY: inside the render pass begun above.
             unsafe { device.cmd_end_render_pass(self.cmd) };
-            if matches!(
-                pass.kind,
-                PassKind::Reflection | PassKind::ReflectionTexture
-            ) {
-                self.mark(1, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
-                reflection_marked = true;
+            match pass.kind {
+                PassKind::Reflection => self.end_reflection(&mut reflection_marked),
+                PassKind::ReflectionTexture => {
+                    self.mark(1, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
+                    if plan.blur {
+                        if let Some(pyramid) = &self.framebuffers.pyramid {
+                            pyramid.record(&self.renderer.ctx, self.cmd, &self.renderer.pyramid);
+                        }
+                    }
+                    self.mark(2, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
+                    reflection_marked = true;
+                }
+                _ => {}
             }
         }
-        if !reflection_marked {
+        self.end_reflection(&mut reflection_marked);
+    }
+
+    /// Marks the reflection's end, once, and the pyramid's at the same point (this frame has
+    /// none).
+    fn end_reflection(&self, marked: &mut bool) {
+        if !*marked {
             self.mark(1, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
+            self.mark(2, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
+            *marked = true;
         }
     }
 

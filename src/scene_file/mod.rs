@@ -27,6 +27,8 @@
 //! alpha = 0.5                    # the texture's weight over the reflection, in [0, 1]
 //! fresnel = false                # true: the reflection's weight follows Schlick's Fresnel
 //!                                # approximation with F0 = 1 − alpha (alpha: straight on)
+//! roughness = 0.0                # in [0, 1]: the reflection's glossy blur (crate::gloss);
+//!                                # drawn by the texture method only
 //! texture = "ground.png"         # PNG or JPEG; absent: the project's assets/ground.png
 //!
 //! [meshes]                       # each mesh declared once by name, loaded once, shared

@@ -48,6 +48,7 @@ pub(super) struct ReflectorFile {
     pub(super) v_edge: Field<[f32; 3]>,
     pub(super) alpha: Field<f32>,
     pub(super) fresnel: Field<bool>,
+    pub(super) roughness: Field<f32>,
     pub(super) texture: Field<String>,
 }
 

@@ -182,6 +182,7 @@ impl Checker<'_> {
         let u_edge = table.vec3(&fields.u_edge, "u_edge", seed.u_edge)?;
         let v_edge = table.vec3(&fields.v_edge, "v_edge", seed.v_edge)?;
         let alpha = table.number(&fields.alpha, "alpha", seed.alpha)?;
+        let roughness = table.number(&fields.roughness, "roughness", seed.roughness)?;
         for (edge, name) in [(&u_edge, "u_edge"), (&v_edge, "v_edge")] {
             if edge.value == Vec3::ZERO {
                 return Err(table.error(edge, format!("{}{name} must be non-zero", table.prefix)));
@@ -202,6 +203,15 @@ impl Checker<'_> {
                 format!(
                     "{}alpha must be in [0, 1], got {}",
                     table.prefix, alpha.value
+                ),
+            ));
+        }
+        if !(0.0..=1.0).contains(&roughness.value) {
+            return Err(table.error(
+                &roughness,
+                format!(
+                    "{}roughness must be in [0, 1], got {}",
+                    table.prefix, roughness.value
                 ),
             ));
         }
@@ -231,6 +241,7 @@ impl Checker<'_> {
                 .fresnel
                 .as_ref()
                 .map_or(seed.fresnel, |fresnel| *fresnel.get_ref()),
+            roughness: roughness.value,
         };
         Ok((reflector, texture))
     }

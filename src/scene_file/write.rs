@@ -49,6 +49,9 @@ pub fn to_toml(scene: &Scene) -> String {
     if reflector.fresnel {
         line("fresnel = true".into());
     }
+    if reflector.roughness > 0.0 {
+        line(format!("roughness = {}", number(reflector.roughness)));
+    }
     if let Some(texture) = &scene.ground_texture {
         line(format!("texture = {}", string(&texture.to_string_lossy())));
     }

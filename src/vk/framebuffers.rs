@@ -6,6 +6,7 @@ use std::sync::Arc;
 use ash::vk;
 
 use super::passes::{PassKind, TargetFormat};
+use super::pyramid::{LevelPasses, PyramidPipeline};
 use super::reflection_target::ReflectionTarget;
 use super::resources::{Image, ImageDesc, DEPTH_STENCIL};
 use super::Context;
@@ -30,12 +31,13 @@ pub struct Attachments {
 }
 
 impl Attachments {
-    /// With `reflection`, also the texture method's reflection target of that extent.
+    /// With `reflection`, also the texture method's reflection target of that extent, its
+    /// pyramid's levels made for that pipeline.
     pub fn new(
         ctx: &Arc<Context>,
         target: &TargetFormat,
         extent: vk::Extent2D,
-        reflection: Option<vk::Extent2D>,
+        reflection: Option<(vk::Extent2D, &PyramidPipeline)>,
     ) -> Result<Self> {
         let mut depth_usage = vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT;
         if target.stencil_readback && !target.multisampled() {
@@ -90,8 +92,10 @@ impl Attachments {
                 )?);
             }
         }
-        if let Some(extent) = reflection {
-            this.reflection = Some(Box::new(ReflectionTarget::new(ctx, target, extent)?));
+        if let Some((extent, pyramid)) = reflection {
+            this.reflection = Some(Box::new(ReflectionTarget::new(
+                ctx, target, extent, pyramid,
+            )?));
         }
         Ok(this)
     }
@@ -121,6 +125,9 @@ pub struct Framebuffers {
     framebuffers: [vk::Framebuffer; PassKind::ALL.len()],
     /// The reflection texture's, where the texture method has one.
     pub reflection_extent: Option<vk::Extent2D>,
+    /// The passes of the reflection texture's pyramid, where there is one: handles the
+    /// attachments own, and these framebuffers never outlive them.
+    pub pyramid: Option<LevelPasses>,
     pub extent: vk::Extent2D,
     ctx: Arc<Context>,
 }
@@ -137,6 +144,10 @@ impl Framebuffers {
         let mut this = Framebuffers {
             framebuffers: [vk::Framebuffer::null(); PassKind::ALL.len()],
             reflection_extent: attachments.reflection.as_ref().map(|r| r.extent),
+            pyramid: attachments
+                .reflection
+                .as_ref()
+                .map(|r| r.levels.passes.clone()),
             extent,
             ctx: ctx.clone(),
         };

@@ -10,6 +10,7 @@ pub mod framebuffers;
 pub mod ground_texture;
 pub mod passes;
 pub mod pipelines;
+pub mod pyramid;
 pub mod reflection_target;
 pub mod resources;
 pub mod swapchain;

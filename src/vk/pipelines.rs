@@ -99,7 +99,7 @@ struct ShaderModules {
     ground_frag: vk::ShaderModule,
 }
 
-fn shader_module(ctx: &Context, spirv: &[u8]) -> Result<vk::ShaderModule> {
+pub(super) fn shader_module(ctx: &Context, spirv: &[u8]) -> Result<vk::ShaderModule> {
     let words = ash::util::read_spv(&mut Cursor::new(spirv)).expect("build.rs writes valid SPIR-V");
     let info = vk::ShaderModuleCreateInfo::default().code(&words);
     // SAFETY: valid SPIR-V from shaderc.
@@ -115,6 +115,7 @@ macro_rules! spirv {
         include_bytes!(concat!(env!("OUT_DIR"), "/", $name, ".spv"))
     };
 }
+pub(super) use spirv;
 
 impl ShaderModules {
     fn new(ctx: &Context) -> Result<ShaderModules> {

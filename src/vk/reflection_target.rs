@@ -2,7 +2,8 @@
 //! own, at the reflection scale of the frame's size, and the ground samples the single-sample
 //! texture (resolved from the multisampled colour, or drawn into directly at one sample) where
 //! each of its fragments is on screen. The same formats and samples as the frame's attachments,
-//! so the frame's pipelines draw into it.
+//! so the frame's pipelines draw into it. The texture has a full mip chain, the rough mirror's
+//! pyramid (`super::pyramid`): the reflection pass draws level 0, the pyramid's passes the rest.
 
 use std::sync::Arc;
 
@@ -10,6 +11,7 @@ use ash::vk;
 
 use super::framebuffers::Attachments;
 use super::passes::TargetFormat;
+use super::pyramid::{mip_levels, PyramidLevels, PyramidPipeline};
 use super::resources::{color_image_barrier, Image, ImageDesc};
 use super::Context;
 use crate::error::VkResultExt;
@@ -21,14 +23,22 @@ pub struct ReflectionTarget {
     /// Multisampled colour (at more than one sample) and depth-stencil: the frame's kind of
     /// attachments, at this target's extent.
     attachments: Attachments,
-    /// Single sample, sampled by the ground.
+    /// A view, framebuffer and set per level of the texture.
+    pub levels: PyramidLevels,
+    /// Single sample, every level, sampled by the ground.
     pub texture: Image,
     pub extent: vk::Extent2D,
     ctx: Arc<Context>,
 }
 
 impl ReflectionTarget {
-    pub fn new(ctx: &Arc<Context>, target: &TargetFormat, extent: vk::Extent2D) -> Result<Self> {
+    pub fn new(
+        ctx: &Arc<Context>,
+        target: &TargetFormat,
+        extent: vk::Extent2D,
+        pyramid: &PyramidPipeline,
+    ) -> Result<Self> {
+        let mip_levels = mip_levels(extent);
         let mut texture = Image::new(
             ctx,
             &ImageDesc {
@@ -38,16 +48,18 @@ impl ReflectionTarget {
                 samples: vk::SampleCountFlags::TYPE_1,
                 usage: vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::SAMPLED,
                 aspect: vk::ImageAspectFlags::COLOR,
-                mip_levels: 1,
+                mip_levels,
             },
         )?;
         // Every pipeline's layout names the texture (binding 3), and the validation layer holds
         // a descriptor a shader declares to its layout even where a specialization constant
-        // leaves it unread: the texture starts out in the layout it is sampled in.
+        // leaves it unread: the texture starts out in the layout it is sampled in, every level
+        // (a sharp frame's ground reads only the first, and a rough one's every level is drawn
+        // before).
         let raw = texture.raw;
         let made = ctx
             .submit_and_wait(|cmd| {
-                let barrier = color_image_barrier(
+                let mut barrier = color_image_barrier(
                     raw,
                     (
                         vk::ImageLayout::UNDEFINED,
@@ -55,6 +67,7 @@ impl ReflectionTarget {
                     ),
                     (vk::AccessFlags::empty(), vk::AccessFlags::SHADER_READ),
                 );
+                barrier.subresource_range.level_count = mip_levels;
                 // SAFETY: recording into a fresh command buffer; the image is live.
                 unsafe {
                     ctx.device.cmd_pipeline_barrier(
@@ -75,10 +88,14 @@ impl ReflectionTarget {
                     ..*target
                 };
                 Attachments::new(ctx, &target, extent, None)
+            })
+            .and_then(|attachments| {
+                PyramidLevels::new(ctx, pyramid, &texture).map(|levels| (attachments, levels))
             });
         match made {
-            Ok(attachments) => Ok(ReflectionTarget {
+            Ok((attachments, levels)) => Ok(ReflectionTarget {
                 attachments,
+                levels,
                 texture,
                 extent,
                 ctx: ctx.clone(),
@@ -94,9 +111,10 @@ impl ReflectionTarget {
     /// depth-stencil, resolve target).
     pub fn views(&self) -> Vec<vk::ImageView> {
         let depth_stencil = self.attachments.depth_stencil.view;
+        let first_level = self.levels.views[0];
         match &self.attachments.color {
-            Some(color) => vec![color.view, depth_stencil, self.texture.view],
-            None => vec![self.texture.view, depth_stencil],
+            Some(color) => vec![color.view, depth_stencil, first_level],
+            None => vec![first_level, depth_stencil],
         }
     }
 }
@@ -104,21 +122,24 @@ impl ReflectionTarget {
 impl Drop for ReflectionTarget {
     fn drop(&mut self) {
         // The attachments destroy themselves as a field, after this.
-        self.texture.destroy(&self.ctx.clone());
+        let ctx = self.ctx.clone();
+        self.levels.destroy(&ctx);
+        self.texture.destroy(&ctx);
     }
 }
 
-/// Linear and clamped to the edge, one level: the reflection texture is read at the screen
-/// position of a ground fragment, which the texture covers exactly.
+/// Linear and clamped to the edge, trilinear between levels: the reflection texture is read at
+/// the screen position of a ground fragment, which the texture covers exactly, at level 0 for a
+/// sharp mirror and at the level of its blur for a rough one.
 pub fn create_reflection_sampler(ctx: &Context) -> Result<vk::Sampler> {
     let info = vk::SamplerCreateInfo::default()
         .mag_filter(vk::Filter::LINEAR)
         .min_filter(vk::Filter::LINEAR)
-        .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
+        .mipmap_mode(vk::SamplerMipmapMode::LINEAR)
         .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
         .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
         .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
-        .max_lod(0.0);
+        .max_lod(vk::LOD_CLAMP_NONE);
     // SAFETY: valid create info; the renderer destroys it.
     Ok(unsafe {
         ctx.device

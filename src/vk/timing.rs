@@ -1,6 +1,7 @@
-//! GPU timing with timestamp queries: a ring of three queries per frame in flight, marking the
-//! start of the frame, the end of the reflection part (mask and reflected teapot) and the end of
-//! the frame. Ticks are masked to the queue's `timestampValidBits` and scaled by
+//! GPU timing with timestamp queries: a ring of four queries per frame in flight, marking the
+//! start of the frame, the end of the reflection part (mask and reflected teapot, or the texture
+//! method's reflection pass), the end of the rough mirror's pyramid (at the same point as the
+//! second where there is none) and the end of the frame. Ticks are masked to the queue's `timestampValidBits` and scaled by
 //! `timestampPeriod`.
 
 use ash::vk;
@@ -9,7 +10,10 @@ use super::Context;
 use crate::error::VkResultExt;
 use crate::Result;
 
-/// Where a frame writes its three timestamps.
+/// Timestamps a frame writes.
+pub const MARKS: u32 = 4;
+
+/// Where a frame writes its four timestamps.
 #[derive(Clone, Copy, Debug)]
 pub struct TimestampMarks {
     pub pool: vk::QueryPool,
@@ -21,13 +25,15 @@ pub struct TimestampMarks {
 pub struct PassTimes {
     /// Mask and reflected teapot (pass 1 in stage 4).
     pub reflection_ms: f64,
+    /// The rough reflection's pyramid (0 without one).
+    pub blur_ms: f64,
     /// Ground and teapot (pass 2 in stage 4).
     pub main_ms: f64,
 }
 
 impl PassTimes {
     pub fn total_ms(&self) -> f64 {
-        self.reflection_ms + self.main_ms
+        self.reflection_ms + self.blur_ms + self.main_ms
     }
 }
 
@@ -53,7 +59,7 @@ impl GpuTimer {
         }
         let info = vk::QueryPoolCreateInfo::default()
             .query_type(vk::QueryType::TIMESTAMP)
-            .query_count(3 * slots as u32);
+            .query_count(MARKS * slots as u32);
         // SAFETY: valid create info; destroyed in `destroy`.
         let pool = unsafe {
             ctx.device
@@ -72,14 +78,14 @@ impl GpuTimer {
         assert!((slot as u32) < self.slots);
         TimestampMarks {
             pool: self.pool,
-            first: 3 * slot as u32,
+            first: MARKS * slot as u32,
         }
     }
 
     /// The times of the frame last recorded in `slot`; call after its fence has signalled.
     pub fn read(&self, ctx: &Context, slot: usize) -> Result<PassTimes> {
-        let mut ticks = [0u64; 3];
-        // SAFETY: the three queries of `slot` were written by a submission that has completed.
+        let mut ticks = [0u64; MARKS as usize];
+        // SAFETY: the queries of `slot` were written by a submission that has completed.
         unsafe {
             ctx.device
                 .get_query_pool_results(
@@ -100,7 +106,8 @@ impl GpuTimer {
         };
         Ok(PassTimes {
             reflection_ms: ms(ticks[0], ticks[1]),
-            main_ms: ms(ticks[1], ticks[2]),
+            blur_ms: ms(ticks[1], ticks[2]),
+            main_ms: ms(ticks[2], ticks[3]),
         })
     }
 

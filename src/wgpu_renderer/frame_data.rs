@@ -237,6 +237,7 @@ mod tests {
             light_terms: [0.5, 0.25, 0.75, 0.0],
             clip_plane: [0.0, 1.0, 0.0, 1.0],
             target_size: [0.0; 4],
+            gloss: [0.1, 1.5, 1.0, 0.0],
         };
         let flipped = webgpu_clip(&world);
         let p = Vec4::new(0.3, -0.7, -5.0, 1.0);

@@ -14,6 +14,7 @@
 
 mod frame_data;
 mod pipelines;
+mod pyramid;
 mod record;
 mod targets;
 
@@ -67,6 +68,8 @@ pub struct WgpuRenderer {
     ground_vertices: wgpu::Buffer,
     ground_indices: wgpu::Buffer,
     targets: Targets,
+    /// The texture method's pyramid, for a rough mirror.
+    pyramid: Option<pyramid::Pyramid>,
     timestamps: Option<Timestamps>,
     errors: Arc<Mutex<Vec<String>>>,
     texture_filter: TextureFilter,
@@ -247,14 +250,19 @@ impl WgpuRenderer {
             ..Default::default()
         });
         let targets = Targets::new(&device, &settings);
-        // Linear and clamped: the reflection texture is read at ground fragments' screen
-        // positions, which it covers exactly.
+        // Linear and clamped, trilinear between levels: the reflection texture is read at ground
+        // fragments' screen positions, which it covers exactly, at a rough mirror's blur.
         let reflection_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("reflection"),
             mag_filter: wgpu::FilterMode::Linear,
             min_filter: wgpu::FilterMode::Linear,
+            mipmap_filter: wgpu::MipmapFilterMode::Linear,
             ..Default::default()
         });
+        let pyramid = targets
+            .reflection
+            .as_ref()
+            .map(|r| pyramid::Pyramid::new(&device, &r.levels));
         let reflection_view = match &targets.reflection {
             Some(reflection) => reflection.texture_view.clone(),
             None => ground_texture.create_view(&Default::default()),
@@ -322,6 +330,7 @@ impl WgpuRenderer {
             ground_vertices,
             ground_indices,
             targets,
+            pyramid,
             timestamps,
             errors,
             texture_filter,

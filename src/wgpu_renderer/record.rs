@@ -71,8 +71,8 @@ impl WgpuRenderer {
             // further.
             let (view, resolve_target, color_store) = match (reflection, &targets.multisampled) {
                 (Some(r), _) => match &r.multisampled {
-                    Some(ms) => (ms, Some(&r.texture_view), wgpu::StoreOp::Discard),
-                    None => (&r.texture_view, None, wgpu::StoreOp::Store),
+                    Some(ms) => (ms, Some(&r.levels[0]), wgpu::StoreOp::Discard),
+                    None => (&r.levels[0], None, wgpu::StoreOp::Store),
                 },
                 (None, Some(ms)) if pass.kind.is_final() => {
                     (ms, Some(&targets.output_view), wgpu::StoreOp::Discard)
@@ -134,6 +134,10 @@ impl WgpuRenderer {
                     }
                 });
                 self.draw(&mut rpass, draw, scissor, reflection.is_some(), &mut bound)?;
+            }
+            drop(rpass);
+            if let (Some(r), Some(pyramid), true) = (reflection, &self.pyramid, plan.blur) {
+                pyramid.record(encoder, &r.levels);
             }
         }
         Ok(())

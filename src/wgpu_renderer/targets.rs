@@ -24,10 +24,14 @@ pub(super) struct Targets {
 }
 
 /// The texture method's reflection target: colour (multisampled where MSAA is on, resolved into
-/// the texture), depth-stencil, and the single-sample texture the ground samples.
+/// the texture's first level), depth-stencil, and the single-sample texture the ground samples,
+/// with the full mip chain of a rough mirror's pyramid (`super::pyramid`).
 pub(super) struct ReflectionTargets {
     pub(super) multisampled: Option<wgpu::TextureView>,
+    /// Every level, for the ground.
     pub(super) texture_view: wgpu::TextureView,
+    /// One view per level: the first is drawn by the reflection pass, the rest by the pyramid.
+    pub(super) levels: Vec<wgpu::TextureView>,
     pub(super) depth_view: wgpu::TextureView,
     pub(super) width: u32,
     pub(super) height: u32,
@@ -36,8 +40,18 @@ pub(super) struct ReflectionTargets {
 /// A single-level 2D texture of `size` to draw into (or sample, as `usage` says).
 fn attachment(
     device: &wgpu::Device,
+    size: (u32, u32),
+    target: (&str, wgpu::TextureFormat, u32, wgpu::TextureUsages),
+) -> wgpu::Texture {
+    texture(device, size, target, 1)
+}
+
+/// A 2D texture of `size` and `mip_level_count` levels.
+fn texture(
+    device: &wgpu::Device,
     (width, height): (u32, u32),
     (label, format, samples, usage): (&str, wgpu::TextureFormat, u32, wgpu::TextureUsages),
+    mip_level_count: u32,
 ) -> wgpu::Texture {
     device.create_texture(&wgpu::TextureDescriptor {
         label: Some(label),
@@ -46,7 +60,7 @@ fn attachment(
             height,
             depth_or_array_layers: 1,
         },
-        mip_level_count: 1,
+        mip_level_count,
         sample_count: samples,
         dimension: wgpu::TextureDimension::D2,
         format,
@@ -118,6 +132,18 @@ impl Targets {
                 attachment(device, (width, height), (label, format, samples, usage))
                     .create_view(&Default::default())
             };
+            let mip_levels = 32 - width.max(height).max(1).leading_zeros();
+            let texture = texture(
+                device,
+                (width, height),
+                (
+                    "reflection texture",
+                    OUTPUT_FORMAT,
+                    1,
+                    wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+                ),
+                mip_levels,
+            );
             ReflectionTargets {
                 multisampled: (settings.samples > 1).then(|| {
                     target(
@@ -127,12 +153,16 @@ impl Targets {
                         wgpu::TextureUsages::RENDER_ATTACHMENT,
                     )
                 }),
-                texture_view: target(
-                    "reflection texture",
-                    OUTPUT_FORMAT,
-                    1,
-                    wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
-                ),
+                texture_view: texture.create_view(&Default::default()),
+                levels: (0..mip_levels)
+                    .map(|level| {
+                        texture.create_view(&wgpu::TextureViewDescriptor {
+                            base_mip_level: level,
+                            mip_level_count: Some(1),
+                            ..Default::default()
+                        })
+                    })
+                    .collect(),
                 depth_view: target(
                     "reflection depth-stencil",
                     DEPTH_FORMAT,

@@ -71,6 +71,7 @@ pub fn panel(
                 }
             };
             ui.label(format!("GPU mask + reflection: {}", ms(gpu(|p| p.reflection_ms))));
+            ui.label(format!("GPU rough blur (pyramid): {}", ms(gpu(|p| p.blur_ms))));
             ui.label(format!("GPU ground + objects: {}", ms(gpu(|p| p.main_ms))));
             let counts = |c: &DrawCounts| {
                 format!(
@@ -114,6 +115,11 @@ pub fn panel(
                     egui::Slider::new(&mut state.reflection_scale, *range.start()..=*range.end())
                         .step_by(0.05)
                         .text("reflection scale"),
+                );
+                // Per frame: the pyramid is built only while it is above 0.
+                ui.add(
+                    egui::Slider::new(&mut state.scene.reflector.roughness, 0.0..=1.0)
+                        .text("roughness"),
                 );
             }
             ui.checkbox(&mut state.animate, "animate");

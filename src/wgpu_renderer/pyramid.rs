@@ -1,0 +1,124 @@
+//! The rough reflection's pyramid on wgpu (`crate::gloss`, the Vulkan renderer's
+//! `vk::pyramid`): after the texture method's reflection pass, each level of the reflection
+//! texture drawn from the one above by `shaders/downsample.wgsl`, one render pass per level.
+//! wgpu orders the passes' writes before the reads that follow them, level by level.
+
+use super::OUTPUT_FORMAT;
+
+/// The pipeline, and a bind group per level below the first that samples the level above.
+pub(super) struct Pyramid {
+    pipeline: wgpu::RenderPipeline,
+    /// `groups[k - 1]` samples level `k - 1`.
+    groups: Vec<wgpu::BindGroup>,
+}
+
+impl Pyramid {
+    /// For the reflection texture whose single-level views are `levels`.
+    pub(super) fn new(device: &wgpu::Device, levels: &[wgpu::TextureView]) -> Pyramid {
+        let shader =
+            device.create_shader_module(wgpu::include_wgsl!("../../shaders/downsample.wgsl"));
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("pyramid level"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
+            ],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("pyramid"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("pyramid"),
+            layout: Some(&pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &shader,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
+            primitive: wgpu::PrimitiveState::default(),
+            depth_stencil: None,
+            multisample: wgpu::MultisampleState::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &shader,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: OUTPUT_FORMAT,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("pyramid level"),
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            ..Default::default()
+        });
+        let groups = levels[..levels.len().saturating_sub(1)]
+            .iter()
+            .map(|finer| {
+                device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("pyramid level"),
+                    layout: &layout,
+                    entries: &[
+                        wgpu::BindGroupEntry {
+                            binding: 0,
+                            resource: wgpu::BindingResource::TextureView(finer),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 1,
+                            resource: wgpu::BindingResource::Sampler(&sampler),
+                        },
+                    ],
+                })
+            })
+            .collect();
+        Pyramid { pipeline, groups }
+    }
+
+    /// Records the passes that draw every level of `levels` below the first.
+    pub(super) fn record(&self, encoder: &mut wgpu::CommandEncoder, levels: &[wgpu::TextureView]) {
+        for (group, level) in self.groups.iter().zip(&levels[1..]) {
+            let mut rpass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("pyramid level"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: level,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        // Every texel is drawn; WebGPU has no "don't care" load.
+                        load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: None,
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            rpass.set_pipeline(&self.pipeline);
+            rpass.set_bind_group(0, group, &[]);
+            rpass.draw(0..3, 0..1);
+        }
+    }
+}

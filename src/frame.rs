@@ -157,6 +157,17 @@ impl FrameState {
         self
     }
 
+    /// The same frame with the mirror's roughness `r` (`crate::gloss`).
+    pub fn with_roughness(mut self, r: f32) -> FrameState {
+        let angle = crate::gloss::lobe_angle(r);
+        self.real.gloss[0] = angle;
+        self.mirrored.gloss[0] = angle;
+        if let Some(w) = &mut self.mirrored_oblique {
+            w.gloss[0] = angle;
+        }
+        self
+    }
+
     pub fn with_clip(mut self, clip: ClipChoice) -> FrameState {
         self.clip = clip;
         self

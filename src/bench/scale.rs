@@ -125,6 +125,7 @@ pub fn run(options: &ScaleOptions, mut on_row: impl FnMut(&[ScaleRow])) -> Resul
                 texture_filter: Setting::DEFAULT.texture_filter,
                 method: Setting::DEFAULT.method,
                 reflection_scale: Setting::DEFAULT.reflection_scale,
+                roughness: Setting::DEFAULT.roughness,
                 width: options.width,
                 height: options.height,
             };

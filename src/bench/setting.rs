@@ -80,19 +80,25 @@ pub struct Setting {
     pub method: ReflectionMethod,
     /// The texture method's reflection scale (1 for the stencil method).
     pub reflection_scale: ReflectionScale,
+    /// The mirror's roughness (the texture method's; 0 for the stencil method), in hundredths.
+    pub roughness: Hundredths,
     pub width: u32,
     pub height: u32,
 }
 
-/// A reflection scale in hundredths, so that settings compare exactly.
+/// A fraction in hundredths (a reflection scale, a roughness), so that settings compare exactly.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct ReflectionScale(pub u32);
+pub struct Hundredths(pub u32);
 
-impl ReflectionScale {
-    pub const FULL: ReflectionScale = ReflectionScale(100);
+/// The texture method's reflection scale.
+pub type ReflectionScale = Hundredths;
 
-    pub fn of(scale: f32) -> ReflectionScale {
-        ReflectionScale((scale * 100.0).round() as u32)
+impl Hundredths {
+    pub const FULL: Hundredths = Hundredths(100);
+    pub const ZERO: Hundredths = Hundredths(0);
+
+    pub fn of(value: f32) -> Hundredths {
+        Hundredths((value * 100.0).round() as u32)
     }
 
     pub fn value(self) -> f32 {
@@ -112,6 +118,7 @@ impl Setting {
         texture_filter: TextureFilter::Anisotropic,
         method: ReflectionMethod::Stencil,
         reflection_scale: ReflectionScale::FULL,
+        roughness: Hundredths::ZERO,
         width: 860,
         height: 540,
     };
@@ -160,6 +167,9 @@ impl Setting {
         if self.method == ReflectionMethod::Texture {
             parts.push(format!("texture {}", self.reflection_scale.value()));
         }
+        if self.roughness != Hundredths::ZERO {
+            parts.push(format!("R {}", self.roughness.value()));
+        }
         parts.join(" ")
     }
 
@@ -199,9 +209,11 @@ impl Setting {
         }
     }
 
-    /// `frame` with this setting's clip method.
+    /// `frame` with this setting's clip method and roughness.
     pub fn frame(&self, frame: FrameState) -> FrameState {
-        frame.with_clip(ClipChoice::Forced(self.clip))
+        frame
+            .with_clip(ClipChoice::Forced(self.clip))
+            .with_roughness(self.roughness.value())
     }
 }
 

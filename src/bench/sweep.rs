@@ -19,7 +19,7 @@ use std::time::Instant;
 use super::measure::{self, Timing};
 use super::pareto;
 use super::report::{progress_bar, Cell, Plot, Series, Table};
-use super::setting::ReflectionScale;
+use super::setting::Hundredths;
 use super::setting::{Backend, Level, Setting};
 use crate::accuracy::ErrorFigures;
 use crate::assets::SceneAssets;
@@ -33,6 +33,9 @@ use crate::{Error, Result};
 
 /// The texture method's reflection scales the sweep measures, in hundredths.
 const REFLECTION_SCALES: [u32; 3] = [100, 50, 25];
+/// The roughnesses the sweep measures (the texture method at scale 1), in hundredths; 0 is the
+/// texture method's sharp setting among the scales.
+const ROUGHNESSES: [u32; 3] = [25, 50, 100];
 
 /// The tessellation levels swept (the committed asset is 10).
 pub const LEVELS: [u32; 6] = [2, 4, 6, 10, 16, 32];
@@ -184,7 +187,15 @@ pub fn settings(
         for scale in REFLECTION_SCALES {
             settings.push(Setting {
                 method: ReflectionMethod::Texture,
-                reflection_scale: ReflectionScale(scale),
+                reflection_scale: Hundredths(scale),
+                ..at_base
+            });
+        }
+        // Against the reference's traced lobe of the same roughness.
+        for roughness in ROUGHNESSES {
+            settings.push(Setting {
+                method: ReflectionMethod::Texture,
+                roughness: Hundredths(roughness),
                 ..at_base
             });
         }
@@ -248,19 +259,24 @@ pub fn run(
         &depth_formats,
     );
     let reference_scene = ReferenceScene::new(scene, assets, options.reference_level)?;
-    let mut references: BTreeMap<(u32, u32), ReferenceImage> = BTreeMap::new();
+    // One reference per size and roughness (the reference traces the rough mirror's lobe).
+    let mut references: BTreeMap<((u32, u32), u32), ReferenceImage> = BTreeMap::new();
     let mut reference_seconds = Vec::new();
     let bar = progress_bar(settings.len() as u64, "settings");
     let mut rows = Vec::new();
     for setting in settings {
         let size = (setting.width, setting.height);
-        if let std::collections::btree_map::Entry::Vacant(slot) = references.entry(size) {
+        let key = (size, setting.roughness.0);
+        if let std::collections::btree_map::Entry::Vacant(slot) = references.entry(key) {
             bar.set_message(format!("reference {}x{}", size.0, size.1));
             let started = Instant::now();
             let aspect = size.0 as f32 / size.1 as f32;
-            let frame = FrameState::new(scene, Stage::Oblique, options.time, aspect);
+            let frame = FrameState::new(scene, Stage::Oblique, options.time, aspect)
+                .with_roughness(setting.roughness.value());
             slot.insert(reference_scene.render(&frame, size.0, size.1, &options.reference)?);
-            reference_seconds.push((size, started.elapsed().as_secs_f64()));
+            if setting.roughness == Hundredths::ZERO {
+                reference_seconds.push((size, started.elapsed().as_secs_f64()));
+            }
         }
         bar.set_message(format!("{} {}x{}", setting.label(), size.0, size.1));
         let (level_assets, lod) = setting.assets(scene, assets);
@@ -276,7 +292,7 @@ pub fn run(
             scene,
             &level_assets,
             lod,
-            &references[&size],
+            &references[&key],
             frames,
         )?;
         let (timing, error) = (measured.timing, measured.error);
@@ -346,6 +362,7 @@ pub fn table(rows: &[SweepRow]) -> Table {
         "clip",
         "texture_filter",
         "method",
+        "roughness",
         "width",
         "height",
         "gpu_ms_p50",
@@ -401,6 +418,7 @@ pub fn table(rows: &[SweepRow]) -> Table {
                 ReflectionMethod::Stencil => "stencil".into(),
                 ReflectionMethod::Texture => format!("texture {}", s.reflection_scale.value()),
             }),
+            float(s.roughness.value() as f64, 2),
             Cell::Int(s.width as i64),
             Cell::Int(s.height as i64),
             gpu(r, |g| g.p50),
@@ -536,11 +554,12 @@ mod tests {
         );
         // Grid: 2 backends × 3 sizes × 2 counts × (6 levels and the auto budgets); then Vulkan's
         // 2 formats × 3 clips and wgpu's discard, less the default already in the grid; then per
-        // backend the two texture filters besides the default and the texture method at three
-        // scales.
+        // backend the two texture filters besides the default, the texture method at three
+        // scales and at three roughnesses.
         assert_eq!(
             s.len(),
-            2 * 3 * 2 * (6 + AUTO_BUDGETS.len()) + 6 + 1 - 1 + 2 * (2 + REFLECTION_SCALES.len())
+            2 * 3 * 2 * (6 + AUTO_BUDGETS.len()) + 6 + 1 - 1
+                + 2 * (2 + REFLECTION_SCALES.len() + ROUGHNESSES.len())
         );
         for filter in TextureFilter::ALL {
             assert!(s.iter().any(|x| x.texture_filter == filter));
@@ -548,6 +567,9 @@ mod tests {
         assert!(s
             .iter()
             .any(|x| x.method == ReflectionMethod::Texture && x.reflection_scale.0 == 25));
+        assert!(s
+            .iter()
+            .any(|x| x.method == ReflectionMethod::Texture && x.roughness.0 == 100));
         for level in LEVELS {
             assert!(s.iter().any(|x| x.level == Level::Fixed(level)));
         }

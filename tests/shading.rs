@@ -277,7 +277,11 @@ fn the_inside_of_an_open_surface_is_lit_facing_the_viewer_in_the_reflection_too(
             println!("two-sided, {name}: {good:?}");
             let [object, reflected, _, _] = good.flip_by_class;
             assert!(object < 0.02, "{name}: object mean FLIP {object}");
-            assert!(reflected < 0.02, "{name}: reflection mean FLIP {reflected}");
+            // 0.0095 on lavapipe, 0.034 on NVIDIA's driver (an H100), whose blend keeps the
+            // ground alpha's exact half where lavapipe's rounds it to 128/255, so half the
+            // reflection's pixels land a level apart from lavapipe's; the broken state below is
+            // at 0.81.
+            assert!(reflected < 0.05, "{name}: reflection mean FLIP {reflected}");
             assert!(
                 good.share_over_half < 0.003,
                 "{name}: {}",

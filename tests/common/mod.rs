@@ -119,8 +119,11 @@ pub fn scratch_path(folder: &str, name: &str) -> std::path::PathBuf {
     path
 }
 
-/// A one-colour texture: every ground pixel is then predictable.
-pub const FLAT: [u8; 3] = [200, 120, 60];
+/// A one-colour texture: every ground pixel is then predictable. Each channel blended half and
+/// half with the clear colour (100, 149, 237) is a whole level, so that devices that round a
+/// blend's halves differently (lavapipe quantizes alpha to 8 bits first, NVIDIA does not)
+/// compose the same bytes.
+pub const FLAT: [u8; 3] = [200, 121, 61];
 
 pub fn flat_texture() -> RgbaImage {
     RgbaImage::from_pixel(4, 4, Rgba([FLAT[0], FLAT[1], FLAT[2], 255]))

@@ -27,34 +27,61 @@ float level_for(float sigma) {
     return clamp(0.5 * log2((sigma * sigma + 0.25) / (5.0 / 12.0)), 0.0, last);
 }
 
-// The least blur factor of what is reflected in the 2 × 2 texels of the pyramid's level `k`
-// around `at` (each the least of its footprint), 1 where nothing is. Fetched, not filtered: a
-// filter would mix the clear colour's 1 into the factors.
-float least_near(vec2 at, int k) {
+// What is reflected around `at` in the pyramid's level `k`: the bilinear weights of the 2 × 2
+// texels around it that hold a reflection (each texel the least factor of its footprint) and
+// their weighted factors, as (sum of weight × ρ, sum of weight). Each texel is read alone, not
+// filtered with the others: a filter would mix the clear colour's 1 into the factors.
+vec2 reflected_in(vec2 at, int k) {
     ivec2 size = textureSize(reflection_texture, k);
-    ivec2 base = ivec2(floor(at * vec2(size) - 0.5));
-    float rho = 1.0;
+    vec2 p = at * vec2(size) - 0.5;
+    ivec2 base = ivec2(floor(p));
+    vec2 f = p - vec2(base);
+    vec2 sum = vec2(0.0);
     for (int i = 0; i < 4; i++) {
-        ivec2 texel = clamp(base + ivec2(i & 1, i >> 1), ivec2(0), size - 1);
-        rho = min(rho, texelFetch(reflection_texture, texel, k).a);
+        ivec2 corner = ivec2(i & 1, i >> 1);
+        ivec2 texel = clamp(base + corner, ivec2(0), size - 1);
+        // At a texel's centre and a whole level the linear filter reads that texel alone.
+        vec2 centre = (vec2(texel) + 0.5) / vec2(size);
+        float rho = textureLod(reflection_texture, centre, float(k)).a;
+        vec2 w2 = mix(1.0 - f, f, vec2(corner));
+        float w = w2.x * w2.y;
+        // A texel at (almost) no weight counts as none: it would divide by (almost) zero.
+        if (rho < NOTHING_REFLECTED && w > 1e-3) {
+            sum += vec2(w * rho, w);
+        }
     }
-    return rho;
+    return sum;
 }
 
 // The blur factor of the reflections nearest to `at`, where nothing is reflected at `at` itself:
-// the least of the finest level whose texels around `at` hold some, 1 if none does. That level
-// is as coarse as the distance to the nearest reflection, so the factor is a local one, and the
-// least is what keeps a contact sharp from outside. (A scan: a bisection over the levels, which
-// holding some should be monotone in, left speckles where odd level sizes break the nesting.)
+// from the finest level that has a reflection among the texels around `at`, mixed toward the next
+// coarser level as that reflection's weight falls to nothing, so that the factor changes
+// smoothly from pixel to pixel; 1 if no level has one. That level is as coarse as the distance to
+// the nearest reflection, so the factor is a local one, and footprints keep their least factor,
+// which is what keeps a contact sharp from outside. Every level is read by every pixel, each texel
+// with textureLod at its centre: texelFetch at levels that differ between neighbouring pixels (a
+// loop that stops early, a bisection) returned zeros for some of them on lavapipe, speckles of a
+// sharp mirror in the blur.
 float nearest_reflected(vec2 at) {
     int levels = textureQueryLevels(reflection_texture);
+    float rho = 1.0;
+    bool found = false;
+    vec2 finer = vec2(0.0);
     for (int k = 0; k < levels; k++) {
-        float rho = least_near(at, k);
-        if (rho < NOTHING_REFLECTED) {
-            return rho;
+        vec2 here = reflected_in(at, k);
+        if (!found && finer.y > 0.0) {
+            float next = here.y > 0.0 ? here.x / here.y : finer.x / finer.y;
+            rho = mix(next, finer.x / finer.y, finer.y);
+            found = true;
+        }
+        if (!found && here.y > 0.0) {
+            finer = here;
         }
     }
-    return 1.0;
+    if (!found && finer.y > 0.0) {
+        rho = finer.x / finer.y;
+    }
+    return rho;
 }
 
 // The reflection at `at` (0..1 across the texture): level 0 for a sharp mirror; for a rough one

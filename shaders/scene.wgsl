@@ -146,28 +146,53 @@ fn level_for(sigma: f32) -> f32 {
     return clamp(0.5 * log2((sigma * sigma + 0.25) / (5.0 / 12.0)), 0.0, last);
 }
 
-// The least blur factor in the 2 × 2 texels of level `k` around `at` (shaders/ground.frag).
-fn least_near(at: vec2<f32>, k: u32) -> f32 {
+// What is reflected around `at` in level `k`: (sum of weight × ρ, sum of weight) over the 2 × 2
+// texels that hold a reflection, each read alone at its centre (shaders/ground.frag).
+fn reflected_in(at: vec2<f32>, k: u32) -> vec2<f32> {
     let size = vec2<i32>(textureDimensions(reflection_texture, k));
-    let base = vec2<i32>(floor(at * vec2<f32>(size) - 0.5));
-    var rho = 1.0;
+    let p = at * vec2<f32>(size) - 0.5;
+    let base = vec2<i32>(floor(p));
+    let f = p - vec2<f32>(base);
+    var sum = vec2<f32>(0.0);
     for (var i = 0; i < 4; i++) {
-        let texel = clamp(base + vec2<i32>(i & 1, i >> 1u), vec2<i32>(0), size - 1);
-        rho = min(rho, textureLoad(reflection_texture, texel, k).a);
-    }
-    return rho;
-}
-
-// The blur factor of the reflections nearest to `at` (shaders/ground.frag).
-fn nearest_reflected(at: vec2<f32>) -> f32 {
-    let levels = textureNumLevels(reflection_texture);
-    for (var k = 0u; k < levels; k++) {
-        let rho = least_near(at, k);
-        if (rho < NOTHING_REFLECTED) {
-            return rho;
+        let corner = vec2<i32>(i & 1, i >> 1u);
+        let texel = clamp(base + corner, vec2<i32>(0), size - 1);
+        let centre = (vec2<f32>(texel) + 0.5) / vec2<f32>(size);
+        let rho = textureSampleLevel(reflection_texture, reflection_sampler, centre, f32(k)).a;
+        let w2 = mix(1.0 - f, f, vec2<f32>(corner));
+        let w = w2.x * w2.y;
+        if (rho < NOTHING_REFLECTED && w > 1e-3) {
+            sum += vec2<f32>(w * rho, w);
         }
     }
-    return 1.0;
+    return sum;
+}
+
+// The blur factor of the reflections nearest to `at`, every level read by every pixel
+// (shaders/ground.frag says why).
+fn nearest_reflected(at: vec2<f32>) -> f32 {
+    let levels = textureNumLevels(reflection_texture);
+    var rho = 1.0;
+    var found = false;
+    var finer = vec2<f32>(0.0);
+    for (var k = 0u; k < levels; k++) {
+        let here = reflected_in(at, k);
+        if (!found && finer.y > 0.0) {
+            var next = finer.x / finer.y;
+            if (here.y > 0.0) {
+                next = here.x / here.y;
+            }
+            rho = mix(next, finer.x / finer.y, finer.y);
+            found = true;
+        }
+        if (!found && here.y > 0.0) {
+            finer = here;
+        }
+    }
+    if (!found && finer.y > 0.0) {
+        rho = finer.x / finer.y;
+    }
+    return rho;
 }
 
 // The reflection at `at`, sharp or blurred as a rough mirror's (shaders/ground.frag).

@@ -24,9 +24,11 @@
 //! **Whose width.** The reflection pass writes each pixel's `ρ` into the texture's alpha (the
 //! clear colour's is 1: nothing reflected, infinitely far), and the chain keeps in alpha the
 //! *least* `ρ` of each level's 4 × 4 footprint. A ground fragment where something is reflected
-//! blurs with its own `ρ`. Where nothing is, it takes the least `ρ` of the finest level that has
-//! a reflection among the texels around it: that level is as coarse as the distance to the
-//! nearest reflection, so the factor is a local one. This is what a glossy reflection does, seen
+//! blurs with its own `ρ`. Where nothing is, it takes the `ρ` of the finest level that has a
+//! reflection among the 2 × 2 texels around it (their least factors, weighted bilinearly over the
+//! texels that hold one, mixed toward the next level as that weight falls, so that it changes
+//! smoothly between pixels): that level is as coarse as the distance to the nearest reflection,
+//! so the factor is a local one. This is what a glossy reflection does, seen
 //! as depth of field focused on the mirror: a reflection spreads over the clear colour by its
 //! own blur, not the clear colour's (which is the widest there is). A gather with the pixel's own
 //! width instead, the first version, smeared an object touching the mirror 24 px outward at the

@@ -247,7 +247,7 @@ fn roughness_changes_only_the_mirror_and_both_backends_agree() {
 fn the_rough_reflection_agrees_with_the_reference_lobe() {
     // The seed's frame at R = 0.5 against the reference tracing the lobe (256 spp), and the
     // pillar's, whose reflection is all blur. Bounds from the lavapipe measurement with margin
-    // (mean FLIP 0.0063 and 6 pixels over 0.5 for the seed's, 0.0087 and 88 for the pillar's).
+    // (mean FLIP 0.0057 and 6 pixels over 0.5 for the seed's, 0.0076 and 6 for the pillar's).
     for (scene, mean_bound, over_bound) in [
         (
             {
@@ -255,10 +255,10 @@ fn the_rough_reflection_agrees_with_the_reference_lobe() {
                 s.reflector.roughness = 0.5;
                 s
             },
-            0.009,
-            40,
+            0.008,
+            30,
         ),
-        (pillar(0.5), 0.012, 250),
+        (pillar(0.5), 0.010, 40),
     ] {
         let assets = assets_of(&scene);
         let images = renders(std::slice::from_ref(&scene), &assets);

@@ -481,8 +481,9 @@ fn a_lost_device_ends_the_window_with_one_line_and_no_hang() {
     }
 }
 
-/// The texture method in the window: its reflection target is made with each swapchain's
-/// attachments, through resizes (one to 1×1) and every stage, with validation on.
+/// The texture method in the window, its mirror rough: the reflection target and its pyramid's
+/// levels are made with each swapchain's attachments, through resizes (one to 1×1, where the
+/// pyramid is its one level) and every stage, with validation on.
 #[test]
 fn the_texture_method_survives_resizes_and_stages() {
     let output = under_xvfb(&[
@@ -491,6 +492,8 @@ fn the_texture_method_survives_resizes_and_stages() {
         "--method",
         "texture",
         "--reflection-scale",
+        "0.5",
+        "--roughness",
         "0.5",
         "--cycle-stages",
         "--resize-sequence",

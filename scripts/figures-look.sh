@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Renders the README's figures of the options beyond the seed's look (texture filtering,
-# Fresnel weighting, the texture method) into docs/figures/look/, each with the command the README gives beside it.
+# Fresnel weighting, the texture method, rough reflections) into docs/figures/look/, each with the command the README gives beside it.
 # Run from the repository root after `cargo build --release`.
 set -euo pipefail
 r=${REFLECTOR:-target/release/reflector}
@@ -18,3 +18,11 @@ done
 # The texture method at full and at a quarter scale.
 "$r" render --method texture --out "$out/texture-1.png"
 "$r" render --method texture --reflection-scale 0.25 --out "$out/texture-0.25.png"
+# Rough reflections: the seed's view, and the pillar standing on a pure mirror beside the
+# reference's traced lobe.
+"$r" render --method texture --roughness 0.5 --out "$out/rough-0.5.png"
+"$r" render --method texture --roughness 1 --out "$out/rough-1.png"
+pillar=(--scene assets/scenes/pillar.toml --method texture)
+"$r" render "${pillar[@]}" --out "$out/pillar-0.png"
+"$r" render "${pillar[@]}" --roughness 0.5 --out "$out/pillar-0.5.png"
+"$r" render "${pillar[@]}" --roughness 0.5 --backend reference --spp 256 --out "$out/pillar-0.5-reference.png"

@@ -9,6 +9,7 @@ use crate::culling::PixelRect;
 use crate::plan::meshes::index_range;
 use crate::plan::{self, FramePlan, Geometry, PassKind, PipelineId, World};
 use crate::vk::framebuffers::Framebuffers;
+use crate::vk::passes::whole_viewport;
 use crate::vk::timing::TimestampMarks;
 
 /// Records one frame's commands.
@@ -86,14 +87,7 @@ impl FrameRecorder<'_> {
                 .framebuffer(self.framebuffers.of(pass.kind))
                 .render_area(rect(full))
                 .clear_values(&clears);
-            let viewport = [vk::Viewport {
-                x: 0.0,
-                y: 0.0,
-                width: extent.width as f32,
-                height: extent.height as f32,
-                min_depth: 0.0,
-                max_depth: 1.0,
-            }];
+            let viewport = [whole_viewport(extent)];
             // SAFETY: the command buffer is recording, outside a render pass.
             unsafe {
                 device.cmd_begin_render_pass(self.cmd, &begin, vk::SubpassContents::INLINE);

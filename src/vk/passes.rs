@@ -84,6 +84,18 @@ impl TargetFormat {
     }
 }
 
+/// The viewport over all of a target of `extent`, depth 0 to 1.
+pub fn whole_viewport(extent: vk::Extent2D) -> vk::Viewport {
+    vk::Viewport {
+        x: 0.0,
+        y: 0.0,
+        width: extent.width as f32,
+        height: extent.height as f32,
+        min_depth: 0.0,
+        max_depth: 1.0,
+    }
+}
+
 pub fn create_render_pass(
     ctx: &Context,
     target: &TargetFormat,

@@ -15,7 +15,9 @@
 
 use ash::vk;
 
+use super::passes::whole_viewport;
 use super::pipelines::{shader_module, spirv};
+use super::reflection_target::linear_clamped_sampler;
 use super::resources::Image;
 use super::Context;
 use crate::error::VkResultExt;
@@ -87,18 +89,8 @@ impl PyramidPipeline {
             self.layout = device
                 .create_pipeline_layout(&info, None)
                 .named("vkCreatePipelineLayout")?;
-            let info = vk::SamplerCreateInfo::default()
-                .mag_filter(vk::Filter::LINEAR)
-                .min_filter(vk::Filter::LINEAR)
-                .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
-                .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
-                .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
-                .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
-                .max_lod(0.0);
-            self.sampler = device
-                .create_sampler(&info, None)
-                .named("vkCreateSampler")?;
         }
+        self.sampler = linear_clamped_sampler(ctx, false)?;
         self.pipeline = create_pipeline(ctx, self.layout, self.render_pass)?;
         Ok(())
     }
@@ -270,14 +262,7 @@ impl LevelPasses {
                 .render_pass(pipeline.render_pass)
                 .framebuffer(framebuffer)
                 .render_area(area);
-            let viewport = [vk::Viewport {
-                x: 0.0,
-                y: 0.0,
-                width: extent.width as f32,
-                height: extent.height as f32,
-                min_depth: 0.0,
-                max_depth: 1.0,
-            }];
+            let viewport = [whole_viewport(extent)];
             // SAFETY: recording outside a render pass; the framebuffer, set and pipeline live
             // as long as the target and the renderer.
             unsafe {

@@ -132,15 +132,24 @@ impl Drop for ReflectionTarget {
 /// the screen position of a ground fragment, which the texture covers exactly, at level 0 for a
 /// sharp mirror and at the level of its blur for a rough one.
 pub fn create_reflection_sampler(ctx: &Context) -> Result<vk::Sampler> {
+    linear_clamped_sampler(ctx, true)
+}
+
+/// Linear and clamped to the edge; between levels too where `mipmapped`, else level 0 alone.
+pub fn linear_clamped_sampler(ctx: &Context, mipmapped: bool) -> Result<vk::Sampler> {
     let info = vk::SamplerCreateInfo::default()
         .mag_filter(vk::Filter::LINEAR)
         .min_filter(vk::Filter::LINEAR)
-        .mipmap_mode(vk::SamplerMipmapMode::LINEAR)
+        .mipmap_mode(if mipmapped {
+            vk::SamplerMipmapMode::LINEAR
+        } else {
+            vk::SamplerMipmapMode::NEAREST
+        })
         .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
         .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
         .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
-        .max_lod(vk::LOD_CLAMP_NONE);
-    // SAFETY: valid create info; the renderer destroys it.
+        .max_lod(if mipmapped { vk::LOD_CLAMP_NONE } else { 0.0 });
+    // SAFETY: valid create info; the caller destroys it.
     Ok(unsafe {
         ctx.device
             .create_sampler(&info, None)

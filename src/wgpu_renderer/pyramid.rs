@@ -3,6 +3,7 @@
 //! texture drawn from the one above by `shaders/downsample.wgsl`, one render pass per level.
 //! wgpu orders the passes' writes before the reads that follow them, level by level.
 
+use super::pipelines::{sampler_entry, texture_entry};
 use super::OUTPUT_FORMAT;
 
 /// The pipeline, and a bind group per level below the first that samples the level above.
@@ -19,24 +20,7 @@ impl Pyramid {
             device.create_shader_module(wgpu::include_wgsl!("../../shaders/downsample.wgsl"));
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("pyramid level"),
-            entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                        multisampled: false,
-                    },
-                    count: None,
-                },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 1,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                    count: None,
-                },
-            ],
+            entries: &[texture_entry(0), sampler_entry(1)],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("pyramid"),

@@ -28,14 +28,15 @@
 //! reflection among the 2 × 2 texels around it (their least factors, weighted bilinearly over the
 //! texels that hold one, mixed toward the next level as that weight falls, so that it changes
 //! smoothly between pixels): that level is as coarse as the distance to the nearest reflection,
-//! so the factor is a local one. This is what a glossy reflection does, seen
-//! as depth of field focused on the mirror: a reflection spreads over the clear colour by its
-//! own blur, not the clear colour's (which is the widest there is). A gather with the pixel's own
-//! width instead, the first version, smeared an object touching the mirror 24 px outward at the
-//! contact of `assets/scenes/pillar.toml` at R = 0.5, where the reference's edge is 2 px wide
-//! (0 px now); the least of a fixed footprint over every pixel, the second, kept the far end
-//! of the pillar sharp too. What remains is measured against the reference's lobe
-//! (`reflector compare --against reference --method texture --roughness R`, README).
+//! so the factor is a local one. This is what a glossy reflection does, seen as depth of field
+//! focused on the mirror: a reflection spreads over the clear colour by its own blur, not the
+//! clear colour's (which is the widest there is). A gather with the pixel's own width instead,
+//! the first version, smeared an object touching the mirror 24 px outward at the contact of
+//! `assets/scenes/pillar.toml` at R = 0.5, where the reference's edge is 2 px wide (0 to 2 px
+//! now, `tests/roughness.rs`); the least of a fixed footprint over every pixel, the second, kept
+//! the far end of the pillar sharp too; a discrete choice of level drew rectangles into the blur.
+//! What remains is measured against the reference's lobe (`reflector compare --against reference
+//! --method texture --roughness R`, README).
 //!
 //! The shaders (`shaders/ground.frag`, `shaders/downsample.frag`, `shaders/scene.wgsl`,
 //! `shaders/downsample.wgsl`) compute the same; this module is their twin for tests and docs.

@@ -10,7 +10,6 @@ use image::RgbaImage;
 use planar_reflector::coverage::Coverage;
 use planar_reflector::frame::FrameState;
 use planar_reflector::image_compare::compare;
-use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::plan::ReflectionMethod;
 use planar_reflector::render_options::RenderOptions;
 use planar_reflector::scene::{Scene, Stage};
@@ -31,26 +30,11 @@ fn options(method: ReflectionMethod, reflection_scale: f32) -> RenderOptions {
 fn frames(render: RenderOptions) -> Vec<[RgbaImage; 2]> {
     let assets = seed_assets(&seed_texture());
     let scene = Scene::default();
-    let frame = |t| FrameState::new(&scene, Stage::Oblique, t, W as f32 / H as f32);
-    let vulkan: Vec<RgbaImage> = with_validated_context(|ctx| {
-        let settings = OffscreenSettings {
-            width: W,
-            height: H,
-            render,
-            ..OffscreenSettings::default()
-        };
-        let mut r = OffscreenRenderer::new(ctx.clone(), settings, &assets).unwrap();
-        TIMES
-            .iter()
-            .map(|&t| r.render_frame(&frame(t)).unwrap().color)
-            .collect()
-    });
-    let mut w = wgpu_msaa4(W, H, render, &assets);
-    vulkan
-        .into_iter()
-        .zip(TIMES)
-        .map(|(v, t)| [v, w.render_frame(&frame(t)).unwrap().color])
-        .collect()
+    let frames: Vec<FrameState> = TIMES
+        .iter()
+        .map(|&t| FrameState::new(&scene, Stage::Oblique, t, W as f32 / H as f32))
+        .collect();
+    render_both((W, H), render, &assets, &frames)
 }
 
 #[test]

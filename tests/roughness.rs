@@ -15,7 +15,6 @@ use planar_reflector::coverage::Coverage;
 use planar_reflector::frame::FrameState;
 use planar_reflector::gloss;
 use planar_reflector::image_compare::compare;
-use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::plan::ReflectionMethod;
 use planar_reflector::reference::{ReferenceOptions, ReferenceScene};
 use planar_reflector::render_options::RenderOptions;
@@ -51,26 +50,8 @@ fn frame(scene: &Scene) -> FrameState {
 
 /// Each scene's frame from both backends, with the texture method at scale 1.
 fn renders(scenes: &[Scene], assets: &SceneAssets) -> Vec<[RgbaImage; 2]> {
-    let render = texture_method();
-    let vulkan: Vec<RgbaImage> = with_validated_context(|ctx| {
-        let settings = OffscreenSettings {
-            width: W,
-            height: H,
-            render,
-            ..OffscreenSettings::default()
-        };
-        let mut r = OffscreenRenderer::new(ctx.clone(), settings, assets).unwrap();
-        scenes
-            .iter()
-            .map(|s| r.render_frame(&frame(s)).unwrap().color)
-            .collect()
-    });
-    let mut w = wgpu_msaa4(W, H, render, assets);
-    vulkan
-        .into_iter()
-        .zip(scenes)
-        .map(|(v, s)| [v, w.render_frame(&frame(s)).unwrap().color])
-        .collect()
+    let frames: Vec<FrameState> = scenes.iter().map(frame).collect();
+    render_both((W, H), texture_method(), assets, &frames)
 }
 
 /// Where the reflection of the world point `p` (above the mirror y = −1) lands on screen, in

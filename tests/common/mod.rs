@@ -221,3 +221,32 @@ pub fn wgpu_msaa4(
     };
     WgpuRenderer::new(None, true, settings, assets, &[]).expect("wgpu on a Vulkan adapter")
 }
+
+/// Each of `frames` from both backends (Vulkan at its defaults but `render`, wgpu at MSAA 4), on
+/// a `width × height` target, validated: `[vulkan, wgpu]` per frame.
+pub fn render_both(
+    (width, height): (u32, u32),
+    render: RenderOptions,
+    assets: &SceneAssets,
+    frames: &[FrameState],
+) -> Vec<[RgbaImage; 2]> {
+    let vulkan: Vec<RgbaImage> = with_validated_context(|ctx| {
+        let settings = OffscreenSettings {
+            width,
+            height,
+            render,
+            ..OffscreenSettings::default()
+        };
+        let mut r = OffscreenRenderer::new(ctx.clone(), settings, assets).unwrap();
+        frames
+            .iter()
+            .map(|f| r.render_frame(f).unwrap().color)
+            .collect()
+    });
+    let mut w = wgpu_msaa4(width, height, render, assets);
+    vulkan
+        .into_iter()
+        .zip(frames)
+        .map(|(v, f)| [v, w.render_frame(f).unwrap().color])
+        .collect()
+}

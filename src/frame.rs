@@ -97,12 +97,8 @@ impl FrameState {
             scene.reflector.alpha,
             if scene.reflector.fresnel { 1.0 } else { 0.0 },
         ];
-        let gloss = [
-            crate::gloss::lobe_angle(scene.reflector.roughness),
-            projection.y_axis.y.abs() as f32,
-            0.0,
-            0.0,
-        ];
+        // The lobe's angle (x) is set by `with_roughness` below.
+        let gloss = [0.0, projection.y_axis.y.abs() as f32, 0.0, 0.0];
         let mut real = world(view_projection, DMat4::IDENTITY);
         real.light_position = light.as_vec3().extend(1.0).to_array();
         real.light_terms = terms;
@@ -149,6 +145,7 @@ impl FrameState {
             oblique_conditioning,
             clip: ClipChoice::Auto,
         }
+        .with_roughness(scene.reflector.roughness)
     }
 
     /// The same frame without the reflected objects.

@@ -43,24 +43,12 @@
 
 use glam::DVec3;
 
-use crate::{Error, Result};
-
 /// The lobe's angular standard deviation at R = 1, in radians (about 11.5°).
 pub const MAX_LOBE_ANGLE: f64 = 0.2;
 
 /// The lobe's angular standard deviation per axis, radians, at roughness `r` in [0, 1].
 pub fn lobe_angle(r: f32) -> f32 {
     r * MAX_LOBE_ANGLE as f32
-}
-
-/// Refuses a roughness outside [0, 1] (or not a number).
-pub fn check_roughness(r: f32) -> Result<()> {
-    if !(0.0..=1.0).contains(&r) {
-        return Err(Error::InvalidArgument(format!(
-            "--roughness must be in [0, 1], got {r}"
-        )));
-    }
-    Ok(())
 }
 
 /// The standard deviation, in level-0 texels, of the blur that reading pyramid level `k`
@@ -229,6 +217,5 @@ mod tests {
         assert!(blur_pixels(1.0, 1.0, 2.0, 1.5, 540) > blur_pixels(0.5, 1.0, 2.0, 1.5, 540));
         // Far behind the mirror, the blur is the lobe's angle itself.
         assert!((blur_factor(1e12, 2.0) - 1.0).abs() < 1e-9);
-        assert!(check_roughness(1.5).is_err() && check_roughness(f32::NAN).is_err());
     }
 }

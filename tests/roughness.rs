@@ -55,9 +55,8 @@ fn renders(scenes: &[Scene], assets: &SceneAssets) -> Vec<[RgbaImage; 2]> {
 }
 
 /// Where the reflection of the world point `p` (above the mirror y = −1) lands on screen, in
-/// pixels.
-fn reflected_pixel(frame: &FrameState, p: DVec3) -> (f64, f64) {
-    let eye = pillar(0.0).camera.eye.as_dvec3();
+/// pixels, for the frame of an eye at `eye`.
+fn reflected_pixel(frame: &FrameState, eye: DVec3, p: DVec3) -> (f64, f64) {
     let mirrored = DVec3::new(p.x, -2.0 - p.y, p.z) - eye;
     let clip = frame.clip_from_world * DVec4::new(mirrored.x, mirrored.y, mirrored.z, 1.0);
     let ndc = (clip.x / clip.w, clip.y / clip.w);
@@ -83,10 +82,11 @@ fn edge_width(image: &RgbaImage, x: f64, y: f64) -> (u32, f64) {
     ((first_over(0.9) - first_over(0.1)) as u32, hi - lo)
 }
 
-/// The edge's widths near the contact and high up.
-fn widths(image: &RgbaImage, frame: &FrameState) -> [(u32, f64); 2] {
+/// The edge's widths near the contact and high up in `image`, a frame of `scene`.
+fn widths(image: &RgbaImage, scene: &Scene) -> [(u32, f64); 2] {
+    let (f, eye) = (frame(scene), scene.camera.eye.as_dvec3());
     [NEAR_CONTACT, HIGH].map(|h| {
-        let (x, y) = reflected_pixel(frame, DVec3::new(LEFT_X, -1.0 + h, FRONT_Z));
+        let (x, y) = reflected_pixel(&f, eye, DVec3::new(LEFT_X, -1.0 + h, FRONT_Z));
         edge_width(image, x, y)
     })
 }
@@ -116,10 +116,11 @@ fn the_edge_widens_with_roughness_high_up_and_stays_sharp_at_contact() {
     let scenes: Vec<Scene> = ROUGHNESS.iter().map(|&r| pillar(r)).collect();
     let assets = assets_of(&scenes[0]);
     let images = renders(&scenes, &assets);
-    let f = frame(&scenes[0]);
     for backend in 0..2 {
-        let measured: Vec<[(u32, f64); 2]> =
-            images.iter().map(|i| widths(&i[backend], &f)).collect();
+        let measured: Vec<[(u32, f64); 2]> = images
+            .iter()
+            .map(|i| widths(&i[backend], &scenes[0]))
+            .collect();
         println!(
             "backend {backend}: [near contact, high up] (width px, contrast) by R: {measured:?}"
         );
@@ -158,10 +159,9 @@ fn the_width_high_up_follows_the_lobe() {
     let scene = pillar(0.5);
     let assets = assets_of(&scene);
     let images = renders(std::slice::from_ref(&scene), &assets);
-    let f = frame(&scene);
     let sigma = lobe_sigma(&scene, 0.5, HIGH);
     for (backend, image) in images[0].iter().enumerate() {
-        let [_, (width, _)] = widths(image, &f);
+        let [_, (width, _)] = widths(image, &scene);
         let expected = 2.563 * sigma;
         println!("backend {backend}: width {width} px, the lobe's {expected:.1} px (σ {sigma:.2})");
         assert!(
@@ -178,12 +178,11 @@ fn the_measure_notices_a_blur_that_ignores_the_height() {
     let scene = pillar(0.0);
     let assets = assets_of(&scene);
     let images = renders(std::slice::from_ref(&scene), &assets);
-    let f = frame(&scene);
     let sigma = lobe_sigma(&scene, 1.0, HIGH);
     let sharp = &images[0][0];
     let uniform = image::imageops::blur(sharp, sigma as f32);
-    let [(sharp_near, _), _] = widths(sharp, &f);
-    let [(near, _), _] = widths(&uniform, &f);
+    let [(sharp_near, _), _] = widths(sharp, &scene);
+    let [(near, _), _] = widths(&uniform, &scene);
     println!("contact: sharp {sharp_near} px, uniformly blurred {near} px");
     assert!(contact_stays_sharp(near, sharp_near, lobe_sigma(&scene, 1.0, NEAR_CONTACT)).is_err());
 }

@@ -79,7 +79,7 @@ pub struct Setting {
     pub texture_filter: TextureFilter,
     pub method: ReflectionMethod,
     /// The texture method's reflection scale (1 for the stencil method).
-    pub reflection_scale: ReflectionScale,
+    pub reflection_scale: Hundredths,
     /// The mirror's roughness (the texture method's; 0 for the stencil method), in hundredths.
     pub roughness: Hundredths,
     pub width: u32,
@@ -89,9 +89,6 @@ pub struct Setting {
 /// A fraction in hundredths (a reflection scale, a roughness), so that settings compare exactly.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Hundredths(pub u32);
-
-/// The texture method's reflection scale.
-pub type ReflectionScale = Hundredths;
 
 impl Hundredths {
     pub const FULL: Hundredths = Hundredths(100);
@@ -117,7 +114,7 @@ impl Setting {
         clip: ClipMethod::Oblique,
         texture_filter: TextureFilter::Anisotropic,
         method: ReflectionMethod::Stencil,
-        reflection_scale: ReflectionScale::FULL,
+        reflection_scale: Hundredths::FULL,
         roughness: Hundredths::ZERO,
         width: 860,
         height: 540,

@@ -9,7 +9,7 @@ use anyhow::{bail, Result};
 
 use planar_reflector::accuracy::ErrorFigures;
 use planar_reflector::bench::measure::{self, Timing};
-use planar_reflector::bench::setting::{Backend, Hundredths, Level, ReflectionScale, Setting};
+use planar_reflector::bench::setting::{Backend, Hundredths, Level, Setting};
 use planar_reflector::frame::FrameState;
 use planar_reflector::image_compare::difference_image;
 use planar_reflector::output::write_png;
@@ -71,7 +71,7 @@ pub(crate) fn compare(args: &CompareArgs, frame: Frame) -> Result<()> {
                 .texture_filter
                 .unwrap_or(TextureFilter::resolve(None, ctx.sampler_anisotropy)?),
             method: frame.render.method,
-            reflection_scale: ReflectionScale::of(frame.render.reflection_scale),
+            reflection_scale: Hundredths::of(frame.render.reflection_scale),
             roughness: Hundredths::of(frame.scene.reflector.roughness),
             width,
             height,

@@ -1,7 +1,8 @@
-//! The windowed demo under a real X server (Xvfb, started per test with `xvfb-run -a`), with
-//! validation on: frames of every stage through many resizes, the screenshot against the offscreen
-//! render, the refusal without a display, the view state's inputs changing what is drawn, and
-//! real X input (xdotool) through winit changing exactly what each input means.
+//! The windowed demo under a real X server (Xvfb, started per test by `xvfb-run` on a display of
+//! its own), with validation on: frames of every stage through many resizes, the screenshot
+//! against the offscreen render, the refusal without a display, the view state's inputs changing
+//! what is drawn, and real X input (xdotool) through winit changing exactly what each input
+//! means.
 
 mod common;
 
@@ -57,8 +58,7 @@ fn under_xvfb(args: &[&str]) -> Output {
     let run = RUNS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let file = |what: &str| scratch(&format!("run-{run}.{what}"));
     let (out, err, code) = (file("out"), file("err"), file("code"));
-    let status = Command::new("xvfb-run")
-        .args(["-a", "-s", "-screen 0 1280x1024x24"])
+    let status = xvfb_run()
         .args(inside_xvfb(&[&out, &err, &code]))
         .args([reflector(), "window"])
         .args(args)
@@ -77,6 +77,22 @@ fn under_xvfb(args: &[&str]) -> Output {
         stdout: std::fs::read(&out).unwrap_or_default(),
         stderr: std::fs::read(&err).unwrap_or_default(),
     }
+}
+
+/// `xvfb-run` on a display of its own. `-a` picks the first free display number, and two tests
+/// starting at once can pick the same one, the second's server then failing to start (the demo
+/// never runs); each run here takes a number no other run of this process takes, in a range of
+/// this process's own.
+fn xvfb_run() -> Command {
+    use std::sync::atomic::{AtomicU32, Ordering};
+    static NEXT: AtomicU32 = AtomicU32::new(0);
+    let n = NEXT.fetch_add(1, Ordering::Relaxed);
+    let display = 100 + (std::process::id() % 400) * 100 + n % 100;
+    let mut command = Command::new("xvfb-run");
+    command
+        .arg(format!("--server-num={display}"))
+        .args(["-s", "-screen 0 1280x1024x24"]);
+    command
 }
 
 /// The shell xvfb-run runs the demo in: it writes the demo's stdout, stderr and exit code to
@@ -330,8 +346,7 @@ fn real_x_input_changes_exactly_what_each_input_means() {
     let err = scratch("driven.err");
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scripts/drive-window.sh");
     let code = scratch("driven.code");
-    let status = Command::new("xvfb-run")
-        .args(["-a", "-s", "-screen 0 1280x1024x24"])
+    let status = xvfb_run()
         .arg(&script)
         .args([reflector(), out.to_str().unwrap(), err.to_str().unwrap()])
         .arg(&code)
@@ -383,8 +398,7 @@ fn under_xvfb_within(args: &[&str], limit: std::time::Duration, name: &str) -> (
     let out_path = scratch(&format!("{name}.out"));
     let err_path = scratch(&format!("{name}.err"));
     let code_path = scratch(&format!("{name}.code"));
-    let mut child = Command::new("xvfb-run")
-        .args(["-a", "-s", "-screen 0 1280x1024x24"])
+    let mut child = xvfb_run()
         .args(inside_xvfb(&[&out_path, &err_path, &code_path]))
         .args([reflector(), "window"])
         .args(args)

@@ -14,6 +14,7 @@ layout(set = 0, binding = 0) uniform World {
     vec4 clip_plane;       // the clip-distance and discard methods keep dot(clip_plane, p) >= 0
     vec4 target_size;      // width, height, 1/width, 1/height of the frame's target
     vec4 gloss;            // x = lobe angle σθ (0: sharp), y = P₁₁, z = 1: write ρ in alpha
+    vec4 background;       // the clear colour (the recursive frame's clear inside a mirror)
 } world;
 
 struct Instance {

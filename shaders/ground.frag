@@ -104,7 +104,12 @@ vec3 reflection_at(vec2 at) {
 // The ground is unlit: its texture colour with the ground alpha, blended over what lies beneath.
 // With Fresnel weighting (src/fresnel.rs) the alpha is 1 − F(θ), Schlick's reflectance with
 // F0 = 1 − alpha at the angle between the view ray and the normal.
+// A quad seen through a mirror keeps only what lies behind that mirror's image, as the objects of
+// its view do (the clip plane keeps everything in the real world).
 void main() {
+    if (dot(world.clip_plane, vec4(world_position, 1.0)) < 0.0) {
+        discard;
+    }
     float alpha = world.light_terms.z;
     if (world.light_terms.w > 0.5) {
         float cos_theta = min(abs(dot(normal, normalize(world_position))), 1.0);

@@ -16,6 +16,7 @@ struct World {
     clip_plane: vec4<f32>,         // the discard method keeps dot(clip_plane, p) >= 0
     target_size: vec4<f32>,        // width, height, 1/width, 1/height of the frame's target
     gloss: vec4<f32>,              // x = lobe angle σθ (0: sharp), y = P₁₁, z = 1: write ρ
+    background: vec4<f32>,         // the clear colour (the recursive frame's clear in a mirror)
 };
 
 struct Instance {
@@ -119,8 +120,8 @@ struct GroundOut {
     @location(2) @interpolate(flat) normal: vec3<f32>,
 };
 
-// The ground is instance 0 of the frame's array; it is drawn in the real world only. Its model
-// maps the unit quad's y axis onto the mirror's unit normal.
+// The mirrors' quads lead the frame's array, the ground at 0 (shaders/ground.vert); the world
+// transform places a quad seen through mirrors, the identity in the real world.
 @vertex
 fn vs_ground(
     @builtin(instance_index) instance_index: u32,
@@ -129,10 +130,15 @@ fn vs_ground(
 ) -> GroundOut {
     var out: GroundOut;
     let model = instances[instance_index].world_from_model;
-    let p = model * vec4<f32>(position, 1.0);
+    let p = world.world_transform * (model * vec4<f32>(position, 1.0));
     out.uv = uv;
     out.world_position = p.xyz;
-    out.normal = normalize(model[1].xyz);
+    let transform = mat3x3<f32>(
+        world.world_transform[0].xyz,
+        world.world_transform[1].xyz,
+        world.world_transform[2].xyz,
+    );
+    out.normal = normalize(transform * model[1].xyz);
     out.clip = world.clip_from_world * p;
     return out;
 }
@@ -222,6 +228,11 @@ fn fs_ground(in: GroundOut) -> @location(0) vec4<f32> {
         alpha = 1.0 - (f0 + (1.0 - f0) * pow(1.0 - cos_theta, 5.0));
     }
     let texel = textureSample(ground_texture, ground_sampler, in.uv).rgb;
+    // A quad seen through a mirror keeps only what lies behind that mirror's image (after the
+    // sample, which needs uniform control flow).
+    if (dot(world.clip_plane, vec4<f32>(in.world_position, 1.0)) < 0.0) {
+        discard;
+    }
     // An override is uniform, so the sample may sit under it: the stencil method's ground
     // fetches no reflection texel.
     if (SAMPLE_REFLECTION) {
@@ -229,4 +240,16 @@ fn fs_ground(in: GroundOut) -> @location(0) vec4<f32> {
         return vec4<f32>(alpha * texel + (1.0 - alpha) * mirror, 1.0);
     }
     return vec4<f32>(texel, alpha);
+}
+
+// The recursive frame's clear inside a mirror (shaders/clear.frag): the clear colour at the far
+// depth.
+struct ClearOut {
+    @location(0) color: vec4<f32>,
+    @builtin(frag_depth) depth: f32,
+};
+
+@fragment
+fn fs_clear() -> ClearOut {
+    return ClearOut(world.background, 1.0);
 }

@@ -88,7 +88,7 @@ pub fn class_scene(scene: &Scene) -> Scene {
 pub fn class_assets(assets: &SceneAssets) -> SceneAssets {
     SceneAssets {
         meshes: assets.meshes.clone(),
-        texture: RgbaImage::from_pixel(1, 1, Rgba([0, 255, 0, 255])),
+        textures: vec![RgbaImage::from_pixel(1, 1, Rgba([0, 255, 0, 255]))],
     }
 }
 

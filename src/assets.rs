@@ -110,7 +110,9 @@ fn compute_smooth_normals(mesh: &mut Mesh, first: usize) {
 #[derive(Clone, Debug)]
 pub struct SceneAssets {
     pub meshes: Vec<Mesh>,
-    pub texture: RgbaImage,
+    /// The mirrors' distinct textures, in the order of [`Scene::mirror_textures`]: the first is
+    /// the first mirror's.
+    pub textures: Vec<RgbaImage>,
 }
 
 impl SceneAssets {
@@ -142,14 +144,12 @@ impl SceneAssets {
                 meshes.len()
             )));
         }
-        let texture_path = scene
-            .ground_texture
-            .clone()
-            .unwrap_or_else(default_texture_path);
-        Ok(SceneAssets {
-            meshes,
-            texture: load_texture(&texture_path)?,
-        })
+        let mut textures = Vec::new();
+        for path in scene.mirror_textures().0 {
+            let path = path.cloned().unwrap_or_else(default_texture_path);
+            textures.push(load_texture(&path)?);
+        }
+        Ok(SceneAssets { meshes, textures })
     }
 }
 

@@ -27,6 +27,8 @@ pub struct CompareOptions {
     /// Frames timed per backend (after two warm-up frames); medians are reported.
     pub frames: usize,
     pub clip: crate::scene::ClipChoice,
+    /// Levels of reflection (`--depth`).
+    pub depth: u32,
     /// Texture filtering and the reflection method, the same in both backends.
     pub render: crate::render_options::RenderOptions,
     pub gpu: Option<String>,
@@ -200,7 +202,8 @@ pub fn run(
     let log = ctx.validation_log();
     let aspect = options.width as f32 / options.height as f32;
     let frame = FrameState::new(&options.scene, options.stage, options.time, aspect)
-        .with_clip(options.clip);
+        .with_clip(options.clip)
+        .with_depth(options.depth);
     let vk_settings = OffscreenSettings {
         width: options.width,
         height: options.height,

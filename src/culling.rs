@@ -179,6 +179,20 @@ impl PixelRect {
         }
     }
 
+    /// The pixels both rectangles cover; `None` where they share none.
+    pub fn intersect(&self, other: &PixelRect) -> Option<PixelRect> {
+        let x = self.x.max(other.x);
+        let y = self.y.max(other.y);
+        let right = (self.x + self.width).min(other.x + other.width);
+        let bottom = (self.y + self.height).min(other.y + other.height);
+        (right > x && bottom > y).then(|| PixelRect {
+            x,
+            y,
+            width: right - x,
+            height: bottom - y,
+        })
+    }
+
     pub fn area(&self) -> u64 {
         self.width as u64 * self.height as u64
     }

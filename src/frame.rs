@@ -50,6 +50,65 @@ pub struct FrameState {
     /// `ρ = κ(P′)/κ(P)` (see [`OBLIQUE_CONDITION_LIMIT`]), where the oblique matrix exists.
     pub oblique_conditioning: Option<f64>,
     pub clip: ClipChoice,
+    /// Every mirror of the scene, eye-relative; the first is the reflector the fields above
+    /// describe.
+    pub mirrors: Vec<MirrorView>,
+    /// How many levels of reflection stage 4 draws (`--depth`): 1 is the seed's, mirrors seen in
+    /// a mirror are then drawn without their own reflection.
+    pub depth: u32,
+    /// The camera's rotation (`V`, eye-relative) and projection `P`, for the virtual cameras of
+    /// the recursion.
+    pub view: DMat4,
+    pub projection: DMat4,
+    /// The light, eye-relative.
+    pub light: DVec3,
+}
+
+/// One mirror of the frame, eye-relative.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MirrorView {
+    /// `(n, d)`, `n` the unit front normal.
+    pub plane: DVec4,
+    /// In the order of `Reflector::corners`.
+    pub corners: [DVec3; 4],
+    /// The reflection through the plane.
+    pub reflection: DMat4,
+    /// Its quad, as an instance.
+    pub ground: InstanceData,
+    pub alpha: f32,
+    pub fresnel: bool,
+    /// Index into the scene's distinct mirror textures (`Scene::mirror_textures`).
+    pub texture: u32,
+}
+
+/// The deepest recursion `--depth` takes: the stencil's low four bits count the levels, the high
+/// four record the deepest drawn at each pixel, and a level's mirrors seen at the last level
+/// take one more.
+pub const MAX_DEPTH: u32 = 8;
+
+/// How a view through a mirror is clipped: `choice`, given whether Lengyel's matrix exists for
+/// it, its conditioning `ρ` and whether the device can use clip distances. `Auto` takes the
+/// oblique plane unless `ρ` is past [`OBLIQUE_CONDITION_LIMIT`]; a forced oblique plane that does
+/// not exist clips another way rather than not at all.
+pub fn resolve_clip(
+    choice: ClipChoice,
+    oblique_exists: bool,
+    conditioning: Option<f64>,
+    clip_distance_supported: bool,
+) -> ClipMethod {
+    let fallback = if clip_distance_supported {
+        ClipMethod::ClipDistance
+    } else {
+        ClipMethod::Discard
+    };
+    let well_conditioned = conditioning.is_some_and(|rho| rho <= OBLIQUE_CONDITION_LIMIT);
+    match choice {
+        ClipChoice::Auto if well_conditioned => ClipMethod::Oblique,
+        ClipChoice::Auto => fallback,
+        ClipChoice::Forced(ClipMethod::Oblique) if !oblique_exists => fallback,
+        ClipChoice::Forced(ClipMethod::ClipDistance) => fallback,
+        ClipChoice::Forced(method) => method,
+    }
 }
 
 /// Matrices in the layout of the uniform blocks.
@@ -62,6 +121,7 @@ fn world(clip_from_world: DMat4, world_transform: DMat4) -> WorldUniforms {
         clip_plane: [0.0, 0.0, 0.0, 1.0],
         target_size: [0.0; 4],
         gloss: [0.0; 4],
+        background: [0.0; 4],
     }
 }
 
@@ -103,6 +163,7 @@ impl FrameState {
         real.light_position = light.as_vec3().extend(1.0).to_array();
         real.light_terms = terms;
         real.gloss = gloss;
+        real.background = scene.clear_color;
         let mirror_world = |clip_from_world: DMat4| {
             let mut w = world(clip_from_world, reflection);
             w.light_position = reflection
@@ -112,6 +173,7 @@ impl FrameState {
                 .to_array();
             w.light_terms = terms;
             w.gloss = gloss;
+            w.background = scene.clear_color;
             w.clip_plane = keep_relative.as_vec4().to_array();
             w
         };
@@ -123,6 +185,29 @@ impl FrameState {
             .collect();
         let ground_material = crate::scene::Material::SEED;
         let corners = scene.reflector.corners().map(|c| c.as_dvec3() - eye);
+        let texture_of = scene.mirror_textures().1;
+        let mirrors = scene
+            .mirrors()
+            .zip(texture_of)
+            .map(|((m, _), texture)| {
+                let plane = m.plane().as_dvec4();
+                let plane = DVec4::new(
+                    plane.x,
+                    plane.y,
+                    plane.z,
+                    plane.w + plane.truncate().dot(eye),
+                );
+                MirrorView {
+                    plane,
+                    corners: m.corners().map(|c| c.as_dvec3() - eye),
+                    reflection: mirror::f64::reflection_matrix(plane),
+                    ground: InstanceData::new(recentre * m.model().as_dmat4(), &ground_material),
+                    alpha: m.alpha,
+                    fresnel: m.fresnel,
+                    texture,
+                }
+            })
+            .collect();
         FrameState {
             stage,
             objects,
@@ -144,6 +229,11 @@ impl FrameState {
             mirror_in_front: mirror::f64::signed_distance(plane, eye) > 0.0,
             oblique_conditioning,
             clip: ClipChoice::Auto,
+            mirrors,
+            depth: 1,
+            view,
+            projection,
+            light,
         }
         .with_roughness(scene.reflector.roughness)
     }
@@ -165,6 +255,17 @@ impl FrameState {
         self
     }
 
+    /// The same frame drawn to `depth` levels of reflection (1 to [`MAX_DEPTH`]).
+    pub fn with_depth(mut self, depth: u32) -> FrameState {
+        self.depth = depth.clamp(1, MAX_DEPTH);
+        self
+    }
+
+    /// Whether stage 4 draws the recursive frame: more than one mirror, or more than one level.
+    pub fn recursive(&self) -> bool {
+        self.mirrors.len() > 1 || self.depth > 1
+    }
+
     pub fn with_clip(mut self, clip: ClipChoice) -> FrameState {
         self.clip = clip;
         self
@@ -176,22 +277,12 @@ impl FrameState {
         if !self.mirror_in_front {
             return None;
         }
-        let fallback = if clip_distance_supported {
-            ClipMethod::ClipDistance
-        } else {
-            ClipMethod::Discard
-        };
-        let well_conditioned = self
-            .oblique_conditioning
-            .is_some_and(|rho| rho <= OBLIQUE_CONDITION_LIMIT);
-        Some(match self.clip {
-            ClipChoice::Auto if well_conditioned => ClipMethod::Oblique,
-            ClipChoice::Auto => fallback,
-            // Lengyel's matrix does not exist here: clip another way rather than not at all.
-            ClipChoice::Forced(ClipMethod::Oblique) if self.mirrored_oblique.is_none() => fallback,
-            ClipChoice::Forced(ClipMethod::ClipDistance) => fallback,
-            ClipChoice::Forced(method) => method,
-        })
+        Some(resolve_clip(
+            self.clip,
+            self.mirrored_oblique.is_some(),
+            self.oblique_conditioning,
+            clip_distance_supported,
+        ))
     }
 
     /// Clip space from the ground quad's model space (the unit quad), in f32.

@@ -30,6 +30,9 @@ pub struct WorldUniforms {
     /// mirror), y = the projection's `P₁₁`, z = 1 in a mirror world whose objects write their
     /// blur factor ρ into alpha (the texture method's; the plan sets it), w unused.
     pub gloss: [f32; 4],
+    /// The clear colour: what the recursive frame paints inside a mirror before its reflection
+    /// (nothing reflected shows the sky, as in the seed's reflection pass).
+    pub background: [f32; 4],
 }
 
 /// One drawn object, in the `Instances` storage buffer (std430): its eye-relative model matrix,
@@ -116,7 +119,7 @@ pub const GROUND_QUAD: [GroundVertex; 4] = [
 ];
 pub const GROUND_INDICES: [u16; 6] = [0, 1, 2, 0, 2, 3];
 
-const _: () = assert!(std::mem::size_of::<WorldUniforms>() == 208);
+const _: () = assert!(std::mem::size_of::<WorldUniforms>() == 224);
 const _: () = assert!(std::mem::size_of::<InstanceData>() == 144);
 
 /// [`WorldUniforms::target_size`] of a `width × height` target.

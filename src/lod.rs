@@ -214,7 +214,7 @@ mod tests {
         let scene = Scene::default();
         let assets = SceneAssets {
             meshes: vec![teapot::tessellate(10)],
-            texture: image::RgbaImage::new(1, 1),
+            textures: vec![image::RgbaImage::new(1, 1)],
         };
         (scene, assets)
     }

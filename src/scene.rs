@@ -125,6 +125,39 @@ impl Reflector {
     }
 }
 
+impl Reflector {
+    /// A `width × height` mirror centred on `centre`, turned by `rotation_degrees` (about x,
+    /// then y, then z, as objects are: `R = Rz·Ry·Rx`) from the unturned one, which stands in
+    /// the xy plane facing +z with its u edge along +x and its v edge along +y. The seed's floor
+    /// is the unturned mirror turned by −90° about x.
+    pub fn placed(centre: Vec3, rotation_degrees: Vec3, size: [f32; 2]) -> Reflector {
+        let r = rotation_degrees * (std::f32::consts::PI / 180.0);
+        let rotation = glam::Mat3::from_rotation_z(r.z)
+            * glam::Mat3::from_rotation_y(r.y)
+            * glam::Mat3::from_rotation_x(r.x);
+        let u_edge = rotation * Vec3::X * size[0];
+        let v_edge = rotation * Vec3::Y * size[1];
+        Reflector {
+            origin: centre - 0.5 * (u_edge + v_edge),
+            u_edge,
+            v_edge,
+            ..Scene::default().reflector
+        }
+    }
+
+    pub fn centre(&self) -> Vec3 {
+        self.origin + 0.5 * (self.u_edge + self.v_edge)
+    }
+}
+
+/// A mirror after the scene's first (its `reflector`), with its own texture.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mirror {
+    pub reflector: Reflector,
+    /// `None` is `assets/ground.png`.
+    pub texture: Option<PathBuf>,
+}
+
 /// An object's vertical jump: `y(t) = base_y + amplitude·|sin(t + phase)|`, frozen at `base_y`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Jump {
@@ -207,19 +240,27 @@ pub enum MeshSource {
     File { path: PathBuf, fit: bool },
 }
 
-/// The seed's scene and, in general, any scene of objects over one reflector.
+/// The seed's scene and, in general, any scene of objects among any number of mirrors.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scene {
     pub camera: Camera,
     pub light: PointLight,
+    /// The first mirror (the seed's ground).
     pub reflector: Reflector,
-    /// The ground texture; `None` is `assets/ground.png`.
+    /// The first mirror's texture; `None` is `assets/ground.png`.
     pub ground_texture: Option<PathBuf>,
+    /// Any further mirrors. With more than one mirror, or a recursion depth above 1, stage 4
+    /// draws the recursive stencil frame (`crate::plan::recursion`).
+    pub more_mirrors: Vec<Mirror>,
     /// Each mesh is loaded once and shared by the objects that name it.
     pub meshes: Vec<MeshSource>,
     pub objects: Vec<Object>,
     pub clear_color: [f32; 4],
 }
+
+/// The most mirrors a scene holds: each draws its own stencil region, and every level of the
+/// recursion visits each one.
+pub const MAX_MIRRORS: usize = 16;
 
 /// The most objects `--teapots` generates.
 pub const MAX_TEAPOTS: usize = 100_000;
@@ -259,6 +300,54 @@ impl Scene {
         scene
     }
 
+    /// How many mirrors the scene has (at least one: the reflector).
+    pub fn mirror_count(&self) -> usize {
+        1 + self.more_mirrors.len()
+    }
+
+    /// Mirror `index`: 0 the reflector, then the further mirrors in order.
+    pub fn mirror(&self, index: usize) -> &Reflector {
+        match index {
+            0 => &self.reflector,
+            i => &self.more_mirrors[i - 1].reflector,
+        }
+    }
+
+    pub fn mirror_mut(&mut self, index: usize) -> &mut Reflector {
+        match index {
+            0 => &mut self.reflector,
+            i => &mut self.more_mirrors[i - 1].reflector,
+        }
+    }
+
+    /// Every mirror in order, with its texture (`None`: the project's ground texture).
+    pub fn mirrors(&self) -> impl Iterator<Item = (&Reflector, Option<&PathBuf>)> {
+        std::iter::once((&self.reflector, self.ground_texture.as_ref())).chain(
+            self.more_mirrors
+                .iter()
+                .map(|m| (&m.reflector, m.texture.as_ref())),
+        )
+    }
+
+    /// The distinct textures of the mirrors, in the order they first appear (`None`: the
+    /// project's), and each mirror's index into them: a texture shared by mirrors is loaded once.
+    pub fn mirror_textures(&self) -> (Vec<Option<&PathBuf>>, Vec<u32>) {
+        let mut distinct: Vec<Option<&PathBuf>> = Vec::new();
+        let indices = self
+            .mirrors()
+            .map(
+                |(_, texture)| match distinct.iter().position(|&t| t == texture) {
+                    Some(i) => i as u32,
+                    None => {
+                        distinct.push(texture);
+                        distinct.len() as u32 - 1
+                    }
+                },
+            )
+            .collect();
+        (distinct, indices)
+    }
+
     /// Every object's jump on or off (the window's Space).
     pub fn set_jumps(&mut self, enabled: bool) {
         for jump in self.objects.iter_mut().filter_map(|o| o.jump.as_mut()) {
@@ -272,6 +361,9 @@ impl Scene {
         self.camera.look_at += offset;
         self.light.position += offset;
         self.reflector.origin += offset;
+        for mirror in &mut self.more_mirrors {
+            mirror.reflector.origin += offset;
+        }
         for object in &mut self.objects {
             object.position += offset;
         }
@@ -368,6 +460,7 @@ impl Default for Scene {
                 roughness: 0.0,
             },
             ground_texture: None,
+            more_mirrors: Vec::new(),
             meshes: vec![MeshSource::Teapot],
             objects: vec![Object::seed_teapot()],
             clear_color: CLEAR_COLOR,

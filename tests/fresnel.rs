@@ -38,7 +38,7 @@ fn scene(fresnel: bool, alpha: f32) -> Scene {
 fn renders(scene: &Scene) -> [RgbaImage; 2] {
     let assets = SceneAssets {
         meshes: vec![seed_mesh()],
-        texture: flat_texture(),
+        textures: vec![flat_texture()],
     };
     let frame = FrameState::new(scene, Stage::Oblique, 0.5, W as f32 / H as f32);
     let vulkan = with_validated_context(|ctx| {

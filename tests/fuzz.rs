@@ -125,7 +125,7 @@ proptest! {
                 prop_assert!(!mesh.indices.is_empty());
                 prop_assert!(mesh.indices.iter().all(|&i| (i as usize) < mesh.vertices.len()));
                 prop_assert!(mesh.vertices.iter().all(|v| v.position.iter().all(|c| c.is_finite())));
-                draw(&SceneAssets { meshes: vec![mesh], texture: seed_texture() });
+                draw(&SceneAssets { meshes: vec![mesh], textures: vec![seed_texture()] });
             }
             Err(err) => prop_assert!(err.to_string().contains("mesh.obj"), "{err}"),
         }
@@ -143,7 +143,7 @@ proptest! {
         match assets::load_texture(&path) {
             Ok(texture) => {
                 prop_assert!(texture.width() > 0 && texture.height() > 0);
-                draw(&SceneAssets { meshes: vec![seed_mesh()], texture });
+                draw(&SceneAssets { meshes: vec![seed_mesh()], textures: vec![texture] });
             }
             Err(err) => prop_assert!(err.to_string().contains(name), "{err}"),
         }
@@ -184,7 +184,7 @@ fn most_small_mutations_reach_the_gpu() {
         if let Ok(mesh) = assets::load_mesh(&path) {
             draw(&SceneAssets {
                 meshes: vec![mesh],
-                texture: seed_texture(),
+                textures: vec![seed_texture()],
             });
             loaded += 1;
         }
@@ -193,7 +193,7 @@ fn most_small_mutations_reach_the_gpu() {
         if let Ok(texture) = assets::load_texture(&path) {
             draw(&SceneAssets {
                 meshes: vec![seed_mesh()],
-                texture,
+                textures: vec![texture],
             });
             loaded += 1;
         }

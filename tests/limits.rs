@@ -50,7 +50,7 @@ fn five_million_triangles_upload_and_draw() {
     assert!(triangles >= 5_000_000, "{triangles}");
     let assets = SceneAssets {
         meshes: vec![mesh],
-        texture: seed_texture(),
+        textures: vec![seed_texture()],
     };
     let (with, without) = with_validated_context(|ctx| {
         let settings = OffscreenSettings {

@@ -102,7 +102,7 @@ fn bare_ground_is_alpha_texture_over_the_clear_colour_exactly() {
     let scene = Scene::default();
     let assets = SceneAssets {
         meshes: assets_of(&scene).meshes,
-        texture: flat_texture(),
+        textures: vec![flat_texture()],
     };
     let traced = trace(&scene, &assets, 16, 4, 0, W, H);
     let alpha = scene.reflector.alpha as f64;

@@ -97,7 +97,7 @@ fn scene_of(centre: Vec3, radius: f32, light: Vec3, shininess: f32, mirrored: bo
 fn assets_with(mesh: Mesh) -> SceneAssets {
     SceneAssets {
         meshes: vec![mesh],
-        texture: flat_texture(),
+        textures: vec![flat_texture()],
     }
 }
 

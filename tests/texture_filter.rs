@@ -39,7 +39,7 @@ fn render(texture: &RgbaImage, filter: TextureFilter) -> [RgbaImage; 2] {
     let scene = grazing_scene();
     let assets = SceneAssets {
         meshes: vec![seed_mesh()],
-        texture: texture.clone(),
+        textures: vec![texture.clone()],
     };
     let frame = FrameState::new(&scene, Stage::Blend, 0.5, W as f32 / H as f32);
     let vulkan = with_validated_context(|ctx| {

@@ -107,7 +107,7 @@ pub fn run(options: &ScaleOptions, mut on_row: impl FnMut(&[ScaleRow])) -> Resul
     let device = ctx.gpu.name.clone();
     let assets = SceneAssets {
         meshes: vec![teapot::tessellate(options.level)],
-        texture: assets::load_texture(&assets::default_texture_path())?,
+        textures: vec![assets::load_texture(&assets::default_texture_path())?],
     };
     let aspect = options.width as f32 / options.height as f32;
     let bar = progress_bar((options.counts.len() * 4) as u64, "settings");

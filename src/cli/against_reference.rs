@@ -43,7 +43,9 @@ pub(crate) fn compare(args: &CompareArgs, frame: Frame) -> Result<()> {
     let log = ctx.validation_log();
     let validation = ctx.validation_enabled();
     let aspect = width as f32 / height as f32;
-    let state = FrameState::new(&frame.scene, Stage::Oblique, f.time, aspect).with_clip(frame.clip);
+    let state = FrameState::new(&frame.scene, Stage::Oblique, f.time, aspect)
+        .with_clip(frame.clip)
+        .with_depth(frame.depth);
 
     let started = Instant::now();
     let reference_scene =

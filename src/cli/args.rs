@@ -8,6 +8,7 @@ use clap::{Args, ValueEnum};
 use glam::Vec3;
 
 use planar_reflector::assets::SceneAssets;
+use planar_reflector::frame::MAX_DEPTH;
 use planar_reflector::lod::{self, Lod};
 use planar_reflector::plan::ReflectionMethod;
 use planar_reflector::render_options::RenderOptions;
@@ -175,6 +176,10 @@ pub(crate) struct FrameArgs {
     /// back to clip distances (or discard) where the oblique matrix is ill-conditioned.
     #[arg(long, value_enum, default_value = "auto")]
     pub(crate) clip: ClipArg,
+    /// Levels of reflection stage 4 draws: 1 is the seed's; more draws mirrors seen in mirrors,
+    /// each level clipped at the mirror it is seen through (up to 8).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=MAX_DEPTH as i64), value_name = "K")]
+    pub(crate) depth: u32,
     #[command(flatten)]
     pub(crate) device: DeviceArgs,
 }
@@ -363,6 +368,8 @@ pub(crate) struct Frame {
     pub(crate) scene: Scene,
     pub(crate) stage: Stage,
     pub(crate) clip: ClipChoice,
+    /// `--depth`.
+    pub(crate) depth: u32,
     /// Texture filtering and the reflection method.
     pub(crate) render: RenderOptions,
     /// With `--lod auto`, every level of the teapot is among the meshes.
@@ -420,6 +427,17 @@ impl FrameArgs {
                 scene.reflector.roughness
             );
         }
+        if let Some(i) = scene
+            .more_mirrors
+            .iter()
+            .position(|m| m.reflector.roughness > 0.0)
+        {
+            bail!(
+                "mirror {} is rough: a rough mirror needs --method texture, which reflects one \
+                 mirror",
+                i + 2
+            );
+        }
         if let Some(eye) = self.eye {
             scene.camera.eye = eye;
         }
@@ -449,13 +467,17 @@ impl FrameArgs {
                 first.scale = Vec3::splat(scale);
             }
         }
-        let (width, depth) = self.mirror_size.unwrap_or((
-            scene.reflector.u_edge.length(),
-            scene.reflector.v_edge.length(),
-        ));
-        let tilt = self.mirror_tilt.unwrap_or(0.0).to_radians();
-        scene.reflector.u_edge = Vec3::new(width, 0.0, 0.0);
-        scene.reflector.v_edge = Vec3::new(0.0, depth * tilt.sin(), -depth * tilt.cos());
+        // The seed's floor resized and tilted about its near edge; a scene's mirror is kept as
+        // placed unless these are given.
+        if self.mirror_size.is_some() || self.mirror_tilt.is_some() {
+            let (width, depth) = self.mirror_size.unwrap_or((
+                scene.reflector.u_edge.length(),
+                scene.reflector.v_edge.length(),
+            ));
+            let tilt = self.mirror_tilt.unwrap_or(0.0).to_radians();
+            scene.reflector.u_edge = Vec3::new(width, 0.0, 0.0);
+            scene.reflector.v_edge = Vec3::new(0.0, depth * tilt.sin(), -depth * tilt.cos());
+        }
         if let Some(offset) = self.offset {
             scene.translate(offset);
         }
@@ -472,6 +494,22 @@ impl FrameArgs {
             bail!("--time must be a finite number of seconds");
         }
         let stage = Stage::from_number(self.stage).expect("clap checks the range");
+        let mirrors = scene.mirror_count();
+        let recursive = mirrors > 1 || self.depth > 1;
+        if recursive && stage != Stage::Oblique {
+            bail!(
+                "{mirrors} mirror(s) at --depth {}: stages 1–3 show the seed's one mirror; \
+                 use --stage 4",
+                self.depth
+            );
+        }
+        if recursive && self.method == MethodArg::Texture {
+            bail!(
+                "{mirrors} mirror(s) at --depth {}: --method texture reflects one mirror at \
+                 depth 1; use --method stencil",
+                self.depth
+            );
+        }
         let assets = SceneAssets::load(&scene)?;
         let (assets, lod) = match self.lod {
             LodArg::Fixed => (assets, None),
@@ -484,6 +522,7 @@ impl FrameArgs {
             scene,
             stage,
             clip: self.clip.choice(),
+            depth: self.depth,
             render: RenderOptions {
                 texture_filter: self.texture_filter.map(TextureFilterArg::filter),
                 method: match self.method {

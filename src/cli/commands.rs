@@ -34,6 +34,28 @@ pub(crate) fn clip_line(frame: &FrameState, method: Option<ClipMethod>) -> Strin
     }
 }
 
+/// The recursive frame's reflections per level, for `render` and the window's panel.
+pub(crate) fn reflections_line(stats: &planar_reflector::plan::PlanStats, depth: u32) -> String {
+    let levels: Vec<String> = stats
+        .reflections_per_level()
+        .iter()
+        .enumerate()
+        .map(|(i, n)| format!("{n} at level {}", i + 1))
+        .collect();
+    let mut line = format!(
+        "reflections drawn (--depth {depth}): {}",
+        if levels.is_empty() {
+            "none".into()
+        } else {
+            levels.join(", ")
+        }
+    );
+    if stats.over_budget > 0 {
+        line += &format!("; {} more past the budget of views", stats.over_budget);
+    }
+    line
+}
+
 pub(crate) fn context(args: &DeviceArgs) -> Result<Arc<Context>> {
     let mut options = ContextOptions {
         gpu: args.gpu.clone(),
@@ -61,7 +83,8 @@ pub(crate) fn render(args: RenderArgs) -> Result<()> {
         f.time,
         width as f32 / height as f32,
     )
-    .with_clip(frame.clip);
+    .with_clip(frame.clip)
+    .with_depth(frame.depth);
     let mut state = state;
     // The reference traces the exact surface: --lod is the rasterizers' choice.
     if let (Some(lod), false) = (&frame.lod, args.backend == Backend::Reference) {
@@ -167,6 +190,9 @@ pub(crate) fn render(args: RenderArgs) -> Result<()> {
     );
     println!("{}", clip_line(&state, method));
     let stats = &capture.stats;
+    if state.recursive() {
+        println!("{}", reflections_line(stats, state.depth));
+    }
     println!(
         "drew {} triangles: {} in the reflection (mask included), {} in the main pass",
         stats.reflection.triangles + stats.main.triangles,
@@ -197,6 +223,7 @@ pub(crate) fn compare_backends(args: CompareArgs) -> Result<()> {
         samples: f.msaa,
         frames: args.frames as usize,
         clip: frame.clip,
+        depth: frame.depth,
         render: frame.render,
         gpu: f.device.gpu.clone(),
         validation: f.device.validation,

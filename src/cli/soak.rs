@@ -56,8 +56,9 @@ pub(crate) fn soak(args: SoakArgs) -> Result<()> {
         println!("frame  seconds  rss_mib  device_mib");
         for i in 0..args.frames {
             let time = f.time + i as f32 / 60.0;
-            let mut state =
-                FrameState::new(&frame.scene, frame.stage, time, aspect).with_clip(frame.clip);
+            let mut state = FrameState::new(&frame.scene, frame.stage, time, aspect)
+                .with_clip(frame.clip)
+                .with_depth(frame.depth);
             if let Some(lod) = &frame.lod {
                 lod.apply(&mut state, height);
             }

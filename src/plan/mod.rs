@@ -14,6 +14,7 @@
 //! - the real objects are culled against the view frustum.
 
 pub mod meshes;
+mod recursion;
 pub mod states;
 
 use std::ops::Range;
@@ -23,7 +24,10 @@ use crate::culling::{self, Bounds, PixelRect, Sphere};
 use crate::frame::FrameState;
 use crate::gpu_data::{InstanceData, WorldUniforms};
 use crate::scene::{ClipMethod, Stage};
-pub use states::{state_of, states_with, PipelineId, PipelineState, Shaders, StencilUse};
+pub use recursion::record_reference;
+pub use states::{
+    state_of, states_with, DepthTest, PipelineId, PipelineState, Shaders, StencilUse, LEVEL_BITS,
+};
 
 /// The reflection scale's range (`--reflection-scale`).
 pub const REFLECTION_SCALES: std::ops::RangeInclusive<f32> = 0.25..=1.0;
@@ -119,14 +123,21 @@ pub struct PassOps {
     pub stencil: (LoadOp, StoreOp),
 }
 
-/// Which world uniform block a draw reads.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum World {
-    Real = 0,
+/// Which world uniform block a draw reads: an index into [`FramePlan::worlds`]. The first three
+/// are always there; the recursive frame adds one per virtual view and per mirror surface.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct World(pub u32);
+
+impl World {
+    pub const REAL: World = World(0);
     /// The mirror world with the ordinary projection.
-    Mirrored = 1,
+    pub const MIRRORED: World = World(1);
     /// The mirror world with Lengyel's oblique projection.
-    MirroredOblique = 2,
+    pub const MIRRORED_OBLIQUE: World = World(2);
+
+    pub fn index(self) -> usize {
+        self.0 as usize
+    }
 }
 
 /// What a draw rasterizes.
@@ -147,6 +158,12 @@ pub struct Draw {
     pub instances: Range<u32>,
     /// `None`: the whole target.
     pub scissor: Option<PixelRect>,
+    /// The stencil reference the draw tests and writes with (1 in the single mirror's frame; the
+    /// recursive frame's level, see `recursion`).
+    pub stencil_reference: u32,
+    /// The mirror texture a ground draw samples (an index into the scene's distinct textures);
+    /// `None` for meshes.
+    pub texture: Option<u32>,
 }
 
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -175,6 +192,26 @@ pub struct PlanStats {
     pub main: DrawCounts,
     /// The mirror's screen rectangle, where it is on screen.
     pub mirror_rect: Option<PixelRect>,
+    /// The reflections (virtual views) drawn at each level, level 1 first: the seed's frame
+    /// draws one at level 1 where it reflects at all.
+    pub reflections: [u32; crate::frame::MAX_DEPTH as usize],
+    /// Views the recursion did not draw because the frame had reached [`MAX_VIEWS`].
+    pub over_budget: u32,
+}
+
+/// The most virtual views the recursive frame draws (each takes two world blocks).
+pub const MAX_VIEWS: usize = 256;
+
+impl PlanStats {
+    /// Reflections drawn at levels 1, 2, …, up to the deepest drawn.
+    pub fn reflections_per_level(&self) -> &[u32] {
+        let deepest = self
+            .reflections
+            .iter()
+            .rposition(|&n| n > 0)
+            .map_or(0, |i| i + 1);
+        &self.reflections[..deepest]
+    }
 }
 
 /// A mesh as the plan needs it: its bounds (model space) and its triangle count.
@@ -226,11 +263,13 @@ pub struct PlanOptions {
 #[derive(Clone, Debug, PartialEq)]
 pub struct FramePlan {
     pub passes: Vec<PassPlan>,
-    /// The instance array after its first element, the ground: object indices into
-    /// [`FrameState::objects`], so that instance `k + 1` is object `instance_objects[k]`.
+    /// The mirrors' quads lead the instance array, one each (the first is the ground).
+    pub mirrors: u32,
+    /// The instance array after the mirrors' quads: object indices into
+    /// [`FrameState::objects`], so that instance `mirrors + k` is object `instance_objects[k]`.
     pub instance_objects: Vec<u32>,
     /// Indexed by [`World`].
-    pub worlds: [WorldUniforms; 3],
+    pub worlds: Vec<WorldUniforms>,
     pub clear_color: [f32; 4],
     /// Stage 4's clip method; `None` in stages 1–3 and where nothing is reflected.
     pub clip_method: Option<ClipMethod>,
@@ -241,9 +280,9 @@ pub struct FramePlan {
 }
 
 impl FramePlan {
-    /// Instances the frame uploads: the ground and every listed object.
+    /// Instances the frame uploads: every mirror's quad, then every listed object.
     pub fn instance_count(&self) -> usize {
-        1 + self.instance_objects.len()
+        self.mirrors as usize + self.instance_objects.len()
     }
 
     /// The instance data in upload order (the backends write the same into mapped memory).
@@ -251,7 +290,7 @@ impl FramePlan {
         &'a self,
         frame: &'a FrameState,
     ) -> impl Iterator<Item = &'a InstanceData> + 'a {
-        std::iter::once(&frame.ground).chain(
+        frame.mirrors.iter().map(|m| &m.ground).chain(
             self.instance_objects
                 .iter()
                 .map(|&i| &frame.objects[i as usize]),
@@ -267,6 +306,9 @@ pub fn build(frame: &FrameState, meshes: &[MeshInfo], options: &PlanOptions) -> 
 /// The ground's instance index (first in the array).
 const GROUND: Range<u32> = 0..1;
 
+/// The stencil reference of the single mirror's frame: its mask is 1.
+const MASK: u32 = 1;
+
 struct Builder<'a> {
     frame: &'a FrameState,
     meshes: &'a [MeshInfo],
@@ -281,6 +323,8 @@ struct Builder<'a> {
     portal: [culling::Plane; 4],
     /// The eye on the mirror's plane sees no portal.
     eye_off_plane: bool,
+    /// The first object's instance: after the mirrors' quads.
+    first_object: u32,
 }
 
 impl<'a> Builder<'a> {
@@ -302,6 +346,7 @@ impl<'a> Builder<'a> {
             frustum: culling::frustum_planes(frame.clip_from_world),
             portal: culling::portal_planes(&frame.mirror_corners),
             eye_off_plane: frame.mirror_plane.w.abs() > 1e-12,
+            first_object: frame.mirrors.len() as u32,
         }
     }
 
@@ -334,7 +379,7 @@ impl<'a> Builder<'a> {
     fn real_draws(&mut self) -> Vec<Draw> {
         self.object_draws(
             PipelineId::Object,
-            World::Real,
+            World::REAL,
             None,
             false,
             Self::real_visible,
@@ -384,7 +429,7 @@ impl<'a> Builder<'a> {
         };
         while i < by_mesh.len() {
             let mesh = mesh_of[by_mesh[i] as usize];
-            let first = self.instance_objects.len() as u32 + 1;
+            let first = self.instance_objects.len() as u32 + self.first_object;
             let mut skipped = 0;
             while i < by_mesh.len() && mesh_of[by_mesh[i] as usize] == mesh {
                 let object = by_mesh[i];
@@ -395,7 +440,7 @@ impl<'a> Builder<'a> {
                 }
                 i += 1;
             }
-            let end = self.instance_objects.len() as u32 + 1;
+            let end = self.instance_objects.len() as u32 + self.first_object;
             let counts = if reflection {
                 &mut self.stats.reflection
             } else {
@@ -413,6 +458,8 @@ impl<'a> Builder<'a> {
                     geometry: Geometry::Mesh(mesh),
                     instances: first..end,
                     scissor,
+                    stencil_reference: MASK,
+                    texture: None,
                 });
             }
         }
@@ -422,10 +469,10 @@ impl<'a> Builder<'a> {
     /// Stage 4's reflected pipeline and world for a clip method.
     fn reflected_pipeline(method: ClipMethod) -> (PipelineId, World) {
         match method {
-            ClipMethod::Oblique => (PipelineId::ReflectedMasked, World::MirroredOblique),
-            ClipMethod::ClipDistance => (PipelineId::ReflectedClipDistance, World::Mirrored),
-            ClipMethod::Discard => (PipelineId::ReflectedDiscard, World::Mirrored),
-            ClipMethod::None => (PipelineId::ReflectedMasked, World::Mirrored),
+            ClipMethod::Oblique => (PipelineId::ReflectedMasked, World::MIRRORED_OBLIQUE),
+            ClipMethod::ClipDistance => (PipelineId::ReflectedClipDistance, World::MIRRORED),
+            ClipMethod::Discard => (PipelineId::ReflectedDiscard, World::MIRRORED),
+            ClipMethod::None => (PipelineId::ReflectedMasked, World::MIRRORED),
         }
     }
 
@@ -440,10 +487,12 @@ impl<'a> Builder<'a> {
         counts.triangles += 2;
         Draw {
             pipeline,
-            world: World::Real,
+            world: World::REAL,
             geometry: Geometry::Ground,
             instances: GROUND,
             scissor,
+            stencil_reference: MASK,
+            texture: Some(self.frame.mirrors[0].texture),
         }
     }
 
@@ -472,11 +521,19 @@ impl<'a> Builder<'a> {
 
         let mut passes = Vec::new();
         let mut blur = false;
+        let mut extra_worlds = Vec::new();
+        let mut method = method;
         match frame.stage {
+            Stage::Oblique if frame.recursive() => {
+                let recursion = self.recursive_frame();
+                method = recursion.first_method;
+                extra_worlds = recursion.worlds;
+                passes.push(single(recursion.draws, 0));
+            }
             Stage::Mirror | Stage::Blend => {
                 let mut draws = Vec::new();
                 if reflection {
-                    draws = self.reflected_draws(PipelineId::Reflected, World::Mirrored, None);
+                    draws = self.reflected_draws(PipelineId::Reflected, World::MIRRORED, None);
                 }
                 let reflection_draws = draws.len();
                 if frame.stage == Stage::Blend && mirror_seen {
@@ -492,7 +549,7 @@ impl<'a> Builder<'a> {
                     if reflection {
                         draws.extend(self.reflected_draws(
                             PipelineId::ReflectedMasked,
-                            World::Mirrored,
+                            World::MIRRORED,
                             scissor,
                         ));
                     }
@@ -563,11 +620,12 @@ impl<'a> Builder<'a> {
                 }
             }
         }
-        let mut worlds = [
+        let mut worlds = vec![
             frame.real,
             frame.mirrored,
             frame.mirrored_oblique.unwrap_or(frame.mirrored),
         ];
+        worlds.extend(extra_worlds);
         if self.options.method == ReflectionMethod::Texture {
             // The texture method's reflected objects leave their blur factor in alpha.
             for world in &mut worlds[1..] {
@@ -576,6 +634,7 @@ impl<'a> Builder<'a> {
         }
         FramePlan {
             passes,
+            mirrors: frame.mirrors.len() as u32,
             instance_objects: self.instance_objects,
             worlds,
             blur,

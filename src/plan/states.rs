@@ -21,10 +21,22 @@ pub enum PipelineId {
     /// The texture method's ground: opaque, its texture mixed with the reflection texture
     /// sampled where the fragment is on screen.
     GroundReflected,
+    /// The recursive frame (`super::recursion`): a mirror's quad entering its region (level
+    /// `L` to `L + 1`), ...
+    MirrorEnter,
+    /// ... the region cleared to the clear colour and the far depth, its level recorded, ...
+    MirrorClear,
+    /// ... and the quad blended over the region's reflection, leaving it (back to `L`).
+    MirrorLeave,
+    /// The objects of a view behind an even number of mirrors (not mirrored), masked to its
+    /// level, clipped by the oblique plane, a clip distance or discard.
+    LevelMasked,
+    LevelClipDistance,
+    LevelDiscard,
 }
 
 impl PipelineId {
-    pub const ALL: [PipelineId; 8] = [
+    pub const ALL: [PipelineId; 14] = [
         PipelineId::Mask,
         PipelineId::Reflected,
         PipelineId::ReflectedMasked,
@@ -33,6 +45,12 @@ impl PipelineId {
         PipelineId::Ground,
         PipelineId::Object,
         PipelineId::GroundReflected,
+        PipelineId::MirrorEnter,
+        PipelineId::MirrorClear,
+        PipelineId::MirrorLeave,
+        PipelineId::LevelMasked,
+        PipelineId::LevelClipDistance,
+        PipelineId::LevelDiscard,
     ];
 
     /// Position in [`PipelineId::ALL`], for enum-indexed arrays.
@@ -51,18 +69,88 @@ pub enum Shaders {
     Ground,
     /// The ground sampling the reflection texture (the texture method).
     GroundReflected,
+    /// The ground's quad painting the clear colour at the far depth.
+    MirrorClear,
 }
 
+/// How a draw uses the stencil, both faces alike, with the draw's reference `r`. The low four
+/// bits ([`LEVEL_BITS`]) count levels; the high four record the deepest level drawn.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum StencilUse {
     Off,
-    /// ALWAYS / REPLACE with reference 1, both faces.
+    /// ALWAYS / REPLACE with `r` (1, the seed's mask), all bits.
     WriteMask,
-    /// EQUAL 1, both faces, no writes.
+    /// Level bits EQUAL `r`, no writes.
     InsideMask,
+    /// Level bits EQUAL `r`, INCREMENT the level bits where depth passes.
+    Enter,
+    /// Level bits EQUAL `r`'s, REPLACE the record bits with `r`'s.
+    Record,
+    /// Level bits EQUAL `r`, DECREMENT the level bits.
+    Leave,
 }
 
-/// The states that set the scene's pipelines apart. Every draw tests depth with LESS.
+/// The stencil bits that count levels; the other four record.
+pub const LEVEL_BITS: u32 = 0x0F;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StencilCompare {
+    Always,
+    Equal,
+}
+
+/// What a passing fragment does to the stencil (a failing one keeps it).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StencilOp {
+    Keep,
+    Replace,
+    /// Clamped; with the level bits at most 14 it never carries into the record bits.
+    Increment,
+    /// Clamped; applied to a level of at least 1 it never borrows from the record bits.
+    Decrement,
+}
+
+/// A stencil use as both backends set it: the test, the operation where depth passes too, and
+/// the masks (the reference is the draw's).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct StencilOps {
+    pub compare: StencilCompare,
+    pub pass: StencilOp,
+    pub compare_mask: u32,
+    pub write_mask: u32,
+}
+
+impl StencilUse {
+    /// `None` for no stencil test.
+    pub fn ops(self) -> Option<StencilOps> {
+        let ops = |compare, pass, compare_mask, write_mask| StencilOps {
+            compare,
+            pass,
+            compare_mask,
+            write_mask,
+        };
+        use StencilCompare::*;
+        Some(match self {
+            StencilUse::Off => return None,
+            StencilUse::WriteMask => ops(Always, StencilOp::Replace, 0xFF, 0xFF),
+            StencilUse::InsideMask => ops(Equal, StencilOp::Keep, LEVEL_BITS, 0),
+            StencilUse::Enter => ops(Equal, StencilOp::Increment, LEVEL_BITS, LEVEL_BITS),
+            StencilUse::Record => ops(Equal, StencilOp::Replace, LEVEL_BITS, !LEVEL_BITS & 0xFF),
+            StencilUse::Leave => ops(Equal, StencilOp::Decrement, LEVEL_BITS, LEVEL_BITS),
+        })
+    }
+}
+
+/// How a draw tests depth.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DepthTest {
+    Less,
+    /// The recursive frame's clear and leave, which own every pixel their level marks.
+    Always,
+}
+
+/// The states that set the scene's pipelines apart. Every draw tests depth with LESS but the
+/// recursive frame's clear and leave.
 ///
 /// No draw culls. The Utah teapot is an open surface (the gap between lid and rim, the spout's
 /// mouth) whose inside shows through, so culling back faces would punch holes; the ground is seen
@@ -79,6 +167,7 @@ pub struct PipelineState {
     /// Source alpha over one minus source alpha (alpha: one, one minus source alpha).
     pub blend: bool,
     pub depth_write: bool,
+    pub depth_test: DepthTest,
     pub stencil: StencilUse,
     /// Drawn through the reflection: clockwise triangles are the front faces.
     pub mirrored: bool,
@@ -97,8 +186,17 @@ const fn state(
         color_write,
         blend,
         depth_write,
+        depth_test: DepthTest::Less,
         stencil,
         mirrored,
+    }
+}
+
+/// The same, depth tested with ALWAYS.
+const fn always(state: PipelineState) -> PipelineState {
+    PipelineState {
+        depth_test: DepthTest::Always,
+        ..state
     }
 }
 
@@ -117,6 +215,12 @@ pub const PIPELINES: [PipelineState; PipelineId::ALL.len()] = {
         state(Ground, true, true, true, Off, false),
         state(Mesh, true, false, true, Off, false),
         state(GroundReflected, true, false, true, Off, false),
+        state(Ground, false, false, false, Enter, false),
+        always(state(MirrorClear, true, false, true, Record, false)),
+        always(state(Ground, true, true, true, Leave, false)),
+        state(Mesh, true, false, true, InsideMask, false),
+        state(MeshClipDistance, true, false, true, InsideMask, false),
+        state(MeshDiscard, true, false, true, InsideMask, false),
     ]
 };
 

@@ -54,7 +54,9 @@ fn shape(plan: &FramePlan) -> Vec<(PassKind, Vec<DrawShape>)> {
 
 use Geometry::{Ground, Mesh};
 use PipelineId as P;
-use World::{Mirrored, MirroredOblique, Real};
+const REAL: World = World::REAL;
+const MIRRORED: World = World::MIRRORED;
+const MIRRORED_OBLIQUE: World = World::MIRRORED_OBLIQUE;
 
 #[test]
 fn each_stage_has_the_seeds_passes_and_draw_order() {
@@ -65,8 +67,8 @@ fn each_stage_has_the_seeds_passes_and_draw_order() {
         vec![(
             PassKind::Single,
             vec![
-                (P::Reflected, Mirrored, Mesh(0)),
-                (P::Object, Real, Mesh(0))
+                (P::Reflected, MIRRORED, Mesh(0)),
+                (P::Object, REAL, Mesh(0))
             ]
         )]
     );
@@ -75,9 +77,9 @@ fn each_stage_has_the_seeds_passes_and_draw_order() {
         vec![(
             PassKind::Single,
             vec![
-                (P::Reflected, Mirrored, Mesh(0)),
-                (P::Ground, Real, Ground),
-                (P::Object, Real, Mesh(0))
+                (P::Reflected, MIRRORED, Mesh(0)),
+                (P::Ground, REAL, Ground),
+                (P::Object, REAL, Mesh(0))
             ]
         )]
     );
@@ -86,10 +88,10 @@ fn each_stage_has_the_seeds_passes_and_draw_order() {
         vec![(
             PassKind::Single,
             vec![
-                (P::Mask, Real, Ground),
-                (P::ReflectedMasked, Mirrored, Mesh(0)),
-                (P::Ground, Real, Ground),
-                (P::Object, Real, Mesh(0))
+                (P::Mask, REAL, Ground),
+                (P::ReflectedMasked, MIRRORED, Mesh(0)),
+                (P::Ground, REAL, Ground),
+                (P::Object, REAL, Mesh(0))
             ]
         )]
     );
@@ -99,13 +101,13 @@ fn each_stage_has_the_seeds_passes_and_draw_order() {
             (
                 PassKind::Reflection,
                 vec![
-                    (P::Mask, Real, Ground),
-                    (P::ReflectedMasked, MirroredOblique, Mesh(0))
+                    (P::Mask, REAL, Ground),
+                    (P::ReflectedMasked, MIRRORED_OBLIQUE, Mesh(0))
                 ]
             ),
             (
                 PassKind::Composition,
-                vec![(P::Ground, Real, Ground), (P::Object, Real, Mesh(0))]
+                vec![(P::Ground, REAL, Ground), (P::Object, REAL, Mesh(0))]
             ),
         ]
     );
@@ -159,11 +161,11 @@ fn the_clip_method_picks_pipeline_and_world() {
     };
     let m = meshes();
     let distance = build(&frame(ClipMethod::ClipDistance), &m, &options(true));
-    assert_eq!(reflected(&distance), (P::ReflectedClipDistance, Mirrored));
+    assert_eq!(reflected(&distance), (P::ReflectedClipDistance, MIRRORED));
     let no_distances = build(&frame(ClipMethod::ClipDistance), &m, &options(false));
-    assert_eq!(reflected(&no_distances), (P::ReflectedDiscard, Mirrored));
+    assert_eq!(reflected(&no_distances), (P::ReflectedDiscard, MIRRORED));
     let discard = build(&frame(ClipMethod::Discard), &m, &options(true));
-    assert_eq!(reflected(&discard), (P::ReflectedDiscard, Mirrored));
+    assert_eq!(reflected(&discard), (P::ReflectedDiscard, MIRRORED));
     assert_eq!(discard.clip_method, Some(ClipMethod::Discard));
 }
 
@@ -306,7 +308,7 @@ fn the_texture_method_draws_the_reflection_into_its_texture_then_the_frame_in_on
     assert_eq!(reflection.len(), 1);
     assert_eq!(
         (reflection[0].pipeline, reflection[0].world),
-        (P::ReflectedMasked, MirroredOblique)
+        (P::ReflectedMasked, MIRRORED_OBLIQUE)
     );
     assert!(reflection[0].scissor.is_some());
     let main: Vec<PipelineId> = plan.passes[1].draws.iter().map(|d| d.pipeline).collect();

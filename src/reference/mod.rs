@@ -97,7 +97,7 @@ impl ReferenceScene {
             .collect();
         Ok(ReferenceScene {
             meshes,
-            texture: Texture::new(&assets.texture),
+            texture: Texture::new(&assets.textures[0]),
             teapot_level,
         })
     }

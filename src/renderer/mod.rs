@@ -40,24 +40,29 @@ use crate::Result;
 mod record;
 use record::FrameRecorder;
 
-/// A frame-in-flight slot's uniforms and instances, and the descriptor set that names them.
+/// A frame-in-flight slot's uniforms and instances, and the descriptor sets that name them, one
+/// per mirror texture (the sets differ only in binding 1).
 struct FrameSlot {
-    /// The three world blocks at `uniform_stride` apart, then the instances from
+    /// `worlds` world blocks at `uniform_stride` apart, then the instances from
     /// `instances_offset`.
     buffer: Buffer,
     /// Instances the buffer holds.
     capacity: usize,
-    set: vk::DescriptorSet,
+    /// World blocks the buffer holds.
+    worlds: usize,
+    instances_offset: u64,
+    sets: Vec<vk::DescriptorSet>,
 }
 
 /// Instances a slot holds before it first grows.
 const INITIAL_INSTANCES: usize = 64;
+/// World blocks a slot holds before it first grows: the single mirror's frame has three.
+const INITIAL_WORLDS: usize = 4;
 
 pub struct Renderer {
     // Fields in reverse creation order; `Drop` destroys them top to bottom.
     slots: Vec<FrameSlot>,
     uniform_stride: u64,
-    instances_offset: u64,
     descriptor_pool: vk::DescriptorPool,
     /// Linear, clamped: the texture method's reflection texture, sampled at screen positions.
     reflection_sampler: vk::Sampler,
@@ -67,7 +72,8 @@ pub struct Renderer {
     /// the ground texture (a valid image the stencil method never samples there).
     reflection_view: vk::ImageView,
     sampler: vk::Sampler,
-    texture: Image,
+    /// The mirrors' distinct textures (`Scene::mirror_textures`); the first is the ground's.
+    textures: Vec<Image>,
     ground_indices: Buffer,
     ground_vertices: Buffer,
     mesh_indices: Buffer,
@@ -109,19 +115,14 @@ impl Renderer {
             std::mem::size_of::<WorldUniforms>() as u64,
             limits.min_uniform_buffer_offset_alignment,
         );
-        let instances_offset = align(
-            3 * uniform_stride,
-            limits.min_storage_buffer_offset_alignment,
-        );
         // Start from null handles and fill in: if a step fails, dropping the partial renderer
         // destroys what was made.
         let mut renderer = Renderer {
             slots: Vec::new(),
             uniform_stride,
-            instances_offset,
             descriptor_pool: vk::DescriptorPool::null(),
             sampler: vk::Sampler::null(),
-            texture: Image::null(),
+            textures: Vec::new(),
             ground_indices: Buffer::null(),
             ground_vertices: Buffer::null(),
             mesh_indices: Buffer::null(),
@@ -140,7 +141,10 @@ impl Renderer {
             ctx: ctx.clone(),
         };
         renderer.upload_meshes(assets)?;
-        renderer.texture = upload_texture(&ctx, &assets.texture, texture_filter)?;
+        for texture in &assets.textures {
+            let image = upload_texture(&ctx, texture, texture_filter)?;
+            renderer.textures.push(image);
+        }
         renderer.ground_indices = upload_buffer(
             &ctx,
             "ground indices",
@@ -169,7 +173,7 @@ impl Renderer {
         if options.method == ReflectionMethod::Texture {
             renderer.pyramid = PyramidPipeline::new(&ctx, target.color_format)?;
         }
-        renderer.reflection_view = renderer.texture.view;
+        renderer.reflection_view = renderer.textures[0].view;
         renderer.create_slots(frames_in_flight.max(1))?;
         Ok(renderer)
     }
@@ -201,7 +205,8 @@ impl Renderer {
 
     fn create_slots(&mut self, count: usize) -> Result<()> {
         let ctx = &self.ctx;
-        let n = count as u32;
+        let textures = self.textures.len();
+        let n = (count * textures) as u32;
         let sizes = [
             vk::DescriptorPoolSize {
                 ty: vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
@@ -226,33 +231,41 @@ impl Renderer {
                 .create_descriptor_pool(&pool_info, None)
                 .named("vkCreateDescriptorPool")?
         };
-        let layouts = vec![self.layout.set_layout; count];
-        let alloc = vk::DescriptorSetAllocateInfo::default()
-            .descriptor_pool(self.descriptor_pool)
-            .set_layouts(&layouts);
-        // SAFETY: the pool has room for `count` sets of this layout.
-        let sets = unsafe {
-            ctx.device
-                .allocate_descriptor_sets(&alloc)
-                .named("vkAllocateDescriptorSets")?
-        };
-        for set in sets {
+        let layouts = vec![self.layout.set_layout; textures];
+        for _ in 0..count {
+            let alloc = vk::DescriptorSetAllocateInfo::default()
+                .descriptor_pool(self.descriptor_pool)
+                .set_layouts(&layouts);
+            // SAFETY: the pool has room for `textures` sets of this layout per slot.
+            let sets = unsafe {
+                self.ctx
+                    .device
+                    .allocate_descriptor_sets(&alloc)
+                    .named("vkAllocateDescriptorSets")?
+            };
             self.slots.push(FrameSlot {
                 buffer: Buffer::null(),
                 capacity: 0,
-                set,
+                worlds: 0,
+                instances_offset: 0,
+                sets,
             });
             let slot = self.slots.len() - 1;
-            self.grow_slot(slot, INITIAL_INSTANCES)?;
+            self.grow_slot(slot, INITIAL_WORLDS, INITIAL_INSTANCES)?;
         }
         Ok(())
     }
 
-    /// Replaces slot `index`'s buffer by one for `capacity` instances and points its set at it.
-    /// The caller guarantees that no pending frame uses the slot.
-    fn grow_slot(&mut self, index: usize, capacity: usize) -> Result<()> {
-        let size =
-            self.instances_offset + capacity as u64 * std::mem::size_of::<InstanceData>() as u64;
+    /// Replaces slot `index`'s buffer by one for `worlds` world blocks and `capacity` instances
+    /// and points its sets at it. The caller guarantees that no pending frame uses the slot.
+    fn grow_slot(&mut self, index: usize, worlds: usize, capacity: usize) -> Result<()> {
+        let alignment = self
+            .ctx
+            .properties
+            .limits
+            .min_storage_buffer_offset_alignment;
+        let instances_offset = align(worlds as u64 * self.uniform_stride, alignment);
+        let size = instances_offset + capacity as u64 * std::mem::size_of::<InstanceData>() as u64;
         let buffer = Buffer::new(
             &self.ctx,
             "frame uniforms and instances",
@@ -264,40 +277,44 @@ impl Renderer {
         let mut old = std::mem::replace(&mut slot.buffer, buffer);
         old.destroy(&self.ctx);
         slot.capacity = capacity;
+        slot.worlds = worlds;
+        slot.instances_offset = instances_offset;
         let world_info = [vk::DescriptorBufferInfo {
             buffer: slot.buffer.raw,
             offset: 0,
             range: std::mem::size_of::<WorldUniforms>() as u64,
         }];
-        let image_info = [vk::DescriptorImageInfo {
-            sampler: self.sampler,
-            image_view: self.texture.view,
-            image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-        }];
         let instance_info = [vk::DescriptorBufferInfo {
             buffer: slot.buffer.raw,
-            offset: self.instances_offset,
+            offset: instances_offset,
             range: vk::WHOLE_SIZE,
         }];
-        let writes = [
-            vk::WriteDescriptorSet::default()
-                .dst_set(slot.set)
-                .dst_binding(0)
-                .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC)
-                .buffer_info(&world_info),
-            vk::WriteDescriptorSet::default()
-                .dst_set(slot.set)
-                .dst_binding(1)
-                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-                .image_info(&image_info),
-            vk::WriteDescriptorSet::default()
-                .dst_set(slot.set)
-                .dst_binding(2)
-                .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
-                .buffer_info(&instance_info),
-        ];
-        // SAFETY: no pending command buffer uses this set (the caller's guarantee).
-        unsafe { self.ctx.device.update_descriptor_sets(&writes, &[]) };
+        for (set, texture) in slot.sets.iter().zip(&self.textures) {
+            let image_info = [vk::DescriptorImageInfo {
+                sampler: self.sampler,
+                image_view: texture.view,
+                image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+            }];
+            let writes = [
+                vk::WriteDescriptorSet::default()
+                    .dst_set(*set)
+                    .dst_binding(0)
+                    .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC)
+                    .buffer_info(&world_info),
+                vk::WriteDescriptorSet::default()
+                    .dst_set(*set)
+                    .dst_binding(1)
+                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                    .image_info(&image_info),
+                vk::WriteDescriptorSet::default()
+                    .dst_set(*set)
+                    .dst_binding(2)
+                    .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                    .buffer_info(&instance_info),
+            ];
+            // SAFETY: no pending command buffer uses this set (the caller's guarantee).
+            unsafe { self.ctx.device.update_descriptor_sets(&writes, &[]) };
+        }
         self.write_reflection_binding(index);
         Ok(())
     }
@@ -339,20 +356,22 @@ impl Renderer {
         Ok(attachments)
     }
 
-    /// Points slot `index`'s binding 3 at the current reflection view.
+    /// Points slot `index`'s sets' binding 3 at the current reflection view.
     fn write_reflection_binding(&self, index: usize) {
         let image_info = [vk::DescriptorImageInfo {
             sampler: self.reflection_sampler,
             image_view: self.reflection_view,
             image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
         }];
-        let write = [vk::WriteDescriptorSet::default()
-            .dst_set(self.slots[index].set)
-            .dst_binding(3)
-            .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-            .image_info(&image_info)];
-        // SAFETY: no pending command buffer uses this set (the callers' guarantee).
-        unsafe { self.ctx.device.update_descriptor_sets(&write, &[]) };
+        for set in &self.slots[index].sets {
+            let write = [vk::WriteDescriptorSet::default()
+                .dst_set(*set)
+                .dst_binding(3)
+                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                .image_info(&image_info)];
+            // SAFETY: no pending command buffer uses this set (the callers' guarantee).
+            unsafe { self.ctx.device.update_descriptor_sets(&write, &[]) };
+        }
     }
 
     /// Makes the framebuffers for drawing into `output` (an image view of the target's colour
@@ -403,15 +422,20 @@ impl Renderer {
     ) -> Result<()> {
         assert!(slot < self.slots.len(), "frame slot out of range");
         let needed = plan.instance_count();
-        if needed > self.slots[slot].capacity {
-            self.grow_slot(slot, needed.next_power_of_two())?;
+        let (worlds, capacity) = (self.slots[slot].worlds, self.slots[slot].capacity);
+        if needed > capacity || plan.worlds.len() > worlds {
+            self.grow_slot(
+                slot,
+                worlds.max(plan.worlds.len().next_power_of_two()),
+                capacity.max(needed.next_power_of_two()),
+            )?;
         }
         self.write_slot(slot, frame, plan, framebuffers.extent);
         let recorder = FrameRecorder {
             renderer: self,
             cmd,
             framebuffers,
-            set: self.slots[slot].set,
+            sets: &self.slots[slot].sets,
             marks,
         };
         if let Some(m) = marks {
@@ -437,7 +461,7 @@ impl Renderer {
         extent: vk::Extent2D,
     ) {
         let stride = self.uniform_stride as usize;
-        let offset = self.instances_offset as usize;
+        let offset = self.slots[slot].instances_offset as usize;
         let mapped = self.slots[slot].buffer.mapped_mut();
         for (i, world) in plan.worlds.iter().enumerate() {
             let world = WorldUniforms {
@@ -487,7 +511,9 @@ impl Drop for Renderer {
             }
         }
         self.layout.destroy(&ctx);
-        self.texture.destroy(&ctx);
+        for texture in &mut self.textures {
+            texture.destroy(&ctx);
+        }
         for buffer in [
             &mut self.ground_indices,
             &mut self.ground_vertices,

@@ -17,7 +17,8 @@ pub(super) struct FrameRecorder<'a> {
     pub(super) renderer: &'a Renderer,
     pub(super) cmd: vk::CommandBuffer,
     pub(super) framebuffers: &'a Framebuffers,
-    pub(super) set: vk::DescriptorSet,
+    /// One per mirror texture.
+    pub(super) sets: &'a [vk::DescriptorSet],
     pub(super) marks: Option<TimestampMarks>,
 }
 
@@ -25,9 +26,11 @@ pub(super) struct FrameRecorder<'a> {
 #[derive(Default)]
 struct Bound {
     pipeline: Option<PipelineId>,
-    world: Option<World>,
+    /// The world and the mirror texture of the bound set.
+    world: Option<(World, u32)>,
     ground_buffers: Option<bool>,
     scissor: Option<PixelRect>,
+    stencil_reference: Option<u32>,
 }
 
 impl FrameRecorder<'_> {
@@ -148,17 +151,27 @@ impl FrameRecorder<'_> {
                 );
                 bound.pipeline = Some(draw.pipeline);
             }
-            if bound.world != Some(draw.world) {
-                let offsets = [(draw.world as u64 * r.uniform_stride) as u32];
+            // A mesh samples no mirror texture: any bound set serves it.
+            let texture = draw.texture.or(bound.world.map(|(_, t)| t)).unwrap_or(0);
+            if bound.world != Some((draw.world, texture)) {
+                let offsets = [(draw.world.index() as u64 * r.uniform_stride) as u32];
                 device.cmd_bind_descriptor_sets(
                     self.cmd,
                     vk::PipelineBindPoint::GRAPHICS,
                     r.layout.layout,
                     0,
-                    &[self.set],
+                    &[self.sets[texture as usize]],
                     &offsets,
                 );
-                bound.world = Some(draw.world);
+                bound.world = Some((draw.world, texture));
+            }
+            if bound.stencil_reference != Some(draw.stencil_reference) {
+                device.cmd_set_stencil_reference(
+                    self.cmd,
+                    vk::StencilFaceFlags::FRONT_AND_BACK,
+                    draw.stencil_reference,
+                );
+                bound.stencil_reference = Some(draw.stencil_reference);
             }
             if bound.scissor != Some(scissor) {
                 device.cmd_set_scissor(self.cmd, 0, &[rect(scissor)]);

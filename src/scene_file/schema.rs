@@ -17,6 +17,7 @@ pub(super) struct SceneFile {
     pub(super) camera: Field<CameraFile>,
     pub(super) light: Field<LightFile>,
     pub(super) reflector: Field<ReflectorFile>,
+    pub(super) mirror: Option<Vec<Spanned<MirrorFile>>>,
     pub(super) meshes: Field<BTreeMap<String, Spanned<MeshFile>>>,
     pub(super) object: Option<Vec<Spanned<ObjectFile>>>,
 }
@@ -46,6 +47,21 @@ pub(super) struct ReflectorFile {
     pub(super) origin: Field<[f32; 3]>,
     pub(super) u_edge: Field<[f32; 3]>,
     pub(super) v_edge: Field<[f32; 3]>,
+    pub(super) alpha: Field<f32>,
+    pub(super) fresnel: Field<bool>,
+    pub(super) roughness: Field<f32>,
+    pub(super) texture: Field<String>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields, expecting = "a mirror table")]
+pub(super) struct MirrorFile {
+    pub(super) origin: Field<[f32; 3]>,
+    pub(super) u_edge: Field<[f32; 3]>,
+    pub(super) v_edge: Field<[f32; 3]>,
+    pub(super) centre: Field<[f32; 3]>,
+    pub(super) rotation_degrees: Field<[f32; 3]>,
+    pub(super) size: Field<[f32; 2]>,
     pub(super) alpha: Field<f32>,
     pub(super) fresnel: Field<bool>,
     pub(super) roughness: Field<f32>,

@@ -7,12 +7,22 @@ use toml::Spanned;
 
 use super::location::{first_given, At, Checker, Table};
 use super::schema::{
-    CameraFile, LightFile, MaterialFile, MeshFile, ObjectFile, ReflectorFile, SceneFile,
+    CameraFile, Field, LightFile, MaterialFile, MeshFile, MirrorFile, ObjectFile, ReflectorFile,
+    SceneFile,
 };
 use super::TEAPOT;
 use crate::scene::{
-    Camera, Jump, Material, MeshSource, Object, PointLight, Reflector, Scene, MAX_TEAPOTS,
+    Camera, Jump, Material, MeshSource, Mirror, Object, PointLight, Reflector, Scene, MAX_MIRRORS,
+    MAX_TEAPOTS,
 };
+
+/// The surface fields a `[reflector]` and a `[[mirror]]` share.
+struct Surface<'a> {
+    alpha: &'a Field<f32>,
+    fresnel: &'a Field<bool>,
+    roughness: &'a Field<f32>,
+    texture: &'a Field<String>,
+}
 use crate::Result;
 
 impl Checker<'_> {
@@ -24,8 +34,29 @@ impl Checker<'_> {
             .value;
         let camera = self.camera(file.camera.as_ref(), &seed.camera)?;
         let light = self.light(file.light.as_ref(), &seed.light)?;
-        let (reflector, ground_texture) =
-            self.reflector(file.reflector.as_ref(), &seed.reflector)?;
+        // The mirrors: `[reflector]` (the seed's floor where it is left out) and then every
+        // `[[mirror]]`; a file of `[[mirror]]`s alone has no floor.
+        let mut mirrors = Vec::new();
+        if file.reflector.is_some() || file.mirror.is_none() {
+            mirrors.push(self.reflector(file.reflector.as_ref(), &seed.reflector)?);
+        }
+        for (i, mirror) in file.mirror.iter().flatten().enumerate() {
+            mirrors.push(self.mirror(i, mirror)?);
+        }
+        if mirrors.len() > MAX_MIRRORS {
+            return Err(self.error(
+                None,
+                format!(
+                    "{} mirrors; a scene holds at most {MAX_MIRRORS}",
+                    mirrors.len()
+                ),
+            ));
+        }
+        let mut mirrors = mirrors.into_iter();
+        let (reflector, ground_texture) = mirrors.next().expect("at least one mirror");
+        let more_mirrors = mirrors
+            .map(|(reflector, texture)| Mirror { reflector, texture })
+            .collect();
         let declared = self.meshes(file.meshes.as_ref())?;
 
         let objects = file.object.unwrap_or_default();
@@ -82,6 +113,7 @@ impl Checker<'_> {
             light,
             reflector,
             ground_texture,
+            more_mirrors,
             meshes,
             objects: scene_objects,
             clear_color,
@@ -178,11 +210,30 @@ impl Checker<'_> {
         let table = self.table("reflector.", file);
         let default = ReflectorFile::default();
         let fields = file.map_or(&default, Spanned::get_ref);
-        let origin = table.vec3(&fields.origin, "origin", seed.origin)?;
-        let u_edge = table.vec3(&fields.u_edge, "u_edge", seed.u_edge)?;
-        let v_edge = table.vec3(&fields.v_edge, "v_edge", seed.v_edge)?;
-        let alpha = table.number(&fields.alpha, "alpha", seed.alpha)?;
-        let roughness = table.number(&fields.roughness, "roughness", seed.roughness)?;
+        let placed = self.edges(
+            &table,
+            [&fields.origin, &fields.u_edge, &fields.v_edge],
+            seed,
+        )?;
+        let surface = Surface {
+            alpha: &fields.alpha,
+            fresnel: &fields.fresnel,
+            roughness: &fields.roughness,
+            texture: &fields.texture,
+        };
+        self.surface(&table, placed, surface)
+    }
+
+    /// A parallelogram `origin + u·u_edge + v·v_edge`, checked to have an area.
+    fn edges(
+        &self,
+        table: &Table,
+        [origin, u_edge, v_edge]: [&Field<[f32; 3]>; 3],
+        seed: &Reflector,
+    ) -> Result<Reflector> {
+        let origin = table.vec3(origin, "origin", seed.origin)?;
+        let u_edge = table.vec3(u_edge, "u_edge", seed.u_edge)?;
+        let v_edge = table.vec3(v_edge, "v_edge", seed.v_edge)?;
         for (edge, name) in [(&u_edge, "u_edge"), (&v_edge, "v_edge")] {
             if edge.value == Vec3::ZERO {
                 return Err(table.error(edge, format!("{}{name} must be non-zero", table.prefix)));
@@ -197,6 +248,74 @@ impl Checker<'_> {
                 ),
             ));
         }
+        Ok(Reflector {
+            origin: origin.value,
+            u_edge: u_edge.value,
+            v_edge: v_edge.value,
+            ..*seed
+        })
+    }
+
+    /// A `[[mirror]]`: a `size` rectangle at `centre`, turned by `rotation_degrees`
+    /// (`Reflector::placed`), or a parallelogram given as the reflector's is (`origin`,
+    /// `u_edge`, `v_edge`, all three, which is how scenes are written out), with the reflector's
+    /// surface fields.
+    fn mirror(
+        &self,
+        index: usize,
+        file: &Spanned<MirrorFile>,
+    ) -> Result<(Reflector, Option<std::path::PathBuf>)> {
+        let table = self.table(format!("mirror {}: ", index + 1), Some(file));
+        let fields = file.get_ref();
+        let surface = Surface {
+            alpha: &fields.alpha,
+            fresnel: &fields.fresnel,
+            roughness: &fields.roughness,
+            texture: &fields.texture,
+        };
+        let edges = [&fields.origin, &fields.u_edge, &fields.v_edge];
+        if edges.iter().any(|e| e.is_some()) {
+            let placement = [&fields.centre, &fields.rotation_degrees];
+            if placement.iter().any(|p| p.is_some())
+                || fields.size.is_some()
+                || edges.iter().any(|e| e.is_none())
+            {
+                return Err(self.error(
+                    Some(file.span()),
+                    format!(
+                        "{}give either centre, rotation_degrees and size, or all of origin, u_edge and v_edge",
+                        table.prefix
+                    ),
+                ));
+            }
+            let placed = self.edges(&table, edges, &Scene::default().reflector)?;
+            return self.surface(&table, placed, surface);
+        }
+        let centre = table.vec3(&fields.centre, "centre", Vec3::ZERO)?;
+        let rotation = table.vec3(&fields.rotation_degrees, "rotation_degrees", Vec3::ZERO)?;
+        let size = table.numbers(&fields.size, "size", [2.0, 2.0])?;
+        if size.value.iter().any(|&side| side <= 0.0) {
+            return Err(table.error(
+                &size,
+                format!(
+                    "{}size must be two lengths > 0, got {:?}",
+                    table.prefix, size.value
+                ),
+            ));
+        }
+        let placed = Reflector::placed(centre.value, rotation.value, size.value);
+        self.surface(&table, placed, surface)
+    }
+
+    /// A mirror's alpha, Fresnel weighting, roughness and texture, checked, on `placed`.
+    fn surface(
+        &self,
+        table: &Table,
+        placed: Reflector,
+        fields: Surface,
+    ) -> Result<(Reflector, Option<std::path::PathBuf>)> {
+        let alpha = table.number(fields.alpha, "alpha", placed.alpha)?;
+        let roughness = table.number(fields.roughness, "roughness", placed.roughness)?;
         if !(0.0..=1.0).contains(&alpha.value) {
             return Err(table.error(
                 &alpha,
@@ -215,7 +334,7 @@ impl Checker<'_> {
                 ),
             ));
         }
-        let texture = match &fields.texture {
+        let texture = match fields.texture {
             None => None,
             Some(texture) => {
                 let path = self.folder().join(texture.get_ref());
@@ -233,15 +352,13 @@ impl Checker<'_> {
             }
         };
         let reflector = Reflector {
-            origin: origin.value,
-            u_edge: u_edge.value,
-            v_edge: v_edge.value,
             alpha: alpha.value,
             fresnel: fields
                 .fresnel
                 .as_ref()
-                .map_or(seed.fresnel, |fresnel| *fresnel.get_ref()),
+                .map_or(placed.fresnel, |fresnel| *fresnel.get_ref()),
             roughness: roughness.value,
+            ..placed
         };
         Ok((reflector, texture))
     }

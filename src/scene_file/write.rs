@@ -39,21 +39,22 @@ pub fn to_toml(scene: &Scene) -> String {
     line(format!("emitted = {}", number(light.emitted)));
     line(format!("ambient = {}", number(light.ambient)));
 
-    let reflector = &scene.reflector;
-    line(String::new());
-    line("[reflector]".into());
-    line(format!("origin = {}", vec3(reflector.origin)));
-    line(format!("u_edge = {}", vec3(reflector.u_edge)));
-    line(format!("v_edge = {}", vec3(reflector.v_edge)));
-    line(format!("alpha = {}", number(reflector.alpha)));
-    if reflector.fresnel {
-        line("fresnel = true".into());
-    }
-    if reflector.roughness > 0.0 {
-        line(format!("roughness = {}", number(reflector.roughness)));
-    }
-    if let Some(texture) = &scene.ground_texture {
-        line(format!("texture = {}", string(&texture.to_string_lossy())));
+    for (i, (reflector, texture)) in scene.mirrors().enumerate() {
+        line(String::new());
+        line(if i == 0 { "[reflector]" } else { "[[mirror]]" }.into());
+        line(format!("origin = {}", vec3(reflector.origin)));
+        line(format!("u_edge = {}", vec3(reflector.u_edge)));
+        line(format!("v_edge = {}", vec3(reflector.v_edge)));
+        line(format!("alpha = {}", number(reflector.alpha)));
+        if reflector.fresnel {
+            line("fresnel = true".into());
+        }
+        if reflector.roughness > 0.0 {
+            line(format!("roughness = {}", number(reflector.roughness)));
+        }
+        if let Some(texture) = texture {
+            line(format!("texture = {}", string(&texture.to_string_lossy())));
+        }
     }
 
     let names = mesh_names(scene);

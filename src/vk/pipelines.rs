@@ -10,7 +10,9 @@ use ash::vk;
 use super::Context;
 use crate::error::VkResultExt;
 use crate::gpu_data::{GroundVertex, MeshVertex};
-use crate::plan::states::{states_with, PipelineId, PipelineState, Shaders, StencilUse};
+use crate::plan::states::{
+    states_with, DepthTest, PipelineId, PipelineState, Shaders, StencilCompare, StencilOp,
+};
 use crate::{Error, Result};
 
 /// The pipelines, indexed by [`PipelineId::index`]; null where the device lacks what one needs
@@ -97,6 +99,7 @@ struct ShaderModules {
     mesh_frag: vk::ShaderModule,
     ground_vert: vk::ShaderModule,
     ground_frag: vk::ShaderModule,
+    clear_frag: vk::ShaderModule,
 }
 
 pub(super) fn shader_module(ctx: &Context, spirv: &[u8]) -> Result<vk::ShaderModule> {
@@ -119,13 +122,14 @@ pub(super) use spirv;
 
 impl ShaderModules {
     fn new(ctx: &Context) -> Result<ShaderModules> {
-        let mut modules = Vec::with_capacity(5);
+        let mut modules = Vec::with_capacity(6);
         for spirv in [
             &spirv!("mesh_clip.vert")[..],
             &spirv!("mesh.vert")[..],
             &spirv!("mesh.frag")[..],
             &spirv!("ground.vert")[..],
             &spirv!("ground.frag")[..],
+            &spirv!("clear.frag")[..],
         ] {
             match shader_module(ctx, spirv) {
                 Ok(module) => modules.push(module),
@@ -144,6 +148,7 @@ impl ShaderModules {
             mesh_frag: modules[2],
             ground_vert: modules[3],
             ground_frag: modules[4],
+            clear_frag: modules[5],
         })
     }
 
@@ -154,6 +159,7 @@ impl ShaderModules {
             self.mesh_frag,
             self.ground_vert,
             self.ground_frag,
+            self.clear_frag,
         ] {
             // SAFETY: pipelines keep no reference to their modules once created.
             unsafe { ctx.device.destroy_shader_module(module, None) };
@@ -221,6 +227,7 @@ fn create_pipeline(
         Shaders::Mesh | Shaders::MeshDiscard => (modules.mesh_vert, modules.mesh_frag),
         Shaders::MeshClipDistance => (modules.mesh_clip_vert, modules.mesh_frag),
         Shaders::Ground | Shaders::GroundReflected => (modules.ground_vert, modules.ground_frag),
+        Shaders::MirrorClear => (modules.ground_vert, modules.clear_frag),
     };
     // Fragment constant 0 (a 32-bit bool): mesh.frag's DISCARD_BEHIND_PLANE, ground.frag's
     // SAMPLE_REFLECTION.
@@ -253,7 +260,7 @@ fn create_pipeline(
             vk::Format::R32G32B32_SFLOAT,
             std::mem::offset_of!(MeshVertex, normal),
         ),
-        Shaders::Ground | Shaders::GroundReflected => (
+        Shaders::Ground | Shaders::GroundReflected | Shaders::MirrorClear => (
             std::mem::size_of::<GroundVertex>(),
             vk::Format::R32G32_SFLOAT,
             std::mem::offset_of!(GroundVertex, uv),
@@ -294,32 +301,38 @@ fn create_pipeline(
         .line_width(1.0);
     let multisample =
         vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(samples);
-    let stencil = match state.stencil {
-        StencilUse::Off => vk::StencilOpState::default(),
-        StencilUse::WriteMask => vk::StencilOpState {
-            fail_op: vk::StencilOp::KEEP,
-            pass_op: vk::StencilOp::REPLACE,
-            depth_fail_op: vk::StencilOp::KEEP,
-            compare_op: vk::CompareOp::ALWAYS,
-            compare_mask: 0xff,
-            write_mask: 0xff,
-            reference: 1,
-        },
-        StencilUse::InsideMask => vk::StencilOpState {
-            fail_op: vk::StencilOp::KEEP,
-            pass_op: vk::StencilOp::KEEP,
-            depth_fail_op: vk::StencilOp::KEEP,
-            compare_op: vk::CompareOp::EQUAL,
-            compare_mask: 0xff,
-            write_mask: 0,
-            reference: 1,
-        },
-    };
+    // The reference is dynamic: each draw sets its own.
+    let stencil = state
+        .stencil
+        .ops()
+        .map_or_else(vk::StencilOpState::default, |ops| {
+            let pass_op = match ops.pass {
+                StencilOp::Keep => vk::StencilOp::KEEP,
+                StencilOp::Replace => vk::StencilOp::REPLACE,
+                StencilOp::Increment => vk::StencilOp::INCREMENT_AND_CLAMP,
+                StencilOp::Decrement => vk::StencilOp::DECREMENT_AND_CLAMP,
+            };
+            vk::StencilOpState {
+                fail_op: vk::StencilOp::KEEP,
+                pass_op,
+                depth_fail_op: vk::StencilOp::KEEP,
+                compare_op: match ops.compare {
+                    StencilCompare::Always => vk::CompareOp::ALWAYS,
+                    StencilCompare::Equal => vk::CompareOp::EQUAL,
+                },
+                compare_mask: ops.compare_mask,
+                write_mask: ops.write_mask,
+                reference: 0,
+            }
+        });
     let depth_stencil = vk::PipelineDepthStencilStateCreateInfo::default()
         .depth_test_enable(true)
         .depth_write_enable(state.depth_write)
-        .depth_compare_op(vk::CompareOp::LESS)
-        .stencil_test_enable(state.stencil != StencilUse::Off)
+        .depth_compare_op(match state.depth_test {
+            DepthTest::Less => vk::CompareOp::LESS,
+            DepthTest::Always => vk::CompareOp::ALWAYS,
+        })
+        .stencil_test_enable(state.stencil.ops().is_some())
         .front(stencil)
         .back(stencil);
     let blend = [vk::PipelineColorBlendAttachmentState {
@@ -337,7 +350,11 @@ fn create_pipeline(
         },
     }];
     let color_blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend);
-    let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
+    let dynamic_states = [
+        vk::DynamicState::VIEWPORT,
+        vk::DynamicState::SCISSOR,
+        vk::DynamicState::STENCIL_REFERENCE,
+    ];
     let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
     let info = [vk::GraphicsPipelineCreateInfo::default()
         .stages(&stages)

@@ -1,5 +1,5 @@
-//! The per-frame data on the GPU: the plan's three world blocks and the frame's instance array in
-//! one buffer, and the bind group that names them with the ground texture. As in the Vulkan
+//! The per-frame data on the GPU: the plan's world blocks and the frame's instance array in
+//! one buffer, and the bind groups that name them with each mirror texture. As in the Vulkan
 //! renderer, a draw picks its world block by dynamic offset and its instances by instance range.
 
 use std::num::NonZeroU64;
@@ -11,23 +11,27 @@ use crate::{Error, Result};
 
 /// Instances the buffer holds before it first grows.
 const INITIAL_INSTANCES: usize = 64;
+/// World blocks the buffer holds before it first grows.
+const INITIAL_WORLDS: usize = 4;
 
 pub(super) struct FrameData {
-    /// The three world blocks `uniform_stride` apart, then the instances from
+    /// `worlds` world blocks `uniform_stride` apart, then the instances from
     /// `instances_offset`.
     buffer: wgpu::Buffer,
     /// Instances the buffer holds.
     capacity: usize,
-    /// The frame's bind group, and the same with the ground texture in the reflection
-    /// texture's place, for the pass that draws into the reflection texture (a texture may not
-    /// be bound and drawn into in one pass).
-    groups: [wgpu::BindGroup; 2],
+    worlds: usize,
+    /// Per mirror texture: the frame's bind group, and the same with the ground texture in the
+    /// reflection texture's place, for the pass that draws into the reflection texture (a
+    /// texture may not be bound and drawn into in one pass).
+    groups: Vec<[wgpu::BindGroup; 2]>,
     uniform_stride: u64,
     instances_offset: u64,
     /// The bytes of the next write, kept so that a frame allocates nothing.
     staging: Vec<u8>,
     layout: wgpu::BindGroupLayout,
-    texture: wgpu::TextureView,
+    /// The mirrors' distinct textures; the first is the ground's.
+    textures: Vec<wgpu::TextureView>,
     sampler: wgpu::Sampler,
     /// The texture method's reflection texture (the ground texture where there is none: a valid
     /// view the stencil method never samples there), and its sampler.
@@ -58,7 +62,7 @@ impl FrameData {
     pub(super) fn new(
         device: &wgpu::Device,
         layout: wgpu::BindGroupLayout,
-        texture: wgpu::TextureView,
+        textures: Vec<wgpu::TextureView>,
         sampler: wgpu::Sampler,
         reflection: (wgpu::TextureView, wgpu::Sampler),
         (width, height): (u32, u32),
@@ -68,41 +72,58 @@ impl FrameData {
             std::mem::size_of::<WorldUniforms>() as u64,
             limits.min_uniform_buffer_offset_alignment as u64,
         );
-        let instances_offset = align(
-            3 * uniform_stride,
-            limits.min_storage_buffer_offset_alignment as u64,
-        );
-        let (buffer, groups) = Self::create(
-            device,
-            &layout,
-            (&texture, &sampler),
-            (&reflection.0, &reflection.1),
-            instances_offset,
-            INITIAL_INSTANCES,
-        );
-        FrameData {
-            buffer,
-            capacity: INITIAL_INSTANCES,
-            groups,
+        let mut data = FrameData {
+            buffer: device.create_buffer(&wgpu::BufferDescriptor {
+                label: None,
+                size: 16,
+                usage: wgpu::BufferUsages::UNIFORM,
+                mapped_at_creation: false,
+            }),
+            capacity: 0,
+            worlds: 0,
+            groups: Vec::new(),
             uniform_stride,
-            instances_offset,
+            instances_offset: 0,
             staging: Vec::new(),
             layout,
-            texture,
+            textures,
             sampler,
             reflection,
             target_size: crate::gpu_data::target_size(width, height),
-        }
+        };
+        data.grow(device, INITIAL_WORLDS, INITIAL_INSTANCES);
+        data
+    }
+
+    /// A buffer for `worlds` world blocks and `capacity` instances, and the groups naming it.
+    fn grow(&mut self, device: &wgpu::Device, worlds: usize, capacity: usize) {
+        let instances_offset = align(
+            worlds as u64 * self.uniform_stride,
+            device.limits().min_storage_buffer_offset_alignment as u64,
+        );
+        let (buffer, groups) = Self::create(
+            device,
+            &self.layout,
+            (&self.textures, &self.sampler),
+            (&self.reflection.0, &self.reflection.1),
+            instances_offset,
+            capacity,
+        );
+        self.buffer = buffer;
+        self.groups = groups;
+        self.capacity = capacity;
+        self.worlds = worlds;
+        self.instances_offset = instances_offset;
     }
 
     fn create(
         device: &wgpu::Device,
         layout: &wgpu::BindGroupLayout,
-        (texture, sampler): (&wgpu::TextureView, &wgpu::Sampler),
+        (textures, sampler): (&[wgpu::TextureView], &wgpu::Sampler),
         reflection: (&wgpu::TextureView, &wgpu::Sampler),
         instances_offset: u64,
         capacity: usize,
-    ) -> (wgpu::Buffer, [wgpu::BindGroup; 2]) {
+    ) -> (wgpu::Buffer, Vec<[wgpu::BindGroup; 2]>) {
         let buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("frame worlds and instances"),
             size: instances_offset + (capacity * std::mem::size_of::<InstanceData>()) as u64,
@@ -111,7 +132,7 @@ impl FrameData {
                 | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let group = |reflection_view: &wgpu::TextureView| {
+        let group = |texture: &wgpu::TextureView, reflection_view: &wgpu::TextureView| {
             device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("frame"),
                 layout,
@@ -152,7 +173,10 @@ impl FrameData {
                 ],
             })
         };
-        let groups = [group(reflection.0), group(texture)];
+        let groups = textures
+            .iter()
+            .map(|texture| [group(texture, reflection.0), group(texture, texture)])
+            .collect();
         (buffer, groups)
     }
 
@@ -167,25 +191,16 @@ impl FrameData {
         plan: &FramePlan,
     ) -> Result<()> {
         let needed = plan.instance_count();
-        if needed > self.capacity {
-            let capacity = needed.next_power_of_two();
+        if needed > self.capacity || plan.worlds.len() > self.worlds {
+            let capacity = self.capacity.max(needed.next_power_of_two());
             let bytes = (capacity * std::mem::size_of::<InstanceData>()) as u64;
             if bytes > device.limits().max_storage_buffer_binding_size {
                 return Err(Error::Unsupported(format!(
                     "wgpu: {needed} instances exceed the device's storage buffer binding size"
                 )));
             }
-            let (buffer, groups) = Self::create(
-                device,
-                &self.layout,
-                (&self.texture, &self.sampler),
-                (&self.reflection.0, &self.reflection.1),
-                self.instances_offset,
-                capacity,
-            );
-            self.buffer = buffer;
-            self.groups = groups;
-            self.capacity = capacity;
+            let worlds = self.worlds.max(plan.worlds.len().next_power_of_two());
+            self.grow(device, worlds, capacity);
         }
         let stride = self.uniform_stride as usize;
         let offset = self.instances_offset as usize;
@@ -208,15 +223,15 @@ impl FrameData {
         Ok(())
     }
 
-    /// The bind group of a pass; `drawing_reflection`: the pass that draws into the reflection
-    /// texture, whose group names the ground texture in its place.
-    pub(super) fn group(&self, drawing_reflection: bool) -> &wgpu::BindGroup {
-        &self.groups[usize::from(drawing_reflection)]
+    /// The bind group of mirror texture `texture` in a pass; `drawing_reflection`: the pass that
+    /// draws into the reflection texture, whose group names the ground texture in its place.
+    pub(super) fn group(&self, texture: u32, drawing_reflection: bool) -> &wgpu::BindGroup {
+        &self.groups[texture as usize][usize::from(drawing_reflection)]
     }
 
     /// The dynamic offset of `world`'s block.
     pub(super) fn world_offset(&self, world: World) -> u32 {
-        (world as u64 * self.uniform_stride) as u32
+        (world.index() as u64 * self.uniform_stride) as u32
     }
 }
 
@@ -238,6 +253,7 @@ mod tests {
             clip_plane: [0.0, 1.0, 0.0, 1.0],
             target_size: [0.0; 4],
             gloss: [0.1, 1.5, 1.0, 0.0],
+            background: [0.0; 4],
         };
         let flipped = webgpu_clip(&world);
         let p = Vec4::new(0.3, -0.7, -5.0, 1.0);

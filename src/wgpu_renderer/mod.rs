@@ -194,7 +194,7 @@ impl WgpuRenderer {
         let pipelines =
             pipelines::create_pipelines(&device, &layout, &shader, settings.samples, overrides);
 
-        // The ground texture, flipped in y on upload as the seed does, with the mip chain the
+        // The mirrors' textures, flipped in y on upload as the seed does, with the mip chain the
         // Vulkan renderer uploads (`texture_filter::mip_chain`), level after level.
         let anisotropy = adapter
             .get_downlevel_capabilities()
@@ -202,33 +202,40 @@ impl WgpuRenderer {
             .contains(wgpu::DownlevelFlags::ANISOTROPIC_FILTERING);
         settings.render.check()?;
         let texture_filter = TextureFilter::resolve(settings.render.texture_filter, anisotropy)?;
-        let texture =
-            crate::assets::fit_texture(&assets.texture, device.limits().max_texture_dimension_2d);
-        let chain = texture_filter::mip_chain(texture.as_ref(), texture_filter.mipmapped());
-        let (tw, th) = chain[0].dimensions();
-        let levels: Vec<u8> = chain
+        let max_side = device.limits().max_texture_dimension_2d;
+        let ground_textures: Vec<wgpu::Texture> = assets
+            .textures
             .iter()
-            .flat_map(crate::assets::rows_bottom_up)
+            .map(|texture| {
+                let texture = crate::assets::fit_texture(texture, max_side);
+                let chain = texture_filter::mip_chain(texture.as_ref(), texture_filter.mipmapped());
+                let (tw, th) = chain[0].dimensions();
+                let levels: Vec<u8> = chain
+                    .iter()
+                    .flat_map(crate::assets::rows_bottom_up)
+                    .collect();
+                device.create_texture_with_data(
+                    &queue,
+                    &wgpu::TextureDescriptor {
+                        label: Some("ground"),
+                        size: wgpu::Extent3d {
+                            width: tw,
+                            height: th,
+                            depth_or_array_layers: 1,
+                        },
+                        mip_level_count: chain.len() as u32,
+                        sample_count: 1,
+                        dimension: wgpu::TextureDimension::D2,
+                        format: wgpu::TextureFormat::Rgba8Unorm,
+                        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+                        view_formats: &[],
+                    },
+                    wgpu::util::TextureDataOrder::LayerMajor,
+                    &levels,
+                )
+            })
             .collect();
-        let ground_texture = device.create_texture_with_data(
-            &queue,
-            &wgpu::TextureDescriptor {
-                label: Some("ground"),
-                size: wgpu::Extent3d {
-                    width: tw,
-                    height: th,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: chain.len() as u32,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: wgpu::TextureFormat::Rgba8Unorm,
-                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-                view_formats: &[],
-            },
-            wgpu::util::TextureDataOrder::LayerMajor,
-            &levels,
-        );
+        let ground_texture = &ground_textures[0];
         // Repeat addressing and linear filtering, as the seed samples its ground, with the
         // filter's use of the mip chain.
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
@@ -270,7 +277,10 @@ impl WgpuRenderer {
         let frame_data = FrameData::new(
             &device,
             bind_group_layout,
-            ground_texture.create_view(&Default::default()),
+            ground_textures
+                .iter()
+                .map(|t| t.create_view(&Default::default()))
+                .collect(),
             sampler,
             (reflection_view, reflection_sampler),
             (settings.width, settings.height),

@@ -5,13 +5,13 @@
 use std::num::NonZeroU64;
 
 use crate::gpu_data::{GroundVertex, InstanceData, MeshVertex, WorldUniforms};
-use crate::plan::states::states_with;
-use crate::plan::{PipelineId, PipelineState, Shaders, StencilUse};
+use crate::plan::states::{states_with, StencilCompare, StencilOp};
+use crate::plan::{DepthTest, PipelineId, PipelineState, Shaders, StencilUse};
 
 use super::{DEPTH_FORMAT, OUTPUT_FORMAT};
 
-/// Indexed by [`PipelineId::index`]. `ReflectedClipDistance` has none: WebGPU has no clip
-/// distances, and a plan built with `clip_distance: false` never names it.
+/// Indexed by [`PipelineId::index`]. `ReflectedClipDistance` and `LevelClipDistance` have none:
+/// WebGPU has no clip distances, and a plan built with `clip_distance: false` never names them.
 pub(super) type Pipelines = [Option<wgpu::RenderPipeline>; PipelineId::ALL.len()];
 
 /// The frame's one bind group: 0 the world block (dynamic offset), 1 the ground texture, 2 the
@@ -84,7 +84,11 @@ pub(super) fn create_pipelines(
 ) -> Pipelines {
     let states = states_with(overrides);
     PipelineId::ALL.map(|id| {
-        (id != PipelineId::ReflectedClipDistance)
+        let clip_distance = matches!(
+            id,
+            PipelineId::ReflectedClipDistance | PipelineId::LevelClipDistance
+        );
+        (!clip_distance)
             .then(|| create_pipeline(device, layout, shader, states[id.index()], samples))
     })
 }
@@ -121,33 +125,30 @@ fn color_target(state: &PipelineState) -> wgpu::ColorTargetState {
     }
 }
 
-/// Both faces alike (nothing is culled), reference 1 (set per pass).
+/// Both faces alike (nothing is culled); the reference is each draw's.
 fn stencil_state(stencil: StencilUse) -> wgpu::StencilState {
-    let face = |compare, pass_op| wgpu::StencilFaceState {
-        compare,
+    let Some(ops) = stencil.ops() else {
+        return wgpu::StencilState::default();
+    };
+    let face = wgpu::StencilFaceState {
+        compare: match ops.compare {
+            StencilCompare::Always => wgpu::CompareFunction::Always,
+            StencilCompare::Equal => wgpu::CompareFunction::Equal,
+        },
         fail_op: wgpu::StencilOperation::Keep,
         depth_fail_op: wgpu::StencilOperation::Keep,
-        pass_op,
-    };
-    let (face, write_mask) = match stencil {
-        StencilUse::Off => return wgpu::StencilState::default(),
-        StencilUse::WriteMask => (
-            face(
-                wgpu::CompareFunction::Always,
-                wgpu::StencilOperation::Replace,
-            ),
-            0xff,
-        ),
-        StencilUse::InsideMask => (
-            face(wgpu::CompareFunction::Equal, wgpu::StencilOperation::Keep),
-            0,
-        ),
+        pass_op: match ops.pass {
+            StencilOp::Keep => wgpu::StencilOperation::Keep,
+            StencilOp::Replace => wgpu::StencilOperation::Replace,
+            StencilOp::Increment => wgpu::StencilOperation::IncrementClamp,
+            StencilOp::Decrement => wgpu::StencilOperation::DecrementClamp,
+        },
     };
     wgpu::StencilState {
         front: face,
         back: face,
-        read_mask: 0xff,
-        write_mask,
+        read_mask: ops.compare_mask,
+        write_mask: ops.write_mask,
     }
 }
 
@@ -155,7 +156,10 @@ fn depth_stencil(state: &PipelineState) -> wgpu::DepthStencilState {
     wgpu::DepthStencilState {
         format: DEPTH_FORMAT,
         depth_write_enabled: Some(state.depth_write),
-        depth_compare: Some(wgpu::CompareFunction::Less),
+        depth_compare: Some(match state.depth_test {
+            DepthTest::Less => wgpu::CompareFunction::Less,
+            DepthTest::Always => wgpu::CompareFunction::Always,
+        }),
         stencil: stencil_state(state.stencil),
         bias: Default::default(),
     }
@@ -168,11 +172,18 @@ fn create_pipeline(
     state: PipelineState,
     samples: u32,
 ) -> wgpu::RenderPipeline {
-    let ground = matches!(state.shaders, Shaders::Ground | Shaders::GroundReflected);
+    let ground = matches!(
+        state.shaders,
+        Shaders::Ground | Shaders::GroundReflected | Shaders::MirrorClear
+    );
     let (vs, fs, stride, second, second_offset) = if ground {
         (
             "vs_ground",
-            "fs_ground",
+            if state.shaders == Shaders::MirrorClear {
+                "fs_clear"
+            } else {
+                "fs_ground"
+            },
             std::mem::size_of::<GroundVertex>(),
             wgpu::VertexFormat::Float32x2,
             std::mem::offset_of!(GroundVertex, uv),
@@ -271,6 +282,7 @@ mod tests {
         assert_eq!(stencil.back.compare, wgpu::CompareFunction::Equal);
         assert_eq!(stencil.back.pass_op, wgpu::StencilOperation::Keep);
         assert_eq!(stencil.write_mask, 0);
+        assert_eq!(stencil.read_mask, 0x0F);
         assert!(stencil.is_enabled());
         assert!(!stencil_state(StencilUse::Off).is_enabled());
     }
@@ -281,13 +293,16 @@ mod tests {
             let state = state_of(id);
             assert_eq!(
                 color_target(&state).blend.is_some(),
-                id == PipelineId::Ground
+                matches!(id, PipelineId::Ground | PipelineId::MirrorLeave)
             );
             assert_eq!(
                 discards(state.shaders),
                 matches!(
                     id,
-                    PipelineId::ReflectedDiscard | PipelineId::ReflectedClipDistance
+                    PipelineId::ReflectedDiscard
+                        | PipelineId::ReflectedClipDistance
+                        | PipelineId::LevelDiscard
+                        | PipelineId::LevelClipDistance
                 )
             );
         }

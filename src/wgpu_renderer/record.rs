@@ -29,9 +29,11 @@ fn store(op: StoreOp) -> wgpu::StoreOp {
 #[derive(Default)]
 struct Bound {
     pipeline: Option<PipelineId>,
-    world: Option<World>,
+    /// The world and the mirror texture of the bound group.
+    world: Option<(World, u32)>,
     ground_buffers: Option<bool>,
     scissor: Option<PixelRect>,
+    stencil_reference: Option<u32>,
 }
 
 impl WgpuRenderer {
@@ -123,7 +125,6 @@ impl WgpuRenderer {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            rpass.set_stencil_reference(1);
             let mut bound = Bound::default();
             for draw in &pass.draws {
                 let scissor = draw.scissor.map_or(full, |s| {
@@ -163,14 +164,20 @@ impl WgpuRenderer {
             rpass.set_pipeline(pipeline);
             bound.pipeline = Some(draw.pipeline);
         }
-        if bound.world != Some(draw.world) {
+        // A mesh samples no mirror texture: any bound group serves it.
+        let texture = draw.texture.or(bound.world.map(|(_, t)| t)).unwrap_or(0);
+        if bound.world != Some((draw.world, texture)) {
             let data = &self.frame_data;
             rpass.set_bind_group(
                 0,
-                data.group(drawing_reflection),
+                data.group(texture, drawing_reflection),
                 &[data.world_offset(draw.world)],
             );
-            bound.world = Some(draw.world);
+            bound.world = Some((draw.world, texture));
+        }
+        if bound.stencil_reference != Some(draw.stencil_reference) {
+            rpass.set_stencil_reference(draw.stencil_reference);
+            bound.stencil_reference = Some(draw.stencil_reference);
         }
         if bound.scissor != Some(scissor) {
             // The plan's rectangles are in y-down pixels, WebGPU's framebuffer coordinates too.

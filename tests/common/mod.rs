@@ -65,7 +65,7 @@ pub fn seed_texture() -> RgbaImage {
 pub fn seed_assets(texture: &RgbaImage) -> SceneAssets {
     SceneAssets {
         meshes: vec![seed_mesh()],
-        texture: texture.clone(),
+        textures: vec![texture.clone()],
     }
 }
 

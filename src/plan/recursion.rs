@@ -1,0 +1,291 @@
+//! Stage 4 with several mirrors, and mirrors seen in mirrors: Kilgard's stencil technique with the
+//! stencil counting levels, drawn depth first in one pass.
+//!
+//! A view at level `L` (the camera itself at 0, a virtual camera behind `L` mirrors otherwise)
+//! draws, in order:
+//! 1. its objects, where the stencil's level bits (the low four) equal `L`;
+//! 2. for each mirror it sees from the front, inside its parent's screen rectangle:
+//!    - **enter**: the mirror's quad where the level is `L`, depth-tested against what the view
+//!      drew so far, incrementing the level to `L + 1` (no colour, no depth);
+//!    - **clear**: where the level is `L + 1`, the clear colour and the far depth (the seed's
+//!      depth clear between the reflection and the main pass, here only inside this mirror), and
+//!      `L + 1` into the stencil's high four bits, which so keep the deepest level drawn at each
+//!      pixel for the read-back;
+//!    - the view through the mirror at level `L + 1`, recursively, up to `--depth`;
+//!    - **leave**: the mirror's quad blended over its reflection with its alpha (and Fresnel),
+//!      writing its depth, where the level is `L + 1`, decrementing it back to `L`.
+//!
+//! The view through mirror `m` from a view whose world transform is `W` (the product of the
+//! reflections along its path) has the transform `W·R_m`; it is clipped by the image of `m`'s
+//! plane in the parent view, `−W⁻ᵀ·(n, d)`, with Lengyel's oblique near plane where that is well
+//! conditioned, else the fallback `auto` picks (each view on its own). A mirror is skipped where
+//! the view's virtual eye is behind it, where it lies wholly behind the mirror the view is seen
+//! through, or where its image falls outside the parent's screen rectangle. Siblings share a
+//! stencil value: the depth-first order finishes one mirror's region (leave restores the level)
+//! before the next one enters, so each is masked alone, and the eight bits are left for levels.
+//! With one mirror at depth 1 the frame is the seed's two passes instead (`super::Builder`).
+
+use glam::{DMat4, DVec3};
+
+use super::{Builder, Draw, Geometry, PipelineId, World, MAX_VIEWS};
+use crate::culling::{self, PixelRect};
+use crate::frame::{resolve_clip, MirrorView};
+use crate::gpu_data::WorldUniforms;
+use crate::mirror;
+use crate::scene::ClipMethod;
+
+/// The recursive frame's draws (one pass) and the world blocks it adds after the plan's three.
+pub(super) struct Recursion {
+    pub(super) draws: Vec<Draw>,
+    pub(super) worlds: Vec<WorldUniforms>,
+    /// The clip method of the first view through a mirror, for the frame's report.
+    pub(super) first_method: Option<ClipMethod>,
+}
+
+/// The stencil reference that records level `level` into the high four bits (and tests it in the
+/// low four).
+pub fn record_reference(level: u32) -> u32 {
+    (level << 4) | level
+}
+
+/// One view of the recursion.
+struct View {
+    level: u32,
+    /// The product of the reflections along the path: real (eye-relative) world → rendered.
+    transform: DMat4,
+    world: World,
+    /// Its pixels: `None` for the camera's (the whole target).
+    rect: Option<PixelRect>,
+    /// The mirror it is seen through.
+    through: Option<usize>,
+    /// How it is clipped at that mirror.
+    method: ClipMethod,
+}
+
+impl Builder<'_> {
+    pub(super) fn recursive_frame(&mut self) -> Recursion {
+        let mut recursion = Recursion {
+            draws: Vec::new(),
+            worlds: Vec::new(),
+            first_method: None,
+        };
+        let camera = View {
+            level: 0,
+            transform: DMat4::IDENTITY,
+            world: World::REAL,
+            rect: None,
+            through: None,
+            method: ClipMethod::None,
+        };
+        let mut views = 0;
+        self.visit(&camera, &mut recursion, &mut views);
+        recursion
+    }
+
+    /// The world block at `index` of the plan: the three fixed ones, then the recursion's.
+    fn world_block(&self, recursion: &Recursion, world: World) -> WorldUniforms {
+        match world.index() {
+            0 => self.frame.real,
+            i => recursion.worlds[i - 3],
+        }
+    }
+
+    fn push_world(recursion: &mut Recursion, world: WorldUniforms) -> World {
+        recursion.worlds.push(world);
+        World(2 + recursion.worlds.len() as u32)
+    }
+
+    fn visit(&mut self, view: &View, recursion: &mut Recursion, views: &mut usize) {
+        let frame = self.frame;
+        if view.level == 0 {
+            let draws = self.real_draws();
+            recursion.draws.extend(draws);
+        } else if frame.reflection {
+            let mirror = view
+                .through
+                .expect("a reflected view is seen through a mirror");
+            let method = view.method;
+            let pipeline = level_pipeline(view.level, method);
+            let transform = view.transform;
+            let plane = frame.mirrors[mirror].plane;
+            let image = frame.mirrors[mirror]
+                .corners
+                .map(|c| view_point(transform, c));
+            let portal = culling::portal_planes(&image);
+            let clipped = method != ClipMethod::None;
+            let keep = move |b: &Builder, object: u32| {
+                if !b.options.cull {
+                    return true;
+                }
+                let sphere = b.sphere(object).transformed(transform);
+                !culling::outside_any(&b.frustum, &sphere)
+                    && !culling::outside_any(&portal, &sphere)
+                    && (!clipped || b.reaches_above(object, plane))
+            };
+            let mut draws = self.object_draws(pipeline, view.world, view.rect, true, keep);
+            for draw in &mut draws {
+                draw.stencil_reference = view.level;
+            }
+            recursion.draws.extend(draws);
+        }
+        let inverse = view.transform.inverse();
+        let virtual_eye = inverse.transform_point3(DVec3::ZERO);
+        for (index, mirror) in frame.mirrors.iter().enumerate() {
+            if Some(index) == view.through
+                || mirror.plane.dot(virtual_eye.extend(1.0)) <= 0.0
+                || !in_front_of(mirror, view.through.map(|t| &frame.mirrors[t]))
+            {
+                continue;
+            }
+            let image = mirror.corners.map(|c| view_point(view.transform, c));
+            let on_screen = culling::screen_rect(
+                frame.clip_from_world,
+                &image,
+                self.options.width,
+                self.options.height,
+            );
+            let rect = match (on_screen, view.rect) {
+                (Some(rect), Some(parent)) => rect.intersect(&parent),
+                (rect, None) => rect,
+                (None, _) => None,
+            };
+            let Some(rect) = rect else { continue };
+            self.mirror_region(view, index, rect, recursion, views);
+        }
+    }
+
+    /// Mirror `index` seen from `view` in `rect`: enter, clear, the view through it, leave.
+    fn mirror_region(
+        &mut self,
+        view: &View,
+        index: usize,
+        rect: PixelRect,
+        recursion: &mut Recursion,
+        views: &mut usize,
+    ) {
+        let frame = self.frame;
+        let mirror = &frame.mirrors[index];
+        let level = view.level + 1;
+        let quad = |pipeline, world, stencil_reference| Draw {
+            pipeline,
+            world,
+            geometry: Geometry::Ground,
+            instances: index as u32..index as u32 + 1,
+            scissor: Some(rect),
+            stencil_reference,
+            texture: Some(mirror.texture),
+        };
+        recursion
+            .draws
+            .push(quad(PipelineId::MirrorEnter, view.world, view.level));
+        recursion.draws.push(quad(
+            PipelineId::MirrorClear,
+            view.world,
+            record_reference(level),
+        ));
+        self.count_quads(2);
+        if level <= frame.depth {
+            if *views < MAX_VIEWS {
+                *views += 1;
+                self.stats.reflections[level as usize - 1] += 1;
+                let (world, method) = self.view_world(view, mirror, recursion);
+                recursion.first_method.get_or_insert(method);
+                let through = View {
+                    level,
+                    transform: view.transform * mirror.reflection,
+                    world,
+                    rect: Some(rect),
+                    through: Some(index),
+                    method,
+                };
+                self.visit(&through, recursion, views);
+            } else {
+                self.stats.over_budget += 1;
+            }
+        }
+        let mut surface = self.world_block(recursion, view.world);
+        surface.light_terms[2] = mirror.alpha;
+        surface.light_terms[3] = if mirror.fresnel { 1.0 } else { 0.0 };
+        let surface = Self::push_world(recursion, surface);
+        recursion
+            .draws
+            .push(quad(PipelineId::MirrorLeave, surface, level));
+        self.count_quads(1);
+    }
+
+    fn count_quads(&mut self, n: u32) {
+        let counts = &mut self.stats.reflection;
+        counts.draws += n;
+        counts.instances += n;
+        counts.triangles += 2 * n as u64;
+    }
+
+    /// The world block of the view through `mirror` from `view`, and its clip method.
+    fn view_world(
+        &self,
+        view: &View,
+        mirror: &MirrorView,
+        recursion: &mut Recursion,
+    ) -> (World, ClipMethod) {
+        let frame = self.frame;
+        let transform = view.transform * mirror.reflection;
+        // The image of the mirror's plane in the parent view, its far side kept.
+        let keep = -mirror::f64::transform_plane(view.transform, mirror.plane);
+        let clip_eye = mirror::f64::transform_plane(frame.view, keep);
+        let oblique = mirror::f64::oblique_projection(frame.projection, clip_eye);
+        let conditioning = oblique.map(|o| {
+            mirror::f64::frobenius_condition(o) / mirror::f64::frobenius_condition(frame.projection)
+        });
+        let method = resolve_clip(
+            frame.clip,
+            oblique.is_some(),
+            conditioning,
+            self.options.clip_distance,
+        );
+        let clip_from_world = match (method, oblique) {
+            (ClipMethod::Oblique, Some(o)) => o * frame.view,
+            _ => frame.clip_from_world,
+        };
+        let mut world = frame.real;
+        world.clip_from_world = clip_from_world.as_mat4().to_cols_array();
+        world.world_transform = transform.as_mat4().to_cols_array();
+        world.light_position = transform
+            .transform_point3(frame.light)
+            .as_vec3()
+            .extend(1.0)
+            .to_array();
+        world.clip_plane = keep.as_vec4().to_array();
+        world.gloss[0] = 0.0;
+        let world = Self::push_world(recursion, world);
+        (world, method)
+    }
+}
+
+/// A point of the real (eye-relative) world as a view renders it.
+fn view_point(transform: DMat4, point: DVec3) -> DVec3 {
+    transform.transform_point3(point)
+}
+
+/// Whether any of `mirror` lies in front of `through` (always, for the camera's view).
+fn in_front_of(mirror: &MirrorView, through: Option<&MirrorView>) -> bool {
+    through.is_none_or(|t| {
+        mirror
+            .corners
+            .iter()
+            .any(|c| t.plane.dot(c.extend(1.0)) > 0.0)
+    })
+}
+
+/// The objects' pipeline of a level: a view behind an odd number of mirrors is mirrored (its
+/// triangles turn clockwise), one behind an even number is not.
+fn level_pipeline(level: u32, method: ClipMethod) -> PipelineId {
+    let mirrored = level % 2 == 1;
+    match (method, mirrored) {
+        (ClipMethod::Oblique | ClipMethod::None, true) => PipelineId::ReflectedMasked,
+        (ClipMethod::ClipDistance, true) => PipelineId::ReflectedClipDistance,
+        (ClipMethod::Discard, true) => PipelineId::ReflectedDiscard,
+        (ClipMethod::Oblique | ClipMethod::None, false) => PipelineId::LevelMasked,
+        (ClipMethod::ClipDistance, false) => PipelineId::LevelClipDistance,
+        (ClipMethod::Discard, false) => PipelineId::LevelDiscard,
+    }
+}

@@ -98,6 +98,7 @@ impl Builder<'_> {
     fn visit(&mut self, view: &View, recursion: &mut Recursion, views: &mut usize) {
         let frame = self.frame;
         if view.level == 0 {
+            self.mirror_backs(recursion);
             let draws = self.real_draws();
             recursion.draws.extend(draws);
         } else if frame.reflection {
@@ -151,6 +152,44 @@ impl Builder<'_> {
             };
             let Some(rect) = rect else { continue };
             self.mirror_region(view, index, rect, recursion, views);
+        }
+    }
+
+    /// The camera's mirrors seen from behind, as the seed's frame draws its ground from below:
+    /// textured over the clear colour, first, so that their depth hides what lies beyond them.
+    /// (In a view through a mirror a mirror seen from behind is not drawn.)
+    fn mirror_backs(&mut self, recursion: &mut Recursion) {
+        let frame = self.frame;
+        for (index, mirror) in frame.mirrors.iter().enumerate() {
+            if mirror.plane.w > 0.0 {
+                continue;
+            }
+            let on_screen = culling::screen_rect(
+                frame.clip_from_world,
+                &mirror.corners,
+                self.options.width,
+                self.options.height,
+            );
+            if on_screen.is_none() && self.options.cull {
+                continue;
+            }
+            let mut surface = frame.real;
+            surface.light_terms[2] = mirror.alpha;
+            surface.light_terms[3] = if mirror.fresnel { 1.0 } else { 0.0 };
+            let world = Self::push_world(recursion, surface);
+            recursion.draws.push(Draw {
+                pipeline: PipelineId::Ground,
+                world,
+                geometry: Geometry::Ground,
+                instances: index as u32..index as u32 + 1,
+                scissor: None,
+                stencil_reference: 0,
+                texture: Some(mirror.texture),
+            });
+            let counts = &mut self.stats.main;
+            counts.draws += 1;
+            counts.instances += 1;
+            counts.triangles += 2;
         }
     }
 

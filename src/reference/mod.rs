@@ -21,6 +21,7 @@
 //! texture filtering, depth precision), not a different scene.
 
 pub mod geometry;
+mod mirrors;
 pub mod sampling;
 pub mod shading;
 
@@ -73,7 +74,8 @@ pub struct ReferenceImage {
 /// The scene's meshes behind their BVHs, built once and traced in any frame.
 pub struct ReferenceScene {
     meshes: Vec<MeshBvh>,
-    texture: Texture,
+    /// The mirrors' distinct textures; the first is the ground's.
+    textures: Vec<Texture>,
     teapot_level: u32,
 }
 
@@ -97,7 +99,7 @@ impl ReferenceScene {
             .collect();
         Ok(ReferenceScene {
             meshes,
-            texture: Texture::new(&assets.textures[0]),
+            textures: assets.textures.iter().map(Texture::new).collect(),
             teapot_level,
         })
     }
@@ -208,6 +210,12 @@ type GroundHit = (f64, DVec3, DVec2, bool);
 struct FrameView<'a> {
     meshes: &'a [MeshBvh],
     texture: &'a Texture,
+    textures: &'a [Texture],
+    /// The recursive frame's mirrors and depth (`mirrors`); empty for the single mirror's.
+    mirrors: Vec<mirrors::TracedMirror>,
+    depth: u32,
+    /// The frame draws reflected objects (a frame without them still shows its mirrors).
+    reflect_objects: bool,
     instances: Instances,
     world_from_clip: DMat4,
     clip_from_world: DMat4,
@@ -232,7 +240,15 @@ impl<'a> FrameView<'a> {
         let terms = frame.real.light_terms;
         FrameView {
             meshes: &scene.meshes,
-            texture: &scene.texture,
+            texture: &scene.textures[0],
+            textures: &scene.textures,
+            mirrors: if frame.recursive() {
+                mirrors::TracedMirror::of_frame(frame)
+            } else {
+                Vec::new()
+            },
+            depth: frame.depth,
+            reflect_objects: frame.reflection,
             instances: Instances::new(&frame.objects, &frame.object_meshes, &scene.meshes),
             world_from_clip: frame.clip_from_world.inverse(),
             clip_from_world: frame.clip_from_world,
@@ -322,6 +338,9 @@ impl<'a> FrameView<'a> {
 
     /// The sample through `ndc`; `lobe` is the uniform sample a rough mirror scatters by.
     fn trace(&self, ndc: DVec2, lobe: (f64, f64)) -> Sample {
+        if !self.mirrors.is_empty() {
+            return self.trace_mirrors(ndc);
+        }
         let (direction, object, ground) = self.first_hits(ndc);
         if let Some((_, point, uv, front)) = ground {
             let mut reflection = false;

@@ -1,0 +1,185 @@
+//! The reference's recursive frame: any number of mirrors, and rays that bounce between them up to
+//! the frame's depth, the ground truth of `crate::plan::recursion`.
+//!
+//! A ray meets the nearest of the objects and the mirrors' rectangles:
+//! - a mirror from the front: `alpha·texture + (1 − alpha)·L`, with `L` the ray reflected off it
+//!   while levels are left (the mirror it leaves is not met again at once), the clear colour once
+//!   the depth is reached, as the rasterizer's last mirrors show it;
+//! - a mirror from behind: seen directly, its texture over the clear colour, hiding what lies
+//!   beyond (the rasterizer draws it first, as the seed's frame does); seen in a mirror, not at
+//!   all (the rasterizer's views skip a mirror their eye is behind);
+//! - an object: the seed's Blinn-Phong, lit by the light as the view through the mirrors sees it
+//!   (the object point itself, lit in the real world, is the same: reflections are isometries).
+//!
+//! A reflected hit counts only within the virtual camera's far plane, as in the single mirror's
+//! frame.
+
+use glam::{DMat4, DVec2, DVec3, DVec4, Vec4Swizzles};
+
+use super::shading::{saturate, shade_object, Texture};
+use super::{FrameView, Sample};
+use crate::frame::FrameState;
+use crate::fresnel;
+
+/// One mirror as the tracer sees it, eye-relative.
+pub(super) struct TracedMirror {
+    plane: DVec4,
+    reflection: DMat4,
+    /// World → the unit quad's (u, 0, v).
+    quad_from_world: DMat4,
+    alpha: f64,
+    fresnel: bool,
+    texture: usize,
+}
+
+impl TracedMirror {
+    pub(super) fn of_frame(frame: &FrameState) -> Vec<TracedMirror> {
+        frame
+            .mirrors
+            .iter()
+            .map(|m| TracedMirror {
+                plane: m.plane,
+                reflection: m.reflection,
+                quad_from_world: m.ground.model().as_dmat4().inverse(),
+                alpha: m.alpha as f64,
+                fresnel: m.fresnel,
+                texture: m.texture as usize,
+            })
+            .collect()
+    }
+}
+
+/// Where a ray meets a mirror.
+struct MirrorHit {
+    index: usize,
+    t: f64,
+    point: DVec3,
+    uv: DVec2,
+    front: bool,
+}
+
+/// What a traced path met, for the coverage classes.
+#[derive(Default)]
+struct Met {
+    reflection: bool,
+}
+
+impl FrameView<'_> {
+    /// The sample through `ndc` in the recursive frame.
+    pub(super) fn trace_mirrors(&self, ndc: DVec2) -> Sample {
+        let (direction, t_near, t_far) = self.primary(ndc);
+        let mut met = Met::default();
+        let object = self
+            .instances
+            .closest(self.meshes, DVec3::ZERO, direction, t_near, t_far);
+        let t_object = object.map_or(t_far, |o| o.t);
+        let mirror = self.nearest_mirror(DVec3::ZERO, direction, t_near, t_object, None, true);
+        let colour = self.radiance(DVec3::ZERO, direction, t_near, t_far, 0, DMat4::IDENTITY, None, &mut met);
+        Sample {
+            colour,
+            object: mirror.is_none() && object.is_some(),
+            ground: mirror.is_some(),
+            reflection: met.reflection,
+        }
+    }
+
+    /// The nearest mirror along a ray within `(t_min, t_max)`, other than `skip`; with
+    /// `backs`, mirrors met from behind count too.
+    fn nearest_mirror(
+        &self,
+        origin: DVec3,
+        direction: DVec3,
+        t_min: f64,
+        t_max: f64,
+        skip: Option<usize>,
+        backs: bool,
+    ) -> Option<MirrorHit> {
+        let mut nearest: Option<MirrorHit> = None;
+        for (index, m) in self.mirrors.iter().enumerate() {
+            let facing = m.plane.xyz().dot(direction);
+            if Some(index) == skip || facing == 0.0 || (!backs && facing > 0.0) {
+                continue;
+            }
+            let t = -(m.plane.xyz().dot(origin) + m.plane.w) / facing;
+            let limit = nearest.as_ref().map_or(t_max, |n| n.t);
+            if !(t > t_min && t < limit) {
+                continue;
+            }
+            let point = origin + t * direction;
+            let q = m.quad_from_world.transform_point3(point);
+            if (0.0..=1.0).contains(&q.x) && (0.0..=1.0).contains(&q.z) {
+                nearest = Some(MirrorHit {
+                    index,
+                    t,
+                    point,
+                    uv: DVec2::new(q.x, q.z),
+                    front: facing < 0.0,
+                });
+            }
+        }
+        nearest
+    }
+
+    /// The colour a ray brings back at `level` (0: the camera's), `transform` the reflections
+    /// it has taken so far (for the virtual camera's far plane), `through` the mirror it leaves.
+    #[allow(clippy::too_many_arguments)]
+    fn radiance(
+        &self,
+        origin: DVec3,
+        direction: DVec3,
+        t_min: f64,
+        t_max: f64,
+        level: u32,
+        transform: DMat4,
+        through: Option<usize>,
+        met: &mut Met,
+    ) -> DVec3 {
+        let object = self
+            .instances
+            .closest(self.meshes, origin, direction, t_min, t_max)
+            .filter(|hit| {
+                let clip =
+                    self.clip_from_world * transform.transform_point3(hit.position).extend(1.0);
+                level == 0 || (self.reflect_objects && clip.z <= clip.w)
+            });
+        let t_object = object.map_or(t_max, |o| o.t);
+        let mirror = self.nearest_mirror(origin, direction, t_min, t_object, through, level == 0);
+        if let Some(hit) = mirror {
+            let m = &self.mirrors[hit.index];
+            let beyond = if !hit.front {
+                self.clear
+            } else if level < self.depth {
+                let n = m.plane.xyz();
+                let leaving = (direction - 2.0 * n.dot(direction) * n).normalize();
+                let t_min = 1e-9 * (1.0 + hit.point.length());
+                self.radiance(
+                    hit.point,
+                    leaving,
+                    t_min,
+                    f64::INFINITY,
+                    level + 1,
+                    transform * m.reflection,
+                    Some(hit.index),
+                    met,
+                )
+            } else {
+                self.clear
+            };
+            let texture: &Texture = &self.textures[m.texture];
+            let alpha = fresnel::ground_alpha(m.alpha, m.fresnel, m.plane.xyz().dot(direction));
+            return saturate(alpha * texture.sample(hit.uv.x, hit.uv.y) + (1.0 - alpha) * beyond);
+        }
+        match object {
+            Some(hit) => {
+                met.reflection |= level > 0;
+                saturate(shade_object(
+                    &hit,
+                    self.instances.get(hit.instance),
+                    &self.light,
+                    -direction,
+                ))
+            }
+            None => self.clear,
+        }
+    }
+}

@@ -74,7 +74,16 @@ impl FrameView<'_> {
             .closest(self.meshes, DVec3::ZERO, direction, t_near, t_far);
         let t_object = object.map_or(t_far, |o| o.t);
         let mirror = self.nearest_mirror(DVec3::ZERO, direction, t_near, t_object, None, true);
-        let colour = self.radiance(DVec3::ZERO, direction, t_near, t_far, 0, DMat4::IDENTITY, None, &mut met);
+        let colour = self.radiance(
+            DVec3::ZERO,
+            direction,
+            t_near,
+            t_far,
+            0,
+            DMat4::IDENTITY,
+            None,
+            &mut met,
+        );
         Sample {
             colour,
             object: mirror.is_none() && object.is_some(),

@@ -339,6 +339,50 @@ fn the_panel_draws_its_text_from_textures_uploaded_in_the_frame() {
 
 /// Real input through winit: keys, a drag, the wheel and a resize sent by xdotool to the demo's
 /// window in Xvfb (`tests/scripts/drive-window.sh`), each checked for exactly what it must change.
+/// A hall of mirrors in the window: the screenshot at --depth 4 is the offscreen render's.
+#[test]
+fn the_facing_mirrors_in_the_window_match_the_offscreen_render() {
+    let shot = scratch("facing.png");
+    let scene_path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/facing-mirrors.toml");
+    let output = under_xvfb(&[
+        "--frames",
+        "4",
+        "--paused",
+        "--time",
+        "1.2",
+        "--scene",
+        scene_path.to_str().unwrap(),
+        "--depth",
+        "4",
+        "--screenshot",
+        shot.to_str().unwrap(),
+        "--validation",
+    ]);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let window = image::open(&shot).unwrap().to_rgba8();
+    let scene = planar_reflector::scene_file::load(&scene_path).unwrap();
+    let offscreen = with_validated_context(|ctx| {
+        let assets = planar_reflector::assets::SceneAssets::load(&scene).unwrap();
+        let mut r = planar_reflector::offscreen::OffscreenRenderer::new(
+            ctx.clone(),
+            OffscreenSettings::default(),
+            &assets,
+        )
+        .unwrap();
+        let frame =
+            planar_reflector::frame::FrameState::new(&scene, Stage::Oblique, 1.2, 860.0 / 540.0)
+                .with_depth(4);
+        r.render_frame(&frame).unwrap().color
+    });
+    let c = compare(&offscreen, &window);
+    assert!(c.mean_flip <= 0.001, "mean FLIP {}", c.mean_flip);
+}
+
 #[test]
 fn real_x_input_changes_exactly_what_each_input_means() {
     require_xvfb_programs();
@@ -388,6 +432,10 @@ fn real_x_input_changes_exactly_what_each_input_means() {
     assert!((number("distance") - zoomed).abs() < 1e-4, "{view}");
     // The resize: the swapchain follows the window.
     assert_eq!(field("swapchain"), "500x300", "{view}");
+    // Up twice: the selected mirror (the floor, the only one) 0.2 further away; plus: depth 2.
+    assert_eq!(field("mirror"), "1", "{view}");
+    assert_eq!(field("centre"), "0.0000 -1.0000 -3.2000", "{view}");
+    assert_eq!(field("depth"), "2", "{view}");
     assert!(number_before(&stdout, "resize events") >= 1, "{stdout}");
 }
 

@@ -426,6 +426,7 @@ pub(crate) fn window(args: WindowArgs) -> Result<()> {
         scene: frame.scene,
         stage: frame.stage,
         clip: frame.clip,
+        depth: frame.depth,
         render: frame.render,
         time: f.time,
         animate: !args.paused,

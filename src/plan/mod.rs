@@ -197,6 +197,9 @@ pub struct PlanStats {
     pub reflections: [u32; crate::frame::MAX_DEPTH as usize],
     /// Views the recursion did not draw because the frame had reached [`MAX_VIEWS`].
     pub over_budget: u32,
+    /// The frame is the recursion's one pass (`recursion`): its parts interleave, so only its
+    /// total is timed.
+    pub recursive: bool,
 }
 
 /// The most virtual views the recursive frame draws (each takes two world blocks).
@@ -526,6 +529,7 @@ impl<'a> Builder<'a> {
         match frame.stage {
             Stage::Oblique if frame.recursive() => {
                 let recursion = self.recursive_frame();
+                self.stats.recursive = true;
                 method = recursion.first_method;
                 extra_worlds = recursion.worlds;
                 passes.push(single(recursion.draws, 0));

@@ -23,15 +23,30 @@ pub enum Input {
     ResetCamera,
     /// H: show or hide the panel.
     TogglePanel,
+    /// Tab: the next mirror is the one the keys and the panel move.
+    SelectNextMirror,
+    /// Arrows (x, z) and Page Up / Page Down (y): move the selected mirror by this much.
+    MoveMirror(Vec3),
+    /// `[` / `]` turn the selected mirror about the vertical through its centre, `,` / `.` tip it
+    /// about its horizontal edge: degrees.
+    TurnMirror { yaw: f32, pitch: f32 },
+    /// `+` / `-`: one more or one fewer level of reflection.
+    ChangeDepth(i32),
     /// F12.
     Screenshot,
     /// Esc.
     Quit,
 }
 
-/// The demo's keys: 1–4 stage, Space jump, R reset, H panel, F12 screenshot, Esc quit.
+/// How far a key moves a mirror, and turns it (degrees).
+const MIRROR_STEP: f32 = 0.1;
+const MIRROR_TURN: f32 = 5.0;
+
+/// The demo's keys: 1–4 stage, Space jump, R reset, H panel, F12 screenshot, Esc quit; Tab,
+/// arrows, Page Up/Down, `[ ] , .` select, move and turn a mirror; `+ -` the depth.
 pub fn input_for_key(key: &winit::keyboard::Key) -> Option<Input> {
     use winit::keyboard::{Key, NamedKey};
+    let step = MIRROR_STEP;
     Some(match key {
         Key::Character(c) => match c.as_str() {
             "1" => Input::SelectStage(Stage::Mirror),
@@ -40,8 +55,33 @@ pub fn input_for_key(key: &winit::keyboard::Key) -> Option<Input> {
             "4" => Input::SelectStage(Stage::Oblique),
             "r" | "R" => Input::ResetCamera,
             "h" | "H" => Input::TogglePanel,
+            "[" => Input::TurnMirror {
+                yaw: -MIRROR_TURN,
+                pitch: 0.0,
+            },
+            "]" => Input::TurnMirror {
+                yaw: MIRROR_TURN,
+                pitch: 0.0,
+            },
+            "," => Input::TurnMirror {
+                yaw: 0.0,
+                pitch: -MIRROR_TURN,
+            },
+            "." => Input::TurnMirror {
+                yaw: 0.0,
+                pitch: MIRROR_TURN,
+            },
+            "+" | "=" => Input::ChangeDepth(1),
+            "-" => Input::ChangeDepth(-1),
             _ => return None,
         },
+        Key::Named(NamedKey::Tab) => Input::SelectNextMirror,
+        Key::Named(NamedKey::ArrowLeft) => Input::MoveMirror(Vec3::new(-step, 0.0, 0.0)),
+        Key::Named(NamedKey::ArrowRight) => Input::MoveMirror(Vec3::new(step, 0.0, 0.0)),
+        Key::Named(NamedKey::ArrowUp) => Input::MoveMirror(Vec3::new(0.0, 0.0, -step)),
+        Key::Named(NamedKey::ArrowDown) => Input::MoveMirror(Vec3::new(0.0, 0.0, step)),
+        Key::Named(NamedKey::PageUp) => Input::MoveMirror(Vec3::new(0.0, step, 0.0)),
+        Key::Named(NamedKey::PageDown) => Input::MoveMirror(Vec3::new(0.0, -step, 0.0)),
         Key::Named(NamedKey::Space) => Input::ToggleJump,
         Key::Named(NamedKey::F12) => Input::Screenshot,
         Key::Named(NamedKey::Escape) => Input::Quit,
@@ -79,6 +119,10 @@ pub struct ViewState {
     /// How stage 4 composes the reflection, and the texture method's reflection scale.
     pub method: ReflectionMethod,
     pub reflection_scale: f32,
+    /// Levels of reflection (`--depth`).
+    pub depth: u32,
+    /// The mirror the keys and the panel move (an index of `Scene::mirror`).
+    pub selected_mirror: usize,
     pub panel_visible: bool,
     pub screenshot_requested: bool,
     pub quit: bool,
@@ -97,6 +141,8 @@ impl ViewState {
             texture_filter: TextureFilter::Anisotropic,
             method: ReflectionMethod::Stencil,
             reflection_scale: 1.0,
+            depth: 1,
+            selected_mirror: 0,
             panel_visible: true,
             screenshot_requested: false,
             quit: false,
@@ -134,10 +180,35 @@ impl ViewState {
                 self.scene.camera = Scene::default().camera;
                 self.orbit = Self::orbit_of(&self.scene);
             }
+            Input::SelectNextMirror => {
+                self.selected_mirror = (self.selected_mirror + 1) % self.scene.mirror_count();
+            }
+            Input::MoveMirror(offset) => {
+                self.scene.mirror_mut(self.selected_mirror).origin += offset;
+            }
+            Input::TurnMirror { yaw, pitch } => self.turn_mirror(yaw, pitch),
+            Input::ChangeDepth(change) => {
+                self.depth = self
+                    .depth
+                    .saturating_add_signed(change)
+                    .clamp(1, crate::frame::MAX_DEPTH);
+            }
             Input::TogglePanel => self.panel_visible = !self.panel_visible,
             Input::Screenshot => self.screenshot_requested = true,
             Input::Quit => self.quit = true,
         }
+    }
+
+    /// Turns the selected mirror about its centre: `yaw` degrees about the vertical, then
+    /// `pitch` about its own u edge (for a wall mirror, tipping it back or forward).
+    pub fn turn_mirror(&mut self, yaw: f32, pitch: f32) {
+        let mirror = self.scene.mirror_mut(self.selected_mirror);
+        let centre = mirror.centre();
+        let tip = glam::Quat::from_axis_angle(mirror.u_edge.normalize(), pitch.to_radians());
+        let turn = glam::Quat::from_rotation_y(yaw.to_radians()) * tip;
+        mirror.u_edge = turn * mirror.u_edge;
+        mirror.v_edge = turn * mirror.v_edge;
+        mirror.origin = centre - 0.5 * (mirror.u_edge + mirror.v_edge);
     }
 
     /// Whether any object jumps (Space turns all of them on or off).
@@ -231,6 +302,54 @@ mod tests {
             .camera
             .eye
             .abs_diff_eq(Scene::default().camera.eye, 1e-5));
+    }
+
+    #[test]
+    fn keys_select_move_and_turn_a_mirror_and_set_the_depth() {
+        use winit::keyboard::{Key, NamedKey};
+        let mut s = state();
+        s.scene.more_mirrors.push(crate::scene::Mirror {
+            reflector: crate::scene::Reflector::placed(
+                Vec3::new(0.0, 0.5, -5.0),
+                Vec3::ZERO,
+                [4.0, 3.0],
+            ),
+            texture: None,
+        });
+        let key = |k: Key| input_for_key(&k).expect("a demo key");
+        s.apply(key(Key::Named(NamedKey::Tab)));
+        assert_eq!(s.selected_mirror, 1);
+        s.apply(key(Key::Named(NamedKey::ArrowUp)));
+        s.apply(key(Key::Named(NamedKey::PageUp)));
+        let wall = *s.scene.mirror(1);
+        assert!(
+            wall.centre().abs_diff_eq(Vec3::new(0.0, 0.6, -5.1), 1e-5),
+            "{}",
+            wall.centre()
+        );
+        assert_eq!(s.scene.reflector, Scene::default().reflector);
+        // Turned a quarter about the vertical, it faces +x, about the same centre.
+        for _ in 0..18 {
+            s.apply(key(Key::Character("]".into())));
+        }
+        let turned = *s.scene.mirror(1);
+        let normal = turned.plane().truncate();
+        assert!(normal.abs_diff_eq(Vec3::X, 1e-5), "{normal}");
+        assert!(turned.centre().abs_diff_eq(wall.centre(), 1e-5));
+        // Tipped about its own horizontal edge, its u edge stays put.
+        s.apply(key(Key::Character(".".into())));
+        assert!(s.scene.mirror(1).u_edge.abs_diff_eq(turned.u_edge, 1e-5));
+        assert!(s.scene.mirror(1).plane().y.abs() > 0.05);
+        s.apply(key(Key::Named(NamedKey::Tab)));
+        assert_eq!(s.selected_mirror, 0);
+        for _ in 0..20 {
+            s.apply(key(Key::Character("+".into())));
+        }
+        assert_eq!(s.depth, crate::frame::MAX_DEPTH);
+        for _ in 0..20 {
+            s.apply(key(Key::Character("-".into())));
+        }
+        assert_eq!(s.depth, 1);
     }
 
     #[test]

@@ -70,9 +70,14 @@ pub fn panel(
                     None
                 }
             };
-            ui.label(format!("GPU mask + reflection: {}", ms(gpu(|p| p.reflection_ms))));
-            ui.label(format!("GPU rough blur (pyramid): {}", ms(gpu(|p| p.blur_ms))));
-            ui.label(format!("GPU ground + objects: {}", ms(gpu(|p| p.main_ms))));
+            if stats.plan.recursive {
+                let total = gpu(|p| p.reflection_ms + p.blur_ms + p.main_ms);
+                ui.label(format!("GPU frame (the recursion's one pass): {}", ms(total)));
+            } else {
+                ui.label(format!("GPU mask + reflection: {}", ms(gpu(|p| p.reflection_ms))));
+                ui.label(format!("GPU rough blur (pyramid): {}", ms(gpu(|p| p.blur_ms))));
+                ui.label(format!("GPU ground + objects: {}", ms(gpu(|p| p.main_ms))));
+            }
             let counts = |c: &DrawCounts| {
                 format!(
                     "{} instances in {} draws, {} skipped, {} triangles",
@@ -149,12 +154,10 @@ pub fn panel(
                     }
                 }
             }
-            ui.add(egui::Slider::new(&mut s.reflector.alpha, 0.0..=1.0).text("ground alpha"));
-            ui.checkbox(
-                &mut s.reflector.fresnel,
-                "Fresnel (Schlick, F0 = 1 − alpha: alpha straight on)",
-            );
+            ui.separator();
+            super::mirror_panel::mirrors(ui, state, &stats.plan);
             ui.separator();
             ui.label("1–4 stage · Space jump · drag orbit · wheel zoom · R reset · F12 screenshot · H hide · Esc quit");
+            ui.label("Tab mirror · arrows, PgUp/PgDn move it · [ ] , . turn it · + − depth");
         });
 }

@@ -10,6 +10,7 @@
 
 pub mod controls;
 mod hud;
+mod mirror_panel;
 
 mod frame;
 mod gpu;
@@ -43,6 +44,8 @@ pub struct WindowOptions {
     pub scene: Scene,
     pub stage: Stage,
     pub clip: ClipChoice,
+    /// Levels of reflection (`--depth`; the panel and `+ -` change it).
+    pub depth: u32,
     pub time: f32,
     pub animate: bool,
     pub msaa: u32,
@@ -104,13 +107,17 @@ pub struct ViewReport {
     pub jumping: bool,
     /// The swapchain's extent, which follows the window's size.
     pub extent: (u32, u32),
+    /// The selected mirror (from 1, as the panel numbers them), its centre and the depth.
+    pub mirror: usize,
+    pub mirror_centre: glam::Vec3,
+    pub depth: u32,
 }
 
 impl std::fmt::Display for ViewReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "view: stage {}, yaw {:.6}, pitch {:.6}, distance {:.6}, panel {}, jump {}, swapchain {}x{}",
+            "view: stage {}, yaw {:.6}, pitch {:.6}, distance {:.6}, panel {}, jump {}, swapchain {}x{}, mirror {}, centre {:.4} {:.4} {:.4}, depth {}",
             self.stage as u32,
             self.orbit.yaw,
             self.orbit.pitch,
@@ -118,7 +125,12 @@ impl std::fmt::Display for ViewReport {
             if self.panel_visible { "shown" } else { "hidden" },
             if self.jumping { "on" } else { "off" },
             self.extent.0,
-            self.extent.1
+            self.extent.1,
+            self.mirror,
+            self.mirror_centre.x,
+            self.mirror_centre.y,
+            self.mirror_centre.z,
+            self.depth,
         )
     }
 }
@@ -156,6 +168,7 @@ pub fn run(options: WindowOptions) -> Result<WindowReport> {
         clip: options.clip,
         method: options.render.method,
         reflection_scale: options.render.reflection_scale,
+        depth: options.depth,
         ..ViewState::new(
             options.scene.clone(),
             options.stage,
@@ -191,6 +204,9 @@ pub fn run(options: WindowOptions) -> Result<WindowReport> {
         panel_visible: app.state.panel_visible,
         jumping: app.state.jumping(),
         extent: (gpu.swapchain.extent.width, gpu.swapchain.extent.height),
+        mirror: app.state.selected_mirror + 1,
+        mirror_centre: app.state.scene.mirror(app.state.selected_mirror).centre(),
+        depth: app.state.depth,
     });
     let error = app.error.take();
     let log = app.validation_log.take();
@@ -294,7 +310,8 @@ impl App {
             self.state.time,
             aspect,
         )
-        .with_clip(self.state.clip);
+        .with_clip(self.state.clip)
+        .with_depth(self.state.depth);
         if let Some(lod) = &self.options.lod {
             lod.apply(&mut frame_state, extent.height);
         }
@@ -317,6 +334,8 @@ impl App {
                     (&supported_msaa, anisotropy),
                     clip_method,
                 );
+                let size = ui.ctx().content_rect().size();
+                mirror_panel::outline(ui.ctx(), &self.state, &frame_state, size);
             }
         });
         if let Some(state) = self.egui_state.as_mut() {

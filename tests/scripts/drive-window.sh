@@ -1,7 +1,7 @@
 #!/bin/sh
 # Drives the demo with real X input (xdotool, through the XTEST extension) inside an X server
 # started by xvfb-run: `xvfb-run --server-num=N tests/scripts/drive-window.sh REFLECTOR OUT ERR CODE`. The
-# window gets the keys 2 and h, a left-button drag of +100 px to the right, two wheel clicks up,
+# window gets the keys 2, h, Up, Up and plus, a left-button drag of +100 px to the right, two wheel clicks up,
 # Space, a resize to 500x300 and Escape, in that order; the demo's stdout goes to OUT, stderr to
 # ERR and its exit code to CODE (xvfb-run may replace the exit status when its cleanup races).
 set -u
@@ -30,6 +30,12 @@ xdotool windowfocus --sync "$wid"
 xdotool key 2
 sleep 0.3
 xdotool key h
+sleep 0.3
+xdotool key Up
+sleep 0.3
+xdotool key Up
+sleep 0.3
+xdotool key plus
 sleep 0.3
 xdotool mousemove --window "$wid" 500 200
 sleep 0.2

@@ -208,9 +208,38 @@ fn bad_flags_are_refused() {
         (&["--spp", "48"], 2, "error:"),
         (&["--lod-budget", "0"], 2, "error:"),
         (&["--gpu", "no-such-device"], 1, "no-such-device"),
+        (&["--depth", "0"], 2, "error:"),
+        (&["--depth", "9"], 2, "error:"),
+        (&["--depth", "two"], 2, "error:"),
+        (&["--depth", "2", "--stage", "3"], 1, "use --stage 4"),
+        (
+            &["--depth", "2", "--method", "texture"],
+            1,
+            "use --method stencil",
+        ),
     ] {
         refused(&render_args(o, extra), &out, code, needle);
     }
+    let facing = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/assets/scenes/facing-mirrors.toml"
+    );
+    refused(
+        &render_args(o, &["--scene", facing, "--method", "texture"]),
+        &out,
+        1,
+        "2 mirror(s) at --depth 1: --method texture reflects one mirror",
+    );
+    let rough = file(
+        "rough-second.toml",
+        b"[[mirror]]\n\n[[mirror]]\ncentre = [0.0, 0.0, 3.0]\nroughness = 0.5\n",
+    );
+    refused(
+        &render_args(o, &["--scene", &rough]),
+        &out,
+        1,
+        "mirror 2 is rough",
+    );
     refused(
         &render_args(o, &["--backend", "reference", "--stage", "2"]),
         &out,

@@ -81,11 +81,13 @@ fn primary(frame: &FrameState, x: u32, y: u32) -> DVec3 {
 
 /// The level the recursion must record at a pixel: how many mirrors its ray meets from the
 /// front, bouncing off each, up to `depth + 1` (the last level's mirrors are drawn, not
-/// reflected). The geometry alone: the frames checked against it have no objects.
-fn expected_level(frame: &FrameState, x: u32, y: u32) -> u32 {
+/// reflected), and the path of mirrors it takes (each index + 1, a digit in base 17). The
+/// geometry alone: the frames checked against it have no objects.
+fn expected_path(frame: &FrameState, x: u32, y: u32) -> (u32, u64) {
     let (mut origin, mut direction) = (DVec3::ZERO, primary(frame, x, y));
     let mut through: Option<usize> = None;
     let mut level = 0;
+    let mut path = 0u64;
     while level <= frame.depth {
         let mut nearest: Option<(f64, usize)> = None;
         for (i, m) in frame.mirrors.iter().enumerate() {
@@ -109,29 +111,31 @@ fn expected_level(frame: &FrameState, x: u32, y: u32) -> u32 {
         }
         let Some((t, i)) = nearest else { break };
         level += 1;
+        path = path * 17 + i as u64 + 1;
         let n = frame.mirrors[i].plane.xyz();
         origin += t * direction;
         direction -= 2.0 * n.dot(direction) * n;
         through = Some(i);
     }
-    level
+    (level, path)
 }
 
 /// Pixels whose recorded level (the stencil's high four bits) differs from the footprints', away
-/// from footprint edges (a pixel with a differently levelled neighbour is an edge: its centre
-/// may fall either side of the rasterized edge), and the number of pixels checked.
+/// from footprint edges (a pixel with a neighbour whose ray takes another path of mirrors is an
+/// edge: its centre may fall either side of the rasterized edge, or on the line where two
+/// mirrors meet), and the number of pixels checked.
 fn level_mismatches(frame: &FrameState, stencil: &GrayImage) -> (usize, usize, [usize; 16]) {
-    let expected: Vec<u32> = (0..H)
+    let expected: Vec<(u32, u64)> = (0..H)
         .flat_map(|y| (0..W).map(move |x| (x, y)))
-        .map(|(x, y)| expected_level(frame, x, y))
+        .map(|(x, y)| expected_path(frame, x, y))
         .collect();
     let at = |x: u32, y: u32| expected[(y * W + x) as usize];
     let (mut wrong, mut checked) = (0, 0);
     let mut per_level = [0usize; 16];
     for y in 1..H - 1 {
         for x in 1..W - 1 {
-            let level = at(x, y);
-            let edge = (0..9).any(|k| at(x + k % 3 - 1, y + k / 3 - 1) != level);
+            let (level, path) = at(x, y);
+            let edge = (0..9).any(|k| at(x + k % 3 - 1, y + k / 3 - 1).1 != path);
             if edge {
                 continue;
             }

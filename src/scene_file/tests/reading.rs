@@ -108,3 +108,46 @@ fn objects_share_meshes_in_the_order_they_first_name_them() {
     let scene = parse(&text, Path::new("x.toml")).unwrap();
     assert!(matches!(scene.meshes[..], [MeshSource::File { .. }]));
 }
+
+#[test]
+fn mirrors_are_placed_by_centre_rotation_and_size() {
+    let scene = load(&asset("scenes/floor-and-wall.toml")).unwrap();
+    assert_eq!(scene.mirror_count(), 2);
+    // The [reflector] first, then the [[mirror]]: upright, facing +z, its bottom on the floor.
+    assert_eq!(scene.reflector, Scene::default().reflector);
+    let wall = scene.mirror(1);
+    assert!(
+        wall.plane()
+            .abs_diff_eq(glam::Vec4::new(0.0, 0.0, 1.0, 5.0), 1e-6),
+        "{}",
+        wall.plane()
+    );
+    assert!(wall.corners()[0].abs_diff_eq(glam::Vec3::new(-2.0, -1.0, -5.0), 1e-6));
+    assert_eq!(wall.alpha, 0.3);
+    // [[mirror]]s alone: no floor.
+    let facing = load(&asset("scenes/facing-mirrors.toml")).unwrap();
+    assert_eq!(facing.mirror_count(), 2);
+    assert!(facing
+        .reflector
+        .plane()
+        .truncate()
+        .abs_diff_eq(glam::Vec3::Z, 1e-6));
+    assert!(facing
+        .mirror(1)
+        .plane()
+        .truncate()
+        .abs_diff_eq(-glam::Vec3::Z, 1e-6));
+    // The seed's floor is the unturned mirror tipped back by 90°.
+    let floor = crate::scene::Reflector::placed(
+        glam::Vec3::new(0.0, -1.0, -3.0),
+        glam::Vec3::new(-90.0, 0.0, 0.0),
+        [4.0, 4.0],
+    );
+    let seed = Scene::default().reflector;
+    for (a, b) in floor.corners().iter().zip(seed.corners()) {
+        assert!(a.abs_diff_eq(b, 1e-5), "{a} against {b}");
+    }
+    // Two mirrors share one texture: loaded once.
+    let (textures, of) = facing.mirror_textures();
+    assert_eq!((textures.len(), of), (1, vec![0, 0]));
+}

@@ -139,6 +139,36 @@ fn each_check_refuses_naming_its_field() {
             "reflector.texture: no such texture file scenes/missing.png",
         ),
         (
+            "[[mirror]]\nsize = [1.0, 0.0]\n",
+            2,
+            "mirror 1: size must be two lengths > 0",
+        ),
+        (
+            "[[mirror]]\n\n[[mirror]]\nalpha = 2.0\n",
+            4,
+            "mirror 2: alpha must be in [0, 1]",
+        ),
+        (
+            "[[mirror]]\ncentre = [0.0, 0.0, inf]\n",
+            2,
+            "mirror 1: centre must be finite",
+        ),
+        (
+            "[[mirror]]\ncentre = [0.0, 0.0, -5.0]\norigin = [0.0, 0.0, 0.0]\n",
+            1,
+            "mirror 1: give either centre, rotation_degrees and size, or all of origin",
+        ),
+        (
+            "[[mirror]]\norigin = [0.0, 0.0, 0.0]\nu_edge = [1.0, 0.0, 0.0]\n",
+            1,
+            "mirror 1: give either centre, rotation_degrees and size, or all of origin",
+        ),
+        (
+            "[[mirror]]\norigin = [0.0, 0.0, 0.0]\nu_edge = [1.0, 0.0, 0.0]\nv_edge = [2.0, 0.0, 0.0]\n",
+            4,
+            "mirror 1: v_edge is parallel to mirror 1: u_edge",
+        ),
+        (
             "[[object]]\nscale = 0\n",
             2,
             "object 1: scale must have no zero component",
@@ -217,6 +247,20 @@ fn a_missing_scene_file_is_named() {
     let message = load(&path).unwrap_err().to_string();
     assert!(
         message.starts_with(&path.display().to_string()),
+        "{message}"
+    );
+}
+
+#[test]
+fn a_scene_of_too_many_mirrors_is_refused() {
+    let text = "[[mirror]]\n".repeat(crate::scene::MAX_MIRRORS + 1);
+    let message = refusal(&text);
+    assert!(
+        message.contains(&format!(
+            "{} mirrors; a scene holds at most {}",
+            crate::scene::MAX_MIRRORS + 1,
+            crate::scene::MAX_MIRRORS
+        )),
         "{message}"
     );
 }

@@ -20,6 +20,39 @@ fn the_seed_round_trips() {
 }
 
 #[test]
+fn a_scene_of_several_mirrors_round_trips() {
+    let mut scene = Scene::default();
+    scene.more_mirrors = vec![
+        crate::scene::Mirror {
+            reflector: crate::scene::Reflector {
+                alpha: 0.25,
+                fresnel: true,
+                ..crate::scene::Reflector::placed(
+                    Vec3::new(0.0, 0.5, -5.0),
+                    Vec3::new(10.0, -35.0, 5.0),
+                    [4.0, 3.0],
+                )
+            },
+            texture: Some(asset("ground.png")),
+        },
+        crate::scene::Mirror {
+            reflector: crate::scene::Reflector::placed(
+                Vec3::new(2.0, 0.0, 1.0),
+                Vec3::new(0.0, 180.0, 0.0),
+                [1.0, 2.0],
+            ),
+            texture: None,
+        },
+    ];
+    assert_eq!(round_trip(&scene), scene);
+    // The shipped scenes of several mirrors round-trip too.
+    for name in ["wall-mirror", "facing-mirrors", "floor-and-wall"] {
+        let shipped = load(&asset(&format!("scenes/{name}.toml"))).unwrap();
+        assert_eq!(round_trip(&shipped), shipped, "{name}");
+    }
+}
+
+#[test]
 fn a_scene_of_several_objects_round_trips() {
     let dir = temp_folder("several");
     let cube = write(&dir, "a cube.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");

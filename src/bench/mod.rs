@@ -3,6 +3,7 @@
 //! [`stats`] summarises timing samples (median and percentiles); [`report`] writes the results
 //! as CSV, Markdown and PNG plots and shows progress while they are measured.
 
+pub mod levels;
 pub mod measure;
 pub mod pareto;
 pub mod report;

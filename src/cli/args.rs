@@ -281,11 +281,18 @@ pub(crate) struct BenchArgs {
     /// The scene-scale sweep (N teapots) instead of speed against error.
     #[arg(long)]
     pub(crate) scale: bool,
+    /// The cost of each level of reflection: --scene (default: the hall of mirrors,
+    /// assets/scenes/facing-mirrors.toml) at --depth 1, 2, … up to --max-depth.
+    #[arg(long, conflicts_with = "scale")]
+    pub(crate) levels: bool,
+    /// --levels: the deepest depth measured (6, or 4 with --quick).
+    #[arg(long, requires = "levels", value_parser = clap::value_parser!(u32).range(1..=MAX_DEPTH as i64), value_name = "K")]
+    pub(crate) max_depth: Option<u32>,
     /// A small sweep of a few settings (speed against error: 430x270, levels 4 and 10, 20
     /// frames, 16 spp; --scale: N = 1 and 100, 50 frames).
     #[arg(long)]
     pub(crate) quick: bool,
-    /// Speed against error: a scene file (TOML) in place of the seed's scene.
+    /// Speed against error (and --levels): a scene file (TOML) in place of the seed's scene.
     #[arg(long, value_name = "FILE.toml", conflicts_with = "scale")]
     pub(crate) scene: Option<PathBuf>,
     #[command(flatten)]

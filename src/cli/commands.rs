@@ -243,6 +243,9 @@ pub(crate) fn compare_backends(args: CompareArgs) -> Result<()> {
 
 pub(crate) fn bench(args: BenchArgs) -> Result<()> {
     use planar_reflector::bench::{report, scale};
+    if args.levels {
+        return levels(args);
+    }
     if !args.scale {
         return speed_against_error(args);
     }
@@ -280,6 +283,40 @@ pub(crate) fn bench(args: BenchArgs) -> Result<()> {
         &text,
         &scale::plot(&run),
         (1200, 800),
+    )
+}
+
+/// `reflector bench --levels`: writes levels.csv, levels.md and levels.png into --out.
+fn levels(args: BenchArgs) -> Result<()> {
+    use planar_reflector::bench::levels;
+    let path = args.scene.clone().unwrap_or_else(|| {
+        planar_reflector::assets::asset_dir().join("scenes/facing-mirrors.toml")
+    });
+    let scene = planar_reflector::scene_file::load(&path)?;
+    let name = path.display().to_string();
+    let mut options = if args.quick {
+        levels::LevelsOptions::quick(scene, name)
+    } else {
+        levels::LevelsOptions::full(scene, name)
+    };
+    if let Some(k) = args.max_depth {
+        options.depths = (1..=k).collect();
+    }
+    if let Some(frames) = args.frames {
+        options.frames = frames as usize;
+    }
+    options.gpu = args.device.gpu.clone();
+    options.validation = args.device.validation;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    let run = levels::run(&options)?;
+    write_bench_files(
+        &args.out,
+        "levels",
+        &levels::table(&run.rows),
+        &levels::markdown(&run, &command_line()),
+        &levels::plot(&run),
+        (1000, 700),
     )
 }
 

@@ -1,0 +1,257 @@
+//! `reflector bench --levels`: what each level of the recursion costs. A scene of mirrors (the
+//! hall of mirrors, `assets/scenes/facing-mirrors.toml`, by default) is drawn at `--depth` 1, 2,
+//! … by both backends; each depth's frames are timed as `bench --scale` times them (CPU record
+//! and submit, plan, GPU from timestamps) with what the plan drew, and the cost of level `k` is
+//! what depth `k` adds to depth `k − 1`.
+
+use std::sync::Arc;
+
+use crate::assets::SceneAssets;
+use crate::bench::report::{progress_bar, Cell, Plot, Series, Table};
+use crate::bench::stats::median;
+use crate::frame::FrameState;
+use crate::scene::{ClipMethod, Scene, Stage};
+use crate::vk::{Context, ContextOptions};
+use crate::{Error, Result};
+
+use super::measure::frame_time;
+use super::setting::{AnyRenderer, Backend, Level, Setting};
+
+#[derive(Clone, Debug)]
+pub struct LevelsOptions {
+    pub scene: Scene,
+    /// Where the scene came from, for the report.
+    pub scene_name: String,
+    pub depths: Vec<u32>,
+    pub frames: usize,
+    pub warmup: usize,
+    pub width: u32,
+    pub height: u32,
+    pub samples: u32,
+    pub gpu: Option<String>,
+    pub validation: bool,
+}
+
+impl LevelsOptions {
+    /// Depths 1 to 6, 100 frames each, 860×540 at MSAA 4.
+    pub fn full(scene: Scene, scene_name: String) -> LevelsOptions {
+        LevelsOptions {
+            scene,
+            scene_name,
+            depths: (1..=6).collect(),
+            frames: 100,
+            warmup: 5,
+            width: 860,
+            height: 540,
+            samples: 4,
+            gpu: None,
+            validation: false,
+        }
+    }
+
+    /// Depths 1 to 4, 20 frames each.
+    pub fn quick(scene: Scene, scene_name: String) -> LevelsOptions {
+        LevelsOptions {
+            depths: (1..=4).collect(),
+            frames: 20,
+            warmup: 2,
+            ..LevelsOptions::full(scene, scene_name)
+        }
+    }
+}
+
+/// One backend at one depth: medians in milliseconds, and what the plan drew.
+#[derive(Clone, Debug)]
+pub struct LevelsRow {
+    pub backend: Backend,
+    pub depth: u32,
+    pub cpu_ms: f64,
+    pub plan_ms: f64,
+    pub gpu_ms: Option<f64>,
+    pub frame_ms: f64,
+    /// Draw calls, instances and triangles of the whole frame.
+    pub draws: u32,
+    pub triangles: u64,
+    /// The views (reflections) drawn at each level, level 1 first.
+    pub reflections: Vec<u32>,
+}
+
+pub struct LevelsRun {
+    pub rows: Vec<LevelsRow>,
+    pub device: String,
+    pub options: LevelsOptions,
+}
+
+pub fn run(options: &LevelsOptions) -> Result<LevelsRun> {
+    if options.frames == 0 {
+        return Err(Error::InvalidArgument("--frames must be at least 1".into()));
+    }
+    let ctx = Arc::new(Context::new(&ContextOptions::measuring(
+        options.gpu.clone(),
+        options.validation,
+    ))?);
+    let log = ctx.validation_log();
+    let device = ctx.gpu.name.clone();
+    let assets = SceneAssets::load(&options.scene)?;
+    let aspect = options.width as f32 / options.height as f32;
+    let bar = progress_bar((options.depths.len() * 2) as u64, "settings");
+    let mut rows = Vec::new();
+    for backend in Backend::ALL {
+        let setting = Setting {
+            backend,
+            samples: options.samples,
+            level: Level::Fixed(crate::teapot::DEFAULT_LEVEL),
+            depth_format: None,
+            clip: ClipMethod::Oblique,
+            width: options.width,
+            height: options.height,
+            ..Setting::DEFAULT
+        };
+        let mut renderer = AnyRenderer::new(&ctx, options.validation, &setting, &assets, None)?;
+        for &depth in &options.depths {
+            bar.set_message(format!("{} depth {depth}", backend.name()));
+            let mut captures = Vec::with_capacity(options.frames);
+            for i in 0..options.warmup + options.frames {
+                let frame =
+                    FrameState::new(&options.scene, Stage::Oblique, frame_time(0.5, i), aspect)
+                        .with_depth(depth);
+                let capture = renderer.render(&frame)?;
+                if i >= options.warmup {
+                    captures.push(capture);
+                }
+            }
+            let of = |f: &dyn Fn(&crate::capture::Capture) -> f64| {
+                median(&captures.iter().map(f).collect::<Vec<_>>()).unwrap_or(f64::NAN)
+            };
+            let gpu: Vec<f64> = captures.iter().filter_map(|c| c.timing.gpu_ms).collect();
+            let last = captures.last().expect("at least one frame").stats;
+            rows.push(LevelsRow {
+                backend,
+                depth,
+                cpu_ms: of(&|c| c.timing.cpu_ms),
+                plan_ms: of(&|c| c.timing.plan_ms),
+                gpu_ms: median(&gpu),
+                frame_ms: of(&|c| c.timing.frame_ms),
+                draws: last.reflection.draws + last.main.draws,
+                triangles: last.reflection.triangles + last.main.triangles,
+                reflections: last.reflections_per_level().to_vec(),
+            });
+            bar.inc(1);
+        }
+    }
+    bar.finish_and_clear();
+    drop(ctx);
+    if let Some(first) = log.errors().first() {
+        return Err(Error::Unsupported(format!(
+            "Vulkan validation reported an error: {first}"
+        )));
+    }
+    Ok(LevelsRun {
+        rows,
+        device,
+        options: options.clone(),
+    })
+}
+
+/// One row per backend and depth, with what that depth adds to the one before it.
+pub fn table(rows: &[LevelsRow]) -> Table {
+    let mut table = Table::new(&[
+        "backend",
+        "depth",
+        "reflections_per_level",
+        "draws",
+        "triangles",
+        "cpu_ms_p50",
+        "plan_ms_p50",
+        "gpu_ms_p50",
+        "frame_ms_p50",
+        "level_cpu_ms",
+        "level_plan_ms",
+        "level_gpu_ms",
+        "level_draws",
+    ]);
+    let ms = |v: f64| Cell::Float {
+        value: v,
+        digits: 3,
+    };
+    for r in rows {
+        let previous = rows
+            .iter()
+            .find(|p| p.backend == r.backend && p.depth + 1 == r.depth);
+        let added = |f: fn(&LevelsRow) -> Option<f64>| match previous {
+            Some(p) => match (f(r), f(p)) {
+                (Some(a), Some(b)) => ms(a - b),
+                _ => Cell::Missing,
+            },
+            None => Cell::Missing,
+        };
+        let levels: Vec<String> = r.reflections.iter().map(u32::to_string).collect();
+        table.push(vec![
+            Cell::Text(r.backend.name().into()),
+            Cell::Int(r.depth as i64),
+            Cell::Text(levels.join(" ")),
+            Cell::Int(r.draws as i64),
+            Cell::Int(r.triangles as i64),
+            ms(r.cpu_ms),
+            ms(r.plan_ms),
+            r.gpu_ms.map_or(Cell::Missing, ms),
+            ms(r.frame_ms),
+            added(|r| Some(r.cpu_ms)),
+            added(|r| Some(r.plan_ms)),
+            added(|r| r.gpu_ms),
+            match previous {
+                Some(p) => Cell::Int(r.draws as i64 - p.draws as i64),
+                None => Cell::Missing,
+            },
+        ]);
+    }
+    table
+}
+
+/// Each backend's GPU and CPU time against the depth.
+pub fn plot(run: &LevelsRun) -> Plot {
+    let mut series = Vec::new();
+    for backend in Backend::ALL {
+        let rows: Vec<&LevelsRow> = run.rows.iter().filter(|r| r.backend == backend).collect();
+        let mut add = |label: String, f: &dyn Fn(&LevelsRow) -> Option<f64>| {
+            let points: Vec<(f64, f64)> = rows
+                .iter()
+                .filter_map(|r| f(r).map(|v| (r.depth as f64, v)))
+                .collect();
+            if !points.is_empty() {
+                series.push(Series {
+                    label,
+                    points,
+                    point_labels: Vec::new(),
+                    line: true,
+                    highlight: false,
+                });
+            }
+        };
+        let name = backend.name();
+        add(format!("{name} GPU frame"), &|r| r.gpu_ms);
+        add(format!("{name} CPU record+submit"), &|r| Some(r.cpu_ms));
+        add(format!("{name} CPU plan"), &|r| Some(r.plan_ms));
+    }
+    Plot {
+        title: format!("Cost per level of reflection on {}", run.device),
+        x_label: "--depth".into(),
+        y_label: "milliseconds per frame (median)".into(),
+        log_x: false,
+        log_y: true,
+        series,
+    }
+}
+
+pub fn markdown(run: &LevelsRun, command: &str) -> String {
+    use std::fmt::Write as _;
+    let o = &run.options;
+    let mut text = String::new();
+    let _ = writeln!(
+        text,
+        "# `reflector bench --levels` on {}\n\n`{command}`: {}, {}×{}, MSAA {}, stage 4, {} timed frames after {} warm-up frames per depth; medians. `level_*` columns: what this depth adds to the one before it (the cost of its deepest level).\n",
+        run.device, o.scene_name, o.width, o.height, o.samples, o.frames, o.warmup
+    );
+    let _ = writeln!(text, "{}", table(&run.rows).to_markdown());
+    text
+}

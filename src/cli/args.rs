@@ -277,6 +277,7 @@ pub(crate) struct WindowArgs {
 }
 
 #[derive(Args)]
+#[command(group(clap::ArgGroup::new("sized").args(["scale", "levels"])))]
 pub(crate) struct BenchArgs {
     /// The scene-scale sweep (N teapots) instead of speed against error.
     #[arg(long)]
@@ -310,11 +311,11 @@ pub(crate) struct BenchArgs {
     /// --scale: the teapot's tessellation level (10 is the committed asset).
     #[arg(long, requires = "scale", default_value_t = teapot::DEFAULT_LEVEL, value_parser = clap::value_parser!(u32).range(1..=64))]
     pub(crate) level: u32,
-    /// --scale: the frame size.
-    #[arg(long, requires = "scale", default_value = "860x540", value_parser = parse_size, value_name = "WxH")]
+    /// --scale and --levels: the frame size.
+    #[arg(long, requires = "sized", default_value = "860x540", value_parser = parse_size, value_name = "WxH")]
     pub(crate) size: (u32, u32),
-    /// --scale: the sample count.
-    #[arg(long, requires = "scale", default_value_t = 4)]
+    /// --scale and --levels: the sample count.
+    #[arg(long, requires = "sized", default_value_t = 4)]
     pub(crate) msaa: u32,
     #[command(flatten)]
     pub(crate) device: DeviceArgs,

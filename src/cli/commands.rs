@@ -302,6 +302,8 @@ fn levels(args: BenchArgs) -> Result<()> {
     if let Some(k) = args.max_depth {
         options.depths = (1..=k).collect();
     }
+    (options.width, options.height) = args.size;
+    options.samples = args.msaa;
     if let Some(frames) = args.frames {
         options.frames = frames as usize;
     }

@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# On the device machine, from the repository root, with .gl (gpu-check-prepare.sh) and .dev
+# carried: .dev/reflector (a stripped release build) and .dev/mirrors (the stripped release test
+# binary of tests/mirrors.rs). Runs the mirror tests on the NVIDIA driver, renders the shipped
+# scenes of several mirrors, compares them with the reference and measures the cost per level
+# (`bench --levels`), leaving the files in $OUT.
+set -uo pipefail
+for f in .gl/*.deb; do dpkg -x "$f" /; done
+ldconfig
+mkdir -p /work target/release target/tmp
+[ -e /work/main ] || ln -s "$PWD" /work/main
+cp .dev/reflector target/release/
+export RUST_LOG=warn
+if ! .dev/reflector info >/dev/null 2>&1; then
+  export VK_DRIVER_FILES=/usr/local/nvidia/share/vulkan/icd.d/nvidia_icd.json
+  export __EGL_VENDOR_LIBRARY_FILENAMES=/usr/local/nvidia/share/glvnd/egl_vendor.d/10_nvidia.json
+fi
+{
+  .dev/reflector info
+  echo "== tests/mirrors.rs"
+  timeout 200 .dev/mirrors --test-threads 1 --nocapture 2>&1 | grep -E '^test |panicked|test result|FLIP|wrong|differ|level'
+  for s in wall-mirror:1 facing-mirrors:4 floor-and-wall:2; do
+    name=${s%:*}; depth=${s#*:}
+    .dev/reflector render --validation --scene "assets/scenes/$name.toml" --depth "$depth" \
+      --time 1.2 --out "$OUT/nv-$name.png"
+    .dev/reflector compare --against reference --scene "assets/scenes/$name.toml" \
+      --depth "$depth" --time 1.2 --frames 50
+  done
+} > "$OUT/gpu-mirrors.log" 2>&1
+.dev/reflector bench --levels --out "$OUT" >> "$OUT/gpu-mirrors.log" 2>&1
+tail -40 "$OUT/gpu-mirrors.log"

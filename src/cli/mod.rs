@@ -4,5 +4,6 @@
 pub(crate) mod against_reference;
 pub(crate) mod args;
 pub(crate) mod commands;
+pub(crate) mod parsers;
 pub(crate) mod precision;
 pub(crate) mod soak;

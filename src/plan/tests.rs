@@ -334,3 +334,136 @@ fn a_scissor_scaled_to_the_reflection_texture_keeps_every_pixel_it_covered() {
     let same = r.scaled((860, 540), (860, 540));
     assert_eq!(same, r);
 }
+
+fn recursive_plan(scene: &Scene, depth: u32) -> FramePlan {
+    let frame =
+        FrameState::new(scene, Stage::Oblique, 0.5, WIDTH as f32 / HEIGHT as f32).with_depth(depth);
+    build(
+        &frame,
+        &meshes(),
+        &PlanOptions {
+            width: WIDTH,
+            height: HEIGHT,
+            clip_distance: true,
+            cull: true,
+            method: ReflectionMethod::Stencil,
+        },
+    )
+}
+
+fn facing_mirrors() -> Scene {
+    let path = crate::assets::asset_dir().join("scenes/facing-mirrors.toml");
+    crate::scene_file::load(&path).unwrap()
+}
+
+/// The hall of mirrors at depth 3, in one pass: each level's objects, then its mirror entered,
+/// cleared, looked through and left, nested; the stencil reference counts the levels, the clear
+/// records them in the high bits; odd levels draw mirrored, even ones not.
+#[test]
+fn the_recursion_nests_enter_clear_view_and_leave_per_level() {
+    let plan = recursive_plan(&facing_mirrors(), 3);
+    assert_eq!(plan.passes.len(), 1);
+    assert_eq!(plan.passes[0].kind, PassKind::Single);
+    let draws: Vec<(PipelineId, u32, Option<u32>)> = plan.passes[0]
+        .draws
+        .iter()
+        .map(|d| {
+            let mirror = (d.geometry == Ground).then_some(d.instances.start);
+            (d.pipeline, d.stencil_reference, mirror)
+        })
+        .collect();
+    // The camera faces the first mirror (instance 0); the second is behind it.
+    let expected = vec![
+        (P::Object, 1, None),
+        (P::MirrorEnter, 0, Some(0)),
+        (P::MirrorClear, 0x11, Some(0)),
+        (P::ReflectedMasked, 1, None),
+        (P::MirrorEnter, 1, Some(1)),
+        (P::MirrorClear, 0x22, Some(1)),
+        (P::LevelMasked, 2, None),
+        (P::MirrorEnter, 2, Some(0)),
+        (P::MirrorClear, 0x33, Some(0)),
+        (P::ReflectedMasked, 3, None),
+        // Level 3's mirror is drawn, not looked through: the depth is reached.
+        (P::MirrorEnter, 3, Some(1)),
+        (P::MirrorClear, 0x44, Some(1)),
+        (P::MirrorLeave, 4, Some(1)),
+        (P::MirrorLeave, 3, Some(0)),
+        (P::MirrorLeave, 2, Some(1)),
+        (P::MirrorLeave, 1, Some(0)),
+    ];
+    assert_eq!(draws, expected);
+    assert_eq!(plan.stats.reflections_per_level(), &[1, 1, 1]);
+    assert!(plan.stats.recursive);
+    assert_eq!(plan.instance_count(), 2 + 4);
+    // Each view's scissor lies inside its parent's.
+    let scissors: Vec<PixelRect> = plan.passes[0]
+        .draws
+        .iter()
+        .filter(|d| d.pipeline == P::MirrorEnter)
+        .map(|d| d.scissor.unwrap())
+        .collect();
+    for pair in scissors.windows(2) {
+        assert_eq!(pair[1].intersect(&pair[0]), Some(pair[1]), "{scissors:?}");
+        assert!(pair[1].area() < pair[0].area());
+    }
+}
+
+/// The views' worlds: each the product of the reflections along its path, lit by the light
+/// reflected the same way, clipped at its mirror's image.
+#[test]
+fn each_views_world_is_the_product_of_its_reflections() {
+    let scene = facing_mirrors();
+    let plan = recursive_plan(&scene, 2);
+    let frame = FrameState::new(&scene, Stage::Oblique, 0.5, WIDTH as f32 / HEIGHT as f32);
+    let world_of = |pipeline: PipelineId| {
+        let draw = plan.passes[0]
+            .draws
+            .iter()
+            .find(|d| d.pipeline == pipeline)
+            .unwrap();
+        plan.worlds[draw.world.index()]
+    };
+    let (a, b) = (frame.mirrors[0].reflection, frame.mirrors[1].reflection);
+    for (pipeline, transform) in [(P::ReflectedMasked, a), (P::LevelMasked, a * b)] {
+        let world = world_of(pipeline);
+        let got = glam::Mat4::from_cols_array(&world.world_transform);
+        assert!(
+            got.abs_diff_eq(transform.as_mat4(), 1e-5),
+            "{pipeline:?}: {got}"
+        );
+        let light = transform.transform_point3(frame.light).as_vec3();
+        assert!(Vec3::from_slice(&world.light_position[..3]).abs_diff_eq(light, 1e-4));
+        // The clip plane passes through the image of the mirror the view is seen through.
+        let mirror = if pipeline == P::ReflectedMasked { 0 } else { 1 };
+        let parent = if pipeline == P::ReflectedMasked {
+            glam::DMat4::IDENTITY
+        } else {
+            a
+        };
+        let plane = glam::Vec4::from_array(world.clip_plane).as_dvec4();
+        for corner in frame.mirrors[mirror].corners {
+            let image = parent.transform_point3(corner);
+            assert!(plane.dot(image.extend(1.0)).abs() < 1e-4);
+        }
+        // And keeps the virtual world beyond it: the teapot's image is on its positive side.
+        let teapot = frame.objects[0]
+            .model()
+            .as_dmat4()
+            .transform_point3(glam::DVec3::ZERO);
+        assert!(plane.dot(transform.transform_point3(teapot).extend(1.0)) > 0.0);
+    }
+}
+
+/// A mirror seen from behind is drawn first, over the clear colour, and entered by no view.
+#[test]
+fn a_mirror_seen_from_behind_is_drawn_first_and_not_looked_through() {
+    let mut scene = Scene::default();
+    scene.camera.eye = Vec3::new(0.0, -2.0, 1.0);
+    scene.camera.look_at = Vec3::new(0.0, -1.5, -3.0);
+    let plan = recursive_plan(&scene, 2);
+    let draws = &plan.passes[0].draws;
+    assert_eq!(draws[0].pipeline, P::Ground);
+    assert!(draws.iter().all(|d| d.pipeline != P::MirrorEnter));
+    assert_eq!(plan.stats.reflections_per_level(), &[] as &[u32]);
+}

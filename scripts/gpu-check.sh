@@ -3,17 +3,8 @@
 # gpu-check-prepare.sh): unpack the loader, run the GPU tests and the measurements on the NVIDIA
 # driver, and leave renders and tables in $OUT.
 set -uo pipefail
-for f in .gl/*.deb; do dpkg -x "$f" /; done
-ldconfig
-# The test binaries name this checkout by the path they were built in.
-mkdir -p /work target/debug target/tmp
-[ -e /work/main ] || ln -s "$PWD" /work/main
-cp .dev/reflector target/debug/
-export RUST_LOG=warn
-if ! .dev/reflector info >/dev/null 2>&1; then
-  export VK_DRIVER_FILES=/usr/local/nvidia/share/vulkan/icd.d/nvidia_icd.json
-  export __EGL_VENDOR_LIBRARY_FILENAMES=/usr/local/nvidia/share/glvnd/egl_vendor.d/10_nvidia.json
-fi
+# shellcheck source=scripts/gpu-setup.sh
+source scripts/gpu-setup.sh debug
 .dev/reflector info
 for t in properties golden cli backends hard_cases oblique_properties; do
   echo "== $t"

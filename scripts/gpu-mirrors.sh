@@ -5,16 +5,8 @@
 # scenes of several mirrors, compares them with the reference and measures the cost per level
 # (`bench --levels`), leaving the files in $OUT.
 set -uo pipefail
-for f in .gl/*.deb; do dpkg -x "$f" /; done
-ldconfig
-mkdir -p /work target/release target/tmp
-[ -e /work/main ] || ln -s "$PWD" /work/main
-cp .dev/reflector target/release/
-export RUST_LOG=warn
-if ! .dev/reflector info >/dev/null 2>&1; then
-  export VK_DRIVER_FILES=/usr/local/nvidia/share/vulkan/icd.d/nvidia_icd.json
-  export __EGL_VENDOR_LIBRARY_FILENAMES=/usr/local/nvidia/share/glvnd/egl_vendor.d/10_nvidia.json
-fi
+# shellcheck source=scripts/gpu-setup.sh
+source scripts/gpu-setup.sh release
 {
   .dev/reflector info
   echo "== tests/mirrors.rs"

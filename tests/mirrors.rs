@@ -347,22 +347,23 @@ fn trace(scene: &Scene, assets: &SceneAssets, depth: u32) -> RgbaImage {
         .image
 }
 
+/// A W × H renderer at the defaults (MSAA 4).
+fn renderer(ctx: &Arc<planar_reflector::vk::Context>, assets: &SceneAssets) -> OffscreenRenderer {
+    let settings = OffscreenSettings {
+        width: W,
+        height: H,
+        ..OffscreenSettings::default()
+    };
+    OffscreenRenderer::new(ctx.clone(), settings, assets).unwrap()
+}
+
 fn vulkan(
     ctx: &Arc<planar_reflector::vk::Context>,
     scene: &Scene,
     assets: &SceneAssets,
     depth: u32,
 ) -> RgbaImage {
-    let mut renderer = OffscreenRenderer::new(
-        ctx.clone(),
-        OffscreenSettings {
-            width: W,
-            height: H,
-            ..OffscreenSettings::default()
-        },
-        assets,
-    )
-    .unwrap();
+    let mut renderer = renderer(ctx, assets);
     renderer.render_frame(&frame(scene, depth)).unwrap().color
 }
 
@@ -476,16 +477,7 @@ fn the_recursive_frame_of_one_mirror_is_the_seeds_frame() {
     let assets = assets_of(&scene);
     with_validated_context(|ctx| {
         for time in [0.3, 1.2, 2.0] {
-            let mut renderer = OffscreenRenderer::new(
-                ctx.clone(),
-                OffscreenSettings {
-                    width: W,
-                    height: H,
-                    ..OffscreenSettings::default()
-                },
-                &assets,
-            )
-            .unwrap();
+            let mut renderer = renderer(ctx, &assets);
             let at = |depth| {
                 FrameState::new(&scene, Stage::Oblique, time, W as f32 / H as f32).with_depth(depth)
             };

@@ -144,31 +144,28 @@ fn every_stage_through_resizes_down_to_one_pixel() {
     );
 }
 
+/// The screenshot of four paused frames of the window with `args`, validated.
+fn screenshot(name: &str, args: &[&str]) -> image::RgbaImage {
+    let shot = scratch(name);
+    let mut all = vec!["--frames", "4", "--paused", "--validation", "--screenshot"];
+    all.push(shot.to_str().unwrap());
+    all.extend_from_slice(args);
+    let output = under_xvfb(&all);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    image::open(&shot).unwrap().to_rgba8()
+}
+
 /// The window's screenshot is the scene before the panel is drawn: the same frame as
 /// `reflector render`. Threshold: mean FLIP 0.001; on lavapipe the two are bit-identical, since
 /// the same renderer records both and only the output format differs (B8G8R8A8 against R8G8B8A8,
 /// swizzled back on read).
 #[test]
 fn the_screenshot_matches_the_offscreen_render() {
-    let shot = scratch("shot.png");
-    let output = under_xvfb(&[
-        "--frames",
-        "4",
-        "--paused",
-        "--time",
-        "1.4",
-        "--stage",
-        "3",
-        "--screenshot",
-        shot.to_str().unwrap(),
-        "--validation",
-    ]);
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-    let window = image::open(&shot).unwrap().to_rgba8();
+    let window = screenshot("shot.png", &["--time", "1.4", "--stage", "3"]);
     assert_eq!(window.dimensions(), (860, 540));
     let offscreen = with_validated_context(|ctx| {
         let mut r = offscreen(ctx, OffscreenSettings::default(), &seed_texture());
@@ -342,29 +339,13 @@ fn the_panel_draws_its_text_from_textures_uploaded_in_the_frame() {
 /// A hall of mirrors in the window: the screenshot at --depth 4 is the offscreen render's.
 #[test]
 fn the_facing_mirrors_in_the_window_match_the_offscreen_render() {
-    let shot = scratch("facing.png");
     let scene_path =
         Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/facing-mirrors.toml");
-    let output = under_xvfb(&[
-        "--frames",
-        "4",
-        "--paused",
-        "--time",
-        "1.2",
-        "--scene",
-        scene_path.to_str().unwrap(),
-        "--depth",
-        "4",
-        "--screenshot",
-        shot.to_str().unwrap(),
-        "--validation",
-    ]);
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
+    let scene_arg = scene_path.to_str().unwrap();
+    let window = screenshot(
+        "facing.png",
+        &["--time", "1.2", "--scene", scene_arg, "--depth", "4"],
     );
-    let window = image::open(&shot).unwrap().to_rgba8();
     let scene = planar_reflector::scene_file::load(&scene_path).unwrap();
     let offscreen = with_validated_context(|ctx| {
         let assets = planar_reflector::assets::SceneAssets::load(&scene).unwrap();

@@ -140,12 +140,7 @@ pub fn run(options: &LevelsOptions) -> Result<LevelsRun> {
         }
     }
     bar.finish_and_clear();
-    drop(ctx);
-    if let Some(first) = log.errors().first() {
-        return Err(Error::Unsupported(format!(
-            "Vulkan validation reported an error: {first}"
-        )));
-    }
+    super::measure::finish_device(ctx, &log)?;
     Ok(LevelsRun {
         rows,
         device,

@@ -18,6 +18,18 @@ use crate::vk::Context;
 use crate::{Error, Result};
 
 /// A frame's time in the animation: 60 frames a second from t = `start`.
+/// Ends a benchmark's device: drops the context (its last reports come at destruction) and fails
+/// on the first validation error logged.
+pub fn finish_device(ctx: Arc<Context>, log: &crate::vk::validation::ValidationLog) -> Result<()> {
+    drop(ctx);
+    match log.errors().first() {
+        Some(first) => Err(Error::Unsupported(format!(
+            "Vulkan validation reported an error: {first}"
+        ))),
+        None => Ok(()),
+    }
+}
+
 pub fn frame_time(start: f32, i: usize) -> f32 {
     start + i as f32 / 60.0
 }

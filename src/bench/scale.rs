@@ -167,12 +167,7 @@ pub fn run(options: &ScaleOptions, mut on_row: impl FnMut(&[ScaleRow])) -> Resul
         }
     }
     bar.finish_and_clear();
-    drop(ctx);
-    if let Some(first) = log.errors().first() {
-        return Err(Error::Unsupported(format!(
-            "Vulkan validation reported an error: {first}"
-        )));
-    }
+    super::measure::finish_device(ctx, &log)?;
     Ok(ScaleRun {
         rows,
         device,

@@ -29,7 +29,7 @@ use crate::reference::{ReferenceImage, ReferenceOptions, ReferenceScene};
 use crate::scene::{ClipMethod, Scene, Stage};
 use crate::texture_filter::TextureFilter;
 use crate::vk::{Context, ContextOptions, DepthFormat};
-use crate::{Error, Result};
+use crate::Result;
 
 /// The texture method's reflection scales the sweep measures, in hundredths.
 const REFLECTION_SCALES: [u32; 3] = [100, 50, 25];
@@ -306,12 +306,7 @@ pub fn run(
     }
     bar.finish_and_clear();
     let device = ctx.gpu.name.clone();
-    drop(ctx);
-    if let Some(first) = log.errors().first() {
-        return Err(Error::Unsupported(format!(
-            "Vulkan validation reported an error: {first}"
-        )));
-    }
+    super::measure::finish_device(ctx, &log)?;
     Ok(SweepRun {
         rows,
         device,

@@ -34,21 +34,11 @@ pub(crate) fn clip_line(frame: &FrameState, method: Option<ClipMethod>) -> Strin
     }
 }
 
-/// The recursive frame's reflections per level, for `render` and the window's panel.
+/// The recursive frame's reflections per level, for `render`.
 pub(crate) fn reflections_line(stats: &planar_reflector::plan::PlanStats, depth: u32) -> String {
-    let levels: Vec<String> = stats
-        .reflections_per_level()
-        .iter()
-        .enumerate()
-        .map(|(i, n)| format!("{n} at level {}", i + 1))
-        .collect();
     let mut line = format!(
         "reflections drawn (--depth {depth}): {}",
-        if levels.is_empty() {
-            "none".into()
-        } else {
-            levels.join(", ")
-        }
+        stats.reflections_text()
     );
     if stats.over_budget > 0 {
         line += &format!("; {} more past the budget of views", stats.over_budget);

@@ -126,6 +126,21 @@ impl PlanStats {
             .map_or(0, |i| i + 1);
         &self.reflections[..deepest]
     }
+
+    /// The reflections per level in words: "2 at level 1, 1 at level 2", or "none".
+    pub fn reflections_text(&self) -> String {
+        let levels: Vec<String> = self
+            .reflections_per_level()
+            .iter()
+            .enumerate()
+            .map(|(i, n)| format!("{n} at level {}", i + 1))
+            .collect();
+        if levels.is_empty() {
+            "none".into()
+        } else {
+            levels.join(", ")
+        }
+    }
 }
 
 /// A mesh as the plan needs it: its bounds (model space) and its triangle count.

@@ -20,8 +20,12 @@ fn meshes() -> Vec<MeshInfo> {
 
 fn plan_of(scene: &Scene, stage: Stage, time: f32, cull: bool) -> FramePlan {
     let frame = FrameState::new(scene, stage, time, WIDTH as f32 / HEIGHT as f32);
+    plan_of_frame(&frame, cull)
+}
+
+fn plan_of_frame(frame: &FrameState, cull: bool) -> FramePlan {
     build(
-        &frame,
+        frame,
         &meshes(),
         &PlanOptions {
             width: WIDTH,
@@ -338,17 +342,7 @@ fn a_scissor_scaled_to_the_reflection_texture_keeps_every_pixel_it_covered() {
 fn recursive_plan(scene: &Scene, depth: u32) -> FramePlan {
     let frame =
         FrameState::new(scene, Stage::Oblique, 0.5, WIDTH as f32 / HEIGHT as f32).with_depth(depth);
-    build(
-        &frame,
-        &meshes(),
-        &PlanOptions {
-            width: WIDTH,
-            height: HEIGHT,
-            clip_distance: true,
-            cull: true,
-            method: ReflectionMethod::Stencil,
-        },
-    )
+    plan_of_frame(&frame, true)
 }
 
 fn facing_mirrors() -> Scene {

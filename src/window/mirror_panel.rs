@@ -55,20 +55,7 @@ pub fn mirrors(ui: &mut egui::Ui, state: &mut ViewState, plan: &PlanStats) {
         "Fresnel (Schlick, F0 = 1 − alpha: alpha straight on)",
     );
     ui.add(egui::Slider::new(&mut state.depth, 1..=MAX_DEPTH).text("depth (+ −)"));
-    let levels: Vec<String> = plan
-        .reflections_per_level()
-        .iter()
-        .enumerate()
-        .map(|(i, n)| format!("{n} at {}", i + 1))
-        .collect();
-    ui.label(format!(
-        "reflections per level: {}",
-        if levels.is_empty() {
-            "none".to_string()
-        } else {
-            levels.join(", ")
-        }
-    ));
+    ui.label(format!("reflections: {}", plan.reflections_text()));
     if count > 1 {
         ui.label("stages 1–3 show the first mirror alone; the texture method reflects it alone");
     }

@@ -80,6 +80,12 @@ pub fn class_scene(scene: &Scene) -> Scene {
     s.light.ambient = 1.0;
     s.light.emitted = 0.0;
     s.reflector.alpha = CLASS_ALPHA;
+    // Every mirror in the one flat texture of the class assets.
+    s.ground_texture = None;
+    for mirror in &mut s.more_mirrors {
+        mirror.reflector.alpha = CLASS_ALPHA;
+        mirror.texture = None;
+    }
     s.clear_color = [0.0, 0.0, 0.0, 1.0];
     s
 }

@@ -370,6 +370,13 @@ fn speed_against_error(args: BenchArgs) -> Result<()> {
         Some(path) => planar_reflector::scene_file::load(path)?,
         None => planar_reflector::scene::Scene::default(),
     };
+    if scene.mirror_count() > 1 {
+        bail!(
+            "the speed-against-error sweep measures one mirror (its texture-method settings \
+             reflect one); this scene has {}: use bench --levels",
+            scene.mirror_count()
+        );
+    }
     let assets = planar_reflector::assets::SceneAssets::load(&scene)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;

@@ -242,14 +242,15 @@ fn fs_ground(in: GroundOut) -> @location(0) vec4<f32> {
     return vec4<f32>(texel, alpha);
 }
 
-// The recursive frame's clear inside a mirror (shaders/clear.frag): the clear colour at the far
-// depth.
-struct ClearOut {
-    @location(0) color: vec4<f32>,
-    @builtin(frag_depth) depth: f32,
-};
+// The recursive frame's clear inside a mirror (shaders/clear.vert, clear.frag): one triangle over
+// the target at the far depth, cut by the scissor and the stencil, in the clear colour.
+@vertex
+fn vs_clear(@builtin(vertex_index) index: u32) -> @builtin(position) vec4<f32> {
+    let corner = vec2<f32>(f32((index << 1u) & 2u), f32(index & 2u));
+    return vec4<f32>(corner * 2.0 - 1.0, 1.0, 1.0);
+}
 
 @fragment
-fn fs_clear() -> ClearOut {
-    return ClearOut(world.background, 1.0);
+fn fs_clear() -> @location(0) vec4<f32> {
+    return world.background;
 }

@@ -55,6 +55,12 @@ pub fn index_range(geometry: Geometry, ranges: &[IndexRange]) -> IndexRange {
             base_vertex: 0,
         },
         Geometry::Mesh(m) => ranges[m as usize],
+        // Three vertices from their index, no index buffer.
+        Geometry::Screen => IndexRange {
+            first_index: 0,
+            index_count: 3,
+            base_vertex: 0,
+        },
     }
 }
 

@@ -57,6 +57,8 @@ pub enum Geometry {
     Ground,
     /// A mesh of the scene, by index.
     Mesh(u32),
+    /// One triangle over the whole target, from no vertex buffer (the recursive frame's clear).
+    Screen,
 }
 
 /// One instanced draw.

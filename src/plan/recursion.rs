@@ -8,7 +8,8 @@
 //!    - **enter**: the mirror's quad where the level is `L`, depth-tested against what the view
 //!      drew so far, incrementing the level to `L + 1` (no colour, no depth);
 //!    - **clear**: where the level is `L + 1`, the clear colour and the far depth (the seed's
-//!      depth clear between the reflection and the main pass, here only inside this mirror), and
+//!      depth clear between the reflection and the main pass, here only inside this mirror: a
+//!      triangle over the target, cut by the scissor and the stencil), and
 //!      `L + 1` into the stencil's high four bits, which so keep the deepest level drawn at each
 //!      pixel for the read-back;
 //!    - the view through the mirror at level `L + 1`, recursively, up to `--depth`;
@@ -217,11 +218,11 @@ impl Builder<'_> {
         recursion
             .draws
             .push(quad(PipelineId::MirrorEnter, view.world, view.level));
-        recursion.draws.push(quad(
-            PipelineId::MirrorClear,
-            view.world,
-            record_reference(level),
-        ));
+        recursion.draws.push(Draw {
+            geometry: Geometry::Screen,
+            instances: 0..1,
+            ..quad(PipelineId::MirrorClear, view.world, record_reference(level))
+        });
         self.count_quads(2);
         if level <= frame.depth {
             if *views < MAX_VIEWS {

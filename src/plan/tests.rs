@@ -366,21 +366,22 @@ fn the_recursion_nests_enter_clear_view_and_leave_per_level() {
             (d.pipeline, d.stencil_reference, mirror)
         })
         .collect();
-    // The camera faces the first mirror (instance 0); the second is behind it.
+    // The camera faces the first mirror (instance 0); the second is behind it. The clear is a
+    // triangle over the target, cut by the scissor and the stencil: no mirror's quad.
     let expected = vec![
         (P::Object, 1, None),
         (P::MirrorEnter, 0, Some(0)),
-        (P::MirrorClear, 0x11, Some(0)),
+        (P::MirrorClear, 0x11, None),
         (P::ReflectedMasked, 1, None),
         (P::MirrorEnter, 1, Some(1)),
-        (P::MirrorClear, 0x22, Some(1)),
+        (P::MirrorClear, 0x22, None),
         (P::LevelMasked, 2, None),
         (P::MirrorEnter, 2, Some(0)),
-        (P::MirrorClear, 0x33, Some(0)),
+        (P::MirrorClear, 0x33, None),
         (P::ReflectedMasked, 3, None),
         // Level 3's mirror is drawn, not looked through: the depth is reached.
         (P::MirrorEnter, 3, Some(1)),
-        (P::MirrorClear, 0x44, Some(1)),
+        (P::MirrorClear, 0x44, None),
         (P::MirrorLeave, 4, Some(1)),
         (P::MirrorLeave, 3, Some(0)),
         (P::MirrorLeave, 2, Some(1)),

@@ -489,7 +489,11 @@ impl Renderer {
 /// The frame's mirrors name textures the renderer has (a frame of another scene than the
 /// renderer's assets is refused, not drawn with a wrong texture).
 pub(crate) fn check_textures(frame: &FrameState, textures: usize) -> Result<()> {
-    match frame.mirrors.iter().find(|m| m.texture as usize >= textures) {
+    match frame
+        .mirrors
+        .iter()
+        .find(|m| m.texture as usize >= textures)
+    {
         Some(m) => Err(crate::Error::InvalidArgument(format!(
             "the frame's mirror texture {} is not among the renderer's {textures}: draw it with \
              the assets of its own scene",

@@ -177,6 +177,11 @@ impl FrameRecorder<'_> {
                 device.cmd_set_scissor(self.cmd, 0, &[rect(scissor)]);
                 bound.scissor = Some(scissor);
             }
+            if draw.geometry == Geometry::Screen {
+                // Its vertices come from their index: no buffers, no index.
+                device.cmd_draw(self.cmd, 3, 1, 0, 0);
+                return;
+            }
             let ground = draw.geometry == Geometry::Ground;
             if bound.ground_buffers != Some(ground) {
                 let (vertices, indices, index_type) = if ground {

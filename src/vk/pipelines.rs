@@ -99,6 +99,7 @@ struct ShaderModules {
     mesh_frag: vk::ShaderModule,
     ground_vert: vk::ShaderModule,
     ground_frag: vk::ShaderModule,
+    clear_vert: vk::ShaderModule,
     clear_frag: vk::ShaderModule,
 }
 
@@ -122,13 +123,14 @@ pub(super) use spirv;
 
 impl ShaderModules {
     fn new(ctx: &Context) -> Result<ShaderModules> {
-        let mut modules = Vec::with_capacity(6);
+        let mut modules = Vec::with_capacity(7);
         for spirv in [
             &spirv!("mesh_clip.vert")[..],
             &spirv!("mesh.vert")[..],
             &spirv!("mesh.frag")[..],
             &spirv!("ground.vert")[..],
             &spirv!("ground.frag")[..],
+            &spirv!("clear.vert")[..],
             &spirv!("clear.frag")[..],
         ] {
             match shader_module(ctx, spirv) {
@@ -148,7 +150,8 @@ impl ShaderModules {
             mesh_frag: modules[2],
             ground_vert: modules[3],
             ground_frag: modules[4],
-            clear_frag: modules[5],
+            clear_vert: modules[5],
+            clear_frag: modules[6],
         })
     }
 
@@ -159,6 +162,7 @@ impl ShaderModules {
             self.mesh_frag,
             self.ground_vert,
             self.ground_frag,
+            self.clear_vert,
             self.clear_frag,
         ] {
             // SAFETY: pipelines keep no reference to their modules once created.
@@ -227,7 +231,7 @@ fn create_pipeline(
         Shaders::Mesh | Shaders::MeshDiscard => (modules.mesh_vert, modules.mesh_frag),
         Shaders::MeshClipDistance => (modules.mesh_clip_vert, modules.mesh_frag),
         Shaders::Ground | Shaders::GroundReflected => (modules.ground_vert, modules.ground_frag),
-        Shaders::MirrorClear => (modules.ground_vert, modules.clear_frag),
+        Shaders::MirrorClear => (modules.clear_vert, modules.clear_frag),
     };
     // Fragment constant 0 (a 32-bit bool): mesh.frag's DISCARD_BEHIND_PLANE, ground.frag's
     // SAMPLE_REFLECTION.
@@ -282,9 +286,14 @@ fn create_pipeline(
             .format(second_format)
             .offset(second_offset as u32),
     ];
-    let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
-        .vertex_binding_descriptions(&bindings)
-        .vertex_attribute_descriptions(&attributes);
+    // The clear's triangle comes from the vertex index alone.
+    let vertex_input = if state.shaders == Shaders::MirrorClear {
+        vk::PipelineVertexInputStateCreateInfo::default()
+    } else {
+        vk::PipelineVertexInputStateCreateInfo::default()
+            .vertex_binding_descriptions(&bindings)
+            .vertex_attribute_descriptions(&attributes)
+    };
     let input_assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
         .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
     let viewport = vk::PipelineViewportStateCreateInfo::default()

@@ -176,14 +176,11 @@ fn create_pipeline(
         state.shaders,
         Shaders::Ground | Shaders::GroundReflected | Shaders::MirrorClear
     );
+    let clear = state.shaders == Shaders::MirrorClear;
     let (vs, fs, stride, second, second_offset) = if ground {
         (
-            "vs_ground",
-            if state.shaders == Shaders::MirrorClear {
-                "fs_clear"
-            } else {
-                "fs_ground"
-            },
+            if clear { "vs_clear" } else { "vs_ground" },
+            if clear { "fs_clear" } else { "fs_ground" },
             std::mem::size_of::<GroundVertex>(),
             wgpu::VertexFormat::Float32x2,
             std::mem::offset_of!(GroundVertex, uv),
@@ -216,6 +213,12 @@ fn create_pipeline(
     } else {
         &[]
     };
+    // The clear's triangle comes from the vertex index alone.
+    let buffers = [Some(wgpu::VertexBufferLayout {
+        array_stride: stride as u64,
+        step_mode: wgpu::VertexStepMode::Vertex,
+        attributes: &attributes,
+    })];
     device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: None,
         layout: Some(layout),
@@ -223,11 +226,7 @@ fn create_pipeline(
             module: shader,
             entry_point: Some(vs),
             compilation_options: Default::default(),
-            buffers: &[Some(wgpu::VertexBufferLayout {
-                array_stride: stride as u64,
-                step_mode: wgpu::VertexStepMode::Vertex,
-                attributes: &attributes,
-            })],
+            buffers: &buffers[..usize::from(!clear)],
         },
         // No culling (see `PipelineState`); the winding sets the facing two-sided shading uses.
         primitive: wgpu::PrimitiveState {

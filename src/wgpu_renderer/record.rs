@@ -184,6 +184,11 @@ impl WgpuRenderer {
             rpass.set_scissor_rect(scissor.x, scissor.y, scissor.width, scissor.height);
             bound.scissor = Some(scissor);
         }
+        if draw.geometry == Geometry::Screen {
+            // Its vertices come from their index: no buffers, no index.
+            rpass.draw(0..3, 0..1);
+            return Ok(());
+        }
         let ground = draw.geometry == Geometry::Ground;
         if bound.ground_buffers != Some(ground) {
             if ground {

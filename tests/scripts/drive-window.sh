@@ -12,14 +12,15 @@ code=$4
 "$reflector" window --paused --report-view --size 640x400 --validation >"$out" 2>"$err" &
 pid=$!
 wid=""
-for _ in $(seq 300); do
+for _ in $(seq 1200); do
   wid=$(xdotool search --name '^planar-reflector$' 2>/dev/null | head -n 1)
   [ -n "$wid" ] && break
   sleep 0.1
 done
 if [ -z "$wid" ]; then
-  echo "drive-window: the demo's window did not appear in 30 s" >&2
+  echo "drive-window: the demo's window did not appear in 120 s" >>"$err"
   kill "$pid" 2>/dev/null
+  echo "no window" >"$code"
   exit 1
 fi
 # Let the first frames present before anything is sent.

@@ -283,7 +283,12 @@ fn levels(args: BenchArgs) -> Result<()> {
         planar_reflector::assets::asset_dir().join("scenes/facing-mirrors.toml")
     });
     let scene = planar_reflector::scene_file::load(&path)?;
-    let name = path.display().to_string();
+    // The default scene is named as the repository names it, not by this checkout's path.
+    let name = path
+        .strip_prefix(env!("CARGO_MANIFEST_DIR"))
+        .unwrap_or(&path)
+        .display()
+        .to_string();
     let mut options = if args.quick {
         levels::LevelsOptions::quick(scene, name)
     } else {

@@ -483,7 +483,9 @@ fn the_recursive_frame_of_one_mirror_is_the_seeds_frame() {
             };
             let seed = renderer.render_frame(&at(1)).unwrap();
             let recursive = renderer.render_frame(&at(2)).unwrap();
+            assert!(recursive.stats.recursive && !seed.stats.recursive);
             assert_eq!(recursive.stats.reflections_per_level(), &[1]);
+            assert_eq!(seed.stats.reflections_per_level(), &[1]);
             let differing = seed
                 .color
                 .pixels()

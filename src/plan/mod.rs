@@ -108,14 +108,16 @@ pub struct PlanStats {
     /// The reflections (virtual views) drawn at each level, level 1 first: the seed's frame
     /// draws one at level 1 where it reflects at all.
     pub reflections: [u32; crate::frame::MAX_DEPTH as usize],
-    /// Views the recursion did not draw because the frame had reached [`MAX_VIEWS`].
+    /// Mirror regions the recursion entered but did not look through because the frame had
+    /// reached [`MAX_VIEWS`] (the views behind those are not counted).
     pub over_budget: u32,
     /// The frame is the recursion's one pass (`recursion`): its parts interleave, so only its
     /// total is timed.
     pub recursive: bool,
 }
 
-/// The most virtual views the recursive frame draws (each takes two world blocks).
+/// The most virtual views the recursive frame draws. Past it the deepest are dropped first
+/// (`recursion::view_tree`).
 pub const MAX_VIEWS: usize = 256;
 
 impl PlanStats {
@@ -507,6 +509,7 @@ impl<'a> Builder<'a> {
                     let scissor = if blur { None } else { scissor };
                     let draws = match method {
                         Some(method) if reflection => {
+                            self.stats.reflections[0] = 1;
                             let (pipeline, world) = Self::reflected_pipeline(method);
                             self.reflected_draws(pipeline, world, scissor)
                         }
@@ -524,6 +527,7 @@ impl<'a> Builder<'a> {
                 } else if reflects || !cull {
                     let mut draws = vec![self.ground_draw(PipelineId::Mask, scissor)];
                     if let (Some(method), true) = (method, reflection) {
+                        self.stats.reflections[0] = 1;
                         let (pipeline, world) = Self::reflected_pipeline(method);
                         draws.extend(self.reflected_draws(pipeline, world, scissor));
                     }
@@ -558,8 +562,9 @@ impl<'a> Builder<'a> {
             frame.mirrored_oblique.unwrap_or(frame.mirrored),
         ];
         worlds.extend(extra_worlds);
-        if self.options.method == ReflectionMethod::Texture {
-            // The texture method's reflected objects leave their blur factor in alpha.
+        if self.options.method == ReflectionMethod::Texture && !self.stats.recursive {
+            // The texture method's reflected objects leave their blur factor in alpha (the
+            // recursion draws its reflections by the stencil, whatever the method).
             for world in &mut worlds[1..] {
                 world.gloss[2] = 1.0;
             }

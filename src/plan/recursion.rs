@@ -49,18 +49,26 @@ pub fn record_reference(level: u32) -> u32 {
     (level << 4) | level
 }
 
-/// One view of the recursion.
+/// One view of the recursion: the camera's (level 0) or one behind `level` mirrors.
 struct View {
     level: u32,
     /// The product of the reflections along the path: real (eye-relative) world → rendered.
     transform: DMat4,
-    world: World,
     /// Its pixels: `None` for the camera's (the whole target).
     rect: Option<PixelRect>,
     /// The mirror it is seen through.
     through: Option<usize>,
-    /// How it is clipped at that mirror.
-    method: ClipMethod,
+    /// The mirrors it sees from the front, in the order they are drawn.
+    regions: Vec<Region>,
+}
+
+/// A mirror seen from a view, and the view through it where one is drawn.
+struct Region {
+    mirror: usize,
+    rect: PixelRect,
+    /// The view through it (an index into the views): `None` at the last level and past the
+    /// budget, where the region shows its texture over the clear colour.
+    view: Option<usize>,
 }
 
 impl Builder<'_> {
@@ -70,17 +78,85 @@ impl Builder<'_> {
             worlds: Vec::new(),
             first_method: None,
         };
+        let views = self.view_tree();
+        self.visit(&views, 0, World::REAL, ClipMethod::None, &mut recursion);
+        recursion
+    }
+
+    /// The views to draw, breadth first from the camera's: where a frame would pass
+    /// [`MAX_VIEWS`], the shallow views, which cover the most pixels, are kept and the deepest
+    /// dropped, whichever mirror they lie behind.
+    fn view_tree(&mut self) -> Vec<View> {
         let camera = View {
             level: 0,
             transform: DMat4::IDENTITY,
-            world: World::REAL,
             rect: None,
             through: None,
-            method: ClipMethod::None,
+            regions: Vec::new(),
         };
-        let mut views = 0;
-        self.visit(&camera, &mut recursion, &mut views);
-        recursion
+        let mut views = vec![camera];
+        let mut next = 0;
+        while next < views.len() {
+            let view = &views[next];
+            let (level, transform) = (view.level + 1, view.transform);
+            let seen = self.mirrors_seen(view);
+            for (mirror, rect) in seen {
+                let mut region = Region {
+                    mirror,
+                    rect,
+                    view: None,
+                };
+                if level <= self.frame.depth {
+                    if views.len() <= MAX_VIEWS {
+                        region.view = Some(views.len());
+                        views.push(View {
+                            level,
+                            transform: transform * self.frame.mirrors[mirror].reflection,
+                            rect: Some(rect),
+                            through: Some(mirror),
+                            regions: Vec::new(),
+                        });
+                    } else {
+                        self.stats.over_budget += 1;
+                    }
+                }
+                views[next].regions.push(region);
+            }
+            next += 1;
+        }
+        views
+    }
+
+    /// The mirrors `view` sees from the front, each with its pixels inside the view's.
+    fn mirrors_seen(&self, view: &View) -> Vec<(usize, PixelRect)> {
+        let frame = self.frame;
+        let virtual_eye = view.transform.inverse().transform_point3(DVec3::ZERO);
+        let through = view.through.map(|t| &frame.mirrors[t]);
+        let mut seen = Vec::new();
+        for (index, mirror) in frame.mirrors.iter().enumerate() {
+            if Some(index) == view.through
+                || mirror.plane.dot(virtual_eye.extend(1.0)) <= 0.0
+                || !in_front_of(mirror, through)
+            {
+                continue;
+            }
+            let image = mirror.corners.map(|c| view.transform.transform_point3(c));
+            let on_screen = culling::screen_rect(
+                frame.clip_from_world,
+                &image,
+                self.options.width,
+                self.options.height,
+            );
+            let rect = match (on_screen, view.rect) {
+                (Some(rect), Some(parent)) => rect.intersect(&parent),
+                (rect, None) => rect,
+                (None, _) => None,
+            };
+            if let Some(rect) = rect {
+                seen.push((index, rect));
+            }
+        }
+        seen
     }
 
     /// The world block at `index` of the plan: the three fixed ones, then the recursion's.
@@ -96,8 +172,18 @@ impl Builder<'_> {
         World(2 + recursion.worlds.len() as u32)
     }
 
-    fn visit(&mut self, view: &View, recursion: &mut Recursion, views: &mut usize) {
+    /// View `index` of `views`, drawn in `world` and clipped by `method`: its objects, then its
+    /// mirrors' regions.
+    fn visit(
+        &mut self,
+        views: &[View],
+        index: usize,
+        world: World,
+        method: ClipMethod,
+        recursion: &mut Recursion,
+    ) {
         let frame = self.frame;
+        let view = &views[index];
         if view.level == 0 {
             self.mirror_backs(recursion);
             let draws = self.real_draws();
@@ -106,13 +192,12 @@ impl Builder<'_> {
             let mirror = view
                 .through
                 .expect("a reflected view is seen through a mirror");
-            let method = view.method;
             let pipeline = level_pipeline(view.level, method);
             let transform = view.transform;
             let plane = frame.mirrors[mirror].plane;
             let image = frame.mirrors[mirror]
                 .corners
-                .map(|c| view_point(transform, c));
+                .map(|c| transform.transform_point3(c));
             let portal = culling::portal_planes(&image);
             let clipped = method != ClipMethod::None;
             let keep = move |b: &Builder, object: u32| {
@@ -124,35 +209,14 @@ impl Builder<'_> {
                     && !culling::outside_any(&portal, &sphere)
                     && (!clipped || b.reaches_above(object, plane))
             };
-            let mut draws = self.object_draws(pipeline, view.world, view.rect, true, keep);
+            let mut draws = self.object_draws(pipeline, world, view.rect, true, keep);
             for draw in &mut draws {
                 draw.stencil_reference = view.level;
             }
             recursion.draws.extend(draws);
         }
-        let inverse = view.transform.inverse();
-        let virtual_eye = inverse.transform_point3(DVec3::ZERO);
-        for (index, mirror) in frame.mirrors.iter().enumerate() {
-            if Some(index) == view.through
-                || mirror.plane.dot(virtual_eye.extend(1.0)) <= 0.0
-                || !in_front_of(mirror, view.through.map(|t| &frame.mirrors[t]))
-            {
-                continue;
-            }
-            let image = mirror.corners.map(|c| view_point(view.transform, c));
-            let on_screen = culling::screen_rect(
-                frame.clip_from_world,
-                &image,
-                self.options.width,
-                self.options.height,
-            );
-            let rect = match (on_screen, view.rect) {
-                (Some(rect), Some(parent)) => rect.intersect(&parent),
-                (rect, None) => rect,
-                (None, _) => None,
-            };
-            let Some(rect) = rect else { continue };
-            self.mirror_region(view, index, rect, recursion, views);
+        for region in &view.regions {
+            self.mirror_region(views, view, world, region, recursion);
         }
     }
 
@@ -174,10 +238,7 @@ impl Builder<'_> {
             if on_screen.is_none() && self.options.cull {
                 continue;
             }
-            let mut surface = frame.real;
-            surface.light_terms[2] = mirror.alpha;
-            surface.light_terms[3] = if mirror.fresnel { 1.0 } else { 0.0 };
-            let world = Self::push_world(recursion, surface);
+            let world = Self::push_world(recursion, surface_block(frame.real, mirror));
             recursion.draws.push(Draw {
                 pipeline: PipelineId::Ground,
                 world,
@@ -194,16 +255,17 @@ impl Builder<'_> {
         }
     }
 
-    /// Mirror `index` seen from `view` in `rect`: enter, clear, the view through it, leave.
+    /// A mirror seen from `view` (drawn in `world`): enter, clear, the view through it, leave.
     fn mirror_region(
         &mut self,
+        views: &[View],
         view: &View,
-        index: usize,
-        rect: PixelRect,
+        world: World,
+        region: &Region,
         recursion: &mut Recursion,
-        views: &mut usize,
     ) {
         let frame = self.frame;
+        let index = region.mirror;
         let mirror = &frame.mirrors[index];
         let level = view.level + 1;
         let quad = |pipeline, world, stencil_reference| Draw {
@@ -211,41 +273,27 @@ impl Builder<'_> {
             world,
             geometry: Geometry::Ground,
             instances: index as u32..index as u32 + 1,
-            scissor: Some(rect),
+            scissor: Some(region.rect),
             stencil_reference,
             texture: Some(mirror.texture),
         };
         recursion
             .draws
-            .push(quad(PipelineId::MirrorEnter, view.world, view.level));
+            .push(quad(PipelineId::MirrorEnter, world, view.level));
         recursion.draws.push(Draw {
             geometry: Geometry::Screen,
             instances: 0..1,
-            ..quad(PipelineId::MirrorClear, view.world, record_reference(level))
+            texture: None,
+            ..quad(PipelineId::MirrorClear, world, record_reference(level))
         });
         self.count_quads(2);
-        if level <= frame.depth {
-            if *views < MAX_VIEWS {
-                *views += 1;
-                self.stats.reflections[level as usize - 1] += 1;
-                let (world, method) = self.view_world(view, mirror, recursion);
-                recursion.first_method.get_or_insert(method);
-                let through = View {
-                    level,
-                    transform: view.transform * mirror.reflection,
-                    world,
-                    rect: Some(rect),
-                    through: Some(index),
-                    method,
-                };
-                self.visit(&through, recursion, views);
-            } else {
-                self.stats.over_budget += 1;
-            }
+        if let Some(through) = region.view {
+            self.stats.reflections[level as usize - 1] += 1;
+            let (through_world, method) = self.view_world(view, mirror, recursion);
+            recursion.first_method.get_or_insert(method);
+            self.visit(views, through, through_world, method, recursion);
         }
-        let mut surface = self.world_block(recursion, view.world);
-        surface.light_terms[2] = mirror.alpha;
-        surface.light_terms[3] = if mirror.fresnel { 1.0 } else { 0.0 };
+        let surface = surface_block(self.world_block(recursion, world), mirror);
         let surface = Self::push_world(recursion, surface);
         recursion
             .draws
@@ -301,9 +349,13 @@ impl Builder<'_> {
     }
 }
 
-/// A point of the real (eye-relative) world as a view renders it.
-fn view_point(transform: DMat4, point: DVec3) -> DVec3 {
-    transform.transform_point3(point)
+/// A view's world block as a mirror's surface takes it: with the mirror's alpha and Fresnel
+/// switch.
+fn surface_block(view: WorldUniforms, mirror: &MirrorView) -> WorldUniforms {
+    let mut surface = view;
+    surface.light_terms[2] = mirror.alpha;
+    surface.light_terms[3] = if mirror.fresnel { 1.0 } else { 0.0 };
+    surface
 }
 
 /// Whether any of `mirror` lies in front of `through` (always, for the camera's view).
@@ -317,15 +369,16 @@ fn in_front_of(mirror: &MirrorView, through: Option<&MirrorView>) -> bool {
 }
 
 /// The objects' pipeline of a level: a view behind an odd number of mirrors is mirrored (its
-/// triangles turn clockwise), one behind an even number is not.
+/// triangles turn clockwise) and draws as the seed's reflection does; one behind an even number
+/// is not mirrored.
 fn level_pipeline(level: u32, method: ClipMethod) -> PipelineId {
-    let mirrored = level % 2 == 1;
-    match (method, mirrored) {
-        (ClipMethod::Oblique | ClipMethod::None, true) => PipelineId::ReflectedMasked,
-        (ClipMethod::ClipDistance, true) => PipelineId::ReflectedClipDistance,
-        (ClipMethod::Discard, true) => PipelineId::ReflectedDiscard,
-        (ClipMethod::Oblique | ClipMethod::None, false) => PipelineId::LevelMasked,
-        (ClipMethod::ClipDistance, false) => PipelineId::LevelClipDistance,
-        (ClipMethod::Discard, false) => PipelineId::LevelDiscard,
+    let (mirrored, _) = Builder::reflected_pipeline(method);
+    if level % 2 == 1 {
+        return mirrored;
+    }
+    match mirrored {
+        PipelineId::ReflectedClipDistance => PipelineId::LevelClipDistance,
+        PipelineId::ReflectedDiscard => PipelineId::LevelDiscard,
+        _ => PipelineId::LevelMasked,
     }
 }

@@ -53,6 +53,15 @@ impl PipelineId {
         PipelineId::LevelDiscard,
     ];
 
+    /// Whether its vertex shader writes `gl_ClipDistance`, which a device may lack (wgpu has
+    /// none): the backends do not build it there.
+    pub fn uses_clip_distance(self) -> bool {
+        matches!(
+            self,
+            PipelineId::ReflectedClipDistance | PipelineId::LevelClipDistance
+        )
+    }
+
     /// Position in [`PipelineId::ALL`], for enum-indexed arrays.
     pub fn index(self) -> usize {
         self as usize

@@ -462,3 +462,56 @@ fn a_mirror_seen_from_behind_is_drawn_first_and_not_looked_through() {
     assert!(draws.iter().all(|d| d.pipeline != P::MirrorEnter));
     assert_eq!(plan.stats.reflections_per_level(), &[] as &[u32]);
 }
+
+/// A box of mirrors (four walls, floor and ceiling) at depth 8 has more views than a frame draws. The budget keeps the
+/// shallow ones: every mirror region at a level above the deepest one drawn is looked through
+/// (the first wall's subtree does not starve its siblings), and the views drawn are the budget.
+#[test]
+fn past_the_budget_of_views_the_deepest_are_dropped_first() {
+    use crate::scene::{Mirror, Reflector};
+    let mirror = |centre: Vec3, turn: Vec3, size| Mirror {
+        reflector: Reflector::placed(centre, turn, size),
+        texture: None,
+    };
+    let wall = |centre, turn| mirror(centre, Vec3::new(0.0, turn, 0.0), [6.0, 3.0]);
+    let mut scene = Scene::default();
+    scene.reflector = wall(Vec3::new(0.0, 0.0, -3.0), 0.0).reflector;
+    scene.more_mirrors = vec![
+        wall(Vec3::new(0.0, 0.0, 3.0), 180.0),
+        wall(Vec3::new(-3.0, 0.0, 0.0), 90.0),
+        wall(Vec3::new(3.0, 0.0, 0.0), -90.0),
+        mirror(
+            Vec3::new(0.0, -1.5, 0.0),
+            Vec3::new(-90.0, 0.0, 0.0),
+            [6.0, 6.0],
+        ),
+        mirror(
+            Vec3::new(0.0, 1.5, 0.0),
+            Vec3::new(90.0, 0.0, 0.0),
+            [6.0, 6.0],
+        ),
+    ];
+    scene.camera.eye = Vec3::new(0.5, 0.0, 0.8);
+    scene.camera.look_at = Vec3::new(-3.0, -0.3, -3.0);
+    scene.objects[0].jump = None;
+    let plan = recursive_plan(&scene, 8);
+    let stats = plan.stats;
+    let views: u32 = stats.reflections.iter().sum();
+    assert!(stats.over_budget > 0, "the box fits the budget: {stats:?}");
+    assert_eq!(views as usize, MAX_VIEWS);
+    let deepest = stats.reflections_per_level().len() as u32;
+    assert!(deepest >= 3, "{:?}", stats.reflections_per_level());
+    for level in 1..deepest {
+        let entered = plan.passes[0]
+            .draws
+            .iter()
+            .filter(|d| d.pipeline == P::MirrorEnter && d.stencil_reference == level - 1)
+            .count() as u32;
+        assert_eq!(
+            entered,
+            stats.reflections[level as usize - 1],
+            "level {level}: {entered} regions, {:?} views",
+            stats.reflections_per_level()
+        );
+    }
+}

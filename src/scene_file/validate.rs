@@ -43,6 +43,12 @@ impl Checker<'_> {
         for (i, mirror) in file.mirror.iter().flatten().enumerate() {
             mirrors.push(self.mirror(i, mirror)?);
         }
+        if mirrors.is_empty() {
+            return Err(self.error(
+                None,
+                "`mirror = []` gives no mirror; leave it out for the seed's floor",
+            ));
+        }
         if mirrors.len() > MAX_MIRRORS {
             return Err(self.error(
                 None,
@@ -53,7 +59,7 @@ impl Checker<'_> {
             ));
         }
         let mut mirrors = mirrors.into_iter();
-        let (reflector, ground_texture) = mirrors.next().expect("at least one mirror");
+        let (reflector, ground_texture) = mirrors.next().expect("refused above when empty");
         let more_mirrors = mirrors
             .map(|(reflector, texture)| Mirror { reflector, texture })
             .collect();

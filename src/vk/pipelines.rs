@@ -186,7 +186,7 @@ pub fn create_pipelines(
     let mut pipelines: Pipelines = [vk::Pipeline::null(); PipelineId::ALL.len()];
     let mut result = Ok(());
     for id in PipelineId::ALL {
-        if id == PipelineId::ReflectedClipDistance && !ctx.shader_clip_distance {
+        if id.uses_clip_distance() && !ctx.shader_clip_distance {
             continue;
         }
         match create_pipeline(

@@ -84,11 +84,7 @@ pub(super) fn create_pipelines(
 ) -> Pipelines {
     let states = states_with(overrides);
     PipelineId::ALL.map(|id| {
-        let clip_distance = matches!(
-            id,
-            PipelineId::ReflectedClipDistance | PipelineId::LevelClipDistance
-        );
-        (!clip_distance)
+        (!id.uses_clip_distance())
             .then(|| create_pipeline(device, layout, shader, states[id.index()], samples))
     })
 }

@@ -264,3 +264,12 @@ fn a_scene_of_too_many_mirrors_is_refused() {
         "{message}"
     );
 }
+
+#[test]
+fn an_empty_list_of_mirrors_is_refused() {
+    let message = refusal("mirror = []\n");
+    assert!(
+        message.contains("`mirror = []` gives no mirror"),
+        "{message}"
+    );
+}

@@ -10,7 +10,9 @@ source scripts/gpu-setup.sh release
 {
   .dev/reflector info
   echo "== tests/mirrors.rs"
-  timeout 200 .dev/mirrors --test-threads 1 --nocapture 2>&1 | grep -E '^test |panicked|test result|FLIP|wrong|differ|level'
+  timeout 200 .dev/mirrors --test-threads 1 --nocapture > "$OUT/mirrors-tests.log" 2>&1
+  echo $? > "$OUT/mirrors-tests.rc"
+  grep -E '^test |panicked|test result|FLIP|wrong|differ|level' "$OUT/mirrors-tests.log"
   for s in wall-mirror:1 facing-mirrors:4 floor-and-wall:2; do
     name=${s%:*}; depth=${s#*:}
     .dev/reflector render --validation --scene "assets/scenes/$name.toml" --depth "$depth" \
@@ -20,4 +22,9 @@ source scripts/gpu-setup.sh release
   done
 } > "$OUT/gpu-mirrors.log" 2>&1
 .dev/reflector bench --levels --out "$OUT" >> "$OUT/gpu-mirrors.log" 2>&1
+bench=$?
 tail -40 "$OUT/gpu-mirrors.log"
+# Fails where the mirror tests or the benchmark did (the renders and comparisons are in the log).
+tests=$(cat "$OUT/mirrors-tests.rc")
+echo "mirror tests: exit $tests; bench --levels: exit $bench"
+[ "$tests" = 0 ] && [ "$bench" = 0 ]

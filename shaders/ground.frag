@@ -105,8 +105,10 @@ vec3 reflection_at(vec2 at) {
 // With Fresnel weighting (src/fresnel.rs) the alpha is 1 − F(θ), Schlick's reflectance with
 // F0 = 1 − alpha at the angle between the view ray and the normal.
 // A quad seen through a mirror keeps only what lies behind that mirror's image, as the objects of
-// its view do (the clip plane keeps everything in the real world).
+// its view do (the clip plane keeps everything in the real world). The texture is sampled before
+// the discard, so that its implicit derivatives see the whole quad of fragments.
 void main() {
+    vec3 texel = texture(ground_texture, uv).rgb;
     if (dot(world.clip_plane, vec4(world_position, 1.0)) < 0.0) {
         discard;
     }
@@ -116,7 +118,6 @@ void main() {
         float f0 = 1.0 - alpha;
         alpha = 1.0 - (f0 + (1.0 - f0) * pow(1.0 - cos_theta, 5.0));
     }
-    vec3 texel = texture(ground_texture, uv).rgb;
     if (SAMPLE_REFLECTION) {
         vec3 mirror = reflection_at(gl_FragCoord.xy * world.target_size.zw);
         out_color = vec4(alpha * texel + (1.0 - alpha) * mirror, 1.0);

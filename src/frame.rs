@@ -81,9 +81,9 @@ pub struct MirrorView {
     pub texture: u32,
 }
 
-/// The deepest recursion `--depth` takes: the stencil's low four bits count the levels, the high
-/// four record the deepest drawn at each pixel, and a level's mirrors seen at the last level
-/// take one more.
+/// The deepest recursion `--depth` takes. The stencil's four level bits would allow 14 (the
+/// mirrors seen at the last level take one more level); 8 keeps a frame's views, which can grow
+/// as (mirrors − 1)^depth, near what `plan::MAX_VIEWS` draws.
 pub const MAX_DEPTH: u32 = 8;
 
 /// How a view through a mirror is clipped: `choice`, given whether Lengyel's matrix exists for

@@ -231,17 +231,19 @@ fn bad_flags_are_refused() {
         "2 mirror(s) at --depth 1: --method texture reflects one mirror",
     );
     let sweep_out = scratch("sweep-of-mirrors");
-    let output = reflector(&[
-        "bench",
-        "--quick",
-        "--scene",
-        facing,
-        "--out",
-        sweep_out.to_str().unwrap(),
-    ]);
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    assert_eq!(output.status.code(), Some(1), "{stderr}");
-    assert!(stderr.contains("use bench --levels"), "{stderr}");
+    refused(
+        &[
+            "bench",
+            "--quick",
+            "--scene",
+            facing,
+            "--out",
+            sweep_out.to_str().unwrap(),
+        ],
+        &sweep_out,
+        1,
+        "use bench --levels",
+    );
     let rough = file(
         "rough-second.toml",
         b"[[mirror]]\n\n[[mirror]]\ncentre = [0.0, 0.0, 3.0]\nroughness = 0.5\n",

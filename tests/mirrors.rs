@@ -415,15 +415,8 @@ fn wgpu_draws_the_recursive_frames_as_vulkan_does() {
         scene.set_jumps(false);
         let assets = assets_of(&scene);
         let frames = [frame(&scene, depth)];
-        let [[vulkan, wgpu]] =
-            <[_; 1]>::try_from(render_both((W, H), Default::default(), &assets, &frames))
-                .ok()
-                .unwrap();
-        let differing = vulkan
-            .pixels()
-            .zip(wgpu.pixels())
-            .filter(|(a, b)| (0..3).any(|c| (a[c] as i32 - b[c] as i32).abs() > 2))
-            .count();
+        let [vulkan, wgpu] = render_both((W, H), Default::default(), &assets, &frames).remove(0);
+        let differing = off_by_more_than(&vulkan, &wgpu, 2);
         println!("{name}: {differing} pixels differ by more than 2 levels");
         assert!(differing <= (W * H / 1000) as usize, "{name}: {differing}");
         let vulkan_stencil = with_validated_context(|ctx| render(ctx, &assets, &frames[0], &[]).1);
@@ -486,12 +479,7 @@ fn the_recursive_frame_of_one_mirror_is_the_seeds_frame() {
             assert!(recursive.stats.recursive && !seed.stats.recursive);
             assert_eq!(recursive.stats.reflections_per_level(), &[1]);
             assert_eq!(seed.stats.reflections_per_level(), &[1]);
-            let differing = seed
-                .color
-                .pixels()
-                .zip(recursive.color.pixels())
-                .filter(|(a, b)| (0..3).any(|c| (a[c] as i32 - b[c] as i32).abs() > 2))
-                .count();
+            let differing = off_by_more_than(&seed.color, &recursive.color, 2);
             println!("t = {time}: {differing} pixels differ by more than 2 levels");
             assert!(
                 differing <= (W * H / 1000) as usize,

@@ -53,11 +53,7 @@ fn at_scale_one_the_texture_method_composes_the_stencil_methods_frame() {
             // The stencil method blends in the fixed-function unit, which on lavapipe rounds the
             // source to 8 bits first; the texture method mixes in the shader in float: the ground
             // differs by a level almost everywhere, by more only at a few edge pixels.
-            let off = s[backend]
-                .pixels()
-                .zip(x[backend].pixels())
-                .filter(|(p, q)| (0..3).any(|k| (p[k] as i32 - q[k] as i32).abs() > 2))
-                .count();
+            let off = off_by_more_than(&s[backend], &x[backend], 2);
             println!("  {off} pixels off by more than 2 levels");
             assert!(c.mean_flip < 0.005, "t = {t}: mean FLIP {}", c.mean_flip);
             assert!(

@@ -334,9 +334,8 @@ fn the_panel_draws_its_text_from_textures_uploaded_in_the_frame() {
     assert!(dark > 20_000, "{dark} dark panel pixels");
 }
 
-/// Real input through winit: keys, a drag, the wheel and a resize sent by xdotool to the demo's
-/// window in Xvfb (`tests/scripts/drive-window.sh`), each checked for exactly what it must change.
-/// A hall of mirrors in the window: the screenshot at --depth 4 is the offscreen render's.
+/// A hall of mirrors in the window: the screenshot at --depth 4 is the offscreen render's, to
+/// the pixel on the small deep images too (their few hundred pixels would not move the mean).
 #[test]
 fn the_facing_mirrors_in_the_window_match_the_offscreen_render() {
     let scene_path =
@@ -348,7 +347,7 @@ fn the_facing_mirrors_in_the_window_match_the_offscreen_render() {
     );
     let scene = planar_reflector::scene_file::load(&scene_path).unwrap();
     let offscreen = with_validated_context(|ctx| {
-        let assets = planar_reflector::assets::SceneAssets::load(&scene).unwrap();
+        let assets = assets_of(&scene);
         let mut r = planar_reflector::offscreen::OffscreenRenderer::new(
             ctx.clone(),
             OffscreenSettings::default(),
@@ -361,9 +360,17 @@ fn the_facing_mirrors_in_the_window_match_the_offscreen_render() {
         r.render_frame(&frame).unwrap().color
     });
     let c = compare(&offscreen, &window);
+    println!(
+        "mean FLIP {}, {} pixels over 0.1",
+        c.mean_flip,
+        c.count_over(0.1)
+    );
     assert!(c.mean_flip <= 0.001, "mean FLIP {}", c.mean_flip);
+    assert_eq!(c.count_over(0.1), 0, "pixels over FLIP 0.1");
 }
 
+/// Real input through winit: keys, a drag, the wheel and a resize sent by xdotool to the demo's
+/// window in Xvfb (`tests/scripts/drive-window.sh`), each checked for exactly what it must change.
 #[test]
 fn real_x_input_changes_exactly_what_each_input_means() {
     require_xvfb_programs();

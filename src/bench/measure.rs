@@ -17,7 +17,6 @@ use crate::scene::{Scene, Stage};
 use crate::vk::Context;
 use crate::{Error, Result};
 
-/// A frame's time in the animation: 60 frames a second from t = `start`.
 /// Ends a benchmark's device: drops the context (its last reports come at destruction) and fails
 /// on the first validation error logged.
 pub fn finish_device(ctx: Arc<Context>, log: &crate::vk::validation::ValidationLog) -> Result<()> {
@@ -30,6 +29,7 @@ pub fn finish_device(ctx: Arc<Context>, log: &crate::vk::validation::ValidationL
     }
 }
 
+/// A frame's time in the animation: 60 frames a second from t = `start`.
 pub fn frame_time(start: f32, i: usize) -> f32 {
     start + i as f32 / 60.0
 }

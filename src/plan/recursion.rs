@@ -10,8 +10,8 @@
 //!    - **clear**: where the level is `L + 1`, the clear colour and the far depth (the seed's
 //!      depth clear between the reflection and the main pass, here only inside this mirror: a
 //!      triangle over the target, cut by the scissor and the stencil), and
-//!      `L + 1` into the stencil's high four bits, which so keep the deepest level drawn at each
-//!      pixel for the read-back;
+//!      `L + 1` into the stencil's high four bits, which so keep the level of the mirror last
+//!      drawn at each pixel (the one seen there) for the read-back;
 //!    - the view through the mirror at level `L + 1`, recursively, up to `--depth`;
 //!    - **leave**: the mirror's quad blended over its reflection with its alpha (and Fresnel),
 //!      writing its depth, where the level is `L + 1`, decrementing it back to `L`.

@@ -24,7 +24,8 @@ pub enum PipelineId {
     /// The recursive frame (`super::recursion`): a mirror's quad entering its region (level
     /// `L` to `L + 1`), ...
     MirrorEnter,
-    /// ... the region cleared to the clear colour and the far depth, its level recorded, ...
+    /// ... the region cleared to the clear colour and the far depth (a triangle over the target,
+    /// cut by the scissor and the stencil), its level recorded, ...
     MirrorClear,
     /// ... and the quad blended over the region's reflection, leaving it (back to `L`).
     MirrorLeave,
@@ -78,12 +79,14 @@ pub enum Shaders {
     Ground,
     /// The ground sampling the reflection texture (the texture method).
     GroundReflected,
-    /// The ground's quad painting the clear colour at the far depth.
+    /// One triangle over the target painting the clear colour at the far depth
+    /// (`shaders/clear.vert`).
     MirrorClear,
 }
 
 /// How a draw uses the stencil, both faces alike, with the draw's reference `r`. The low four
-/// bits ([`LEVEL_BITS`]) count levels; the high four record the deepest level drawn.
+/// bits ([`LEVEL_BITS`]) count levels; the high four record the level of the mirror
+/// last drawn at each pixel.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum StencilUse {
     Off,

@@ -177,6 +177,14 @@ pub fn differing(a: &RgbaImage, b: &RgbaImage) -> Vec<bool> {
     a.pixels().zip(b.pixels()).map(|(p, q)| p != q).collect()
 }
 
+/// Pixels where some colour channel of two renders differs by more than `levels`.
+pub fn off_by_more_than(a: &RgbaImage, b: &RgbaImage, levels: i32) -> usize {
+    a.pixels()
+        .zip(b.pixels())
+        .filter(|(p, q)| (0..3).any(|k| (p[k] as i32 - q[k] as i32).abs() > levels))
+        .count()
+}
+
 /// `alpha·src + (1 − alpha)·dst`, per channel, in 0..255.
 pub fn blend(alpha: f32, src: [f32; 3], dst: [f32; 3]) -> [f32; 3] {
     [0, 1, 2].map(|c| alpha * src[c] + (1.0 - alpha) * dst[c])

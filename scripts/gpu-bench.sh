@@ -6,16 +6,8 @@
 #   texture method sharp and rough), the scale benchmark.
 #   PART=sweep: the speed-against-error sweep (`reflector bench`), into $OUT/sweep.
 set -uo pipefail
-for f in .gl/*.deb; do dpkg -x "$f" /; done
-ldconfig
-# The binary names its assets by the path it was built in.
-mkdir -p /work
-[ -e /work/main ] || ln -s "$PWD" /work/main
-export RUST_LOG=warn
-if ! .dev/reflector info >/dev/null 2>&1; then
-  export VK_DRIVER_FILES=/usr/local/nvidia/share/vulkan/icd.d/nvidia_icd.json
-  export __EGL_VENDOR_LIBRARY_FILENAMES=/usr/local/nvidia/share/glvnd/egl_vendor.d/10_nvidia.json
-fi
+# shellcheck source=scripts/gpu-setup.sh
+source scripts/gpu-setup.sh release
 nvidia-smi --query-gpu=name,driver_version --format=csv,noheader
 nproc
 case "${PART:-frame}" in

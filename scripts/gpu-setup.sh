@@ -1,7 +1,7 @@
-# Sourced by the device scripts (gpu-check.sh, gpu-mirrors.sh) from the repository root: unpacks
-# the Vulkan loader, glvnd and the validation layers carried in .gl, links this checkout where
-# the test binaries were built (/work/main), copies .dev/reflector to target/$1/ and points the
-# loader at the NVIDIA driver where it does not find it by itself.
+# Sourced by the device scripts (gpu-check.sh, gpu-bench.sh, gpu-mirrors.sh) from the repository
+# root: unpacks the Vulkan loader, glvnd and the validation layers carried in .gl, links this
+# checkout where the test binaries were built (/work/main), copies .dev/reflector to target/$1/
+# and points the loader at the NVIDIA driver where it does not find it by itself.
 for f in .gl/*.deb; do dpkg -x "$f" /; done
 ldconfig
 mkdir -p /work "target/$1" target/tmp

@@ -255,6 +255,19 @@ impl FrameState {
         self
     }
 
+    /// The frame's mirrors name textures a renderer of `textures` has (a frame of another scene
+    /// than the renderer's assets is refused, not drawn with a wrong texture).
+    pub fn check_textures(&self, textures: usize) -> crate::Result<()> {
+        match self.mirrors.iter().find(|m| m.texture as usize >= textures) {
+            Some(m) => Err(crate::Error::InvalidArgument(format!(
+                "the frame's mirror texture {} is not among the renderer's {textures}: draw it \
+                 with the assets of its own scene",
+                m.texture + 1
+            ))),
+            None => Ok(()),
+        }
+    }
+
     /// The same frame drawn to `depth` levels of reflection (1 to [`MAX_DEPTH`]).
     pub fn with_depth(mut self, depth: u32) -> FrameState {
         self.depth = depth.clamp(1, MAX_DEPTH);

@@ -474,8 +474,10 @@ fn past_the_budget_of_views_the_deepest_are_dropped_first() {
         texture: None,
     };
     let wall = |centre, turn| mirror(centre, Vec3::new(0.0, turn, 0.0), [6.0, 3.0]);
-    let mut scene = Scene::default();
-    scene.reflector = wall(Vec3::new(0.0, 0.0, -3.0), 0.0).reflector;
+    let mut scene = Scene {
+        reflector: wall(Vec3::new(0.0, 0.0, -3.0), 0.0).reflector,
+        ..Scene::default()
+    };
     scene.more_mirrors = vec![
         wall(Vec3::new(0.0, 0.0, 3.0), 180.0),
         wall(Vec3::new(-3.0, 0.0, 0.0), 90.0),

@@ -421,7 +421,7 @@ impl Renderer {
         marks: Option<TimestampMarks>,
     ) -> Result<()> {
         assert!(slot < self.slots.len(), "frame slot out of range");
-        check_textures(frame, self.textures.len())?;
+        frame.check_textures(self.textures.len())?;
         let needed = plan.instance_count();
         let (worlds, capacity) = (self.slots[slot].worlds, self.slots[slot].capacity);
         if needed > capacity || plan.worlds.len() > worlds {
@@ -483,23 +483,6 @@ impl Renderer {
     /// The clip method stage 4 uses for `frame` on this device (`None`: nothing reflected).
     pub fn clip_method(&self, frame: &FrameState) -> Option<ClipMethod> {
         frame.clip_method(self.ctx.shader_clip_distance)
-    }
-}
-
-/// The frame's mirrors name textures the renderer has (a frame of another scene than the
-/// renderer's assets is refused, not drawn with a wrong texture).
-pub(crate) fn check_textures(frame: &FrameState, textures: usize) -> Result<()> {
-    match frame
-        .mirrors
-        .iter()
-        .find(|m| m.texture as usize >= textures)
-    {
-        Some(m) => Err(crate::Error::InvalidArgument(format!(
-            "the frame's mirror texture {} is not among the renderer's {textures}: draw it with \
-             the assets of its own scene",
-            m.texture + 1
-        ))),
-        None => Ok(()),
     }
 }
 

@@ -190,7 +190,7 @@ impl FrameData {
         frame: &FrameState,
         plan: &FramePlan,
     ) -> Result<()> {
-        crate::renderer::check_textures(frame, self.textures.len())?;
+        frame.check_textures(self.textures.len())?;
         let needed = plan.instance_count();
         if needed > self.capacity || plan.worlds.len() > self.worlds {
             let capacity = self.capacity.max(needed.next_power_of_two());

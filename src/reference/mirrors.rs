@@ -17,7 +17,7 @@
 use glam::{DMat4, DVec2, DVec3, DVec4, Vec4Swizzles};
 
 use super::shading::{saturate, shade_object, Texture};
-use super::{FrameView, Sample};
+use super::{mirror_direction, off_the_mirror, rectangle_hit, FrameView, Sample};
 use crate::frame::FrameState;
 use crate::fresnel;
 
@@ -58,9 +58,12 @@ struct MirrorHit {
     front: bool,
 }
 
-/// What a traced path met, for the coverage classes.
+/// What a traced path met, for the coverage classes: what the camera's ray met first, and
+/// whether an object was seen through a mirror.
 #[derive(Default)]
 struct Met {
+    object: bool,
+    mirror: bool,
     reflection: bool,
 }
 
@@ -69,11 +72,6 @@ impl FrameView<'_> {
     pub(super) fn trace_mirrors(&self, ndc: DVec2) -> Sample {
         let (direction, t_near, t_far) = self.primary(ndc);
         let mut met = Met::default();
-        let object = self
-            .instances
-            .closest(self.meshes, DVec3::ZERO, direction, t_near, t_far);
-        let t_object = object.map_or(t_far, |o| o.t);
-        let mirror = self.nearest_mirror(DVec3::ZERO, direction, t_near, t_object, None, true);
         let colour = self.radiance(
             DVec3::ZERO,
             direction,
@@ -86,8 +84,8 @@ impl FrameView<'_> {
         );
         Sample {
             colour,
-            object: mirror.is_none() && object.is_some(),
-            ground: mirror.is_some(),
+            object: met.object,
+            ground: met.mirror,
             reflection: met.reflection,
         }
     }
@@ -109,20 +107,15 @@ impl FrameView<'_> {
             if Some(index) == skip || facing == 0.0 || (!backs && facing > 0.0) {
                 continue;
             }
-            let t = -(m.plane.xyz().dot(origin) + m.plane.w) / facing;
             let limit = nearest.as_ref().map_or(t_max, |n| n.t);
-            if !(t > t_min && t < limit) {
-                continue;
-            }
-            let point = origin + t * direction;
-            let q = m.quad_from_world.transform_point3(point);
-            if (0.0..=1.0).contains(&q.x) && (0.0..=1.0).contains(&q.z) {
+            let ray = (origin, direction, t_min, limit);
+            if let Some((t, point, uv, front)) = rectangle_hit(m.plane, &m.quad_from_world, ray) {
                 nearest = Some(MirrorHit {
                     index,
                     t,
                     point,
-                    uv: DVec2::new(q.x, q.z),
-                    front: facing < 0.0,
+                    uv,
+                    front,
                 });
             }
         }
@@ -147,24 +140,24 @@ impl FrameView<'_> {
             .instances
             .closest(self.meshes, origin, direction, t_min, t_max)
             .filter(|hit| {
-                let clip =
-                    self.clip_from_world * transform.transform_point3(hit.position).extend(1.0);
-                level == 0 || (self.reflect_objects && clip.z <= clip.w)
+                level == 0
+                    || (self.reflect_objects && self.within_far_plane(transform, hit.position))
             });
         let t_object = object.map_or(t_max, |o| o.t);
         let mirror = self.nearest_mirror(origin, direction, t_min, t_object, through, level == 0);
+        if level == 0 {
+            met.mirror = mirror.is_some();
+            met.object = mirror.is_none() && object.is_some();
+        }
         if let Some(hit) = mirror {
             let m = &self.mirrors[hit.index];
             let beyond = if !hit.front {
                 self.clear
             } else if level < self.depth {
-                let n = m.plane.xyz();
-                let leaving = (direction - 2.0 * n.dot(direction) * n).normalize();
-                let t_min = 1e-9 * (1.0 + hit.point.length());
                 self.radiance(
                     hit.point,
-                    leaving,
-                    t_min,
+                    mirror_direction(m.plane.xyz(), direction),
+                    off_the_mirror(hit.point),
                     f64::INFINITY,
                     level + 1,
                     transform * m.reflection,

@@ -206,6 +206,39 @@ struct Sample {
 /// Where a ray meets the ground: `(t, point, (u, v), seen from the front)`.
 type GroundHit = (f64, DVec3, DVec2, bool);
 
+/// Where a ray `(origin, direction, t_min, t_max)` meets the rectangle of `plane` whose
+/// `quad_from_world` maps it to the unit quad's (u, 0, v).
+fn rectangle_hit(
+    plane: DVec4,
+    quad_from_world: &DMat4,
+    (origin, direction, t_min, t_max): (DVec3, DVec3, f64, f64),
+) -> Option<GroundHit> {
+    let n = plane.xyz();
+    let facing = n.dot(direction);
+    if facing == 0.0 {
+        return None;
+    }
+    let t = -(n.dot(origin) + plane.w) / facing;
+    if !(t > t_min && t < t_max) {
+        return None;
+    }
+    let p = origin + t * direction;
+    let q = quad_from_world.transform_point3(p);
+    ((0.0..=1.0).contains(&q.x) && (0.0..=1.0).contains(&q.z))
+        .then(|| (t, p, DVec2::new(q.x, q.z), facing < 0.0))
+}
+
+/// `direction` reflected in a mirror of unit normal `n`.
+fn mirror_direction(n: DVec3, direction: DVec3) -> DVec3 {
+    (direction - 2.0 * n.dot(direction) * n).normalize()
+}
+
+/// Where a ray leaving a mirror at `point` starts: a hair off the plane, so that the mirror
+/// itself is not met again.
+fn off_the_mirror(point: DVec3) -> f64 {
+    1e-9 * (1.0 + point.length())
+}
+
 /// One frame of a [`ReferenceScene`]: the objects placed, the camera's inverse, the ground.
 struct FrameView<'a> {
     meshes: &'a [MeshBvh],
@@ -286,42 +319,37 @@ impl<'a> FrameView<'a> {
 
     /// The ground rectangle along a ray: `(t, point, (u, v), seen from the front)`.
     fn ground(&self, origin: DVec3, direction: DVec3, t_min: f64, t_max: f64) -> Option<GroundHit> {
-        let n = self.plane.xyz();
-        let facing = n.dot(direction);
-        if facing == 0.0 {
-            return None;
-        }
-        let t = -(n.dot(origin) + self.plane.w) / facing;
-        if !(t > t_min && t < t_max) {
-            return None;
-        }
-        let p = origin + t * direction;
-        let q = self.ground_from_world.transform_point3(p);
-        ((0.0..=1.0).contains(&q.x) && (0.0..=1.0).contains(&q.z))
-            .then(|| (t, p, DVec2::new(q.x, q.z), facing < 0.0))
+        let ray = (origin, direction, t_min, t_max);
+        rectangle_hit(self.plane, &self.ground_from_world, ray)
     }
 
     /// The direction a ray along `direction` leaves the mirror in: the mirror direction,
     /// scattered by a rough mirror's lobe at the uniform sample `lobe` ([`gloss::scatter`]).
     fn leave(&self, direction: DVec3, lobe: (f64, f64)) -> DVec3 {
         let n = self.plane.xyz();
-        let reflected = (direction - 2.0 * n.dot(direction) * n).normalize();
-        gloss::scatter(reflected, n, self.lobe_angle, lobe)
+        gloss::scatter(mirror_direction(n, direction), n, self.lobe_angle, lobe)
     }
 
     /// The object a ray leaving the mirror at `point` along `leaving` reaches, within the
     /// virtual camera's far plane.
     fn bounce(&self, point: DVec3, leaving: DVec3) -> Option<geometry::ObjectHit> {
-        let reflected = leaving;
-        // Start a hair above the plane: the mirror itself is not an object.
-        let t_min = 1e-9 * (1.0 + point.length());
-        let hit = self
-            .instances
-            .closest(self.meshes, point, reflected, t_min, f64::INFINITY)?;
+        let hit = self.instances.closest(
+            self.meshes,
+            point,
+            leaving,
+            off_the_mirror(point),
+            f64::INFINITY,
+        )?;
         // The virtual camera sees the hit where the real one sees its mirror image.
-        let clip =
-            self.clip_from_world * self.reflection.transform_point3(hit.position).extend(1.0);
-        (clip.z <= clip.w).then_some(hit)
+        self.within_far_plane(self.reflection, hit.position)
+            .then_some(hit)
+    }
+
+    /// Whether a point of the real world, seen through the reflections `transform`, lies within
+    /// the (virtual) camera's far plane.
+    fn within_far_plane(&self, transform: DMat4, point: DVec3) -> bool {
+        let clip = self.clip_from_world * transform.transform_point3(point).extend(1.0);
+        clip.z <= clip.w
     }
 
     /// The primary ray through `ndc`: its direction, the nearest object, and the ground where

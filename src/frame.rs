@@ -111,6 +111,71 @@ pub fn resolve_clip(
     }
 }
 
+/// Lengyel's oblique projection of `projection` whose near plane is `keep` (world, eye-relative)
+/// seen by the camera rotation `view`, and its conditioning `ρ = κ(P′)/κ(P)`; `None` where the
+/// camera is not in front of the plane.
+pub(crate) fn oblique_clip(
+    projection: DMat4,
+    view: DMat4,
+    keep: DVec4,
+) -> (Option<DMat4>, Option<f64>) {
+    let clip_plane_eye = mirror::f64::transform_plane(view, keep);
+    let oblique = mirror::f64::oblique_projection(projection, clip_plane_eye);
+    let conditioning = oblique.map(|o| {
+        mirror::f64::frobenius_condition(o) / mirror::f64::frobenius_condition(projection)
+    });
+    (oblique, conditioning)
+}
+
+/// The world block of a view through mirrors: the real world's, drawn by `clip_from_world`
+/// after the reflections `transform`, its light reflected with it, clipped to `keep`'s positive
+/// side.
+pub(crate) fn world_through(
+    real: &WorldUniforms,
+    light: DVec3,
+    transform: DMat4,
+    clip_from_world: DMat4,
+    keep: DVec4,
+) -> WorldUniforms {
+    WorldUniforms {
+        clip_from_world: clip_from_world.as_mat4().to_cols_array(),
+        world_transform: transform.as_mat4().to_cols_array(),
+        light_position: transform
+            .transform_point3(light)
+            .as_vec3()
+            .extend(1.0)
+            .to_array(),
+        clip_plane: keep.as_vec4().to_array(),
+        ..*real
+    }
+}
+
+impl MirrorView {
+    /// A mirror of the scene, eye-relative for a camera at `eye`, with its texture's index.
+    fn new(mirror: &crate::scene::Reflector, eye: DVec3, texture: u32) -> MirrorView {
+        let plane = mirror.plane().as_dvec4();
+        let plane = DVec4::new(
+            plane.x,
+            plane.y,
+            plane.z,
+            plane.w + plane.truncate().dot(eye),
+        );
+        let recentre = DMat4::from_translation(-eye);
+        MirrorView {
+            plane,
+            corners: mirror.corners().map(|c| c.as_dvec3() - eye),
+            reflection: mirror::f64::reflection_matrix(plane),
+            ground: InstanceData::new(
+                recentre * mirror.model().as_dmat4(),
+                &crate::scene::Material::SEED,
+            ),
+            alpha: mirror.alpha,
+            fresnel: mirror.fresnel,
+            texture,
+        }
+    }
+}
+
 /// Matrices in the layout of the uniform blocks.
 fn world(clip_from_world: DMat4, world_transform: DMat4) -> WorldUniforms {
     WorldUniforms {
@@ -133,22 +198,19 @@ impl FrameState {
         let view = scene.camera.rotation_f64();
         let projection = scene.camera.projection_f64(aspect);
         let view_projection = projection * view;
-        let plane = scene.reflector.plane().as_dvec4();
-        let plane_relative = DVec4::new(
-            plane.x,
-            plane.y,
-            plane.z,
-            plane.w + plane.truncate().dot(eye),
-        );
-        let reflection = mirror::f64::reflection_matrix(plane_relative);
+        let texture_of = scene.mirror_textures().1;
+        let mirrors: Vec<MirrorView> = scene
+            .mirrors()
+            .zip(texture_of)
+            .map(|((m, _), texture)| MirrorView::new(m, eye, texture))
+            .collect();
+        // The seed's mirror, the first.
+        let first = &mirrors[0];
+        let (plane_relative, reflection) = (first.plane, first.reflection);
 
         // Keep what lies behind the mirror: the negative side of its front-facing plane.
         let keep_relative = -plane_relative;
-        let clip_plane_eye = mirror::f64::transform_plane(view, keep_relative);
-        let oblique = mirror::f64::oblique_projection(projection, clip_plane_eye);
-        let oblique_conditioning = oblique.map(|o| {
-            mirror::f64::frobenius_condition(o) / mirror::f64::frobenius_condition(projection)
-        });
+        let (oblique, oblique_conditioning) = oblique_clip(projection, view, keep_relative);
 
         let light = scene.light.position.as_dvec3() - eye;
         let terms = [
@@ -165,17 +227,7 @@ impl FrameState {
         real.gloss = gloss;
         real.background = scene.clear_color;
         let mirror_world = |clip_from_world: DMat4| {
-            let mut w = world(clip_from_world, reflection);
-            w.light_position = reflection
-                .transform_point3(light)
-                .as_vec3()
-                .extend(1.0)
-                .to_array();
-            w.light_terms = terms;
-            w.gloss = gloss;
-            w.background = scene.clear_color;
-            w.clip_plane = keep_relative.as_vec4().to_array();
-            w
+            world_through(&real, light, reflection, clip_from_world, keep_relative)
         };
 
         let objects = scene
@@ -183,40 +235,13 @@ impl FrameState {
             .iter()
             .map(|o| InstanceData::new(recentre * o.model_f64(time), &o.material))
             .collect();
-        let ground_material = crate::scene::Material::SEED;
-        let corners = scene.reflector.corners().map(|c| c.as_dvec3() - eye);
-        let texture_of = scene.mirror_textures().1;
-        let mirrors = scene
-            .mirrors()
-            .zip(texture_of)
-            .map(|((m, _), texture)| {
-                let plane = m.plane().as_dvec4();
-                let plane = DVec4::new(
-                    plane.x,
-                    plane.y,
-                    plane.z,
-                    plane.w + plane.truncate().dot(eye),
-                );
-                MirrorView {
-                    plane,
-                    corners: m.corners().map(|c| c.as_dvec3() - eye),
-                    reflection: mirror::f64::reflection_matrix(plane),
-                    ground: InstanceData::new(recentre * m.model().as_dmat4(), &ground_material),
-                    alpha: m.alpha,
-                    fresnel: m.fresnel,
-                    texture,
-                }
-            })
-            .collect();
+        let (ground, corners) = (first.ground, first.corners);
         FrameState {
             stage,
             objects,
             object_meshes: scene.objects.iter().map(|o| o.mesh as u32).collect(),
             reflected_meshes: scene.objects.iter().map(|o| o.mesh as u32).collect(),
-            ground: InstanceData::new(
-                recentre * scene.reflector.model().as_dmat4(),
-                &ground_material,
-            ),
+            ground,
             real,
             mirrored: mirror_world(view_projection),
             mirrored_oblique: oblique.map(|o| mirror_world(o * view)),
@@ -226,7 +251,7 @@ impl FrameState {
             mirror_corners: corners,
             clear_color: scene.clear_color,
             reflection: true,
-            mirror_in_front: mirror::f64::signed_distance(plane, eye) > 0.0,
+            mirror_in_front: plane_relative.w > 0.0,
             oblique_conditioning,
             clip: ClipChoice::Auto,
             mirrors,

@@ -131,10 +131,8 @@ impl Reflector {
     /// the xy plane facing +z with its u edge along +x and its v edge along +y. The seed's floor
     /// is the unturned mirror turned by −90° about x.
     pub fn placed(centre: Vec3, rotation_degrees: Vec3, size: [f32; 2]) -> Reflector {
-        let r = rotation_degrees * (std::f32::consts::PI / 180.0);
-        let rotation = glam::Mat3::from_rotation_z(r.z)
-            * glam::Mat3::from_rotation_y(r.y)
-            * glam::Mat3::from_rotation_x(r.x);
+        let rotation = rotation_of(rotation_degrees.as_dvec3()).as_mat4();
+        let rotation = glam::Mat3::from_mat4(rotation);
         let u_edge = rotation * Vec3::X * size[0];
         let v_edge = rotation * Vec3::Y * size[1];
         Reflector {
@@ -224,11 +222,15 @@ impl Object {
     pub fn model_f64(&self, time: f32) -> DMat4 {
         let lift = self.jump.map_or(0.0, |jump| jump.height(time) as f64);
         let translation = self.position.as_dvec3() + DVec3::new(0.0, lift, 0.0);
-        let r = self.rotation_degrees.as_dvec3() * (std::f64::consts::PI / 180.0);
-        let rotation =
-            DMat4::from_rotation_z(r.z) * DMat4::from_rotation_y(r.y) * DMat4::from_rotation_x(r.x);
+        let rotation = rotation_of(self.rotation_degrees.as_dvec3());
         DMat4::from_translation(translation) * rotation * DMat4::from_scale(self.scale.as_dvec3())
     }
+}
+
+/// The rotation of objects and mirrors: about x, then y, then z (`R = Rz·Ry·Rx`), in degrees.
+fn rotation_of(degrees: DVec3) -> DMat4 {
+    let r = degrees * (std::f64::consts::PI / 180.0);
+    DMat4::from_rotation_z(r.z) * DMat4::from_rotation_y(r.y) * DMat4::from_rotation_x(r.x)
 }
 
 /// Where a mesh of the scene comes from.

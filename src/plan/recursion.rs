@@ -30,7 +30,7 @@ use glam::{DMat4, DVec3};
 
 use super::{Builder, Draw, Geometry, PipelineId, World, MAX_VIEWS};
 use crate::culling::{self, PixelRect};
-use crate::frame::{resolve_clip, MirrorView};
+use crate::frame::{oblique_clip, resolve_clip, world_through, MirrorView};
 use crate::gpu_data::WorldUniforms;
 use crate::mirror;
 use crate::scene::ClipMethod;
@@ -319,11 +319,7 @@ impl Builder<'_> {
         let transform = view.transform * mirror.reflection;
         // The image of the mirror's plane in the parent view, its far side kept.
         let keep = -mirror::f64::transform_plane(view.transform, mirror.plane);
-        let clip_eye = mirror::f64::transform_plane(frame.view, keep);
-        let oblique = mirror::f64::oblique_projection(frame.projection, clip_eye);
-        let conditioning = oblique.map(|o| {
-            mirror::f64::frobenius_condition(o) / mirror::f64::frobenius_condition(frame.projection)
-        });
+        let (oblique, conditioning) = oblique_clip(frame.projection, frame.view, keep);
         let method = resolve_clip(
             frame.clip,
             oblique.is_some(),
@@ -334,15 +330,8 @@ impl Builder<'_> {
             (ClipMethod::Oblique, Some(o)) => o * frame.view,
             _ => frame.clip_from_world,
         };
-        let mut world = frame.real;
-        world.clip_from_world = clip_from_world.as_mat4().to_cols_array();
-        world.world_transform = transform.as_mat4().to_cols_array();
-        world.light_position = transform
-            .transform_point3(frame.light)
-            .as_vec3()
-            .extend(1.0)
-            .to_array();
-        world.clip_plane = keep.as_vec4().to_array();
+        let mut world = world_through(&frame.real, frame.light, transform, clip_from_world, keep);
+        // The recursion's mirrors are sharp.
         world.gloss[0] = 0.0;
         let world = Self::push_world(recursion, world);
         (world, method)

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::Output;
 
 mod common;
-use common::{run_reflector, scratch_path};
+use common::{run_reflector, scene_path, scratch_path};
 
 use image::{ImageBuffer, Luma, Rgb};
 
@@ -220,10 +220,8 @@ fn bad_flags_are_refused() {
     ] {
         refused(&render_args(o, extra), &out, code, needle);
     }
-    let facing = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/assets/scenes/facing-mirrors.toml"
-    );
+    let facing = scene_path("facing-mirrors.toml");
+    let facing = facing.to_str().unwrap();
     refused(
         &render_args(o, &["--scene", facing, "--method", "texture"]),
         &out,

@@ -26,10 +26,7 @@ const H: u32 = 300;
 const TIME: f32 = 0.0;
 
 fn scene_asset(name: &str) -> Scene {
-    let path = planar_reflector::assets::asset_dir()
-        .join("scenes")
-        .join(name);
-    scene_file::load(&path).unwrap()
+    scene_file::load(&scene_path(name)).unwrap()
 }
 
 /// The hall of mirrors, its jump frozen, its mirrors at `alpha`.

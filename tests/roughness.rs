@@ -38,7 +38,7 @@ fn texture_method() -> RenderOptions {
 }
 
 fn pillar(roughness: f32) -> Scene {
-    let mut scene = planar_reflector::scene_file::load("assets/scenes/pillar.toml".as_ref())
+    let mut scene = planar_reflector::scene_file::load(&scene_path("pillar.toml"))
         .expect("assets/scenes/pillar.toml loads");
     scene.reflector.roughness = roughness;
     scene

@@ -338,14 +338,13 @@ fn the_panel_draws_its_text_from_textures_uploaded_in_the_frame() {
 /// the pixel on the small deep images too (their few hundred pixels would not move the mean).
 #[test]
 fn the_facing_mirrors_in_the_window_match_the_offscreen_render() {
-    let scene_path =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/facing-mirrors.toml");
-    let scene_arg = scene_path.to_str().unwrap();
+    let facing = scene_path("facing-mirrors.toml");
+    let scene_arg = facing.to_str().unwrap();
     let window = screenshot(
         "facing.png",
         &["--time", "1.2", "--scene", scene_arg, "--depth", "4"],
     );
-    let scene = planar_reflector::scene_file::load(&scene_path).unwrap();
+    let scene = planar_reflector::scene_file::load(&facing).unwrap();
     let offscreen = with_validated_context(|ctx| {
         let assets = assets_of(&scene);
         let mut r = planar_reflector::offscreen::OffscreenRenderer::new(

@@ -177,6 +177,13 @@ pub fn differing(a: &RgbaImage, b: &RgbaImage) -> Vec<bool> {
     a.pixels().zip(b.pixels()).map(|(p, q)| p != q).collect()
 }
 
+/// A scene file shipped in `assets/scenes/`.
+pub fn scene_path(name: &str) -> std::path::PathBuf {
+    planar_reflector::assets::asset_dir()
+        .join("scenes")
+        .join(name)
+}
+
 /// Pixels where some colour channel of two renders differs by more than `levels`.
 pub fn off_by_more_than(a: &RgbaImage, b: &RgbaImage, levels: i32) -> usize {
     a.pixels()

@@ -13,6 +13,7 @@
 //! - with the mirror off screen or seen from behind, stage 4 draws no reflection pass at all;
 //! - the real objects are culled against the view frustum.
 
+pub mod bound;
 pub mod meshes;
 mod passes;
 mod recursion;

@@ -6,8 +6,9 @@ use ash::vk;
 
 use super::Renderer;
 use crate::culling::PixelRect;
+use crate::plan::bound::Bound;
 use crate::plan::meshes::index_range;
-use crate::plan::{self, FramePlan, Geometry, PassKind, PipelineId, World};
+use crate::plan::{self, FramePlan, Geometry, PassKind};
 use crate::vk::framebuffers::Framebuffers;
 use crate::vk::passes::whole_viewport;
 use crate::vk::timing::TimestampMarks;
@@ -20,17 +21,6 @@ pub(super) struct FrameRecorder<'a> {
     /// One per mirror texture.
     pub(super) sets: &'a [vk::DescriptorSet],
     pub(super) marks: Option<TimestampMarks>,
-}
-
-/// What is bound, so that a draw binds only what changes.
-#[derive(Default)]
-struct Bound {
-    pipeline: Option<PipelineId>,
-    /// The world and the mirror texture of the bound set.
-    world: Option<(World, u32)>,
-    ground_buffers: Option<bool>,
-    scissor: Option<PixelRect>,
-    stencil_reference: Option<u32>,
 }
 
 impl FrameRecorder<'_> {
@@ -143,18 +133,16 @@ impl FrameRecorder<'_> {
         // SAFETY: recording inside a render pass compatible with every pipeline; the buffers and
         // the set live as long as the renderer.
         unsafe {
-            if bound.pipeline != Some(draw.pipeline) {
+            let changes = bound.changes(draw, scissor);
+            if let Some(pipeline) = changes.pipeline {
                 device.cmd_bind_pipeline(
                     self.cmd,
                     vk::PipelineBindPoint::GRAPHICS,
-                    r.pipelines[draw.pipeline.index()],
+                    r.pipelines[pipeline.index()],
                 );
-                bound.pipeline = Some(draw.pipeline);
             }
-            // A mesh samples no mirror texture: any bound set serves it.
-            let texture = draw.texture.or(bound.world.map(|(_, t)| t)).unwrap_or(0);
-            if bound.world != Some((draw.world, texture)) {
-                let offsets = [(draw.world.index() as u64 * r.uniform_stride) as u32];
+            if let Some((world, texture)) = changes.world {
+                let offsets = [(world.index() as u64 * r.uniform_stride) as u32];
                 device.cmd_bind_descriptor_sets(
                     self.cmd,
                     vk::PipelineBindPoint::GRAPHICS,
@@ -163,27 +151,23 @@ impl FrameRecorder<'_> {
                     &[self.sets[texture as usize]],
                     &offsets,
                 );
-                bound.world = Some((draw.world, texture));
             }
-            if bound.stencil_reference != Some(draw.stencil_reference) {
+            if let Some(reference) = changes.stencil_reference {
                 device.cmd_set_stencil_reference(
                     self.cmd,
                     vk::StencilFaceFlags::FRONT_AND_BACK,
-                    draw.stencil_reference,
+                    reference,
                 );
-                bound.stencil_reference = Some(draw.stencil_reference);
             }
-            if bound.scissor != Some(scissor) {
+            if let Some(scissor) = changes.scissor {
                 device.cmd_set_scissor(self.cmd, 0, &[rect(scissor)]);
-                bound.scissor = Some(scissor);
             }
             if draw.geometry == Geometry::Screen {
                 // Its vertices come from their index: no buffers, no index.
                 device.cmd_draw(self.cmd, 3, 1, 0, 0);
                 return;
             }
-            let ground = draw.geometry == Geometry::Ground;
-            if bound.ground_buffers != Some(ground) {
+            if let Some(ground) = changes.ground_buffers {
                 let (vertices, indices, index_type) = if ground {
                     (&r.ground_vertices, &r.ground_indices, vk::IndexType::UINT16)
                 } else {
@@ -191,7 +175,6 @@ impl FrameRecorder<'_> {
                 };
                 device.cmd_bind_vertex_buffers(self.cmd, 0, &[vertices.raw], &[0]);
                 device.cmd_bind_index_buffer(self.cmd, indices.raw, 0, index_type);
-                bound.ground_buffers = Some(ground);
             }
             let range = index_range(draw.geometry, &r.meshes);
             device.cmd_draw_indexed(

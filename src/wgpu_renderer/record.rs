@@ -3,8 +3,9 @@
 //! changes from one draw to the next (the model is the Vulkan renderer's `FrameRecorder`).
 
 use crate::culling::PixelRect;
+use crate::plan::bound::Bound;
 use crate::plan::meshes::index_range;
-use crate::plan::{self, FramePlan, Geometry, LoadOp, PassKind, PipelineId, StoreOp, World};
+use crate::plan::{self, FramePlan, Geometry, LoadOp, PassKind, StoreOp};
 use crate::{Error, Result};
 
 use super::WgpuRenderer;
@@ -22,18 +23,6 @@ fn store(op: StoreOp) -> wgpu::StoreOp {
         StoreOp::Store => wgpu::StoreOp::Store,
         StoreOp::DontCare => wgpu::StoreOp::Discard,
     }
-}
-
-/// What is bound in the current pass (a new pass starts with nothing bound and the scissor on
-/// the whole target).
-#[derive(Default)]
-struct Bound {
-    pipeline: Option<PipelineId>,
-    /// The world and the mirror texture of the bound group.
-    world: Option<(World, u32)>,
-    ground_buffers: Option<bool>,
-    scissor: Option<PixelRect>,
-    stencil_reference: Option<u32>,
 }
 
 impl WgpuRenderer {
@@ -152,45 +141,36 @@ impl WgpuRenderer {
         drawing_reflection: bool,
         bound: &mut Bound,
     ) -> Result<()> {
-        if bound.pipeline != Some(draw.pipeline) {
-            let pipeline = self.pipelines[draw.pipeline.index()]
-                .as_ref()
-                .ok_or_else(|| {
-                    Error::Unsupported(format!(
-                        "wgpu has no {:?} pipeline (WebGPU has no clip distances)",
-                        draw.pipeline
-                    ))
-                })?;
+        let changes = bound.changes(draw, scissor);
+        if let Some(id) = changes.pipeline {
+            let pipeline = self.pipelines[id.index()].as_ref().ok_or_else(|| {
+                Error::Unsupported(format!(
+                    "wgpu has no {id:?} pipeline (WebGPU has no clip distances)"
+                ))
+            })?;
             rpass.set_pipeline(pipeline);
-            bound.pipeline = Some(draw.pipeline);
         }
-        // A mesh samples no mirror texture: any bound group serves it.
-        let texture = draw.texture.or(bound.world.map(|(_, t)| t)).unwrap_or(0);
-        if bound.world != Some((draw.world, texture)) {
+        if let Some((world, texture)) = changes.world {
             let data = &self.frame_data;
             rpass.set_bind_group(
                 0,
                 data.group(texture, drawing_reflection),
-                &[data.world_offset(draw.world)],
+                &[data.world_offset(world)],
             );
-            bound.world = Some((draw.world, texture));
         }
-        if bound.stencil_reference != Some(draw.stencil_reference) {
-            rpass.set_stencil_reference(draw.stencil_reference);
-            bound.stencil_reference = Some(draw.stencil_reference);
+        if let Some(reference) = changes.stencil_reference {
+            rpass.set_stencil_reference(reference);
         }
-        if bound.scissor != Some(scissor) {
+        if let Some(scissor) = changes.scissor {
             // The plan's rectangles are in y-down pixels, WebGPU's framebuffer coordinates too.
             rpass.set_scissor_rect(scissor.x, scissor.y, scissor.width, scissor.height);
-            bound.scissor = Some(scissor);
         }
         if draw.geometry == Geometry::Screen {
             // Its vertices come from their index: no buffers, no index.
             rpass.draw(0..3, 0..1);
             return Ok(());
         }
-        let ground = draw.geometry == Geometry::Ground;
-        if bound.ground_buffers != Some(ground) {
+        if let Some(ground) = changes.ground_buffers {
             if ground {
                 rpass.set_vertex_buffer(0, self.ground_vertices.slice(..));
                 rpass.set_index_buffer(self.ground_indices.slice(..), wgpu::IndexFormat::Uint16);
@@ -198,7 +178,6 @@ impl WgpuRenderer {
                 rpass.set_vertex_buffer(0, self.mesh_vertices.slice(..));
                 rpass.set_index_buffer(self.mesh_indices.slice(..), wgpu::IndexFormat::Uint32);
             }
-            bound.ground_buffers = Some(ground);
         }
         let range = index_range(draw.geometry, &self.meshes);
         rpass.draw_indexed(

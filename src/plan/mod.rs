@@ -219,6 +219,18 @@ impl FramePlan {
         self.mirrors as usize + self.instance_objects.len()
     }
 
+    /// The (world blocks, instances) a frame slot holding `(worlds, instances)` must grow to
+    /// for this plan, each to a power of two so that growth is rare; `None` where it fits.
+    pub fn grown_sizes(&self, (worlds, instances): (usize, usize)) -> Option<(usize, usize)> {
+        let needed = self.instance_count();
+        (needed > instances || self.worlds.len() > worlds).then(|| {
+            (
+                worlds.max(self.worlds.len().next_power_of_two()),
+                instances.max(needed.next_power_of_two()),
+            )
+        })
+    }
+
     /// The instance data in upload order (the backends write the same into mapped memory).
     pub fn instances<'a>(
         &'a self,

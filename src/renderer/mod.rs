@@ -422,14 +422,9 @@ impl Renderer {
     ) -> Result<()> {
         assert!(slot < self.slots.len(), "frame slot out of range");
         frame.check_textures(self.textures.len())?;
-        let needed = plan.instance_count();
-        let (worlds, capacity) = (self.slots[slot].worlds, self.slots[slot].capacity);
-        if needed > capacity || plan.worlds.len() > worlds {
-            self.grow_slot(
-                slot,
-                worlds.max(plan.worlds.len().next_power_of_two()),
-                capacity.max(needed.next_power_of_two()),
-            )?;
+        let held = (self.slots[slot].worlds, self.slots[slot].capacity);
+        if let Some((worlds, capacity)) = plan.grown_sizes(held) {
+            self.grow_slot(slot, worlds, capacity)?;
         }
         self.write_slot(slot, frame, plan, framebuffers.extent);
         let recorder = FrameRecorder {

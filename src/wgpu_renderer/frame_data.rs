@@ -192,15 +192,13 @@ impl FrameData {
     ) -> Result<()> {
         frame.check_textures(self.textures.len())?;
         let needed = plan.instance_count();
-        if needed > self.capacity || plan.worlds.len() > self.worlds {
-            let capacity = self.capacity.max(needed.next_power_of_two());
+        if let Some((worlds, capacity)) = plan.grown_sizes((self.worlds, self.capacity)) {
             let bytes = (capacity * std::mem::size_of::<InstanceData>()) as u64;
             if bytes > device.limits().max_storage_buffer_binding_size {
                 return Err(Error::Unsupported(format!(
                     "wgpu: {needed} instances exceed the device's storage buffer binding size"
                 )));
             }
-            let worlds = self.worlds.max(plan.worlds.len().next_power_of_two());
             self.grow(device, worlds, capacity);
         }
         let stride = self.uniform_stride as usize;

@@ -82,7 +82,9 @@ fn under_xvfb(args: &[&str]) -> Output {
 /// `xvfb-run` on a display of its own. `-a` picks the first free display number, and two tests
 /// starting at once can pick the same one, the second's server then failing to start (the demo
 /// never runs); each run here takes a number no other run of this process takes, in a range of
-/// this process's own.
+/// this process's own. The server runs with `-noreset`: by default Xvfb resets whenever its last
+/// client leaves, and the driven test's `xdotool search`, polling for the window, leaves every
+/// 0.1 s, so a demo that connected during such a reset was refused ("cannot open the display").
 fn xvfb_run() -> Command {
     use std::sync::atomic::{AtomicU32, Ordering};
     static NEXT: AtomicU32 = AtomicU32::new(0);
@@ -91,7 +93,7 @@ fn xvfb_run() -> Command {
     let mut command = Command::new("xvfb-run");
     command
         .arg(format!("--server-num={display}"))
-        .args(["-s", "-screen 0 1280x1024x24"]);
+        .args(["-s", "-screen 0 1280x1024x24 -noreset"]);
     command
 }
 

@@ -83,9 +83,10 @@ impl Builder<'_> {
         recursion
     }
 
-    /// The views to draw, breadth first from the camera's: where a frame would pass
-    /// [`MAX_VIEWS`], the shallow views, which cover the most pixels, are kept and the deepest
-    /// dropped, whichever mirror they lie behind.
+    /// The views to draw, level by level from the camera's. Each level is kept whole while
+    /// [`MAX_VIEWS`] allows, so the deepest views are dropped first and no mirror's subtree
+    /// starves its siblings; at the level where the budget runs out, the regions that cover the
+    /// most pixels get its last views (ties in breadth-first order).
     fn view_tree(&mut self) -> Vec<View> {
         let camera = View {
             level: 0,
@@ -95,34 +96,51 @@ impl Builder<'_> {
             regions: Vec::new(),
         };
         let mut views = vec![camera];
-        let mut next = 0;
-        while next < views.len() {
-            let view = &views[next];
-            let (level, transform) = (view.level + 1, view.transform);
-            let seen = self.mirrors_seen(view);
-            for (mirror, rect) in seen {
-                let mut region = Region {
-                    mirror,
-                    rect,
-                    view: None,
-                };
-                if level <= self.frame.depth {
-                    if views.len() <= MAX_VIEWS {
-                        region.view = Some(views.len());
-                        views.push(View {
-                            level,
-                            transform: transform * self.frame.mirrors[mirror].reflection,
-                            rect: Some(rect),
-                            through: Some(mirror),
-                            regions: Vec::new(),
-                        });
-                    } else {
-                        self.stats.over_budget += 1;
+        let mut level = 0..1;
+        while !level.is_empty() {
+            // (view, region) of each region that may be looked through, in breadth-first order.
+            let mut candidates = Vec::new();
+            for index in level.clone() {
+                let deeper = views[index].level < self.frame.depth;
+                for (mirror, rect) in self.mirrors_seen(&views[index]) {
+                    let regions = &mut views[index].regions;
+                    if deeper {
+                        candidates.push((index, regions.len()));
                     }
+                    regions.push(Region {
+                        mirror,
+                        rect,
+                        view: None,
+                    });
                 }
-                views[next].regions.push(region);
             }
-            next += 1;
+            let room = MAX_VIEWS + 1 - views.len();
+            if candidates.len() > room {
+                self.stats.over_budget += (candidates.len() - room) as u32;
+                let area = |&(view, region): &(usize, usize)| {
+                    let region: &Region = &views[view].regions[region];
+                    region.rect.area()
+                };
+                // A stable sort: equal areas stay in breadth-first order.
+                candidates.sort_by_key(|c| std::cmp::Reverse(area(c)));
+                candidates.truncate(room);
+                candidates.sort_unstable();
+            }
+            let next = views.len();
+            for (index, region) in candidates {
+                let parent = &views[index];
+                let mirror = parent.regions[region].mirror;
+                let child = View {
+                    level: parent.level + 1,
+                    transform: parent.transform * self.frame.mirrors[mirror].reflection,
+                    rect: Some(parent.regions[region].rect),
+                    through: Some(mirror),
+                    regions: Vec::new(),
+                };
+                views[index].regions[region].view = Some(views.len());
+                views.push(child);
+            }
+            level = next..views.len();
         }
         views
     }

@@ -463,11 +463,9 @@ fn a_mirror_seen_from_behind_is_drawn_first_and_not_looked_through() {
     assert_eq!(plan.stats.reflections_per_level(), &[] as &[u32]);
 }
 
-/// A box of mirrors (four walls, floor and ceiling) at depth 8 has more views than a frame draws. The budget keeps the
-/// shallow ones: every mirror region at a level above the deepest one drawn is looked through
-/// (the first wall's subtree does not starve its siblings), and the views drawn are the budget.
-#[test]
-fn past_the_budget_of_views_the_deepest_are_dropped_first() {
+/// A box of mirrors (four walls, floor and ceiling) seen from inside: every
+/// view sees a mirror, and at depth 8 there are more views than a frame draws.
+fn mirror_box() -> Scene {
     use crate::scene::{Mirror, Reflector};
     let mirror = |centre: Vec3, turn: Vec3, size| Mirror {
         reflector: Reflector::placed(centre, turn, size),
@@ -496,6 +494,15 @@ fn past_the_budget_of_views_the_deepest_are_dropped_first() {
     scene.camera.eye = Vec3::new(0.5, 0.0, 0.8);
     scene.camera.look_at = Vec3::new(-3.0, -0.3, -3.0);
     scene.objects[0].jump = None;
+    scene
+}
+
+/// The box of mirrors at depth 8 has more views than a frame draws. The budget keeps the
+/// shallow ones: every mirror region at a level above the deepest one drawn is looked through
+/// (the first wall's subtree does not starve its siblings), and the views drawn are the budget.
+#[test]
+fn past_the_budget_of_views_the_deepest_are_dropped_first() {
+    let scene = mirror_box();
     let plan = recursive_plan(&scene, 8);
     let stats = plan.stats;
     let views: u32 = stats.reflections.iter().sum();
@@ -516,4 +523,59 @@ fn past_the_budget_of_views_the_deepest_are_dropped_first() {
             stats.reflections_per_level()
         );
     }
+}
+
+/// A mirror region as the draws show it: its level, its scissor's area, and whether a view is
+/// drawn through it (in the box every view enters a mirror, so a region whose leave follows its
+/// clear has none).
+fn regions_drawn(plan: &FramePlan) -> Vec<(u32, u64, bool)> {
+    let draws = &plan.passes[0].draws;
+    let mut regions = Vec::new();
+    for (i, draw) in draws.iter().enumerate() {
+        if draw.pipeline == P::MirrorEnter {
+            let level = draw.stencil_reference + 1;
+            let after_clear = &draws[i + 2];
+            let empty =
+                after_clear.pipeline == P::MirrorLeave && after_clear.stencil_reference == level;
+            regions.push((level, draw.scissor.unwrap().area(), !empty));
+        }
+    }
+    regions
+}
+
+/// Where the budget runs out, the regions that cover the most pixels get the last views, though
+/// a smaller one comes first in the mirrors' order.
+#[test]
+fn past_the_budget_of_views_the_largest_regions_are_kept() {
+    let plan = recursive_plan(&mirror_box(), 8);
+    let stats = plan.stats;
+    let regions = regions_drawn(&plan);
+    for (level, &views) in stats.reflections_per_level().iter().enumerate() {
+        let level = level as u32 + 1;
+        let seen = regions.iter().filter(|r| r.0 == level && r.2).count();
+        assert_eq!(
+            seen as u32, views,
+            "level {level}: the draws show {seen} views"
+        );
+    }
+    let last = stats.reflections_per_level().len() as u32;
+    let at_last: Vec<(u64, bool)> = regions
+        .iter()
+        .filter(|r| r.0 == last)
+        .map(|r| (r.1, r.2))
+        .collect();
+    let kept = at_last.iter().filter(|r| r.1).map(|r| r.0);
+    let dropped = at_last.iter().filter(|r| !r.1).map(|r| r.0);
+    let smallest_kept = kept.min().expect("a view at the last level");
+    let largest_dropped = dropped.max().expect("a region dropped at the last level");
+    assert!(
+        smallest_kept >= largest_dropped,
+        "level {last}: a view of {smallest_kept} px kept, a region of {largest_dropped} px dropped"
+    );
+    // The mirrors' order would have kept others: a dropped region precedes a kept one.
+    let first_dropped = at_last.iter().position(|r| !r.1).unwrap();
+    assert!(
+        at_last[first_dropped..].iter().any(|r| r.1),
+        "the kept regions are the first ones, as the mirrors' order would keep"
+    );
 }

@@ -2,7 +2,11 @@
 //! data, drawn by plotters into an in-memory bitmap and written as PNG like every other output.
 //!
 //! Text uses egui's embedded Ubuntu Light font through ab_glyph, so a plot looks the same on every
-//! machine and needs no system fonts.
+//! machine and needs no system fonts. Log axes take their ticks from [`ticks`], and point labels
+//! their places from [`labels`].
+
+mod labels;
+mod ticks;
 
 use std::ops::Range;
 use std::path::Path;
@@ -12,7 +16,11 @@ use image::RgbaImage;
 use plotters::backend::RGBPixel;
 use plotters::coord::ranged1d::ValueFormatter;
 use plotters::coord::types::RangedCoordf64;
+use plotters::element::MultiLineText;
 use plotters::prelude::*;
+
+use labels::{place_labels, LabelRequest, PixelBox};
+use ticks::{log_ticks, tick_label, Axis};
 
 use crate::{output, Error, Result};
 
@@ -90,12 +98,18 @@ pub fn render_plot(plot: &Plot, width: u32, height: u32) -> Result<RgbaImage> {
         root.fill(&WHITE).map_err(drawing_failed)?;
         // The axis types differ, so each combination is its own instance of `draw_chart`.
         let linear = |range: Range<f64>| RangedCoordf64::from(range);
-        let log = |range: Range<f64>| LogCoord::from(range.log_scale());
+        let log = |range: Range<f64>, axis| {
+            let ticks = log_ticks(range.clone(), axis);
+            LogCoord::from(range.log_scale())
+                .with_key_points(ticks.labelled)
+                .with_light_points(ticks.minor)
+        };
+        let (x_axis, y_axis) = axis_lengths(plot, width, height);
         match (plot.log_x, plot.log_y) {
             (false, false) => draw_chart(&root, plot, linear(x_range), linear(y_range)),
-            (false, true) => draw_chart(&root, plot, linear(x_range), log(y_range)),
-            (true, false) => draw_chart(&root, plot, log(x_range), linear(y_range)),
-            (true, true) => draw_chart(&root, plot, log(x_range), log(y_range)),
+            (false, true) => draw_chart(&root, plot, linear(x_range), log(y_range, y_axis)),
+            (true, false) => draw_chart(&root, plot, log(x_range, x_axis), linear(y_range)),
+            (true, true) => draw_chart(&root, plot, log(x_range, x_axis), log(y_range, y_axis)),
         }?;
         root.present().map_err(drawing_failed)?;
     }
@@ -190,6 +204,34 @@ fn axis_range(values: impl Iterator<Item = f64>, log: bool) -> Range<f64> {
     }
 }
 
+/// Room around the plotting area: the chart's margin, the axes' label areas and the caption.
+const MARGIN: u32 = 12;
+const X_LABEL_AREA: u32 = 44;
+const Y_LABEL_AREA: u32 = 64;
+const CAPTION_FONT: u32 = 22;
+
+/// The axes' lengths on screen, for their ticks: the image less the room around the plotting
+/// area, the caption counted at twice its font size so that the estimate errs short.
+fn axis_lengths(plot: &Plot, width: u32, height: u32) -> (Axis, Axis) {
+    let caption = if plot.title.is_empty() {
+        0
+    } else {
+        2 * CAPTION_FONT
+    };
+    let x = width.saturating_sub(2 * MARGIN + Y_LABEL_AREA);
+    let y = height.saturating_sub(2 * MARGIN + X_LABEL_AREA + caption);
+    (
+        Axis {
+            pixels: x as f64,
+            horizontal: true,
+        },
+        Axis {
+            pixels: y as f64,
+            horizontal: false,
+        },
+    )
+}
+
 fn draw_chart<X, Y>(
     root: &DrawingArea<BitMapBackend<'_, RGBPixel>, plotters::coord::Shift>,
     plot: &Plot,
@@ -201,24 +243,30 @@ where
     Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
 {
     let mut chart = ChartBuilder::on(root)
-        .caption(&plot.title, (FONT, 22))
-        .margin(12)
-        .x_label_area_size(44)
-        .y_label_area_size(64)
+        .caption(&plot.title, (FONT, CAPTION_FONT))
+        .margin(MARGIN)
+        .x_label_area_size(X_LABEL_AREA)
+        .y_label_area_size(Y_LABEL_AREA)
         .build_cartesian_2d(x, y)
         .map_err(drawing_failed)?;
-    chart
-        .configure_mesh()
-        .x_desc(&plot.x_label)
+    let mut mesh = chart.configure_mesh();
+    mesh.x_desc(&plot.x_label)
         .y_desc(&plot.y_label)
         .label_style((FONT, 13))
-        .axis_desc_style((FONT, 15))
-        .draw()
-        .map_err(drawing_failed)?;
+        .axis_desc_style((FONT, 15));
+    // The log axes' ticks are round numbers, written without trailing zeros.
+    if plot.log_x {
+        mesh.x_label_formatter(&tick_label);
+    }
+    if plot.log_y {
+        mesh.y_label_formatter(&tick_label);
+    }
+    mesh.draw().map_err(drawing_failed)?;
 
     for (index, series) in plot.series.iter().enumerate() {
         let colour = PALETTE[index % PALETTE.len()];
-        let (stroke, radius) = if series.highlight { (3, 5) } else { (1, 3) };
+        let stroke = if series.highlight { 3 } else { 1 };
+        let radius = marker_radius(series);
         let line = colour.stroke_width(stroke);
         let marker = colour.filled();
         if series.line {
@@ -241,17 +289,8 @@ where
                     + PathElement::new(vec![(0, 0), (swatch, 0)], line)
                     + Circle::new((swatch / 2, 0), radius, marker)
             });
-        // Above and to the right of the point, clear of a line through it; black because the
-        // light font in a pale series colour is hard to read.
-        let text = TextStyle::from((FONT, 12).into_font()).color(&BLACK);
-        let labels = series.points.iter().zip(&series.point_labels);
-        chart
-            .draw_series(labels.map(|(&point, label)| {
-                EmptyElement::at(point)
-                    + Text::new(label.clone(), (radius + 2, -radius - 14), text.clone())
-            }))
-            .map_err(drawing_failed)?;
     }
+    draw_point_labels(root, &chart, plot)?;
 
     if !plot.series.is_empty() {
         chart
@@ -264,6 +303,85 @@ where
             .map_err(drawing_failed)?;
     }
     Ok(())
+}
+
+/// A marker's radius: larger for a highlighted series.
+fn marker_radius(series: &Series) -> i32 {
+    if series.highlight {
+        5
+    } else {
+        3
+    }
+}
+
+/// The point labels, each beside its point where it overlaps no other label, no labelled point
+/// and not the legend, else left out ([`place_labels`]); black because the light font in a pale
+/// series colour is hard to read.
+fn draw_point_labels<X, Y>(
+    root: &DrawingArea<BitMapBackend<'_, RGBPixel>, plotters::coord::Shift>,
+    chart: &ChartContext<'_, BitMapBackend<'_, RGBPixel>, Cartesian2d<X, Y>>,
+    plot: &Plot,
+) -> Result<()>
+where
+    X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
+{
+    let text = TextStyle::from((FONT, 12).into_font()).color(&BLACK);
+    let mut requests = Vec::new();
+    let mut texts = Vec::new();
+    for series in &plot.series {
+        for (point, label) in series.points.iter().zip(&series.point_labels) {
+            requests.push(LabelRequest {
+                point: chart.backend_coord(point),
+                radius: marker_radius(series),
+                size: root
+                    .estimate_text_size(label, &text)
+                    .map_err(drawing_failed)?,
+            });
+            texts.push(label);
+        }
+    }
+    let (x, y) = chart.plotting_area().get_pixel_range();
+    let bounds = PixelBox {
+        x0: x.start,
+        y0: y.start,
+        x1: x.end,
+        y1: y.end,
+    };
+    let mut obstacles: Vec<PixelBox> = requests
+        .iter()
+        .map(|r| PixelBox::around(r.point, r.radius))
+        .collect();
+    obstacles.extend(legend_box(plot, bounds)?);
+    let placed = place_labels(&requests, bounds, &obstacles);
+    for (label, place) in texts.into_iter().zip(placed) {
+        if let Some(place) = place {
+            let element = Text::new(label.as_str(), (place.x0, place.y0), text.clone());
+            root.draw(&element).map_err(drawing_failed)?;
+        }
+    }
+    Ok(())
+}
+
+/// Where the legend will be: plotters' layout of `configure_series_labels` at the upper left
+/// (5 px from the plotting area's corner, 10 px margins, 30 px for the swatches).
+fn legend_box(plot: &Plot, area: PixelBox) -> Result<Option<PixelBox>> {
+    if plot.series.is_empty() {
+        return Ok(None);
+    }
+    let font: TextStyle = (FONT, 13).into_font().into();
+    let mut lines = MultiLineText::<_, &str>::new((0, 0), &font);
+    for series in &plot.series {
+        lines.push_line(series.label.as_str());
+    }
+    let (width, height) = lines.estimate_dimension().map_err(drawing_failed)?;
+    let (x0, y0) = (area.x0 + 5, area.y0 + 5);
+    Ok(Some(PixelBox {
+        x0,
+        y0,
+        x1: x0 + width + 30 + 20,
+        y1: y0 + height + 20,
+    }))
 }
 
 /// Registers the embedded font with plotters, once per process (its font table is global).

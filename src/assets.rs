@@ -116,6 +116,16 @@ pub struct SceneAssets {
 }
 
 impl SceneAssets {
+    /// Every mesh of `scene` that is the teapot tessellated at `level` instead (10 is the
+    /// committed mesh).
+    pub fn tessellate_teapot(&mut self, scene: &crate::scene::Scene, level: u32) {
+        for (source, mesh) in scene.meshes.iter().zip(&mut self.meshes) {
+            if *source == crate::scene::MeshSource::Teapot {
+                *mesh = crate::teapot::tessellate(level);
+            }
+        }
+    }
+
     pub fn load(scene: &Scene) -> Result<SceneAssets> {
         let mut teapot: Option<Mesh> = None;
         let mut load_teapot = || -> Result<Mesh> {

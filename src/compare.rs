@@ -5,32 +5,25 @@ use std::sync::Arc;
 
 use image::{GrayImage, RgbImage, RgbaImage};
 
-use crate::assets::SceneAssets;
 use crate::bench::stats::median;
 use crate::capture::Capture;
-use crate::frame::FrameState;
+use crate::frame_spec::FrameSpec;
 use crate::image_compare::{compare, Comparison};
 use crate::offscreen::{OffscreenRenderer, OffscreenSettings};
-use crate::scene::{Scene, Stage};
 use crate::vk::{Context, ContextOptions};
 use crate::wgpu_renderer::{WgpuRenderer, WgpuSettings};
 use crate::{Error, Result};
 
 #[derive(Clone, Debug)]
 pub struct CompareOptions {
-    pub scene: Scene,
-    pub stage: Stage,
+    /// What both backends draw: the frame `render` draws of these flags (`FrameSpec::frame`).
+    pub spec: FrameSpec,
     pub time: f32,
     pub width: u32,
     pub height: u32,
     pub samples: u32,
     /// Frames timed per backend (after two warm-up frames); medians are reported.
     pub frames: usize,
-    pub clip: crate::scene::ClipChoice,
-    /// Levels of reflection (`--depth`).
-    pub depth: u32,
-    /// Texture filtering and the reflection method, the same in both backends.
-    pub render: crate::render_options::RenderOptions,
     pub gpu: Option<String>,
     pub validation: bool,
 }
@@ -51,6 +44,10 @@ pub struct CompareReport {
     /// stencil aspect), and the pixel count inside the Vulkan mask.
     pub stencil_differing: usize,
     pub stencil_inside: usize,
+    /// Each stencil value met, with its pixel count in Vulkan's and in wgpu's stencil: the
+    /// recursion's values hold levels (`plan::LEVEL_BITS`, and the recorded level above them),
+    /// so that agreeing counts per value show every level compared.
+    pub stencil_values: Vec<(u8, usize, usize)>,
     pub vulkan: TimingSummary,
     pub wgpu: TimingSummary,
     pub vulkan_image: RgbaImage,
@@ -82,11 +79,12 @@ impl CompareReport {
              max channel difference    {}/255\n\
              pixels off by > 2/255     {:.4} %\n\
              stencil masks (MSAA 1)    {} ({} differing of {} inside)\n\
+             stencil values (MSAA 1)   {}\n\
              \n\
              median per frame          CPU record+submit   frame wall   GPU\n\
              Vulkan (ms)               {:>17}   {:>10}   {:>6}\n\
              wgpu (ms)                 {:>17}   {:>10}   {:>6}\n",
-            options.stage.number(),
+            options.spec.choices.stage.number(),
             options.time,
             options.width,
             options.height,
@@ -110,6 +108,7 @@ impl CompareReport {
             },
             self.stencil_differing,
             self.stencil_inside,
+            self.stencil_values_text(),
             ms(self.vulkan.cpu_ms),
             ms(self.vulkan.frame_ms),
             gpu(self.vulkan.gpu_ms),
@@ -119,42 +118,64 @@ impl CompareReport {
         )
     }
 
-    pub fn to_json(&self, options: &CompareOptions) -> String {
-        let opt = |v: Option<f64>| v.map_or("null".to_string(), |v| format!("{v}"));
-        let timing = |t: &TimingSummary| {
-            format!(
-                "{{\"cpu_ms\": {}, \"frame_ms\": {}, \"gpu_ms\": {}}}",
-                t.cpu_ms,
-                t.frame_ms,
-                opt(t.gpu_ms)
-            )
-        };
-        let c = &self.image;
-        format!(
-            "{{\"stage\": {}, \"time\": {}, \"width\": {}, \"height\": {}, \"msaa\": {}, \"frames\": {}, \
-             \"vulkan_device\": {:?}, \"wgpu_adapter\": {:?}, \"mean_flip\": {}, \"p99_flip\": {}, \
-             \"psnr_db\": {}, \"max_channel_difference\": {}, \"fraction_over_2_255\": {}, \
-             \"stencil_msaa\": 1, \"stencil_identical\": {}, \"stencil_differing_pixels\": {}, \
-             \"vulkan\": {}, \"wgpu\": {}}}",
-            options.stage.number(),
-            options.time,
-            options.width,
-            options.height,
-            options.samples,
-            options.frames,
-            self.vulkan_device,
-            self.wgpu_adapter,
-            c.mean_flip,
-            c.p99_flip,
-            if c.psnr_db.is_finite() { c.psnr_db.to_string() } else { "null".into() },
-            c.max_channel_difference,
-            c.fraction_over_2,
-            self.stencils_agree(),
-            self.stencil_differing,
-            timing(&self.vulkan),
-            timing(&self.wgpu),
-        )
+    /// "value: Vulkan pixels / wgpu pixels" for each stencil value met.
+    fn stencil_values_text(&self) -> String {
+        let values: Vec<String> = self
+            .stencil_values
+            .iter()
+            .map(|(v, vulkan, wgpu)| format!("{v:#04x}: {vulkan} / {wgpu} px"))
+            .collect();
+        values.join(", ")
     }
+
+    pub fn to_json(&self, options: &CompareOptions) -> String {
+        let timing = |t: &TimingSummary| serde_json::json!({"cpu_ms": t.cpu_ms, "frame_ms": t.frame_ms, "gpu_ms": t.gpu_ms});
+        let c = &self.image;
+        let values: Vec<_> = self
+            .stencil_values
+            .iter()
+            .map(
+                |(v, vulkan, wgpu)| serde_json::json!({"value": v, "vulkan": vulkan, "wgpu": wgpu}),
+            )
+            .collect();
+        serde_json::json!({
+            "stage": options.spec.choices.stage.number(),
+            "depth": options.spec.choices.depth,
+            "time": options.time,
+            "width": options.width,
+            "height": options.height,
+            "msaa": options.samples,
+            "frames": options.frames,
+            "vulkan_device": self.vulkan_device,
+            "wgpu_adapter": self.wgpu_adapter,
+            "mean_flip": c.mean_flip,
+            "p99_flip": c.p99_flip,
+            "psnr_db": c.psnr_db.is_finite().then_some(c.psnr_db),
+            "max_channel_difference": c.max_channel_difference,
+            "fraction_over_2_255": c.fraction_over_2,
+            "stencil_msaa": 1,
+            "stencil_identical": self.stencils_agree(),
+            "stencil_differing_pixels": self.stencil_differing,
+            "stencil_values": values,
+            "vulkan": timing(&self.vulkan),
+            "wgpu": timing(&self.wgpu),
+        })
+        .to_string()
+    }
+}
+
+/// Each stencil value met in `a` or `b`, with its pixel count in each.
+pub fn stencil_values(a: &GrayImage, b: &GrayImage) -> Vec<(u8, usize, usize)> {
+    let mut counts = [[0usize; 2]; 256];
+    for (p, q) in a.pixels().zip(b.pixels()) {
+        counts[p[0] as usize][0] += 1;
+        counts[q[0] as usize][1] += 1;
+    }
+    (0..=255u8)
+        .zip(counts)
+        .filter(|(_, [x, y])| x + y > 0)
+        .map(|(v, [x, y])| (v, x, y))
+        .collect()
 }
 
 fn summarize(captures: &[Capture]) -> TimingSummary {
@@ -192,7 +213,6 @@ pub fn stencil_difference(a: &GrayImage, b: &GrayImage) -> usize {
 /// broken state to the wgpu side to show the comparison catches it.
 pub fn run(
     options: &CompareOptions,
-    assets: &SceneAssets,
     wgpu_overrides: &[(crate::plan::PipelineId, crate::plan::PipelineState)],
 ) -> Result<CompareReport> {
     let ctx = Arc::new(Context::new(&ContextOptions::measuring(
@@ -200,17 +220,17 @@ pub fn run(
         options.validation,
     ))?);
     let log = ctx.validation_log();
-    let aspect = options.width as f32 / options.height as f32;
-    let frame = FrameState::new(&options.scene, options.stage, options.time, aspect)
-        .with_clip(options.clip)
-        .with_depth(options.depth);
+    let frame = options
+        .spec
+        .frame(options.time, (options.width, options.height));
+    let (assets, render) = (&options.spec.assets, options.spec.render);
     let vk_settings = OffscreenSettings {
         width: options.width,
         height: options.height,
         samples: options.samples,
         depth_format: None,
         stencil_readback: false,
-        render: options.render,
+        render,
     };
     let (vulkan_captures, vulkan_stencil) = {
         let mut offscreen = OffscreenRenderer::new(ctx.clone(), vk_settings, assets)?;
@@ -247,7 +267,7 @@ pub fn run(
         height: options.height,
         samples: options.samples,
         stencil_readback: false,
-        render: options.render,
+        render,
     };
     let mut wgpu = WgpuRenderer::new(
         gpu,
@@ -288,6 +308,7 @@ pub fn run(
         image: compare(&vulkan_image, &wgpu_image),
         stencil_differing: stencil_difference(&vulkan_stencil, &wgpu_stencil),
         stencil_inside: vulkan_stencil.pixels().filter(|p| p[0] == 1).count(),
+        stencil_values: stencil_values(&vulkan_stencil, &wgpu_stencil),
         vulkan: summarize(&vulkan_captures),
         wgpu: summarize(&wgpu_captures),
         vulkan_image,

@@ -62,6 +62,9 @@ pub struct FrameState {
     pub projection: DMat4,
     /// The light, eye-relative.
     pub light: DVec3,
+    /// `--lod auto`'s table where it chose the meshes: the recursion picks each view's meshes
+    /// with it.
+    pub lod: Option<crate::lod::ViewLod>,
 }
 
 /// One mirror of the frame, eye-relative.
@@ -153,22 +156,15 @@ pub(crate) fn world_through(
 impl MirrorView {
     /// A mirror of the scene, eye-relative for a camera at `eye`, with its texture's index.
     fn new(mirror: &crate::scene::Reflector, eye: DVec3, texture: u32) -> MirrorView {
-        let plane = mirror.plane().as_dvec4();
-        let plane = DVec4::new(
-            plane.x,
-            plane.y,
-            plane.z,
-            plane.w + plane.truncate().dot(eye),
-        );
-        let recentre = DMat4::from_translation(-eye);
+        // Eye-relative from the f64 placement: no term at the placement's magnitude is rounded.
+        let plane = mirror.plane_around(eye);
+        let mut model = mirror.model();
+        model.w_axis = (mirror.origin - eye).extend(1.0);
         MirrorView {
             plane,
-            corners: mirror.corners().map(|c| c.as_dvec3() - eye),
+            corners: mirror.corners().map(|c| c - eye),
             reflection: mirror::f64::reflection_matrix(plane),
-            ground: InstanceData::new(
-                recentre * mirror.model().as_dmat4(),
-                &crate::scene::Material::SEED,
-            ),
+            ground: InstanceData::new(model, &crate::scene::Material::SEED),
             alpha: mirror.alpha,
             fresnel: mirror.fresnel,
             texture,
@@ -192,7 +188,7 @@ fn world(clip_from_world: DMat4, world_transform: DMat4) -> WorldUniforms {
 
 impl FrameState {
     pub fn new(scene: &Scene, stage: Stage, time: f32, aspect: f32) -> FrameState {
-        let eye = scene.camera.eye.as_dvec3();
+        let eye = scene.camera.eye;
         // World → eye-relative world; every transform below ends in this frame.
         let recentre = DMat4::from_translation(-eye);
         let view = scene.camera.rotation_f64();
@@ -212,7 +208,7 @@ impl FrameState {
         let keep_relative = -plane_relative;
         let (oblique, oblique_conditioning) = oblique_clip(projection, view, keep_relative);
 
-        let light = scene.light.position.as_dvec3() - eye;
+        let light = scene.light.position - eye;
         let terms = [
             scene.light.emitted,
             scene.light.ambient,
@@ -259,6 +255,7 @@ impl FrameState {
             view,
             projection,
             light,
+            lod: None,
         }
         .with_roughness(scene.reflector.roughness)
     }
@@ -368,7 +365,7 @@ mod tests {
             .reflection_transform
             .transform_point3(real.as_dvec3())
             .as_vec3();
-        let eye_y = scene.camera.eye.y;
+        let eye_y = scene.camera.eye.y as f32;
         assert!(((real.y + eye_y) + (mirrored.y + eye_y) + 2.0).abs() < 1e-5);
         assert_eq!((real.x, real.z), (mirrored.x, mirrored.z));
     }

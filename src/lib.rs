@@ -18,6 +18,7 @@ pub mod coverage;
 pub mod culling;
 pub mod error;
 pub mod frame;
+pub mod frame_spec;
 pub mod fresnel;
 pub mod gloss;
 pub mod gpu_data;

@@ -8,7 +8,7 @@
 //! upper bound on how far the surface lies from the triangles (the surface's nearest point is at
 //! most that far).
 
-use glam::{DMat4, DVec3, DVec4};
+use glam::{DMat4, DVec4};
 
 use crate::assets::SceneAssets;
 use crate::culling::Sphere;
@@ -59,7 +59,7 @@ pub struct LevelMesh {
 }
 
 /// The levels of every mesh that has them (the teapot), and the budget.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Lod {
     /// Per mesh of the scene: its levels, coarsest first (empty: the mesh as it is).
     levels: Vec<Vec<LevelMesh>>,
@@ -117,53 +117,107 @@ impl Lod {
             .unwrap_or(levels.last().expect("a mesh with levels has at least one"))
     }
 
-    /// Chooses each object's mesh and its reflection's for `frame` on a target `height` pixels
-    /// high, and says how many triangles that draws (before culling).
+    /// Chooses each object's mesh and its reflection's (through the first mirror) for `frame`
+    /// on a target `height` pixels high, and keeps the table in the frame for the views the
+    /// plan makes through further mirrors (`ViewLod`); says how many triangles the two choices
+    /// draw (before culling).
     pub fn apply(&self, frame: &mut FrameState, height: u32) -> LodChoice {
-        let mut choice = LodChoice::default();
+        let base = frame.object_meshes.clone();
+        let mirror = &frame.mirrors[0];
+        let weight = view_weight([(mirror.alpha, mirror.fresnel)]);
+        let real = self.meshes_through(frame, &base, DMat4::IDENTITY, 1.0, height);
+        let reflected =
+            self.meshes_through(frame, &base, frame.reflection_transform, weight, height);
+        frame.object_meshes = real;
+        frame.reflected_meshes = reflected;
+        frame.lod = Some(ViewLod {
+            table: std::sync::Arc::new(self.clone()),
+            base_meshes: base,
+            height,
+        });
+        self.choice(frame)
+    }
+
+    /// Each object's mesh (its `base` mesh's level) in a view through `transform` (the real,
+    /// eye-relative world to the view's) whose image reaches the screen at `weight`: the
+    /// coarsest level whose error, at the object's nearest point, is within the budget over the
+    /// weight (a view seen through blended mirrors shows its error at that weight).
+    pub fn meshes_through(
+        &self,
+        frame: &FrameState,
+        base: &[u32],
+        transform: DMat4,
+        weight: f64,
+        height: u32,
+    ) -> Vec<u32> {
         let clip = frame.clip_from_world;
         // d(pixels)/d(position) at view depth w: the projection's vertical row over w.
         let row_y = clip.row(1).truncate().length() * height as f64 * 0.5;
         let row_w = clip.row(3);
-        let alpha = frame.real.light_terms[2] as f64;
-        // With Fresnel weighting the reflection's weight reaches 1 at grazing angles.
-        let fresnel = frame.real.light_terms[3] > 0.5;
-        let reflected_budget = if fresnel {
-            self.budget_px
-        } else if alpha < 1.0 {
-            self.budget_px / (1.0 - alpha)
+        let budget = if weight > 0.0 {
+            self.budget_px / weight
         } else {
             f64::INFINITY
         };
-        let reflection = frame.reflection_transform;
-        for i in 0..frame.objects.len() {
-            let base = frame.object_meshes[i] as usize;
-            let Some(levels) = self.levels.get(base).filter(|l| !l.is_empty()) else {
-                continue;
-            };
-            let model = frame.objects[i].model().as_dmat4();
-            let scale = max_scale(model);
-            let sphere = self.bounds[base];
-            let centre = model.transform_point3(sphere.center);
-            let radius = sphere.radius * scale;
-            let per_unit = |c: DVec3| {
-                let nearest = row_w.dot(DVec4::from((c, 1.0))) - radius * row_w.truncate().length();
-                if nearest <= 1e-6 {
+        (0..frame.objects.len())
+            .map(|i| {
+                let mesh = base[i] as usize;
+                let Some(levels) = self.levels.get(mesh).filter(|l| !l.is_empty()) else {
+                    return base[i];
+                };
+                let model = transform * frame.objects[i].model().as_dmat4();
+                let scale = max_scale(model);
+                let sphere = self.bounds[mesh];
+                let centre = model.transform_point3(sphere.center);
+                let radius = sphere.radius * scale;
+                let nearest =
+                    row_w.dot(DVec4::from((centre, 1.0))) - radius * row_w.truncate().length();
+                let per_unit = if nearest <= 1e-6 {
                     f64::INFINITY
                 } else {
                     row_y * scale / nearest
-                }
-            };
-            let real = Self::pick(levels, per_unit(centre), self.budget_px);
-            let mirrored = Self::pick(
-                levels,
-                per_unit(reflection.transform_point3(centre)),
-                reflected_budget,
-            );
-            frame.object_meshes[i] = real.mesh;
-            frame.reflected_meshes[i] = mirrored.mesh;
-            choice.real_triangles += triangles(real.level);
-            choice.reflected_triangles += triangles(mirrored.level);
+                };
+                Self::pick(levels, per_unit, budget).mesh
+            })
+            .collect()
+    }
+}
+
+/// The weight at which a view's image reaches the screen through `mirrors` (alpha, Fresnel):
+/// the product of each mirror's `1 − alpha`, a Fresnel-weighted mirror counting 1 (its weight
+/// reaches 1 at grazing angles).
+pub fn view_weight(mirrors: impl IntoIterator<Item = (f32, bool)>) -> f64 {
+    mirrors
+        .into_iter()
+        .map(|(alpha, fresnel)| if fresnel { 1.0 } else { 1.0 - alpha as f64 })
+        .product()
+}
+
+/// What a frame keeps of `--lod auto` for the views the plan makes: the table, each object's
+/// mesh as the scene names it, and the target's height.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ViewLod {
+    pub table: std::sync::Arc<Lod>,
+    pub base_meshes: Vec<u32>,
+    pub height: u32,
+}
+
+impl Lod {
+    /// What `frame`, its meshes chosen by [`Lod::apply`], draws of the objects that have levels.
+    pub fn choice(&self, frame: &FrameState) -> LodChoice {
+        let level_of = |mesh: u32| {
+            self.levels
+                .iter()
+                .flatten()
+                .find(|l| l.mesh == mesh)
+                .map(|l| l.level)
+        };
+        let mut choice = LodChoice::default();
+        for (&real, &mirrored) in frame.object_meshes.iter().zip(&frame.reflected_meshes) {
+            if let (Some(real), Some(mirrored)) = (level_of(real), level_of(mirrored)) {
+                choice.real_triangles += triangles(real);
+                choice.reflected_triangles += triangles(mirrored);
+            }
         }
         choice
     }

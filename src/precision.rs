@@ -23,10 +23,10 @@ pub struct DepthSteps {
 const TEAPOT_TOP: DVec3 = DVec3::new(0.0, 3.15, 0.0);
 
 pub fn depth_steps(scene: &Scene, time: f32, aspect: f32) -> DepthSteps {
-    let eye = scene.camera.eye.as_dvec3();
+    let eye = scene.camera.eye;
     let view = scene.camera.rotation_f64();
     let projection = scene.camera.projection_f64(aspect);
-    let plane = scene.reflector.plane().as_dvec4();
+    let plane = scene.reflector.plane();
     let reflection = mirror::f64::reflection_matrix(plane);
     let centre = reflection.transform_point3(
         scene.objects[0]

@@ -4,17 +4,20 @@
 
 use std::path::PathBuf;
 
-use glam::{DMat4, DVec3, Mat4, Vec3, Vec4};
+use glam::{DMat4, DVec3, DVec4, Mat4, Vec3};
 
 use crate::mirror;
 
 /// Cornflower blue, the seed's clear colour.
 pub const CLEAR_COLOR: [f32; 4] = [0.3921, 0.5843, 0.9294, 1.0];
 
+/// Positions in the scene are f64 (the camera's, the light's, the mirrors' origins and the
+/// objects'): a scene may lie anywhere within 10⁷ of the origin, where f32 would round them by up
+/// to half a unit, and every frame is composed around the eye from them (`crate::frame`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Camera {
-    pub eye: Vec3,
-    pub look_at: Vec3,
+    pub eye: DVec3,
+    pub look_at: DVec3,
     pub up: Vec3,
     pub fov_y_degrees: f32,
     pub near: f32,
@@ -22,8 +25,9 @@ pub struct Camera {
 }
 
 impl Camera {
+    /// The view matrix in f32, for a scene near the origin (tests and footprints).
     pub fn view(&self) -> Mat4 {
-        Mat4::look_at_rh(self.eye, self.look_at, self.up)
+        Mat4::look_at_rh(self.eye.as_vec3(), self.look_at.as_vec3(), self.up)
     }
 
     /// Vulkan clip space: depth 0..1, y down.
@@ -33,11 +37,7 @@ impl Camera {
 
     /// The view's rotation alone, for a world re-centred on the eye (`V · T(eye)`).
     pub fn rotation_f64(&self) -> DMat4 {
-        DMat4::look_at_rh(
-            DVec3::ZERO,
-            (self.look_at - self.eye).as_dvec3(),
-            self.up.as_dvec3(),
-        )
+        DMat4::look_at_rh(DVec3::ZERO, self.look_at - self.eye, self.up.as_dvec3())
     }
 
     pub fn projection_f64(&self, aspect: f32) -> DMat4 {
@@ -52,7 +52,7 @@ impl Camera {
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PointLight {
-    pub position: Vec3,
+    pub position: DVec3,
     /// Le, the emitted radiance scale.
     pub emitted: f32,
     /// La, the ambient scale.
@@ -82,7 +82,7 @@ impl Material {
 /// points to.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Reflector {
-    pub origin: Vec3,
+    pub origin: DVec3,
     pub u_edge: Vec3,
     pub v_edge: Vec3,
     /// Ground alpha: the weight of the texture over the reflection (with `fresnel`, at normal
@@ -97,30 +97,45 @@ pub struct Reflector {
 }
 
 impl Reflector {
-    /// The mirror plane `(n, d)`, `n` the unit front normal.
-    pub fn plane(&self) -> Vec4 {
-        mirror::plane_from_point_normal(self.origin, self.u_edge.cross(self.v_edge))
+    /// The unit front normal, `u_edge × v_edge` normalized in f64.
+    pub fn normal(&self) -> DVec3 {
+        self.u_edge
+            .as_dvec3()
+            .cross(self.v_edge.as_dvec3())
+            .normalize()
+    }
+
+    /// The mirror plane `(n, d)`, `n` the unit front normal, in a world whose origin is
+    /// `centre` (the eye, for a frame): computed from `origin − centre` in f64, so that it is
+    /// as exact far from the origin as near it.
+    pub fn plane_around(&self, centre: DVec3) -> DVec4 {
+        mirror::f64::plane_from_point_normal(self.origin - centre, self.normal())
+    }
+
+    /// The mirror plane `(n, d)` in the scene's world.
+    pub fn plane(&self) -> DVec4 {
+        self.plane_around(DVec3::ZERO)
     }
 
     /// Maps the unit quad (u, 0, v) onto the reflector: columns `u_edge`, the unit normal,
     /// `v_edge` and `origin`.
-    pub fn model(&self) -> Mat4 {
-        let normal = self.plane().truncate();
-        Mat4::from_cols(
-            self.u_edge.extend(0.0),
-            normal.extend(0.0),
-            self.v_edge.extend(0.0),
+    pub fn model(&self) -> DMat4 {
+        DMat4::from_cols(
+            self.u_edge.as_dvec3().extend(0.0),
+            self.normal().extend(0.0),
+            self.v_edge.as_dvec3().extend(0.0),
             self.origin.extend(1.0),
         )
     }
 
     /// Corners in the order (0,0), (1,0), (1,1), (0,1) of texture space.
-    pub fn corners(&self) -> [Vec3; 4] {
+    pub fn corners(&self) -> [DVec3; 4] {
+        let (u, v) = (self.u_edge.as_dvec3(), self.v_edge.as_dvec3());
         [
             self.origin,
-            self.origin + self.u_edge,
-            self.origin + self.u_edge + self.v_edge,
-            self.origin + self.v_edge,
+            self.origin + u,
+            self.origin + u + v,
+            self.origin + v,
         ]
     }
 }
@@ -130,21 +145,20 @@ impl Reflector {
     /// then y, then z, as objects are: `R = Rz·Ry·Rx`) from the unturned one, which stands in
     /// the xy plane facing +z with its u edge along +x and its v edge along +y. The seed's floor
     /// is the unturned mirror turned by −90° about x.
-    pub fn placed(centre: Vec3, rotation_degrees: Vec3, size: [f32; 2]) -> Reflector {
-        let rotation = rotation_of(rotation_degrees.as_dvec3()).as_mat4();
-        let rotation = glam::Mat3::from_mat4(rotation);
-        let u_edge = rotation * Vec3::X * size[0];
-        let v_edge = rotation * Vec3::Y * size[1];
+    pub fn placed(centre: DVec3, rotation_degrees: Vec3, size: [f32; 2]) -> Reflector {
+        let rotation = glam::DMat3::from_mat4(rotation_of(rotation_degrees.as_dvec3()));
+        let u_edge = (rotation * DVec3::X * size[0] as f64).as_vec3();
+        let v_edge = (rotation * DVec3::Y * size[1] as f64).as_vec3();
         Reflector {
-            origin: centre - 0.5 * (u_edge + v_edge),
+            origin: centre - 0.5 * (u_edge + v_edge).as_dvec3(),
             u_edge,
             v_edge,
             ..Scene::default().reflector
         }
     }
 
-    pub fn centre(&self) -> Vec3 {
-        self.origin + 0.5 * (self.u_edge + self.v_edge)
+    pub fn centre(&self) -> DVec3 {
+        self.origin + 0.5 * (self.u_edge + self.v_edge).as_dvec3()
     }
 }
 
@@ -191,7 +205,7 @@ pub struct Object {
     /// Index into [`Scene::meshes`].
     pub mesh: usize,
     /// Where the mesh's origin sits; the jump's height is added to y.
-    pub position: Vec3,
+    pub position: DVec3,
     /// Rotation in degrees about x, then y, then z (`R = Rz·Ry·Rx`).
     pub rotation_degrees: Vec3,
     pub scale: Vec3,
@@ -204,7 +218,7 @@ impl Object {
     pub fn seed_teapot() -> Object {
         Object {
             mesh: 0,
-            position: Vec3::new(0.0, 0.0, -3.0),
+            position: DVec3::new(0.0, 0.0, -3.0),
             rotation_degrees: Vec3::ZERO,
             scale: Vec3::splat(0.25),
             material: Material::SEED,
@@ -221,7 +235,7 @@ impl Object {
     /// matters far from the origin.
     pub fn model_f64(&self, time: f32) -> DMat4 {
         let lift = self.jump.map_or(0.0, |jump| jump.height(time) as f64);
-        let translation = self.position.as_dvec3() + DVec3::new(0.0, lift, 0.0);
+        let translation = self.position + DVec3::new(0.0, lift, 0.0);
         let rotation = rotation_of(self.rotation_degrees.as_dvec3());
         DMat4::from_translation(translation) * rotation * DMat4::from_scale(self.scale.as_dvec3())
     }
@@ -279,16 +293,16 @@ impl Scene {
         let cell = reflector.u_edge.length().min(reflector.v_edge.length()) / side as f32;
         // The seed's teapot is about 1.6 wide at scale 0.25.
         let scale = 0.25 * (cell / 1.8).min(1.0);
-        let floor = reflector.origin.y;
+        let floor = reflector.origin.y as f32;
         let golden = 0.618_034_f32;
         scene.objects = (0..count)
             .map(|i| {
                 let (u, v) = ((i % side) as f32 + 0.5, (i / side) as f32 + 0.5);
                 let base = reflector.origin
-                    + reflector.u_edge * (u / side as f32)
-                    + reflector.v_edge * (v / side as f32);
+                    + (reflector.u_edge * (u / side as f32)).as_dvec3()
+                    + (reflector.v_edge * (v / side as f32)).as_dvec3();
                 let mut object = Object::seed_teapot();
-                object.position = Vec3::new(base.x, 0.0, base.z);
+                object.position = DVec3::new(base.x, 0.0, base.z);
                 object.scale = Vec3::splat(scale);
                 object.jump = Some(Jump {
                     base_y: floor - 0.8 * scale / 0.25,
@@ -358,7 +372,7 @@ impl Scene {
     }
 
     /// Moves everything (camera, light, reflector, objects) by `offset`.
-    pub fn translate(&mut self, offset: Vec3) {
+    pub fn translate(&mut self, offset: DVec3) {
         self.camera.eye += offset;
         self.camera.look_at += offset;
         self.light.position += offset;
@@ -441,20 +455,20 @@ impl Default for Scene {
     fn default() -> Self {
         Scene {
             camera: Camera {
-                eye: Vec3::new(0.0, 0.0, 1.0),
-                look_at: Vec3::new(0.0, 0.0, -3.0),
+                eye: DVec3::new(0.0, 0.0, 1.0),
+                look_at: DVec3::new(0.0, 0.0, -3.0),
                 up: Vec3::Y,
                 fov_y_degrees: 65.0,
                 near: 0.1,
                 far: 50.0,
             },
             light: PointLight {
-                position: Vec3::new(2.0, 2.0, -2.0),
+                position: DVec3::new(2.0, 2.0, -2.0),
                 emitted: 2.0,
                 ambient: 0.2,
             },
             reflector: Reflector {
-                origin: Vec3::new(-2.0, -1.0, -1.0),
+                origin: DVec3::new(-2.0, -1.0, -1.0),
                 u_edge: Vec3::new(4.0, 0.0, 0.0),
                 v_edge: Vec3::new(0.0, 0.0, -4.0),
                 alpha: 0.5,
@@ -477,9 +491,9 @@ mod tests {
     #[test]
     fn defaults_are_the_seeds() {
         let scene = Scene::default();
-        assert_eq!(scene.reflector.plane(), Vec4::new(0.0, 1.0, 0.0, 1.0));
+        assert_eq!(scene.reflector.plane(), DVec4::new(0.0, 1.0, 0.0, 1.0));
         let corners = scene.reflector.corners();
-        assert_eq!(corners[2], Vec3::new(2.0, -1.0, -5.0));
+        assert_eq!(corners[2], DVec3::new(2.0, -1.0, -5.0));
         let jump = scene.objects[0].jump.unwrap();
         assert!((jump.height(0.0) + 1.8).abs() < 1e-6);
         assert!(jump.height(std::f32::consts::FRAC_PI_2).abs() < 1e-6);

@@ -7,7 +7,7 @@
 mod common;
 
 use common::*;
-use glam::Vec3;
+use glam::DVec3;
 use planar_reflector::frame::FrameState;
 use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::plan::{PassKind, PlanStats};
@@ -49,7 +49,7 @@ fn culled_equals_unculled(r: &mut OffscreenRenderer, frame: &FrameState, what: &
 /// portal, some teapots are off screen.
 fn grid() -> Scene {
     let mut scene = Scene::teapots(49);
-    scene.camera.eye = Vec3::new(0.0, 0.2, 0.4);
+    scene.camera.eye = DVec3::new(0.0, 0.2, 0.4);
     scene
 }
 
@@ -78,7 +78,7 @@ fn objects_behind_the_camera_are_skipped_in_both_passes() {
     with_validated_context(|ctx| {
         let mut scene = Scene::default();
         let mut behind = scene.objects[0];
-        behind.position = Vec3::new(0.3, 0.0, 6.0);
+        behind.position = DVec3::new(0.3, 0.0, 6.0);
         scene.objects.push(behind);
         let assets = assets_of(&scene);
         let mut r = OffscreenRenderer::new(ctx.clone(), settings(), &assets).unwrap();
@@ -104,10 +104,10 @@ fn submerged_objects_are_not_reflected_in_stage_4() {
 fn no_reflection_pass_when_the_mirror_is_behind_or_off_screen() {
     with_validated_context(|ctx| {
         let mut below = Scene::default();
-        below.camera.eye = Vec3::new(0.0, -1.6, 1.0);
-        below.camera.look_at = Vec3::new(0.0, -1.0, -3.0);
+        below.camera.eye = DVec3::new(0.0, -1.6, 1.0);
+        below.camera.look_at = DVec3::new(0.0, -1.0, -3.0);
         let mut away = Scene::default();
-        away.camera.look_at = Vec3::new(0.0, 1.5, 5.0);
+        away.camera.look_at = DVec3::new(0.0, 1.5, 5.0);
         let assets = assets_of(&below);
         let mut r = OffscreenRenderer::new(ctx.clone(), settings(), &assets).unwrap();
         for (scene, what) in [

@@ -27,11 +27,11 @@ fn scene(fresnel: bool, alpha: f32) -> Scene {
     scene.reflector.fresnel = fresnel;
     // A longer mirror and a higher camera than the seed's, so that the near ground is seen
     // steeply and the far edge at a grazing angle.
-    scene.reflector.origin = glam::Vec3::new(-4.0, -1.0, -1.0);
+    scene.reflector.origin = glam::DVec3::new(-4.0, -1.0, -1.0);
     scene.reflector.u_edge = glam::Vec3::new(8.0, 0.0, 0.0);
     scene.reflector.v_edge = glam::Vec3::new(0.0, 0.0, -20.0);
-    scene.camera.eye = glam::Vec3::new(0.0, 1.0, 0.5);
-    scene.camera.look_at = glam::Vec3::new(0.0, -1.0, -5.0);
+    scene.camera.eye = glam::DVec3::new(0.0, 1.0, 0.5);
+    scene.camera.look_at = glam::DVec3::new(0.0, -1.0, -5.0);
     scene
 }
 

@@ -402,6 +402,28 @@ fn a_tilted_mirror_and_the_recursive_frames_match_the_reference() {
     });
 }
 
+/// Nothing beyond a view's far plane is drawn, mirrors as objects: with the far plane at 9 the
+/// hall of mirrors' second image of the near mirror (some 13 away through the far one) lies
+/// beyond it, so the rasterizer clips that mirror and the reference must not draw it either.
+/// Held to the reference within the recursive frames' bounds above.
+#[test]
+fn a_mirror_beyond_a_views_far_plane_is_drawn_by_neither() {
+    let mut scene = facing_mirrors(0.6);
+    scene.camera.far = 9.0;
+    let assets = assets_of(&scene);
+    let reference = trace(&scene, &assets, 3);
+    let image = with_validated_context(|ctx| vulkan(ctx, &scene, &assets, 3));
+    let c = compare(&reference, &image);
+    let share = c.count_over(0.5) as f64 / (W * H) as f64;
+    println!(
+        "far plane 9: mean FLIP {:.4}, p99 {:.3}, over 0.5 {share:.4}",
+        c.mean_flip, c.p99_flip
+    );
+    assert!(c.mean_flip < 0.008, "mean FLIP {}", c.mean_flip);
+    assert!(c.p99_flip < 0.4, "p99 FLIP {}", c.p99_flip);
+    assert!(share < 0.001, "{share} over 0.5");
+}
+
 /// The wgpu backend executes the same recursive plan: its images agree with Vulkan's (at edges
 /// the two MSAA resolves may differ by a level or two) and its stencil, at one sample, is
 /// Vulkan's to the bit.

@@ -15,6 +15,7 @@ use planar_reflector::assets::SceneAssets;
 use planar_reflector::bench::measure;
 use planar_reflector::bench::setting::{AnyRenderer, Setting};
 use planar_reflector::frame::FrameState;
+use planar_reflector::frame_spec::FrameSpec;
 use planar_reflector::image_compare::compare;
 use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::plan::{state_of, PipelineId};
@@ -186,22 +187,23 @@ fn a_finer_search_tessellation_no_longer_changes_the_image() {
     );
 }
 
-/// The default setting at W × H, and its frame at t = 0.5 with the classes of its pixels.
+/// The default setting at W × H, its spec of `scene`, and its frame at t = 0.5 with the classes
+/// of its pixels.
 fn default_rendered(
     ctx: &Arc<planar_reflector::vk::Context>,
     scene: &Scene,
     assets: &planar_reflector::assets::SceneAssets,
-) -> (Setting, measure::Rendered) {
+) -> (FrameSpec, measure::Rendered) {
     let setting = Setting {
         width: W,
         height: H,
         ..Setting::DEFAULT
     };
-    let mut renderer = AnyRenderer::new(ctx, true, &setting, assets, None).unwrap();
+    let spec = setting.spec(&FrameSpec::new(scene.clone(), assets.clone()).unwrap());
+    let mut renderer = AnyRenderer::new(ctx, true, &setting, &spec).unwrap();
     let rendered =
-        measure::render_with_coverage(ctx, true, &mut renderer, &setting, scene, assets, 0.5)
-            .unwrap();
-    (setting, rendered)
+        measure::render_with_coverage(ctx, true, &mut renderer, &setting, &spec, 0.5).unwrap();
+    (spec, rendered)
 }
 
 #[test]
@@ -210,7 +212,7 @@ fn vulkan_is_within_the_error_budget_and_a_broken_blend_is_not() {
     let assets = assets_of(&scene);
     let reference = trace(&scene, &assets, 64, 64, 0, W, H);
     with_validated_context(|ctx| {
-        let (setting, rendered) = default_rendered(ctx, &scene, &assets);
+        let (spec, rendered) = default_rendered(ctx, &scene, &assets);
         let error = measure::error_against(&reference, &rendered);
         println!("{error:?}");
         assert!(error.flip_mean < 0.01, "mean FLIP {}", error.flip_mean);
@@ -240,12 +242,9 @@ fn vulkan_is_within_the_error_budget_and_a_broken_blend_is_not() {
                 &[(PipelineId::Ground, broken)],
             )
             .unwrap(),
-            H,
+            (W, H),
         );
-        let broken = renderer
-            .render(&setting.frame(frame(&scene, W, H)))
-            .unwrap()
-            .color;
+        let broken = renderer.render(&spec.frame(0.5, (W, H))).unwrap().color;
         drop(renderer);
         let c = compare(&reference.image, &broken);
         let reflection_pixels = reference

@@ -84,7 +84,7 @@ fn edge_width(image: &RgbaImage, x: f64, y: f64) -> (u32, f64) {
 
 /// The edge's widths near the contact and high up in `image`, a frame of `scene`.
 fn widths(image: &RgbaImage, scene: &Scene) -> [(u32, f64); 2] {
-    let (f, eye) = (frame(scene), scene.camera.eye.as_dvec3());
+    let (f, eye) = (frame(scene), scene.camera.eye);
     [NEAR_CONTACT, HIGH].map(|h| {
         let (x, y) = reflected_pixel(&f, eye, DVec3::new(LEFT_X, -1.0 + h, FRONT_Z));
         edge_width(image, x, y)
@@ -93,7 +93,7 @@ fn widths(image: &RgbaImage, scene: &Scene) -> [(u32, f64); 2] {
 
 /// The lobe's blur in pixels at height `h` above the mirror, at roughness `r`.
 fn lobe_sigma(scene: &Scene, r: f32, h: f64) -> f64 {
-    let h_eye = scene.camera.eye.y as f64 + 1.0;
+    let h_eye = scene.camera.eye.y + 1.0;
     let focal_y = 1.0 / (scene.camera.fov_y_degrees as f64 * 0.5).to_radians().tan();
     gloss::blur_pixels(r, h, h_eye, focal_y, H)
 }

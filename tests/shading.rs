@@ -15,6 +15,7 @@ use planar_reflector::assets::SceneAssets;
 use planar_reflector::bench::measure;
 use planar_reflector::bench::setting::{AnyRenderer, Backend, Setting};
 use planar_reflector::frame::FrameState;
+use planar_reflector::frame_spec::FrameSpec;
 use planar_reflector::gpu_data::MeshVertex;
 use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::plan::{state_of, PipelineId};
@@ -75,14 +76,14 @@ fn sphere(stacks: u32, slices: u32, keep: impl Fn(Vec3) -> bool) -> Mesh {
 /// `radius` (mirrored in x by a negative scale where `mirrored`), not jumping, lit from `light`.
 fn scene_of(centre: Vec3, radius: f32, light: Vec3, shininess: f32, mirrored: bool) -> Scene {
     let mut scene = Scene::default();
-    scene.light.position = light;
+    scene.light.position = light.as_dvec3();
     scene.meshes = vec![MeshSource::File {
         path: "generated sphere".into(),
         fit: false,
     }];
     scene.objects = vec![Object {
         mesh: 0,
-        position: centre,
+        position: centre.as_dvec3(),
         rotation_degrees: Vec3::ZERO,
         scale: Vec3::new(if mirrored { -radius } else { radius }, radius, radius),
         material: Material {
@@ -104,8 +105,8 @@ fn assets_with(mesh: Mesh) -> SceneAssets {
 /// The shading the model prescribes at a point of a surface seen from the eye (the origin of
 /// eye-relative space) along `-v`, in 8-bit levels.
 fn expected(scene: &Scene, n: DVec3, p: DVec3, v: DVec3) -> [f64; 3] {
-    let eye = scene.camera.eye.as_dvec3();
-    let light = scene.light.position.as_dvec3() - eye;
+    let eye = scene.camera.eye;
+    let light = scene.light.position - eye;
     let m = scene.objects[0].material;
     let l = (light - p).normalize();
     let h = (l + v).normalize();
@@ -125,7 +126,7 @@ fn expected(scene: &Scene, n: DVec3, p: DVec3, v: DVec3) -> [f64; 3] {
 /// within 70° of the view), with the normal, point and view direction there.
 fn sphere_pixels(scene: &Scene, frame: &FrameState) -> Vec<(u32, u32, DVec3, DVec3, DVec3)> {
     let world_from_clip = frame.clip_from_world.inverse();
-    let centre = (scene.objects[0].position - scene.camera.eye).as_dvec3();
+    let centre = scene.objects[0].position - scene.camera.eye;
     let radius = scene.objects[0].scale.y as f64;
     let mut pixels = Vec::new();
     for y in 0..H {
@@ -188,8 +189,8 @@ fn shade_sphere(mirrored: bool) {
                 .map(|c| (got[c] as f64 - want[c]).abs())
                 .fold(0.0, f64::max);
             errors.push(error);
-            let eye = scene.camera.eye.as_dvec3();
-            let l = (scene.light.position.as_dvec3() - eye - p).normalize();
+            let eye = scene.camera.eye;
+            let l = (scene.light.position - eye - p).normalize();
             if n.dot(l) < -0.05 && n.dot((l + v).normalize()) > 0.3 {
                 away += 1;
                 assert!(
@@ -257,10 +258,11 @@ fn the_inside_of_an_open_surface_is_lit_facing_the_viewer_in_the_reflection_too(
             height: H,
             ..Setting::DEFAULT
         };
+        let base = FrameSpec::new(scene.clone(), assets.clone()).unwrap();
         let error_of = |renderer: &mut AnyRenderer, setting: &Setting| {
+            let spec = setting.spec(&base);
             let rendered =
-                measure::render_with_coverage(ctx, true, renderer, setting, &scene, &assets, 0.5)
-                    .unwrap();
+                measure::render_with_coverage(ctx, true, renderer, setting, &spec, 0.5).unwrap();
             measure::error_against(&reference, &rendered)
         };
         let mut reflection = 0.0f32;
@@ -270,7 +272,7 @@ fn the_inside_of_an_open_surface_is_lit_facing_the_viewer_in_the_reflection_too(
                 depth_format: setting.depth_format.filter(|_| backend == Backend::Vulkan),
                 ..setting
             };
-            let mut renderer = AnyRenderer::new(ctx, true, &setting, &assets, None).unwrap();
+            let mut renderer = AnyRenderer::new(ctx, true, &setting, &setting.spec(&base)).unwrap();
             let good = error_of(&mut renderer, &setting);
             drop(renderer);
             let name = backend.name();
@@ -315,7 +317,7 @@ fn the_inside_of_an_open_surface_is_lit_facing_the_viewer_in_the_reflection_too(
                 &overrides,
             )
             .unwrap(),
-            H,
+            (W, H),
         );
         let bad = error_of(&mut broken, &setting);
         println!("mirrored front faces counter-clockwise: {bad:?}");

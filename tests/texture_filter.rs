@@ -30,8 +30,8 @@ fn grazing_scene() -> Scene {
     let mut scene = Scene::default();
     scene.objects.clear();
     scene.reflector.alpha = 1.0;
-    scene.camera.eye = glam::Vec3::new(0.0, -0.8, 0.0);
-    scene.camera.look_at = glam::Vec3::new(0.0, -1.0, -5.0);
+    scene.camera.eye = glam::DVec3::new(0.0, -0.8, 0.0);
+    scene.camera.look_at = glam::DVec3::new(0.0, -1.0, -5.0);
     scene
 }
 

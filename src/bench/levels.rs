@@ -9,8 +9,8 @@ use std::sync::Arc;
 use crate::assets::SceneAssets;
 use crate::bench::report::{progress_bar, Cell, Plot, Series, Table};
 use crate::bench::stats::median;
-use crate::frame::FrameState;
-use crate::scene::{ClipMethod, Scene, Stage};
+use crate::frame_spec::FrameSpec;
+use crate::scene::{ClipMethod, Scene};
 use crate::vk::{Context, ContextOptions};
 use crate::{Error, Result};
 
@@ -92,8 +92,8 @@ pub fn run(options: &LevelsOptions) -> Result<LevelsRun> {
     ))?);
     let log = ctx.validation_log();
     let device = ctx.gpu.name.clone();
-    let assets = SceneAssets::load(&options.scene)?;
-    let aspect = options.width as f32 / options.height as f32;
+    let spec = FrameSpec::new(options.scene.clone(), SceneAssets::load(&options.scene)?)?;
+    let size = (options.width, options.height);
     let bar = progress_bar((options.depths.len() * 2) as u64, "settings");
     let mut rows = Vec::new();
     for backend in Backend::ALL {
@@ -107,15 +107,13 @@ pub fn run(options: &LevelsOptions) -> Result<LevelsRun> {
             height: options.height,
             ..Setting::DEFAULT
         };
-        let mut renderer = AnyRenderer::new(&ctx, options.validation, &setting, &assets, None)?;
+        let mut renderer = AnyRenderer::new(&ctx, options.validation, &setting, &spec)?;
         for &depth in &options.depths {
+            let at_depth = spec.clone().with_depth(depth);
             bar.set_message(format!("{} depth {depth}", backend.name()));
             let mut captures = Vec::with_capacity(options.frames);
             for i in 0..options.warmup + options.frames {
-                let frame =
-                    FrameState::new(&options.scene, Stage::Oblique, frame_time(0.5, i), aspect)
-                        .with_depth(depth);
-                let capture = renderer.render(&frame)?;
+                let capture = renderer.render(&at_depth.frame(frame_time(0.5, i), size))?;
                 if i >= options.warmup {
                     captures.push(capture);
                 }

@@ -9,11 +9,9 @@ use image::RgbaImage;
 use super::setting::{AnyRenderer, Setting};
 use super::stats::{median, percentiles, Percentiles};
 use crate::accuracy::{self, Coverage, ErrorFigures};
-use crate::assets::SceneAssets;
-use crate::frame::FrameState;
+use crate::frame_spec::FrameSpec;
 use crate::plan::PlanStats;
 use crate::reference::ReferenceImage;
-use crate::scene::{Scene, Stage};
 use crate::vk::Context;
 use crate::{Error, Result};
 
@@ -47,12 +45,12 @@ pub struct Timing {
     pub stats: PlanStats,
 }
 
-/// Times `frames` frames of the animated scene from t = `start`, after `warmup` untimed ones.
+/// Times `frames` frames of `spec`'s animated scene from t = `start`, after `warmup` untimed
+/// ones, each the frame `render` draws at its time.
 pub fn time_frames(
     ctx: &Context,
     renderer: &mut AnyRenderer,
-    setting: &Setting,
-    scene: &Scene,
+    spec: &FrameSpec,
     start: f32,
     warmup: usize,
     frames: usize,
@@ -62,16 +60,10 @@ pub fn time_frames(
             "at least one frame must be timed".into(),
         ));
     }
-    let aspect = setting.width as f32 / setting.height as f32;
     let (mut gpu, mut cpu, mut wall) = (Vec::new(), Vec::new(), Vec::new());
     let mut stats = PlanStats::default();
     for i in 0..warmup + frames {
-        let frame = setting.frame(FrameState::new(
-            scene,
-            Stage::Oblique,
-            frame_time(start, i),
-            aspect,
-        ));
+        let frame = spec.frame(frame_time(start, i), renderer.size());
         let capture = renderer.render(&frame)?;
         if i >= warmup {
             gpu.extend(capture.timing.gpu_ms);
@@ -100,32 +92,26 @@ pub struct Rendered {
     pub coverage: Vec<Coverage>,
 }
 
-/// Renders `scene` at `time` with `renderer`, and the class scene with and without the
+/// Renders `spec`'s frame at `time` with `renderer`, and the class scene with and without the
 /// reflection with a second renderer of the same setting (its texture differs).
 pub fn render_with_coverage(
     ctx: &Arc<Context>,
     validation: bool,
     renderer: &mut AnyRenderer,
     setting: &Setting,
-    scene: &Scene,
-    assets: &SceneAssets,
+    spec: &FrameSpec,
     time: f32,
 ) -> Result<Rendered> {
-    let aspect = setting.width as f32 / setting.height as f32;
-    let frame = |scene: &Scene| setting.frame(FrameState::new(scene, Stage::Oblique, time, aspect));
-    let image = renderer.render(&frame(scene))?.color;
-    let class_scene = accuracy::class_scene(scene);
-    let mut class_renderer = AnyRenderer::new(
-        ctx,
-        validation,
-        setting,
-        &accuracy::class_assets(assets),
-        renderer.lod().cloned(),
-    )?;
-    let with = class_renderer.render(&frame(&class_scene))?.color;
-    let without = class_renderer
-        .render(&frame(&class_scene).without_reflection())?
-        .color;
+    let size = renderer.size();
+    let image = renderer.render(&spec.frame(time, size))?.color;
+    let classes = spec.with_scene(
+        accuracy::class_scene(&spec.scene),
+        accuracy::class_assets(&spec.assets),
+    );
+    let mut class_renderer = AnyRenderer::new(ctx, validation, setting, &classes)?;
+    let frame = classes.frame(time, size);
+    let with = class_renderer.render(&frame)?.color;
+    let without = class_renderer.render(&frame.without_reflection())?.color;
     Ok(Rendered {
         image,
         coverage: accuracy::coverage_from_class_renders(&with, &without),
@@ -148,39 +134,29 @@ pub struct Frames {
     pub timed: usize,
 }
 
-/// The whole measurement of `setting` (a renderer made for it from `assets`, already at its
-/// level, with `lod` for `auto`): times over the animation, then the frame at `frames.time`
-/// against `reference`. The one path the sweep and `compare --against reference` share.
-#[allow(clippy::too_many_arguments)]
+/// The whole measurement of `spec`'s frames by a renderer of `setting` (its backend, samples,
+/// depth format and size): times over the animation, then the frame at `frames.time` against
+/// `reference`. The one path the sweep and `compare --against reference` share; what is drawn
+/// is `spec.frame`, as `render` draws it.
 pub fn measure_setting(
     ctx: &Arc<Context>,
     validation: bool,
     setting: &Setting,
-    scene: &Scene,
-    assets: &SceneAssets,
-    lod: Option<crate::lod::Lod>,
+    spec: &FrameSpec,
     reference: &ReferenceImage,
     frames: Frames,
 ) -> Result<Measured> {
-    let mut renderer = AnyRenderer::new(ctx, validation, setting, assets, lod)?;
+    let mut renderer = AnyRenderer::new(ctx, validation, setting, spec)?;
     let timing = time_frames(
         ctx,
         &mut renderer,
-        setting,
-        scene,
+        spec,
         frames.time,
         frames.warmup,
         frames.timed,
     )?;
-    let rendered = render_with_coverage(
-        ctx,
-        validation,
-        &mut renderer,
-        setting,
-        scene,
-        assets,
-        frames.time,
-    )?;
+    let rendered =
+        render_with_coverage(ctx, validation, &mut renderer, setting, spec, frames.time)?;
     let error = error_against(reference, &rendered);
     Ok(Measured {
         timing,

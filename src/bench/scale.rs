@@ -17,9 +17,9 @@ use crate::assets::{self, SceneAssets};
 use crate::bench::report::{progress_bar, Cell, Plot, Series, Table};
 use crate::bench::stats::{median, percentiles, Percentiles};
 use crate::capture::Capture;
-use crate::frame::FrameState;
+use crate::frame_spec::FrameSpec;
 use crate::plan::{DrawCounts, PlanStats};
-use crate::scene::{ClipMethod, Scene, Stage};
+use crate::scene::{ClipMethod, Scene};
 use crate::teapot;
 use crate::vk::{Context, ContextOptions};
 use crate::{Error, Result};
@@ -109,11 +109,11 @@ pub fn run(options: &ScaleOptions, mut on_row: impl FnMut(&[ScaleRow])) -> Resul
         meshes: vec![teapot::tessellate(options.level)],
         textures: vec![assets::load_texture(&assets::default_texture_path())?],
     };
-    let aspect = options.width as f32 / options.height as f32;
+    let size = (options.width, options.height);
     let bar = progress_bar((options.counts.len() * 4) as u64, "settings");
     let mut rows = Vec::new();
     for &n in &options.counts {
-        let scene = Scene::teapots(n);
+        let scene = FrameSpec::new(Scene::teapots(n), assets.clone())?;
         for backend in Backend::ALL {
             let setting = Setting {
                 backend,
@@ -129,7 +129,11 @@ pub fn run(options: &ScaleOptions, mut on_row: impl FnMut(&[ScaleRow])) -> Resul
                 width: options.width,
                 height: options.height,
             };
-            let mut renderer = AnyRenderer::new(&ctx, options.validation, &setting, &assets, None)?;
+            let spec = FrameSpec {
+                render: setting.render(),
+                ..scene.clone()
+            };
+            let mut renderer = AnyRenderer::new(&ctx, options.validation, &setting, &spec)?;
             for reflection in [true, false] {
                 bar.set_message(format!(
                     "{} N={n} reflection {}",
@@ -140,8 +144,7 @@ pub fn run(options: &ScaleOptions, mut on_row: impl FnMut(&[ScaleRow])) -> Resul
                 let mut scene_ms = Vec::with_capacity(options.frames);
                 for i in 0..options.warmup + options.frames {
                     let started = Instant::now();
-                    let mut frame =
-                        FrameState::new(&scene, Stage::Oblique, frame_time(0.5, i), aspect);
+                    let mut frame = spec.frame(frame_time(0.5, i), size);
                     if !reflection {
                         frame = frame.without_reflection();
                     }

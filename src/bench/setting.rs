@@ -7,9 +7,9 @@ use crate::render_options::RenderOptions;
 use crate::texture_filter::TextureFilter;
 use std::sync::Arc;
 
-use crate::assets::SceneAssets;
 use crate::capture::Capture;
 use crate::frame::FrameState;
+use crate::frame_spec::{FrameChoices, FrameSpec};
 use crate::lod::{self, Lod};
 use crate::offscreen::{OffscreenRenderer, OffscreenSettings};
 use crate::scene::{ClipChoice, ClipMethod};
@@ -170,30 +170,37 @@ impl Setting {
         parts.join(" ")
     }
 
-    /// The scene's assets with the teapot (every mesh that is the teapot) at this level; for
-    /// `auto`, with every level appended and the table that picks them.
-    pub fn assets(
-        &self,
-        scene: &crate::scene::Scene,
-        assets: &SceneAssets,
-    ) -> (SceneAssets, Option<Lod>) {
-        let mut assets = assets.clone();
+    /// `base` as this setting draws it: the teapot (every mesh that is the teapot) at this
+    /// setting's level (for `auto`, every level and the table that picks them), the clip method
+    /// forced, this roughness, filter, method and scale. The sweep measures this spec's frames;
+    /// `render` with [`Setting::render_flags`] draws the same.
+    pub fn spec(&self, base: &FrameSpec) -> FrameSpec {
+        let scene = &base.scene;
+        let mut assets = base.assets.clone();
         let level = match self.level {
             Level::Fixed(level) => level,
             Level::Auto { .. } => teapot::DEFAULT_LEVEL,
         };
-        for (source, mesh) in scene.meshes.iter().zip(&mut assets.meshes) {
-            if *source == crate::scene::MeshSource::Teapot {
-                *mesh = teapot::tessellate(level);
-            }
-        }
-        match self.level {
+        assets.tessellate_teapot(scene, level);
+        let (assets, lod) = match self.level {
             Level::Fixed(_) => (assets, None),
             Level::Auto { budget_centipixels } => {
                 let budget = budget_centipixels as f64 / 100.0;
                 let (extended, lod) = Lod::new(scene, &assets, budget);
                 (extended, Some(lod))
             }
+        };
+        let mut scene = scene.clone();
+        scene.reflector.roughness = self.roughness.value();
+        FrameSpec {
+            scene,
+            choices: FrameChoices {
+                clip: ClipChoice::Forced(self.clip),
+                ..base.choices
+            },
+            render: self.render(),
+            assets,
+            lod,
         }
     }
 
@@ -206,19 +213,62 @@ impl Setting {
         }
     }
 
-    /// `frame` with this setting's clip method and roughness.
-    pub fn frame(&self, frame: FrameState) -> FrameState {
-        frame
-            .with_clip(ClipChoice::Forced(self.clip))
-            .with_roughness(self.roughness.value())
+    /// The flags of `reflector render` that draw this setting's frame of a scene (`--scene`
+    /// and `--time` aside): what a reader runs to see a row of the sweep.
+    pub fn render_flags(&self) -> Vec<String> {
+        let mut flags = vec![
+            format!("--backend={}", self.backend.name()),
+            format!("--msaa={}", self.samples),
+            format!("--size={}x{}", self.width, self.height),
+            format!(
+                "--clip={}",
+                match self.clip {
+                    ClipMethod::Oblique => "oblique",
+                    ClipMethod::ClipDistance => "clip-distance",
+                    ClipMethod::Discard => "discard",
+                    ClipMethod::None => "none",
+                }
+            ),
+            format!("--texture-filter={}", self.texture_filter.name()),
+            format!(
+                "--method={}",
+                match self.method {
+                    ReflectionMethod::Stencil => "stencil",
+                    ReflectionMethod::Texture => "texture",
+                }
+            ),
+            format!("--reflection-scale={}", self.reflection_scale.value()),
+            format!("--roughness={}", self.roughness.value()),
+        ];
+        if let Some(format) = self.depth_format {
+            flags.push(format!(
+                "--depth-format={}",
+                match format {
+                    DepthFormat::D24S8 => "d24s8",
+                    DepthFormat::D32S8 => "d32s8",
+                }
+            ));
+        }
+        // The sweep tessellates the teapot at every level, the default's included.
+        match self.level {
+            Level::Fixed(level) => flags.push(format!("--teapot-level={level}")),
+            Level::Auto { budget_centipixels } => {
+                flags.push(format!("--teapot-level={}", teapot::DEFAULT_LEVEL));
+                flags.push("--lod=auto".into());
+                flags.push(format!(
+                    "--lod-budget={}",
+                    budget_centipixels as f64 / 100.0
+                ));
+            }
+        }
+        flags
     }
 }
 
-/// A renderer of either backend, and the level-of-detail table it applies to every frame.
+/// A renderer of either backend at a setting's samples, depth format and size.
 pub struct AnyRenderer {
     inner: Inner,
-    lod: Option<Lod>,
-    height: u32,
+    size: (u32, u32),
 }
 
 pub enum Inner {
@@ -227,45 +277,36 @@ pub enum Inner {
 }
 
 impl AnyRenderer {
-    /// A renderer for `setting` drawing `assets` (already at the setting's level, with `lod`'s
-    /// levels for `auto`); wgpu runs on the device `ctx` chose.
+    /// A renderer of `setting`'s backend, samples, depth format and size that draws `spec`'s
+    /// frames: its assets, with its render options; wgpu runs on the device `ctx` chose.
     pub fn new(
         ctx: &Arc<Context>,
         validation: bool,
         setting: &Setting,
-        assets: &SceneAssets,
-        lod: Option<Lod>,
+        spec: &FrameSpec,
     ) -> Result<AnyRenderer> {
-        let inner = Inner::new(ctx, validation, setting, assets)?;
+        let inner = Inner::new(ctx, validation, setting, spec)?;
         Ok(AnyRenderer {
             inner,
-            lod,
-            height: setting.height,
+            size: (setting.width, setting.height),
         })
     }
 
     /// A renderer that is already made (one with a deliberately broken state, in tests).
-    pub fn from_vulkan(renderer: OffscreenRenderer, height: u32) -> AnyRenderer {
+    pub fn from_vulkan(renderer: OffscreenRenderer, size: (u32, u32)) -> AnyRenderer {
         AnyRenderer {
             inner: Inner::Vulkan(Box::new(renderer)),
-            lod: None,
-            height,
+            size,
         }
     }
 
-    pub fn lod(&self) -> Option<&Lod> {
-        self.lod.as_ref()
+    /// The target's size.
+    pub fn size(&self) -> (u32, u32) {
+        self.size
     }
 
     pub fn render(&mut self, frame: &FrameState) -> Result<Capture> {
-        match &self.lod {
-            Some(lod) => {
-                let mut frame = frame.clone();
-                lod.apply(&mut frame, self.height);
-                self.inner.render(&frame)
-            }
-            None => self.inner.render(frame),
-        }
+        self.inner.render(frame)
     }
 
     /// Device memory held: the Vulkan allocator's total (shared by the context), or what wgpu
@@ -283,7 +324,7 @@ impl Inner {
         ctx: &Arc<Context>,
         validation: bool,
         setting: &Setting,
-        assets: &SceneAssets,
+        spec: &FrameSpec,
     ) -> Result<Inner> {
         Ok(match setting.backend {
             Backend::Vulkan => Inner::Vulkan(Box::new(OffscreenRenderer::new(
@@ -294,9 +335,9 @@ impl Inner {
                     samples: setting.samples,
                     depth_format: setting.depth_format,
                     stencil_readback: false,
-                    render: setting.render(),
+                    render: spec.render,
                 },
-                assets,
+                &spec.assets,
             )?)),
             Backend::Wgpu => Inner::Wgpu(Box::new(WgpuRenderer::new(
                 Some(ctx.gpu.name.as_str()),
@@ -306,9 +347,9 @@ impl Inner {
                     height: setting.height,
                     samples: setting.samples,
                     stencil_readback: false,
-                    render: setting.render(),
+                    render: spec.render,
                 },
-                assets,
+                &spec.assets,
                 &[],
             )?)),
         })

@@ -22,11 +22,10 @@ use super::report::{progress_bar, Cell, Plot, Series, Table};
 use super::setting::Hundredths;
 use super::setting::{Backend, Level, Setting};
 use crate::accuracy::ErrorFigures;
-use crate::assets::SceneAssets;
-use crate::frame::FrameState;
+use crate::frame_spec::FrameSpec;
 use crate::plan::ReflectionMethod;
 use crate::reference::{ReferenceImage, ReferenceOptions, ReferenceScene};
-use crate::scene::{ClipMethod, Scene, Stage};
+use crate::scene::ClipMethod;
 use crate::texture_filter::TextureFilter;
 use crate::vk::{Context, ContextOptions, DepthFormat};
 use crate::Result;
@@ -55,6 +54,8 @@ pub struct SweepOptions {
     pub time: f32,
     pub reference: ReferenceOptions,
     pub reference_level: u32,
+    /// One frame size for every setting in place of the sweep's sizes.
+    pub size: Option<(u32, u32)>,
     pub gpu: Option<String>,
     pub validation: bool,
 }
@@ -68,6 +69,7 @@ impl SweepOptions {
             time: 0.5,
             reference: ReferenceOptions::default(),
             reference_level: crate::reference::DEFAULT_LEVEL,
+            size: None,
             gpu: None,
             validation: false,
         }
@@ -235,11 +237,70 @@ pub struct SweepRun {
     pub reference_triangles: usize,
 }
 
-/// Runs the sweep over `scene`; `on_row` sees the rows so far after each setting.
+/// The reference images of a sweep, traced once per size and roughness (the reference traces
+/// the rough mirror's lobe), with the seconds each sharp one took.
+pub struct References {
+    scene: ReferenceScene,
+    images: BTreeMap<((u32, u32), u32), ReferenceImage>,
+    /// Per resolution, the seconds the sharp reference took to trace.
+    pub seconds: Vec<((u32, u32), f64)>,
+}
+
+impl References {
+    pub fn new(base: &FrameSpec, level: u32) -> Result<References> {
+        Ok(References {
+            scene: ReferenceScene::new(&base.scene, &base.assets, level)?,
+            images: BTreeMap::new(),
+            seconds: Vec::new(),
+        })
+    }
+
+    /// The reference of `spec`'s frame at `time` for `setting`'s size and roughness.
+    fn get(
+        &mut self,
+        setting: &Setting,
+        spec: &FrameSpec,
+        time: f32,
+        options: &ReferenceOptions,
+    ) -> Result<&ReferenceImage> {
+        let size = (setting.width, setting.height);
+        let key = (size, setting.roughness.0);
+        if let std::collections::btree_map::Entry::Vacant(slot) = self.images.entry(key) {
+            let started = Instant::now();
+            let frame = spec.traced_frame(time, size);
+            slot.insert(self.scene.render(&frame, size.0, size.1, options)?);
+            if setting.roughness == Hundredths::ZERO {
+                self.seconds.push((size, started.elapsed().as_secs_f64()));
+            }
+        }
+        Ok(&self.images[&key])
+    }
+}
+
+/// One row of the sweep: `setting`'s spec of `base` (`Setting::spec`, the frame `render` draws
+/// with `Setting::render_flags`), timed and measured against its reference.
+pub fn measure_row(
+    ctx: &Arc<Context>,
+    validation: bool,
+    options: &SweepOptions,
+    base: &FrameSpec,
+    setting: &Setting,
+    references: &mut References,
+) -> Result<measure::Measured> {
+    let spec = setting.spec(base);
+    let reference = references.get(setting, &spec, options.time, &options.reference)?;
+    let frames = measure::Frames {
+        time: options.time,
+        warmup: options.warmup,
+        timed: options.frames,
+    };
+    measure::measure_setting(ctx, validation, setting, &spec, reference, frames)
+}
+
+/// Runs the sweep over `base`'s scene; `on_row` sees the rows so far after each setting.
 pub fn run(
     options: &SweepOptions,
-    scene: &Scene,
-    assets: &SceneAssets,
+    base: &FrameSpec,
     mut on_row: impl FnMut(&[SweepRow]),
 ) -> Result<SweepRun> {
     let ctx = Arc::new(Context::new(&ContextOptions::measuring(
@@ -252,49 +313,33 @@ pub fn run(
         .into_iter()
         .filter(|&f| ctx.choose_depth_format(Some(f), false).is_ok())
         .collect();
-    let settings = settings(
+    let mut settings = settings(
         options.quick,
         &ctx.supported_sample_counts(),
         ctx.shader_clip_distance,
         &depth_formats,
     );
-    let reference_scene = ReferenceScene::new(scene, assets, options.reference_level)?;
-    // One reference per size and roughness (the reference traces the rough mirror's lobe).
-    let mut references: BTreeMap<((u32, u32), u32), ReferenceImage> = BTreeMap::new();
-    let mut reference_seconds = Vec::new();
+    if let Some((width, height)) = options.size {
+        let mut sized: Vec<Setting> = Vec::new();
+        for setting in settings {
+            let setting = Setting {
+                width,
+                height,
+                ..setting
+            };
+            if !sized.contains(&setting) {
+                sized.push(setting);
+            }
+        }
+        settings = sized;
+    }
+    let mut references = References::new(base, options.reference_level)?;
     let bar = progress_bar(settings.len() as u64, "settings");
     let mut rows = Vec::new();
     for setting in settings {
         let size = (setting.width, setting.height);
-        let key = (size, setting.roughness.0);
-        if let std::collections::btree_map::Entry::Vacant(slot) = references.entry(key) {
-            bar.set_message(format!("reference {}x{}", size.0, size.1));
-            let started = Instant::now();
-            let aspect = size.0 as f32 / size.1 as f32;
-            let frame = FrameState::new(scene, Stage::Oblique, options.time, aspect)
-                .with_roughness(setting.roughness.value());
-            slot.insert(reference_scene.render(&frame, size.0, size.1, &options.reference)?);
-            if setting.roughness == Hundredths::ZERO {
-                reference_seconds.push((size, started.elapsed().as_secs_f64()));
-            }
-        }
         bar.set_message(format!("{} {}x{}", setting.label(), size.0, size.1));
-        let (level_assets, lod) = setting.assets(scene, assets);
-        let frames = measure::Frames {
-            time: options.time,
-            warmup: options.warmup,
-            timed: options.frames,
-        };
-        let measured = measure::measure_setting(
-            &ctx,
-            validation,
-            &setting,
-            scene,
-            &level_assets,
-            lod,
-            &references[&key],
-            frames,
-        )?;
+        let measured = measure_row(&ctx, validation, options, base, &setting, &mut references)?;
         let (timing, error) = (measured.timing, measured.error);
         rows.push(SweepRow {
             setting,
@@ -311,8 +356,8 @@ pub fn run(
         rows,
         device,
         options: options.clone(),
-        reference_seconds,
-        reference_triangles: reference_scene.triangle_count(),
+        reference_seconds: references.seconds,
+        reference_triangles: references.scene.triangle_count(),
     })
 }
 

@@ -10,7 +10,6 @@ use anyhow::{bail, Result};
 use planar_reflector::accuracy::ErrorFigures;
 use planar_reflector::bench::measure::{self, Timing};
 use planar_reflector::bench::setting::{Backend, Hundredths, Level, Setting};
-use planar_reflector::frame::FrameState;
 use planar_reflector::image_compare::difference_image;
 use planar_reflector::output::write_png;
 use planar_reflector::reference::ReferenceScene;
@@ -18,7 +17,8 @@ use planar_reflector::scene::{ClipMethod, Stage};
 use planar_reflector::teapot;
 use planar_reflector::vk::{Context, ContextOptions};
 
-use super::args::{CompareArgs, Frame};
+use super::args::CompareArgs;
+use planar_reflector::frame_spec::FrameSpec;
 use planar_reflector::texture_filter::TextureFilter;
 
 struct Row {
@@ -27,12 +27,12 @@ struct Row {
     timing: Timing,
 }
 
-pub(crate) fn compare(args: &CompareArgs, frame: Frame) -> Result<()> {
+pub(crate) fn compare(args: &CompareArgs, spec: FrameSpec) -> Result<()> {
     let f = &args.frame;
-    if frame.stage != Stage::Oblique {
+    if spec.choices.stage != Stage::Oblique {
         bail!(
             "the reference renders the finished technique, stage 4 (got --stage {})",
-            frame.stage.number()
+            spec.choices.stage.number()
         );
     }
     let (width, height) = f.size;
@@ -42,15 +42,19 @@ pub(crate) fn compare(args: &CompareArgs, frame: Frame) -> Result<()> {
     ))?);
     let log = ctx.validation_log();
     let validation = ctx.validation_enabled();
-    let aspect = width as f32 / height as f32;
-    let state = FrameState::new(&frame.scene, Stage::Oblique, f.time, aspect)
-        .with_clip(frame.clip)
-        .with_depth(frame.depth);
+    // The frame the rasterizers draw is `render`'s for these flags (`FrameSpec::frame`); the
+    // reference traces the same frame's exact surfaces.
+    let state = spec.frame(f.time, f.size);
 
     let started = Instant::now();
     let reference_scene =
-        ReferenceScene::new(&frame.scene, &frame.assets, args.reference.reference_level)?;
-    let reference = reference_scene.render(&state, width, height, &args.reference.options())?;
+        ReferenceScene::new(&spec.scene, &spec.assets, args.reference.reference_level)?;
+    let reference = reference_scene.render(
+        &spec.traced_frame(f.time, f.size),
+        width,
+        height,
+        &args.reference.options(),
+    )?;
     let traced_s = started.elapsed().as_secs_f64();
 
     let mut rows = Vec::new();
@@ -60,7 +64,12 @@ pub(crate) fn compare(args: &CompareArgs, frame: Frame) -> Result<()> {
         let setting = Setting {
             backend,
             samples: f.msaa,
-            level: Level::Fixed(teapot::DEFAULT_LEVEL),
+            level: match &spec.lod {
+                Some(lod) => Level::Auto {
+                    budget_centipixels: (lod.budget_px * 100.0).round() as u32,
+                },
+                None => Level::Fixed(teapot::DEFAULT_LEVEL),
+            },
             depth_format: match backend {
                 Backend::Vulkan => Some(ctx.choose_depth_format(None, false)?),
                 Backend::Wgpu => None,
@@ -68,13 +77,13 @@ pub(crate) fn compare(args: &CompareArgs, frame: Frame) -> Result<()> {
             clip: state
                 .clip_method(clip_distance)
                 .unwrap_or(ClipMethod::Oblique),
-            texture_filter: frame
+            texture_filter: spec
                 .render
                 .texture_filter
                 .unwrap_or(TextureFilter::resolve(None, ctx.sampler_anisotropy)?),
-            method: frame.render.method,
-            reflection_scale: Hundredths::of(frame.render.reflection_scale),
-            roughness: Hundredths::of(frame.scene.reflector.roughness),
+            method: spec.render.method,
+            reflection_scale: Hundredths::of(spec.render.reflection_scale),
+            roughness: Hundredths::of(spec.scene.reflector.roughness),
             width,
             height,
         };
@@ -83,16 +92,8 @@ pub(crate) fn compare(args: &CompareArgs, frame: Frame) -> Result<()> {
             warmup: 2,
             timed: args.frames as usize,
         };
-        let measured = measure::measure_setting(
-            &ctx,
-            validation,
-            &setting,
-            &frame.scene,
-            &frame.assets,
-            frame.lod.clone(),
-            &reference,
-            frames,
-        )?;
+        let measured =
+            measure::measure_setting(&ctx, validation, &setting, &spec, &reference, frames)?;
         let (timing, error, rendered) = (measured.timing, measured.error, measured.rendered);
         if backend == Backend::Vulkan {
             vulkan_image = Some(rendered.image);
@@ -108,6 +109,9 @@ pub(crate) fn compare(args: &CompareArgs, frame: Frame) -> Result<()> {
     if let Some(first) = log.errors().first() {
         bail!("Vulkan validation reported an error: {first}");
     }
+    if let (Some(path), Some(image)) = (&args.frame_out, &vulkan_image) {
+        write_png(path, image)?;
+    }
     if let (Some(path), Some(image)) = (&args.diff, &vulkan_image) {
         let diff = difference_image(&reference.image, image, 16);
         write_png(path, &image::DynamicImage::ImageRgb8(diff).to_rgba8())?;
@@ -115,29 +119,39 @@ pub(crate) fn compare(args: &CompareArgs, frame: Frame) -> Result<()> {
     let spp = args.reference.spp;
     let level = reference_scene.teapot_level();
     if args.json {
-        let rows: Vec<String> = rows
+        let rows: Vec<_> = rows
             .iter()
             .map(|r| {
-                format!(
-                    "{{\"backend\":\"{}\",\"msaa\":{},\"clip\":\"{}\",\"depth_format\":\"{}\",\"flip_mean\":{},\"flip_p99\":{},\"psnr\":{},\"class_mismatch\":{},\"gpu_ms_p50\":{},\"cpu_ms_p50\":{}}}",
-                    r.setting.backend.name(),
-                    r.setting.samples,
-                    r.setting.clip_name(),
-                    r.setting.depth_format_name(),
-                    r.error.flip_mean,
-                    r.error.flip_p99,
-                    json_number(r.error.psnr_db),
-                    r.error.class_mismatch,
-                    r.timing.gpu_ms.map_or("null".into(), |g| g.p50.to_string()),
-                    r.timing.cpu_ms.p50,
-                )
+                serde_json::json!({
+                    "backend": r.setting.backend.name(),
+                    "msaa": r.setting.samples,
+                    "clip": r.setting.clip_name(),
+                    "depth_format": r.setting.depth_format_name(),
+                    "flip_mean": r.error.flip_mean,
+                    "flip_p99": r.error.flip_p99,
+                    "psnr": r.error.psnr_db.is_finite().then_some(r.error.psnr_db),
+                    "class_mismatch": r.error.class_mismatch,
+                    "flip_by_class": r.error.flip_by_class.iter()
+                        .map(|v| v.is_finite().then_some(*v)).collect::<Vec<_>>(),
+                    "gpu_ms_p50": r.timing.gpu_ms.map(|g| g.p50),
+                    "cpu_ms_p50": r.timing.cpu_ms.p50,
+                })
             })
             .collect();
-        println!(
-            "{{\"device\":{device:?},\"width\":{width},\"height\":{height},\"reference\":{{\"spp\":{spp},\"seed\":{},\"teapot_level\":{level},\"seconds\":{traced_s}}},\"rows\":[{}]}}",
-            args.reference.seed,
-            rows.join(",")
-        );
+        let json = serde_json::json!({
+            "device": device,
+            "width": width,
+            "height": height,
+            "depth": spec.choices.depth,
+            "reference": {
+                "spp": spp,
+                "seed": args.reference.seed,
+                "teapot_level": level,
+                "seconds": traced_s,
+            },
+            "rows": rows,
+        });
+        println!("{json}");
         return Ok(());
     }
     println!(
@@ -178,12 +192,4 @@ pub(crate) fn compare(args: &CompareArgs, frame: Frame) -> Result<()> {
         );
     }
     Ok(())
-}
-
-fn json_number(v: f64) -> String {
-    if v.is_finite() {
-        v.to_string()
-    } else {
-        "null".into()
-    }
 }

@@ -5,11 +5,12 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Result};
 use clap::{Args, ValueEnum};
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 
 use super::parsers::*;
 use planar_reflector::assets::SceneAssets;
 use planar_reflector::frame::MAX_DEPTH;
+use planar_reflector::frame_spec::{FrameChoices, FrameSpec};
 use planar_reflector::lod::{self, Lod};
 use planar_reflector::plan::ReflectionMethod;
 use planar_reflector::render_options::RenderOptions;
@@ -90,6 +91,10 @@ pub(crate) struct FrameArgs {
     /// OBJ mesh in place of the teapot (every object that draws the teapot draws it).
     #[arg(long, value_name = "FILE.obj")]
     pub(crate) mesh: Option<PathBuf>,
+    /// The teapot's tessellation level (quads per patch side; the committed mesh is level 10),
+    /// for every object that draws the teapot.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=64))]
+    pub(crate) teapot_level: Option<u32>,
     /// Scale and move the --mesh so that its bounds sit where the teapot's do.
     #[arg(long, requires = "mesh")]
     pub(crate) fit: bool,
@@ -118,9 +123,9 @@ pub(crate) struct FrameArgs {
     #[arg(long, value_parser = parse_unit, value_name = "R")]
     pub(crate) roughness: Option<f32>,
     #[arg(long, value_parser = parse_vec3, value_name = "X,Y,Z", allow_hyphen_values = true)]
-    pub(crate) eye: Option<Vec3>,
+    pub(crate) eye: Option<DVec3>,
     #[arg(long, value_parser = parse_vec3, value_name = "X,Y,Z", allow_hyphen_values = true)]
-    pub(crate) look_at: Option<Vec3>,
+    pub(crate) look_at: Option<DVec3>,
     /// Vertical field of view in degrees.
     #[arg(long, value_parser = parse_fov, value_name = "DEG")]
     pub(crate) fov: Option<f32>,
@@ -131,7 +136,7 @@ pub(crate) struct FrameArgs {
     pub(crate) far: Option<f32>,
     /// The first object's position (its jump is added to y).
     #[arg(long, value_parser = parse_vec3, value_name = "X,Y,Z", allow_hyphen_values = true)]
-    pub(crate) teapot: Option<Vec3>,
+    pub(crate) teapot: Option<DVec3>,
     #[arg(long, value_parser = parse_positive, value_name = "S")]
     pub(crate) teapot_scale: Option<f32>,
     /// The mirror's width (x) and depth (−z) from its near-left corner; the seed's is 4x4.
@@ -142,7 +147,7 @@ pub(crate) struct FrameArgs {
     pub(crate) mirror_tilt: Option<f32>,
     /// Move the whole scene (camera, light, mirror, teapot) by this vector.
     #[arg(long, value_parser = parse_vec3, value_name = "X,Y,Z", allow_hyphen_values = true)]
-    pub(crate) offset: Option<Vec3>,
+    pub(crate) offset: Option<DVec3>,
     /// How the ground's texture is filtered: bilinear is the seed's (one level); trilinear reads
     /// a mip chain; anisotropic adds up to 16 samples along a grazing footprint. Default: the best
     /// the device has (anisotropic, else trilinear).
@@ -295,9 +300,10 @@ pub(crate) struct BenchArgs {
     /// --scale: the teapot's tessellation level (10 is the committed asset).
     #[arg(long, requires = "scale", default_value_t = teapot::DEFAULT_LEVEL, value_parser = clap::value_parser!(u32).range(1..=64))]
     pub(crate) level: u32,
-    /// --scale and --levels: the frame size.
-    #[arg(long, requires = "sized", default_value = "860x540", value_parser = parse_size, value_name = "WxH")]
-    pub(crate) size: (u32, u32),
+    /// The frame size: --scale and --levels 860x540 unless given; speed against error, one size
+    /// in place of its three (or the quick sweep's one).
+    #[arg(long, value_parser = parse_size, value_name = "WxH")]
+    pub(crate) size: Option<(u32, u32)>,
     /// --scale and --levels: the sample count.
     #[arg(long, requires = "sized", default_value_t = 4)]
     pub(crate) msaa: u32,
@@ -319,6 +325,9 @@ pub(crate) struct CompareArgs {
     /// Write |Vulkan − wgpu| ×16 (with --against reference: |Vulkan − reference| ×16) here (PNG).
     #[arg(long, value_name = "FILE.png")]
     pub(crate) diff: Option<PathBuf>,
+    /// Write the Vulkan frame compared here (PNG): the frame `render` draws with the same flags.
+    #[arg(long, value_name = "FILE.png")]
+    pub(crate) frame_out: Option<PathBuf>,
     /// Print one JSON object instead of the table.
     #[arg(long)]
     pub(crate) json: bool,
@@ -355,20 +364,6 @@ impl TextureFilterArg {
     }
 }
 
-/// The scene, stage and assets a `FrameArgs` asks for, checked.
-pub(crate) struct Frame {
-    pub(crate) scene: Scene,
-    pub(crate) stage: Stage,
-    pub(crate) clip: ClipChoice,
-    /// `--depth`.
-    pub(crate) depth: u32,
-    /// Texture filtering and the reflection method.
-    pub(crate) render: RenderOptions,
-    /// With `--lod auto`, every level of the teapot is among the meshes.
-    pub(crate) assets: SceneAssets,
-    pub(crate) lod: Option<Lod>,
-}
-
 #[derive(Clone, Copy, ValueEnum, PartialEq, Eq)]
 pub(crate) enum LodArg {
     /// Every object draws its mesh as loaded.
@@ -378,7 +373,9 @@ pub(crate) enum LodArg {
 }
 
 impl FrameArgs {
-    pub(crate) fn load(&self) -> Result<Frame> {
+    /// The frame these flags ask for, checked: the one spec every command draws or measures
+    /// (`FrameSpec::frame`).
+    pub(crate) fn load(&self) -> Result<FrameSpec> {
         let mut scene = match (&self.scene, self.teapots) {
             (Some(path), _) => planar_reflector::scene_file::load(path)?,
             (None, Some(n)) => Scene::teapots(n as usize),
@@ -412,24 +409,6 @@ impl FrameArgs {
         if let Some(roughness) = self.roughness {
             scene.reflector.roughness = roughness;
         }
-        if scene.reflector.roughness > 0.0 && self.method != MethodArg::Texture {
-            bail!(
-                "a rough mirror (roughness {}) needs --method texture: the blur is a pyramid of \
-                 the reflection texture",
-                scene.reflector.roughness
-            );
-        }
-        if let Some(i) = scene
-            .more_mirrors
-            .iter()
-            .position(|m| m.reflector.roughness > 0.0)
-        {
-            bail!(
-                "mirror {} is rough: a rough mirror needs --method texture, which reflects one \
-                 mirror",
-                i + 2
-            );
-        }
         if let Some(eye) = self.eye {
             scene.camera.eye = eye;
         }
@@ -444,9 +423,6 @@ impl FrameArgs {
         }
         if let Some(far) = self.far {
             scene.camera.far = far;
-        }
-        if scene.camera.far <= scene.camera.near {
-            bail!("--far must be greater than --near");
         }
         if self.teapot.is_some() || self.teapot_scale.is_some() {
             let Some(first) = scene.objects.first_mut() else {
@@ -477,7 +453,12 @@ impl FrameArgs {
         if forward.length() < 1e-6 {
             bail!("--eye and --look-at must differ");
         }
-        if forward.normalize().cross(scene.camera.up).length() < 1e-6 {
+        if forward
+            .normalize()
+            .cross(scene.camera.up.as_dvec3())
+            .length()
+            < 1e-6
+        {
             bail!(
                 "the view direction is parallel to the up vector (0,1,0): move --eye or --look-at"
             );
@@ -485,24 +466,24 @@ impl FrameArgs {
         if !self.time.is_finite() {
             bail!("--time must be a finite number of seconds");
         }
-        let stage = Stage::from_number(self.stage).expect("clap checks the range");
-        let mirrors = scene.mirror_count();
-        let recursive = mirrors > 1 || self.depth > 1;
-        if recursive && stage != Stage::Oblique {
-            bail!(
-                "{mirrors} mirror(s) at --depth {}: stages 1–3 show the seed's one mirror; \
-                 use --stage 4",
-                self.depth
-            );
+        let choices = FrameChoices {
+            stage: Stage::from_number(self.stage).expect("clap checks the range"),
+            clip: self.clip.choice(),
+            depth: self.depth,
+        };
+        let render = RenderOptions {
+            texture_filter: self.texture_filter.map(TextureFilterArg::filter),
+            method: match self.method {
+                MethodArg::Stencil => ReflectionMethod::Stencil,
+                MethodArg::Texture => ReflectionMethod::Texture,
+            },
+            reflection_scale: self.reflection_scale,
+        };
+        FrameSpec::check_choices(&scene, choices, &render)?;
+        let mut assets = SceneAssets::load(&scene)?;
+        if let Some(level) = self.teapot_level {
+            assets.tessellate_teapot(&scene, level);
         }
-        if recursive && self.method == MethodArg::Texture {
-            bail!(
-                "{mirrors} mirror(s) at --depth {}: --method texture reflects one mirror at \
-                 depth 1; use --method stencil",
-                self.depth
-            );
-        }
-        let assets = SceneAssets::load(&scene)?;
         let (assets, lod) = match self.lod {
             LodArg::Fixed => (assets, None),
             LodArg::Auto => {
@@ -510,21 +491,13 @@ impl FrameArgs {
                 (assets, Some(lod))
             }
         };
-        Ok(Frame {
+        let spec = FrameSpec {
             scene,
-            stage,
-            clip: self.clip.choice(),
-            depth: self.depth,
-            render: RenderOptions {
-                texture_filter: self.texture_filter.map(TextureFilterArg::filter),
-                method: match self.method {
-                    MethodArg::Stencil => ReflectionMethod::Stencil,
-                    MethodArg::Texture => ReflectionMethod::Texture,
-                },
-                reflection_scale: self.reflection_scale,
-            },
+            choices,
+            render,
             assets,
             lod,
-        })
+        };
+        Ok(spec)
     }
 }

@@ -6,6 +6,7 @@ use anyhow::{bail, Context as _, Result};
 
 use planar_reflector::compare::{self, CompareOptions};
 use planar_reflector::frame::FrameState;
+use planar_reflector::frame_spec::FrameSpec;
 use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::output::write_png;
 use planar_reflector::reference::ReferenceScene;
@@ -67,18 +68,13 @@ pub(crate) fn render(args: RenderArgs) -> Result<()> {
     let frame = f.load()?;
     let (width, height) = f.size;
     let validation = f.device.validation || cfg!(debug_assertions);
-    let state = FrameState::new(
-        &frame.scene,
-        frame.stage,
-        f.time,
-        width as f32 / height as f32,
-    )
-    .with_clip(frame.clip)
-    .with_depth(frame.depth);
-    let mut state = state;
     // The reference traces the exact surface: --lod is the rasterizers' choice.
+    let state = match args.backend {
+        Backend::Reference => frame.traced_frame(f.time, f.size),
+        Backend::Vulkan | Backend::Wgpu => frame.frame(f.time, f.size),
+    };
     if let (Some(lod), false) = (&frame.lod, args.backend == Backend::Reference) {
-        let chosen = lod.apply(&mut state, height);
+        let chosen = lod.choice(&state);
         println!(
             "--lod auto: {} triangles for the objects, {} for their reflections",
             chosen.real_triangles, chosen.reflected_triangles
@@ -86,10 +82,10 @@ pub(crate) fn render(args: RenderArgs) -> Result<()> {
     }
     let (capture, method) = match args.backend {
         Backend::Reference => {
-            if frame.stage != Stage::Oblique {
+            if frame.choices.stage != Stage::Oblique {
                 bail!(
                     "the reference renders the finished technique, stage 4 (got --stage {})",
-                    frame.stage.number()
+                    frame.choices.stage.number()
                 );
             }
             let started = std::time::Instant::now();
@@ -164,7 +160,6 @@ pub(crate) fn render(args: RenderArgs) -> Result<()> {
             (renderer.render_frame(&state)?, state.clip_method(false))
         }
     };
-    log::info!("{}", clip_line(&state, method));
     write_png(&args.out, &capture.color)?;
     println!(
         "wrote {} ({} backend, stage {}, t = {}, {width}x{height}, MSAA {})",
@@ -174,7 +169,7 @@ pub(crate) fn render(args: RenderArgs) -> Result<()> {
             Backend::Wgpu => "wgpu",
             Backend::Reference => unreachable!("written above"),
         },
-        frame.stage.number(),
+        frame.choices.stage.number(),
         f.time,
         f.msaa,
     );
@@ -193,32 +188,28 @@ pub(crate) fn render(args: RenderArgs) -> Result<()> {
 }
 
 pub(crate) fn compare_backends(args: CompareArgs) -> Result<()> {
-    if let Some(diff) = &args.diff {
-        check_png(diff)?;
+    for path in args.diff.iter().chain(&args.frame_out) {
+        check_png(path)?;
     }
     let f = &args.frame;
     let frame = f.load()?;
     if args.against == Against::Reference {
         return super::against_reference::compare(&args, frame);
     }
-    if frame.lod.is_some() {
-        bail!("--lod auto: compare it with --against reference (the backends' comparison draws the scene's own meshes)");
-    }
     let options = CompareOptions {
-        scene: frame.scene,
-        stage: frame.stage,
+        spec: frame,
         time: f.time,
         width: f.size.0,
         height: f.size.1,
         samples: f.msaa,
         frames: args.frames as usize,
-        clip: frame.clip,
-        depth: frame.depth,
-        render: frame.render,
         gpu: f.device.gpu.clone(),
         validation: f.device.validation,
     };
-    let report = compare::run(&options, &frame.assets, &[])?;
+    let report = compare::run(&options, &[])?;
+    if let Some(path) = &args.frame_out {
+        write_png(path, &report.vulkan_image)?;
+    }
     if let Some(diff) = &args.diff {
         let image = image::DynamicImage::ImageRgb8(report.difference_image()).to_rgba8();
         write_png(diff, &image)?;
@@ -251,7 +242,7 @@ pub(crate) fn bench(args: BenchArgs) -> Result<()> {
         options.counts = args.counts.iter().map(|&n| n as usize).collect();
     }
     options.level = args.level;
-    (options.width, options.height) = args.size;
+    (options.width, options.height) = args.size.unwrap_or(DEFAULT_BENCH_SIZE);
     options.samples = args.msaa;
     options.gpu = args.device.gpu.clone();
     options.validation = args.device.validation;
@@ -297,7 +288,7 @@ fn levels(args: BenchArgs) -> Result<()> {
     if let Some(k) = args.max_depth {
         options.depths = (1..=k).collect();
     }
-    (options.width, options.height) = args.size;
+    (options.width, options.height) = args.size.unwrap_or(DEFAULT_BENCH_SIZE);
     options.samples = args.msaa;
     if let Some(frames) = args.frames {
         options.frames = frames as usize;
@@ -316,6 +307,9 @@ fn levels(args: BenchArgs) -> Result<()> {
         (1000, 700),
     )
 }
+
+/// `bench --scale` and `--levels`' frame size unless `--size` is given.
+const DEFAULT_BENCH_SIZE: (u32, u32) = (860, 540);
 
 /// The command line as run, for a report's heading.
 fn command_line() -> String {
@@ -369,6 +363,7 @@ fn speed_against_error(args: BenchArgs) -> Result<()> {
         options.reference = args.reference.options();
     }
     options.reference_level = args.reference.reference_level;
+    options.size = args.size;
     options.gpu = args.device.gpu.clone();
     options.validation = args.device.validation;
     let scene = match &args.scene {
@@ -383,11 +378,12 @@ fn speed_against_error(args: BenchArgs) -> Result<()> {
         );
     }
     let assets = planar_reflector::assets::SceneAssets::load(&scene)?;
+    let base = FrameSpec::new(scene, assets)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
     let csv = args.out.join("sweep.csv");
     let mut partial = Ok(());
-    let run = sweep::run(&options, &scene, &assets, |rows| {
+    let run = sweep::run(&options, &base, |rows| {
         if partial.is_ok() {
             partial = report::write_csv(&csv, &sweep::table(rows));
         }
@@ -464,11 +460,7 @@ pub(crate) fn window(args: WindowArgs) -> Result<()> {
     let f = &args.frame;
     let frame = f.load()?;
     let options = WindowOptions {
-        scene: frame.scene,
-        stage: frame.stage,
-        clip: frame.clip,
-        depth: frame.depth,
-        render: frame.render,
+        spec: frame,
         time: f.time,
         animate: !args.paused,
         msaa: f.msaa,
@@ -500,8 +492,6 @@ pub(crate) fn window(args: WindowArgs) -> Result<()> {
             }),
         memory_every: args.memory_every,
         upload_probe_every: args.upload_probe_every,
-        assets: frame.assets,
-        lod: frame.lod,
     };
     let report = planar_reflector::window::run(options)?;
     if let Some(first) = report.validation_errors.first() {

@@ -1,7 +1,7 @@
 //! The parsers of the flags' values: each takes the flag's text and returns the value or the
 //! message clap prints after the flag's name.
 
-use glam::Vec3;
+use glam::DVec3;
 
 use planar_reflector::reference;
 
@@ -33,14 +33,15 @@ pub(crate) fn parse_size(s: &str) -> Result<(u32, u32), String> {
     Ok((w, h))
 }
 
-pub(crate) fn parse_vec3(s: &str) -> Result<Vec3, String> {
-    let parts: Vec<f32> = s
+/// A position `X,Y,Z`, in f64 as the scene keeps positions.
+pub(crate) fn parse_vec3(s: &str) -> Result<DVec3, String> {
+    let parts: Vec<f64> = s
         .split(',')
-        .map(|p| p.trim().parse::<f32>())
+        .map(|p| p.trim().parse::<f64>())
         .collect::<Result<_, _>>()
         .map_err(|_| format!("expected X,Y,Z such as 0,0,1, got {s:?}"))?;
     match parts[..] {
-        [x, y, z] if parts.iter().all(|c| c.is_finite()) => Ok(Vec3::new(x, y, z)),
+        [x, y, z] if parts.iter().all(|c| c.is_finite()) => Ok(DVec3::new(x, y, z)),
         _ => Err(format!("expected three finite numbers X,Y,Z, got {s:?}")),
     }
 }

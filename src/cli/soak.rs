@@ -9,7 +9,6 @@ use std::time::Instant;
 use anyhow::{bail, Result};
 use clap::Args;
 
-use planar_reflector::frame::FrameState;
 use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::vk::context::Validation;
 use planar_reflector::vk::{Context, ContextOptions};
@@ -24,6 +23,10 @@ pub(crate) struct SoakArgs {
     /// Report every this many frames.
     #[arg(long, default_value_t = 1_000, value_parser = clap::value_parser!(u64).range(1..))]
     pub(crate) every: u64,
+    /// Fail if resident or device memory grows by more than this many MiB after the first
+    /// report (the warm-up).
+    #[arg(long, default_value_t = 8.0, value_name = "MIB")]
+    pub(crate) max_growth_mib: f64,
     #[command(flatten)]
     pub(crate) frame: FrameArgs,
 }
@@ -52,17 +55,10 @@ pub(crate) fn soak(args: SoakArgs) -> Result<()> {
             render: frame.render,
         };
         let mut renderer = OffscreenRenderer::new(ctx.clone(), settings, &frame.assets)?;
-        let aspect = width as f32 / height as f32;
         println!("frame  seconds  rss_mib  device_mib");
         for i in 0..args.frames {
             let time = f.time + i as f32 / 60.0;
-            let mut state = FrameState::new(&frame.scene, frame.stage, time, aspect)
-                .with_clip(frame.clip)
-                .with_depth(frame.depth);
-            if let Some(lod) = &frame.lod {
-                lod.apply(&mut state, height);
-            }
-            renderer.render_frame(&state)?;
+            renderer.render_frame(&frame.frame(time, f.size))?;
             if (i + 1) % args.every == 0 || i + 1 == args.frames {
                 let rss = planar_reflector::memory::resident_bytes().unwrap_or(0) as f64 / MIB;
                 let device = ctx.allocated_bytes() as f64 / MIB;
@@ -83,13 +79,54 @@ pub(crate) fn soak(args: SoakArgs) -> Result<()> {
         bail!("validation error at device destruction: {first}");
     }
     // Growth after the first report (the warm-up): resident memory and device memory.
-    if let (Some(first), Some(last)) = (samples.first(), samples.last()) {
-        println!(
-            "after the first report: resident {:+.1} MiB, device {:+.1} MiB over {} frames; no validation error, nothing left at device destruction",
-            last.0 - first.0,
-            last.1 - first.1,
-            args.frames
-        );
+    let (resident, device) = growth(&samples);
+    println!(
+        "after the first report: resident {resident:+.1} MiB, device {device:+.1} MiB over {} frames; no validation error, nothing left at device destruction",
+        args.frames
+    );
+    check_growth(resident, device, args.max_growth_mib)
+}
+
+/// The largest rise of (resident, device) memory above the first report, in MiB.
+fn growth(samples: &[(f64, f64)]) -> (f64, f64) {
+    let Some(&(rss0, device0)) = samples.first() else {
+        return (0.0, 0.0);
+    };
+    samples.iter().fold((0.0, 0.0), |(r, d), &(rss, device)| {
+        (f64::max(r, rss - rss0), f64::max(d, device - device0))
+    })
+}
+
+/// Fails where memory kept growing after the warm-up by more than `bound` MiB.
+fn check_growth(resident: f64, device: f64, bound: f64) -> Result<()> {
+    for (what, grew) in [("resident", resident), ("device", device)] {
+        if grew > bound {
+            bail!("{what} memory grew by {grew:.1} MiB after the first report (bound {bound} MiB): a leak");
+        }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_flat_soak_passes_and_a_leaking_one_fails() {
+        let flat = [(141.9, 18.9), (142.3, 18.9), (141.8, 18.9)];
+        let (r, d) = growth(&flat);
+        assert!((r - 0.4).abs() < 1e-9 && d == 0.0);
+        assert!(check_growth(r, d, 8.0).is_ok());
+        // 2 MiB a report, over ten reports.
+        let leaking: Vec<(f64, f64)> = (0..10).map(|i| (140.0 + 2.0 * i as f64, 18.9)).collect();
+        let (r, d) = growth(&leaking);
+        let err = check_growth(r, d, 8.0).unwrap_err().to_string();
+        assert!(err.contains("resident memory grew by 18.0 MiB"), "{err}");
+        let device_leak = [(140.0, 18.0), (140.0, 30.0)];
+        let (r, d) = growth(&device_leak);
+        assert!(check_growth(r, d, 8.0)
+            .unwrap_err()
+            .to_string()
+            .contains("device"));
+    }
 }

@@ -220,15 +220,41 @@ impl FramePlan {
     }
 
     /// The (world blocks, instances) a frame slot holding `(worlds, instances)` must grow to
-    /// for this plan, each to a power of two so that growth is rare; `None` where it fits.
-    pub fn grown_sizes(&self, (worlds, instances): (usize, usize)) -> Option<(usize, usize)> {
+    /// for this plan, each to a power of two so that growth is rare, the instances to no more
+    /// than `max_instances` (the device's storage-buffer range); `None` where it fits.
+    pub fn grown_sizes(
+        &self,
+        (worlds, instances): (usize, usize),
+        max_instances: usize,
+    ) -> crate::Result<Option<(usize, usize)>> {
+        self.check_instances(max_instances)?;
         let needed = self.instance_count();
-        (needed > instances || self.worlds.len() > worlds).then(|| {
+        Ok((needed > instances || self.worlds.len() > worlds).then(|| {
             (
                 worlds.max(self.worlds.len().next_power_of_two()),
-                instances.max(needed.next_power_of_two()),
+                instances.max(needed.next_power_of_two().min(max_instances)),
             )
-        })
+        }))
+    }
+
+    /// Refuses a frame whose instances do not fit in one storage buffer of `max_instances`,
+    /// before anything of it is recorded.
+    pub fn check_instances(&self, max_instances: usize) -> crate::Result<()> {
+        let needed = self.instance_count();
+        if needed > max_instances {
+            return Err(crate::Error::Unsupported(format!(
+                "the frame draws {needed} instances, more than the device's largest storage \
+                 buffer holds ({max_instances} of {} bytes): draw fewer objects, mirrors or \
+                 levels (--depth)",
+                std::mem::size_of::<InstanceData>()
+            )));
+        }
+        Ok(())
+    }
+
+    /// How many instances a storage buffer of `max_bytes` holds.
+    pub fn instances_within(max_bytes: u64) -> usize {
+        (max_bytes / std::mem::size_of::<InstanceData>() as u64) as usize
     }
 
     /// The instance data in upload order (the backends write the same into mapped memory).
@@ -241,6 +267,23 @@ impl FramePlan {
                 .iter()
                 .map(|&i| &frame.objects[i as usize]),
         )
+    }
+}
+
+/// A view's own mesh per object, and the objects in the order of those meshes.
+pub(super) struct MeshChoice {
+    mesh_of: Vec<u32>,
+    order: Rc<[u32]>,
+}
+
+impl MeshChoice {
+    pub(super) fn new(mesh_of: Vec<u32>) -> MeshChoice {
+        let mut order: Vec<u32> = (0..mesh_of.len() as u32).collect();
+        order.sort_by_key(|&i| mesh_of[i as usize]);
+        MeshChoice {
+            mesh_of,
+            order: order.into(),
+        }
     }
 }
 
@@ -327,7 +370,7 @@ impl<'a> Builder<'a> {
             PipelineId::Object,
             World::REAL,
             None,
-            false,
+            None,
             Self::real_visible,
         )
     }
@@ -339,7 +382,7 @@ impl<'a> Builder<'a> {
         world: World,
         scissor: Option<PixelRect>,
     ) -> Vec<Draw> {
-        self.object_draws(pipeline, world, scissor, true, Self::reflected_visible)
+        self.object_draws(pipeline, world, scissor, None, Self::reflected_visible)
     }
 
     fn sphere(&self, object: u32) -> Sphere {
@@ -355,23 +398,32 @@ impl<'a> Builder<'a> {
         self.meshes[mesh].extent.max_distance(model, plane) > 0.0
     }
 
-    /// One draw per mesh of the objects `keep` accepts, appended to the instance array.
+    /// One draw per mesh of the objects `keep` accepts, appended to the instance array: the
+    /// real objects' meshes where `meshes` is `None` and the pipeline draws the real world,
+    /// their reflections' otherwise, or the view's own choice.
     fn object_draws(
         &mut self,
         pipeline: PipelineId,
         world: World,
         scissor: Option<PixelRect>,
-        reflection: bool,
+        meshes: Option<MeshChoice>,
         keep: impl Fn(&Self, u32) -> bool,
     ) -> Vec<Draw> {
         let mut draws = Vec::new();
         let mut i = 0;
         let frame = self.frame;
-        let (mesh_of, by_mesh) = if reflection {
-            let order = self.by_reflected_mesh.as_ref().unwrap_or(&self.by_mesh);
-            (&frame.reflected_meshes, order.clone())
-        } else {
-            (&frame.object_meshes, self.by_mesh.clone())
+        let reflection = world != World::REAL;
+        let chosen;
+        let (mesh_of, by_mesh): (&[u32], Rc<[u32]>) = match meshes {
+            Some(choice) => {
+                chosen = choice;
+                (&chosen.mesh_of, chosen.order.clone())
+            }
+            None if reflection => {
+                let order = self.by_reflected_mesh.as_ref().unwrap_or(&self.by_mesh);
+                (&frame.reflected_meshes, order.clone())
+            }
+            None => (&frame.object_meshes, self.by_mesh.clone()),
         };
         while i < by_mesh.len() {
             let mesh = mesh_of[by_mesh[i] as usize];
@@ -575,9 +627,13 @@ impl<'a> Builder<'a> {
             frame.mirrored_oblique.unwrap_or(frame.mirrored),
         ];
         worlds.extend(extra_worlds);
-        if self.options.method == ReflectionMethod::Texture && !self.stats.recursive {
-            // The texture method's reflected objects leave their blur factor in alpha (the
-            // recursion draws its reflections by the stencil, whatever the method).
+        let texture_method = self.options.method == ReflectionMethod::Texture
+            && frame.stage == Stage::Oblique
+            && !self.stats.recursive;
+        if texture_method {
+            // The texture method's reflected objects leave their blur factor in the reflection
+            // texture's alpha. Stages 1–3 and the recursion draw reflections into the frame
+            // itself, whose alpha stays opaque.
             for world in &mut worlds[1..] {
                 world.gloss[2] = 1.0;
             }

@@ -28,7 +28,7 @@
 
 use glam::{DMat4, DVec3};
 
-use super::{Builder, Draw, Geometry, PipelineId, World, MAX_VIEWS};
+use super::{Builder, Draw, Geometry, MeshChoice, PipelineId, World, MAX_VIEWS};
 use crate::culling::{self, PixelRect};
 use crate::frame::{oblique_clip, resolve_clip, world_through, MirrorView};
 use crate::gpu_data::WorldUniforms;
@@ -58,6 +58,8 @@ struct View {
     rect: Option<PixelRect>,
     /// The mirror it is seen through.
     through: Option<usize>,
+    /// The weight its image reaches the screen at (`lod::view_weight` of its path).
+    weight: f64,
     /// The mirrors it sees from the front, in the order they are drawn.
     regions: Vec<Region>,
 }
@@ -93,6 +95,7 @@ impl Builder<'_> {
             transform: DMat4::IDENTITY,
             rect: None,
             through: None,
+            weight: 1.0,
             regions: Vec::new(),
         };
         let mut views = vec![camera];
@@ -130,11 +133,13 @@ impl Builder<'_> {
             for (index, region) in candidates {
                 let parent = &views[index];
                 let mirror = parent.regions[region].mirror;
+                let m = &self.frame.mirrors[mirror];
                 let child = View {
                     level: parent.level + 1,
-                    transform: parent.transform * self.frame.mirrors[mirror].reflection,
+                    transform: parent.transform * m.reflection,
                     rect: Some(parent.regions[region].rect),
                     through: Some(mirror),
+                    weight: parent.weight * crate::lod::view_weight([(m.alpha, m.fresnel)]),
                     regions: Vec::new(),
                 };
                 views[index].regions[region].view = Some(views.len());
@@ -227,7 +232,18 @@ impl Builder<'_> {
                     && !culling::outside_any(&portal, &sphere)
                     && (!clipped || b.reaches_above(object, plane))
             };
-            let mut draws = self.object_draws(pipeline, world, view.rect, true, keep);
+            // `--lod auto` picks each view's meshes for its own transform and weight.
+            let meshes = frame.lod.as_ref().map(|lod| {
+                let chosen = lod.table.meshes_through(
+                    frame,
+                    &lod.base_meshes,
+                    transform,
+                    view.weight,
+                    lod.height,
+                );
+                MeshChoice::new(chosen)
+            });
+            let mut draws = self.object_draws(pipeline, world, view.rect, meshes, keep);
             for draw in &mut draws {
                 draw.stencil_reference = view.level;
             }

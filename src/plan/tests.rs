@@ -1,7 +1,7 @@
 //! The plan without a GPU: for each stage its passes, their operations, the draw order and the
 //! states; what culling skips and what it must keep.
 
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 
 use super::*;
 use crate::scene::{ClipChoice, Scene};
@@ -216,7 +216,7 @@ use crate::scene::MeshSource;
 fn culling_skips_objects_out_of_view_and_keeps_the_rest() {
     let mut scene = Scene::default();
     let mut behind = scene.objects[0];
-    behind.position = Vec3::new(0.0, 0.0, 8.0); // behind the camera
+    behind.position = DVec3::new(0.0, 0.0, 8.0); // behind the camera
     scene.objects.push(behind);
     let culled = plan_of(&scene, Stage::Oblique, 1.4, true);
     // The ground and the teapot in front.
@@ -257,14 +257,14 @@ fn the_reflection_is_scissored_to_the_mirror() {
 #[test]
 fn no_reflection_pass_without_a_mirror_in_front_or_on_screen() {
     let mut below = Scene::default();
-    below.camera.eye = Vec3::new(0.0, -1.6, 1.0);
-    below.camera.look_at = Vec3::new(0.0, -1.0, -3.0);
+    below.camera.eye = DVec3::new(0.0, -1.6, 1.0);
+    below.camera.look_at = DVec3::new(0.0, -1.0, -3.0);
     let plan = plan_of(&below, Stage::Oblique, 1.4, true);
     assert_eq!(shape(&plan)[0].0, PassKind::Single);
     assert_eq!(plan.passes.len(), 1);
     // Looking away from the mirror: it is off screen.
     let mut away = Scene::default();
-    away.camera.look_at = Vec3::new(0.0, 1.0, 5.0);
+    away.camera.look_at = DVec3::new(0.0, 1.0, 5.0);
     let plan = plan_of(&away, Stage::Oblique, 1.4, true);
     assert_eq!(plan.passes.len(), 1);
     assert_eq!(plan.stats.mirror_rect, None);
@@ -281,7 +281,7 @@ fn a_grid_of_teapots_is_culled_to_what_the_mirror_shows() {
     // The grid over the seed's 4×4 quad, the mirror shrunk to its middle 2×2: the reflections of
     // the outer teapots fall outside the mirror's portal.
     let mut scene = Scene::teapots(100);
-    scene.reflector.origin += Vec3::new(1.0, 0.0, -1.0);
+    scene.reflector.origin += DVec3::new(1.0, 0.0, -1.0);
     scene.reflector.u_edge *= 0.5;
     scene.reflector.v_edge *= 0.5;
     let plan = plan_of(&scene, Stage::Oblique, 0.3, true);
@@ -454,8 +454,8 @@ fn each_views_world_is_the_product_of_its_reflections() {
 #[test]
 fn a_mirror_seen_from_behind_is_drawn_first_and_not_looked_through() {
     let mut scene = Scene::default();
-    scene.camera.eye = Vec3::new(0.0, -2.0, 1.0);
-    scene.camera.look_at = Vec3::new(0.0, -1.5, -3.0);
+    scene.camera.eye = DVec3::new(0.0, -2.0, 1.0);
+    scene.camera.look_at = DVec3::new(0.0, -1.5, -3.0);
     let plan = recursive_plan(&scene, 2);
     let draws = &plan.passes[0].draws;
     assert_eq!(draws[0].pipeline, P::Ground);
@@ -467,32 +467,32 @@ fn a_mirror_seen_from_behind_is_drawn_first_and_not_looked_through() {
 /// view sees a mirror, and at depth 8 there are more views than a frame draws.
 fn mirror_box() -> Scene {
     use crate::scene::{Mirror, Reflector};
-    let mirror = |centre: Vec3, turn: Vec3, size| Mirror {
+    let mirror = |centre: DVec3, turn: Vec3, size| Mirror {
         reflector: Reflector::placed(centre, turn, size),
         texture: None,
     };
     let wall = |centre, turn| mirror(centre, Vec3::new(0.0, turn, 0.0), [6.0, 3.0]);
     let mut scene = Scene {
-        reflector: wall(Vec3::new(0.0, 0.0, -3.0), 0.0).reflector,
+        reflector: wall(DVec3::new(0.0, 0.0, -3.0), 0.0).reflector,
         ..Scene::default()
     };
     scene.more_mirrors = vec![
-        wall(Vec3::new(0.0, 0.0, 3.0), 180.0),
-        wall(Vec3::new(-3.0, 0.0, 0.0), 90.0),
-        wall(Vec3::new(3.0, 0.0, 0.0), -90.0),
+        wall(DVec3::new(0.0, 0.0, 3.0), 180.0),
+        wall(DVec3::new(-3.0, 0.0, 0.0), 90.0),
+        wall(DVec3::new(3.0, 0.0, 0.0), -90.0),
         mirror(
-            Vec3::new(0.0, -1.5, 0.0),
+            DVec3::new(0.0, -1.5, 0.0),
             Vec3::new(-90.0, 0.0, 0.0),
             [6.0, 6.0],
         ),
         mirror(
-            Vec3::new(0.0, 1.5, 0.0),
+            DVec3::new(0.0, 1.5, 0.0),
             Vec3::new(90.0, 0.0, 0.0),
             [6.0, 6.0],
         ),
     ];
-    scene.camera.eye = Vec3::new(0.5, 0.0, 0.8);
-    scene.camera.look_at = Vec3::new(-3.0, -0.3, -3.0);
+    scene.camera.eye = DVec3::new(0.5, 0.0, 0.8);
+    scene.camera.look_at = DVec3::new(-3.0, -0.3, -3.0);
     scene.objects[0].jump = None;
     scene
 }

@@ -11,8 +11,8 @@
 //! - an object: the seed's Blinn-Phong, lit by the light as the view through the mirrors sees it
 //!   (the object point itself, lit in the real world, is the same: reflections are isometries).
 //!
-//! A reflected hit counts only within the virtual camera's far plane, as in the single mirror's
-//! frame.
+//! A reflected hit, of an object or of a mirror, counts only within the virtual camera's far
+//! plane, as in the single mirror's frame.
 
 use glam::{DMat4, DVec2, DVec3, DVec4, Vec4Swizzles};
 
@@ -144,7 +144,11 @@ impl FrameView<'_> {
                     || (self.reflect_objects && self.within_far_plane(transform, hit.position))
             });
         let t_object = object.map_or(t_max, |o| o.t);
-        let mirror = self.nearest_mirror(origin, direction, t_min, t_object, through, level == 0);
+        // Beyond a virtual camera's far plane nothing is drawn, mirrors as objects: the
+        // rasterizer's view clips both there.
+        let mirror = self
+            .nearest_mirror(origin, direction, t_min, t_object, through, level == 0)
+            .filter(|hit| level == 0 || self.within_far_plane(transform, hit.point));
         if level == 0 {
             met.mirror = mirror.is_some();
             met.object = mirror.is_none() && object.is_some();

@@ -405,6 +405,18 @@ impl Renderer {
         )
     }
 
+    /// The most instances one frame's storage buffer holds on this device.
+    fn max_instances(&self) -> usize {
+        FramePlan::instances_within(self.ctx.properties.limits.max_storage_buffer_range as u64)
+    }
+
+    /// Refuses a frame this renderer cannot draw (a texture it does not have, more instances
+    /// than a storage buffer holds) before anything is acquired or recorded for it.
+    pub fn check(&self, frame: &FrameState, plan: &FramePlan) -> Result<()> {
+        frame.check_textures(self.textures.len())?;
+        plan.check_instances(self.max_instances())
+    }
+
     /// Records `plan` (made from `frame` by [`Renderer::plan`]) into `framebuffers`. `slot`
     /// (below the renderer's frames in flight) picks the uniforms and instances this frame
     /// writes; the caller guarantees that the frame that last used it has finished. With `marks`,
@@ -421,9 +433,9 @@ impl Renderer {
         marks: Option<TimestampMarks>,
     ) -> Result<()> {
         assert!(slot < self.slots.len(), "frame slot out of range");
-        frame.check_textures(self.textures.len())?;
+        self.check(frame, plan)?;
         let held = (self.slots[slot].worlds, self.slots[slot].capacity);
-        if let Some((worlds, capacity)) = plan.grown_sizes(held) {
+        if let Some((worlds, capacity)) = plan.grown_sizes(held, self.max_instances())? {
             self.grow_slot(slot, worlds, capacity)?;
         }
         self.write_slot(slot, frame, plan, framebuffers.extent);

@@ -5,7 +5,7 @@ use std::fmt::Display;
 use std::ops::Range;
 use std::path::Path;
 
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 use toml::Spanned;
 
 use super::schema::Field;
@@ -90,12 +90,12 @@ impl Table<'_> {
     }
 
     /// A field's values, or `default` where the file leaves it out; refused unless finite.
-    pub(super) fn numbers<const N: usize>(
+    pub(super) fn numbers<T: Number, const N: usize>(
         &self,
-        field: &Field<[f32; N]>,
+        field: &Field<[T; N]>,
         name: &str,
-        default: [f32; N],
-    ) -> Result<At<[f32; N]>> {
+        default: [T; N],
+    ) -> Result<At<[T; N]>> {
         match field {
             None => Ok(At {
                 value: default,
@@ -106,14 +106,14 @@ impl Table<'_> {
         }
     }
 
-    pub(super) fn check_finite<const N: usize>(
+    pub(super) fn check_finite<T: Number, const N: usize>(
         &self,
         name: &str,
-        value: [f32; N],
+        value: [T; N],
         span: Option<Range<usize>>,
-    ) -> Result<At<[f32; N]>> {
+    ) -> Result<At<[T; N]>> {
         // TOML has `inf` and `nan`, and an f64 past f32's range reads as an infinite f32.
-        if value.iter().all(|x| x.is_finite()) {
+        if value.iter().all(|x| Number::is_finite(*x)) {
             Ok(At {
                 value,
                 span,
@@ -128,11 +128,27 @@ impl Table<'_> {
             Err(self.checker.error(
                 span,
                 format!(
-                    "{}{name} must be finite (and within f32's range), got {shown}",
-                    self.prefix
+                    "{}{name} must be finite (and within {}'s range), got {shown}",
+                    self.prefix,
+                    T::NAME
                 ),
             ))
         }
+    }
+
+    /// A position: f64, as the scene keeps positions.
+    pub(super) fn position(
+        &self,
+        field: &Field<[f64; 3]>,
+        name: &str,
+        default: DVec3,
+    ) -> Result<At<DVec3>> {
+        let at = self.numbers(field, name, default.to_array())?;
+        Ok(At {
+            value: DVec3::from_array(at.value),
+            span: at.span,
+            given: at.given,
+        })
     }
 
     pub(super) fn vec3(
@@ -176,4 +192,24 @@ fn line_column(text: &str, offset: usize) -> (usize, usize) {
     let line = before.matches('\n').count() + 1;
     let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
     (line, column)
+}
+
+/// A scene file's number: f32 for most fields, f64 for positions.
+pub(super) trait Number: Copy + std::fmt::Debug + std::fmt::Display {
+    const NAME: &'static str;
+    fn is_finite(self) -> bool;
+}
+
+impl Number for f32 {
+    const NAME: &'static str = "f32";
+    fn is_finite(self) -> bool {
+        f32::is_finite(self)
+    }
+}
+
+impl Number for f64 {
+    const NAME: &'static str = "f64";
+    fn is_finite(self) -> bool {
+        f64::is_finite(self)
+    }
 }

@@ -25,8 +25,8 @@ pub(super) struct SceneFile {
 #[derive(Default, Deserialize)]
 #[serde(deny_unknown_fields, expecting = "a camera table")]
 pub(super) struct CameraFile {
-    pub(super) eye: Field<[f32; 3]>,
-    pub(super) look_at: Field<[f32; 3]>,
+    pub(super) eye: Field<[f64; 3]>,
+    pub(super) look_at: Field<[f64; 3]>,
     pub(super) up: Field<[f32; 3]>,
     pub(super) fov_y_degrees: Field<f32>,
     pub(super) near: Field<f32>,
@@ -36,7 +36,7 @@ pub(super) struct CameraFile {
 #[derive(Default, Deserialize)]
 #[serde(deny_unknown_fields, expecting = "a light table")]
 pub(super) struct LightFile {
-    pub(super) position: Field<[f32; 3]>,
+    pub(super) position: Field<[f64; 3]>,
     pub(super) emitted: Field<f32>,
     pub(super) ambient: Field<f32>,
 }
@@ -44,7 +44,7 @@ pub(super) struct LightFile {
 #[derive(Default, Deserialize)]
 #[serde(deny_unknown_fields, expecting = "a reflector table")]
 pub(super) struct ReflectorFile {
-    pub(super) origin: Field<[f32; 3]>,
+    pub(super) origin: Field<[f64; 3]>,
     pub(super) u_edge: Field<[f32; 3]>,
     pub(super) v_edge: Field<[f32; 3]>,
     pub(super) alpha: Field<f32>,
@@ -56,10 +56,10 @@ pub(super) struct ReflectorFile {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields, expecting = "a mirror table")]
 pub(super) struct MirrorFile {
-    pub(super) origin: Field<[f32; 3]>,
+    pub(super) origin: Field<[f64; 3]>,
     pub(super) u_edge: Field<[f32; 3]>,
     pub(super) v_edge: Field<[f32; 3]>,
-    pub(super) centre: Field<[f32; 3]>,
+    pub(super) centre: Field<[f64; 3]>,
     pub(super) rotation_degrees: Field<[f32; 3]>,
     pub(super) size: Field<[f32; 2]>,
     pub(super) alpha: Field<f32>,
@@ -112,7 +112,7 @@ impl<'de> Deserialize<'de> for MeshFile {
 #[serde(deny_unknown_fields, expecting = "an object table")]
 pub(super) struct ObjectFile {
     pub(super) mesh: Field<String>,
-    pub(super) position: Field<[f32; 3]>,
+    pub(super) position: Field<[f64; 3]>,
     pub(super) rotation_degrees: Field<[f32; 3]>,
     pub(super) scale: Field<Scale>,
     pub(super) material: Field<MaterialFile>,

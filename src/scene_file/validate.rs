@@ -130,8 +130,8 @@ impl Checker<'_> {
         let table = self.table("camera.", file);
         let default = CameraFile::default();
         let fields = file.map_or(&default, Spanned::get_ref);
-        let eye = table.vec3(&fields.eye, "eye", seed.eye)?;
-        let look_at = table.vec3(&fields.look_at, "look_at", seed.look_at)?;
+        let eye = table.position(&fields.eye, "eye", seed.eye)?;
+        let look_at = table.position(&fields.look_at, "look_at", seed.look_at)?;
         let up = table.vec3(&fields.up, "up", seed.up)?;
         let fov = table.number(&fields.fov_y_degrees, "fov_y_degrees", seed.fov_y_degrees)?;
         let near = table.number(&fields.near, "near", seed.near)?;
@@ -162,7 +162,7 @@ impl Checker<'_> {
             ));
         }
         // In f64, so that a difference of large coordinates cannot overflow.
-        let view = look_at.value.as_dvec3() - eye.value.as_dvec3();
+        let view = look_at.value - eye.value;
         if view == DVec3::ZERO {
             return Err(self.error(
                 first_given(&[look_at.place(), eye.place()]),
@@ -197,7 +197,7 @@ impl Checker<'_> {
         let fields = file.map_or(&default, Spanned::get_ref);
         Ok(PointLight {
             position: table
-                .vec3(&fields.position, "position", seed.position)?
+                .position(&fields.position, "position", seed.position)?
                 .value,
             emitted: table
                 .number(&fields.emitted, "emitted", seed.emitted)?
@@ -218,7 +218,7 @@ impl Checker<'_> {
         let fields = file.map_or(&default, Spanned::get_ref);
         let placed = self.edges(
             &table,
-            [&fields.origin, &fields.u_edge, &fields.v_edge],
+            (&fields.origin, [&fields.u_edge, &fields.v_edge]),
             seed,
         )?;
         let surface = Surface {
@@ -234,10 +234,10 @@ impl Checker<'_> {
     fn edges(
         &self,
         table: &Table,
-        [origin, u_edge, v_edge]: [&Field<[f32; 3]>; 3],
+        (origin, [u_edge, v_edge]): (&Field<[f64; 3]>, [&Field<[f32; 3]>; 2]),
         seed: &Reflector,
     ) -> Result<Reflector> {
-        let origin = table.vec3(origin, "origin", seed.origin)?;
+        let origin = table.position(origin, "origin", seed.origin)?;
         let u_edge = table.vec3(u_edge, "u_edge", seed.u_edge)?;
         let v_edge = table.vec3(v_edge, "v_edge", seed.v_edge)?;
         for (edge, name) in [(&u_edge, "u_edge"), (&v_edge, "v_edge")] {
@@ -279,13 +279,15 @@ impl Checker<'_> {
             roughness: &fields.roughness,
             texture: &fields.texture,
         };
-        let edges = [&fields.origin, &fields.u_edge, &fields.v_edge];
-        if edges.iter().any(|e| e.is_some()) {
-            let placement = [&fields.centre, &fields.rotation_degrees];
-            if placement.iter().any(|p| p.is_some())
-                || fields.size.is_some()
-                || edges.iter().any(|e| e.is_none())
-            {
+        let edges = (&fields.origin, [&fields.u_edge, &fields.v_edge]);
+        let given = [
+            fields.origin.is_some(),
+            fields.u_edge.is_some(),
+            fields.v_edge.is_some(),
+        ];
+        if given.iter().any(|&g| g) {
+            let placement = [fields.centre.is_some(), fields.rotation_degrees.is_some()];
+            if placement.iter().any(|&p| p) || fields.size.is_some() || given.iter().any(|&g| !g) {
                 return Err(self.error(
                     Some(file.span()),
                     format!(
@@ -297,7 +299,7 @@ impl Checker<'_> {
             let placed = self.edges(&table, edges, &Scene::default().reflector)?;
             return self.surface(&table, placed, surface);
         }
-        let centre = table.vec3(&fields.centre, "centre", Vec3::ZERO)?;
+        let centre = table.position(&fields.centre, "centre", glam::DVec3::ZERO)?;
         let rotation = table.vec3(&fields.rotation_degrees, "rotation_degrees", Vec3::ZERO)?;
         let size = table.numbers(&fields.size, "size", [2.0, 2.0])?;
         if size.value.iter().any(|&side| side <= 0.0) {
@@ -392,7 +394,7 @@ impl Checker<'_> {
 
     fn object(&self, table: &Table, fields: &ObjectFile, mesh: usize) -> Result<Object> {
         let seed = Object::seed_teapot();
-        let position = table.vec3(&fields.position, "position", Vec3::ZERO)?;
+        let position = table.position(&fields.position, "position", glam::DVec3::ZERO)?;
         let rotation = table.vec3(&fields.rotation_degrees, "rotation_degrees", Vec3::ZERO)?;
         let scale = match &fields.scale {
             None => At {

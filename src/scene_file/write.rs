@@ -25,8 +25,8 @@ pub fn to_toml(scene: &Scene) -> String {
     let camera = &scene.camera;
     line(String::new());
     line("[camera]".into());
-    line(format!("eye = {}", vec3(camera.eye)));
-    line(format!("look_at = {}", vec3(camera.look_at)));
+    line(format!("eye = {}", position(camera.eye)));
+    line(format!("look_at = {}", position(camera.look_at)));
     line(format!("up = {}", vec3(camera.up)));
     line(format!("fov_y_degrees = {}", number(camera.fov_y_degrees)));
     line(format!("near = {}", number(camera.near)));
@@ -35,14 +35,14 @@ pub fn to_toml(scene: &Scene) -> String {
     let light = &scene.light;
     line(String::new());
     line("[light]".into());
-    line(format!("position = {}", vec3(light.position)));
+    line(format!("position = {}", position(light.position)));
     line(format!("emitted = {}", number(light.emitted)));
     line(format!("ambient = {}", number(light.ambient)));
 
     for (i, (reflector, texture)) in scene.mirrors().enumerate() {
         line(String::new());
         line(if i == 0 { "[reflector]" } else { "[[mirror]]" }.into());
-        line(format!("origin = {}", vec3(reflector.origin)));
+        line(format!("origin = {}", position(reflector.origin)));
         line(format!("u_edge = {}", vec3(reflector.u_edge)));
         line(format!("v_edge = {}", vec3(reflector.v_edge)));
         line(format!("alpha = {}", number(reflector.alpha)));
@@ -94,7 +94,7 @@ pub fn to_toml(scene: &Scene) -> String {
         line(String::new());
         line("[[object]]".into());
         line(format!("mesh = {}", string(&mesh)));
-        line(format!("position = {}", vec3(object.position)));
+        line(format!("position = {}", position(object.position)));
         line(format!(
             "rotation_degrees = {}",
             vec3(object.rotation_degrees)
@@ -204,6 +204,12 @@ fn numbers(values: &[f32]) -> String {
 
 fn vec3(v: Vec3) -> String {
     numbers(&v.to_array())
+}
+
+/// A position, whose f64 digits round-trip (Debug writes the shortest that does).
+fn position(p: glam::DVec3) -> String {
+    let items: Vec<String> = p.to_array().iter().map(|x| format!("{x:?}")).collect();
+    format!("[{}]", items.join(", "))
 }
 
 /// A TOML basic string.

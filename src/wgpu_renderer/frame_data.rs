@@ -7,7 +7,7 @@ use std::num::NonZeroU64;
 use crate::frame::FrameState;
 use crate::gpu_data::{InstanceData, WorldUniforms};
 use crate::plan::{FramePlan, World};
-use crate::{Error, Result};
+use crate::Result;
 
 /// Instances the buffer holds before it first grows.
 const INITIAL_INSTANCES: usize = 64;
@@ -192,13 +192,11 @@ impl FrameData {
     ) -> Result<()> {
         frame.check_textures(self.textures.len())?;
         let needed = plan.instance_count();
-        if let Some((worlds, capacity)) = plan.grown_sizes((self.worlds, self.capacity)) {
-            let bytes = (capacity * std::mem::size_of::<InstanceData>()) as u64;
-            if bytes > device.limits().max_storage_buffer_binding_size {
-                return Err(Error::Unsupported(format!(
-                    "wgpu: {needed} instances exceed the device's storage buffer binding size"
-                )));
-            }
+        let max_instances =
+            FramePlan::instances_within(device.limits().max_storage_buffer_binding_size);
+        if let Some((worlds, capacity)) =
+            plan.grown_sizes((self.worlds, self.capacity), max_instances)?
+        {
             self.grow(device, worlds, capacity);
         }
         let stride = self.uniform_stride as usize;

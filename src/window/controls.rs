@@ -151,7 +151,7 @@ impl ViewState {
 
     /// The orbit that reproduces the scene's camera.
     fn orbit_of(scene: &Scene) -> Orbit {
-        let offset = scene.camera.eye - scene.camera.look_at;
+        let offset = (scene.camera.eye - scene.camera.look_at).as_vec3();
         let distance = offset.length();
         Orbit {
             yaw: offset.x.atan2(offset.z),
@@ -184,7 +184,7 @@ impl ViewState {
                 self.selected_mirror = (self.selected_mirror + 1) % self.scene.mirror_count();
             }
             Input::MoveMirror(offset) => {
-                self.scene.mirror_mut(self.selected_mirror).origin += offset;
+                self.scene.mirror_mut(self.selected_mirror).origin += offset.as_dvec3();
             }
             Input::TurnMirror { yaw, pitch } => self.turn_mirror(yaw, pitch),
             Input::ChangeDepth(change) => {
@@ -208,7 +208,7 @@ impl ViewState {
         let turn = glam::Quat::from_rotation_y(yaw.to_radians()) * tip;
         mirror.u_edge = turn * mirror.u_edge;
         mirror.v_edge = turn * mirror.v_edge;
-        mirror.origin = centre - 0.5 * (mirror.u_edge + mirror.v_edge);
+        mirror.origin = centre - 0.5 * (mirror.u_edge + mirror.v_edge).as_dvec3();
     }
 
     /// Whether any object jumps (Space turns all of them on or off).
@@ -226,6 +226,15 @@ impl ViewState {
         }
     }
 
+    /// The frame's choices the view holds (stage, clip, depth).
+    pub fn choices(&self) -> crate::frame_spec::FrameChoices {
+        crate::frame_spec::FrameChoices {
+            stage: self.stage,
+            clip: self.clip,
+            depth: self.depth,
+        }
+    }
+
     /// The scene with the orbiting camera.
     pub fn current_scene(&self) -> Scene {
         let mut scene = self.scene.clone();
@@ -239,7 +248,7 @@ impl ViewState {
             distance * pitch.sin(),
             distance * pitch.cos() * yaw.cos(),
         );
-        scene.camera.eye = scene.camera.look_at + offset;
+        scene.camera.eye = scene.camera.look_at + offset.as_dvec3();
         scene
     }
 }
@@ -293,7 +302,7 @@ mod tests {
         assert!(((eye - look_at).length() - 4.0).abs() < 1e-4);
         s.apply(Input::Wheel(3.0));
         let zoomed = (s.current_scene().camera.eye - look_at).length();
-        assert!((zoomed - 4.0 * 0.9f32.powi(3)).abs() < 1e-4);
+        assert!((zoomed - 4.0 * 0.9f64.powi(3)).abs() < 1e-4);
         s.apply(Input::Drag { dx: 0.0, dy: 1e6 });
         assert_eq!(s.orbit.pitch, PITCH_LIMIT);
         s.apply(Input::ResetCamera);
@@ -310,7 +319,7 @@ mod tests {
         let mut s = state();
         s.scene.more_mirrors.push(crate::scene::Mirror {
             reflector: crate::scene::Reflector::placed(
-                Vec3::new(0.0, 0.5, -5.0),
+                glam::DVec3::new(0.0, 0.5, -5.0),
                 Vec3::ZERO,
                 [4.0, 3.0],
             ),
@@ -323,7 +332,8 @@ mod tests {
         s.apply(key(Key::Named(NamedKey::PageUp)));
         let wall = *s.scene.mirror(1);
         assert!(
-            wall.centre().abs_diff_eq(Vec3::new(0.0, 0.6, -5.1), 1e-5),
+            wall.centre()
+                .abs_diff_eq(glam::DVec3::new(0.0, 0.6, -5.1), 1e-5),
             "{}",
             wall.centre()
         );
@@ -334,7 +344,7 @@ mod tests {
         }
         let turned = *s.scene.mirror(1);
         let normal = turned.plane().truncate();
-        assert!(normal.abs_diff_eq(Vec3::X, 1e-5), "{normal}");
+        assert!(normal.abs_diff_eq(glam::DVec3::X, 1e-5), "{normal}");
         assert!(turned.centre().abs_diff_eq(wall.centre(), 1e-5));
         // Tipped about its own horizontal edge, its u edge stays put.
         s.apply(key(Key::Character(".".into())));

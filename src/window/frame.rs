@@ -50,6 +50,10 @@ impl WindowGpu {
         let egui_renderer = self.egui_renderer.as_mut().expect("made in new");
         let panel_textures = self.panel_textures.as_mut().expect("made in new");
         panel_textures.release(&ctx, slot_index, egui_renderer);
+        // Planned and checked before an image is acquired: a refused frame leaves no image
+        // acquired and never presented.
+        let plan = self.renderer.plan(frame_state, self.swapchain.extent, true);
+        self.renderer.check(frame_state, &plan)?;
         if self.inject_out_of_date > 0 && self.inject_at_acquire {
             // As if the acquire had returned ERROR_OUT_OF_DATE_KHR: nothing was acquired.
             self.inject_out_of_date -= 1;
@@ -112,7 +116,6 @@ impl WindowGpu {
         let upload_ms = uploading.elapsed().as_secs_f64() * 1e3;
         let marks = self.timer.as_ref().map(|t| t.marks(slot_index));
         slot.timed = marks.is_some();
-        let plan = self.renderer.plan(frame_state, self.swapchain.extent, true);
         self.renderer.record(
             cmd,
             &self.framebuffers[image],

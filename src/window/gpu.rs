@@ -152,8 +152,8 @@ impl WindowGpu {
             Renderer::new(
                 ctx.clone(),
                 target,
-                &options.assets,
-                options.render,
+                &options.spec.assets,
+                options.spec.render,
                 FRAMES_IN_FLIGHT,
                 &[],
             )
@@ -367,7 +367,7 @@ impl WindowGpu {
         self.renderer = Renderer::new(
             self.ctx.clone(),
             target,
-            &options.assets,
+            &options.spec.assets,
             render,
             FRAMES_IN_FLIGHT,
             &[],

@@ -28,9 +28,8 @@ use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
 use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
 use winit::window::{Window, WindowId};
 
-use crate::assets::SceneAssets;
-use crate::frame::FrameState;
-use crate::scene::{ClipChoice, Scene, Stage};
+use crate::frame_spec::{drawn_frame, FrameSpec};
+use crate::scene::Stage;
 use crate::vk::context::Validation;
 use crate::vk::swapchain::PresentMode;
 use crate::vk::{DepthFormat, ValidationLog};
@@ -41,19 +40,15 @@ use controls::{Input, ViewState};
 pub const FRAMES_IN_FLIGHT: usize = 2;
 
 pub struct WindowOptions {
-    pub scene: Scene,
-    pub stage: Stage,
-    pub clip: ClipChoice,
-    /// Levels of reflection (`--depth`; the panel and `+ -` change it).
-    pub depth: u32,
+    /// The frame the flags ask for: the panel and the keys then change its scene and choices,
+    /// and every frame is composed from those by `frame_spec::drawn_frame`, as `render`'s is.
+    pub spec: FrameSpec,
     pub time: f32,
     pub animate: bool,
     pub msaa: u32,
     pub size: (u32, u32),
     pub present_mode: PresentMode,
     pub depth_format: Option<DepthFormat>,
-    /// Texture filtering (the panel changes it) and the reflection method.
-    pub render: crate::render_options::RenderOptions,
     pub gpu: Option<String>,
     pub validation: Validation,
     /// Exit after this many presented frames.
@@ -77,10 +72,6 @@ pub struct WindowOptions {
     /// Measure the panel's texture uploads: load a new 512×512 panel texture every this many
     /// frames, and report the frame times of frames with and without an upload.
     pub upload_probe_every: Option<u64>,
-    pub assets: SceneAssets,
-    /// `--lod auto`: the table that picks each object's tessellation per frame (`assets` then
-    /// holds every level).
-    pub lod: Option<crate::lod::Lod>,
 }
 
 /// What a run did, for scripted checks.
@@ -109,7 +100,7 @@ pub struct ViewReport {
     pub extent: (u32, u32),
     /// The selected mirror (from 1, as the panel numbers them), its centre and the depth.
     pub mirror: usize,
-    pub mirror_centre: glam::Vec3,
+    pub mirror_centre: glam::DVec3,
     pub depth: u32,
 }
 
@@ -165,13 +156,13 @@ pub fn run(options: WindowOptions) -> Result<WindowReport> {
     event_loop.set_control_flow(ControlFlow::Poll);
     let state = ViewState {
         animate: options.animate,
-        clip: options.clip,
-        method: options.render.method,
-        reflection_scale: options.render.reflection_scale,
-        depth: options.depth,
+        clip: options.spec.choices.clip,
+        method: options.spec.render.method,
+        reflection_scale: options.spec.render.reflection_scale,
+        depth: options.spec.choices.depth,
         ..ViewState::new(
-            options.scene.clone(),
-            options.stage,
+            options.spec.scene.clone(),
+            options.spec.choices.stage,
             options.time,
             options.msaa,
         )
@@ -303,18 +294,13 @@ impl App {
         // The frame is composed once: the panel shows its clip method, the GPU draws it. Its
         // shape is the swapchain's, which the surface may clamp away from the window's.
         let extent = gpu.swapchain.extent;
-        let aspect = extent.width as f32 / extent.height as f32;
-        let mut frame_state = FrameState::new(
+        let frame_state = drawn_frame(
             &self.state.current_scene(),
-            self.state.stage,
+            self.state.choices(),
+            self.options.spec.lod.as_ref(),
             self.state.time,
-            aspect,
-        )
-        .with_clip(self.state.clip)
-        .with_depth(self.state.depth);
-        if let Some(lod) = &self.options.lod {
-            lod.apply(&mut frame_state, extent.height);
-        }
+            (extent.width, extent.height),
+        );
         let method = gpu.renderer.clip_method(&frame_state);
         let clip_method = match (self.state.stage, method) {
             (Stage::Oblique, Some(m)) => m.name(),

@@ -60,7 +60,7 @@ fn left_out_fields_take_the_seeds_values() {
     )
     .unwrap();
     let at_rest = Object {
-        position: Vec3::ZERO,
+        position: glam::DVec3::ZERO,
         jump: None,
         ..Object::seed_teapot()
     };
@@ -118,11 +118,11 @@ fn mirrors_are_placed_by_centre_rotation_and_size() {
     let wall = scene.mirror(1);
     assert!(
         wall.plane()
-            .abs_diff_eq(glam::Vec4::new(0.0, 0.0, 1.0, 5.0), 1e-6),
+            .abs_diff_eq(glam::DVec4::new(0.0, 0.0, 1.0, 5.0), 1e-6),
         "{}",
         wall.plane()
     );
-    assert!(wall.corners()[0].abs_diff_eq(glam::Vec3::new(-2.0, -1.0, -5.0), 1e-6));
+    assert!(wall.corners()[0].abs_diff_eq(glam::DVec3::new(-2.0, -1.0, -5.0), 1e-6));
     assert_eq!(wall.alpha, 0.3);
     // [[mirror]]s alone: no floor.
     let facing = load(&asset("scenes/facing-mirrors.toml")).unwrap();
@@ -131,15 +131,15 @@ fn mirrors_are_placed_by_centre_rotation_and_size() {
         .reflector
         .plane()
         .truncate()
-        .abs_diff_eq(glam::Vec3::Z, 1e-6));
+        .abs_diff_eq(glam::DVec3::Z, 1e-6));
     assert!(facing
         .mirror(1)
         .plane()
         .truncate()
-        .abs_diff_eq(-glam::Vec3::Z, 1e-6));
+        .abs_diff_eq(-glam::DVec3::Z, 1e-6));
     // The seed's floor is the unturned mirror tipped back by 90°.
     let floor = crate::scene::Reflector::placed(
-        glam::Vec3::new(0.0, -1.0, -3.0),
+        glam::DVec3::new(0.0, -1.0, -3.0),
         glam::Vec3::new(-90.0, 0.0, 0.0),
         [4.0, 4.0],
     );

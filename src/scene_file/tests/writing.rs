@@ -1,6 +1,6 @@
 //! `to_toml`: what it writes reads back to the same scene.
 
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 use serde::Deserialize;
 
 use super::{asset, refusal, temp_folder, write};
@@ -28,7 +28,7 @@ fn a_scene_of_several_mirrors_round_trips() {
                 alpha: 0.25,
                 fresnel: true,
                 ..crate::scene::Reflector::placed(
-                    Vec3::new(0.0, 0.5, -5.0),
+                    DVec3::new(0.0, 0.5, -5.0),
                     Vec3::new(10.0, -35.0, 5.0),
                     [4.0, 3.0],
                 )
@@ -37,7 +37,7 @@ fn a_scene_of_several_mirrors_round_trips() {
         },
         crate::scene::Mirror {
             reflector: crate::scene::Reflector::placed(
-                Vec3::new(2.0, 0.0, 1.0),
+                DVec3::new(2.0, 0.0, 1.0),
                 Vec3::new(0.0, 180.0, 0.0),
                 [1.0, 2.0],
             ),
@@ -57,7 +57,7 @@ fn a_scene_of_several_objects_round_trips() {
     let dir = temp_folder("several");
     let cube = write(&dir, "a cube.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
     let mut scene = Scene::default();
-    scene.camera.eye = Vec3::new(0.1, 1.0 / 3.0, 2.5e-7);
+    scene.camera.eye = DVec3::new(0.1, 1.0 / 3.0, 2.5e-7);
     scene.camera.fov_y_degrees = 47.123_456;
     scene.light.emitted = 1.0e-3;
     scene.reflector.alpha = 0.0;
@@ -79,7 +79,7 @@ fn a_scene_of_several_objects_round_trips() {
     for (i, mesh) in [0, 1, 0, 2].into_iter().enumerate() {
         let mut object = Object::seed_teapot();
         object.mesh = mesh;
-        object.position = Vec3::new(i as f32 * 0.7 - 1.0, -0.25, -3.3);
+        object.position = DVec3::new(i as f64 * 0.7 - 1.0, -0.25, -3.3);
         object.rotation_degrees = Vec3::new(10.0, 20.5 * i as f32, -30.0);
         object.scale = Vec3::new(0.1, 0.2 + i as f32, 0.3);
         object.material.base_color = Vec3::new(0.8, 0.1 * i as f32, 0.3);

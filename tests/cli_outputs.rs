@@ -1,0 +1,320 @@
+//! What the commands print and write, read back and checked: `render`'s reports (`--lod auto`'s
+//! triangles, `--clip`'s method, `--teapots`' draws), a successful `render --backend
+//! reference`, `compare` of both kinds as JSON, `precision`'s table, and the CSV files of `bench
+//! --scale` and of the speed-against-error sweep (columns, rows, figures in range). Every run
+//! has validation on.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+mod common;
+use common::{run_reflector, scratch_path};
+
+/// Runs `reflector` with `args` (and `--validation` where the command takes it), requiring
+/// success; its standard output.
+fn stdout_of(args: &[&str]) -> String {
+    let output = run_reflector(args);
+    assert!(
+        output.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    String::from_utf8(output.stdout).unwrap()
+}
+
+/// The numbers in `line`, in order.
+fn numbers(line: &str) -> Vec<f64> {
+    line.split(|c: char| !(c.is_ascii_digit() || c == '.' || c == '-' || c == 'e'))
+        .filter_map(|w| w.parse().ok())
+        .collect()
+}
+
+fn line_with<'a>(text: &'a str, needle: &str) -> &'a str {
+    text.lines()
+        .find(|l| l.contains(needle))
+        .unwrap_or_else(|| panic!("no line with {needle:?} in:\n{text}"))
+}
+
+fn render(extra: &[&str], name: &str) -> String {
+    let out = scratch_path("cli-outputs", name);
+    let out = out.to_str().unwrap();
+    let mut args = vec!["render", "--size", "120x80", "--validation", "--out", out];
+    args.extend_from_slice(extra);
+    stdout_of(&args)
+}
+
+#[test]
+fn lod_auto_reports_coarser_reflections_than_objects() {
+    let text = render(&["--lod", "auto", "--teapots", "9"], "lod.png");
+    let n = numbers(line_with(&text, "--lod auto:"));
+    let (real, reflected) = (n[0], n[1]);
+    // Nine teapots, each at least level 2 (248 triangles) and at most level 32.
+    assert!((9.0 * 248.0..=9.0 * 65280.0).contains(&real), "{text}");
+    assert!(reflected > 0.0 && reflected <= real, "{text}");
+}
+
+#[test]
+fn clip_reports_the_method_it_drew_with() {
+    for (flag, name) in [
+        ("auto", "oblique near plane"),
+        ("oblique", "oblique near plane"),
+        ("clip-distance", "clip distance"),
+        ("discard", "fragment discard"),
+        ("none", "none"),
+    ] {
+        let text = render(&["--clip", flag], "clip.png");
+        let line = line_with(&text, "reflection clipped by");
+        assert!(
+            line.ends_with(name) || line.contains(&format!("{name} (")),
+            "{flag}: {line}"
+        );
+        // One fact, one line.
+        assert_eq!(text.matches("reflection clipped by").count(), 1, "{text}");
+    }
+}
+
+#[test]
+fn teapots_draw_every_teapot_and_its_reflection() {
+    let text = render(&["--teapots", "4", "--time", "1.2"], "teapots.png");
+    let n = numbers(line_with(&text, "drew"));
+    let (total, reflection, main) = (n[0], n[1], n[2]);
+    assert_eq!(total, reflection + main, "{text}");
+    // Four teapots of 6320 triangles and the ground's 2, all in view; the reflection pass draws
+    // the mask and at most every teapot.
+    assert_eq!(main, 4.0 * 6320.0 + 2.0, "{text}");
+    assert!((2.0..=2.0 + 4.0 * 6320.0).contains(&reflection), "{text}");
+}
+
+#[test]
+fn the_reference_backend_renders_what_vulkan_draws() {
+    let reference = scratch_path("cli-outputs", "reference.png");
+    let text = stdout_of(&[
+        "render",
+        "--backend",
+        "reference",
+        "--size",
+        "120x80",
+        "--spp",
+        "4",
+        "--out",
+        reference.to_str().unwrap(),
+    ]);
+    assert!(text.contains("reference, 4 spp"), "{text}");
+    render(&[], "vulkan-for-reference.png");
+    let vulkan = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("cli-outputs")
+        .join("vulkan-for-reference.png");
+    let (a, b) = (
+        image::open(&reference).unwrap().to_rgba8(),
+        image::open(&vulkan).unwrap().to_rgba8(),
+    );
+    assert_eq!(a.dimensions(), (120, 80));
+    let c = planar_reflector::image_compare::compare(&a, &b);
+    assert!(
+        c.mean_flip < 0.03,
+        "mean FLIP {} against Vulkan",
+        c.mean_flip
+    );
+}
+
+#[test]
+fn compare_against_wgpu_as_json() {
+    let text = stdout_of(&[
+        "compare",
+        "--json",
+        "--size",
+        "120x80",
+        "--frames",
+        "2",
+        "--validation",
+    ]);
+    let json: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert!(json["mean_flip"].as_f64().unwrap() < 0.005, "{json}");
+    assert_eq!(json["stencil_identical"], true, "{json}");
+    let values = json["stencil_values"].as_array().unwrap();
+    let count = |key: &str| values.iter().map(|v| v[key].as_u64().unwrap()).sum::<u64>();
+    assert_eq!(
+        (count("vulkan"), count("wgpu")),
+        (120 * 80, 120 * 80),
+        "{json}"
+    );
+    assert!(json["vulkan"]["cpu_ms"].as_f64().unwrap() > 0.0);
+}
+
+/// The recursion's stencil holds levels: the comparison counts pixels at each, and the hall of
+/// mirrors at depth 3 has pixels at every recorded level 1 to 3, the same in both backends.
+#[test]
+fn compare_counts_the_recursions_levels() {
+    let scene = common::scene_path("facing-mirrors.toml");
+    let text = stdout_of(&[
+        "compare",
+        "--json",
+        "--size",
+        "160x100",
+        "--frames",
+        "1",
+        "--validation",
+        "--depth",
+        "3",
+        "--scene",
+        scene.to_str().unwrap(),
+    ]);
+    let json: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(json["stencil_identical"], true, "{json}");
+    let mut per_level: HashMap<u64, (u64, u64)> = HashMap::new();
+    for v in json["stencil_values"].as_array().unwrap() {
+        let level = v["value"].as_u64().unwrap() >> 4;
+        let entry = per_level.entry(level).or_default();
+        entry.0 += v["vulkan"].as_u64().unwrap();
+        entry.1 += v["wgpu"].as_u64().unwrap();
+    }
+    for level in 1..=3 {
+        let (vulkan, wgpu) = per_level.get(&level).copied().unwrap_or_default();
+        assert!(vulkan > 0 && vulkan == wgpu, "level {level}: {per_level:?}");
+    }
+}
+
+#[test]
+fn compare_against_the_reference_as_json() {
+    let text = stdout_of(&[
+        "compare",
+        "--against",
+        "reference",
+        "--json",
+        "--size",
+        "120x80",
+        "--frames",
+        "1",
+        "--spp",
+        "4",
+        "--validation",
+    ]);
+    let json: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let rows = json["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 2, "{json}");
+    for row in rows {
+        assert!(row["flip_mean"].as_f64().unwrap() < 0.03, "{row}");
+        assert!(row["class_mismatch"].as_f64().unwrap() < 0.02, "{row}");
+        assert_eq!(row["flip_by_class"].as_array().unwrap().len(), 4, "{row}");
+    }
+    assert_eq!(json["reference"]["spp"], 4);
+}
+
+#[test]
+fn precision_prints_its_table() {
+    let text = stdout_of(&["precision"]);
+    let rows: Vec<&str> = text.lines().filter(|l| l.starts_with('|')).collect();
+    assert!(rows.len() >= 4, "{text}");
+    let columns = rows[0].matches('|').count();
+    assert!(
+        rows.iter().all(|r| r.matches('|').count() == columns),
+        "{text}"
+    );
+    // Every body row carries positive, finite figures.
+    for row in &rows[2..] {
+        let n = numbers(row);
+        assert!(!n.is_empty() && n.iter().all(|v| v.is_finite()), "{row}");
+    }
+}
+
+/// A CSV file's header and rows, by column name.
+fn read_csv(path: &Path) -> (Vec<String>, Vec<HashMap<String, String>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    let rows = lines
+        .map(|l| {
+            let cells: Vec<&str> = l.split(',').collect();
+            assert_eq!(cells.len(), header.len(), "{l}");
+            header
+                .iter()
+                .cloned()
+                .zip(cells.iter().map(|c| c.to_string()))
+                .collect()
+        })
+        .collect();
+    (header, rows)
+}
+
+fn number(row: &HashMap<String, String>, column: &str) -> f64 {
+    row[column]
+        .parse()
+        .unwrap_or_else(|_| panic!("{column} = {:?}", row[column]))
+}
+
+#[test]
+fn bench_scale_writes_its_rows() {
+    let out = scratch_path("cli-outputs", "scale");
+    let out = out.to_str().unwrap();
+    stdout_of(&[
+        "bench",
+        "--scale",
+        "--quick",
+        "--counts",
+        "1,4",
+        "--frames",
+        "2",
+        "--size",
+        "96x60",
+        "--validation",
+        "--out",
+        out,
+    ]);
+    let (header, rows) = read_csv(&Path::new(out).join("scale.csv"));
+    for column in [
+        "backend",
+        "teapots",
+        "reflection",
+        "cpu_ms_p50",
+        "frame_ms_p50",
+    ] {
+        assert!(
+            header.iter().any(|h| h == column),
+            "{column} not in {header:?}"
+        );
+    }
+    // Two counts, two backends, with and without the reflection.
+    assert_eq!(rows.len(), 8);
+    for row in &rows {
+        let teapots = number(row, "teapots");
+        assert!(teapots == 1.0 || teapots == 4.0, "{row:?}");
+        let cpu = number(row, "cpu_ms_p50");
+        assert!(cpu > 0.0 && cpu < 10_000.0, "{row:?}");
+    }
+    assert!(Path::new(out).join("scale.png").metadata().unwrap().len() > 1000);
+}
+
+#[test]
+fn the_sweep_writes_its_rows() {
+    let out = scratch_path("cli-outputs", "sweep");
+    let out = out.to_str().unwrap();
+    stdout_of(&[
+        "bench",
+        "--quick",
+        "--frames",
+        "1",
+        "--size",
+        "64x40",
+        "--spp",
+        "1",
+        "--validation",
+        "--out",
+        out,
+    ]);
+    let (header, rows) = read_csv(&Path::new(out).join("sweep.csv"));
+    for column in ["backend", "msaa", "flip_mean", "flip_p99"] {
+        assert!(
+            header.iter().any(|h| h == column),
+            "{column} not in {header:?}"
+        );
+    }
+    assert!(rows.len() >= 10, "{} rows", rows.len());
+    for row in &rows {
+        assert_eq!((number(row, "width"), number(row, "height")), (64.0, 40.0));
+        let flip = number(row, "flip_mean");
+        assert!((0.0..0.2).contains(&flip), "{row:?}");
+        assert!(number(row, "flip_p99") >= flip, "{row:?}");
+    }
+    let text = std::fs::read_to_string(Path::new(out).join("sweep.md")).unwrap();
+    assert!(text.contains("Pareto") || text.contains("front"), "{text}");
+}

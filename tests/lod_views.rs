@@ -1,0 +1,102 @@
+//! `--lod auto` chooses each view's tessellation for that view: in the recursive frame, every
+//! view through a mirror draws the coarsest level whose error, projected to the screen through
+//! that view and weighted by what its mirrors let through, stays within the budget; a view
+//! through a nearly opaque mirror draws coarser than one through a half-transparent mirror of
+//! the same size at the same place.
+
+use std::collections::BTreeMap;
+
+use glam::{DMat4, DVec3, Vec3};
+use planar_reflector::frame::FrameState;
+use planar_reflector::lod::{geometric_error, Lod, LEVELS};
+use planar_reflector::plan::{self, Geometry, MeshInfo, PlanOptions};
+use planar_reflector::scene::{Mirror, Reflector, Scene, Stage};
+
+mod common;
+
+const W: u32 = 860;
+const H: u32 = 540;
+
+/// The seed's floor (alpha 0.5) and a wall behind the teapot (alpha 0.9), both reflecting it.
+fn scene() -> Scene {
+    let mut scene = Scene::default();
+    scene.more_mirrors.push(Mirror {
+        reflector: Reflector {
+            alpha: 0.9,
+            ..Reflector::placed(DVec3::new(0.0, -0.2, -4.0), Vec3::ZERO, [4.0, 2.4])
+        },
+        texture: None,
+    });
+    scene
+}
+
+/// Pixels per model unit at the object's origin seen through `world_from_model`, measured by
+/// projecting a small step along the screen's vertical.
+fn pixels_per_unit(clip_from_world: DMat4, world_from_model: DMat4) -> f64 {
+    let centre = world_from_model.transform_point3(DVec3::new(0.0, 1.5, 0.0));
+    let scale = world_from_model.y_axis.truncate().length();
+    let project = |p: DVec3| {
+        let c = clip_from_world * p.extend(1.0);
+        c.y / c.w * H as f64 * 0.5
+    };
+    let step = 1e-3;
+    let up = DVec3::Y;
+    (project(centre + up * step * scale) - project(centre)).abs() / step
+}
+
+#[test]
+fn each_view_draws_the_level_its_own_projection_and_weight_allow() {
+    let scene = scene();
+    let assets = common::assets_of(&scene);
+    let (assets, lod) = Lod::new(&scene, &assets, 0.5);
+    let mut frame = FrameState::new(&scene, Stage::Oblique, 1.0, W as f32 / H as f32);
+    lod.apply(&mut frame, H);
+    let meshes: Vec<MeshInfo> = assets.meshes.iter().map(MeshInfo::of).collect();
+    let options = PlanOptions {
+        width: W,
+        height: H,
+        clip_distance: true,
+        cull: false,
+        method: plan::ReflectionMethod::Stencil,
+    };
+    let plan = plan::build(&frame, &meshes, &options);
+    let level_of = |mesh: u32| -> Option<u32> {
+        let tessellated = &assets.meshes[mesh as usize];
+        LEVELS
+            .iter()
+            .copied()
+            .find(|&l| planar_reflector::teapot::tessellate(l) == *tessellated)
+    };
+    // The level each view's world draws the teapot at.
+    let mut drawn: BTreeMap<u32, u32> = BTreeMap::new();
+    for draw in plan.passes.iter().flat_map(|p| &p.draws) {
+        if let (Geometry::Mesh(mesh), true) = (draw.geometry, draw.world.index() >= 3) {
+            drawn.insert(draw.world.0, level_of(mesh).expect("a teapot level"));
+        }
+    }
+    assert_eq!(drawn.len(), 2, "views drawing the teapot: {drawn:?}");
+    let model = frame.objects[0].model().as_dmat4();
+    let mut views = Vec::new();
+    for (&world, &level) in &drawn {
+        let block = &plan.worlds[world as usize];
+        let transform = glam::Mat4::from_cols_array(&block.world_transform).as_dmat4();
+        let ppu = pixels_per_unit(frame.clip_from_world, transform * model);
+        // Which mirror: the floor's reflection flips y, the wall's z.
+        let through_floor = transform.y_axis.y < 0.0;
+        let weight = if through_floor { 0.5 } else { 0.1 };
+        let budget = 0.5 / weight;
+        let error = geometric_error(level) * ppu;
+        println!(
+            "{}: level {level}, {ppu:.0} px per unit, error {error:.3} px against {budget} px",
+            if through_floor { "floor" } else { "wall" }
+        );
+        assert!(error <= budget, "level {level}: {error} px over {budget}");
+        views.push((through_floor, level));
+    }
+    let floor = views.iter().find(|v| v.0).unwrap().1;
+    let wall = views.iter().find(|v| !v.0).unwrap().1;
+    assert!(
+        wall < floor,
+        "the wall's view (weight 0.1) draws level {wall}, the floor's (0.5) level {floor}"
+    );
+}

@@ -1,0 +1,345 @@
+//! Mirror features drawn by no other test, each read back from pixels and each with a broken
+//! variant that its check must catch:
+//! - the hall of mirrors at `--depth` 5 to 8: every level's stencil record against a CPU ray
+//!   walk, and the frame against the ray-traced reference at the same depth.
+
+mod common;
+
+use std::sync::Arc;
+
+use glam::{DVec2, DVec3, DVec4, Vec4Swizzles};
+use image::{GrayImage, RgbaImage};
+
+use common::*;
+use planar_reflector::assets::SceneAssets;
+use planar_reflector::frame::{FrameState, MAX_DEPTH};
+use planar_reflector::image_compare::compare;
+use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
+use planar_reflector::reference::{ReferenceOptions, ReferenceScene};
+use planar_reflector::scene::{Scene, Stage};
+use planar_reflector::scene_file;
+use planar_reflector::vk::Context;
+
+/// The target of every frame here.
+const W: u32 = 480;
+const H: u32 = 300;
+/// The objects' pose: their jumps frozen (the hall's teapot jumps).
+const TIME: f32 = 0.0;
+
+/// The hall of mirrors (`assets/scenes/facing-mirrors.toml`), its teapot's jump frozen.
+fn hall() -> Scene {
+    let mut scene = scene_file::load(&scene_path("facing-mirrors.toml")).unwrap();
+    scene.set_jumps(false);
+    scene
+}
+
+fn frame(scene: &Scene, depth: u32) -> FrameState {
+    FrameState::new(scene, Stage::Oblique, TIME, W as f32 / H as f32).with_depth(depth)
+}
+
+/// A `W × H` renderer at MSAA `samples`, reading the stencil back.
+fn renderer(ctx: &Arc<Context>, assets: &SceneAssets, samples: u32) -> OffscreenRenderer {
+    let settings = OffscreenSettings {
+        width: W,
+        height: H,
+        samples,
+        stencil_readback: true,
+        ..OffscreenSettings::default()
+    };
+    OffscreenRenderer::new(ctx.clone(), settings, assets).unwrap()
+}
+
+/// The frame's image and stencil.
+fn draw(r: &mut OffscreenRenderer, frame: &FrameState) -> (RgbaImage, GrayImage) {
+    let capture = r.render_frame(frame).unwrap();
+    (capture.color, capture.stencil.unwrap())
+}
+
+/// The level each pixel's stencil records (its high four bits).
+fn recorded(stencil: &GrayImage, x: u32, y: u32) -> usize {
+    (stencil.get_pixel(x, y)[0] >> 4) as usize
+}
+
+/// The pixel centre's primary ray, eye-relative: a unit direction from the eye.
+fn primary(frame: &FrameState, x: u32, y: u32) -> DVec3 {
+    let ndc = DVec2::new(
+        2.0 * (x as f64 + 0.5) / W as f64 - 1.0,
+        2.0 * (y as f64 + 0.5) / H as f64 - 1.0,
+    );
+    let p = frame.clip_from_world.inverse() * DVec4::new(ndc.x, ndc.y, 0.5, 1.0);
+    (p.xyz() / p.w).normalize()
+}
+
+/// The mirrors the pixel centre's ray meets from the front, in order, bouncing off each, at most
+/// `bounces` of them (the mirror a ray leaves is not met again at once), and only within `far`
+/// of the camera along its view direction: reflections keep lengths, so a hit's depth in its
+/// virtual camera is the unfolded ray's, and the far plane cuts the deep levels of a hall of
+/// mirrors. The mirrors' geometry alone: the frames checked against it have no objects over
+/// their mirrors.
+fn ray_walk(frame: &FrameState, far: f64, x: u32, y: u32, bounces: usize) -> Vec<usize> {
+    let (mut origin, mut direction) = (DVec3::ZERO, primary(frame, x, y));
+    // The view depth of a unit of the primary ray.
+    let depth_per_length = -(frame.view * direction.extend(0.0)).z;
+    let mut length = 0.0;
+    let mut path: Vec<usize> = Vec::new();
+    while path.len() < bounces {
+        let mut nearest: Option<(f64, usize)> = None;
+        for (i, m) in frame.mirrors.iter().enumerate() {
+            let facing = m.plane.xyz().dot(direction);
+            if path.last() == Some(&i) || facing >= 0.0 {
+                continue;
+            }
+            let t = -(m.plane.xyz().dot(origin) + m.plane.w) / facing;
+            if t <= 1e-9 || nearest.is_some_and(|(best, _)| t >= best) {
+                continue;
+            }
+            let q = m
+                .ground
+                .model()
+                .as_dmat4()
+                .inverse()
+                .transform_point3(origin + t * direction);
+            if (0.0..=1.0).contains(&q.x) && (0.0..=1.0).contains(&q.z) {
+                nearest = Some((t, i));
+            }
+        }
+        let Some((t, i)) = nearest else { break };
+        length += t;
+        if length * depth_per_length > far {
+            break;
+        }
+        path.push(i);
+        let n = frame.mirrors[i].plane.xyz();
+        origin += t * direction;
+        direction -= 2.0 * n.dot(direction) * n;
+    }
+    path
+}
+
+/// Every pixel's ray walk, row by row.
+fn walks(frame: &FrameState, far: f64, bounces: usize) -> Vec<Vec<usize>> {
+    (0..H)
+        .flat_map(|y| (0..W).map(move |x| (x, y)))
+        .map(|(x, y)| ray_walk(frame, far, x, y, bounces))
+        .collect()
+}
+
+/// The pixels away from footprint edges: those whose ray and its eight neighbours' take the same
+/// path of mirrors. The footprints are convex, so such a pixel's square lies inside its own.
+fn interior(walks: &[Vec<usize>]) -> Vec<(u32, u32)> {
+    let at = |x: u32, y: u32| &walks[(y * W + x) as usize];
+    (1..H - 1)
+        .flat_map(|y| (1..W - 1).map(move |x| (x, y)))
+        .filter(|&(x, y)| (0..9).all(|k| at(x + k % 3 - 1, y + k / 3 - 1) == at(x, y)))
+        .collect()
+}
+
+/// Per level, the interior pixels whose walk ends there, and how many of them the stencil
+/// records at another level.
+fn level_check(walks: &[Vec<usize>], stencil: &GrayImage) -> ([usize; 16], usize) {
+    let (mut per_level, mut wrong) = ([0usize; 16], 0);
+    for (x, y) in interior(walks) {
+        let level = walks[(y * W + x) as usize].len();
+        per_level[level] += 1;
+        wrong += usize::from(recorded(stencil, x, y) != level);
+    }
+    (per_level, wrong)
+}
+
+/// The deepest level with more than a few pixels.
+fn deepest(per_level: &[usize; 16]) -> usize {
+    per_level.iter().rposition(|&n| n > 20).unwrap_or(0)
+}
+
+/// The hall of mirrors, its teapot removed, with the camera's far plane at `far`.
+fn empty_hall(far: f32) -> Scene {
+    let mut scene = hall();
+    scene.objects.clear();
+    scene.camera.far = far;
+    scene
+}
+
+/// The far plane at which every level of the hall down to depth 8 is in range: its level-9
+/// mirror lies about 6 + 8·7 = 62 from the camera, past the shipped 50.
+const DEEP_FAR: f32 = 100.0;
+
+/// Depth 5 to 8 of the hall of mirrors, its teapot removed: each level's view is drawn, and the
+/// stencil records at every interior pixel the level the ray walk gives (the last level's mirrors
+/// are drawn, not reflected: they record `depth + 1`), down to the level the geometry allows. With
+/// the shipped far plane (50) that is level 7; with the far plane at 100 each depth reaches one
+/// level further, to 9.
+#[test]
+fn the_hall_of_mirrors_records_every_level_down_to_depth_8() {
+    with_validated_context(|ctx| {
+        for far in [hall().camera.far, DEEP_FAR] {
+            let scene = empty_hall(far);
+            let assets = assets_of(&scene);
+            let mut r = renderer(ctx, &assets, 1);
+            // The levels the geometry has on screen: the walk to the stencil's fifteen.
+            let walk = walks(&frame(&scene, 1), far as f64, 15);
+            let geometric = deepest(&level_check(&walk, &GrayImage::new(W, H)).0);
+            println!("far plane {far}: levels to {geometric} on screen");
+            let mut reached = Vec::new();
+            for depth in 5..=MAX_DEPTH {
+                let frame = frame(&scene, depth);
+                let capture = r.render_frame(&frame).unwrap();
+                let stencil = capture.stencil.unwrap();
+                // One view per level, down to the last whose mirror is in range.
+                let views = depth.min(geometric as u32) as usize;
+                assert_eq!(
+                    capture.stats.reflections_per_level(),
+                    vec![1; views],
+                    "--depth {depth}: one view per level"
+                );
+                let walks = walks(&frame, far as f64, depth as usize + 1);
+                let (per_level, wrong) = level_check(&walks, &stencil);
+                let drawn = stencil.pixels().map(|p| (p[0] >> 4) as usize).max();
+                println!(
+                    "  --depth {depth}: {wrong} of {} wrong; per level {:?}; deepest recorded \
+                     {drawn:?}",
+                    per_level.iter().sum::<usize>(),
+                    &per_level[..=depth as usize + 1]
+                );
+                assert_eq!(
+                    wrong, 0,
+                    "--depth {depth}: {wrong} pixels at the wrong level"
+                );
+                let reachable = (depth as usize + 1).min(geometric);
+                assert_eq!(deepest(&per_level), reachable, "--depth {depth}");
+                assert_eq!(drawn, Some(reachable), "--depth {depth}: deepest recorded");
+                // The level bits are back to 0 everywhere: every leave undid its enter.
+                assert!(stencil.pixels().all(|p| p[0] & 0x0F == 0));
+                reached.push(reachable);
+            }
+            if far == DEEP_FAR {
+                assert_eq!(reached, [6, 7, 8, 9], "each depth one level further");
+            }
+        }
+    });
+}
+
+/// The test that must fail: a frame drawn one level short of the depth asked for, as a depth
+/// clamped too low would draw it, leaves the deepest level's pixels at the level above.
+#[test]
+fn a_hall_drawn_one_level_short_is_caught_at_every_depth() {
+    let scene = empty_hall(DEEP_FAR);
+    let assets = assets_of(&scene);
+    with_validated_context(|ctx| {
+        let mut r = renderer(ctx, &assets, 1);
+        for depth in 5..=MAX_DEPTH {
+            let (_, stencil) = draw(&mut r, &frame(&scene, depth - 1));
+            let walks = walks(&frame(&scene, depth), DEEP_FAR as f64, depth as usize + 1);
+            let (per_level, wrong) = level_check(&walks, &stencil);
+            let deepest = per_level[depth as usize + 1];
+            println!("--depth {depth} drawn at {}: {wrong} wrong", depth - 1);
+            assert!(
+                deepest > 20 && wrong >= deepest,
+                "--depth {depth}: {wrong} wrong"
+            );
+        }
+    });
+}
+
+/// The interior pixels (away from footprint edges) whose ray walk reaches level `level` or
+/// deeper.
+fn at_depth(walks: &[Vec<usize>], level: usize) -> Vec<usize> {
+    interior(walks)
+        .into_iter()
+        .map(|(x, y)| (y * W + x) as usize)
+        .filter(|&i| walks[i].len() >= level)
+        .collect()
+}
+
+/// The mean FLIP error over `pixels`.
+fn mean_flip(flip: &[f32], pixels: &[usize]) -> f64 {
+    pixels.iter().map(|&i| flip[i] as f64).sum::<f64>() / pixels.len().max(1) as f64
+}
+
+/// The largest of the channels' mean signed differences `image − reference` over `pixels`: a
+/// shift of the region's colour, which texture filtering's errors, of either sign, do not add up
+/// to.
+fn colour_shift(image: &RgbaImage, reference: &RgbaImage, pixels: &[usize]) -> f64 {
+    let (a, b) = (image.as_raw(), reference.as_raw());
+    (0..3)
+        .map(|c| {
+            let sum: f64 = pixels
+                .iter()
+                .map(|&i| a[4 * i + c] as f64 - b[4 * i + c] as f64)
+                .sum();
+            (sum / pixels.len().max(1) as f64).abs()
+        })
+        .fold(0.0, f64::max)
+}
+
+/// Depth 5 to 8 of the hall of mirrors with its teapot and the far plane at [`DEEP_FAR`], against
+/// the reference traced to the same depth (480×300, 64 spp): the whole frame, and the deepest level alone (the pixels the stencil
+/// records at `depth` or deeper), where a frame one level short differs. The test that must fail
+/// is in it: the reference traced one level short is farther from the frame at its deepest level.
+#[test]
+fn the_hall_of_mirrors_at_depth_5_to_8_matches_the_reference() {
+    let mut scene = hall();
+    scene.camera.far = DEEP_FAR;
+    let assets = assets_of(&scene);
+    let traced = ReferenceScene::new(&scene, &assets, 64).unwrap();
+    let trace = |depth| {
+        traced
+            .render(&frame(&scene, depth), W, H, &ReferenceOptions::default())
+            .unwrap()
+            .image
+    };
+    let mut short = trace(4);
+    with_validated_context(|ctx| {
+        let mut r = renderer(ctx, &assets, 4);
+        for depth in 5..=MAX_DEPTH {
+            let frame = frame(&scene, depth);
+            let (image, _) = draw(&mut r, &frame);
+            let reference = trace(depth);
+            let full = compare(&reference, &image);
+            let walks = walks(&frame, DEEP_FAR as f64, depth as usize + 1);
+            let deep_pixels = at_depth(&walks, depth as usize);
+            let deep = mean_flip(&full.flip, &deep_pixels);
+            let shift = colour_shift(&image, &reference, &deep_pixels);
+            let deep_short = mean_flip(&compare(&short, &image).flip, &deep_pixels);
+            let shift_short = colour_shift(&image, &short, &deep_pixels);
+            println!(
+                "--depth {depth}: mean FLIP {:.4}, p99 {:.3}; over the {} interior pixels at level \
+                 {depth} or deeper, mean FLIP {deep:.4} and colour shift {shift:.2}, against the \
+                 reference one level short {deep_short:.4} and {shift_short:.2}",
+                full.mean_flip,
+                full.p99_flip,
+                deep_pixels.len()
+            );
+            let close = full.mean_flip < HALL_MEAN
+                && full.p99_flip < HALL_P99
+                && deep < HALL_DEEP
+                && shift < HALL_SHIFT;
+            if !close {
+                image
+                    .save(output_dir().join(format!("hall-{depth}-actual.png")))
+                    .unwrap();
+                full.flip_map
+                    .save(output_dir().join(format!("hall-{depth}-difference.png")))
+                    .unwrap();
+            }
+            assert!(close, "--depth {depth}: far from the reference");
+            assert!(deep_pixels.len() > 100, "--depth {depth}: deep pixels");
+            assert!(
+                shift_short >= HALL_SHIFT,
+                "--depth {depth}: the reference one level short passes"
+            );
+            short = reference;
+        }
+    });
+}
+
+/// Bounds of the hall of mirrors against the reference (lavapipe, 480×300, MSAA 4, 64 spp;
+/// measured at depth 5 to 8): the frame's mean FLIP (0.0034) and 99th percentile (0.272), as
+/// tests/mirrors.rs bounds depth 4; and over the deepest level's interior pixels, the mean FLIP
+/// (0.034 to 0.038: its mirrors are a few pixels wide, where the texture's filtering and the
+/// reference's box filter differ most) and the colour shift (0.5 to 0.9 levels; 2.8 to 4.5
+/// against the reference one level short, whose deepest mirror shows its texture over the clear
+/// colour instead of the view through it).
+const HALL_MEAN: f32 = 0.01;
+const HALL_P99: f32 = 0.4;
+const HALL_DEEP: f64 = 0.05;
+const HALL_SHIFT: f64 = 1.75;

@@ -1,10 +1,13 @@
 //! Mirror features drawn by no other test, each read back from pixels and each with a broken
 //! variant that its check must catch:
 //! - the hall of mirrors at `--depth` 5 to 8: every level's stencil record against a CPU ray
-//!   walk, and the frame against the ray-traced reference at the same depth.
+//!   walk, and the frame against the ray-traced reference at the same depth;
+//! - Fresnel weighting per mirror: on for one mirror and off for the other;
+//! - a texture per mirror: each mirror's pixels are its own texture over its reflection.
 
 mod common;
 
+use std::path::Path;
 use std::sync::Arc;
 
 use glam::{DVec2, DVec3, DVec4, Vec4Swizzles};
@@ -13,9 +16,11 @@ use image::{GrayImage, RgbaImage};
 use common::*;
 use planar_reflector::assets::SceneAssets;
 use planar_reflector::frame::{FrameState, MAX_DEPTH};
+use planar_reflector::fresnel;
 use planar_reflector::image_compare::compare;
 use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::reference::{ReferenceOptions, ReferenceScene};
+use planar_reflector::render_options::RenderOptions;
 use planar_reflector::scene::{Scene, Stage};
 use planar_reflector::scene_file;
 use planar_reflector::vk::Context;
@@ -25,6 +30,14 @@ const W: u32 = 480;
 const H: u32 = 300;
 /// The objects' pose: their jumps frozen (the hall's teapot jumps).
 const TIME: f32 = 0.0;
+
+/// A scene of `tests/scenes/`.
+fn test_scene(name: &str) -> Scene {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/scenes")
+        .join(name);
+    scene_file::load(&path).unwrap()
+}
 
 /// The hall of mirrors (`assets/scenes/facing-mirrors.toml`), its teapot's jump frozen.
 fn hall() -> Scene {
@@ -343,3 +356,188 @@ const HALL_MEAN: f32 = 0.01;
 const HALL_P99: f32 = 0.4;
 const HALL_DEEP: f64 = 0.05;
 const HALL_SHIFT: f64 = 1.75;
+
+/// Per interior pixel of each mirror seen first (no footprint edge or second mirror crosses it,
+/// nor `hidden`): its coordinates and the mirror.
+fn mirror_pixels(
+    scene: &Scene,
+    frame: &FrameState,
+    hidden: impl Fn(u32, u32) -> bool,
+) -> Vec<(u32, u32, usize)> {
+    let walks = walks(frame, scene.camera.far as f64, 1);
+    interior(&walks)
+        .into_iter()
+        .filter(|&(x, y)| !hidden(x, y))
+        .filter_map(|(x, y)| walks[(y * W + x) as usize].first().map(|&m| (x, y, m)))
+        .collect()
+}
+
+/// What the blend weights of one mirror's pixels show.
+#[derive(Clone, Copy, Debug, Default)]
+struct Weights {
+    pixels: usize,
+    /// The largest and the smallest cosine of a pixel's ray with the mirror's normal.
+    steep: f64,
+    grazing: f64,
+    /// The worst difference from `fresnel::ground_alpha`.
+    worst: f64,
+    /// Pixels whose weight has faded below 0.5.
+    faded: usize,
+}
+
+/// Per mirror, the blend weight each pixel shows against the one `fresnel::ground_alpha` gives
+/// at its ray's angle with the mirror's normal, with the mirror's alpha and Fresnel flag of
+/// `scene`. With nothing to reflect a mirror pixel is `a·T + (1 − a)·C`, T the flat texture and C
+/// the clear colour, so its weight is read from the blue channel, where they differ most.
+fn fresnel_weights(scene: &Scene, assets: &SceneAssets, image: &RgbaImage) -> Vec<Weights> {
+    let frame = frame(scene, 1);
+    let textures = scene.mirror_textures().1;
+    let clear = scene.clear_color[2] as f64 * 255.0;
+    let mut out = vec![
+        Weights {
+            grazing: 1.0,
+            ..Weights::default()
+        };
+        scene.mirror_count()
+    ];
+    for (x, y, m) in mirror_pixels(scene, &frame, |_, _| false) {
+        let texture = assets.textures[textures[m] as usize].get_pixel(0, 0)[2] as f64;
+        let weight = (image.get_pixel(x, y)[2] as f64 - clear) / (texture - clear);
+        let cos = frame.mirrors[m]
+            .plane
+            .xyz()
+            .dot(primary(&frame, x, y))
+            .abs();
+        let mirror = scene.mirror(m);
+        let expected = fresnel::ground_alpha(mirror.alpha as f64, mirror.fresnel, cos);
+        let w = &mut out[m];
+        w.pixels += 1;
+        w.steep = w.steep.max(cos);
+        w.grazing = w.grazing.min(cos);
+        w.worst = w.worst.max((weight - expected).abs());
+        w.faded += usize::from(weight < 0.5);
+    }
+    out
+}
+
+/// One 8-bit level of the blue channel is 1/176 of the weight (the flat texture's 61 against the
+/// clear colour's 237); fresnel.rs holds one mirror to the same bound.
+const WEIGHT_BOUND: f64 = 2.5 / 176.0;
+
+/// Mirror 1 without Fresnel weighting and mirror 2 with it, side by side, each seen from steep to
+/// grazing: each pixel's blend weight is its own mirror's, in both backends. The test that must
+/// fail is in it: the frame drawn with one mirror's flag for both (either way round) is caught on
+/// the other.
+#[test]
+fn each_mirror_weighs_its_reflection_with_its_own_fresnel_flag() {
+    let scene = test_scene("fresnel-halves.toml");
+    let assets = assets_of(&scene);
+    assert!(!scene.mirror(0).fresnel && scene.mirror(1).fresnel);
+    let good = frame(&scene, 1);
+    let mut flags_of_1 = good.clone();
+    flags_of_1.mirrors[1].fresnel = false;
+    let mut flags_of_2 = good.clone();
+    flags_of_2.mirrors[0].fresnel = true;
+    let [vulkan, of_1, of_2] = with_validated_context(|ctx| {
+        let mut r = renderer(ctx, &assets, 4);
+        [&good, &flags_of_1, &flags_of_2].map(|f| draw(&mut r, f).0)
+    });
+    let mut wgpu = wgpu_msaa4(W, H, RenderOptions::default(), &assets);
+    let wgpu = wgpu.render_frame(&good).unwrap().color;
+    for (backend, image) in [("vulkan", &vulkan), ("wgpu", &wgpu)] {
+        let weights = fresnel_weights(&scene, &assets, image);
+        println!("{backend}: {weights:?}");
+        for (m, w) in weights.iter().enumerate() {
+            let mirror = format!("{backend}: mirror {}", m + 1);
+            assert!(
+                w.pixels > 10_000 && w.steep > 0.7 && w.grazing < 0.3,
+                "{mirror}: {w:?}"
+            );
+            assert!(
+                w.worst < WEIGHT_BOUND,
+                "{mirror}: weight off by {}",
+                w.worst
+            );
+        }
+        // Mirror 2's texture fades toward grazing; mirror 1's keeps its alpha everywhere.
+        assert!(weights[1].faded > 500 && weights[0].faded == 0, "{backend}");
+    }
+    for (broken, image, caught) in [("mirror 1's flag", &of_1, 1), ("mirror 2's", &of_2, 0)] {
+        let weights = fresnel_weights(&scene, &assets, image);
+        println!("both mirrors with {broken}: {weights:?}");
+        assert!(
+            weights[caught].worst > 10.0 * WEIGHT_BOUND,
+            "both mirrors with {broken} pass"
+        );
+    }
+}
+
+/// Per mirror, the worst channel difference between `image` and `alpha·T + (1 − alpha)·R` over
+/// its interior pixels, with the mirror's alpha and flat texture T of `scene` and R the pixel of
+/// `reflection` (the same frame with every mirror's alpha 0); and the number of those pixels
+/// where the reflection shows more than the clear colour.
+fn blend_errors(
+    scene: &Scene,
+    assets: &SceneAssets,
+    image: &RgbaImage,
+    reflection: &RgbaImage,
+) -> Vec<(f32, usize, usize)> {
+    let frame = frame(scene, 1);
+    let textures = scene.mirror_textures().1;
+    let teapot = teapot_screen_box(&frame, W, H);
+    let mut out = vec![(0.0f32, 0usize, 0usize); scene.mirror_count()];
+    for (x, y, m) in mirror_pixels(scene, &frame, |x, y| in_box(x, y, teapot)) {
+        let texture = rgb_f32(assets.textures[textures[m] as usize].get_pixel(0, 0));
+        let behind = rgb_f32(reflection.get_pixel(x, y));
+        let expected = blend(scene.mirror(m).alpha, texture, behind);
+        let entry = &mut out[m];
+        entry.0 = entry
+            .0
+            .max(max_abs_difference(image.get_pixel(x, y), expected));
+        entry.1 += 1;
+        entry.2 += usize::from(max_abs_difference(reflection.get_pixel(x, y), clear_255()) > 30.0);
+    }
+    out
+}
+
+/// Two mirrors with their own flat textures and alphas, the teapot's reflection in both: each
+/// mirror's pixels are its own texture's blend over the reflection within 2/255, in both
+/// backends (each against its own frame with the mirrors' alphas at 0). The test that
+/// must fail is in it: the frame drawn with the two texture indices swapped is caught on both.
+#[test]
+fn each_mirror_shows_its_own_texture_over_its_reflection() {
+    let scene = test_scene("two-textures.toml");
+    let assets = assets_of(&scene);
+    assert_eq!(scene.mirror_textures().1, vec![0, 1]);
+    let good = frame(&scene, 1);
+    let mut bare = good.clone();
+    for m in &mut bare.mirrors {
+        m.alpha = 0.0;
+    }
+    let mut swapped = good.clone();
+    swapped.mirrors[0].texture = good.mirrors[1].texture;
+    swapped.mirrors[1].texture = good.mirrors[0].texture;
+    let [image, reflection, of_swapped] = with_validated_context(|ctx| {
+        let mut r = renderer(ctx, &assets, 4);
+        [&good, &bare, &swapped].map(|f| draw(&mut r, f).0)
+    });
+    let mut wgpu = wgpu_msaa4(W, H, RenderOptions::default(), &assets);
+    let [wgpu_image, wgpu_reflection] = [&good, &bare].map(|f| wgpu.render_frame(f).unwrap().color);
+    for (backend, image, reflection) in [
+        ("vulkan", &image, &reflection),
+        ("wgpu", &wgpu_image, &wgpu_reflection),
+    ] {
+        let errors = blend_errors(&scene, &assets, image, reflection);
+        println!("{backend}: per mirror (worst channel difference, pixels, reflected) {errors:?}");
+        for (m, &(worst, pixels, reflected)) in errors.iter().enumerate() {
+            let mirror = format!("{backend}: mirror {}", m + 1);
+            assert!(worst <= 2.0, "{mirror}: off by {worst}");
+            assert!(pixels > 5000 && reflected > 200, "{mirror}: {errors:?}");
+        }
+    }
+    let errors = blend_errors(&scene, &assets, &of_swapped, &reflection);
+    println!("textures swapped: {errors:?}");
+    for (m, &(worst, _, _)) in errors.iter().enumerate() {
+        assert!(worst > 20.0, "mirror {}: swapped textures pass", m + 1);
+    }
+}

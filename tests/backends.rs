@@ -2,12 +2,10 @@
 //! high above it, image and stencil; a broken state in one of them is caught.
 //!
 //! Validation: the Vulkan renderer's context runs the Khronos layer with synchronization
-//! validation and fails on any error; wgpu runs with `InstanceFlags::VALIDATION` (its own checks
-//! and the Khronos layer, whose messages wgpu-hal logs), and every error-level log record fails.
+//! validation and fails on any error; wgpu runs with `InstanceFlags::VALIDATION`, and its own
+//! errors and the Khronos layer's fail its frames and its `finish` (shown here by misuses).
 
 mod common;
-
-use std::sync::{Mutex, OnceLock};
 
 use common::*;
 use planar_reflector::compare::stencil_difference;
@@ -17,7 +15,7 @@ use planar_reflector::offscreen::OffscreenSettings;
 use planar_reflector::plan::{state_of, PipelineId, PipelineState, StencilUse};
 use planar_reflector::render_options::RenderOptions;
 use planar_reflector::scene::{Scene, Stage};
-use planar_reflector::wgpu_renderer::{WgpuRenderer, WgpuSettings};
+use planar_reflector::wgpu_renderer::{Misuse, WgpuRenderer, WgpuSettings};
 
 /// Mean FLIP allowed between the backends. On lavapipe (Mesa 22.3.6) the two are bit-identical
 /// (mean 0) on all 20 frames; the bound is what another driver's shader compilers may add from
@@ -32,42 +30,6 @@ const TIMES: [f32; 5] = [0.0, 0.25, 0.5, 1.0, 1.4];
 
 const W: u32 = 430;
 const H: u32 = 270;
-
-/// Every error-level log record, from wgpu-hal's Vulkan messenger and our own alike.
-struct ErrorLog(Mutex<Vec<String>>);
-
-impl log::Log for ErrorLog {
-    fn enabled(&self, metadata: &log::Metadata) -> bool {
-        metadata.level() <= log::Level::Error
-    }
-    fn log(&self, record: &log::Record) {
-        if record.level() <= log::Level::Error {
-            if let Ok(mut errors) = self.0.lock() {
-                errors.push(format!("{}: {}", record.target(), record.args()));
-            }
-        }
-    }
-    fn flush(&self) {}
-}
-
-fn error_log() -> &'static ErrorLog {
-    static LOG: OnceLock<&'static ErrorLog> = OnceLock::new();
-    LOG.get_or_init(|| {
-        let log: &'static ErrorLog = Box::leak(Box::new(ErrorLog(Mutex::new(Vec::new()))));
-        log::set_logger(log).expect("no other logger in this test binary");
-        log::set_max_level(log::LevelFilter::Error);
-        log
-    })
-}
-
-fn assert_no_logged_errors() {
-    let errors = error_log().0.lock().unwrap().clone();
-    assert!(
-        errors.is_empty(),
-        "errors were logged:\n{}",
-        errors.join("\n")
-    );
-}
 
 fn wgpu(
     samples: u32,
@@ -93,7 +55,6 @@ fn wgpu(
 
 #[test]
 fn backends_agree_on_every_stage_and_time() {
-    error_log();
     let mut wgpu_msaa = wgpu(4, false, &[]);
     let mut wgpu_single = wgpu(1, true, &[]);
     with_validated_context(|ctx| {
@@ -140,8 +101,8 @@ fn backends_agree_on_every_stage_and_time() {
         }
         eprintln!("worst mean FLIP between the backends: {worst}");
     });
-    assert!(wgpu_msaa.errors().is_empty() && wgpu_single.errors().is_empty());
-    assert_no_logged_errors();
+    wgpu_msaa.finish().unwrap();
+    wgpu_single.finish().unwrap();
 }
 
 /// The test that must fail: the wgpu reflection drawn with the stencil test off (as if compare
@@ -149,7 +110,6 @@ fn backends_agree_on_every_stage_and_time() {
 /// past the quad.
 #[test]
 fn a_wrong_stencil_compare_in_one_backend_is_caught() {
-    error_log();
     let mut broken = state_of(PipelineId::ReflectedMasked);
     broken.stencil = StencilUse::Off;
     let mut wgpu_broken = wgpu(4, false, &[(PipelineId::ReflectedMasked, broken)]);
@@ -174,4 +134,57 @@ fn a_wrong_stencil_compare_in_one_backend_is_caught() {
             c.count_over(0.5)
         );
     });
+}
+
+/// A frame after `misuse`: its error, which must name wgpu's validation and `expected`.
+fn frame_after(misuse: Misuse, expected: &str) {
+    let mut w = wgpu(1, false, &[]);
+    let frame = FrameState::new(&Scene::default(), Stage::Oblique, 0.5, W as f32 / H as f32);
+    w.render_frame(&frame).expect("a frame before the misuse");
+    w.misuse(misuse);
+    let err = w
+        .render_frame(&frame)
+        .err()
+        .unwrap_or_else(|| panic!("{misuse:?} went unnoticed"));
+    let text = err.to_string();
+    println!("{misuse:?}: {text}");
+    assert!(
+        text.starts_with("wgpu: validation error: ") && text.contains(expected),
+        "{misuse:?}: {text}"
+    );
+    assert!(w.finish().is_err(), "{misuse:?}: finish forgot the error");
+}
+
+/// The tests that must fail: wgpu-core's own validation (a write past a buffer's end) fails the
+/// next frame with its message.
+#[test]
+fn a_wgpu_validation_error_fails_the_frame() {
+    frame_after(Misuse::BufferWriteOutOfRange, "overrunning the bounds");
+}
+
+/// The Khronos layer's message, which wgpu-hal only logs, fails the next frame: a Vulkan
+/// buffer of size 0 made on wgpu's device, which wgpu never sees.
+#[test]
+fn a_khronos_layer_error_on_the_wgpu_device_fails_the_frame() {
+    frame_after(
+        Misuse::ZeroSizedVulkanBuffer,
+        "Khronos validation: VALIDATION [VUID-VkBufferCreateInfo-size-00912",
+    );
+}
+
+/// An object left on wgpu's device when it is destroyed: the layer's report fails `finish`.
+#[test]
+fn an_object_left_at_the_wgpu_device_destruction_fails_finish() {
+    let mut w = wgpu(1, false, &[]);
+    let frame = FrameState::new(&Scene::default(), Stage::Oblique, 0.5, W as f32 / H as f32);
+    w.misuse(Misuse::LeakedVulkanBuffer);
+    w.render_frame(&frame)
+        .expect("a leak is seen only at destruction");
+    let err = w.finish().expect_err("the leaked buffer went unnoticed");
+    println!("{err}");
+    assert!(
+        err.to_string()
+            .contains("VUID-vkDestroyDevice-device-00378"),
+        "{err}"
+    );
 }

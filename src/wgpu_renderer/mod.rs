@@ -12,11 +12,18 @@
 //! uploaded with clip-space y negated (see `frame_data::webgpu_clip`), which puts every pixel
 //! where Vulkan puts it, so the plan's scissor rectangles apply unchanged.
 
+mod device;
 mod frame_data;
+mod misuse;
 mod pipelines;
 mod pyramid;
 mod record;
 mod targets;
+mod validation;
+
+pub use device::vulkan_adapters;
+pub use misuse::Misuse;
+pub use validation::install_logger;
 
 use crate::render_options::RenderOptions;
 use crate::texture_filter::{self, TextureFilter};
@@ -37,6 +44,7 @@ use crate::{Error, Result};
 use frame_data::FrameData;
 use pipelines::Pipelines;
 use targets::{Targets, Timestamps};
+use validation::Validation;
 
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth24PlusStencil8;
 pub const OUTPUT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
@@ -71,44 +79,16 @@ pub struct WgpuRenderer {
     /// The texture method's pyramid, for a rough mirror.
     pyramid: Option<pyramid::Pyramid>,
     timestamps: Option<Timestamps>,
-    errors: Arc<Mutex<Vec<String>>>,
     texture_filter: TextureFilter,
     /// Why the device was lost, once it has been (wgpu's device-lost callback).
     lost: Arc<Mutex<Option<String>>>,
+    /// wgpu's and the layer's errors. Declared last, as fields drop in order: its teardown
+    /// scope then covers the device's destruction and the layer's leak reports.
+    validation: Validation,
 }
 
 fn wgpu_error(what: &str, err: impl std::fmt::Display) -> Error {
     Error::Unsupported(format!("wgpu: {what}: {err}"))
-}
-
-/// The Vulkan adapters wgpu sees, optionally filtered by a name substring.
-pub fn vulkan_adapters(instance: &wgpu::Instance, gpu: Option<&str>) -> Vec<wgpu::Adapter> {
-    let adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::VULKAN));
-    adapters
-        .into_iter()
-        .filter(|a| {
-            gpu.is_none_or(|s| a.get_info().name.to_lowercase().contains(&s.to_lowercase()))
-        })
-        .collect()
-}
-
-/// The adapter to draw with: the best kind among those `gpu` names.
-fn choose_adapter(instance: &wgpu::Instance, gpu: Option<&str>) -> Result<wgpu::Adapter> {
-    vulkan_adapters(instance, gpu)
-        .into_iter()
-        .max_by_key(|a| match a.get_info().device_type {
-            wgpu::DeviceType::DiscreteGpu => 4,
-            wgpu::DeviceType::IntegratedGpu => 3,
-            wgpu::DeviceType::VirtualGpu => 2,
-            wgpu::DeviceType::Cpu => 1,
-            wgpu::DeviceType::Other => 0,
-        })
-        .ok_or_else(|| {
-            Error::Unsupported(match gpu {
-                Some(s) => format!("wgpu: no Vulkan adapter matches --gpu {s:?}"),
-                None => "wgpu: no Vulkan adapter".into(),
-            })
-        })
 }
 
 impl WgpuRenderer {
@@ -127,62 +107,16 @@ impl WgpuRenderer {
                 "wgpu reads the stencil back only at MSAA 1 (WebGPU cannot copy a multisampled texture)".into(),
             ));
         }
-        // VALIDATION turns on wgpu's checks and the Khronos layer, whose messages wgpu-hal logs.
-        // Not DEBUG: its shader debug info names WGSL as the OpSource language, which the
-        // 1.3.239 layer of Debian 12 predates and rejects as invalid SPIR-V.
-        let mut flags = wgpu::InstanceFlags::empty();
-        if validation {
-            flags |= wgpu::InstanceFlags::VALIDATION;
-        }
-        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
-            backends: wgpu::Backends::VULKAN,
-            flags,
-            ..wgpu::InstanceDescriptor::new_without_display_handle()
-        });
-        let adapter = choose_adapter(&instance, gpu)?;
+        let validation_state = Validation::new();
+        let _scope = validation_state.enter();
+        let device::OpenDevice {
+            adapter,
+            device,
+            queue,
+            timestamps_available,
+            lost,
+        } = device::open(gpu, validation, &settings, &validation_state.messages)?;
         let adapter_info = adapter.get_info();
-        let sample_flags = adapter.get_texture_format_features(OUTPUT_FORMAT).flags;
-        let depth_flags = adapter.get_texture_format_features(DEPTH_FORMAT).flags;
-        if settings.samples != 1
-            && !(sample_flags.sample_count_supported(settings.samples)
-                && depth_flags.sample_count_supported(settings.samples))
-        {
-            return Err(Error::Unsupported(format!(
-                "wgpu on {} does not support --msaa {}",
-                adapter_info.name, settings.samples
-            )));
-        }
-        let timestamps_available = adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY);
-        let required_features = if timestamps_available {
-            wgpu::Features::TIMESTAMP_QUERY
-        } else {
-            wgpu::Features::empty()
-        };
-        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
-            label: Some("planar-reflector"),
-            required_features,
-            required_limits: wgpu::Limits::default().using_resolution(adapter.limits()),
-            ..Default::default()
-        }))
-        .map_err(|e| wgpu_error("cannot open the device", e))?;
-        let errors = Arc::new(Mutex::new(Vec::new()));
-        let sink = errors.clone();
-        device.on_uncaptured_error(Arc::new(move |err: wgpu::Error| {
-            let line = match &err {
-                wgpu::Error::OutOfMemory { .. } => format!("out of GPU memory: {err}"),
-                _ => err.to_string(),
-            };
-            if let Ok(mut errors) = sink.lock() {
-                errors.push(line);
-            }
-        }));
-        let lost = Arc::new(Mutex::new(None));
-        let lost_sink = lost.clone();
-        device.set_device_lost_callback(move |reason, message| {
-            if let Ok(mut lost) = lost_sink.lock() {
-                *lost = Some(format!("{reason:?}: {message}"));
-            }
-        });
 
         let shader = device.create_shader_module(wgpu::include_wgsl!("../../shaders/scene.wgsl"));
         let bind_group_layout = pipelines::bind_group_layout(&device);
@@ -325,7 +259,7 @@ impl WgpuRenderer {
         );
 
         let timestamps = timestamps_available.then(|| Timestamps::new(&device, &queue));
-        Ok(WgpuRenderer {
+        let renderer = WgpuRenderer {
             device,
             queue,
             adapter_info,
@@ -342,10 +276,12 @@ impl WgpuRenderer {
             targets,
             pyramid,
             timestamps,
-            errors,
             texture_filter,
             lost,
-        })
+            validation: validation_state,
+        };
+        renderer.check_validation()?;
+        Ok(renderer)
     }
 
     /// How the ground's texture is filtered (the requested filter, resolved for the adapter).
@@ -356,6 +292,7 @@ impl WgpuRenderer {
     /// Destroys the device, as a driver reset or a removed GPU would lose it (fault tests: every
     /// later frame must end in an error naming the loss, without a hang or a panic).
     pub fn lose_device(&self) {
+        let _scope = self.validation.enter();
         self.device.destroy();
     }
 
@@ -367,9 +304,29 @@ impl WgpuRenderer {
         }
     }
 
-    /// wgpu validation errors reported so far (Vulkan layer messages go to the log).
+    /// Validation errors reported so far: wgpu's, and the Khronos layer's where the process's
+    /// logger is [`install_logger`]'s (it is unless another logger was set first).
     pub fn errors(&self) -> Vec<String> {
-        self.errors.lock().map(|e| e.clone()).unwrap_or_default()
+        self.validation.messages.all()
+    }
+
+    /// An error naming the first validation error reported so far.
+    fn check_validation(&self) -> Result<()> {
+        match self.validation.messages.first() {
+            Some(first) => Err(wgpu_error("validation error", first)),
+            None => Ok(()),
+        }
+    }
+
+    /// Destroys the renderer, its device included, and fails on the first validation error it
+    /// reported, the layer's reports of objects left at device destruction included.
+    pub fn finish(self) -> Result<()> {
+        let messages = self.validation.messages.clone();
+        drop(self);
+        match messages.first() {
+            Some(first) => Err(wgpu_error("validation error", first)),
+            None => Ok(()),
+        }
     }
 
     pub fn settings(&self) -> &WgpuSettings {
@@ -378,6 +335,7 @@ impl WgpuRenderer {
 
     /// GPU memory wgpu's allocator holds for this device, where the backend reports it.
     pub fn allocated_bytes(&self) -> Option<u64> {
+        let _scope = self.validation.enter();
         self.device
             .generate_allocator_report()
             .map(|report| report.total_allocated_bytes)
@@ -415,6 +373,7 @@ impl WgpuRenderer {
 
     /// Plans and renders a prepared frame and reads it back.
     pub fn render_frame(&mut self, frame: &FrameState) -> Result<Capture> {
+        let _scope = self.validation.enter();
         self.check_lost()?;
         let planning = Instant::now();
         let plan = self.plan(frame);
@@ -439,10 +398,7 @@ impl WgpuRenderer {
             Some(t) => Some(t.read(&self.device)?),
             None => None,
         };
-        let errors = self.errors();
-        if let Some(first) = errors.first() {
-            return Err(wgpu_error("validation error", first));
-        }
+        self.check_validation()?;
         Ok(Capture {
             color,
             stencil,
@@ -455,5 +411,13 @@ impl WgpuRenderer {
             },
             stats: plan.stats,
         })
+    }
+}
+
+impl Drop for WgpuRenderer {
+    /// The layer's messages while the fields drop (the device's destruction) are this
+    /// renderer's; [`WgpuRenderer::finish`] reports them.
+    fn drop(&mut self) {
+        self.validation.enter_teardown();
     }
 }

@@ -1,0 +1,167 @@
+//! Opening the wgpu device: the instance with or without validation, the adapter, the device
+//! with its error and loss handlers.
+
+use std::sync::{Arc, Mutex};
+
+use super::validation::{self, Messages};
+use super::{wgpu_error, WgpuSettings, DEPTH_FORMAT, OUTPUT_FORMAT};
+use crate::{Error, Result};
+
+/// An open device and what the renderer needs to know of its adapter.
+pub(super) struct OpenDevice {
+    pub adapter: wgpu::Adapter,
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+    pub timestamps_available: bool,
+    /// Why the device was lost, once it has been (wgpu's device-lost callback).
+    pub lost: Arc<Mutex<Option<String>>>,
+}
+
+/// The Vulkan adapters wgpu sees, optionally filtered by a name substring.
+pub fn vulkan_adapters(instance: &wgpu::Instance, gpu: Option<&str>) -> Vec<wgpu::Adapter> {
+    let adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::VULKAN));
+    adapters
+        .into_iter()
+        .filter(|a| {
+            gpu.is_none_or(|s| a.get_info().name.to_lowercase().contains(&s.to_lowercase()))
+        })
+        .collect()
+}
+
+/// The adapter to draw with: the best kind among those `gpu` names.
+fn choose_adapter(instance: &wgpu::Instance, gpu: Option<&str>) -> Result<wgpu::Adapter> {
+    vulkan_adapters(instance, gpu)
+        .into_iter()
+        .max_by_key(|a| match a.get_info().device_type {
+            wgpu::DeviceType::DiscreteGpu => 4,
+            wgpu::DeviceType::IntegratedGpu => 3,
+            wgpu::DeviceType::VirtualGpu => 2,
+            wgpu::DeviceType::Cpu => 1,
+            wgpu::DeviceType::Other => 0,
+        })
+        .ok_or_else(|| {
+            Error::Unsupported(match gpu {
+                Some(s) => format!("wgpu: no Vulkan adapter matches --gpu {s:?}"),
+                None => "wgpu: no Vulkan adapter".into(),
+            })
+        })
+}
+
+/// Opens a device on the adapter `gpu` names for `settings`; with `validation`, wgpu-core's
+/// errors and (where the process's logger is [`validation::install_logger`]'s) the Khronos
+/// layer's go to `messages`.
+pub(super) fn open(
+    gpu: Option<&str>,
+    validation: bool,
+    settings: &WgpuSettings,
+    messages: &Arc<Messages>,
+) -> Result<OpenDevice> {
+    let instance = if validation {
+        let captured = validation::install_logger(None, log::LevelFilter::Error);
+        if !captured {
+            warn_layer_unchecked();
+        }
+        validated_instance(captured)?
+    } else {
+        wgpu::Instance::new(wgpu::InstanceDescriptor {
+            backends: wgpu::Backends::VULKAN,
+            flags: wgpu::InstanceFlags::empty(),
+            ..wgpu::InstanceDescriptor::new_without_display_handle()
+        })
+    };
+    let adapter = choose_adapter(&instance, gpu)?;
+    let adapter_info = adapter.get_info();
+    let sample_flags = adapter.get_texture_format_features(OUTPUT_FORMAT).flags;
+    let depth_flags = adapter.get_texture_format_features(DEPTH_FORMAT).flags;
+    if settings.samples != 1
+        && !(sample_flags.sample_count_supported(settings.samples)
+            && depth_flags.sample_count_supported(settings.samples))
+    {
+        return Err(Error::Unsupported(format!(
+            "wgpu on {} does not support --msaa {}",
+            adapter_info.name, settings.samples
+        )));
+    }
+    let timestamps_available = adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY);
+    let required_features = if timestamps_available {
+        wgpu::Features::TIMESTAMP_QUERY
+    } else {
+        wgpu::Features::empty()
+    };
+    let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+        label: Some("planar-reflector"),
+        required_features,
+        required_limits: wgpu::Limits::default().using_resolution(adapter.limits()),
+        ..Default::default()
+    }))
+    .map_err(|e| wgpu_error("cannot open the device", e))?;
+    let sink = messages.clone();
+    device.on_uncaptured_error(Arc::new(move |err: wgpu::Error| {
+        sink.push(match &err {
+            wgpu::Error::OutOfMemory { .. } => format!("out of GPU memory: {err}"),
+            _ => err.to_string(),
+        });
+    }));
+    let lost = Arc::new(Mutex::new(None));
+    let lost_sink = lost.clone();
+    device.set_device_lost_callback(move |reason, message| {
+        if let Ok(mut lost) = lost_sink.lock() {
+            *lost = Some(format!("{reason:?}: {message}"));
+        }
+    });
+    Ok(OpenDevice {
+        adapter,
+        device,
+        queue,
+        timestamps_available,
+        lost,
+    })
+}
+
+/// An instance with wgpu's checks and the Khronos layer (`InstanceFlags::VALIDATION`), and where
+/// `debug_utils` says so, `VK_EXT_debug_utils`: without it wgpu-hal registers no messenger and the layer
+/// prints its messages to stdout itself, which is where they stay unless the process's logger
+/// captures them. Not `InstanceFlags::DEBUG`, which would add the extension: its shader debug
+/// info names WGSL as the OpSource language, which the 1.3.239 layer of Debian 12 predates and
+/// rejects as invalid SPIR-V.
+fn validated_instance(debug_utils: bool) -> Result<wgpu::Instance> {
+    use wgpu::hal::vulkan;
+    let desc = wgpu::hal::InstanceDescriptor {
+        name: "planar-reflector",
+        flags: wgpu::InstanceFlags::VALIDATION,
+        memory_budget_thresholds: Default::default(),
+        backend_options: Default::default(),
+        telemetry: None,
+        display: None,
+    };
+    let add_debug_utils = Box::new(move |args: vulkan::CreateInstanceCallbackArgs| {
+        if !debug_utils {
+            return;
+        }
+        let name = ash::ext::debug_utils::NAME;
+        // SAFETY: the entry is the loaded Vulkan library.
+        let available = unsafe { args.entry.enumerate_instance_extension_properties(None) }
+            .unwrap_or_default()
+            .iter()
+            .any(|e| e.extension_name_as_c_str() == Ok(name));
+        if available && !args.extensions.contains(&name) {
+            args.extensions.push(name);
+        }
+    });
+    // SAFETY: the callback only adds an extension the loader lists.
+    let hal = unsafe { vulkan::Instance::init_with_callback(&desc, Some(add_debug_utils)) }
+        .map_err(|e| wgpu_error("cannot open the Vulkan instance", e))?;
+    // SAFETY: `hal` is a fresh, valid Vulkan instance that wgpu takes over.
+    Ok(unsafe { wgpu::Instance::from_hal::<wgpu::hal::api::Vulkan>(hal) })
+}
+
+/// Says once per process that the layer's messages are not checked.
+fn warn_layer_unchecked() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        log::warn!(
+            "wgpu validation: the process's logger is not wgpu_renderer::install_logger's, so \
+             the Khronos layer prints its messages to stdout and they fail nothing"
+        );
+    });
+}

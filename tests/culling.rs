@@ -190,5 +190,5 @@ fn the_wgpu_backend_culls_the_same_and_keeps_its_image() {
         skipped += culled.stats.reflection.skipped;
     }
     assert!(skipped > 0);
-    assert!(r.errors().is_empty(), "{:?}", r.errors());
+    r.finish().unwrap();
 }

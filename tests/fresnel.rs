@@ -51,7 +51,9 @@ fn renders(scene: &Scene) -> [RgbaImage; 2] {
         r.render_frame(&frame).unwrap().color
     });
     let mut w = wgpu_msaa4(W, H, RenderOptions::default(), &assets);
-    [vulkan, w.render_frame(&frame).unwrap().color]
+    let image = w.render_frame(&frame).unwrap().color;
+    w.finish().unwrap();
+    [vulkan, image]
 }
 
 /// Per ground pixel (well inside the quad): the cosine of its centre ray's angle with the mirror

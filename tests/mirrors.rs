@@ -432,6 +432,7 @@ fn wgpu_draws_the_recursive_frames_as_vulkan_does() {
         )
         .unwrap();
         let wgpu_stencil = w.render_frame(&frames[0]).unwrap().stencil.unwrap();
+        w.finish().unwrap();
         assert_eq!(
             planar_reflector::compare::stencil_difference(&vulkan_stencil, &wgpu_stencil),
             0,

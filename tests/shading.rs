@@ -214,6 +214,7 @@ fn shade_sphere(mirrored: bool) {
     });
     let mut w = wgpu_msaa4(W, H, RenderOptions::default(), &assets);
     check("wgpu", &w.render_frame(&frame).unwrap().color);
+    w.finish().unwrap();
 }
 
 /// A bowl (the far half of a sphere) opening toward the camera, above the mirror: the camera and

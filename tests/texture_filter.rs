@@ -66,7 +66,9 @@ fn render(texture: &RgbaImage, filter: TextureFilter) -> [RgbaImage; 2] {
         &assets,
     );
     assert_eq!(w.texture_filter(), filter);
-    [vulkan, w.render_frame(&frame).unwrap().color]
+    let image = w.render_frame(&frame).unwrap().color;
+    w.finish().unwrap();
+    [vulkan, image]
 }
 
 /// Mean and standard deviation of the grey level over the ground's farthest rows (below its far

@@ -220,7 +220,8 @@ pub fn output_dir() -> std::path::PathBuf {
 }
 
 /// The wgpu renderer at MSAA 4 on a `width × height` target with `render`, validated, drawing
-/// `assets`, on the first Vulkan adapter (the device the Vulkan tests take).
+/// `assets`, on the first Vulkan adapter (the device the Vulkan tests take). Each frame fails on
+/// a validation error; [`WgpuRenderer::finish`] checks its destruction too.
 pub fn wgpu_msaa4(
     width: u32,
     height: u32,
@@ -259,9 +260,11 @@ pub fn render_both(
             .collect()
     });
     let mut w = wgpu_msaa4(width, height, render, assets);
-    vulkan
+    let images = vulkan
         .into_iter()
         .zip(frames)
         .map(|(v, f)| [v, w.render_frame(f).unwrap().color])
-        .collect()
+        .collect();
+    w.finish().unwrap();
+    images
 }

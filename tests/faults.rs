@@ -1,32 +1,104 @@
 //! Faults injected at the allocation and submission boundaries (`vk::faults`): every failure
-//! while a renderer is built, and a device lost at a frame's submission, ends in an error that
-//! names the call, leaks nothing (the validation layer reports any object left at device
-//! destruction, and any such report fails the test) and never hangs.
+//! while a renderer is built, an allocation failing when a frame slot grows for a bigger frame,
+//! and a device lost at a frame's submission (stencil method, rough texture method, recursion),
+//! each end in an error that names the call, leak nothing (the validation layer reports any
+//! object left at device destruction, and any such report fails the test) and never hang. The
+//! wgpu renderer's device is lost by destroying it.
 
 mod common;
 
 use std::sync::Arc;
 
 use common::*;
+use planar_reflector::assets::SceneAssets;
+use planar_reflector::frame::FrameState;
 use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
+use planar_reflector::plan::ReflectionMethod;
 use planar_reflector::render_options::RenderOptions;
 use planar_reflector::scene::{Scene, Stage};
 use planar_reflector::vk::faults::Faults;
-use planar_reflector::vk::ContextOptions;
+use planar_reflector::vk::{Context, ContextOptions};
+use planar_reflector::wgpu_renderer::{WgpuRenderer, WgpuSettings};
+
+const W: u32 = 64;
+const H: u32 = 40;
 
 fn settings() -> OffscreenSettings {
     OffscreenSettings {
-        width: 64,
-        height: 40,
+        width: W,
+        height: H,
         stencil_readback: true,
         ..OffscreenSettings::default()
     }
 }
 
-fn with_faults<T>(
-    faults: &Arc<Faults>,
-    f: impl FnOnce(&Arc<planar_reflector::vk::Context>) -> T,
-) -> T {
+fn texture_method() -> RenderOptions {
+    RenderOptions {
+        method: ReflectionMethod::Texture,
+        ..RenderOptions::default()
+    }
+}
+
+fn at(scene: &Scene, depth: u32) -> FrameState {
+    FrameState::new(scene, Stage::Oblique, 0.5, W as f32 / H as f32).with_depth(depth)
+}
+
+/// The seed's scene with a rough mirror, so that the texture method runs its pyramid.
+fn rough_seed() -> Scene {
+    let mut scene = Scene::default();
+    scene.reflector.roughness = 0.5;
+    scene
+}
+
+/// The hall of mirrors (`--depth 4` shows four nested images).
+fn facing_mirrors() -> Scene {
+    planar_reflector::scene_file::load(&scene_path("facing-mirrors.toml")).unwrap()
+}
+
+/// A renderer's settings and assets, and the frames it draws in turn.
+struct Case {
+    settings: OffscreenSettings,
+    assets: SceneAssets,
+    frames: Vec<FrameState>,
+}
+
+impl Case {
+    fn seed() -> Case {
+        Case {
+            settings: settings(),
+            assets: seed_assets(&seed_texture()),
+            frames: vec![at(&Scene::default(), 1); 2],
+        }
+    }
+
+    /// The rough texture method: its reflection target and pyramid.
+    fn rough_texture() -> Case {
+        Case {
+            settings: OffscreenSettings {
+                render: texture_method(),
+                ..settings()
+            },
+            assets: seed_assets(&seed_texture()),
+            frames: vec![at(&rough_seed(), 1); 2],
+        }
+    }
+
+    /// The seed's frame, then the hall of mirrors at depth 4, which grows the frame slot.
+    fn recursion() -> Case {
+        let scene = facing_mirrors();
+        Case {
+            settings: settings(),
+            assets: assets_of(&scene),
+            frames: vec![at(&Scene::default(), 1), at(&scene, 4)],
+        }
+    }
+
+    fn build(&self, ctx: &Arc<Context>) -> planar_reflector::Result<OffscreenRenderer> {
+        OffscreenRenderer::new(ctx.clone(), self.settings, &self.assets)
+    }
+}
+
+fn with_faults<T>(faults: &Arc<Faults>, f: impl FnOnce(&Arc<Context>) -> T) -> T {
     let options = ContextOptions {
         faults: Some(faults.clone()),
         ..ContextOptions::default()
@@ -34,47 +106,62 @@ fn with_faults<T>(
     with_validated_context_options(options, f)
 }
 
-/// What building a renderer and drawing one frame take, counted on a run without failures.
-fn counts() -> (u64, u64, u64) {
+/// Allocations and submissions counted on a run without failures: after the build, then after
+/// each of the case's frames. Checks first that each case draws what it is named for: the
+/// texture case's last frame blurs (the pyramid runs), the recursion's recurses.
+fn counts(case: &Case) -> Vec<(u64, u64)> {
     let faults = Arc::new(Faults::new(None, None));
-    let (after_build, after_frame_submits) = with_faults(&faults, |ctx| {
-        let mut r =
-            OffscreenRenderer::new(ctx.clone(), settings(), &seed_assets(&seed_texture())).unwrap();
-        let built = (faults.allocations(), faults.submits());
-        r.render(&Scene::default(), Stage::Oblique, 0.5).unwrap();
-        (built, faults.submits())
+    let counts = with_faults(&faults, |ctx| {
+        let mut r = case.build(ctx).unwrap();
+        let last = case.frames.last().unwrap();
+        let plan = r.plan(last);
+        assert_eq!(
+            plan.blur,
+            case.settings.render.method == ReflectionMethod::Texture
+        );
+        assert_eq!(last.recursive(), last.depth == 4);
+        let mut counts = vec![(faults.allocations(), faults.submits())];
+        for frame in &case.frames {
+            r.render_frame(frame).unwrap();
+            counts.push((faults.allocations(), faults.submits()));
+        }
+        counts
     });
-    (after_build.0, after_build.1, after_frame_submits)
+    println!("(allocations, submissions) after the build and each frame: {counts:?}");
+    counts
 }
 
-#[test]
-fn every_allocation_failure_while_building_a_renderer_is_named_and_leaks_nothing() {
-    let (allocations, _, _) = counts();
+fn assert_out_of_memory(err: &planar_reflector::Error, what: &str) {
+    let text = err.to_string();
+    assert!(
+        text.contains("allocating device memory") && text.contains("ERROR_OUT_OF_DEVICE_MEMORY"),
+        "{what}: {text}"
+    );
+}
+
+/// Each allocation of the build failing in turn fails the build by name.
+fn every_allocation_failure_while_building(case: &Case) {
+    let (allocations, _) = counts(case)[0];
     assert!(allocations >= 8, "only {allocations} allocations counted");
     for k in 1..=allocations {
         let faults = Arc::new(Faults::new(Some(k), None));
         let err = with_faults(&faults, |ctx| {
-            OffscreenRenderer::new(ctx.clone(), settings(), &seed_assets(&seed_texture()))
+            case.build(ctx)
                 .err()
                 .unwrap_or_else(|| panic!("allocation {k} failed and the renderer was still built"))
         });
-        let text = err.to_string();
-        assert!(
-            text.contains("allocating device memory")
-                && text.contains("ERROR_OUT_OF_DEVICE_MEMORY"),
-            "allocation {k}: {text}"
-        );
+        assert_out_of_memory(&err, &format!("allocation {k}"));
     }
 }
 
-#[test]
-fn a_lost_device_while_uploading_fails_the_build_and_leaks_nothing() {
-    let (_, submits, _) = counts();
+/// Each submission of the build failing in turn (the device lost) fails the build by name.
+fn every_lost_device_while_uploading(case: &Case) {
+    let (_, submits) = counts(case)[0];
     assert!(submits >= 1, "the build submits its uploads");
     for k in 1..=submits {
         let faults = Arc::new(Faults::new(None, Some(k)));
         let err = with_faults(&faults, |ctx| {
-            OffscreenRenderer::new(ctx.clone(), settings(), &seed_assets(&seed_texture()))
+            case.build(ctx)
                 .err()
                 .expect("the upload's submission failed")
         });
@@ -83,53 +170,139 @@ fn a_lost_device_while_uploading_fails_the_build_and_leaks_nothing() {
 }
 
 #[test]
-fn a_lost_device_at_a_frame_ends_it_with_an_error_and_no_hang() {
-    let (_, build_submits, _) = counts();
-    let faults = Arc::new(Faults::new(None, Some(build_submits + 2)));
-    with_faults(&faults, |ctx| {
-        let mut r =
-            OffscreenRenderer::new(ctx.clone(), settings(), &seed_assets(&seed_texture())).unwrap();
-        // The first frame is drawn; the device is lost at the second and stays lost.
-        r.render(&Scene::default(), Stage::Oblique, 0.5).unwrap();
-        for attempt in 0..3 {
-            let err = r
-                .render(&Scene::default(), Stage::Oblique, 0.6)
-                .err()
-                .unwrap_or_else(|| panic!("attempt {attempt}: a frame on a lost device succeeded"));
-            let text = err.to_string();
-            assert!(
-                text.contains("vkQueueSubmit") && text.contains("ERROR_DEVICE_LOST"),
-                "{text}"
-            );
-        }
-        // Dropping the renderer waits for nothing that was never submitted.
-    });
+fn every_allocation_failure_while_building_a_renderer_is_named_and_leaks_nothing() {
+    every_allocation_failure_while_building(&Case::seed());
 }
 
-/// The wgpu version's device lost between frames (destroyed, as a driver reset would lose it):
-/// the next frames end in an error naming the loss, with no hang and no panic.
 #[test]
-fn a_lost_wgpu_device_ends_each_frame_with_an_error_and_no_hang() {
-    use planar_reflector::frame::FrameState;
-    use planar_reflector::wgpu_renderer::{WgpuRenderer, WgpuSettings};
+fn a_lost_device_while_uploading_fails_the_build_and_leaks_nothing() {
+    every_lost_device_while_uploading(&Case::seed());
+}
+
+/// The texture method's reflection target and pyramid, built under the same faults.
+#[test]
+fn every_fault_while_building_the_texture_method_is_named_and_leaks_nothing() {
+    let case = Case::rough_texture();
+    every_allocation_failure_while_building(&case);
+    every_lost_device_while_uploading(&case);
+}
+
+/// The device lost at each submission of the case's last frame: that frame and the next two
+/// end in the named error, the lost device staying lost.
+fn lost_device_at_the_last_frame(case: &Case) {
+    let counts = counts(case);
+    let before = counts[counts.len() - 2].1;
+    let submits = counts[counts.len() - 1].1 - before;
+    assert!(submits >= 1, "a frame submits its commands");
+    for k in 1..=submits {
+        let faults = Arc::new(Faults::new(None, Some(before + k)));
+        with_faults(&faults, |ctx| {
+            let mut r = case.build(ctx).unwrap();
+            let (last, drawn) = case.frames.split_last().unwrap();
+            for frame in drawn {
+                r.render_frame(frame).expect("a frame before the loss");
+            }
+            for attempt in 0..3 {
+                let err = r.render_frame(last).err().unwrap_or_else(|| {
+                    panic!("submission {k}, attempt {attempt}: a frame on a lost device succeeded")
+                });
+                let text = err.to_string();
+                assert!(
+                    text.contains("vkQueueSubmit") && text.contains("ERROR_DEVICE_LOST"),
+                    "{text}"
+                );
+            }
+            // Dropping the renderer waits for nothing that was never submitted.
+        });
+    }
+}
+
+#[test]
+fn a_lost_device_at_a_frame_ends_it_with_an_error_and_no_hang() {
+    lost_device_at_the_last_frame(&Case::seed());
+}
+
+#[test]
+fn a_lost_device_in_the_rough_texture_method_ends_the_frame_with_an_error() {
+    lost_device_at_the_last_frame(&Case::rough_texture());
+}
+
+#[test]
+fn a_lost_device_in_the_recursion_ends_the_frame_with_an_error() {
+    lost_device_at_the_last_frame(&Case::recursion());
+}
+
+/// The frame slot grows (new world-block and instance buffer) for the hall of mirrors at depth
+/// 4 after the seed's frame; that allocation failing ends the frame by name and leaves the
+/// renderer whole: the seed's frame and then the big one draw afterwards.
+#[test]
+fn an_allocation_failure_when_a_frame_slot_grows_is_named_and_leaks_nothing() {
+    let case = Case::recursion();
+    let counts = counts(&case);
+    let (seeded, grown) = (counts[1].0, counts[2].0);
+    assert!(grown > seeded, "the depth-4 frame allocates: {counts:?}");
+    for k in seeded + 1..=grown {
+        let faults = Arc::new(Faults::new(Some(k), None));
+        with_faults(&faults, |ctx| {
+            let mut r = case.build(ctx).unwrap();
+            r.render_frame(&case.frames[0]).unwrap();
+            let err = r
+                .render_frame(&case.frames[1])
+                .err()
+                .unwrap_or_else(|| panic!("allocation {k} failed and the frame was drawn"));
+            assert_out_of_memory(&err, &format!("allocation {k}"));
+            assert!(
+                err.to_string().contains("frame uniforms and instances"),
+                "{err}"
+            );
+            r.render_frame(&case.frames[0])
+                .expect("the seed's frame after the failure");
+            r.render_frame(&case.frames[1])
+                .expect("the big frame, its allocation retried");
+        });
+    }
+}
+
+/// The wgpu renderer for `render`, validated.
+fn wgpu(render: RenderOptions, assets: &SceneAssets) -> WgpuRenderer {
     let settings = WgpuSettings {
-        width: 64,
-        height: 40,
+        width: W,
+        height: H,
         samples: 4,
         stencil_readback: false,
-        render: RenderOptions::default(),
+        render,
     };
-    let mut r = WgpuRenderer::new(None, true, settings, &seed_assets(&seed_texture()), &[])
-        .expect("wgpu on a Vulkan adapter");
-    let frame = FrameState::new(&Scene::default(), Stage::Oblique, 0.5, 64.0 / 40.0);
-    r.render_frame(&frame).expect("a frame before the loss");
+    WgpuRenderer::new(None, true, settings, assets, &[]).expect("wgpu on a Vulkan adapter")
+}
+
+/// The wgpu device lost after a first `frame` (destroyed, as a driver reset would lose it): the
+/// next frames end in an error naming the loss, with no hang, no panic and no validation error.
+fn lost_wgpu_device(render: RenderOptions, assets: &SceneAssets, frame: &FrameState) {
+    let mut r = wgpu(render, assets);
+    r.render_frame(frame).expect("a frame before the loss");
     r.lose_device();
     for _ in 0..3 {
-        let err = r
-            .render_frame(&frame)
-            .err()
-            .expect("a frame after the loss");
+        let err = r.render_frame(frame).err().expect("a frame after the loss");
         let text = err.to_string();
         assert!(text.starts_with("wgpu: the device was lost: "), "{text}");
     }
+    r.finish().unwrap();
+}
+
+#[test]
+fn a_lost_wgpu_device_ends_each_frame_with_an_error_and_no_hang() {
+    let assets = seed_assets(&seed_texture());
+    lost_wgpu_device(Default::default(), &assets, &at(&Scene::default(), 1));
+}
+
+#[test]
+fn a_lost_wgpu_device_in_the_rough_texture_method_ends_each_frame_with_an_error() {
+    let assets = seed_assets(&seed_texture());
+    lost_wgpu_device(texture_method(), &assets, &at(&rough_seed(), 1));
+}
+
+#[test]
+fn a_lost_wgpu_device_in_the_recursion_ends_each_frame_with_an_error() {
+    let scene = facing_mirrors();
+    lost_wgpu_device(Default::default(), &assets_of(&scene), &at(&scene, 4));
 }

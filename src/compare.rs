@@ -283,7 +283,7 @@ pub fn run(
         )));
     }
     let wgpu_captures = timed(options.frames, || wgpu.render_frame(&frame))?;
-    drop(wgpu);
+    wgpu.finish()?;
     let mut wgpu_single = WgpuRenderer::new(
         gpu,
         options.validation,
@@ -299,6 +299,7 @@ pub fn run(
         .render_frame(&frame)?
         .stencil
         .expect("stencil read back");
+    wgpu_single.finish()?;
 
     let vulkan_image = vulkan_captures.last().expect("frames").color.clone();
     let wgpu_image = wgpu_captures.last().expect("frames").color.clone();

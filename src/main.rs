@@ -158,11 +158,15 @@ fn quiet_wayland_probe() {
 
 fn main() -> ExitCode {
     quiet_wayland_probe();
-    env_logger::Builder::from_env(
+    // The wgpu renderer's validation capture wraps the logger, so that the Khronos layer's
+    // messages on its device fail the command as they fail the tests.
+    let logger = env_logger::Builder::from_env(
         env_logger::Env::default().default_filter_or("planar_reflector=info,reflector=info"),
     )
     .format_target(false)
-    .init();
+    .build();
+    let level = logger.filter();
+    planar_reflector::wgpu_renderer::install_logger(Some(Box::new(logger)), level);
     let cli = Cli::parse();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,

@@ -136,6 +136,7 @@ pub fn run(options: &LevelsOptions) -> Result<LevelsRun> {
             });
             bar.inc(1);
         }
+        renderer.finish()?;
     }
     bar.finish_and_clear();
     super::measure::finish_device(ctx, &log)?;

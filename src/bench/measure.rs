@@ -112,6 +112,7 @@ pub fn render_with_coverage(
     let frame = classes.frame(time, size);
     let with = class_renderer.render(&frame)?.color;
     let without = class_renderer.render(&frame.without_reflection())?.color;
+    class_renderer.finish()?;
     Ok(Rendered {
         image,
         coverage: accuracy::coverage_from_class_renders(&with, &without),
@@ -157,6 +158,7 @@ pub fn measure_setting(
     )?;
     let rendered =
         render_with_coverage(ctx, validation, &mut renderer, setting, spec, frames.time)?;
+    renderer.finish()?;
     let error = error_against(reference, &rendered);
     Ok(Measured {
         timing,

@@ -167,6 +167,7 @@ pub fn run(options: &ScaleOptions, mut on_row: impl FnMut(&[ScaleRow])) -> Resul
                 on_row(&rows);
                 bar.inc(1);
             }
+            renderer.finish()?;
         }
     }
     bar.finish_and_clear();

@@ -309,6 +309,15 @@ impl AnyRenderer {
         self.inner.render(frame)
     }
 
+    /// Ends the renderer, failing on what its validation reported at teardown (wgpu's; the
+    /// Vulkan renderer's reports reach the context's log, which `measure::finish_device` reads).
+    pub fn finish(self) -> Result<()> {
+        match self.inner {
+            Inner::Vulkan(_) => Ok(()),
+            Inner::Wgpu(r) => r.finish(),
+        }
+    }
+
     /// Device memory held: the Vulkan allocator's total (shared by the context), or what wgpu
     /// reports.
     pub fn memory_bytes(&self, ctx: &Context) -> Option<u64> {

@@ -157,7 +157,9 @@ pub(crate) fn render(args: RenderArgs) -> Result<()> {
                 &frame.assets,
                 &[],
             )?;
-            (renderer.render_frame(&state)?, state.clip_method(false))
+            let capture = renderer.render_frame(&state)?;
+            renderer.finish()?;
+            (capture, state.clip_method(false))
         }
     };
     write_png(&args.out, &capture.color)?;

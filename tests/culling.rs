@@ -192,3 +192,60 @@ fn the_wgpu_backend_culls_the_same_and_keeps_its_image() {
     assert!(skipped > 0);
     r.finish().unwrap();
 }
+
+/// Reflections the oblique projection draws beyond the ordinary far plane: Lengyel's far plane
+/// is skewed and reaches past the ordinary one in places. Culling keeps what the drawn frustum
+/// holds, so the culled frame is the unculled one at a camera where some reflected teapots lie
+/// in that extra volume (the test first checks there are some).
+#[test]
+fn culling_keeps_what_the_oblique_frustum_draws_past_the_far_plane() {
+    use planar_reflector::culling::{frustum_planes, outside_any, Sphere};
+    let mut scene = Scene::default();
+    scene.reflector.origin = DVec3::new(-15.0, -1.0, -1.0);
+    scene.reflector.u_edge = glam::Vec3::new(30.0, 0.0, 0.0);
+    scene.reflector.v_edge = glam::Vec3::new(0.0, 0.0, -30.0);
+    scene.camera.far = 9.0;
+    scene.camera.look_at = DVec3::new(0.0, -1.5, -3.0);
+    let teapot = scene.objects[0];
+    scene.objects = (0..60)
+        .map(|i| {
+            let mut o = teapot;
+            o.position = DVec3::new(
+                (i % 10) as f64 * 1.6 - 7.2,
+                -1.0,
+                -3.0 - (i / 10) as f64 * 1.4,
+            );
+            o.jump = None;
+            o
+        })
+        .collect();
+    let f = frame(&scene, Stage::Oblique, 0.0);
+    let oblique = f.mirrored_oblique.expect("the camera is above the mirror");
+    let drawn = frustum_planes(glam::Mat4::from_cols_array(&oblique.clip_from_world).as_dmat4());
+    let ordinary = frustum_planes(f.clip_from_world);
+    let bounds = Sphere::of_mesh(&seed_mesh());
+    let gained = (0..f.objects.len())
+        .filter(|&i| {
+            let model = f.objects[i].model().as_dmat4();
+            let s = bounds.transformed(f.reflection_transform * model);
+            outside_any(&ordinary, &s) && !outside_any(&drawn, &s)
+        })
+        .count();
+    assert!(
+        gained > 0,
+        "no reflection lies where only the oblique frustum reaches"
+    );
+    with_validated_context(|ctx| {
+        let assets = assets_of(&scene);
+        let mut r = OffscreenRenderer::new(ctx.clone(), settings(), &assets).unwrap();
+        let stats = culled_equals_unculled(&mut r, &f, "past the far plane");
+        println!(
+            "{gained} reflections only the oblique frustum holds; {} skipped",
+            stats.reflection.skipped
+        );
+        assert!(
+            stats.reflection.skipped + stats.main.skipped > 0,
+            "nothing was culled"
+        );
+    });
+}

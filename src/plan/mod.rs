@@ -270,6 +270,11 @@ impl FramePlan {
     }
 }
 
+/// The clip-from-world matrix a world block draws with, as the GPU reads it (f32).
+pub(super) fn world_clip(world: &WorldUniforms) -> glam::DMat4 {
+    glam::Mat4::from_cols_array(&world.clip_from_world).as_dmat4()
+}
+
 /// A view's own mesh per object, and the objects in the order of those meshes.
 pub(super) struct MeshChoice {
     mesh_of: Vec<u32>,
@@ -309,6 +314,10 @@ struct Builder<'a> {
     instance_objects: Vec<u32>,
     stats: PlanStats,
     frustum: [culling::Plane; 6],
+    /// The frustum the reflection is drawn with: the ordinary one, or the oblique projection's,
+    /// whose far plane lies beyond the ordinary one in places. Culling keeps what the drawn
+    /// frustum holds, so that it changes no pixel.
+    reflected_frustum: [culling::Plane; 6],
     portal: [culling::Plane; 4],
     /// The eye on the mirror's plane sees no portal.
     eye_off_plane: bool,
@@ -333,6 +342,7 @@ impl<'a> Builder<'a> {
             instance_objects: Vec::with_capacity(frame.objects.len() * 2),
             stats: PlanStats::default(),
             frustum: culling::frustum_planes(frame.clip_from_world),
+            reflected_frustum: culling::frustum_planes(frame.clip_from_world),
             portal: culling::portal_planes(&frame.mirror_corners),
             eye_off_plane: frame.mirror_plane.w.abs() > 1e-12,
             first_object: frame.mirrors.len() as u32,
@@ -347,7 +357,7 @@ impl<'a> Builder<'a> {
         let stage = self.frame.stage;
         let real = self.sphere(object);
         let mirrored = real.transformed(self.frame.reflection_transform);
-        if culling::outside_any(&self.frustum, &mirrored) {
+        if culling::outside_any(&self.reflected_frustum, &mirrored) {
             return false;
         }
         if stage >= Stage::Stencil
@@ -508,6 +518,9 @@ impl<'a> Builder<'a> {
             Stage::Oblique => frame.clip_method(self.options.clip_distance),
             _ => None,
         };
+        if let (Some(ClipMethod::Oblique), Some(world)) = (method, frame.mirrored_oblique) {
+            self.reflected_frustum = culling::frustum_planes(world_clip(&world));
+        }
         let mirror_seen = !cull || mirror_rect.is_some();
         let scissor = if cull { mirror_rect } else { None };
         let reflection = frame.reflection;

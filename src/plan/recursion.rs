@@ -223,12 +223,15 @@ impl Builder<'_> {
                 .map(|c| transform.transform_point3(c));
             let portal = culling::portal_planes(&image);
             let clipped = method != ClipMethod::None;
+            // What the view's projection (oblique or not) holds is drawn, and so kept.
+            let drawn =
+                culling::frustum_planes(super::world_clip(&self.world_block(recursion, world)));
             let keep = move |b: &Builder, object: u32| {
                 if !b.options.cull {
                     return true;
                 }
                 let sphere = b.sphere(object).transformed(transform);
-                !culling::outside_any(&b.frustum, &sphere)
+                !culling::outside_any(&drawn, &sphere)
                     && !culling::outside_any(&portal, &sphere)
                     && (!clipped || b.reaches_above(object, plane))
             };

@@ -94,21 +94,7 @@ fn eye_near_the_mirror_falls_back_when_ill_conditioned() {
                 chosen.outside, 0,
                 "h = {height}: reflection outside the mirror"
             );
-            let reference = ReferenceScene::new(&scene, &seed_assets(&seed_texture()), 32)
-                .unwrap()
-                .render(&auto, W, H, &ReferenceOptions { spp: 16, seed: 0 })
-                .unwrap();
-            let c = compare(&reference.image, &chosen.image);
-            let over = c.count_over(0.5);
-            println!(
-                "h = {height}: mean FLIP {} against the reference, {over} pixels over 0.5",
-                c.mean_flip
-            );
-            assert!(
-                c.mean_flip < 0.01 && over < (W * H) as usize / 200,
-                "h = {height}: mean FLIP {} against the reference, {over} pixels over 0.5",
-                c.mean_flip
-            );
+            against_reference(&scene, &auto, &chosen.image, &format!("h = {height}"));
         }
     });
 }

@@ -10,7 +10,7 @@ mod common;
 use std::path::Path;
 use std::sync::Arc;
 
-use glam::{DVec2, DVec3, DVec4, Vec4Swizzles};
+use glam::Vec4Swizzles;
 use image::{GrayImage, RgbaImage};
 
 use common::*;
@@ -73,67 +73,11 @@ fn recorded(stencil: &GrayImage, x: u32, y: u32) -> usize {
     (stencil.get_pixel(x, y)[0] >> 4) as usize
 }
 
-/// The pixel centre's primary ray, eye-relative: a unit direction from the eye.
-fn primary(frame: &FrameState, x: u32, y: u32) -> DVec3 {
-    let ndc = DVec2::new(
-        2.0 * (x as f64 + 0.5) / W as f64 - 1.0,
-        2.0 * (y as f64 + 0.5) / H as f64 - 1.0,
-    );
-    let p = frame.clip_from_world.inverse() * DVec4::new(ndc.x, ndc.y, 0.5, 1.0);
-    (p.xyz() / p.w).normalize()
-}
-
-/// The mirrors the pixel centre's ray meets from the front, in order, bouncing off each, at most
-/// `bounces` of them (the mirror a ray leaves is not met again at once), and only within `far`
-/// of the camera along its view direction: reflections keep lengths, so a hit's depth in its
-/// virtual camera is the unfolded ray's, and the far plane cuts the deep levels of a hall of
-/// mirrors. The mirrors' geometry alone: the frames checked against it have no objects over
-/// their mirrors.
-fn ray_walk(frame: &FrameState, far: f64, x: u32, y: u32, bounces: usize) -> Vec<usize> {
-    let (mut origin, mut direction) = (DVec3::ZERO, primary(frame, x, y));
-    // The view depth of a unit of the primary ray.
-    let depth_per_length = -(frame.view * direction.extend(0.0)).z;
-    let mut length = 0.0;
-    let mut path: Vec<usize> = Vec::new();
-    while path.len() < bounces {
-        let mut nearest: Option<(f64, usize)> = None;
-        for (i, m) in frame.mirrors.iter().enumerate() {
-            let facing = m.plane.xyz().dot(direction);
-            if path.last() == Some(&i) || facing >= 0.0 {
-                continue;
-            }
-            let t = -(m.plane.xyz().dot(origin) + m.plane.w) / facing;
-            if t <= 1e-9 || nearest.is_some_and(|(best, _)| t >= best) {
-                continue;
-            }
-            let q = m
-                .ground
-                .model()
-                .as_dmat4()
-                .inverse()
-                .transform_point3(origin + t * direction);
-            if (0.0..=1.0).contains(&q.x) && (0.0..=1.0).contains(&q.z) {
-                nearest = Some((t, i));
-            }
-        }
-        let Some((t, i)) = nearest else { break };
-        length += t;
-        if length * depth_per_length > far {
-            break;
-        }
-        path.push(i);
-        let n = frame.mirrors[i].plane.xyz();
-        origin += t * direction;
-        direction -= 2.0 * n.dot(direction) * n;
-    }
-    path
-}
-
 /// Every pixel's ray walk, row by row.
 fn walks(frame: &FrameState, far: f64, bounces: usize) -> Vec<Vec<usize>> {
     (0..H)
         .flat_map(|y| (0..W).map(move |x| (x, y)))
-        .map(|(x, y)| ray_walk(frame, far, x, y, bounces))
+        .map(|(x, y)| common::walk::ray_walk(frame, (W, H), far, (x, y), bounces))
         .collect()
 }
 
@@ -406,7 +350,7 @@ fn fresnel_weights(scene: &Scene, assets: &SceneAssets, image: &RgbaImage) -> Ve
         let cos = frame.mirrors[m]
             .plane
             .xyz()
-            .dot(primary(&frame, x, y))
+            .dot(common::walk::primary(&frame, (W, H), x, y))
             .abs();
         let mirror = scene.mirror(m);
         let expected = fresnel::ground_alpha(mirror.alpha as f64, mirror.fresnel, cos);

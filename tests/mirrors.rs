@@ -7,7 +7,7 @@ mod common;
 
 use std::sync::Arc;
 
-use glam::{DMat4, DVec2, DVec3, DVec4, Vec4Swizzles};
+use glam::{DMat4, DVec2, DVec3};
 use image::{GrayImage, RgbaImage};
 
 use common::*;
@@ -66,55 +66,15 @@ fn render(
     (capture.color, capture.stencil.unwrap())
 }
 
-/// The pixel centre's primary ray, eye-relative: a unit direction from the eye.
-fn primary(frame: &FrameState, x: u32, y: u32) -> DVec3 {
-    let ndc = DVec2::new(
-        2.0 * (x as f64 + 0.5) / W as f64 - 1.0,
-        2.0 * (y as f64 + 0.5) / H as f64 - 1.0,
-    );
-    let p = frame.clip_from_world.inverse() * DVec4::new(ndc.x, ndc.y, 0.5, 1.0);
-    (p.xyz() / p.w).normalize()
-}
-
 /// The level the recursion must record at a pixel: how many mirrors its ray meets from the
 /// front, bouncing off each, up to `depth + 1` (the last level's mirrors are drawn, not
 /// reflected), and the path of mirrors it takes (each index + 1, a digit in base 17). The
 /// geometry alone: the frames checked against it have no objects.
 fn expected_path(frame: &FrameState, x: u32, y: u32) -> (u32, u64) {
-    let (mut origin, mut direction) = (DVec3::ZERO, primary(frame, x, y));
-    let mut through: Option<usize> = None;
-    let mut level = 0;
-    let mut path = 0u64;
-    while level <= frame.depth {
-        let mut nearest: Option<(f64, usize)> = None;
-        for (i, m) in frame.mirrors.iter().enumerate() {
-            let facing = m.plane.xyz().dot(direction);
-            if Some(i) == through || facing >= 0.0 {
-                continue;
-            }
-            let t = -(m.plane.xyz().dot(origin) + m.plane.w) / facing;
-            if t <= 1e-9 || nearest.is_some_and(|(best, _)| t >= best) {
-                continue;
-            }
-            let q = m
-                .ground
-                .model()
-                .as_dmat4()
-                .inverse()
-                .transform_point3(origin + t * direction);
-            if (0.0..=1.0).contains(&q.x) && (0.0..=1.0).contains(&q.z) {
-                nearest = Some((t, i));
-            }
-        }
-        let Some((t, i)) = nearest else { break };
-        level += 1;
-        path = path * 17 + i as u64 + 1;
-        let n = frame.mirrors[i].plane.xyz();
-        origin += t * direction;
-        direction -= 2.0 * n.dot(direction) * n;
-        through = Some(i);
-    }
-    (level, path)
+    let bounces = frame.depth as usize + 1;
+    let path = common::walk::ray_walk(frame, (W, H), f64::INFINITY, (x, y), bounces);
+    let digits = path.iter().fold(0u64, |p, &i| p * 17 + i as u64 + 1);
+    (path.len() as u32, digits)
 }
 
 /// Pixels whose recorded level (the stencil's high four bits) differs from the footprints', away

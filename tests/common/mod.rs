@@ -1,6 +1,8 @@
 //! Shared test helpers: a validated Vulkan context, the seed's assets, and image predicates.
 #![allow(dead_code)]
 
+pub mod walk;
+
 use std::sync::Arc;
 
 use glam::{Vec2, Vec3};

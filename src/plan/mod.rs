@@ -117,8 +117,8 @@ pub struct PlanStats {
     pub recursive: bool,
 }
 
-/// The most virtual views the recursive frame draws. Past it the deepest are dropped first
-/// (`recursion::view_tree`).
+/// The most virtual views the recursive frame draws. Past it the deepest are dropped first, and
+/// at the level where it runs out the largest regions keep their views (`recursion::view_tree`).
 pub const MAX_VIEWS: usize = 256;
 
 impl PlanStats {

@@ -2,7 +2,7 @@
 //! surfaces must be to land on different depth values, with the ordinary and with the oblique
 //! projection, for D24 (unorm, steps of 2⁻²⁴) and D32F (float, one ulp of the depth value).
 
-use glam::{DMat4, DVec3, DVec4};
+use glam::{DMat4, DVec3};
 
 use crate::mirror;
 use crate::scene::Scene;
@@ -26,15 +26,12 @@ pub fn depth_steps(scene: &Scene, time: f32, aspect: f32) -> DepthSteps {
     let eye = scene.camera.eye;
     let view = scene.camera.rotation_f64();
     let projection = scene.camera.projection_f64(aspect);
-    let plane = scene.reflector.plane();
+    // Eye-relative, as frames are composed (`crate::frame`).
+    let plane = scene.reflector.plane_around(eye);
     let reflection = mirror::f64::reflection_matrix(plane);
-    let centre = reflection.transform_point3(
-        scene.objects[0]
-            .model_f64(time)
-            .transform_point3(TEAPOT_TOP),
-    ) - eye;
-    let keep = -plane;
-    let keep_relative = DVec4::new(keep.x, keep.y, keep.z, keep.w + keep.truncate().dot(eye));
+    let top = scene.objects[0].model_f64(time).transform_point3(TEAPOT_TOP) - eye;
+    let centre = reflection.transform_point3(top);
+    let keep_relative = -plane;
     let oblique = mirror::f64::oblique_projection(
         projection,
         mirror::f64::transform_plane(view, keep_relative),

@@ -124,7 +124,11 @@ impl Lod {
     pub fn apply(&self, frame: &mut FrameState, height: u32) -> LodChoice {
         let base = frame.object_meshes.clone();
         let mirror = &frame.mirrors[0];
-        let weight = view_weight([(mirror.alpha, mirror.fresnel)]);
+        // Stage 1 draws no mirror over the reflection: it is seen at full weight.
+        let weight = match frame.stage {
+            crate::scene::Stage::Mirror => 1.0,
+            _ => view_weight([(mirror.alpha, mirror.fresnel)]),
+        };
         let real = self.meshes_through(frame, &base, DMat4::IDENTITY, 1.0, height);
         let reflected =
             self.meshes_through(frame, &base, frame.reflection_transform, weight, height);

@@ -29,7 +29,10 @@ pub fn depth_steps(scene: &Scene, time: f32, aspect: f32) -> DepthSteps {
     // Eye-relative, as frames are composed (`crate::frame`).
     let plane = scene.reflector.plane_around(eye);
     let reflection = mirror::f64::reflection_matrix(plane);
-    let top = scene.objects[0].model_f64(time).transform_point3(TEAPOT_TOP) - eye;
+    let top = scene.objects[0]
+        .model_f64(time)
+        .transform_point3(TEAPOT_TOP)
+        - eye;
     let centre = reflection.transform_point3(top);
     let keep_relative = -plane;
     let oblique = mirror::f64::oblique_projection(

@@ -25,11 +25,6 @@ pub struct Camera {
 }
 
 impl Camera {
-    /// The view matrix in f32, for a scene near the origin (tests and footprints).
-    pub fn view(&self) -> Mat4 {
-        Mat4::look_at_rh(self.eye.as_vec3(), self.look_at.as_vec3(), self.up)
-    }
-
     /// Vulkan clip space: depth 0..1, y down.
     pub fn projection(&self, aspect: f32) -> Mat4 {
         mirror::vulkan_perspective(self.fov_y_degrees.to_radians(), aspect, self.near, self.far)
@@ -273,6 +268,10 @@ pub struct Scene {
     pub objects: Vec<Object>,
     pub clear_color: [f32; 4],
 }
+
+/// How far from the origin a position may lie: far past any scene's size (10⁷ is tested), and
+/// near enough that f64 still resolves 10⁻⁷ there and no difference of positions overflows.
+pub const MAX_COORDINATE: f64 = 1e9;
 
 /// The most mirrors a scene holds: each draws its own stencil region, and every level of the
 /// recursion visits each one.

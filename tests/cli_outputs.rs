@@ -50,7 +50,7 @@ fn lod_auto_reports_coarser_reflections_than_objects() {
     let (real, reflected) = (n[0], n[1]);
     // Nine teapots, each at least level 2 (248 triangles) and at most level 32.
     assert!((9.0 * 248.0..=9.0 * 65280.0).contains(&real), "{text}");
-    assert!(reflected > 0.0 && reflected <= real, "{text}");
+    assert!(reflected > 0.0 && reflected < real, "{text}");
 }
 
 #[test]

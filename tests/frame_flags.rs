@@ -152,6 +152,11 @@ fn help_flags(command: &str) -> Vec<String> {
 
 /// Runs `reflector` with `args`, requiring success, and reads the PNG it wrote to `out`.
 fn image_from(args: &[String], out: &Path) -> RgbaImage {
+    image_and_output(args, out).0
+}
+
+/// [`image_from`], and what the command printed.
+fn image_and_output(args: &[String], out: &Path) -> (RgbaImage, String) {
     let _ = std::fs::remove_file(out);
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
     let output = run_reflector(&args);
@@ -160,7 +165,8 @@ fn image_from(args: &[String], out: &Path) -> RgbaImage {
         "{args:?}: {}",
         String::from_utf8_lossy(&output.stderr)
     );
-    image::open(out).unwrap().to_rgba8()
+    let stdout = String::from_utf8(output.stdout).unwrap();
+    (image::open(out).unwrap().to_rgba8(), stdout)
 }
 
 /// `command`'s arguments for a case: the case's own, then the size and validation unless given.
@@ -189,15 +195,20 @@ fn frames_of(name: &str, case: &[String], against_reference: bool) -> Vec<(Strin
         ),
     )];
     let wgpu = command_args(
-        &["compare", "--against", "wgpu", "--frames", "1"],
+        &["compare", "--against", "wgpu", "--frames", "1", "--json"],
         case,
         "--frame-out",
         &out("wgpu"),
     );
-    frames.push((
-        "compare --against wgpu".into(),
-        image_from(&wgpu, &out("wgpu")),
-    ));
+    let (vulkan, json) = image_and_output(&wgpu, &out("wgpu"));
+    frames.push(("compare --against wgpu".into(), vulkan.clone()));
+    // The wgpu frame, through its difference from the Vulkan one: on lavapipe no pixel of the
+    // two differs by more than 2/255 (MSAA resolves at edges may by that), so a flag wgpu alone
+    // dropped shows here.
+    let json: serde_json::Value = serde_json::from_str(&json).unwrap();
+    if json["fraction_over_2_255"].as_f64() != Some(0.0) || json["stencil_identical"] != true {
+        frames.push(("wgpu's frame in compare".into(), RgbaImage::new(1, 1)));
+    }
     if against_reference {
         let compare = ["compare", "--against", "reference", "--frames", "1"];
         let mut reference = command_args(&compare, case, "--frame-out", &out("reference"));

@@ -17,12 +17,13 @@ mod common;
 const W: u32 = 860;
 const H: u32 = 540;
 
-/// The seed's floor (alpha 0.5) and a wall behind the teapot (alpha 0.9), both reflecting it.
-fn scene() -> Scene {
+/// The seed's floor (alpha 0.5) and a wall behind the teapot (alpha `wall_alpha`), both
+/// reflecting it.
+fn scene(wall_alpha: f32) -> Scene {
     let mut scene = Scene::default();
     scene.more_mirrors.push(Mirror {
         reflector: Reflector {
-            alpha: 0.9,
+            alpha: wall_alpha,
             ..Reflector::placed(DVec3::new(0.0, -0.2, -4.0), Vec3::ZERO, [4.0, 2.4])
         },
         texture: None,
@@ -44,12 +45,12 @@ fn pixels_per_unit(clip_from_world: DMat4, world_from_model: DMat4) -> f64 {
     (project(centre + up * step * scale) - project(centre)).abs() / step
 }
 
-#[test]
-fn each_view_draws_the_level_its_own_projection_and_weight_allow() {
-    let scene = scene();
-    let assets = common::assets_of(&scene);
-    let (assets, lod) = Lod::new(&scene, &assets, 0.5);
-    let mut frame = FrameState::new(&scene, Stage::Oblique, 1.0, W as f32 / H as f32);
+/// The teapot level each view of the recursion draws, by whether it is the floor's view, with
+/// the view's measured pixels per model unit.
+fn levels_drawn(scene: &Scene) -> Vec<(bool, u32, f64)> {
+    let assets = common::assets_of(scene);
+    let (assets, lod) = Lod::new(scene, &assets, 0.5);
+    let mut frame = FrameState::new(scene, Stage::Oblique, 1.0, W as f32 / H as f32);
     lod.apply(&mut frame, H);
     let meshes: Vec<MeshInfo> = assets.meshes.iter().map(MeshInfo::of).collect();
     let options = PlanOptions {
@@ -76,27 +77,68 @@ fn each_view_draws_the_level_its_own_projection_and_weight_allow() {
     }
     assert_eq!(drawn.len(), 2, "views drawing the teapot: {drawn:?}");
     let model = frame.objects[0].model().as_dmat4();
-    let mut views = Vec::new();
-    for (&world, &level) in &drawn {
-        let block = &plan.worlds[world as usize];
-        let transform = glam::Mat4::from_cols_array(&block.world_transform).as_dmat4();
-        let ppu = pixels_per_unit(frame.clip_from_world, transform * model);
-        // Which mirror: the floor's reflection flips y, the wall's z.
-        let through_floor = transform.y_axis.y < 0.0;
-        let weight = if through_floor { 0.5 } else { 0.1 };
-        let budget = 0.5 / weight;
-        let error = geometric_error(level) * ppu;
-        println!(
-            "{}: level {level}, {ppu:.0} px per unit, error {error:.3} px against {budget} px",
-            if through_floor { "floor" } else { "wall" }
-        );
-        assert!(error <= budget, "level {level}: {error} px over {budget}");
-        views.push((through_floor, level));
+    drawn
+        .iter()
+        .map(|(&world, &level)| {
+            let block = &plan.worlds[world as usize];
+            let transform = glam::Mat4::from_cols_array(&block.world_transform).as_dmat4();
+            // Which mirror: the floor's reflection flips y, the wall's z.
+            let through_floor = transform.y_axis.y < 0.0;
+            (
+                through_floor,
+                level,
+                pixels_per_unit(frame.clip_from_world, transform * model),
+            )
+        })
+        .collect()
+}
+
+/// Each view's level is the coarsest the budget over its weight allows, by the view's measured
+/// projection: its error is within the budget and the next coarser level's is not (up to the
+/// rule's conservative nearest point, a factor 1.5 here). The same wall drawn at alpha 0.9
+/// instead of 0.5 (weight 0.1 against 0.5) draws coarser, and the floor's view is unchanged.
+#[test]
+fn each_view_draws_the_level_its_own_projection_and_weight_allow() {
+    let mut walls = Vec::new();
+    let mut floors = Vec::new();
+    for wall_alpha in [0.5f32, 0.9] {
+        for (through_floor, level, ppu) in levels_drawn(&scene(wall_alpha)) {
+            let weight = if through_floor {
+                0.5
+            } else {
+                1.0 - wall_alpha as f64
+            };
+            let budget = 0.5 / weight;
+            let error = geometric_error(level) * ppu;
+            let coarser = LEVELS.iter().rev().find(|&&l| l < level);
+            let coarser_error = coarser.map(|&l| geometric_error(l) * ppu);
+            println!(
+                "wall alpha {wall_alpha}, {}: level {level}, {ppu:.0} px per unit, error {error:.3} px \
+                 against {budget:.2} px (next coarser: {coarser_error:?})",
+                if through_floor { "floor" } else { "wall" }
+            );
+            assert!(error <= budget, "level {level}: {error} px over {budget}");
+            if let Some(e) = coarser_error {
+                assert!(
+                    1.5 * e > budget,
+                    "level {level}: a coarser level fits ({e} px)"
+                );
+            }
+            if through_floor {
+                floors.push(level);
+            } else {
+                walls.push(level);
+            }
+        }
     }
-    let floor = views.iter().find(|v| v.0).unwrap().1;
-    let wall = views.iter().find(|v| !v.0).unwrap().1;
+    assert_eq!(
+        floors[0], floors[1],
+        "the floor's view changed with the wall's alpha"
+    );
     assert!(
-        wall < floor,
-        "the wall's view (weight 0.1) draws level {wall}, the floor's (0.5) level {floor}"
+        walls[1] < walls[0],
+        "the wall at alpha 0.9 draws level {}, at alpha 0.5 level {}",
+        walls[1],
+        walls[0]
     );
 }

@@ -1,7 +1,7 @@
 //! Every frame the renderers write is opaque: alpha 255 at every pixel, in every stage, with
 //! both reflection methods (the texture method's reflected objects write their blur factor into
-//! alpha, which belongs in the reflection texture and never in the frame), sharp and rough, in
-//! both backends.
+//! alpha, which belongs in the reflection texture and never in the frame), sharp and rough, and
+//! in the recursion, in both backends.
 
 mod common;
 
@@ -46,6 +46,19 @@ fn every_stage_and_method_writes_an_opaque_frame() {
                     ));
                 }
             }
+        }
+    }
+    // The recursion: the hall of mirrors at depth 3, its mirrors blended over their views.
+    let hall = planar_reflector::scene_file::load(&scene_path("facing-mirrors.toml")).unwrap();
+    let frame =
+        FrameState::new(&hall, Stage::Oblique, 1.2, SIZE.0 as f32 / SIZE.1 as f32).with_depth(3);
+    let images = render_both(SIZE, RenderOptions::default(), &assets_of(&hall), &[frame]);
+    for (backend, image) in ["Vulkan", "wgpu"].iter().zip(&images[0]) {
+        let count = not_opaque(image);
+        if count > 0 {
+            failures.push(format!(
+                "{backend} hall of mirrors at depth 3: {count} pixels not opaque"
+            ));
         }
     }
     assert!(failures.is_empty(), "{failures:#?}");

@@ -11,3 +11,4 @@ pub mod scale;
 pub mod setting;
 pub mod stats;
 pub mod sweep;
+pub mod sweep_row;

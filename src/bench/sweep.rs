@@ -12,19 +12,18 @@
 //! Resolution is the user's output size rather than a quality knob, and FLIP of an image is
 //! against the reference at its own size: so each resolution has its own front.
 
-use std::collections::BTreeMap;
 use std::sync::Arc;
-use std::time::Instant;
 
-use super::measure::{self, Timing};
+use super::measure::Timing;
 use super::pareto;
 use super::report::{progress_bar, Cell, Plot, Series, Table};
 use super::setting::Hundredths;
 use super::setting::{Backend, Level, Setting};
+pub use super::sweep_row::{measure_row, References};
 use crate::accuracy::ErrorFigures;
 use crate::frame_spec::FrameSpec;
 use crate::plan::ReflectionMethod;
-use crate::reference::{ReferenceImage, ReferenceOptions, ReferenceScene};
+use crate::reference::ReferenceOptions;
 use crate::scene::ClipMethod;
 use crate::texture_filter::TextureFilter;
 use crate::vk::{Context, ContextOptions, DepthFormat};
@@ -235,66 +234,6 @@ pub struct SweepRun {
     /// Per resolution, the seconds the reference took to trace.
     pub reference_seconds: Vec<((u32, u32), f64)>,
     pub reference_triangles: usize,
-}
-
-/// The reference images of a sweep, traced once per size and roughness (the reference traces
-/// the rough mirror's lobe), with the seconds each sharp one took.
-pub struct References {
-    scene: ReferenceScene,
-    images: BTreeMap<((u32, u32), u32), ReferenceImage>,
-    /// Per resolution, the seconds the sharp reference took to trace.
-    pub seconds: Vec<((u32, u32), f64)>,
-}
-
-impl References {
-    pub fn new(base: &FrameSpec, level: u32) -> Result<References> {
-        Ok(References {
-            scene: ReferenceScene::new(&base.scene, &base.assets, level)?,
-            images: BTreeMap::new(),
-            seconds: Vec::new(),
-        })
-    }
-
-    /// The reference of `spec`'s frame at `time` for `setting`'s size and roughness.
-    fn get(
-        &mut self,
-        setting: &Setting,
-        spec: &FrameSpec,
-        time: f32,
-        options: &ReferenceOptions,
-    ) -> Result<&ReferenceImage> {
-        let size = (setting.width, setting.height);
-        let key = (size, setting.roughness.0);
-        if let std::collections::btree_map::Entry::Vacant(slot) = self.images.entry(key) {
-            let started = Instant::now();
-            let frame = spec.traced_frame(time, size);
-            slot.insert(self.scene.render(&frame, size.0, size.1, options)?);
-            if setting.roughness == Hundredths::ZERO {
-                self.seconds.push((size, started.elapsed().as_secs_f64()));
-            }
-        }
-        Ok(&self.images[&key])
-    }
-}
-
-/// One row of the sweep: `setting`'s spec of `base` (`Setting::spec`, the frame `render` draws
-/// with `Setting::render_flags`), timed and measured against its reference.
-pub fn measure_row(
-    ctx: &Arc<Context>,
-    validation: bool,
-    options: &SweepOptions,
-    base: &FrameSpec,
-    setting: &Setting,
-    references: &mut References,
-) -> Result<measure::Measured> {
-    let spec = setting.spec(base);
-    let reference = references.get(setting, &spec, options.time, &options.reference)?;
-    let frames = measure::Frames {
-        time: options.time,
-        warmup: options.warmup,
-        timed: options.frames,
-    };
-    measure::measure_setting(ctx, validation, setting, &spec, reference, frames)
 }
 
 /// Runs the sweep over `base`'s scene; `on_row` sees the rows so far after each setting.

@@ -68,7 +68,7 @@ pub(crate) fn compare(args: &CompareArgs, spec: FrameSpec) -> Result<()> {
                 Some(lod) => Level::Auto {
                     budget_centipixels: (lod.budget_px * 100.0).round() as u32,
                 },
-                None => Level::Fixed(teapot::DEFAULT_LEVEL),
+                None => Level::Fixed(f.teapot_level.unwrap_or(teapot::DEFAULT_LEVEL)),
             },
             depth_format: match backend {
                 Backend::Vulkan => Some(ctx.choose_depth_format(None, false)?),

@@ -101,9 +101,9 @@ pub(crate) struct FrameArgs {
     /// PNG or JPEG ground texture in place of assets/ground.png.
     #[arg(long, value_name = "FILE")]
     pub(crate) texture: Option<PathBuf>,
-    /// The teapot's tessellation: as loaded (level 10), or chosen per object and per pass so
-    /// that its geometric error on screen stays within --lod-budget pixels (the reflection's
-    /// budget divided by 1 − alpha).
+    /// The teapot's tessellation: as loaded (level 10, or --teapot-level), or chosen per object
+    /// and per view so that its geometric error on screen stays within --lod-budget pixels (a
+    /// reflection's budget divided by the 1 − alpha of the mirrors it is seen through).
     #[arg(long, value_enum, default_value = "fixed")]
     pub(crate) lod: LodArg,
     /// --lod auto's budget in pixels.
@@ -499,5 +499,67 @@ impl FrameArgs {
             lod,
         };
         Ok(spec)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Flags {
+        #[command(flatten)]
+        frame: FrameArgs,
+    }
+
+    fn load(args: &[&str]) -> FrameSpec {
+        let mut all = vec!["reflector"];
+        all.extend_from_slice(args);
+        Flags::try_parse_from(all).unwrap().frame.load().unwrap()
+    }
+
+    /// `--offset` moves everything the scene places, by exactly the offset (in f64, which an
+    /// offset that f32 cannot hold needs), mirrors of a scene file included.
+    #[test]
+    fn offset_moves_every_placement() {
+        let offset = DVec3::new(1e7 + 0.43, -5e6 - 0.17, 3e6 + 0.89);
+        let scene = planar_reflector::assets::asset_dir().join("scenes/floor-and-wall.toml");
+        let scene = scene.to_str().unwrap();
+        let base = load(&["--scene", scene]).scene;
+        let moved = load(&[
+            "--scene",
+            scene,
+            "--offset",
+            "10000000.43,-5000000.17,3000000.89",
+        ])
+        .scene;
+        let shift = |a: DVec3, b: DVec3| ((b - a) - offset).abs().max_element();
+        let mut shifts = vec![
+            shift(base.camera.eye, moved.camera.eye),
+            shift(base.camera.look_at, moved.camera.look_at),
+            shift(base.light.position, moved.light.position),
+        ];
+        assert!(base.mirror_count() > 1);
+        for i in 0..base.mirror_count() {
+            shifts.push(shift(base.mirror(i).origin, moved.mirror(i).origin));
+            assert_eq!(base.mirror(i).u_edge, moved.mirror(i).u_edge);
+        }
+        for (a, b) in base.objects.iter().zip(&moved.objects) {
+            shifts.push(shift(a.position, b.position));
+        }
+        assert!(shifts.iter().all(|&s| s < 1e-8), "{shifts:?}");
+    }
+
+    /// A position past `MAX_COORDINATE` is refused by the flag's parser.
+    #[test]
+    fn a_position_too_far_is_refused() {
+        let err = Flags::try_parse_from(["reflector", "--eye", "2e9,0,0"])
+            .err()
+            .unwrap();
+        assert!(
+            err.to_string().contains("within 1e9 of the origin"),
+            "{err}"
+        );
     }
 }

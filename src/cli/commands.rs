@@ -76,8 +76,14 @@ pub(crate) fn render(args: RenderArgs) -> Result<()> {
     if let (Some(lod), false) = (&frame.lod, args.backend == Backend::Reference) {
         let chosen = lod.choice(&state);
         println!(
-            "--lod auto: {} triangles for the objects, {} for their reflections",
-            chosen.real_triangles, chosen.reflected_triangles
+            "--lod auto: {} triangles for the objects, {} for their reflections{}",
+            chosen.real_triangles,
+            chosen.reflected_triangles,
+            if state.recursive() {
+                " in the first mirror (each view of the recursion picks its own)"
+            } else {
+                ""
+            }
         );
     }
     let (capture, method) = match args.backend {

@@ -2,6 +2,7 @@
 //! message clap prints after the flag's name.
 
 use glam::DVec3;
+use planar_reflector::scene::MAX_COORDINATE;
 
 use planar_reflector::reference;
 
@@ -41,6 +42,9 @@ pub(crate) fn parse_vec3(s: &str) -> Result<DVec3, String> {
         .collect::<Result<_, _>>()
         .map_err(|_| format!("expected X,Y,Z such as 0,0,1, got {s:?}"))?;
     match parts[..] {
+        [_, _, _] if parts.iter().any(|c| c.abs() > MAX_COORDINATE) => Err(format!(
+            "expected coordinates within {MAX_COORDINATE:e} of the origin, got {s:?}"
+        )),
         [x, y, z] if parts.iter().all(|c| c.is_finite()) => Ok(DVec3::new(x, y, z)),
         _ => Err(format!("expected three finite numbers X,Y,Z, got {s:?}")),
     }

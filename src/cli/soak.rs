@@ -25,7 +25,7 @@ pub(crate) struct SoakArgs {
     pub(crate) every: u64,
     /// Fail if resident or device memory grows by more than this many MiB after the first
     /// report (the warm-up).
-    #[arg(long, default_value_t = 8.0, value_name = "MIB")]
+    #[arg(long, default_value_t = 8.0, value_name = "MIB", value_parser = parse_growth)]
     pub(crate) max_growth_mib: f64,
     #[command(flatten)]
     pub(crate) frame: FrameArgs,
@@ -33,7 +33,21 @@ pub(crate) struct SoakArgs {
 
 const MIB: f64 = 1024.0 * 1024.0;
 
+fn parse_growth(s: &str) -> std::result::Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!("expected a size in MiB of 0 or more, got {s:?}")),
+    }
+}
+
 pub(crate) fn soak(args: SoakArgs) -> Result<()> {
+    if args.frames < 2 * args.every {
+        bail!(
+            "--frames {} with --every {}: the growth check needs at least two reports",
+            args.frames,
+            args.every
+        );
+    }
     let f = &args.frame;
     let frame = f.load()?;
     let (width, height) = f.size;
@@ -60,7 +74,10 @@ pub(crate) fn soak(args: SoakArgs) -> Result<()> {
             let time = f.time + i as f32 / 60.0;
             renderer.render_frame(&frame.frame(time, f.size))?;
             if (i + 1) % args.every == 0 || i + 1 == args.frames {
-                let rss = planar_reflector::memory::resident_bytes().unwrap_or(0) as f64 / MIB;
+                let Some(rss) = planar_reflector::memory::resident_bytes() else {
+                    bail!("the process's resident memory cannot be read: the soak checks nothing");
+                };
+                let rss = rss as f64 / MIB;
                 let device = ctx.allocated_bytes() as f64 / MIB;
                 println!(
                     "{:>5}  {:>7.1}  {rss:>7.1}  {device:>10.1}",

@@ -31,6 +31,7 @@ pub use recursion::record_reference;
 pub use states::{
     state_of, states_with, DepthTest, PipelineId, PipelineState, Shaders, StencilUse, LEVEL_BITS,
 };
+pub use stats::{DrawCounts, PlanStats};
 
 /// The reflection scale's range (`--reflection-scale`).
 pub const REFLECTION_SCALES: std::ops::RangeInclusive<f32> = 0.25..=1.0;
@@ -89,64 +90,9 @@ pub struct PassPlan {
     pub reflection_draws: usize,
 }
 
-/// What a pass of the frame drew and skipped.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct DrawCounts {
-    pub draws: u32,
-    pub instances: u32,
-    pub skipped: u32,
-    pub triangles: u64,
-}
-
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct PlanStats {
-    /// The mask and the reflected objects.
-    pub reflection: DrawCounts,
-    /// The ground and the real objects.
-    pub main: DrawCounts,
-    /// The mirror's screen rectangle, where it is on screen.
-    pub mirror_rect: Option<PixelRect>,
-    /// The reflections (virtual views) drawn at each level, level 1 first: the seed's frame
-    /// draws one at level 1 where it reflects at all.
-    pub reflections: [u32; crate::frame::MAX_DEPTH as usize],
-    /// Mirror regions the recursion entered but did not look through because the frame had
-    /// reached [`MAX_VIEWS`] (the views behind those are not counted).
-    pub over_budget: u32,
-    /// The frame is the recursion's one pass (`recursion`): its parts interleave, so only its
-    /// total is timed.
-    pub recursive: bool,
-}
-
 /// The most virtual views the recursive frame draws. Past it the deepest are dropped first, and
 /// at the level where it runs out the largest regions keep their views (`recursion::view_tree`).
 pub const MAX_VIEWS: usize = 256;
-
-impl PlanStats {
-    /// Reflections drawn at levels 1, 2, …, up to the deepest drawn.
-    pub fn reflections_per_level(&self) -> &[u32] {
-        let deepest = self
-            .reflections
-            .iter()
-            .rposition(|&n| n > 0)
-            .map_or(0, |i| i + 1);
-        &self.reflections[..deepest]
-    }
-
-    /// The reflections per level in words: "2 at level 1, 1 at level 2", or "none".
-    pub fn reflections_text(&self) -> String {
-        let levels: Vec<String> = self
-            .reflections_per_level()
-            .iter()
-            .enumerate()
-            .map(|(i, n)| format!("{n} at level {}", i + 1))
-            .collect();
-        if levels.is_empty() {
-            "none".into()
-        } else {
-            levels.join(", ")
-        }
-    }
-}
 
 /// A mesh as the plan needs it: its bounds (model space) and its triangle count.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -219,44 +165,6 @@ impl FramePlan {
         self.mirrors as usize + self.instance_objects.len()
     }
 
-    /// The (world blocks, instances) a frame slot holding `(worlds, instances)` must grow to
-    /// for this plan, each to a power of two so that growth is rare, the instances to no more
-    /// than `max_instances` (the device's storage-buffer range); `None` where it fits.
-    pub fn grown_sizes(
-        &self,
-        (worlds, instances): (usize, usize),
-        max_instances: usize,
-    ) -> crate::Result<Option<(usize, usize)>> {
-        self.check_instances(max_instances)?;
-        let needed = self.instance_count();
-        Ok((needed > instances || self.worlds.len() > worlds).then(|| {
-            (
-                worlds.max(self.worlds.len().next_power_of_two()),
-                instances.max(needed.next_power_of_two().min(max_instances)),
-            )
-        }))
-    }
-
-    /// Refuses a frame whose instances do not fit in one storage buffer of `max_instances`,
-    /// before anything of it is recorded.
-    pub fn check_instances(&self, max_instances: usize) -> crate::Result<()> {
-        let needed = self.instance_count();
-        if needed > max_instances {
-            return Err(crate::Error::Unsupported(format!(
-                "the frame draws {needed} instances, more than the device's largest storage \
-                 buffer holds ({max_instances} of {} bytes): draw fewer objects, mirrors or \
-                 levels (--depth)",
-                std::mem::size_of::<InstanceData>()
-            )));
-        }
-        Ok(())
-    }
-
-    /// How many instances a storage buffer of `max_bytes` holds.
-    pub fn instances_within(max_bytes: u64) -> usize {
-        (max_bytes / std::mem::size_of::<InstanceData>() as u64) as usize
-    }
-
     /// The instance data in upload order (the backends write the same into mapped memory).
     pub fn instances<'a>(
         &'a self,
@@ -267,28 +175,6 @@ impl FramePlan {
                 .iter()
                 .map(|&i| &frame.objects[i as usize]),
         )
-    }
-}
-
-/// The clip-from-world matrix a world block draws with, as the GPU reads it (f32).
-pub(super) fn world_clip(world: &WorldUniforms) -> glam::DMat4 {
-    glam::Mat4::from_cols_array(&world.clip_from_world).as_dmat4()
-}
-
-/// A view's own mesh per object, and the objects in the order of those meshes.
-pub(super) struct MeshChoice {
-    mesh_of: Vec<u32>,
-    order: Rc<[u32]>,
-}
-
-impl MeshChoice {
-    pub(super) fn new(mesh_of: Vec<u32>) -> MeshChoice {
-        let mut order: Vec<u32> = (0..mesh_of.len() as u32).collect();
-        order.sort_by_key(|&i| mesh_of[i as usize]);
-        MeshChoice {
-            mesh_of,
-            order: order.into(),
-        }
     }
 }
 
@@ -663,6 +549,10 @@ impl<'a> Builder<'a> {
         }
     }
 }
+
+mod instances;
+mod stats;
+use instances::{world_clip, MeshChoice};
 
 #[cfg(test)]
 mod tests;

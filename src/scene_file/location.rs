@@ -144,6 +144,16 @@ impl Table<'_> {
         default: DVec3,
     ) -> Result<At<DVec3>> {
         let at = self.numbers(field, name, default.to_array())?;
+        let limit = crate::scene::MAX_COORDINATE;
+        if at.value.iter().any(|c| c.abs() > limit) {
+            return Err(self.checker.error(
+                at.span.clone(),
+                format!(
+                    "{}{name} must lie within {limit:e} of the origin, got {:?}",
+                    self.prefix, at.value
+                ),
+            ));
+        }
         Ok(At {
             value: DVec3::from_array(at.value),
             span: at.span,

@@ -91,7 +91,13 @@ pub(super) fn open(
     let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
         label: Some("planar-reflector"),
         required_features,
-        required_limits: wgpu::Limits::default().using_resolution(adapter.limits()),
+        // The adapter's own storage-buffer range, as the Vulkan backend takes the device's, so
+        // that both refuse the same frames (`FramePlan::check_instances`).
+        required_limits: wgpu::Limits {
+            max_storage_buffer_binding_size: adapter.limits().max_storage_buffer_binding_size,
+            max_buffer_size: adapter.limits().max_buffer_size,
+            ..wgpu::Limits::default().using_resolution(adapter.limits())
+        },
         ..Default::default()
     }))
     .map_err(|e| wgpu_error("cannot open the device", e))?;

@@ -109,6 +109,16 @@ fn each_check_refuses_naming_its_field() {
             "light.ambient must be finite",
         ),
         (
+            "[camera]\neye = [-1e308, 0.0, 0.0]\nlook_at = [1e308, 0.0, 0.0]\n",
+            2,
+            "camera.eye must lie within 1e9 of the origin",
+        ),
+        (
+            "[[object]]\nposition = [0.0, 2e9, 0.0]\n",
+            2,
+            "object 1: position must lie within 1e9 of the origin",
+        ),
+        (
             "clear_color = [0.0, 0.0, 0.0, -inf]\n",
             1,
             "clear_color must be finite",

@@ -372,31 +372,31 @@ fn mutated_scene_files_load_and_draw_or_name_a_line() {
     fuzz(&mut runner, strategy, |(seed, edits, depth)| {
         let path = dir.join("scene.toml");
         std::fs::write(&path, mutate(&seeds[seed].bytes, &edits)).unwrap();
-        let scene = match scene_file::load(&path) {
-            Ok(scene) => scene,
+        match scene_file::load(&path) {
+            // A refusal names the file; the share of cases drawn is asserted below.
             Err(err) => {
                 prop_assert!(err.to_string().contains("scene.toml"), "{err}");
-                return Ok(());
             }
-        };
-        // What parses is checked: the frame's matrices are finite.
-        let frame = FrameState::new(&scene, Stage::Oblique, 0.5, 1.6);
-        prop_assert!(frame
-            .objects
-            .iter()
-            .all(|o| o.world_from_model.iter().all(|v| v.is_finite())));
-        prop_assert!(frame.real.clip_from_world.iter().all(|v| v.is_finite()));
-        // Its meshes and textures were found by the parser; their loaders name any other fault.
-        let assets = match SceneAssets::load(&scene) {
-            Ok(assets) => assets,
-            Err(err) => {
-                prop_assert!(err.to_string().contains("fuzz-scenes"), "{err}");
-                return Ok(());
+            Ok(scene) => {
+                // What parses is checked: the frame's matrices are finite.
+                let frame = FrameState::new(&scene, Stage::Oblique, 0.5, 1.6);
+                prop_assert!(frame
+                    .objects
+                    .iter()
+                    .all(|o| o.world_from_model.iter().all(|v| v.is_finite())));
+                prop_assert!(frame.real.clip_from_world.iter().all(|v| v.is_finite()));
+                // Its meshes and textures were found by the parser; their loaders name any
+                // other fault.
+                match SceneAssets::load(&scene) {
+                    Err(err) => {
+                        prop_assert!(err.to_string().contains("fuzz-scenes"), "{err}");
+                    }
+                    Ok(assets) => reached
+                        .borrow_mut()
+                        .push(draw_scene(&scene, &assets, depth)),
+                }
             }
-        };
-        reached
-            .borrow_mut()
-            .push(draw_scene(&scene, &assets, depth));
+        }
         Ok(())
     });
     let reached = reached.into_inner();

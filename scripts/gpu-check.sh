@@ -4,11 +4,11 @@
 # driver, and leave renders and tables in $OUT.
 set -uo pipefail
 # shellcheck source=scripts/gpu-setup.sh
-source scripts/gpu-setup.sh debug
+source scripts/gpu-setup.sh release
 .dev/reflector info
 for t in properties golden cli backends hard_cases oblique_properties; do
   echo "== $t"
-  timeout 150 ".dev/$t" --test-threads 1 2>&1 | grep -E '^test |panicked|test result|FLIP|rror'
+  timeout 150 .dev/suite "$t::" --test-threads 1 2>&1 | grep -E '^test |panicked|test result|FLIP|rror'
 done
 for s in 1 2 3 4; do
   t=1.4; [ "$s" = 4 ] && t=0.25

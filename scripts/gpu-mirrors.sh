@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # On the device machine, from the repository root, with .gl (gpu-check-prepare.sh) and .dev
-# carried: .dev/reflector (a stripped release build) and .dev/mirrors (the stripped release test
-# binary of tests/mirrors.rs; .dev/hard_cases, tests/hard_cases.rs', where carried). Runs the
+# carried: .dev/reflector (a stripped release build) and .dev/suite (the stripped release
+# integration-test binary; gpu-check-prepare.sh makes both). Runs the
 # mirror tests and the hard cases on the NVIDIA driver, renders the shipped
 # scenes of several mirrors, compares them with the reference and measures the cost per level
 # (`bench --levels`), leaving the files in $OUT.
@@ -11,16 +11,14 @@ source scripts/gpu-setup.sh release
 {
   .dev/reflector info
   echo "== tests/mirrors.rs"
-  timeout 200 .dev/mirrors --test-threads 1 --nocapture > "$OUT/mirrors-tests.log" 2>&1
+  timeout 200 .dev/suite mirrors:: --test-threads 1 --nocapture > "$OUT/mirrors-tests.log" 2>&1
   echo $? > "$OUT/mirrors-tests.rc"
   grep -E '^test |panicked|test result|FLIP|wrong|differ|level' "$OUT/mirrors-tests.log"
-  if [ -x .dev/hard_cases ]; then
-    echo "== tests/hard_cases.rs"
-    timeout 200 .dev/hard_cases --test-threads 1 --nocapture > "$OUT/hard-cases.log" 2>&1
-    echo $? >> "$OUT/mirrors-tests.rc"
-    grep -E '^test |panicked|test result|FLIP' "$OUT/hard-cases.log" | grep -v ' 0 px off'
-    echo "far mirrors: $(grep -c ' 0 px off' "$OUT/hard-cases.log") of $(grep -c 'px off' "$OUT/hard-cases.log") comparisons with 0 pixels off"
-  fi
+  echo "== tests/hard_cases.rs"
+  timeout 200 .dev/suite hard_cases:: --test-threads 1 --nocapture > "$OUT/hard-cases.log" 2>&1
+  echo $? >> "$OUT/mirrors-tests.rc"
+  grep -E '^test |panicked|test result|FLIP' "$OUT/hard-cases.log" | grep -v ' 0 px off'
+  echo "far mirrors: $(grep -c ' 0 px off' "$OUT/hard-cases.log") of $(grep -c 'px off' "$OUT/hard-cases.log") comparisons with 0 pixels off"
   for s in wall-mirror:1 facing-mirrors:4 floor-and-wall:2; do
     name=${s%:*}; depth=${s#*:}
     .dev/reflector render --validation --scene "assets/scenes/$name.toml" --depth "$depth" \

@@ -5,9 +5,7 @@
 //! validation and fails on any error; wgpu runs with `InstanceFlags::VALIDATION`, and its own
 //! errors and the Khronos layer's fail its frames and its `finish` (shown here by misuses).
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use planar_reflector::compare::stencil_difference;
 use planar_reflector::frame::FrameState;
 use planar_reflector::image_compare::compare;

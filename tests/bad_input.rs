@@ -5,8 +5,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Output;
 
-mod common;
-use common::{run_reflector, scene_path, scratch_path};
+use crate::common::{run_reflector, scene_path, scratch_path};
 
 use image::{ImageBuffer, Luma, Rgb};
 

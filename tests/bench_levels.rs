@@ -1,9 +1,7 @@
 //! `reflector bench --levels` writes what each depth drew and what its level adds; the draw
 //! counts are exact (the timings are only reported, never asserted).
 
-mod common;
-
-use common::*;
+use crate::common::*;
 
 #[test]
 fn the_levels_benchmark_counts_each_levels_views_and_draws() {

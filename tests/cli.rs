@@ -4,8 +4,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Output;
 
-mod common;
-use common::{run_reflector, scratch_path};
+use crate::common::{run_reflector, scratch_path};
 
 fn reflector(args: &[&str]) -> Output {
     run_reflector(args)

@@ -7,8 +7,8 @@
 use std::collections::HashMap;
 use std::path::Path;
 
-mod common;
-use common::{run_reflector, scratch_path};
+use crate::common;
+use crate::common::{run_reflector, scratch_path};
 
 /// Runs `reflector` with `args` (and `--validation` where the command takes it), requiring
 /// success; its standard output.

@@ -4,9 +4,7 @@
 //! does), and the plan must say it skipped something, so that the test cannot pass by culling
 //! nothing. A deliberately wrong plan (the scissor shrunk into the mirror) must be caught.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use glam::DVec3;
 use planar_reflector::frame::FrameState;
 use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};

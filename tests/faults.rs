@@ -5,11 +5,9 @@
 //! object left at device destruction, and any such report fails the test) and never hang. The
 //! wgpu renderer's device is lost by destroying it.
 
-mod common;
-
 use std::sync::Arc;
 
-use common::*;
+use crate::common::*;
 use planar_reflector::assets::SceneAssets;
 use planar_reflector::frame::FrameState;
 use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};

@@ -9,8 +9,8 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-mod common;
-use common::{run_reflector, scratch_path};
+use crate::common;
+use crate::common::{run_reflector, scratch_path};
 use image::RgbaImage;
 
 const SIZE: &str = "96x60";

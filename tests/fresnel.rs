@@ -4,9 +4,7 @@
 //! pixel's ray, from near the camera (steep) to the far edge (grazing), in both backends; without
 //! `fresnel` the weight is the ground alpha everywhere.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use glam::{DVec2, DVec4, Vec4Swizzles};
 use image::RgbaImage;
 use planar_reflector::assets::SceneAssets;

@@ -10,15 +10,13 @@
 //! textured mirrors that see one another), and draws every scene that loads at stage 4, at depth 1
 //! and at a deeper level, and with the texture method where its one mirror is rough.
 
-mod common;
-
 use std::cell::{Cell, RefCell};
 use std::path::{Path, PathBuf};
 
 use proptest::prelude::*;
 use proptest::test_runner::{RngSeed, TestCaseResult, TestRunner};
 
-use common::*;
+use crate::common::*;
 use planar_reflector::assets::{self, SceneAssets};
 use planar_reflector::frame::FrameState;
 use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};

@@ -4,13 +4,11 @@
 //! t = 0.5, 860 × 540, MSAA 4, D24S8, the project's teapot and marble. A missing golden fails; a
 //! mismatch writes `<stage>-actual.png` and `<stage>-difference.png` (the FLIP map) to
 //! `target/tmp/test-output/`. After an intended change, rewrite them with
-//! `REFLECTOR_BLESS=1 cargo test --test golden` and look at every image before committing.
-
-mod common;
+//! `REFLECTOR_BLESS=1 cargo test --release --test suite golden::` and look at every image before committing.
 
 use std::path::PathBuf;
 
-use common::*;
+use crate::common::*;
 use planar_reflector::image_compare::compare;
 use planar_reflector::offscreen::OffscreenSettings;
 use planar_reflector::output::write_png;
@@ -59,7 +57,7 @@ fn every_stage_matches_its_golden_image() {
             }
             let Ok(golden) = image::open(&path) else {
                 failures.push(format!(
-                    "{} is missing: run REFLECTOR_BLESS=1 cargo test --test golden",
+                    "{} is missing: run REFLECTOR_BLESS=1 cargo test --release --test suite golden::",
                     path.display()
                 ));
                 continue;

@@ -2,9 +2,7 @@
 //! validation on. "Reflection pixels" are where a frame differs from itself without the
 //! reflected teapot; the footprint is the ground quad's, from the frame's matrices.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use glam::{DVec3, Vec3};
 use image::RgbaImage;
 use planar_reflector::coverage::Coverage;

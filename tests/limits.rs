@@ -2,9 +2,7 @@
 //! with validation on (no index or buffer limit of ours stands in the way; its buffers are
 //! ordinary device-local allocations).
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use planar_reflector::assets::SceneAssets;
 use planar_reflector::gpu_data::MeshVertex;
 use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};

@@ -12,7 +12,7 @@ use planar_reflector::lod::{geometric_error, Lod, LEVELS};
 use planar_reflector::plan::{self, Geometry, MeshInfo, PlanOptions};
 use planar_reflector::scene::{Mirror, Reflector, Scene, Stage};
 
-mod common;
+use crate::common;
 
 const W: u32 = 860;
 const H: u32 = 540;

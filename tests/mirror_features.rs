@@ -5,7 +5,7 @@
 //! - Fresnel weighting per mirror: on for one mirror and off for the other;
 //! - a texture per mirror: each mirror's pixels are its own texture over its reflection.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 use std::sync::Arc;
@@ -13,7 +13,7 @@ use std::sync::Arc;
 use glam::Vec4Swizzles;
 use image::{GrayImage, RgbaImage};
 
-use common::*;
+use crate::common::*;
 use planar_reflector::assets::SceneAssets;
 use planar_reflector::frame::{FrameState, MAX_DEPTH};
 use planar_reflector::fresnel;

@@ -3,14 +3,14 @@
 //! projected footprints, each level's oblique plane, a tilted mirror and the recursive frames
 //! against the reference, and a broken clear that the footprint check must catch.
 
-mod common;
+use crate::common;
 
 use std::sync::Arc;
 
 use glam::{DMat4, DVec2, DVec3};
 use image::{GrayImage, RgbaImage};
 
-use common::*;
+use crate::common::*;
 use planar_reflector::assets::SceneAssets;
 use planar_reflector::frame::FrameState;
 use planar_reflector::image_compare::compare;

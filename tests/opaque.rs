@@ -3,9 +3,7 @@
 //! alpha, which belongs in the reflection texture and never in the frame), sharp and rough, and
 //! in the recursion, in both backends.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use planar_reflector::frame::FrameState;
 use planar_reflector::plan::ReflectionMethod;
 use planar_reflector::render_options::RenderOptions;

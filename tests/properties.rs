@@ -1,8 +1,6 @@
 //! Properties of rendered frames, checked on the GPU (lavapipe in CI) with validation on.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use image::RgbaImage;
 use planar_reflector::coverage::Coverage;
 use planar_reflector::frame::FrameState;

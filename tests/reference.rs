@@ -2,14 +2,12 @@
 //! a bare ground pixel must be, its own convergence), and the rasterizer against the reference,
 //! with a deliberately broken state that the comparison must catch.
 
-mod common;
-
 use std::sync::Arc;
 
 use glam::{DVec2, DVec4, Vec4Swizzles};
 use image::RgbaImage;
 
-use common::*;
+use crate::common::*;
 use planar_reflector::accuracy::PixelClass;
 use planar_reflector::assets::SceneAssets;
 use planar_reflector::bench::measure;

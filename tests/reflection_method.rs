@@ -3,9 +3,7 @@
 //! at smaller scales the reflection is softer but stays inside the mirror (nothing outside the
 //! ground's footprint changes), and the backends still agree.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use image::RgbaImage;
 use planar_reflector::coverage::Coverage;
 use planar_reflector::frame::FrameState;

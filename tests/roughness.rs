@@ -4,12 +4,10 @@
 //! the mirror changes, and the rasterized blur agrees with the reference's traced lobe. The edge
 //! measure is shown to notice a blur that ignores the height (a uniform one).
 
-mod common;
-
 use glam::{DVec3, DVec4};
 use image::RgbaImage;
 
-use common::*;
+use crate::common::*;
 use planar_reflector::assets::SceneAssets;
 use planar_reflector::coverage::Coverage;
 use planar_reflector::frame::FrameState;

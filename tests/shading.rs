@@ -4,11 +4,9 @@
 //! against the reference renderer (two-sided shading, in the reflection too); a mirrored pipeline
 //! that keeps counter-clockwise front faces must fail that comparison.
 
-mod common;
-
 use std::sync::Arc;
 
-use common::*;
+use crate::common::*;
 use glam::{DVec2, DVec3, DVec4, Vec3};
 use planar_reflector::accuracy::PixelClass;
 use planar_reflector::assets::SceneAssets;

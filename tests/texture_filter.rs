@@ -4,9 +4,7 @@
 //! trilinear filtering blurs (its one level is chosen by the footprint's long axis) and
 //! anisotropic filtering keeps. In both backends.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use image::{Rgba, RgbaImage};
 use planar_reflector::assets::SceneAssets;
 use planar_reflector::frame::FrameState;

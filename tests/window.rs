@@ -4,12 +4,10 @@
 //! what is drawn, and real X input (xdotool) through winit changing exactly what each input
 //! means.
 
-mod common;
-
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use common::*;
+use crate::common::*;
 use planar_reflector::image_compare::compare;
 use planar_reflector::offscreen::OffscreenSettings;
 use planar_reflector::scene::{Scene, Stage};

@@ -1,0 +1,32 @@
+//! The integration tests, one module per concern, built as one test binary: linking the renderer and
+//! its dependencies once instead of once per file is what keeps a fresh `cargo test --release` short
+//! (see README, Quick start). `cargo test --release --test suite golden::` runs one module.
+
+mod common;
+
+mod backends;
+mod bad_input;
+mod bench_levels;
+mod cli;
+mod cli_outputs;
+mod culling;
+mod faults;
+mod frame_flags;
+mod fresnel;
+mod fuzz;
+mod golden;
+mod hard_cases;
+mod limits;
+mod lod_views;
+mod mirror_features;
+mod mirrors;
+mod oblique_properties;
+mod opaque;
+mod properties;
+mod reference;
+mod reflection_method;
+mod roughness;
+mod scene_file;
+mod shading;
+mod texture_filter;
+mod window;

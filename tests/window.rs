@@ -181,6 +181,7 @@ fn the_screenshot_matches_the_offscreen_render() {
 fn without_a_display_it_says_so_and_names_render() {
     let output = Command::new(reflector())
         .arg("window")
+        .env(VALIDATION_ON.0, VALIDATION_ON.1)
         .env_remove("DISPLAY")
         .env_remove("WAYLAND_DISPLAY")
         .output()
@@ -204,6 +205,7 @@ fn without_a_display_the_default_command_renders_the_default_frame() {
         .env_remove("DISPLAY")
         .env_remove("WAYLAND_DISPLAY")
         .env("RUST_LOG", "error")
+        .env(VALIDATION_ON.0, VALIDATION_ON.1)
         .output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&output.stderr);

@@ -24,8 +24,9 @@ pub(crate) struct DeviceArgs {
     #[arg(long, value_name = "NAME-SUBSTRING")]
     pub(crate) gpu: Option<String>,
     /// Enable VK_LAYER_KHRONOS_validation with synchronization validation (default in debug
-    /// builds); any validation error makes the command fail.
-    #[arg(long)]
+    /// builds; REFLECTOR_VALIDATION=1 turns it on for every command, as the tests do); any
+    /// validation error makes the command fail.
+    #[arg(long, env = "REFLECTOR_VALIDATION", value_parser = clap::builder::BoolishValueParser::new())]
     pub(crate) validation: bool,
 }
 

@@ -108,9 +108,14 @@ pub fn run_reflector(args: &[&str]) -> std::process::Output {
     std::process::Command::new(env!("CARGO_BIN_EXE_reflector"))
         .args(args)
         .env("RUST_LOG", "error")
+        .env(VALIDATION_ON.0, VALIDATION_ON.1)
         .output()
         .expect("the reflector binary runs")
 }
+
+/// The environment variable that turns validation on in every command the tests run: the suite
+/// runs in the release profile, where it is otherwise off.
+pub const VALIDATION_ON: (&str, &str) = ("REFLECTOR_VALIDATION", "1");
 
 /// `name` in the folder `folder` of the target's temporary directory, with no file there yet.
 pub fn scratch_path(folder: &str, name: &str) -> std::path::PathBuf {

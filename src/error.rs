@@ -33,6 +33,9 @@ pub enum Error {
         #[source]
         source: Box<dyn std::error::Error + Send + Sync + 'static>,
     },
+    /// A wgpu command or setting in a build without the `wgpu` feature.
+    #[error("this reflector was built without the wgpu backend (`--no-default-features`): build it with `cargo build --release`")]
+    WithoutWgpu,
     /// A flag or parameter out of its range; the message names the valid values.
     #[error("{0}")]
     InvalidArgument(String),

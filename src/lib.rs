@@ -13,6 +13,7 @@ pub mod accuracy;
 pub mod assets;
 pub mod bench;
 pub mod capture;
+#[cfg(feature = "wgpu")]
 pub mod compare;
 pub mod coverage;
 pub mod culling;
@@ -39,6 +40,7 @@ pub mod teapot;
 pub mod texture;
 pub mod texture_filter;
 pub mod vk;
+#[cfg(feature = "wgpu")]
 pub mod wgpu_renderer;
 pub mod window;
 

@@ -166,7 +166,12 @@ fn main() -> ExitCode {
     .format_target(false)
     .build();
     let level = logger.filter();
+    #[cfg(feature = "wgpu")]
     planar_reflector::wgpu_renderer::install_logger(Some(Box::new(logger)), level);
+    #[cfg(not(feature = "wgpu"))]
+    if log::set_boxed_logger(Box::new(logger)).is_ok() {
+        log::set_max_level(level);
+    }
     let cli = Cli::parse();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,

@@ -2,6 +2,11 @@
 //! its dependencies once instead of once per file is what keeps a fresh `cargo test --release` short
 //! (see README, Quick start). `cargo test --release --test suite golden::` runs one module.
 
+#[cfg(not(feature = "wgpu"))]
+compile_error!(
+    "the tests cover both backends: run them with the default features (`cargo test --release`)"
+);
+
 mod common;
 
 mod backends;

@@ -15,6 +15,7 @@ use crate::offscreen::{OffscreenRenderer, OffscreenSettings};
 use crate::scene::{ClipChoice, ClipMethod};
 use crate::teapot;
 use crate::vk::{Context, DepthFormat};
+#[cfg(feature = "wgpu")]
 use crate::wgpu_renderer::{WgpuRenderer, WgpuSettings};
 use crate::Result;
 
@@ -273,6 +274,7 @@ pub struct AnyRenderer {
 
 pub enum Inner {
     Vulkan(Box<OffscreenRenderer>),
+    #[cfg(feature = "wgpu")]
     Wgpu(Box<WgpuRenderer>),
 }
 
@@ -314,6 +316,7 @@ impl AnyRenderer {
     pub fn finish(self) -> Result<()> {
         match self.inner {
             Inner::Vulkan(_) => Ok(()),
+            #[cfg(feature = "wgpu")]
             Inner::Wgpu(r) => r.finish(),
         }
     }
@@ -323,6 +326,7 @@ impl AnyRenderer {
     pub fn memory_bytes(&self, ctx: &Context) -> Option<u64> {
         match &self.inner {
             Inner::Vulkan(_) => Some(ctx.allocated_bytes()),
+            #[cfg(feature = "wgpu")]
             Inner::Wgpu(r) => r.allocated_bytes(),
         }
     }
@@ -348,6 +352,12 @@ impl Inner {
                 },
                 &spec.assets,
             )?)),
+            #[cfg(not(feature = "wgpu"))]
+            Backend::Wgpu => {
+                let _ = validation; // wgpu's own validation switch
+                return Err(crate::Error::WithoutWgpu);
+            }
+            #[cfg(feature = "wgpu")]
             Backend::Wgpu => Inner::Wgpu(Box::new(WgpuRenderer::new(
                 Some(ctx.gpu.name.as_str()),
                 validation,
@@ -367,6 +377,7 @@ impl Inner {
     fn render(&mut self, frame: &FrameState) -> Result<Capture> {
         match self {
             Inner::Vulkan(r) => r.render_frame(frame),
+            #[cfg(feature = "wgpu")]
             Inner::Wgpu(r) => r.render_frame(frame),
         }
     }

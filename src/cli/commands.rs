@@ -4,7 +4,6 @@ use std::sync::Arc;
 
 use anyhow::{bail, Context as _, Result};
 
-use planar_reflector::compare::{self, CompareOptions};
 use planar_reflector::frame::FrameState;
 use planar_reflector::frame_spec::FrameSpec;
 use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
@@ -14,10 +13,10 @@ use planar_reflector::scene::{ClipMethod, Stage};
 use planar_reflector::vk::context::Validation;
 use planar_reflector::vk::swapchain::PresentMode;
 use planar_reflector::vk::{Context, ContextOptions, DepthFormat};
-use planar_reflector::wgpu_renderer::{WgpuRenderer, WgpuSettings};
 use planar_reflector::window::WindowOptions;
 
 use super::args::*;
+use super::wgpu;
 
 /// The line that says which clipping a frame used.
 pub(crate) fn clip_line(frame: &FrameState, method: Option<ClipMethod>) -> String {
@@ -143,30 +142,7 @@ pub(crate) fn render(args: RenderArgs) -> Result<()> {
             }
             (capture, method)
         }
-        Backend::Wgpu => {
-            if args.depth_format.is_some() {
-                bail!(
-                    "--depth-format applies to the Vulkan backend; wgpu uses Depth24PlusStencil8"
-                );
-            }
-            let settings = WgpuSettings {
-                width,
-                height,
-                samples: f.msaa,
-                stencil_readback: false,
-                render: frame.render,
-            };
-            let mut renderer = WgpuRenderer::new(
-                f.device.gpu.as_deref(),
-                validation,
-                settings,
-                &frame.assets,
-                &[],
-            )?;
-            let capture = renderer.render_frame(&state)?;
-            renderer.finish()?;
-            (capture, state.clip_method(false))
-        }
+        Backend::Wgpu => wgpu::render(&args, &frame, &state, validation)?,
     };
     write_png(&args.out, &capture.color)?;
     println!(
@@ -204,30 +180,7 @@ pub(crate) fn compare_backends(args: CompareArgs) -> Result<()> {
     if args.against == Against::Reference {
         return super::against_reference::compare(&args, frame);
     }
-    let options = CompareOptions {
-        spec: frame,
-        time: f.time,
-        width: f.size.0,
-        height: f.size.1,
-        samples: f.msaa,
-        frames: args.frames as usize,
-        gpu: f.device.gpu.clone(),
-        validation: f.device.validation,
-    };
-    let report = compare::run(&options, &[])?;
-    if let Some(path) = &args.frame_out {
-        write_png(path, &report.vulkan_image)?;
-    }
-    if let Some(diff) = &args.diff {
-        let image = image::DynamicImage::ImageRgb8(report.difference_image()).to_rgba8();
-        write_png(diff, &image)?;
-    }
-    if args.json {
-        println!("{}", report.to_json(&options));
-    } else {
-        print!("{}", report.to_table(&options));
-    }
-    Ok(())
+    wgpu::compare(&args, frame)
 }
 
 pub(crate) fn bench(args: BenchArgs) -> Result<()> {

@@ -7,3 +7,8 @@ pub(crate) mod commands;
 pub(crate) mod parsers;
 pub(crate) mod precision;
 pub(crate) mod soak;
+#[cfg(feature = "wgpu")]
+pub(crate) mod wgpu;
+#[cfg(not(feature = "wgpu"))]
+#[path = "without_wgpu.rs"]
+pub(crate) mod wgpu;

@@ -26,5 +26,22 @@ pub struct FrameTiming {
     /// queries; `None` where the queue has none.
     pub gpu_ms: Option<f64>,
     /// The GPU time split at the end of the reflection (Vulkan renderer only).
-    pub passes: Option<crate::vk::timing::PassTimes>,
+    pub passes: Option<PassTimes>,
+}
+
+/// GPU milliseconds of one frame, split at the end of the reflection and of the pyramid.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PassTimes {
+    /// Mask and reflected teapot (pass 1 in stage 4).
+    pub reflection_ms: f64,
+    /// The rough reflection's pyramid (0 without one).
+    pub blur_ms: f64,
+    /// Ground and teapot (pass 2 in stage 4).
+    pub main_ms: f64,
+}
+
+impl PassTimes {
+    pub fn total_ms(&self) -> f64 {
+        self.reflection_ms + self.blur_ms + self.main_ms
+    }
 }

@@ -18,8 +18,9 @@ use crate::render_options::RenderOptions;
 use crate::renderer::Renderer;
 use crate::scene::{Scene, Stage};
 use crate::texture_filter::TextureFilter;
-use crate::vk::framebuffers::{Attachments, Framebuffers};
+use crate::vk::framebuffers::Framebuffers;
 use crate::vk::passes::TargetFormat;
+use crate::vk::render_targets::RenderTargets;
 use crate::vk::resources::{whole_image_copy, Buffer, Image, ImageDesc};
 use crate::vk::timing::GpuTimer;
 use crate::vk::{Context, DepthFormat};
@@ -67,7 +68,7 @@ pub struct OffscreenRenderer {
     stencil_buffer: Option<Buffer>,
     color_buffer: Buffer,
     framebuffers: Framebuffers,
-    attachments: Attachments,
+    targets: RenderTargets,
     output: Image,
     renderer: Renderer,
     /// Skip what the plan can skip (on by default; the culling tests turn it off for the
@@ -129,11 +130,11 @@ impl OffscreenRenderer {
                 mip_levels: 1,
             },
         )?;
-        let made = renderer.create_attachments(extent).and_then(|attachments| {
-            let framebuffers = renderer.create_framebuffers(&attachments, output.view)?;
-            Ok((attachments, framebuffers))
+        let made = renderer.create_targets(extent).and_then(|targets| {
+            let framebuffers = renderer.create_framebuffers(&targets, output.view)?;
+            Ok((targets, framebuffers))
         });
-        let (attachments, framebuffers) = match made {
+        let (targets, framebuffers) = match made {
             Ok(made) => made,
             Err(err) => {
                 output.destroy(&ctx);
@@ -155,7 +156,7 @@ impl OffscreenRenderer {
             stencil_buffer: None,
             color_buffer: Buffer::null(),
             framebuffers,
-            attachments,
+            targets,
             output,
             renderer,
             cull: true,
@@ -285,7 +286,7 @@ impl OffscreenRenderer {
                 let region = [whole_image_copy(vk::ImageAspectFlags::STENCIL, extent)];
                 device.cmd_copy_image_to_buffer(
                     cmd,
-                    self.attachments.stencil_source().raw,
+                    self.targets.stencil_source().raw,
                     vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
                     stencil.raw,
                     &region,

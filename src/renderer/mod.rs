@@ -25,13 +25,14 @@ use crate::plan::{PipelineId, PipelineState, ReflectionMethod};
 use crate::render_options::RenderOptions;
 use crate::scene::ClipMethod;
 use crate::texture_filter::TextureFilter;
-use crate::vk::framebuffers::{Attachments, Framebuffers};
-use crate::vk::ground_texture::{create_sampler, upload_texture};
+use crate::vk::framebuffers::Framebuffers;
+use crate::vk::ground_texture::upload_texture;
 use crate::vk::passes::{create_render_pass, TargetFormat};
 use crate::vk::pipelines::{create_pipelines, destroy_pipelines, PipelineLayout, Pipelines};
 use crate::vk::pyramid::PyramidPipeline;
-use crate::vk::reflection_target::create_reflection_sampler;
+use crate::vk::render_targets::RenderTargets;
 use crate::vk::resources::{Buffer, Image};
+use crate::vk::samplers::{ground_sampler, reflection_sampler};
 use crate::vk::timing::{TimestampMarks, MARKS};
 use crate::vk::upload::upload_buffer;
 use crate::vk::Context;
@@ -168,8 +169,8 @@ impl Renderer {
             target.samples,
             overrides,
         )?;
-        renderer.sampler = create_sampler(&ctx, texture_filter)?;
-        renderer.reflection_sampler = create_reflection_sampler(&ctx)?;
+        renderer.sampler = ground_sampler(&ctx, texture_filter)?;
+        renderer.reflection_sampler = reflection_sampler(&ctx)?;
         if options.method == ReflectionMethod::Texture {
             renderer.pyramid = PyramidPipeline::new(&ctx, target.color_format)?;
         }
@@ -338,22 +339,22 @@ impl Renderer {
         &self.mesh_info
     }
 
-    /// Makes the attachments for outputs of `extent` (with the texture method, the reflection
-    /// texture's too, which the frame slots' sets then name). The caller guarantees that no
+    /// Makes the render targets for outputs of `extent` (with the texture method, the reflection
+    /// target too, whose texture the frame slots' sets then name). The caller guarantees that no
     /// pending frame uses the renderer's descriptor sets.
-    pub fn create_attachments(&mut self, extent: vk::Extent2D) -> Result<Attachments> {
+    pub fn create_targets(&mut self, extent: vk::Extent2D) -> Result<RenderTargets> {
         let reflection = (self.options.method == ReflectionMethod::Texture).then(|| {
             let (width, height) = self.options.reflection_extent(extent.width, extent.height);
             (vk::Extent2D { width, height }, &self.pyramid)
         });
-        let attachments = Attachments::new(&self.ctx, &self.target, extent, reflection)?;
-        if let Some(texture) = attachments.reflection_texture() {
+        let targets = RenderTargets::new(&self.ctx, &self.target, extent, reflection)?;
+        if let Some(texture) = targets.reflection_texture() {
             self.reflection_view = texture.view;
             for index in 0..self.slots.len() {
                 self.write_reflection_binding(index);
             }
         }
-        Ok(attachments)
+        Ok(targets)
     }
 
     /// Points slot `index`'s sets' binding 3 at the current reflection view.
@@ -375,17 +376,17 @@ impl Renderer {
     }
 
     /// Makes the framebuffers for drawing into `output` (an image view of the target's colour
-    /// format and the attachments' extent, in any layout: each frame clears or resolves into it).
+    /// format and the targets' extent, in any layout: each frame clears or resolves into it).
     pub fn create_framebuffers(
         &self,
-        attachments: &Attachments,
+        targets: &RenderTargets,
         output: vk::ImageView,
     ) -> Result<Framebuffers> {
         Framebuffers::new(
             &self.ctx,
             &self.target,
             &self.render_passes,
-            attachments,
+            targets,
             output,
         )
     }

@@ -1,5 +1,4 @@
-//! The ground's texture on the device: its levels uploaded once, and the sampler that reads them
-//! as the texture filter says (`texture_filter`).
+//! The ground's texture on the device: its levels uploaded once (its sampler: `samplers`).
 
 use ash::vk;
 use image::RgbaImage;
@@ -8,7 +7,6 @@ use super::resources::{whole_image_copy, Buffer, Image, ImageDesc};
 use super::upload::record_texture_copy;
 use super::Context;
 use crate::assets;
-use crate::error::VkResultExt;
 use crate::texture_filter::{self, TextureFilter};
 use crate::Result;
 
@@ -81,36 +79,4 @@ pub fn upload_texture(ctx: &Context, texture: &RgbaImage, filter: TextureFilter)
     });
     staging.destroy(ctx);
     result
-}
-
-/// Repeat addressing and linear filtering, as the seed samples its ground, with `filter`'s use
-/// of the mip chain (`texture_filter` says what each does).
-pub fn create_sampler(ctx: &Context, filter: TextureFilter) -> Result<vk::Sampler> {
-    let info = vk::SamplerCreateInfo::default()
-        .mag_filter(vk::Filter::LINEAR)
-        .min_filter(vk::Filter::LINEAR)
-        .address_mode_u(vk::SamplerAddressMode::REPEAT)
-        .address_mode_v(vk::SamplerAddressMode::REPEAT)
-        .address_mode_w(vk::SamplerAddressMode::REPEAT);
-    let info = match filter {
-        TextureFilter::Bilinear => info
-            .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
-            .max_lod(0.0),
-        TextureFilter::Trilinear | TextureFilter::Anisotropic => info
-            .mipmap_mode(vk::SamplerMipmapMode::LINEAR)
-            .max_lod(vk::LOD_CLAMP_NONE),
-    };
-    let info = if filter == TextureFilter::Anisotropic {
-        info.anisotropy_enable(true).max_anisotropy(
-            texture_filter::MAX_ANISOTROPY.min(ctx.properties.limits.max_sampler_anisotropy),
-        )
-    } else {
-        info
-    };
-    // SAFETY: valid create info; destroyed with the renderer.
-    Ok(unsafe {
-        ctx.device
-            .create_sampler(&info, None)
-            .named("vkCreateSampler")?
-    })
 }

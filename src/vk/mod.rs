@@ -1,8 +1,9 @@
 //! Vulkan, one module per concept: the context (instance, validation messenger, device, queue,
-//! allocator), buffers and images, uploads, the ground texture and its sampler, attachments and
+//! allocator), buffers and images, uploads, the ground texture, samplers, attachments and
 //! framebuffers, render passes,
 //! pipelines, the swapchain and timestamps.
 
+pub mod attachments;
 pub mod context;
 mod device_choice;
 pub mod faults;
@@ -12,7 +13,9 @@ pub mod passes;
 pub mod pipelines;
 pub mod pyramid;
 pub mod reflection_target;
+pub mod render_targets;
 pub mod resources;
+pub mod samplers;
 pub mod swapchain;
 pub mod timing;
 pub mod upload;

@@ -17,8 +17,8 @@ use ash::vk;
 
 use super::passes::whole_viewport;
 use super::pipelines::{shader_module, spirv};
-use super::reflection_target::linear_clamped_sampler;
 use super::resources::Image;
+use super::samplers::linear_clamped_sampler;
 use super::Context;
 use crate::error::VkResultExt;
 use crate::{Error, Result};

@@ -9,12 +9,11 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use super::framebuffers::Attachments;
+use super::attachments::Attachments;
 use super::passes::TargetFormat;
 use super::pyramid::{mip_levels, PyramidLevels, PyramidPipeline};
 use super::resources::{color_image_barrier, Image, ImageDesc};
 use super::Context;
-use crate::error::VkResultExt;
 use crate::Result;
 
 /// Owns its images; destroyed with it (the owner has waited for the frames that used them).
@@ -87,7 +86,7 @@ impl ReflectionTarget {
                     stencil_readback: false,
                     ..*target
                 };
-                Attachments::new(ctx, &target, extent, None)
+                Attachments::new(ctx, &target, extent)
             })
             .and_then(|attachments| {
                 PyramidLevels::new(ctx, pyramid, &texture).map(|levels| (attachments, levels))
@@ -126,33 +125,4 @@ impl Drop for ReflectionTarget {
         self.levels.destroy(&ctx);
         self.texture.destroy(&ctx);
     }
-}
-
-/// Linear and clamped to the edge, trilinear between levels: the reflection texture is read at
-/// the screen position of a ground fragment, which the texture covers exactly, at level 0 for a
-/// sharp mirror and at the level of its blur for a rough one.
-pub fn create_reflection_sampler(ctx: &Context) -> Result<vk::Sampler> {
-    linear_clamped_sampler(ctx, true)
-}
-
-/// Linear and clamped to the edge; between levels too where `mipmapped`, else level 0 alone.
-pub fn linear_clamped_sampler(ctx: &Context, mipmapped: bool) -> Result<vk::Sampler> {
-    let info = vk::SamplerCreateInfo::default()
-        .mag_filter(vk::Filter::LINEAR)
-        .min_filter(vk::Filter::LINEAR)
-        .mipmap_mode(if mipmapped {
-            vk::SamplerMipmapMode::LINEAR
-        } else {
-            vk::SamplerMipmapMode::NEAREST
-        })
-        .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
-        .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
-        .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
-        .max_lod(if mipmapped { vk::LOD_CLAMP_NONE } else { 0.0 });
-    // SAFETY: valid create info; the caller destroys it.
-    Ok(unsafe {
-        ctx.device
-            .create_sampler(&info, None)
-            .named("vkCreateSampler")?
-    })
 }

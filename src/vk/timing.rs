@@ -7,6 +7,7 @@
 use ash::vk;
 
 use super::Context;
+use crate::capture::PassTimes;
 use crate::error::VkResultExt;
 use crate::Result;
 
@@ -18,23 +19,6 @@ pub const MARKS: u32 = 4;
 pub struct TimestampMarks {
     pub pool: vk::QueryPool,
     pub first: u32,
-}
-
-/// GPU milliseconds of one frame.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PassTimes {
-    /// Mask and reflected teapot (pass 1 in stage 4).
-    pub reflection_ms: f64,
-    /// The rough reflection's pyramid (0 without one).
-    pub blur_ms: f64,
-    /// Ground and teapot (pass 2 in stage 4).
-    pub main_ms: f64,
-}
-
-impl PassTimes {
-    pub fn total_ms(&self) -> f64 {
-        self.reflection_ms + self.blur_ms + self.main_ms
-    }
 }
 
 pub struct GpuTimer {

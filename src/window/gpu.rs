@@ -9,15 +9,17 @@ use image::RgbaImage;
 use raw_window_handle::{HasDisplayHandle, HasWindowHandle};
 use winit::window::Window;
 
+use crate::capture::PassTimes;
 use crate::plan::PlanStats;
 use crate::render_options::RenderOptions;
 use crate::renderer::Renderer;
 use crate::vk::context::WindowHandles;
-use crate::vk::framebuffers::{Attachments, Framebuffers};
+use crate::vk::framebuffers::Framebuffers;
 use crate::vk::passes::TargetFormat;
+use crate::vk::render_targets::RenderTargets;
 use crate::vk::resources::Buffer;
 use crate::vk::swapchain::{create_swapchain, PresentMode, Swapchain};
-use crate::vk::timing::{GpuTimer, PassTimes};
+use crate::vk::timing::GpuTimer;
 use crate::vk::{Context, ContextOptions, DepthFormat};
 use crate::{Error, Result};
 
@@ -56,7 +58,7 @@ pub(super) struct WindowGpu {
     pub(super) overlay_framebuffers: Vec<vk::Framebuffer>,
     pub(super) overlay_pass: vk::RenderPass,
     pub(super) framebuffers: Vec<Framebuffers>,
-    pub(super) attachments: Option<Attachments>,
+    pub(super) targets: Option<RenderTargets>,
     pub(super) screenshot_buffer: Option<Buffer>,
     pub(super) timer: Option<GpuTimer>,
     pub(super) slots: Vec<FrameSlot>,
@@ -172,7 +174,7 @@ impl WindowGpu {
             overlay_framebuffers: Vec::new(),
             overlay_pass: vk::RenderPass::null(),
             framebuffers: Vec::new(),
-            attachments: None,
+            targets: None,
             screenshot_buffer: None,
             screenshot_with_panel: options.screenshot_with_panel,
             timer: None,
@@ -265,10 +267,10 @@ impl WindowGpu {
     pub(super) fn create_size_dependent(&mut self) -> Result<()> {
         let ctx = self.ctx.clone();
         let extent = self.swapchain.extent;
-        let attachments = self.renderer.create_attachments(extent)?;
+        let targets = self.renderer.create_targets(extent)?;
         for &view in &self.swapchain.views {
             self.framebuffers
-                .push(self.renderer.create_framebuffers(&attachments, view)?);
+                .push(self.renderer.create_framebuffers(&targets, view)?);
             let views = [view];
             let info = vk::FramebufferCreateInfo::default()
                 .render_pass(self.overlay_pass)
@@ -283,7 +285,7 @@ impl WindowGpu {
                     .named("vkCreateFramebuffer")?
             });
         }
-        self.attachments = Some(attachments);
+        self.targets = Some(targets);
         if self.swapchain.transfer_src {
             self.screenshot_buffer = Some(Buffer::new(
                 &ctx,
@@ -305,7 +307,7 @@ impl WindowGpu {
             }
         }
         self.framebuffers.clear();
-        self.attachments = None;
+        self.targets = None;
         if let Some(mut buffer) = self.screenshot_buffer.take() {
             buffer.destroy(&ctx);
         }

@@ -4,11 +4,11 @@
 
 use std::collections::VecDeque;
 
+use crate::capture::PassTimes;
 use crate::plan::ReflectionMethod;
 use crate::plan::{DrawCounts, PlanStats};
 use crate::scene::Stage;
 use crate::texture_filter::TextureFilter;
-use crate::vk::timing::PassTimes;
 
 use super::controls::ViewState;
 

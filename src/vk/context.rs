@@ -13,6 +13,7 @@ use std::sync::{Arc, Mutex};
 use ash::vk;
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 
+pub use super::device_choice::GpuInfo;
 use super::device_choice::{self, ChosenDevice};
 use super::faults::Faults;
 use super::validation::debug_callback;
@@ -83,31 +84,6 @@ impl ContextOptions {
             gpu,
             ..ContextOptions::default()
         }
-    }
-}
-
-/// A physical device as `reflector info` lists it.
-#[derive(Clone, Debug)]
-pub struct GpuInfo {
-    pub name: String,
-    pub device_type: vk::PhysicalDeviceType,
-    pub api_version: u32,
-    pub driver: String,
-}
-
-impl std::fmt::Display for GpuInfo {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let v = self.api_version;
-        write!(
-            f,
-            "{} ({:?}, Vulkan {}.{}.{}, {})",
-            self.name,
-            self.device_type,
-            vk::api_version_major(v),
-            vk::api_version_minor(v),
-            vk::api_version_patch(v),
-            self.driver
-        )
     }
 }
 
@@ -319,7 +295,12 @@ impl Context {
             .map(|_| &presents as &dyn Fn(vk::PhysicalDevice, u32) -> bool);
 
         // From here on, a failure must destroy what was made: build the rest in a helper.
-        match device_choice::create_device(&instance, options, present_check) {
+        match device_choice::create_device(
+            &instance,
+            options.gpu.as_deref(),
+            &options.device_extensions,
+            present_check,
+        ) {
             Ok(ChosenDevice {
                 physical_device,
                 queue_family,

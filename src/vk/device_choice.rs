@@ -5,9 +5,33 @@ use std::ffi::{c_char, CStr};
 
 use ash::vk;
 
-use super::context::{ContextOptions, GpuInfo};
 use crate::error::VkResultExt;
 use crate::{Error, Result};
+
+/// A physical device as `reflector info` lists it.
+#[derive(Clone, Debug)]
+pub struct GpuInfo {
+    pub name: String,
+    pub device_type: vk::PhysicalDeviceType,
+    pub api_version: u32,
+    pub driver: String,
+}
+
+impl std::fmt::Display for GpuInfo {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let v = self.api_version;
+        write!(
+            f,
+            "{} ({:?}, Vulkan {}.{}.{}, {})",
+            self.name,
+            self.device_type,
+            vk::api_version_major(v),
+            vk::api_version_minor(v),
+            vk::api_version_patch(v),
+            self.driver
+        )
+    }
+}
 
 /// What `create_device` chose and made.
 pub(super) struct ChosenDevice {
@@ -26,7 +50,8 @@ pub(super) struct ChosenDevice {
 /// surface, and only a family that can draw and present is taken.
 pub(super) fn create_device(
     instance: &ash::Instance,
-    options: &ContextOptions,
+    gpu_filter: Option<&str>,
+    device_extensions: &[&CStr],
     presents: Option<&dyn Fn(vk::PhysicalDevice, u32) -> bool>,
 ) -> Result<ChosenDevice> {
     // SAFETY: plain queries on a live instance.
@@ -45,10 +70,8 @@ pub(super) fn create_device(
             f.queue_flags.contains(vk::QueueFlags::GRAPHICS)
                 && presents.is_none_or(|presents| presents(pd, i as u32))
         });
-        let matches = options
-            .gpu
-            .as_ref()
-            .is_none_or(|s| info.name.to_lowercase().contains(&s.to_lowercase()));
+        let matches =
+            gpu_filter.is_none_or(|s| info.name.to_lowercase().contains(&s.to_lowercase()));
         if matches && info.api_version >= vk::API_VERSION_1_2 {
             if let Some(family) = graphics {
                 candidates.push((pd, family as u32, info.clone()));
@@ -71,7 +94,7 @@ pub(super) fn create_device(
         } else {
             ""
         };
-        return Err(Error::Unsupported(match &options.gpu {
+        return Err(Error::Unsupported(match gpu_filter {
             Some(filter) => {
                 format!(
                 "no Vulkan 1.2 device with a graphics queue{} matches --gpu {filter:?}; devices: {}",
@@ -94,11 +117,7 @@ pub(super) fn create_device(
     let queue_infos = [vk::DeviceQueueCreateInfo::default()
         .queue_family_index(queue_family)
         .queue_priorities(&priorities)];
-    let extensions: Vec<*const c_char> = options
-        .device_extensions
-        .iter()
-        .map(|e| e.as_ptr())
-        .collect();
+    let extensions: Vec<*const c_char> = device_extensions.iter().map(|e| e.as_ptr()).collect();
     // SAFETY: plain query.
     let supported = unsafe { instance.get_physical_device_features(physical_device) };
     let features = vk::PhysicalDeviceFeatures::default()

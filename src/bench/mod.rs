@@ -11,4 +11,5 @@ pub mod scale;
 pub mod setting;
 pub mod stats;
 pub mod sweep;
+pub mod sweep_options;
 pub mod sweep_row;

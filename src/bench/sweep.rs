@@ -19,11 +19,11 @@ use super::pareto;
 use super::report::{progress_bar, Cell, Plot, Series, Table};
 use super::setting::Hundredths;
 use super::setting::{Backend, Level, Setting};
+pub use super::sweep_options::SweepOptions;
 pub use super::sweep_row::{measure_row, References};
 use crate::accuracy::ErrorFigures;
 use crate::frame_spec::FrameSpec;
 use crate::plan::ReflectionMethod;
-use crate::reference::ReferenceOptions;
 use crate::scene::ClipMethod;
 use crate::texture_filter::TextureFilter;
 use crate::vk::{Context, ContextOptions, DepthFormat};
@@ -42,52 +42,6 @@ const QUICK_LEVELS: [u32; 2] = [4, 10];
 /// `--lod auto`'s budgets swept, in hundredths of a pixel.
 pub const AUTO_BUDGETS: [u32; 4] = [25, 50, 100, 200];
 const QUICK_RESOLUTION: (u32, u32) = (430, 270);
-
-#[derive(Clone, Debug)]
-pub struct SweepOptions {
-    pub quick: bool,
-    /// Timed frames per setting, after `warmup` untimed ones.
-    pub frames: usize,
-    pub warmup: usize,
-    /// The frame whose error is measured (and where the timed animation starts).
-    pub time: f32,
-    pub reference: ReferenceOptions,
-    pub reference_level: u32,
-    /// One frame size for every setting in place of the sweep's sizes.
-    pub size: Option<(u32, u32)>,
-    pub gpu: Option<String>,
-    pub validation: bool,
-}
-
-impl SweepOptions {
-    pub fn full() -> SweepOptions {
-        SweepOptions {
-            quick: false,
-            frames: 100,
-            warmup: 10,
-            time: 0.5,
-            reference: ReferenceOptions::default(),
-            reference_level: crate::reference::DEFAULT_LEVEL,
-            size: None,
-            gpu: None,
-            validation: false,
-        }
-    }
-
-    /// A few settings at a small size: a check that the sweep works, in well under a minute.
-    pub fn quick() -> SweepOptions {
-        SweepOptions {
-            quick: true,
-            frames: 20,
-            warmup: 3,
-            reference: ReferenceOptions {
-                spp: 16,
-                ..ReferenceOptions::default()
-            },
-            ..SweepOptions::full()
-        }
-    }
-}
 
 /// The settings of a sweep on a device with these sample counts, clip-distance support and
 /// depth formats.

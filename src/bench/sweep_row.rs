@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use super::measure;
 use super::setting::{Hundredths, Setting};
-use super::sweep::SweepOptions;
+use super::sweep_options::SweepOptions;
 use crate::frame_spec::FrameSpec;
 use crate::reference::{ReferenceImage, ReferenceOptions, ReferenceScene};
 use crate::vk::Context;

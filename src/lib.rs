@@ -39,6 +39,7 @@ pub mod scene_file;
 pub mod teapot;
 pub mod texture;
 pub mod texture_filter;
+pub mod view_lod;
 pub mod vk;
 #[cfg(feature = "wgpu")]
 pub mod wgpu_renderer;

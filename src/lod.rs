@@ -8,11 +8,10 @@
 //! upper bound on how far the surface lies from the triangles (the surface's nearest point is at
 //! most that far).
 
-use glam::{DMat4, DVec4};
+use glam::DMat4;
 
 use crate::assets::SceneAssets;
 use crate::culling::Sphere;
-use crate::frame::FrameState;
 use crate::scene::{MeshSource, Scene};
 use crate::teapot::{self, Patch};
 
@@ -62,8 +61,8 @@ pub struct LevelMesh {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Lod {
     /// Per mesh of the scene: its levels, coarsest first (empty: the mesh as it is).
-    levels: Vec<Vec<LevelMesh>>,
-    bounds: Vec<Sphere>,
+    pub(crate) levels: Vec<Vec<LevelMesh>>,
+    pub(crate) bounds: Vec<Sphere>,
     pub budget_px: f64,
 }
 
@@ -110,80 +109,11 @@ impl Lod {
 
     /// The level `auto` picks for a mesh seen at `pixels_per_unit` (model units), the coarsest
     /// within `budget_px`, else the finest.
-    fn pick(levels: &[LevelMesh], pixels_per_unit: f64, budget_px: f64) -> LevelMesh {
+    pub(crate) fn pick(levels: &[LevelMesh], pixels_per_unit: f64, budget_px: f64) -> LevelMesh {
         *levels
             .iter()
             .find(|l| l.error * pixels_per_unit <= budget_px)
             .unwrap_or(levels.last().expect("a mesh with levels has at least one"))
-    }
-
-    /// Chooses each object's mesh and its reflection's (through the first mirror) for `frame`
-    /// on a target `height` pixels high, and keeps the table in the frame for the views the
-    /// plan makes through further mirrors (`ViewLod`); says how many triangles the two choices
-    /// draw (before culling).
-    pub fn apply(&self, frame: &mut FrameState, height: u32) -> LodChoice {
-        let base = frame.object_meshes.clone();
-        let mirror = &frame.mirrors[0];
-        // Stage 1 draws no mirror over the reflection: it is seen at full weight.
-        let weight = match frame.stage {
-            crate::scene::Stage::Mirror => 1.0,
-            _ => view_weight([(mirror.alpha, mirror.fresnel)]),
-        };
-        let real = self.meshes_through(frame, &base, DMat4::IDENTITY, 1.0, height);
-        let reflected =
-            self.meshes_through(frame, &base, frame.reflection_transform, weight, height);
-        frame.object_meshes = real;
-        frame.reflected_meshes = reflected;
-        frame.lod = Some(ViewLod {
-            table: std::sync::Arc::new(self.clone()),
-            base_meshes: base,
-            height,
-        });
-        self.choice(frame)
-    }
-
-    /// Each object's mesh (its `base` mesh's level) in a view through `transform` (the real,
-    /// eye-relative world to the view's) whose image reaches the screen at `weight`: the
-    /// coarsest level whose error, at the object's nearest point, is within the budget over the
-    /// weight (a view seen through blended mirrors shows its error at that weight).
-    pub fn meshes_through(
-        &self,
-        frame: &FrameState,
-        base: &[u32],
-        transform: DMat4,
-        weight: f64,
-        height: u32,
-    ) -> Vec<u32> {
-        let clip = frame.clip_from_world;
-        // d(pixels)/d(position) at view depth w: the projection's vertical row over w.
-        let row_y = clip.row(1).truncate().length() * height as f64 * 0.5;
-        let row_w = clip.row(3);
-        let budget = if weight > 0.0 {
-            self.budget_px / weight
-        } else {
-            f64::INFINITY
-        };
-        (0..frame.objects.len())
-            .map(|i| {
-                let mesh = base[i] as usize;
-                let Some(levels) = self.levels.get(mesh).filter(|l| !l.is_empty()) else {
-                    return base[i];
-                };
-                let model = transform * frame.objects[i].model().as_dmat4();
-                let scale = max_scale(model);
-                let sphere = self.bounds[mesh];
-                let centre = model.transform_point3(sphere.center);
-                let radius = sphere.radius * scale;
-                let nearest =
-                    row_w.dot(DVec4::from((centre, 1.0))) - radius * row_w.truncate().length();
-                let per_unit = if nearest <= 1e-6 {
-                    f64::INFINITY
-                } else {
-                    row_y * scale / nearest
-                };
-                Self::pick(levels, per_unit, budget).mesh
-            })
-            .collect()
     }
 }
 
@@ -206,35 +136,14 @@ pub struct ViewLod {
     pub height: u32,
 }
 
-impl Lod {
-    /// What `frame`, its meshes chosen by [`Lod::apply`], draws of the objects that have levels.
-    pub fn choice(&self, frame: &FrameState) -> LodChoice {
-        let level_of = |mesh: u32| {
-            self.levels
-                .iter()
-                .flatten()
-                .find(|l| l.mesh == mesh)
-                .map(|l| l.level)
-        };
-        let mut choice = LodChoice::default();
-        for (&real, &mirrored) in frame.object_meshes.iter().zip(&frame.reflected_meshes) {
-            if let (Some(real), Some(mirrored)) = (level_of(real), level_of(mirrored)) {
-                choice.real_triangles += triangles(real);
-                choice.reflected_triangles += triangles(mirrored);
-            }
-        }
-        choice
-    }
-}
-
 /// Triangles of a teapot level: 32 patches of level² quads, less the 4·level collapsed at the
 /// lid's apex and the bottom's centre (8 patches meet there, level triangles each).
-fn triangles(level: u32) -> u64 {
+pub(crate) fn triangles(level: u32) -> u64 {
     let l = level as u64;
     32 * 2 * l * l - 8 * l
 }
 
-fn max_scale(m: DMat4) -> f64 {
+pub(crate) fn max_scale(m: DMat4) -> f64 {
     m.x_axis
         .truncate()
         .length()
@@ -245,7 +154,6 @@ fn max_scale(m: DMat4) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::Stage;
 
     #[test]
     fn the_error_falls_with_the_square_of_the_level() {
@@ -266,47 +174,5 @@ mod tests {
                 teapot::tessellate(level).indices.len() as u64 / 3
             );
         }
-    }
-
-    fn seed() -> (Scene, SceneAssets) {
-        let scene = Scene::default();
-        let assets = SceneAssets {
-            meshes: vec![teapot::tessellate(10)],
-            textures: vec![image::RgbaImage::new(1, 1)],
-        };
-        (scene, assets)
-    }
-
-    #[test]
-    fn nearer_and_larger_gets_finer_and_the_reflection_coarser() {
-        let (scene, assets) = seed();
-        let (extended, lod) = Lod::new(&scene, &assets, DEFAULT_BUDGET_PX);
-        // Level 10 is the loaded mesh itself, not a copy.
-        assert_eq!(extended.meshes.len(), LEVELS.len());
-        let ten = lod.levels[0].iter().find(|l| l.level == 10).unwrap();
-        assert_eq!(ten.mesh, 0);
-        let level_of = |mesh: u32| lod.levels[0].iter().find(|l| l.mesh == mesh).unwrap().level;
-        let chosen = |scene: &Scene, height: u32| {
-            let mut frame = FrameState::new(scene, Stage::Oblique, 0.5, 1.6);
-            lod.apply(&mut frame, height);
-            (
-                level_of(frame.object_meshes[0]),
-                level_of(frame.reflected_meshes[0]),
-            )
-        };
-        let (real, reflected) = chosen(&scene, 540);
-        assert!(reflected <= real, "{reflected} > {real}");
-        // Twice the pixels: at least as fine; the error within the budget either way.
-        let (real_2x, _) = chosen(&scene, 1080);
-        assert!(real_2x > real);
-        // Far away: coarse.
-        let mut far = scene.clone();
-        far.camera.eye *= 8.0;
-        let (real_far, _) = chosen(&far, 540);
-        assert!(real_far < real);
-        // An opaque ground hides the reflection: the coarsest.
-        let mut opaque = scene.clone();
-        opaque.reflector.alpha = 1.0;
-        assert_eq!(chosen(&opaque, 540).1, LEVELS[0]);
     }
 }

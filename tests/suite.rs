@@ -25,6 +25,7 @@ mod limits;
 mod lod_views;
 mod mirror_features;
 mod mirrors;
+mod module_graph;
 mod oblique_properties;
 mod opaque;
 mod properties;

@@ -80,37 +80,45 @@ fn expand(base: &[String], text: &str, out: &mut Vec<Module>) {
             .chars()
             .take_while(|c| c.is_alphanumeric() || *c == '_')
             .collect();
+        text = &text[ident.len()..];
         if !ident.is_empty() {
-            path.push(ident.clone());
-            text = &text[ident.len()..];
+            path.push(ident);
         }
-        if let Some(after) = text.strip_prefix("::") {
-            text = after;
-            continue;
+        match text.strip_prefix("::") {
+            Some(after) => text = after,
+            None => break,
         }
-        if let Some(group) = text.strip_prefix('{') {
-            let mut depth = 0;
-            let mut start = 0;
-            for (i, c) in group.char_indices() {
-                match c {
-                    '{' => depth += 1,
-                    '}' if depth == 0 => {
-                        expand(&path, &group[start..i], out);
-                        return;
-                    }
-                    '}' => depth -= 1,
-                    ',' if depth == 0 => {
-                        expand(&path, group[start..i].trim_start(), out);
-                        start = i + 1;
-                    }
-                    _ => {}
-                }
-            }
-            return;
-        }
-        out.push(path);
-        return;
     }
+    match text.strip_prefix('{') {
+        Some(group) => {
+            for item in group_items(group) {
+                expand(&path, item, out);
+            }
+        }
+        None => out.push(path),
+    }
+}
+
+/// The items of a `{...}` group, from the text after its `{`: split at its own commas.
+fn group_items(group: &str) -> Vec<&str> {
+    let mut items = Vec::new();
+    let (mut depth, mut start) = (0, 0);
+    for (i, c) in group.char_indices() {
+        match c {
+            '{' => depth += 1,
+            '}' if depth == 0 => {
+                items.push(group[start..i].trim_start());
+                break;
+            }
+            '}' => depth -= 1,
+            ',' if depth == 0 => {
+                items.push(group[start..i].trim_start());
+                start = i + 1;
+            }
+            _ => {}
+        }
+    }
+    items
 }
 
 fn is_within(module: &[String], ancestor: &[String]) -> bool {

@@ -46,6 +46,12 @@ use glam::DVec3;
 /// The lobe's angular standard deviation at R = 1, in radians (about 11.5°).
 pub const MAX_LOBE_ANGLE: f64 = 0.2;
 
+/// The pyramid's levels for a reflection texture of `width` × `height`: its full mip chain,
+/// down to one texel on the longer side. Both backends make the texture with this many.
+pub fn pyramid_levels(width: u32, height: u32) -> u32 {
+    32 - width.max(height).max(1).leading_zeros()
+}
+
 /// The lobe's angular standard deviation per axis, radians, at roughness `r` in [0, 1].
 pub fn lobe_angle(r: f32) -> f32 {
     r * MAX_LOBE_ANGLE as f32

@@ -23,9 +23,9 @@ use super::Context;
 use crate::error::VkResultExt;
 use crate::{Error, Result};
 
-/// Levels of a full chain for `extent`: down to one texel on the longer side.
+/// Levels of a full chain for `extent` ([`crate::gloss::pyramid_levels`]).
 pub fn mip_levels(extent: vk::Extent2D) -> u32 {
-    32 - extent.width.max(extent.height).max(1).leading_zeros()
+    crate::gloss::pyramid_levels(extent.width, extent.height)
 }
 
 /// The size of level `level` of an image of `extent` (Vulkan's rule: halved, rounded down, at

@@ -132,7 +132,7 @@ impl Targets {
                 attachment(device, (width, height), (label, format, samples, usage))
                     .create_view(&Default::default())
             };
-            let mip_levels = 32 - width.max(height).max(1).leading_zeros();
+            let mip_levels = crate::gloss::pyramid_levels(width, height);
             let texture = texture(
                 device,
                 (width, height),

@@ -23,8 +23,6 @@ pub struct FrameState {
     /// The mesh each object's reflection draws: the same, unless `--lod auto` chose a coarser
     /// one (see `lod`).
     pub reflected_meshes: Vec<u32>,
-    /// The ground quad (the unit quad mapped by `Reflector::model`), eye-relative.
-    pub ground: InstanceData,
     /// The real world: `P·V`, no world transform.
     pub real: WorldUniforms,
     /// The mirror world with the ordinary projection (stages 1–3, and the clip-distance and
@@ -35,12 +33,6 @@ pub struct FrameState {
     pub mirrored_oblique: Option<WorldUniforms>,
     /// `P·V` in f64, eye-relative: culling and footprints use it.
     pub clip_from_world: DMat4,
-    /// The reflection through the mirror plane, eye-relative, in f64.
-    pub reflection_transform: DMat4,
-    /// The mirror plane `(n, d)`, `n` the unit front normal, eye-relative.
-    pub mirror_plane: DVec4,
-    /// The mirror's corners, eye-relative, in the order of `Reflector::corners`.
-    pub mirror_corners: [DVec3; 4],
     pub clear_color: [f32; 4],
     /// Draw the reflected objects at all (tests compare frames with and without them).
     pub reflection: bool,
@@ -50,8 +42,8 @@ pub struct FrameState {
     /// `ρ = κ(P′)/κ(P)` (see [`OBLIQUE_CONDITION_LIMIT`]), where the oblique matrix exists.
     pub oblique_conditioning: Option<f64>,
     pub clip: ClipChoice,
-    /// Every mirror of the scene, eye-relative; the first is the reflector the fields above
-    /// describe.
+    /// Every mirror of the scene, eye-relative; the first is the seed's reflector, the one the
+    /// fields above (the mirrored worlds, `mirror_in_front`, the conditioning) describe.
     pub mirrors: Vec<MirrorView>,
     /// How many levels of reflection stage 4 draws (`--depth`): 1 is the seed's, mirrors seen in
     /// a mirror are then drawn without their own reflection.
@@ -231,20 +223,15 @@ impl FrameState {
             .iter()
             .map(|o| InstanceData::new(recentre * o.model_f64(time), &o.material))
             .collect();
-        let (ground, corners) = (first.ground, first.corners);
         FrameState {
             stage,
             objects,
             object_meshes: scene.objects.iter().map(|o| o.mesh as u32).collect(),
             reflected_meshes: scene.objects.iter().map(|o| o.mesh as u32).collect(),
-            ground,
             real,
             mirrored: mirror_world(view_projection),
             mirrored_oblique: oblique.map(|o| mirror_world(o * view)),
             clip_from_world: view_projection,
-            reflection_transform: reflection,
-            mirror_plane: plane_relative,
-            mirror_corners: corners,
             clear_color: scene.clear_color,
             reflection: true,
             mirror_in_front: plane_relative.w > 0.0,
@@ -322,7 +309,7 @@ impl FrameState {
 
     /// Clip space from the ground quad's model space (the unit quad), in f32.
     pub fn clip_from_ground(&self) -> Mat4 {
-        self.clip_from_world.as_mat4() * self.ground.model()
+        self.clip_from_world.as_mat4() * self.mirrors[0].ground.model()
     }
 
     /// Clip space from object `index`'s model space, in the real world.
@@ -332,12 +319,12 @@ impl FrameState {
 
     /// Clip space from object `index`'s model space, mirrored, with the ordinary projection.
     pub fn clip_from_reflected_object(&self, index: usize) -> Mat4 {
-        (self.clip_from_world * self.reflection_transform).as_mat4() * self.objects[index].model()
+        (self.clip_from_world * self.mirrors[0].reflection).as_mat4() * self.objects[index].model()
     }
 
     /// The mirror plane as an f32 `Vec4`, eye-relative.
     pub fn mirror_plane_f32(&self) -> Vec4 {
-        self.mirror_plane.as_vec4()
+        self.mirrors[0].plane.as_vec4()
     }
 }
 
@@ -361,8 +348,8 @@ mod tests {
         let frame = FrameState::new(&scene, Stage::Oblique, 0.5, 1.6);
         // A point of the teapot at height h above the floor y = −1 maps to −2 − y.
         let real = frame.objects[0].model().transform_point3(glam::Vec3::ZERO);
-        let mirrored = frame
-            .reflection_transform
+        let mirrored = frame.mirrors[0]
+            .reflection
             .transform_point3(real.as_dvec3())
             .as_vec3();
         let eye_y = scene.camera.eye.y as f32;

@@ -22,7 +22,7 @@ impl Lod {
         };
         let real = self.meshes_through(frame, &base, DMat4::IDENTITY, 1.0, height);
         let reflected =
-            self.meshes_through(frame, &base, frame.reflection_transform, weight, height);
+            self.meshes_through(frame, &base, frame.mirrors[0].reflection, weight, height);
         frame.object_meshes = real;
         frame.reflected_meshes = reflected;
         frame.lod = Some(ViewLod {

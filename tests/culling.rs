@@ -225,7 +225,7 @@ fn culling_keeps_what_the_oblique_frustum_draws_past_the_far_plane() {
     let gained = (0..f.objects.len())
         .filter(|&i| {
             let model = f.objects[i].model().as_dmat4();
-            let s = bounds.transformed(f.reflection_transform * model);
+            let s = bounds.transformed(f.mirrors[0].reflection * model);
             outside_any(&ordinary, &s) && !outside_any(&drawn, &s)
         })
         .count();

@@ -60,7 +60,7 @@ fn weights(scene: &Scene, image: &RgbaImage) -> Vec<(f64, f64)> {
     let frame = FrameState::new(scene, Stage::Oblique, 0.5, W as f32 / H as f32);
     let footprint = ground_footprint(&frame, W, H, 1.5);
     let world_from_clip = frame.clip_from_world.inverse();
-    let normal = frame.mirror_plane.xyz();
+    let normal = frame.mirrors[0].plane.xyz();
     let texture = FLAT[2] as f64;
     let clear = scene.clear_color[2] as f64 * 255.0;
     let mut out = Vec::new();

@@ -78,7 +78,7 @@ fn a_mirrored_point_lands_where_the_reflection_matrix_puts_it() {
             continue;
         };
         // R·p, seen by the real camera, is where the mirror shows p: on the same pixel.
-        let image = state.reflection_transform.transform_point3(object_point);
+        let image = state.mirrors[0].reflection.transform_point3(object_point);
         let clip = state.clip_from_world * DVec4::from((image, 1.0));
         let seen_at = clip.xy() / clip.w;
         assert!(
@@ -86,7 +86,7 @@ fn a_mirrored_point_lands_where_the_reflection_matrix_puts_it() {
             "{ndc} traced, R·p at {seen_at}"
         );
         // And the mirror point lies on the mirror's plane (either side: the distance's size).
-        let plane = state.mirror_plane;
+        let plane = state.mirrors[0].plane;
         assert!((plane.xyz().dot(mirror_point) + plane.w).abs() < 1e-9);
         checked += 1;
     }

@@ -229,8 +229,8 @@ impl<'a> Builder<'a> {
             stats: PlanStats::default(),
             frustum: culling::frustum_planes(frame.clip_from_world),
             reflected_frustum: culling::frustum_planes(frame.clip_from_world),
-            portal: culling::portal_planes(&frame.mirror_corners),
-            eye_off_plane: frame.mirror_plane.w.abs() > 1e-12,
+            portal: culling::portal_planes(&frame.mirrors[0].corners),
+            eye_off_plane: frame.mirrors[0].plane.w.abs() > 1e-12,
             first_object: frame.mirrors.len() as u32,
         }
     }
@@ -242,7 +242,7 @@ impl<'a> Builder<'a> {
         }
         let stage = self.frame.stage;
         let real = self.sphere(object);
-        let mirrored = real.transformed(self.frame.reflection_transform);
+        let mirrored = real.transformed(self.frame.mirrors[0].reflection);
         if culling::outside_any(&self.reflected_frustum, &mirrored) {
             return false;
         }
@@ -253,7 +253,7 @@ impl<'a> Builder<'a> {
             return false;
         }
         // Stage 4 clips everything below the plane away.
-        stage < Stage::Oblique || self.reaches_above(object, self.frame.mirror_plane)
+        stage < Stage::Oblique || self.reaches_above(object, self.frame.mirrors[0].plane)
     }
 
     fn real_visible(&self, object: u32) -> bool {
@@ -395,7 +395,7 @@ impl<'a> Builder<'a> {
         let cull = self.options.cull;
         let mirror_rect = culling::screen_rect(
             frame.clip_from_world,
-            &frame.mirror_corners,
+            &frame.mirrors[0].corners,
             self.options.width,
             self.options.height,
         );

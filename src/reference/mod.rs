@@ -285,9 +285,9 @@ impl<'a> FrameView<'a> {
             instances: Instances::new(&frame.objects, &frame.object_meshes, &scene.meshes),
             world_from_clip: frame.clip_from_world.inverse(),
             clip_from_world: frame.clip_from_world,
-            reflection: frame.reflection_transform,
-            plane: frame.mirror_plane,
-            ground_from_world: frame.ground.model().as_dmat4().inverse(),
+            reflection: frame.mirrors[0].reflection,
+            plane: frame.mirrors[0].plane,
+            ground_from_world: frame.mirrors[0].ground.model().as_dmat4().inverse(),
             light: Light {
                 position: DVec3::new(light[0] as f64, light[1] as f64, light[2] as f64),
                 emitted: terms[0] as f64,

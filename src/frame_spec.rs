@@ -8,7 +8,7 @@
 use crate::assets::SceneAssets;
 use crate::frame::FrameState;
 use crate::lod::Lod;
-use crate::plan::ReflectionMethod;
+use crate::plan;
 use crate::render_options::RenderOptions;
 use crate::scene::{ClipChoice, Scene, Stage};
 use crate::{Error, Result};
@@ -120,40 +120,18 @@ impl FrameSpec {
         if scene.camera.far <= scene.camera.near {
             return refuse("--far must be greater than --near".into());
         }
-        let texture = render.method == ReflectionMethod::Texture;
-        if scene.reflector.roughness > 0.0 && !texture {
-            return refuse(format!(
-                "a rough mirror (roughness {}) needs --method texture: the blur is a pyramid of \
-                 the reflection texture",
-                scene.reflector.roughness
-            ));
-        }
-        if let Some(i) = scene
-            .more_mirrors
-            .iter()
-            .position(|m| m.reflector.roughness > 0.0)
-        {
-            return refuse(format!(
-                "mirror {} is rough: a rough mirror needs --method texture, which reflects one \
-                 mirror",
-                i + 2
-            ));
-        }
-        let mirrors = scene.mirror_count();
-        let depth = choices.depth;
-        let recursive = mirrors > 1 || depth > 1;
-        if recursive && choices.stage != Stage::Oblique {
-            return refuse(format!(
-                "{mirrors} mirror(s) at --depth {depth}: stages 1–3 show the seed's one mirror; \
-                 use --stage 4"
-            ));
-        }
-        if recursive && texture {
-            return refuse(format!(
-                "{mirrors} mirror(s) at --depth {depth}: --method texture reflects one mirror at \
-                 depth 1; use --method stencil"
-            ));
-        }
+        plan::check_choices(&plan::Choices {
+            stage: choices.stage,
+            mirrors: scene.mirror_count(),
+            depth: choices.depth,
+            method: render.method,
+            roughness: scene.reflector.roughness,
+            rough_other: scene
+                .more_mirrors
+                .iter()
+                .position(|m| m.reflector.roughness > 0.0)
+                .map(|i| i + 1),
+        })?;
         render.check()
     }
 }

@@ -52,6 +52,12 @@ pub fn pyramid_levels(width: u32, height: u32) -> u32 {
     32 - width.max(height).max(1).leading_zeros()
 }
 
+/// The size of level `level` of a chain whose level 0 is `size`: halved, rounded down, at least
+/// a texel a side (the mip rule of Vulkan and WebGPU).
+pub fn level_size(size: (u32, u32), level: u32) -> (u32, u32) {
+    ((size.0 >> level).max(1), (size.1 >> level).max(1))
+}
+
 /// The lobe's angular standard deviation per axis, radians, at roughness `r` in [0, 1].
 pub fn lobe_angle(r: f32) -> f32 {
     r * MAX_LOBE_ANGLE as f32

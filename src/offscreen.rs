@@ -233,25 +233,22 @@ impl OffscreenRenderer {
     /// Renders a prepared frame (tests use this to break a frame on purpose).
     pub fn render_frame(&mut self, frame: &FrameState) -> Result<Capture> {
         let planning = Instant::now();
-        let plan = self.plan(frame);
+        let plan = self.plan(frame)?;
         let plan_ms = planning.elapsed().as_secs_f64() * 1e3;
-        let mut capture = self.render_planned(frame, &plan)?;
+        let mut capture = self.render_planned(&plan)?;
         capture.timing.plan_ms = plan_ms;
         Ok(capture)
     }
 
     /// The plan this renderer draws `frame` with (culling as set).
-    pub fn plan(&self, frame: &FrameState) -> FramePlan {
-        let extent = vk::Extent2D {
-            width: self.settings.width,
-            height: self.settings.height,
-        };
-        self.renderer.plan(frame, extent, self.cull)
+    pub fn plan(&self, frame: &FrameState) -> Result<FramePlan> {
+        let size = (self.settings.width, self.settings.height);
+        self.renderer.plan(frame, size, self.cull)
     }
 
     /// Renders `frame` with a given plan (tests alter a plan on purpose to prove that the
     /// culling tests notice).
-    pub fn render_planned(&mut self, frame: &FrameState, plan: &FramePlan) -> Result<Capture> {
+    pub fn render_planned(&mut self, plan: &FramePlan) -> Result<Capture> {
         let (width, height) = (self.settings.width, self.settings.height);
         let extent = vk::Extent2D { width, height };
         let started = Instant::now();
@@ -270,7 +267,7 @@ impl OffscreenRenderer {
         }
         let marks = self.timer.as_ref().map(|t| t.marks(0));
         self.renderer
-            .record(cmd, &self.framebuffers, frame, plan, 0, marks)?;
+            .record(cmd, &self.framebuffers, plan, 0, marks)?;
         // SAFETY: the render pass left the output (and the stencil source) in
         // TRANSFER_SRC_OPTIMAL, made visible to transfers by its final dependency.
         unsafe {

@@ -43,7 +43,6 @@ impl RenderOptions {
 
     /// The reflection texture's size for a `width × height` frame (at least a pixel a side).
     pub fn reflection_extent(&self, width: u32, height: u32) -> (u32, u32) {
-        let side = |s: u32| ((s as f32 * self.reflection_scale).round() as u32).max(1);
-        (side(width), side(height))
+        plan::reflection_size(width, height, self.reflection_scale)
     }
 }

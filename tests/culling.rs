@@ -114,7 +114,7 @@ fn no_reflection_pass_when_the_mirror_is_behind_or_off_screen() {
         ] {
             let f = frame(&scene, Stage::Oblique, 1.4);
             r.set_culling(true);
-            let plan = r.plan(&f);
+            let plan = r.plan(&f).unwrap();
             assert_eq!(plan.passes.len(), 1, "{what}");
             assert_eq!(plan.passes[0].kind, PassKind::Single, "{what}");
             culled_equals_unculled(&mut r, &f, what);
@@ -133,7 +133,7 @@ fn the_scissor_is_the_mirrors_rectangle_and_a_smaller_one_is_caught() {
         assert!(rect.area() < (W * H) as u64 / 2, "{rect:?}");
         // The broken plan: the reflection scissored 20 pixels short on every side.
         r.set_culling(true);
-        let mut plan = r.plan(&f);
+        let mut plan = r.plan(&f).unwrap();
         for draw in &mut plan.passes[0].draws {
             let mut small = draw.scissor.expect("scissored");
             small.x += 20;
@@ -143,7 +143,7 @@ fn the_scissor_is_the_mirrors_rectangle_and_a_smaller_one_is_caught() {
             draw.scissor = Some(small);
         }
         let good = r.render_frame(&f).unwrap().color;
-        let broken = r.render_planned(&f, &plan).unwrap().color;
+        let broken = r.render_planned(&plan).unwrap().color;
         let n = differing(&good, &broken).iter().filter(|d| **d).count();
         assert!(
             n > 100,

@@ -112,9 +112,9 @@ fn counts(case: &Case) -> Vec<(u64, u64)> {
     let counts = with_faults(&faults, |ctx| {
         let mut r = case.build(ctx).unwrap();
         let last = case.frames.last().unwrap();
-        let plan = r.plan(last);
+        let plan = r.plan(last).unwrap();
         assert_eq!(
-            plan.blur,
+            plan.downsamples(),
             case.settings.render.method == ReflectionMethod::Texture
         );
         assert_eq!(last.recursive(), last.depth == 4);

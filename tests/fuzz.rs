@@ -333,7 +333,11 @@ fn draw_scene(scene: &Scene, assets: &SceneAssets, depth: u32) -> Reached {
         let mut r = OffscreenRenderer::new(ctx.clone(), tiny(ReflectionMethod::Stencil), assets)
             .expect("upload");
         for depth in [1, depth] {
-            let frame = FrameState::new(scene, Stage::Oblique, 0.5, aspect).with_depth(depth);
+            // The stencil method draws every mirror sharp, and the plan refuses a rough one
+            // there as `render` does: its roughness is the texture method's, below.
+            let frame = FrameState::new(scene, Stage::Oblique, 0.5, aspect)
+                .with_depth(depth)
+                .with_roughness(0.0);
             let capture = r.render_frame(&frame).expect("a frame");
             reached.levels = reached
                 .levels

@@ -59,6 +59,7 @@ fn levels_drawn(scene: &Scene) -> Vec<(bool, u32, f64)> {
         clip_distance: true,
         cull: false,
         method: plan::ReflectionMethod::Stencil,
+        ..PlanOptions::new(0, 0)
     };
     let plan = plan::build(&frame, &meshes, &options);
     let level_of = |mesh: u32| -> Option<u32> {

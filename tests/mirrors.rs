@@ -255,6 +255,7 @@ fn every_levels_oblique_plane_keeps_nothing_in_front_of_its_mirror() {
             clip_distance: true,
             cull: true,
             method: plan::ReflectionMethod::Stencil,
+            ..PlanOptions::new(0, 0)
         },
     );
     assert_eq!(plan.stats.reflections_per_level(), &[1, 1, 1, 1]);

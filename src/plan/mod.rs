@@ -14,7 +14,9 @@
 //! - the real objects are culled against the view frustum.
 
 pub mod bound;
+mod check;
 pub mod meshes;
+mod options;
 mod passes;
 mod recursion;
 pub mod states;
@@ -24,9 +26,13 @@ use std::rc::Rc;
 
 use crate::culling::{self, Bounds, PixelRect, Sphere};
 use crate::frame::FrameState;
-use crate::gpu_data::{InstanceData, WorldUniforms};
+use crate::gpu_data::{target_size, InstanceData, WorldUniforms};
 use crate::scene::{ClipMethod, Stage};
-pub use passes::{LoadOp, PassKind, PassOps, StoreOp};
+pub use check::{check_choices, Choices};
+pub use options::{reflection_size, PlanOptions, ReflectionMethod};
+pub use passes::{
+    Clears, LoadOp, Moment, PassKind, PassOps, StoreOp, TargetKind, Timestamp, TIMESTAMPS,
+};
 pub use recursion::record_reference;
 pub use states::{
     state_of, states_with, DepthTest, PipelineId, PipelineState, Shaders, StencilUse, LEVEL_BITS,
@@ -81,13 +87,18 @@ pub struct Draw {
     pub texture: Option<u32>,
 }
 
-#[derive(Clone, Debug, PartialEq, Eq)]
+/// One render pass: its target, size, operations and clears, and its draws in order.
+#[derive(Clone, Debug, PartialEq)]
 pub struct PassPlan {
     pub kind: PassKind,
+    /// The mip level of the target it draws (the pyramid's levels; 0 otherwise).
+    pub level: u32,
+    /// Its render area and viewport: the whole target at `level`.
+    pub size: (u32, u32),
+    pub ops: PassOps,
+    pub clears: Clears,
+    /// In this pass's pixels. A downsample pass has none: it draws one triangle over its level.
     pub draws: Vec<Draw>,
-    /// How many leading draws belong to the reflection part of the frame (the mask and the
-    /// reflected objects), for the timestamp between the two parts.
-    pub reflection_draws: usize,
 }
 
 /// The most virtual views the recursive frame draws. Past it the deepest are dropped first, and
@@ -114,74 +125,58 @@ impl MeshInfo {
     }
 }
 
-/// How stage 4 composes the reflection.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
-pub enum ReflectionMethod {
-    /// The seed's: the reflected objects into the frame where the stencil mask is, then the
-    /// ground blended over them.
-    #[default]
-    Stencil,
-    /// The engines': the reflected objects into a texture of their own, which the ground samples
-    /// where each of its fragments is on screen.
-    Texture,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct PlanOptions {
-    pub width: u32,
-    pub height: u32,
-    /// The device can clip with `gl_ClipDistance` (the fallback is then clip distances, else
-    /// discard).
-    pub clip_distance: bool,
-    /// Skip the work a planar reflector can skip (off: every object in every pass, the
-    /// reference the culling tests compare against).
-    pub cull: bool,
-    pub method: ReflectionMethod,
-}
-
-/// The frame to execute.
+/// The frame to execute: everything a backend needs, so that it makes no decision of its own.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FramePlan {
     pub passes: Vec<PassPlan>,
+    /// The frame's timestamps in the order they are written (all [`TIMESTAMPS`] of them, or the
+    /// first and the last where the backend cannot write inside a pass).
+    pub timestamps: Vec<Timestamp>,
     /// The mirrors' quads lead the instance array, one each (the first is the ground).
     pub mirrors: u32,
     /// The instance array after the mirrors' quads: object indices into
     /// [`FrameState::objects`], so that instance `mirrors + k` is object `instance_objects[k]`.
     pub instance_objects: Vec<u32>,
-    /// Indexed by [`World`].
+    /// The instance data in upload order: every mirror's quad, then every listed object.
+    pub instances: Vec<InstanceData>,
+    /// Indexed by [`World`], each with the frame's target size.
     pub worlds: Vec<WorldUniforms>,
-    pub clear_color: [f32; 4],
     /// Stage 4's clip method; `None` in stages 1–3 and where nothing is reflected.
     pub clip_method: Option<ClipMethod>,
-    /// The texture method's reflection is rough: the backends build the texture's pyramid
-    /// (`crate::gloss`) between its pass and the frame's.
-    pub blur: bool,
     pub stats: PlanStats,
 }
 
 impl FramePlan {
     /// Instances the frame uploads: every mirror's quad, then every listed object.
     pub fn instance_count(&self) -> usize {
-        self.mirrors as usize + self.instance_objects.len()
+        self.instances.len()
     }
 
-    /// The instance data in upload order (the backends write the same into mapped memory).
-    pub fn instances<'a>(
-        &'a self,
-        frame: &'a FrameState,
-    ) -> impl Iterator<Item = &'a InstanceData> + 'a {
-        frame.mirrors.iter().map(|m| &m.ground).chain(
-            self.instance_objects
-                .iter()
-                .map(|&i| &frame.objects[i as usize]),
-        )
+    /// Whether the frame builds the rough reflection's pyramid.
+    pub fn downsamples(&self) -> bool {
+        self.passes.iter().any(|p| p.kind == PassKind::Downsample)
     }
 }
 
-/// Builds the frame's plan from its state, the scene's meshes and the target.
+/// Builds the frame's plan from its state, the scene's meshes and the target. It draws what
+/// [`check`] accepts: a refused frame may plan what the target cannot draw.
 pub fn build(frame: &FrameState, meshes: &[MeshInfo], options: &PlanOptions) -> FramePlan {
     Builder::new(frame, meshes, options).build()
 }
+
+/// Checks the frame and plans it: the call every backend and the window make.
+pub fn checked(
+    frame: &FrameState,
+    meshes: &[MeshInfo],
+    options: &PlanOptions,
+) -> crate::Result<FramePlan> {
+    check(frame, options)?;
+    let plan = build(frame, meshes, options);
+    plan.check_instances(options.max_instances)?;
+    Ok(plan)
+}
+
+pub use check::check;
 
 /// The ground's instance index (first in the array).
 const GROUND: Range<u32> = 0..1;
@@ -410,7 +405,7 @@ impl<'a> Builder<'a> {
         let mirror_seen = !cull || mirror_rect.is_some();
         let scissor = if cull { mirror_rect } else { None };
         let reflection = frame.reflection;
-        let single = |draws: Vec<Draw>, reflection_draws| PassPlan {
+        let single = |draws: Vec<Draw>, reflection_draws| Drafted {
             kind: PassKind::Single,
             draws,
             reflection_draws,
@@ -480,7 +475,7 @@ impl<'a> Builder<'a> {
                         _ => Vec::new(),
                     };
                     let reflection_draws = draws.len();
-                    passes.push(PassPlan {
+                    passes.push(Drafted {
                         kind: PassKind::ReflectionTexture,
                         draws,
                         reflection_draws,
@@ -496,14 +491,14 @@ impl<'a> Builder<'a> {
                         draws.extend(self.reflected_draws(pipeline, world, scissor));
                     }
                     let reflection_draws = draws.len();
-                    passes.push(PassPlan {
+                    passes.push(Drafted {
                         kind: PassKind::Reflection,
                         draws,
                         reflection_draws,
                     });
                     let mut draws = vec![self.ground_draw(PipelineId::Ground, None)];
                     draws.extend(self.real_draws());
-                    passes.push(PassPlan {
+                    passes.push(Drafted {
                         kind: PassKind::Composition,
                         draws,
                         reflection_draws: 0,
@@ -526,6 +521,10 @@ impl<'a> Builder<'a> {
             frame.mirrored_oblique.unwrap_or(frame.mirrored),
         ];
         worlds.extend(extra_worlds);
+        let size = target_size(self.options.width, self.options.height);
+        for world in &mut worlds {
+            world.target_size = size;
+        }
         let texture_method = self.options.method == ReflectionMethod::Texture
             && frame.stage == Stage::Oblique
             && !self.stats.recursive;
@@ -537,19 +536,39 @@ impl<'a> Builder<'a> {
                 world.gloss[2] = 1.0;
             }
         }
+        let instances = frame
+            .mirrors
+            .iter()
+            .map(|m| m.ground)
+            .chain(
+                self.instance_objects
+                    .iter()
+                    .map(|&i| frame.objects[i as usize]),
+            )
+            .collect();
+        let (passes, timestamps) = finish::passes(passes, blur, frame.clear_color, self.options);
         FramePlan {
             passes,
+            timestamps,
             mirrors: frame.mirrors.len() as u32,
             instance_objects: self.instance_objects,
+            instances,
             worlds,
-            blur,
-            clear_color: frame.clear_color,
             clip_method: method,
             stats: self.stats,
         }
     }
 }
 
+/// A pass as the builder drafts it: its kind, its draws in the frame's pixels, and how many
+/// of them draw the reflection (the mask and the reflected objects).
+struct Drafted {
+    kind: PassKind,
+    draws: Vec<Draw>,
+    reflection_draws: usize,
+}
+
+mod finish;
 mod instances;
 mod stats;
 use instances::{world_clip, MeshChoice};

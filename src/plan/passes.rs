@@ -1,4 +1,5 @@
-//! The render passes a frame can have, and what each clears, loads and stores.
+//! The render passes a frame can have, what each clears, loads and stores, which target it
+//! draws into, and where the frame's timestamps are written.
 
 /// The render passes a frame can have.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -12,10 +13,14 @@ pub enum PassKind {
     /// The texture method's first pass: the reflected objects into the reflection texture, at its
     /// own size (the frame's times the reflection scale); a `Single` pass follows.
     ReflectionTexture,
+    /// The rough reflection's pyramid: one pass per level below the first, each drawing one
+    /// triangle over its level that averages the level above (`crate::gloss`).
+    Downsample,
 }
 
 impl PassKind {
-    pub const ALL: [PassKind; 4] = [
+    /// The passes that draw the scene, with its depth-stencil attachment and pipelines.
+    pub const SCENE: [PassKind; 4] = [
         PassKind::Single,
         PassKind::Reflection,
         PassKind::Composition,
@@ -28,7 +33,15 @@ impl PassKind {
 
     /// Whether this pass ends the frame (and so resolves and hands the output on).
     pub fn is_final(self) -> bool {
-        !matches!(self, PassKind::Reflection | PassKind::ReflectionTexture)
+        matches!(self, PassKind::Single | PassKind::Composition)
+    }
+
+    /// The target the pass draws into.
+    pub fn target(self) -> TargetKind {
+        match self {
+            PassKind::Single | PassKind::Reflection | PassKind::Composition => TargetKind::Frame,
+            PassKind::ReflectionTexture | PassKind::Downsample => TargetKind::ReflectionTexture,
+        }
     }
 
     /// The pass's attachment operations, at their cheapest: depth is never stored (the oblique
@@ -53,6 +66,12 @@ impl PassKind {
                 color: (LoadOp::Clear, StoreOp::Store),
                 depth: (LoadOp::Clear, StoreOp::DontCare),
                 stencil: (LoadOp::Clear, StoreOp::DontCare),
+            },
+            // Every texel of the level is drawn; it has no depth-stencil attachment.
+            PassKind::Downsample => PassOps {
+                color: (LoadOp::DontCare, StoreOp::Store),
+                depth: (LoadOp::DontCare, StoreOp::DontCare),
+                stencil: (LoadOp::DontCare, StoreOp::DontCare),
             },
             PassKind::Composition => PassOps {
                 color: (LoadOp::Load, StoreOp::Store),
@@ -89,4 +108,48 @@ pub struct PassOps {
     pub color: (LoadOp, StoreOp),
     pub depth: (LoadOp, StoreOp),
     pub stencil: (LoadOp, StoreOp),
+}
+
+/// The images a pass can draw into.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum TargetKind {
+    /// The frame's colour (multisampled where the frame is) and depth-stencil attachments.
+    Frame,
+    /// The texture method's reflection texture (with a depth-stencil attachment of its own at
+    /// level 0; the pyramid's levels below have none).
+    ReflectionTexture,
+}
+
+/// What a pass clears its attachments to (where its operations clear them).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Clears {
+    pub color: [f32; 4],
+    pub depth: f32,
+    pub stencil: u32,
+}
+
+/// The timestamps a frame writes, by index: its start, the end of its reflection, the end of
+/// the rough reflection's pyramid, its end. Where the reflection's end falls inside a pass and
+/// the backend cannot write there, only the first and the last are written.
+pub const TIMESTAMPS: u32 = 4;
+
+/// Where a timestamp is written.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Moment {
+    /// Before the first pass, once the frame's output may be written (a window's frame has
+    /// waited for its image then).
+    FrameStart,
+    /// Before pass `pass` begins, when the work before it has finished.
+    BeforePass(usize),
+    /// Inside pass `pass`, when its draws before `draw` have finished.
+    InPass { pass: usize, draw: usize },
+    /// After pass `pass` ends, when its work has finished.
+    AfterPass(usize),
+}
+
+/// One timestamp of the frame: its index (below [`TIMESTAMPS`]) and where it is written.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Timestamp {
+    pub index: u32,
+    pub at: Moment,
 }

@@ -18,7 +18,7 @@ use crate::assets::SceneAssets;
 
 use crate::error::VkResultExt;
 use crate::frame::FrameState;
-use crate::gpu_data::{target_size, InstanceData, WorldUniforms, GROUND_INDICES, GROUND_QUAD};
+use crate::gpu_data::{InstanceData, WorldUniforms, GROUND_INDICES, GROUND_QUAD};
 use crate::plan::meshes::{IndexRange, PackedMeshes};
 use crate::plan::{self, FramePlan, MeshInfo, PassKind, PlanOptions};
 use crate::plan::{PipelineId, PipelineState, ReflectionMethod};
@@ -84,7 +84,7 @@ pub struct Renderer {
     pipelines: Pipelines,
     layout: PipelineLayout,
     /// Indexed by [`PassKind::index`].
-    render_passes: [vk::RenderPass; PassKind::ALL.len()],
+    render_passes: [vk::RenderPass; PassKind::SCENE.len()],
     target: TargetFormat,
     texture_filter: TextureFilter,
     /// The options made with (the texture filter as asked for; `texture_filter` is resolved).
@@ -132,7 +132,7 @@ impl Renderer {
             mesh_info: Vec::new(),
             pipelines: [vk::Pipeline::null(); PipelineId::ALL.len()],
             layout: PipelineLayout::null(),
-            render_passes: [vk::RenderPass::null(); PassKind::ALL.len()],
+            render_passes: [vk::RenderPass::null(); PassKind::SCENE.len()],
             target,
             texture_filter,
             options,
@@ -159,7 +159,7 @@ impl Renderer {
             bytemuck::cast_slice(&GROUND_QUAD),
         )?;
         renderer.layout = PipelineLayout::new(&ctx)?;
-        for kind in PassKind::ALL {
+        for kind in PassKind::SCENE {
             renderer.render_passes[kind.index()] = create_render_pass(&ctx, &target, kind)?;
         }
         renderer.pipelines = create_pipelines(
@@ -391,19 +391,41 @@ impl Renderer {
         )
     }
 
-    /// The plan of `frame` on this device for a target of `extent`.
-    pub fn plan(&self, frame: &FrameState, extent: vk::Extent2D, cull: bool) -> FramePlan {
-        plan::build(
+    /// The plan of `frame` on this device for a `width × height` target, checked: a frame this
+    /// renderer cannot draw (a rule of stages and methods, a texture it does not have, more
+    /// instances than a storage buffer holds) is refused before anything is acquired or
+    /// recorded for it.
+    pub fn plan(
+        &self,
+        frame: &FrameState,
+        (width, height): (u32, u32),
+        cull: bool,
+    ) -> Result<FramePlan> {
+        plan::checked(
             frame,
             &self.mesh_info,
-            &PlanOptions {
-                width: extent.width,
-                height: extent.height,
-                clip_distance: self.ctx.shader_clip_distance,
-                cull,
-                method: self.options.method,
-            },
+            &self.plan_options((width, height), cull),
         )
+    }
+
+    fn plan_options(&self, (width, height): (u32, u32), cull: bool) -> PlanOptions {
+        PlanOptions {
+            width,
+            height,
+            clip_distance: self.ctx.shader_clip_distance,
+            cull,
+            method: self.options.method,
+            reflection_scale: self.options.reflection_scale,
+            stencil_readback: self.target.stencil_readback,
+            timestamps_in_passes: true,
+            max_instances: self.max_instances(),
+            textures: self.textures.len() as u32,
+        }
+    }
+
+    /// Refuses a frame this renderer does not draw ([`plan::check`]), without planning it.
+    pub fn check(&self, frame: &FrameState) -> Result<()> {
+        plan::check(frame, &self.plan_options((1, 1), true))
     }
 
     /// The most instances one frame's storage buffer holds on this device.
@@ -411,35 +433,24 @@ impl Renderer {
         FramePlan::instances_within(self.ctx.properties.limits.max_storage_buffer_range as u64)
     }
 
-    /// Refuses a frame this renderer cannot draw (a texture it does not have, more instances
-    /// than a storage buffer holds) before anything is acquired or recorded for it.
-    pub fn check(&self, frame: &FrameState, plan: &FramePlan) -> Result<()> {
-        frame.check_textures(self.textures.len())?;
-        plan.check_instances(self.max_instances())
-    }
-
-    /// Records `plan` (made from `frame` by [`Renderer::plan`]) into `framebuffers`. `slot`
-    /// (below the renderer's frames in flight) picks the uniforms and instances this frame
-    /// writes; the caller guarantees that the frame that last used it has finished. With `marks`,
-    /// four timestamps are written: after the wait for the output (colour-attachment output,
-    /// the stage a swapchain acquire blocks), at the end of the mask and reflection draws, at the
-    /// end of the rough reflection's pyramid, and at the frame's end.
+    /// Records `plan` (made by [`Renderer::plan`] for the framebuffers' size) into
+    /// `framebuffers`. `slot` (below the renderer's frames in flight) picks the uniforms and
+    /// instances this frame writes; the caller guarantees that the frame that last used it has
+    /// finished. With `marks`, the plan's timestamps are written.
     pub fn record(
         &mut self,
         cmd: vk::CommandBuffer,
         framebuffers: &Framebuffers,
-        frame: &FrameState,
         plan: &FramePlan,
         slot: usize,
         marks: Option<TimestampMarks>,
     ) -> Result<()> {
         assert!(slot < self.slots.len(), "frame slot out of range");
-        self.check(frame, plan)?;
         let held = (self.slots[slot].worlds, self.slots[slot].capacity);
         if let Some((worlds, capacity)) = plan.grown_sizes(held, self.max_instances())? {
             self.grow_slot(slot, worlds, capacity)?;
         }
-        self.write_slot(slot, frame, plan, framebuffers.extent);
+        self.write_slot(slot, plan);
         let recorder = FrameRecorder {
             renderer: self,
             cmd,
@@ -454,38 +465,22 @@ impl Renderer {
                     .device
                     .cmd_reset_query_pool(cmd, m.pool, m.first, MARKS);
             }
-            recorder.mark(0, vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT);
         }
         recorder.record(plan);
-        recorder.mark(3, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
         Ok(())
     }
 
     /// The world blocks and the instances of the frame, into the slot's mapped buffer.
-    fn write_slot(
-        &mut self,
-        slot: usize,
-        frame: &FrameState,
-        plan: &FramePlan,
-        extent: vk::Extent2D,
-    ) {
+    fn write_slot(&mut self, slot: usize, plan: &FramePlan) {
         let stride = self.uniform_stride as usize;
         let offset = self.slots[slot].instances_offset as usize;
         let mapped = self.slots[slot].buffer.mapped_mut();
         for (i, world) in plan.worlds.iter().enumerate() {
-            let world = WorldUniforms {
-                target_size: target_size(extent.width, extent.height),
-                ..*world
-            };
             mapped[i * stride..i * stride + std::mem::size_of::<WorldUniforms>()]
-                .copy_from_slice(bytemuck::bytes_of(&world));
+                .copy_from_slice(bytemuck::bytes_of(world));
         }
-        let size = std::mem::size_of::<InstanceData>();
-        let instances: &mut [InstanceData] =
-            bytemuck::cast_slice_mut(&mut mapped[offset..offset + plan.instance_count() * size]);
-        for (dst, src) in instances.iter_mut().zip(plan.instances(frame)) {
-            *dst = *src;
-        }
+        let instances = bytemuck::cast_slice(&plan.instances);
+        mapped[offset..offset + instances.len()].copy_from_slice(instances);
     }
 
     /// The clip method stage 4 uses for `frame` on this device (`None`: nothing reflected).

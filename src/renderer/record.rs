@@ -1,6 +1,6 @@
-//! Recording one frame's plan into a command buffer: its passes, with their clears, viewports
-//! and scissors (the texture method's reflection pass at its texture's size), and its draws,
-//! binding only what changes from one draw to the next.
+//! Recording one frame's plan into a command buffer: each pass begun on its target with the
+//! plan's size and clears, its draws binding only what changes from one draw to the next, the
+//! pyramid's downsample passes, and the plan's timestamps where it places them.
 
 use ash::vk;
 
@@ -8,7 +8,7 @@ use super::Renderer;
 use crate::culling::PixelRect;
 use crate::plan::bound::Bound;
 use crate::plan::meshes::index_range;
-use crate::plan::{self, FramePlan, Geometry, PassKind};
+use crate::plan::{self, FramePlan, Geometry, Moment, PassKind, PassPlan, Timestamp};
 use crate::vk::framebuffers::Framebuffers;
 use crate::vk::passes::whole_viewport;
 use crate::vk::timing::TimestampMarks;
@@ -24,107 +24,99 @@ pub(super) struct FrameRecorder<'a> {
 }
 
 impl FrameRecorder<'_> {
-    /// Writes timestamp `index` of the frame, if it is timed.
-    pub(super) fn mark(&self, index: u32, stage: vk::PipelineStageFlags) {
-        if let Some(m) = self.marks {
+    /// Writes the plan's timestamps at `at`, if the frame is timed.
+    fn mark(&self, timestamps: &[Timestamp], at: Moment) {
+        let Some(m) = self.marks else { return };
+        // The frame's start waits for its output (a window's acquired image) at colour output;
+        // every other mark, for the work before it.
+        let stage = if at == Moment::FrameStart {
+            vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT
+        } else {
+            vk::PipelineStageFlags::BOTTOM_OF_PIPE
+        };
+        for t in timestamps.iter().filter(|t| t.at == at) {
             // SAFETY: the query was reset at the start of the frame.
             unsafe {
                 self.renderer.ctx.device.cmd_write_timestamp(
                     self.cmd,
                     stage,
                     m.pool,
-                    m.first + index,
+                    m.first + t.index,
                 );
             }
         }
     }
 
     pub(super) fn record(&self, plan: &FramePlan) {
-        let device = &self.renderer.ctx.device;
-        let frame_extent = self.framebuffers.extent;
-        let mut reflection_marked = false;
-        for pass in &plan.passes {
-            // The texture method's reflection pass draws at the texture's size, its scissors
-            // scaled from the frame's; its stencil starts at 1, inside the mask everywhere.
-            let texture = pass.kind == PassKind::ReflectionTexture;
-            let extent = match (texture, self.framebuffers.reflection_extent) {
-                (true, Some(extent)) => extent,
-                _ => frame_extent,
-            };
-            let full = PixelRect::full(extent.width, extent.height);
-            let scale = |r: PixelRect| {
-                if texture {
-                    r.scaled(
-                        (frame_extent.width, frame_extent.height),
-                        (extent.width, extent.height),
-                    )
-                } else {
-                    r
+        let marks = &plan.timestamps;
+        self.mark(marks, Moment::FrameStart);
+        for (index, pass) in plan.passes.iter().enumerate() {
+            self.mark(marks, Moment::BeforePass(index));
+            if pass.kind == PassKind::Downsample {
+                if let Some(pyramid) = &self.framebuffers.pyramid {
+                    pyramid.record_level(
+                        &self.renderer.ctx,
+                        self.cmd,
+                        &self.renderer.pyramid,
+                        pass.level,
+                    );
                 }
-            };
-            let clears = [
-                vk::ClearValue {
-                    color: vk::ClearColorValue {
-                        float32: plan.clear_color,
-                    },
-                },
-                vk::ClearValue {
-                    depth_stencil: vk::ClearDepthStencilValue {
-                        depth: 1.0,
-                        stencil: u32::from(texture),
-                    },
-                },
-            ];
-            let begin = vk::RenderPassBeginInfo::default()
-                .render_pass(self.renderer.render_passes[pass.kind.index()])
-                .framebuffer(self.framebuffers.of(pass.kind))
-                .render_area(rect(full))
-                .clear_values(&clears);
-            let viewport = [whole_viewport(extent)];
-            // SAFETY: the command buffer is recording, outside a render pass.
-            unsafe {
-                device.cmd_begin_render_pass(self.cmd, &begin, vk::SubpassContents::INLINE);
-                device.cmd_set_viewport(self.cmd, 0, &viewport);
+            } else {
+                self.record_pass(plan, index, pass);
             }
-            let mut bound = Bound::default();
-            for (i, draw) in pass.draws.iter().enumerate() {
-                if pass.kind == PassKind::Single && i == pass.reflection_draws {
-                    self.end_reflection(&mut reflection_marked);
-                }
-                let scissor = draw.scissor.map_or(full, scale);
-                self.draw(draw, scissor, &mut bound);
-            }
-            if pass.kind == PassKind::Single && pass.draws.len() == pass.reflection_draws {
-                self.end_reflection(&mut reflection_marked);
-            }
-            // SAFETY: inside the render pass begun above.
-            unsafe { device.cmd_end_render_pass(self.cmd) };
-            match pass.kind {
-                PassKind::Reflection => self.end_reflection(&mut reflection_marked),
-                PassKind::ReflectionTexture => {
-                    self.mark(1, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
-                    if plan.blur {
-                        if let Some(pyramid) = &self.framebuffers.pyramid {
-                            pyramid.record(&self.renderer.ctx, self.cmd, &self.renderer.pyramid);
-                        }
-                    }
-                    self.mark(2, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
-                    reflection_marked = true;
-                }
-                _ => {}
-            }
+            self.mark(marks, Moment::AfterPass(index));
         }
-        self.end_reflection(&mut reflection_marked);
     }
 
-    /// Marks the reflection's end, once, and the pyramid's at the same point (this frame has
-    /// none).
-    fn end_reflection(&self, marked: &mut bool) {
-        if !*marked {
-            self.mark(1, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
-            self.mark(2, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
-            *marked = true;
+    fn record_pass(&self, plan: &FramePlan, index: usize, pass: &PassPlan) {
+        let device = &self.renderer.ctx.device;
+        let extent = vk::Extent2D {
+            width: pass.size.0,
+            height: pass.size.1,
+        };
+        let full = PixelRect::full(extent.width, extent.height);
+        let clears = [
+            vk::ClearValue {
+                color: vk::ClearColorValue {
+                    float32: pass.clears.color,
+                },
+            },
+            vk::ClearValue {
+                depth_stencil: vk::ClearDepthStencilValue {
+                    depth: pass.clears.depth,
+                    stencil: pass.clears.stencil,
+                },
+            },
+        ];
+        let begin = vk::RenderPassBeginInfo::default()
+            .render_pass(self.renderer.render_passes[pass.kind.index()])
+            .framebuffer(self.framebuffers.of(pass.kind))
+            .render_area(rect(full))
+            .clear_values(&clears);
+        let viewport = [whole_viewport(extent)];
+        // SAFETY: the command buffer is recording, outside a render pass.
+        unsafe {
+            device.cmd_begin_render_pass(self.cmd, &begin, vk::SubpassContents::INLINE);
+            device.cmd_set_viewport(self.cmd, 0, &viewport);
         }
+        let mut bound = Bound::default();
+        for (i, draw) in pass.draws.iter().enumerate() {
+            self.mark(
+                &plan.timestamps,
+                Moment::InPass {
+                    pass: index,
+                    draw: i,
+                },
+            );
+            self.draw(draw, draw.scissor.unwrap_or(full), &mut bound);
+        }
+        let end = Moment::InPass {
+            pass: index,
+            draw: pass.draws.len(),
+        };
+        self.mark(&plan.timestamps, end);
+        // SAFETY: inside the render pass begun above.
+        unsafe { device.cmd_end_render_pass(self.cmd) };
     }
 
     fn draw(&self, draw: &plan::Draw, scissor: PixelRect, bound: &mut Bound) {

@@ -14,7 +14,7 @@ use crate::Result;
 /// A framebuffer for each pass, drawing into one output image with shared [`RenderTargets`].
 pub struct Framebuffers {
     /// Indexed by [`PassKind::index`].
-    framebuffers: [vk::Framebuffer; PassKind::ALL.len()],
+    framebuffers: [vk::Framebuffer; PassKind::SCENE.len()],
     /// The reflection texture's, where the texture method has one.
     pub reflection_extent: Option<vk::Extent2D>,
     /// The passes of the reflection texture's pyramid, where there is one: handles the
@@ -28,20 +28,20 @@ impl Framebuffers {
     pub fn new(
         ctx: &Arc<Context>,
         target: &TargetFormat,
-        render_passes: &[vk::RenderPass; PassKind::ALL.len()],
+        render_passes: &[vk::RenderPass; PassKind::SCENE.len()],
         targets: &RenderTargets,
         output: vk::ImageView,
     ) -> Result<Self> {
         let (attachments, reflection) = (&targets.attachments, &targets.reflection);
         let extent = attachments.extent;
         let mut this = Framebuffers {
-            framebuffers: [vk::Framebuffer::null(); PassKind::ALL.len()],
+            framebuffers: [vk::Framebuffer::null(); PassKind::SCENE.len()],
             reflection_extent: reflection.as_ref().map(|r| r.extent),
             pyramid: reflection.as_ref().map(|r| r.levels.passes.clone()),
             extent,
             ctx: ctx.clone(),
         };
-        for kind in PassKind::ALL {
+        for kind in PassKind::SCENE {
             let (views, extent) = if kind == PassKind::ReflectionTexture {
                 match reflection {
                     Some(reflection) => (reflection.views(), reflection.extent),

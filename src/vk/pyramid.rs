@@ -28,13 +28,10 @@ pub fn mip_levels(extent: vk::Extent2D) -> u32 {
     crate::gloss::pyramid_levels(extent.width, extent.height)
 }
 
-/// The size of level `level` of an image of `extent` (Vulkan's rule: halved, rounded down, at
-/// least one texel).
+/// The size of level `level` of an image of `extent` ([`crate::gloss::level_size`]).
 pub fn level_extent(extent: vk::Extent2D, level: u32) -> vk::Extent2D {
-    vk::Extent2D {
-        width: (extent.width >> level).max(1),
-        height: (extent.height >> level).max(1),
-    }
+    let (width, height) = crate::gloss::level_size((extent.width, extent.height), level);
+    vk::Extent2D { width, height }
 }
 
 /// Made once per renderer; destroyed by it after every target that used it.
@@ -249,38 +246,47 @@ impl PyramidLevels {
 }
 
 impl LevelPasses {
-    /// Records the passes that draw every level below the first, each from the one above.
-    pub fn record(&self, ctx: &Context, cmd: vk::CommandBuffer, pipeline: &PyramidPipeline) {
+    /// Records the pass that draws level `level` (from 1) from the one above it.
+    pub fn record_level(
+        &self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        pipeline: &PyramidPipeline,
+        level: u32,
+    ) {
         let device = &ctx.device;
-        for (k, (&framebuffer, &set)) in self.framebuffers.iter().zip(&self.sets).enumerate() {
-            let extent = level_extent(self.extent, k as u32 + 1);
-            let area = vk::Rect2D {
-                offset: vk::Offset2D::default(),
-                extent,
-            };
-            let begin = vk::RenderPassBeginInfo::default()
-                .render_pass(pipeline.render_pass)
-                .framebuffer(framebuffer)
-                .render_area(area);
-            let viewport = [whole_viewport(extent)];
-            // SAFETY: recording outside a render pass; the framebuffer, set and pipeline live
-            // as long as the target and the renderer.
-            unsafe {
-                device.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE);
-                device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline.pipeline);
-                device.cmd_set_viewport(cmd, 0, &viewport);
-                device.cmd_set_scissor(cmd, 0, &[area]);
-                device.cmd_bind_descriptor_sets(
-                    cmd,
-                    vk::PipelineBindPoint::GRAPHICS,
-                    pipeline.layout,
-                    0,
-                    &[set],
-                    &[],
-                );
-                device.cmd_draw(cmd, 3, 1, 0, 0);
-                device.cmd_end_render_pass(cmd);
-            }
+        let k = (level as usize).wrapping_sub(1);
+        let (Some(&framebuffer), Some(&set)) = (self.framebuffers.get(k), self.sets.get(k)) else {
+            debug_assert!(false, "the plan's level {level} is not among the target's");
+            return;
+        };
+        let extent = level_extent(self.extent, level);
+        let area = vk::Rect2D {
+            offset: vk::Offset2D::default(),
+            extent,
+        };
+        let begin = vk::RenderPassBeginInfo::default()
+            .render_pass(pipeline.render_pass)
+            .framebuffer(framebuffer)
+            .render_area(area);
+        let viewport = [whole_viewport(extent)];
+        // SAFETY: recording outside a render pass; the framebuffer, set and pipeline live as
+        // long as the target and the renderer.
+        unsafe {
+            device.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE);
+            device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline.pipeline);
+            device.cmd_set_viewport(cmd, 0, &viewport);
+            device.cmd_set_scissor(cmd, 0, &[area]);
+            device.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                pipeline.layout,
+                0,
+                &[set],
+                &[],
+            );
+            device.cmd_draw(cmd, 3, 1, 0, 0);
+            device.cmd_end_render_pass(cmd);
         }
     }
 }

@@ -4,7 +4,6 @@
 
 use std::num::NonZeroU64;
 
-use crate::frame::FrameState;
 use crate::gpu_data::{InstanceData, WorldUniforms};
 use crate::plan::{FramePlan, World};
 use crate::Result;
@@ -36,8 +35,6 @@ pub(super) struct FrameData {
     /// The texture method's reflection texture (the ground texture where there is none: a valid
     /// view the stencil method never samples there), and its sampler.
     reflection: (wgpu::TextureView, wgpu::Sampler),
-    /// [`WorldUniforms::target_size`] of the frame's target.
-    target_size: [f32; 4],
 }
 
 fn align(value: u64, alignment: u64) -> u64 {
@@ -65,7 +62,6 @@ impl FrameData {
         textures: Vec<wgpu::TextureView>,
         sampler: wgpu::Sampler,
         reflection: (wgpu::TextureView, wgpu::Sampler),
-        (width, height): (u32, u32),
     ) -> FrameData {
         let limits = device.limits();
         let uniform_stride = align(
@@ -89,7 +85,6 @@ impl FrameData {
             textures,
             sampler,
             reflection,
-            target_size: crate::gpu_data::target_size(width, height),
         };
         data.grow(device, INITIAL_WORLDS, INITIAL_INSTANCES);
         data
@@ -187,10 +182,8 @@ impl FrameData {
         &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
-        frame: &FrameState,
         plan: &FramePlan,
     ) -> Result<()> {
-        frame.check_textures(self.textures.len())?;
         let needed = plan.instance_count();
         let max_instances =
             FramePlan::instances_within(device.limits().max_storage_buffer_binding_size);
@@ -205,17 +198,11 @@ impl FrameData {
         self.staging.clear();
         self.staging.resize(offset + needed * instance_size, 0);
         for (i, world) in plan.worlds.iter().enumerate() {
-            let world = WorldUniforms {
-                target_size: self.target_size,
-                ..webgpu_clip(world)
-            };
+            let world = webgpu_clip(world);
             self.staging[i * stride..i * stride + std::mem::size_of::<WorldUniforms>()]
                 .copy_from_slice(bytemuck::bytes_of(&world));
         }
-        for (i, instance) in plan.instances(frame).enumerate() {
-            let at = offset + i * instance_size;
-            self.staging[at..at + instance_size].copy_from_slice(bytemuck::bytes_of(instance));
-        }
+        self.staging[offset..].copy_from_slice(bytemuck::cast_slice(&plan.instances));
         queue.write_buffer(&self.buffer, 0, &self.staging);
         Ok(())
     }
@@ -224,6 +211,11 @@ impl FrameData {
     /// draws into the reflection texture, whose group names the ground texture in its place.
     pub(super) fn group(&self, texture: u32, drawing_reflection: bool) -> &wgpu::BindGroup {
         &self.groups[texture as usize][usize::from(drawing_reflection)]
+    }
+
+    /// How many mirror textures the renderer has.
+    pub(super) fn textures(&self) -> usize {
+        self.textures.len()
     }
 
     /// The dynamic offset of `world`'s block.

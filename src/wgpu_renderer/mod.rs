@@ -217,7 +217,6 @@ impl WgpuRenderer {
                 .collect(),
             sampler,
             (reflection_view, reflection_sampler),
-            (settings.width, settings.height),
         );
 
         let buffer = |label, contents: &[u8], usage| {
@@ -356,9 +355,10 @@ impl WgpuRenderer {
         frame.clip_method(false)
     }
 
-    /// The plan [`WgpuRenderer::render_frame`] executes for `frame`.
-    pub fn plan(&self, frame: &FrameState) -> FramePlan {
-        plan::build(
+    /// The plan [`WgpuRenderer::render_frame`] executes for `frame`, checked: a frame this
+    /// renderer cannot draw is refused before anything is written for it.
+    pub fn plan(&self, frame: &FrameState) -> Result<FramePlan> {
+        plan::checked(
             frame,
             &self.mesh_info,
             &PlanOptions {
@@ -367,6 +367,14 @@ impl WgpuRenderer {
                 clip_distance: false,
                 cull: self.cull,
                 method: self.settings.render.method,
+                reflection_scale: self.settings.render.reflection_scale,
+                stencil_readback: self.settings.stencil_readback,
+                // WebGPU writes timestamps where passes begin and end only.
+                timestamps_in_passes: false,
+                max_instances: FramePlan::instances_within(
+                    self.device.limits().max_storage_buffer_binding_size,
+                ),
+                textures: self.frame_data.textures() as u32,
             },
         )
     }
@@ -376,16 +384,15 @@ impl WgpuRenderer {
         let _scope = self.validation.enter();
         self.check_lost()?;
         let planning = Instant::now();
-        let plan = self.plan(frame);
+        let plan = self.plan(frame)?;
         let plan_ms = planning.elapsed().as_secs_f64() * 1e3;
         let started = Instant::now();
-        self.frame_data
-            .write(&self.device, &self.queue, frame, &plan)?;
+        self.frame_data.write(&self.device, &self.queue, &plan)?;
         let mut encoder = self.device.create_command_encoder(&Default::default());
         self.record_passes(&mut encoder, &plan)?;
         self.targets.copy_out(&mut encoder);
         if let Some(t) = &self.timestamps {
-            t.resolve(&mut encoder);
+            t.resolve(&mut encoder, &plan.timestamps);
         }
         self.queue.submit([encoder.finish()]);
         let cpu_ms = started.elapsed().as_secs_f64() * 1e3;
@@ -394,8 +401,8 @@ impl WgpuRenderer {
         let read = self.targets.read(&self.device);
         self.check_lost()?;
         let (color, stencil) = read?;
-        let gpu_ms = match &self.timestamps {
-            Some(t) => Some(t.read(&self.device)?),
+        let times = match &self.timestamps {
+            Some(t) => Some(t.read(&self.device, &plan.timestamps)?),
             None => None,
         };
         self.check_validation()?;
@@ -406,8 +413,8 @@ impl WgpuRenderer {
                 plan_ms,
                 cpu_ms,
                 frame_ms: started.elapsed().as_secs_f64() * 1e3,
-                gpu_ms,
-                passes: None,
+                gpu_ms: times.map(|(total, _)| total),
+                passes: times.and_then(|(_, passes)| passes),
             },
             stats: plan.stats,
         })

@@ -80,29 +80,38 @@ impl Pyramid {
         Pyramid { pipeline, groups }
     }
 
-    /// Records the passes that draw every level of `levels` below the first.
-    pub(super) fn record(&self, encoder: &mut wgpu::CommandEncoder, levels: &[wgpu::TextureView]) {
-        for (group, level) in self.groups.iter().zip(&levels[1..]) {
-            let mut rpass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("pyramid level"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: level,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        // Every texel is drawn; WebGPU has no "don't care" load.
-                        load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: None,
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            rpass.set_pipeline(&self.pipeline);
-            rpass.set_bind_group(0, group, &[]);
-            rpass.draw(0..3, 0..1);
-        }
+    /// Records the pass that draws level `level` (from 1) of `levels` from the one above it.
+    pub(super) fn record_level(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        levels: &[wgpu::TextureView],
+        level: u32,
+        timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
+    ) {
+        let k = level as usize;
+        let (Some(group), Some(view)) = (self.groups.get(k.wrapping_sub(1)), levels.get(k)) else {
+            debug_assert!(false, "the plan's level {level} is not among the target's");
+            return;
+        };
+        let mut rpass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("pyramid level"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    // Every texel is drawn; WebGPU has no "don't care" load.
+                    load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        rpass.set_pipeline(&self.pipeline);
+        rpass.set_bind_group(0, group, &[]);
+        rpass.draw(0..3, 0..1);
     }
 }

@@ -1,11 +1,12 @@
-//! Executing a [`FramePlan`] on wgpu: one render pass per planned pass with the plan's load and
-//! store operations, one `draw_indexed` of an instance range per planned draw, binding only what
-//! changes from one draw to the next (the model is the Vulkan renderer's `FrameRecorder`).
+//! Executing a [`FramePlan`] on wgpu: one render pass per planned pass on its target with the
+//! plan's size, operations and clears, one `draw_indexed` of an instance range per planned draw,
+//! binding only what changes from one draw to the next (the model is the Vulkan renderer's
+//! `FrameRecorder`), and the plan's timestamps where passes begin and end.
 
 use crate::culling::PixelRect;
 use crate::plan::bound::Bound;
 use crate::plan::meshes::index_range;
-use crate::plan::{self, FramePlan, Geometry, LoadOp, PassKind, StoreOp};
+use crate::plan::{self, FramePlan, Geometry, LoadOp, Moment, PassKind, PassPlan, StoreOp};
 use crate::{Error, Result};
 
 use super::WgpuRenderer;
@@ -25,6 +26,14 @@ fn store(op: StoreOp) -> wgpu::StoreOp {
     }
 }
 
+/// The attachments of a scene pass.
+struct Attachments<'a> {
+    color: &'a wgpu::TextureView,
+    resolve: Option<&'a wgpu::TextureView>,
+    color_store: wgpu::StoreOp,
+    depth: &'a wgpu::TextureView,
+}
+
 impl WgpuRenderer {
     /// Records the plan's passes into `encoder`; the frame's data must have been written.
     pub(super) fn record_passes(
@@ -32,105 +41,132 @@ impl WgpuRenderer {
         encoder: &mut wgpu::CommandEncoder,
         plan: &FramePlan,
     ) -> Result<()> {
-        let c = plan.clear_color;
-        let clear = wgpu::Color {
+        for (index, pass) in plan.passes.iter().enumerate() {
+            let at = |moment: Moment| {
+                plan.timestamps
+                    .iter()
+                    .find(|s| s.at == moment)
+                    .map(|s| s.index)
+            };
+            let begins =
+                at(Moment::BeforePass(index)).or(at(Moment::FrameStart).filter(|_| index == 0));
+            let ends = at(Moment::AfterPass(index));
+            let timestamps = match &self.timestamps {
+                Some(t) if begins.is_some() || ends.is_some() => {
+                    Some(wgpu::RenderPassTimestampWrites {
+                        query_set: &t.queries,
+                        beginning_of_pass_write_index: begins,
+                        end_of_pass_write_index: ends,
+                    })
+                }
+                _ => None,
+            };
+            if pass.kind == PassKind::Downsample {
+                let (Some(r), Some(pyramid)) = (&self.targets.reflection, &self.pyramid) else {
+                    return Err(Error::Unsupported(
+                        "wgpu: a downsample pass without a pyramid".into(),
+                    ));
+                };
+                pyramid.record_level(encoder, &r.levels, pass.level, timestamps);
+                continue;
+            }
+            let attachments = self.attachments(pass)?;
+            let mut rpass = self.begin(encoder, pass, &attachments, timestamps);
+            let mut bound = Bound::default();
+            let drawing_reflection = pass.kind == PassKind::ReflectionTexture;
+            let full = PixelRect::full(pass.size.0, pass.size.1);
+            for draw in &pass.draws {
+                let scissor = draw.scissor.unwrap_or(full);
+                self.draw(&mut rpass, draw, scissor, drawing_reflection, &mut bound)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The views a scene pass draws into: the reflection texture's (resolved into its first
+    /// level where multisampled) or the frame's (resolved into the output at the frame's end).
+    fn attachments(&self, pass: &PassPlan) -> Result<Attachments<'_>> {
+        let targets = &self.targets;
+        if pass.kind.target() == plan::TargetKind::ReflectionTexture {
+            let Some(r) = &targets.reflection else {
+                return Err(Error::Unsupported(
+                    "wgpu: a reflection-texture pass without its target".into(),
+                ));
+            };
+            let (color, resolve, color_store) = match &r.multisampled {
+                Some(ms) => (ms, Some(&r.levels[0]), wgpu::StoreOp::Discard),
+                None => (&r.levels[0], None, wgpu::StoreOp::Store),
+            };
+            return Ok(Attachments {
+                color,
+                resolve,
+                color_store,
+                depth: &r.depth_view,
+            });
+        }
+        // A multisampled final pass resolves into the output; its samples are needed no further.
+        let (color, resolve, color_store) = match &targets.multisampled {
+            Some(ms) if pass.kind.is_final() => {
+                (ms, Some(&targets.output_view), wgpu::StoreOp::Discard)
+            }
+            Some(ms) => (ms, None, store(pass.ops.color.1)),
+            None => (&targets.output_view, None, store(pass.ops.color.1)),
+        };
+        Ok(Attachments {
+            color,
+            resolve,
+            color_store,
+            depth: &targets.depth_view,
+        })
+    }
+
+    fn begin<'e>(
+        &self,
+        encoder: &'e mut wgpu::CommandEncoder,
+        pass: &PassPlan,
+        attachments: &Attachments<'_>,
+        timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
+    ) -> wgpu::RenderPass<'e> {
+        let (ops, clears) = (&pass.ops, &pass.clears);
+        let c = clears.color;
+        let color = wgpu::Color {
             r: c[0] as f64,
             g: c[1] as f64,
             b: c[2] as f64,
             a: c[3] as f64,
         };
-        let frame_size = (self.settings.width, self.settings.height);
-        let targets = &self.targets;
-        let pass_count = plan.passes.len();
-        for (index, pass) in plan.passes.iter().enumerate() {
-            let ops = pass.kind.ops(self.settings.stencil_readback);
-            // The texture method's reflection pass draws into its own target, resolved into the
-            // texture the ground samples, its scissors scaled from the frame's; its stencil
-            // starts at 1, inside the mask everywhere.
-            let reflection = match (pass.kind, &targets.reflection) {
-                (PassKind::ReflectionTexture, Some(r)) => Some(r),
-                (PassKind::ReflectionTexture, None) => {
-                    return Err(Error::Unsupported(
-                        "wgpu: a reflection-texture pass without its target".into(),
-                    ))
-                }
-                _ => None,
-            };
-            let size = reflection.map_or(frame_size, |r| (r.width, r.height));
-            let full = PixelRect::full(size.0, size.1);
-            // A multisampled final pass resolves into the output; its samples are needed no
-            // further.
-            let (view, resolve_target, color_store) = match (reflection, &targets.multisampled) {
-                (Some(r), _) => match &r.multisampled {
-                    Some(ms) => (ms, Some(&r.levels[0]), wgpu::StoreOp::Discard),
-                    None => (&r.levels[0], None, wgpu::StoreOp::Store),
+        encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some(match pass.kind {
+                PassKind::Single => "single pass",
+                PassKind::Reflection => "reflection pass",
+                PassKind::Composition => "composition pass",
+                PassKind::ReflectionTexture => "reflection texture pass",
+                PassKind::Downsample => "pyramid level",
+            }),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: attachments.color,
+                depth_slice: None,
+                resolve_target: attachments.resolve,
+                ops: wgpu::Operations {
+                    load: load(ops.color.0, color),
+                    store: attachments.color_store,
                 },
-                (None, Some(ms)) if pass.kind.is_final() => {
-                    (ms, Some(&targets.output_view), wgpu::StoreOp::Discard)
-                }
-                (None, Some(ms)) => (ms, None, store(ops.color.1)),
-                (None, None) => (&targets.output_view, None, store(ops.color.1)),
-            };
-            let depth_view = reflection.map_or(&targets.depth_view, |r| &r.depth_view);
-            // Only the frame's total is timed: splitting it where the reflection ends would take
-            // a timestamp inside a pass in stages 1–3, beyond WebGPU (wgpu's native
-            // TIMESTAMP_QUERY_INSIDE_PASSES).
-            let timestamp_writes =
-                self.timestamps
-                    .as_ref()
-                    .map(|t| wgpu::RenderPassTimestampWrites {
-                        query_set: &t.queries,
-                        beginning_of_pass_write_index: (index == 0).then_some(0),
-                        end_of_pass_write_index: (index + 1 == pass_count).then_some(1),
-                    });
-            let mut rpass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some(match pass.kind {
-                    PassKind::Single => "single pass",
-                    PassKind::Reflection => "reflection pass",
-                    PassKind::Composition => "composition pass",
-                    PassKind::ReflectionTexture => "reflection texture pass",
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: attachments.depth,
+                depth_ops: Some(wgpu::Operations {
+                    load: load(ops.depth.0, clears.depth),
+                    store: store(ops.depth.1),
                 }),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view,
-                    depth_slice: None,
-                    resolve_target,
-                    ops: wgpu::Operations {
-                        load: load(ops.color.0, clear),
-                        store: color_store,
-                    },
-                })],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: depth_view,
-                    depth_ops: Some(wgpu::Operations {
-                        load: load(ops.depth.0, 1.0),
-                        store: store(ops.depth.1),
-                    }),
-                    stencil_ops: Some(wgpu::Operations {
-                        load: load(ops.stencil.0, u32::from(reflection.is_some())),
-                        store: store(ops.stencil.1),
-                    }),
+                stencil_ops: Some(wgpu::Operations {
+                    load: load(ops.stencil.0, clears.stencil),
+                    store: store(ops.stencil.1),
                 }),
-                timestamp_writes,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            let mut bound = Bound::default();
-            for draw in &pass.draws {
-                let scissor = draw.scissor.map_or(full, |s| {
-                    if reflection.is_some() {
-                        s.scaled(frame_size, size)
-                    } else {
-                        s
-                    }
-                });
-                self.draw(&mut rpass, draw, scissor, reflection.is_some(), &mut bound)?;
-            }
-            drop(rpass);
-            if let (Some(r), Some(pyramid), true) = (reflection, &self.pyramid, plan.blur) {
-                pyramid.record(encoder, &r.levels);
-            }
-        }
-        Ok(())
+            }),
+            timestamp_writes,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        })
     }
 
     fn draw(

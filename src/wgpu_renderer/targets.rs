@@ -4,7 +4,8 @@
 use image::{GrayImage, RgbaImage};
 
 use super::{wgpu_error, WgpuSettings, DEPTH_FORMAT, OUTPUT_FORMAT};
-use crate::plan::ReflectionMethod;
+use crate::capture::PassTimes;
+use crate::plan::{self, ReflectionMethod, Timestamp};
 use crate::Result;
 
 pub(super) struct Targets {
@@ -33,8 +34,6 @@ pub(super) struct ReflectionTargets {
     /// One view per level: the first is drawn by the reflection pass, the rest by the pyramid.
     pub(super) levels: Vec<wgpu::TextureView>,
     pub(super) depth_view: wgpu::TextureView,
-    pub(super) width: u32,
-    pub(super) height: u32,
 }
 
 /// A single-level 2D texture of `size` to draw into (or sample, as `usage` says).
@@ -169,8 +168,6 @@ impl Targets {
                     settings.samples,
                     wgpu::TextureUsages::RENDER_ATTACHMENT,
                 ),
-                width,
-                height,
             }
         });
         Targets {
@@ -247,7 +244,7 @@ impl Targets {
     }
 }
 
-/// Two timestamps a frame: the start of its first pass and the end of its last.
+/// The frame's timestamps ([`plan::TIMESTAMPS`]), written where the plan places them.
 pub(super) struct Timestamps {
     pub(super) queries: wgpu::QuerySet,
     resolve: wgpu::Buffer,
@@ -255,35 +252,54 @@ pub(super) struct Timestamps {
     period_ns: f32,
 }
 
+const TIMESTAMP_BYTES: u64 = 8 * plan::TIMESTAMPS as u64;
+
 impl Timestamps {
     pub(super) fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Timestamps {
         Timestamps {
             queries: device.create_query_set(&wgpu::QuerySetDescriptor {
                 label: Some("frame timestamps"),
                 ty: wgpu::QueryType::Timestamp,
-                count: 2,
+                count: plan::TIMESTAMPS,
             }),
             resolve: device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("timestamp resolve"),
-                size: 16,
+                size: TIMESTAMP_BYTES,
                 usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
                 mapped_at_creation: false,
             }),
-            readback: readback_buffer(device, "timestamp read-back", 16),
+            readback: readback_buffer(device, "timestamp read-back", TIMESTAMP_BYTES),
             period_ns: queue.get_timestamp_period(),
         }
     }
 
-    pub(super) fn resolve(&self, encoder: &mut wgpu::CommandEncoder) {
-        encoder.resolve_query_set(&self.queries, 0..2, &self.resolve, 0);
-        encoder.copy_buffer_to_buffer(&self.resolve, 0, &self.readback, 0, 16);
+    /// Resolves the queries the frame wrote (the others hold nothing to resolve).
+    pub(super) fn resolve(&self, encoder: &mut wgpu::CommandEncoder, written: &[Timestamp]) {
+        for t in written {
+            encoder.resolve_query_set(&self.queries, t.index..t.index + 1, &self.resolve, 0);
+            let at = 8 * t.index as u64;
+            encoder.copy_buffer_to_buffer(&self.resolve, 0, &self.readback, at, 8);
+        }
     }
 
-    /// The frame's GPU milliseconds; waits for the frame.
-    pub(super) fn read(&self, device: &wgpu::Device) -> Result<f64> {
-        let bytes = read_rows(device, &self.readback, 16, 1)?;
-        let ticks: [u64; 2] = bytemuck::pod_read_unaligned(&bytes);
-        Ok(ticks[1].wrapping_sub(ticks[0]) as f64 * self.period_ns as f64 * 1e-6)
+    /// The frame's GPU milliseconds, and their split where every timestamp was written; waits
+    /// for the frame.
+    pub(super) fn read(
+        &self,
+        device: &wgpu::Device,
+        written: &[Timestamp],
+    ) -> Result<(f64, Option<PassTimes>)> {
+        let bytes = read_rows(device, &self.readback, TIMESTAMP_BYTES as u32, 1)?;
+        let ticks: [u64; plan::TIMESTAMPS as usize] = bytemuck::pod_read_unaligned(&bytes);
+        let ms = |a: usize, b: usize| {
+            ticks[b].wrapping_sub(ticks[a]) as f64 * self.period_ns as f64 * 1e-6
+        };
+        let split = (written.len() == plan::TIMESTAMPS as usize).then(|| PassTimes {
+            reflection_ms: ms(0, 1),
+            blur_ms: ms(1, 2),
+            main_ms: ms(2, 3),
+        });
+        Ok((ms(0, 3), split))
     }
 }
 

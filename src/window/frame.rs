@@ -52,8 +52,10 @@ impl WindowGpu {
         panel_textures.release(&ctx, slot_index, egui_renderer);
         // Planned and checked before an image is acquired: a refused frame leaves no image
         // acquired and never presented.
-        let plan = self.renderer.plan(frame_state, self.swapchain.extent, true);
-        self.renderer.check(frame_state, &plan)?;
+        let extent = self.swapchain.extent;
+        let plan = self
+            .renderer
+            .plan(frame_state, (extent.width, extent.height), true)?;
         if self.inject_out_of_date > 0 && self.inject_at_acquire {
             // As if the acquire had returned ERROR_OUT_OF_DATE_KHR: nothing was acquired.
             self.inject_out_of_date -= 1;
@@ -116,14 +118,8 @@ impl WindowGpu {
         let upload_ms = uploading.elapsed().as_secs_f64() * 1e3;
         let marks = self.timer.as_ref().map(|t| t.marks(slot_index));
         slot.timed = marks.is_some();
-        self.renderer.record(
-            cmd,
-            &self.framebuffers[image],
-            frame_state,
-            &plan,
-            slot_index,
-            marks,
-        )?;
+        self.renderer
+            .record(cmd, &self.framebuffers[image], &plan, slot_index, marks)?;
         let screenshot = want_screenshot && self.screenshot_buffer.is_some();
         if screenshot && !self.screenshot_with_panel {
             self.record_screenshot_copy(cmd, image, false);

@@ -56,6 +56,7 @@ pub fn panel(
     stats: &HudStats,
     (msaa_counts, anisotropy): (&[u32], bool),
     clip_method: &str,
+    refusal: Option<&str>,
 ) {
     egui::Window::new("planar-reflector")
         .default_pos([10.0, 10.0])
@@ -87,6 +88,12 @@ pub fn panel(
             ui.label(format!("reflection: {}", counts(&stats.plan.reflection)));
             ui.label(format!("main: {}", counts(&stats.plan.main)));
             ui.label(format!("reflection clipping: {clip_method}"));
+            if let Some(refusal) = refusal {
+                ui.colored_label(
+                    egui::Color32::from_rgb(255, 170, 60),
+                    format!("not drawn: {refusal}; the last accepted choices are"),
+                );
+            }
             ui.separator();
             ui.horizontal(|ui| {
                 ui.label("stage");

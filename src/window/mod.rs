@@ -184,6 +184,8 @@ pub fn run(options: WindowOptions) -> Result<WindowReport> {
         pending_textures: egui::TexturesDelta::default(),
         last_clip_method: None,
         probe_texture: None,
+        accepted: None,
+        refusal: None,
     };
     event_loop
         .run_app(&mut app)
@@ -231,6 +233,10 @@ struct App {
     last_clip_method: Option<&'static str>,
     /// The texture `upload_probe_every` loads; replacing it frees the previous one.
     probe_texture: Option<egui::TextureHandle>,
+    /// The last choices the plan accepted, drawn while the view's are refused.
+    accepted: Option<crate::frame_spec::FrameChoices>,
+    /// Why the view's choices are refused (the plan's line), shown in the panel.
+    refusal: Option<String>,
 }
 
 impl Drop for App {
@@ -294,13 +300,33 @@ impl App {
         // The frame is composed once: the panel shows its clip method, the GPU draws it. Its
         // shape is the swapchain's, which the surface may clamp away from the window's.
         let extent = gpu.swapchain.extent;
-        let frame_state = drawn_frame(
-            &self.state.current_scene(),
-            self.state.choices(),
-            self.options.spec.lod.as_ref(),
-            self.state.time,
-            (extent.width, extent.height),
-        );
+        let scene = self.state.current_scene();
+        let compose = |choices| {
+            drawn_frame(
+                &scene,
+                choices,
+                self.options.spec.lod.as_ref(),
+                self.state.time,
+                (extent.width, extent.height),
+            )
+        };
+        // The plan's rules are the command line's: choices it refuses (several mirrors in stages
+        // 1–3, say) are named in the panel, and the last accepted ones drawn meanwhile.
+        let mut frame_state = compose(self.state.choices());
+        match gpu.renderer.check(&frame_state) {
+            Ok(()) => {
+                self.accepted = Some(self.state.choices());
+                self.refusal = None;
+            }
+            Err(refused) => {
+                if self.refusal.is_none() {
+                    log::warn!("{refused}");
+                }
+                self.refusal = Some(refused.to_string());
+                let accepted = self.accepted.unwrap_or(self.options.spec.choices);
+                frame_state = compose(accepted);
+            }
+        }
         let method = gpu.renderer.clip_method(&frame_state);
         let clip_method = match (self.state.stage, method) {
             (Stage::Oblique, Some(m)) => m.name(),
@@ -319,6 +345,7 @@ impl App {
                     &self.hud,
                     (&supported_msaa, anisotropy),
                     clip_method,
+                    self.refusal.as_deref(),
                 );
                 let size = ui.ctx().content_rect().size();
                 mirror_panel::outline(ui.ctx(), &self.state, &frame_state, size);

@@ -7,6 +7,8 @@ use super::*;
 use crate::scene::{ClipChoice, Scene};
 use crate::teapot;
 
+mod passes;
+
 const WIDTH: u32 = 860;
 const HEIGHT: u32 = 540;
 
@@ -18,7 +20,7 @@ fn meshes() -> Vec<MeshInfo> {
     }]
 }
 
-fn plan_of(scene: &Scene, stage: Stage, time: f32, cull: bool) -> FramePlan {
+pub(super) fn plan_of(scene: &Scene, stage: Stage, time: f32, cull: bool) -> FramePlan {
     let frame = FrameState::new(scene, stage, time, WIDTH as f32 / HEIGHT as f32);
     plan_of_frame(&frame, cull)
 }
@@ -33,6 +35,7 @@ fn plan_of_frame(frame: &FrameState, cull: bool) -> FramePlan {
             clip_distance: true,
             cull,
             method: ReflectionMethod::Stencil,
+            ..PlanOptions::new(0, 0)
         },
     )
 }
@@ -118,35 +121,6 @@ fn each_stage_has_the_seeds_passes_and_draw_order() {
 }
 
 #[test]
-fn the_reflection_part_is_counted_for_the_timestamp() {
-    let scene = Scene::default();
-    let stencil = plan_of(&scene, Stage::Stencil, 1.4, true);
-    assert_eq!(stencil.passes[0].reflection_draws, 2);
-    let oblique = plan_of(&scene, Stage::Oblique, 1.4, true);
-    assert_eq!(oblique.passes[0].reflection_draws, 2);
-    assert_eq!(oblique.passes[1].reflection_draws, 0);
-}
-
-#[test]
-fn pass_operations_are_the_cheapest_that_work() {
-    for readback in [false, true] {
-        for kind in PassKind::ALL {
-            let ops = kind.ops(readback);
-            assert_eq!(ops.depth.1, StoreOp::DontCare, "depth is never stored");
-            assert_eq!(ops.depth.0, LoadOp::Clear, "every pass clears depth");
-            let stencil_kept = ops.stencil.1 == StoreOp::Store;
-            // The reflection texture's stencil is its own, never read back.
-            let read_back = readback && kind != PassKind::ReflectionTexture;
-            assert_eq!(stencil_kept, read_back, "{kind:?}");
-        }
-    }
-    assert_eq!(PassKind::Composition.ops(false).color.0, LoadOp::Load);
-    assert_eq!(PassKind::Composition.ops(true).stencil.0, LoadOp::Load);
-    assert_eq!(PassKind::Composition.ops(false).stencil.0, LoadOp::DontCare);
-    assert_eq!(PassKind::Reflection.ops(false).color.1, StoreOp::Store);
-}
-
-#[test]
 fn the_clip_method_picks_pipeline_and_world() {
     let scene = Scene::default();
     let frame = |clip| {
@@ -158,6 +132,7 @@ fn the_clip_method_picks_pipeline_and_world() {
         clip_distance,
         cull: true,
         method: ReflectionMethod::Stencil,
+        ..PlanOptions::new(0, 0)
     };
     let reflected = |plan: &FramePlan| {
         let d = &plan.passes[0].draws[1];
@@ -191,6 +166,7 @@ fn instances_are_grouped_by_mesh_and_ranges_index_the_array() {
             clip_distance: true,
             cull: false,
             method: ReflectionMethod::Stencil,
+            ..PlanOptions::new(0, 0)
         },
     );
     let draws = &plan.passes[0].draws;
@@ -303,6 +279,7 @@ fn the_texture_method_draws_the_reflection_into_its_texture_then_the_frame_in_on
             clip_distance: true,
             cull: true,
             method: ReflectionMethod::Texture,
+            ..PlanOptions::new(0, 0)
         },
     );
     let kinds: Vec<PassKind> = plan.passes.iter().map(|p| p.kind).collect();

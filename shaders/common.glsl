@@ -10,10 +10,16 @@ layout(set = 0, binding = 0) uniform World {
     mat4 clip_from_world;  // P·V, or P′·V for the oblique reflection
     mat4 world_transform;  // I, or R
     vec4 light_position;   // eye-relative, w = 1; the mirror world's is R·light
-    vec4 light_terms;      // x = Le, y = La, z = ground alpha, w = 1 for Fresnel weighting
+    float light_emitted;   // Le
+    float light_ambient;   // La
+    float mirror_alpha;    // the mirror's alpha (a mirror's surface block: that mirror's)
+    uint fresnel;          // 1: the mirror's alpha is weighted by Schlick's Fresnel term
     vec4 clip_plane;       // the clip-distance and discard methods keep dot(clip_plane, p) >= 0
     vec4 target_size;      // width, height, 1/width, 1/height of the frame's target
-    vec4 gloss;            // x = lobe angle σθ (0: sharp), y = P₁₁, z = 1: write ρ in alpha
+    float lobe_angle;      // the rough reflection's lobe σθ in radians (0: a sharp mirror)
+    float projection_y;    // the projection's P₁₁, for the blur's size in texels
+    uint writes_blur;      // 1: the objects write their blur factor ρ into alpha
+    float gloss_unused;
     vec4 background;       // the clear colour (the recursive frame's clear inside a mirror)
 } world;
 

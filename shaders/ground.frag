@@ -89,11 +89,11 @@ float nearest_reflected(vec2 at) {
 // where something is reflected; where nothing is, that of the reflections nearest to it, so that
 // a reflection spreads over the clear colour as far as its own blur reaches, and no farther.
 vec3 reflection_at(vec2 at) {
-    if (world.gloss.x <= 0.0) {
+    if (world.lobe_angle <= 0.0) {
         return textureLod(reflection_texture, at, 0.0).rgb;
     }
-    float focal = world.gloss.y * 0.5 * float(textureSize(reflection_texture, 0).y);
-    float texels = world.gloss.x * focal;
+    float focal = world.projection_y * 0.5 * float(textureSize(reflection_texture, 0).y);
+    float texels = world.lobe_angle * focal;
     float rho = textureLod(reflection_texture, at, 0.0).a;
     if (rho >= NOTHING_REFLECTED) {
         rho = nearest_reflected(at);
@@ -112,8 +112,8 @@ void main() {
     if (dot(world.clip_plane, vec4(world_position, 1.0)) < 0.0) {
         discard;
     }
-    float alpha = world.light_terms.z;
-    if (world.light_terms.w > 0.5) {
+    float alpha = world.mirror_alpha;
+    if (world.fresnel != 0u) {
         float cos_theta = min(abs(dot(normal, normalize(world_position))), 1.0);
         float f0 = 1.0 - alpha;
         alpha = 1.0 - (f0 + (1.0 - f0) * pow(1.0 - cos_theta, 5.0));

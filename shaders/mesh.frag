@@ -33,8 +33,8 @@ void main() {
     vec3 l = normalize(world.light_position.xyz - world_position);
     vec3 v = normalize(-world_position);
     vec3 h = normalize(l + v);
-    float le = world.light_terms.x;
-    float la = world.light_terms.y;
+    float le = world.light_emitted;
+    float la = world.light_ambient;
     float kd = material.x;
     float ks = material.y;
     float shininess = material.z;
@@ -45,7 +45,7 @@ void main() {
     // alpha for a rough mirror (src/gloss.rs): h the point's distance behind the mirror plane,
     // which is the clip plane here, h_eye the eye's in front of it.
     float rho = 1.0;
-    if (world.gloss.z > 0.5) {
+    if (world.writes_blur != 0u) {
         float h = max(dot(world.clip_plane, vec4(world_position, 1.0)), 0.0);
         rho = h / (h - world.clip_plane.w);
     }

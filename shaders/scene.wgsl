@@ -12,10 +12,16 @@ struct World {
     clip_from_world: mat4x4<f32>,  // P·V, or P′·V for the oblique reflection (y flipped)
     world_transform: mat4x4<f32>,  // I, or R
     light_position: vec4<f32>,     // eye-relative, w = 1; the mirror world's is R·light
-    light_terms: vec4<f32>,        // x = Le, y = La, z = ground alpha, w = 1 for Fresnel
+    light_emitted: f32,            // Le
+    light_ambient: f32,            // La
+    mirror_alpha: f32,             // the mirror's alpha (a mirror's surface block: that mirror's)
+    fresnel: u32,                  // 1: the mirror's alpha is weighted by Schlick's Fresnel term
     clip_plane: vec4<f32>,         // the discard method keeps dot(clip_plane, p) >= 0
     target_size: vec4<f32>,        // width, height, 1/width, 1/height of the frame's target
-    gloss: vec4<f32>,              // x = lobe angle σθ (0: sharp), y = P₁₁, z = 1: write ρ
+    lobe_angle: f32,               // the rough reflection's lobe σθ in radians (0: sharp)
+    projection_y: f32,             // the projection's P₁₁, for the blur's size in texels
+    writes_blur: u32,              // 1: the objects write their blur factor ρ into alpha
+    gloss_unused: f32,
     background: vec4<f32>,         // the clear colour (the recursive frame's clear in a mirror)
 };
 
@@ -93,8 +99,8 @@ fn fs_mesh(in: MeshOut, @builtin(front_facing) front: bool) -> @location(0) vec4
     let l = normalize(world.light_position.xyz - in.world_position);
     let v = normalize(-in.world_position);
     let h = normalize(l + v);
-    let le = world.light_terms.x;
-    let la = world.light_terms.y;
+    let le = world.light_emitted;
+    let la = world.light_ambient;
     let kd = in.material.x;
     let ks = in.material.y;
     let shininess = in.material.z;
@@ -106,7 +112,7 @@ fn fs_mesh(in: MeshOut, @builtin(front_facing) front: bool) -> @location(0) vec4
     }
     // The texture method's reflection keeps the blur factor ρ in alpha (shaders/mesh.frag).
     var rho = 1.0;
-    if (world.gloss.z > 0.5) {
+    if (world.writes_blur != 0u) {
         let h = max(dot(world.clip_plane, vec4<f32>(in.world_position, 1.0)), 0.0);
         rho = h / (h - world.clip_plane.w);
     }
@@ -203,11 +209,11 @@ fn nearest_reflected(at: vec2<f32>) -> f32 {
 
 // The reflection at `at`, sharp or blurred as a rough mirror's (shaders/ground.frag).
 fn reflection_at(at: vec2<f32>) -> vec3<f32> {
-    if (world.gloss.x <= 0.0) {
+    if (world.lobe_angle <= 0.0) {
         return textureSampleLevel(reflection_texture, reflection_sampler, at, 0.0).rgb;
     }
-    let focal = world.gloss.y * 0.5 * f32(textureDimensions(reflection_texture).y);
-    let texels = world.gloss.x * focal;
+    let focal = world.projection_y * 0.5 * f32(textureDimensions(reflection_texture).y);
+    let texels = world.lobe_angle * focal;
     var rho = textureSampleLevel(reflection_texture, reflection_sampler, at, 0.0).a;
     if (rho >= NOTHING_REFLECTED) {
         rho = nearest_reflected(at);
@@ -221,8 +227,8 @@ fn reflection_at(at: vec2<f32>) -> vec3<f32> {
 // F0 = 1 − alpha at the angle between the view ray and the normal.
 @fragment
 fn fs_ground(in: GroundOut) -> @location(0) vec4<f32> {
-    var alpha = world.light_terms.z;
-    if (world.light_terms.w > 0.5) {
+    var alpha = world.mirror_alpha;
+    if (world.fresnel != 0u) {
         let cos_theta = min(abs(dot(in.normal, normalize(in.world_position))), 1.0);
         let f0 = 1.0 - alpha;
         alpha = 1.0 - (f0 + (1.0 - f0) * pow(1.0 - cos_theta, 5.0));

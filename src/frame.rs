@@ -170,10 +170,16 @@ fn world(clip_from_world: DMat4, world_transform: DMat4) -> WorldUniforms {
         clip_from_world: clip_from_world.as_mat4().to_cols_array(),
         world_transform: world_transform.as_mat4().to_cols_array(),
         light_position: [0.0, 0.0, 0.0, 1.0],
-        light_terms: [0.0; 4],
+        light_emitted: 0.0,
+        light_ambient: 0.0,
+        mirror_alpha: 0.0,
+        fresnel: 0,
         clip_plane: [0.0, 0.0, 0.0, 1.0],
         target_size: [0.0; 4],
-        gloss: [0.0; 4],
+        lobe_angle: 0.0,
+        projection_y: 0.0,
+        writes_blur: 0,
+        gloss_unused: 0.0,
         background: [0.0; 4],
     }
 }
@@ -201,18 +207,14 @@ impl FrameState {
         let (oblique, oblique_conditioning) = oblique_clip(projection, view, keep_relative);
 
         let light = scene.light.position - eye;
-        let terms = [
-            scene.light.emitted,
-            scene.light.ambient,
-            scene.reflector.alpha,
-            if scene.reflector.fresnel { 1.0 } else { 0.0 },
-        ];
-        // The lobe's angle (x) is set by `with_roughness` below.
-        let gloss = [0.0, projection.y_axis.y.abs() as f32, 0.0, 0.0];
         let mut real = world(view_projection, DMat4::IDENTITY);
         real.light_position = light.as_vec3().extend(1.0).to_array();
-        real.light_terms = terms;
-        real.gloss = gloss;
+        real.light_emitted = scene.light.emitted;
+        real.light_ambient = scene.light.ambient;
+        real.mirror_alpha = scene.reflector.alpha;
+        real.fresnel = u32::from(scene.reflector.fresnel);
+        // The lobe's angle is set by `with_roughness`.
+        real.projection_y = projection.y_axis.y.abs() as f32;
         real.background = scene.clear_color;
         let mirror_world = |clip_from_world: DMat4| {
             world_through(&real, light, reflection, clip_from_world, keep_relative)
@@ -256,10 +258,10 @@ impl FrameState {
     /// The same frame with the mirror's roughness `r` (`crate::gloss`).
     pub fn with_roughness(mut self, r: f32) -> FrameState {
         let angle = crate::gloss::lobe_angle(r);
-        self.real.gloss[0] = angle;
-        self.mirrored.gloss[0] = angle;
+        self.real.lobe_angle = angle;
+        self.mirrored.lobe_angle = angle;
         if let Some(w) = &mut self.mirrored_oblique {
-            w.gloss[0] = angle;
+            w.lobe_angle = angle;
         }
         self
     }

@@ -58,6 +58,11 @@ pub fn level_size(size: (u32, u32), level: u32) -> (u32, u32) {
     ((size.0 >> level).max(1), (size.1 >> level).max(1))
 }
 
+/// The roughness whose lobe is `angle` ([`lobe_angle`]'s inverse).
+pub fn roughness_of(angle: f32) -> f32 {
+    angle / MAX_LOBE_ANGLE as f32
+}
+
 /// The lobe's angular standard deviation per axis, radians, at roughness `r` in [0, 1].
 pub fn lobe_angle(r: f32) -> f32 {
     r * MAX_LOBE_ANGLE as f32

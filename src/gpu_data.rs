@@ -18,18 +18,27 @@ pub struct WorldUniforms {
     pub world_transform: [f32; 16],
     /// Eye-relative; the mirror world's is the light reflected through the plane (`R·light`).
     pub light_position: [f32; 4],
-    /// Le, La, ground alpha, Fresnel weighting (1) or not (0).
-    pub light_terms: [f32; 4],
+    /// The light's emitted intensity Le and the ambient La.
+    pub light_emitted: f32,
+    pub light_ambient: f32,
+    /// The mirror's alpha: in a mirror's surface block that mirror's, elsewhere the first's.
+    pub mirror_alpha: f32,
+    /// 1: the mirror's alpha is weighted by Schlick's Fresnel term; 0: constant.
+    pub fresnel: u32,
     /// Points with `clip_plane · (p, 1) < 0` are clipped by the clip-distance and discard
     /// methods; (0, 0, 0, 1) keeps everything. Eye-relative world.
     pub clip_plane: [f32; 4],
-    /// The frame's target: width, height and their inverses, in pixels (the backends write it;
+    /// The frame's target: width, height and their inverses, in pixels (the plan writes it;
     /// the texture method's ground turns `gl_FragCoord` into reflection-texture coordinates).
     pub target_size: [f32; 4],
-    /// Rough reflections (`crate::gloss`): x = the lobe's angle σθ in radians (0: a sharp
-    /// mirror), y = the projection's `P₁₁`, z = 1 in a mirror world whose objects write their
-    /// blur factor ρ into alpha (the texture method's; the plan sets it), w unused.
-    pub gloss: [f32; 4],
+    /// The rough reflection's lobe angle σθ in radians (`crate::gloss`; 0: a sharp mirror).
+    pub lobe_angle: f32,
+    /// The projection's `P₁₁`, for the blur's size in texels.
+    pub projection_y: f32,
+    /// 1 in a mirror world whose objects write their blur factor ρ into alpha (the texture
+    /// method's; the plan sets it).
+    pub writes_blur: u32,
+    pub gloss_unused: f32,
     /// The clear colour: what the recursive frame paints inside a mirror before its reflection
     /// (nothing reflected shows the sky, as in the seed's reflection pass).
     pub background: [f32; 4],

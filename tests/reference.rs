@@ -226,7 +226,7 @@ fn vulkan_is_within_the_error_budget_and_a_broken_blend_is_not() {
         );
 
         // The ground drawn opaque: no reflection shows through it.
-        let mut broken = state_of(PipelineId::Ground);
+        let mut broken = state_of(PipelineId::MirrorBlended);
         broken.blend = false;
         let mut renderer = AnyRenderer::from_vulkan(
             OffscreenRenderer::with_overrides(
@@ -237,7 +237,7 @@ fn vulkan_is_within_the_error_budget_and_a_broken_blend_is_not() {
                     ..OffscreenSettings::default()
                 },
                 &assets,
-                &[(PipelineId::Ground, broken)],
+                &[(PipelineId::MirrorBlended, broken)],
             )
             .unwrap(),
             (W, H),

@@ -2,7 +2,7 @@
 //! Both backends record the plan's draws through it; each then issues its own API's calls for
 //! the parts [`Bound::changes`] returns.
 
-use super::{Draw, Geometry, PipelineId, World};
+use super::{Draw, Geometry, PipelineId, WorldBlock};
 use crate::culling::PixelRect;
 
 /// The state bound in the current pass: a new pass starts with nothing bound.
@@ -10,9 +10,9 @@ use crate::culling::PixelRect;
 pub struct Bound {
     pipeline: Option<PipelineId>,
     /// The world and the mirror texture of the bound set (bind group).
-    world: Option<(World, u32)>,
+    world: Option<(WorldBlock, u32)>,
     /// The ground's vertex and index buffers (`true`) or the meshes' (`false`).
-    ground_buffers: Option<bool>,
+    quad_buffers: Option<bool>,
     scissor: Option<PixelRect>,
     stencil_reference: Option<u32>,
 }
@@ -22,12 +22,12 @@ pub struct Bound {
 pub struct Changes {
     pub pipeline: Option<PipelineId>,
     /// The world block and the mirror texture whose set holds it.
-    pub world: Option<(World, u32)>,
+    pub world: Option<(WorldBlock, u32)>,
     pub stencil_reference: Option<u32>,
     pub scissor: Option<PixelRect>,
     /// The ground's buffers (`true`) or the meshes' (`false`); never for a screen triangle,
     /// which reads none.
-    pub ground_buffers: Option<bool>,
+    pub quad_buffers: Option<bool>,
 }
 
 impl Bound {
@@ -37,14 +37,14 @@ impl Bound {
         let texture = draw.texture.or(self.world.map(|(_, t)| t)).unwrap_or(0);
         let buffers = match draw.geometry {
             Geometry::Screen => None,
-            geometry => Some(geometry == Geometry::Ground),
+            geometry => Some(geometry == Geometry::MirrorQuad),
         };
         Changes {
             pipeline: update(&mut self.pipeline, draw.pipeline),
             world: update(&mut self.world, (draw.world, texture)),
             stencil_reference: update(&mut self.stencil_reference, draw.stencil_reference),
             scissor: update(&mut self.scissor, scissor),
-            ground_buffers: buffers.and_then(|ground| update(&mut self.ground_buffers, ground)),
+            quad_buffers: buffers.and_then(|ground| update(&mut self.quad_buffers, ground)),
         }
     }
 }
@@ -64,7 +64,7 @@ mod tests {
     fn draw(pipeline: PipelineId, geometry: Geometry, texture: Option<u32>) -> Draw {
         Draw {
             pipeline,
-            world: World::REAL,
+            world: WorldBlock::REAL,
             geometry,
             instances: 0..1,
             scissor: None,
@@ -84,17 +84,23 @@ mod tests {
             height: 8,
         };
         let mut bound = Bound::default();
-        let first = bound.changes(&draw(PipelineId::Ground, Geometry::Ground, Some(2)), full);
-        assert_eq!(first.pipeline, Some(PipelineId::Ground));
-        assert_eq!(first.world, Some((World::REAL, 2)));
-        assert_eq!(first.ground_buffers, Some(true));
-        let again = bound.changes(&draw(PipelineId::Ground, Geometry::Ground, Some(2)), full);
+        let first = bound.changes(
+            &draw(PipelineId::MirrorBlended, Geometry::MirrorQuad, Some(2)),
+            full,
+        );
+        assert_eq!(first.pipeline, Some(PipelineId::MirrorBlended));
+        assert_eq!(first.world, Some((WorldBlock::REAL, 2)));
+        assert_eq!(first.quad_buffers, Some(true));
+        let again = bound.changes(
+            &draw(PipelineId::MirrorBlended, Geometry::MirrorQuad, Some(2)),
+            full,
+        );
         assert_eq!(again, Changes::default());
         let mesh = bound.changes(&draw(PipelineId::Object, Geometry::Mesh(0), None), full);
         assert_eq!(mesh.world, None, "a mesh keeps the bound texture");
-        assert_eq!(mesh.ground_buffers, Some(false));
+        assert_eq!(mesh.quad_buffers, Some(false));
         let screen = bound.changes(&draw(PipelineId::MirrorClear, Geometry::Screen, None), full);
-        assert_eq!(screen.ground_buffers, None);
+        assert_eq!(screen.quad_buffers, None);
         assert_eq!(screen.pipeline, Some(PipelineId::MirrorClear));
     }
 }

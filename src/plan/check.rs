@@ -61,7 +61,7 @@ pub fn check(frame: &FrameState, options: &PlanOptions) -> Result<()> {
         mirrors: frame.mirrors.len(),
         depth: frame.depth,
         method: options.method,
-        roughness: frame.real.gloss[0],
+        roughness: crate::gloss::roughness_of(frame.real.lobe_angle),
         rough_other: None,
     })?;
     frame.check_textures(options.textures as usize)

@@ -49,7 +49,7 @@ impl PackedMeshes {
 /// The indices a draw of `geometry` reads: the ground's own buffer, or a mesh's range.
 pub fn index_range(geometry: Geometry, ranges: &[IndexRange]) -> IndexRange {
     match geometry {
-        Geometry::Ground => IndexRange {
+        Geometry::MirrorQuad => IndexRange {
             first_index: 0,
             index_count: GROUND_INDICES.len() as u32,
             base_vertex: 0,
@@ -80,6 +80,9 @@ mod tests {
             index_range(Geometry::Mesh(1), &packed.ranges),
             packed.ranges[1]
         );
-        assert_eq!(index_range(Geometry::Ground, &packed.ranges).index_count, 6);
+        assert_eq!(
+            index_range(Geometry::MirrorQuad, &packed.ranges).index_count,
+            6
+        );
     }
 }

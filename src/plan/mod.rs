@@ -45,14 +45,14 @@ pub const REFLECTION_SCALES: std::ops::RangeInclusive<f32> = 0.25..=1.0;
 /// Which world uniform block a draw reads: an index into [`FramePlan::worlds`]. The first three
 /// are always there; the recursive frame adds one per virtual view and per mirror surface.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub struct World(pub u32);
+pub struct WorldBlock(pub u32);
 
-impl World {
-    pub const REAL: World = World(0);
+impl WorldBlock {
+    pub const REAL: WorldBlock = WorldBlock(0);
     /// The mirror world with the ordinary projection.
-    pub const MIRRORED: World = World(1);
+    pub const MIRRORED: WorldBlock = WorldBlock(1);
     /// The mirror world with Lengyel's oblique projection.
-    pub const MIRRORED_OBLIQUE: World = World(2);
+    pub const MIRRORED_OBLIQUE: WorldBlock = WorldBlock(2);
 
     pub fn index(self) -> usize {
         self.0 as usize
@@ -62,7 +62,8 @@ impl World {
 /// What a draw rasterizes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Geometry {
-    Ground,
+    /// A mirror's quad (the seed's ground is the first mirror).
+    MirrorQuad,
     /// A mesh of the scene, by index.
     Mesh(u32),
     /// One triangle over the whole target, from no vertex buffer (the recursive frame's clear).
@@ -73,7 +74,7 @@ pub enum Geometry {
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Draw {
     pub pipeline: PipelineId,
-    pub world: World,
+    pub world: WorldBlock,
     pub geometry: Geometry,
     /// Range into the frame's instance array ([`FramePlan::instance_objects`] after the ground).
     pub instances: Range<u32>,
@@ -139,7 +140,7 @@ pub struct FramePlan {
     pub instance_objects: Vec<u32>,
     /// The instance data in upload order: every mirror's quad, then every listed object.
     pub instances: Vec<InstanceData>,
-    /// Indexed by [`World`], each with the frame's target size.
+    /// Indexed by [`WorldBlock`], each with the frame's target size.
     pub worlds: Vec<WorldUniforms>,
     /// Stage 4's clip method; `None` in stages 1–3 and where nothing is reflected.
     pub clip_method: Option<ClipMethod>,
@@ -259,7 +260,7 @@ impl<'a> Builder<'a> {
     fn real_draws(&mut self) -> Vec<Draw> {
         self.object_draws(
             PipelineId::Object,
-            World::REAL,
+            WorldBlock::REAL,
             None,
             None,
             Self::real_visible,
@@ -270,7 +271,7 @@ impl<'a> Builder<'a> {
     fn reflected_draws(
         &mut self,
         pipeline: PipelineId,
-        world: World,
+        world: WorldBlock,
         scissor: Option<PixelRect>,
     ) -> Vec<Draw> {
         self.object_draws(pipeline, world, scissor, None, Self::reflected_visible)
@@ -295,7 +296,7 @@ impl<'a> Builder<'a> {
     fn object_draws(
         &mut self,
         pipeline: PipelineId,
-        world: World,
+        world: WorldBlock,
         scissor: Option<PixelRect>,
         meshes: Option<MeshChoice>,
         keep: impl Fn(&Self, u32) -> bool,
@@ -303,7 +304,7 @@ impl<'a> Builder<'a> {
         let mut draws = Vec::new();
         let mut i = 0;
         let frame = self.frame;
-        let reflection = world != World::REAL;
+        let reflection = world != WorldBlock::REAL;
         let chosen;
         let (mesh_of, by_mesh): (&[u32], Rc<[u32]>) = match meshes {
             Some(choice) => {
@@ -356,12 +357,12 @@ impl<'a> Builder<'a> {
     }
 
     /// Stage 4's reflected pipeline and world for a clip method.
-    fn reflected_pipeline(method: ClipMethod) -> (PipelineId, World) {
+    fn reflected_pipeline(method: ClipMethod) -> (PipelineId, WorldBlock) {
         match method {
-            ClipMethod::Oblique => (PipelineId::ReflectedMasked, World::MIRRORED_OBLIQUE),
-            ClipMethod::ClipDistance => (PipelineId::ReflectedClipDistance, World::MIRRORED),
-            ClipMethod::Discard => (PipelineId::ReflectedDiscard, World::MIRRORED),
-            ClipMethod::None => (PipelineId::ReflectedMasked, World::MIRRORED),
+            ClipMethod::Oblique => (PipelineId::ReflectedMasked, WorldBlock::MIRRORED_OBLIQUE),
+            ClipMethod::ClipDistance => (PipelineId::ReflectedClipDistance, WorldBlock::MIRRORED),
+            ClipMethod::Discard => (PipelineId::ReflectedDiscard, WorldBlock::MIRRORED),
+            ClipMethod::None => (PipelineId::ReflectedMasked, WorldBlock::MIRRORED),
         }
     }
 
@@ -376,8 +377,8 @@ impl<'a> Builder<'a> {
         counts.triangles += 2;
         Draw {
             pipeline,
-            world: World::REAL,
-            geometry: Geometry::Ground,
+            world: WorldBlock::REAL,
+            geometry: Geometry::MirrorQuad,
             instances: GROUND,
             scissor,
             stencil_reference: MASK,
@@ -426,11 +427,11 @@ impl<'a> Builder<'a> {
             Stage::Mirror | Stage::Blend => {
                 let mut draws = Vec::new();
                 if reflection {
-                    draws = self.reflected_draws(PipelineId::Reflected, World::MIRRORED, None);
+                    draws = self.reflected_draws(PipelineId::Reflected, WorldBlock::MIRRORED, None);
                 }
                 let reflection_draws = draws.len();
                 if frame.stage == Stage::Blend && mirror_seen {
-                    draws.push(self.ground_draw(PipelineId::Ground, None));
+                    draws.push(self.ground_draw(PipelineId::MirrorBlended, None));
                 }
                 draws.extend(self.real_draws());
                 passes.push(single(draws, reflection_draws));
@@ -442,14 +443,14 @@ impl<'a> Builder<'a> {
                     if reflection {
                         draws.extend(self.reflected_draws(
                             PipelineId::ReflectedMasked,
-                            World::MIRRORED,
+                            WorldBlock::MIRRORED,
                             scissor,
                         ));
                     }
                 }
                 let reflection_draws = draws.len();
                 if mirror_seen {
-                    draws.push(self.ground_draw(PipelineId::Ground, None));
+                    draws.push(self.ground_draw(PipelineId::MirrorBlended, None));
                 }
                 draws.extend(self.real_draws());
                 passes.push(single(draws, reflection_draws));
@@ -464,7 +465,7 @@ impl<'a> Builder<'a> {
                     // to 1), then the frame in one pass with the ground sampling it. A rough
                     // mirror's blur reads the texture beyond the mirror's own pixels, so the
                     // reflection is then drawn beyond the mirror's scissor too.
-                    blur = frame.real.gloss[0] > 0.0;
+                    blur = frame.real.lobe_angle > 0.0;
                     let scissor = if blur { None } else { scissor };
                     let draws = match method {
                         Some(method) if reflection => {
@@ -480,7 +481,7 @@ impl<'a> Builder<'a> {
                         draws,
                         reflection_draws,
                     });
-                    let mut draws = vec![self.ground_draw(PipelineId::GroundReflected, None)];
+                    let mut draws = vec![self.ground_draw(PipelineId::MirrorSampled, None)];
                     draws.extend(self.real_draws());
                     passes.push(single(draws, 0));
                 } else if reflects || !cull {
@@ -496,7 +497,7 @@ impl<'a> Builder<'a> {
                         draws,
                         reflection_draws,
                     });
-                    let mut draws = vec![self.ground_draw(PipelineId::Ground, None)];
+                    let mut draws = vec![self.ground_draw(PipelineId::MirrorBlended, None)];
                     draws.extend(self.real_draws());
                     passes.push(Drafted {
                         kind: PassKind::Composition,
@@ -508,7 +509,7 @@ impl<'a> Builder<'a> {
                     self.stats.reflection.skipped += frame.objects.len() as u32;
                     let mut draws = Vec::new();
                     if mirror_seen {
-                        draws.push(self.ground_draw(PipelineId::Ground, None));
+                        draws.push(self.ground_draw(PipelineId::MirrorBlended, None));
                     }
                     draws.extend(self.real_draws());
                     passes.push(single(draws, 0));
@@ -533,7 +534,7 @@ impl<'a> Builder<'a> {
             // texture's alpha. Stages 1–3 and the recursion draw reflections into the frame
             // itself, whose alpha stays opaque.
             for world in &mut worlds[1..] {
-                world.gloss[2] = 1.0;
+                world.writes_blur = 1;
             }
         }
         let instances = frame

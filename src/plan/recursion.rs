@@ -28,7 +28,7 @@
 
 use glam::{DMat4, DVec3};
 
-use super::{Builder, Draw, Geometry, MeshChoice, PipelineId, World, MAX_VIEWS};
+use super::{Builder, Draw, Geometry, MeshChoice, PipelineId, WorldBlock, MAX_VIEWS};
 use crate::culling::{self, PixelRect};
 use crate::frame::{oblique_clip, resolve_clip, world_through, MirrorView};
 use crate::gpu_data::WorldUniforms;
@@ -81,7 +81,13 @@ impl Builder<'_> {
             first_method: None,
         };
         let views = self.view_tree();
-        self.visit(&views, 0, World::REAL, ClipMethod::None, &mut recursion);
+        self.visit(
+            &views,
+            0,
+            WorldBlock::REAL,
+            ClipMethod::None,
+            &mut recursion,
+        );
         recursion
     }
 
@@ -183,16 +189,16 @@ impl Builder<'_> {
     }
 
     /// The world block at `index` of the plan: the three fixed ones, then the recursion's.
-    fn world_block(&self, recursion: &Recursion, world: World) -> WorldUniforms {
+    fn world_block(&self, recursion: &Recursion, world: WorldBlock) -> WorldUniforms {
         match world.index() {
             0 => self.frame.real,
             i => recursion.worlds[i - 3],
         }
     }
 
-    fn push_world(recursion: &mut Recursion, world: WorldUniforms) -> World {
+    fn push_world(recursion: &mut Recursion, world: WorldUniforms) -> WorldBlock {
         recursion.worlds.push(world);
-        World(2 + recursion.worlds.len() as u32)
+        WorldBlock(2 + recursion.worlds.len() as u32)
     }
 
     /// View `index` of `views`, drawn in `world` and clipped by `method`: its objects, then its
@@ -201,7 +207,7 @@ impl Builder<'_> {
         &mut self,
         views: &[View],
         index: usize,
-        world: World,
+        world: WorldBlock,
         method: ClipMethod,
         recursion: &mut Recursion,
     ) {
@@ -277,9 +283,9 @@ impl Builder<'_> {
             }
             let world = Self::push_world(recursion, surface_block(frame.real, mirror));
             recursion.draws.push(Draw {
-                pipeline: PipelineId::Ground,
+                pipeline: PipelineId::MirrorBlended,
                 world,
-                geometry: Geometry::Ground,
+                geometry: Geometry::MirrorQuad,
                 instances: index as u32..index as u32 + 1,
                 scissor: None,
                 stencil_reference: 0,
@@ -297,7 +303,7 @@ impl Builder<'_> {
         &mut self,
         views: &[View],
         view: &View,
-        world: World,
+        world: WorldBlock,
         region: &Region,
         recursion: &mut Recursion,
     ) {
@@ -308,7 +314,7 @@ impl Builder<'_> {
         let quad = |pipeline, world, stencil_reference| Draw {
             pipeline,
             world,
-            geometry: Geometry::Ground,
+            geometry: Geometry::MirrorQuad,
             instances: index as u32..index as u32 + 1,
             scissor: Some(region.rect),
             stencil_reference,
@@ -351,7 +357,7 @@ impl Builder<'_> {
         view: &View,
         mirror: &MirrorView,
         recursion: &mut Recursion,
-    ) -> (World, ClipMethod) {
+    ) -> (WorldBlock, ClipMethod) {
         let frame = self.frame;
         let transform = view.transform * mirror.reflection;
         // The image of the mirror's plane in the parent view, its far side kept.
@@ -369,7 +375,7 @@ impl Builder<'_> {
         };
         let mut world = world_through(&frame.real, frame.light, transform, clip_from_world, keep);
         // The recursion's mirrors are sharp.
-        world.gloss[0] = 0.0;
+        world.lobe_angle = 0.0;
         let world = Self::push_world(recursion, world);
         (world, method)
     }
@@ -379,8 +385,8 @@ impl Builder<'_> {
 /// switch.
 fn surface_block(view: WorldUniforms, mirror: &MirrorView) -> WorldUniforms {
     let mut surface = view;
-    surface.light_terms[2] = mirror.alpha;
-    surface.light_terms[3] = if mirror.fresnel { 1.0 } else { 0.0 };
+    surface.mirror_alpha = mirror.alpha;
+    surface.fresnel = u32::from(mirror.fresnel);
     surface
 }
 

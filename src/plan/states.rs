@@ -15,12 +15,12 @@ pub enum PipelineId {
     ReflectedClipDistance,
     ReflectedDiscard,
     /// The textured ground, blended over the reflection.
-    Ground,
+    MirrorBlended,
     /// The real objects.
     Object,
     /// The texture method's ground: opaque, its texture mixed with the reflection texture
     /// sampled where the fragment is on screen.
-    GroundReflected,
+    MirrorSampled,
     /// The recursive frame (`super::recursion`): a mirror's quad entering its region (level
     /// `L` to `L + 1`), ...
     MirrorEnter,
@@ -43,9 +43,9 @@ impl PipelineId {
         PipelineId::ReflectedMasked,
         PipelineId::ReflectedClipDistance,
         PipelineId::ReflectedDiscard,
-        PipelineId::Ground,
+        PipelineId::MirrorBlended,
         PipelineId::Object,
-        PipelineId::GroundReflected,
+        PipelineId::MirrorSampled,
         PipelineId::MirrorEnter,
         PipelineId::MirrorClear,
         PipelineId::MirrorLeave,
@@ -76,9 +76,9 @@ pub enum Shaders {
     MeshClipDistance,
     /// The mesh with its fragments behind the clip plane discarded.
     MeshDiscard,
-    Ground,
+    Mirror,
     /// The ground sampling the reflection texture (the texture method).
-    GroundReflected,
+    MirrorSampled,
     /// One triangle over the target painting the clear colour at the far depth
     /// (`shaders/clear.vert`).
     MirrorClear,
@@ -219,17 +219,17 @@ pub const PIPELINES: [PipelineState; PipelineId::ALL.len()] = {
     use StencilUse::*;
     [
         //    shaders            colour blend  depth  stencil     mirrored
-        state(Ground, false, false, false, WriteMask, false),
+        state(Mirror, false, false, false, WriteMask, false),
         state(Mesh, true, false, true, Off, true),
         state(Mesh, true, false, true, InsideMask, true),
         state(MeshClipDistance, true, false, true, InsideMask, true),
         state(MeshDiscard, true, false, true, InsideMask, true),
-        state(Ground, true, true, true, Off, false),
+        state(Mirror, true, true, true, Off, false),
         state(Mesh, true, false, true, Off, false),
-        state(GroundReflected, true, false, true, Off, false),
-        state(Ground, false, false, false, Enter, false),
+        state(MirrorSampled, true, false, true, Off, false),
+        state(Mirror, false, false, false, Enter, false),
         always(state(MirrorClear, true, false, true, Record, false)),
-        always(state(Ground, true, true, true, Leave, false)),
+        always(state(Mirror, true, true, true, Leave, false)),
         state(Mesh, true, false, true, InsideMask, false),
         state(MeshClipDistance, true, false, true, InsideMask, false),
         state(MeshDiscard, true, false, true, InsideMask, false),
@@ -262,7 +262,7 @@ mod tests {
         }
         assert_eq!(state_of(PipelineId::Mask).stencil, StencilUse::WriteMask);
         assert!(!state_of(PipelineId::Mask).color_write);
-        assert!(state_of(PipelineId::Ground).blend);
+        assert!(state_of(PipelineId::MirrorBlended).blend);
         assert_eq!(
             state_of(PipelineId::ReflectedMasked).stencil,
             StencilUse::InsideMask

@@ -270,7 +270,6 @@ struct FrameView<'a> {
 impl<'a> FrameView<'a> {
     fn new(scene: &'a ReferenceScene, frame: &FrameState) -> FrameView<'a> {
         let light = frame.real.light_position;
-        let terms = frame.real.light_terms;
         FrameView {
             meshes: &scene.meshes,
             texture: &scene.textures[0],
@@ -290,12 +289,12 @@ impl<'a> FrameView<'a> {
             ground_from_world: frame.mirrors[0].ground.model().as_dmat4().inverse(),
             light: Light {
                 position: DVec3::new(light[0] as f64, light[1] as f64, light[2] as f64),
-                emitted: terms[0] as f64,
-                ambient: terms[1] as f64,
+                emitted: frame.real.light_emitted as f64,
+                ambient: frame.real.light_ambient as f64,
             },
-            alpha: terms[2] as f64,
-            fresnel: terms[3] > 0.5,
-            lobe_angle: frame.real.gloss[0] as f64,
+            alpha: frame.real.mirror_alpha as f64,
+            fresnel: frame.real.fresnel != 0,
+            lobe_angle: frame.real.lobe_angle as f64,
             clear: DVec3::new(
                 frame.clear_color[0] as f64,
                 frame.clear_color[1] as f64,

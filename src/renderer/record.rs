@@ -159,7 +159,7 @@ impl FrameRecorder<'_> {
                 device.cmd_draw(self.cmd, 3, 1, 0, 0);
                 return;
             }
-            if let Some(ground) = changes.ground_buffers {
+            if let Some(ground) = changes.quad_buffers {
                 let (vertices, indices, index_type) = if ground {
                     (&r.ground_vertices, &r.ground_indices, vk::IndexType::UINT16)
                 } else {

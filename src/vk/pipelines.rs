@@ -230,14 +230,14 @@ fn create_pipeline(
     let (vert, frag) = match state.shaders {
         Shaders::Mesh | Shaders::MeshDiscard => (modules.mesh_vert, modules.mesh_frag),
         Shaders::MeshClipDistance => (modules.mesh_clip_vert, modules.mesh_frag),
-        Shaders::Ground | Shaders::GroundReflected => (modules.ground_vert, modules.ground_frag),
+        Shaders::Mirror | Shaders::MirrorSampled => (modules.ground_vert, modules.ground_frag),
         Shaders::MirrorClear => (modules.clear_vert, modules.clear_frag),
     };
     // Fragment constant 0 (a 32-bit bool): mesh.frag's DISCARD_BEHIND_PLANE, ground.frag's
     // SAMPLE_REFLECTION.
     let discard = [u32::from(matches!(
         state.shaders,
-        Shaders::MeshDiscard | Shaders::GroundReflected
+        Shaders::MeshDiscard | Shaders::MirrorSampled
     ))];
     let entries = [vk::SpecializationMapEntry {
         constant_id: 0,
@@ -264,7 +264,7 @@ fn create_pipeline(
             vk::Format::R32G32B32_SFLOAT,
             std::mem::offset_of!(MeshVertex, normal),
         ),
-        Shaders::Ground | Shaders::GroundReflected | Shaders::MirrorClear => (
+        Shaders::Mirror | Shaders::MirrorSampled | Shaders::MirrorClear => (
             std::mem::size_of::<GroundVertex>(),
             vk::Format::R32G32_SFLOAT,
             std::mem::offset_of!(GroundVertex, uv),

@@ -5,7 +5,7 @@
 use std::num::NonZeroU64;
 
 use crate::gpu_data::{InstanceData, WorldUniforms};
-use crate::plan::{FramePlan, World};
+use crate::plan::{FramePlan, WorldBlock};
 use crate::Result;
 
 /// Instances the buffer holds before it first grows.
@@ -219,7 +219,7 @@ impl FrameData {
     }
 
     /// The dynamic offset of `world`'s block.
-    pub(super) fn world_offset(&self, world: World) -> u32 {
+    pub(super) fn world_offset(&self, world: WorldBlock) -> u32 {
         (world.index() as u64 * self.uniform_stride) as u32
     }
 }
@@ -238,10 +238,16 @@ mod tests {
             clip_from_world: m.to_cols_array(),
             world_transform: Mat4::IDENTITY.to_cols_array(),
             light_position: [1.0, 2.0, 3.0, 1.0],
-            light_terms: [0.5, 0.25, 0.75, 0.0],
+            light_emitted: 0.5,
+            light_ambient: 0.25,
+            mirror_alpha: 0.75,
+            fresnel: 0,
             clip_plane: [0.0, 1.0, 0.0, 1.0],
             target_size: [0.0; 4],
-            gloss: [0.1, 1.5, 1.0, 0.0],
+            lobe_angle: 0.1,
+            projection_y: 1.5,
+            writes_blur: 1,
+            gloss_unused: 0.0,
             background: [0.0; 4],
         };
         let flipped = webgpu_clip(&world);

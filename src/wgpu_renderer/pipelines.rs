@@ -170,7 +170,7 @@ fn create_pipeline(
 ) -> wgpu::RenderPipeline {
     let ground = matches!(
         state.shaders,
-        Shaders::Ground | Shaders::GroundReflected | Shaders::MirrorClear
+        Shaders::Mirror | Shaders::MirrorSampled | Shaders::MirrorClear
     );
     let clear = state.shaders == Shaders::MirrorClear;
     let (vs, fs, stride, second, second_offset) = if ground {
@@ -204,7 +204,7 @@ fn create_pipeline(
     ];
     let constants: &[(&str, f64)] = if discards(state.shaders) {
         &[("DISCARD_BEHIND_PLANE", 1.0)]
-    } else if state.shaders == Shaders::GroundReflected {
+    } else if state.shaders == Shaders::MirrorSampled {
         &[("SAMPLE_REFLECTION", 1.0)]
     } else {
         &[]
@@ -288,7 +288,7 @@ mod tests {
             let state = state_of(id);
             assert_eq!(
                 color_target(&state).blend.is_some(),
-                matches!(id, PipelineId::Ground | PipelineId::MirrorLeave)
+                matches!(id, PipelineId::MirrorBlended | PipelineId::MirrorLeave)
             );
             assert_eq!(
                 discards(state.shaders),

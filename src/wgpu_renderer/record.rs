@@ -206,7 +206,7 @@ impl WgpuRenderer {
             rpass.draw(0..3, 0..1);
             return Ok(());
         }
-        if let Some(ground) = changes.ground_buffers {
+        if let Some(ground) = changes.quad_buffers {
             if ground {
                 rpass.set_vertex_buffer(0, self.ground_vertices.slice(..));
                 rpass.set_index_buffer(self.ground_indices.slice(..), wgpu::IndexFormat::Uint16);

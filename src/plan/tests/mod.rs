@@ -41,7 +41,7 @@ fn plan_of_frame(frame: &FrameState, cull: bool) -> FramePlan {
 }
 
 /// A draw as the shape tests see it.
-type DrawShape = (PipelineId, World, Geometry);
+type DrawShape = (PipelineId, WorldBlock, Geometry);
 
 /// (pass kind, [(pipeline, world, geometry)]) of a plan.
 fn shape(plan: &FramePlan) -> Vec<(PassKind, Vec<DrawShape>)> {
@@ -59,11 +59,11 @@ fn shape(plan: &FramePlan) -> Vec<(PassKind, Vec<DrawShape>)> {
         .collect()
 }
 
-use Geometry::{Ground, Mesh};
+use Geometry::{Mesh, MirrorQuad};
 use PipelineId as P;
-const REAL: World = World::REAL;
-const MIRRORED: World = World::MIRRORED;
-const MIRRORED_OBLIQUE: World = World::MIRRORED_OBLIQUE;
+const REAL: WorldBlock = WorldBlock::REAL;
+const MIRRORED: WorldBlock = WorldBlock::MIRRORED;
+const MIRRORED_OBLIQUE: WorldBlock = WorldBlock::MIRRORED_OBLIQUE;
 
 #[test]
 fn each_stage_has_the_seeds_passes_and_draw_order() {
@@ -85,7 +85,7 @@ fn each_stage_has_the_seeds_passes_and_draw_order() {
             PassKind::Single,
             vec![
                 (P::Reflected, MIRRORED, Mesh(0)),
-                (P::Ground, REAL, Ground),
+                (P::MirrorBlended, REAL, MirrorQuad),
                 (P::Object, REAL, Mesh(0))
             ]
         )]
@@ -95,9 +95,9 @@ fn each_stage_has_the_seeds_passes_and_draw_order() {
         vec![(
             PassKind::Single,
             vec![
-                (P::Mask, REAL, Ground),
+                (P::Mask, REAL, MirrorQuad),
                 (P::ReflectedMasked, MIRRORED, Mesh(0)),
-                (P::Ground, REAL, Ground),
+                (P::MirrorBlended, REAL, MirrorQuad),
                 (P::Object, REAL, Mesh(0))
             ]
         )]
@@ -108,13 +108,16 @@ fn each_stage_has_the_seeds_passes_and_draw_order() {
             (
                 PassKind::Reflection,
                 vec![
-                    (P::Mask, REAL, Ground),
+                    (P::Mask, REAL, MirrorQuad),
                     (P::ReflectedMasked, MIRRORED_OBLIQUE, Mesh(0))
                 ]
             ),
             (
                 PassKind::Composition,
-                vec![(P::Ground, REAL, Ground), (P::Object, REAL, Mesh(0))]
+                vec![
+                    (P::MirrorBlended, REAL, MirrorQuad),
+                    (P::Object, REAL, Mesh(0))
+                ]
             ),
         ]
     );
@@ -247,7 +250,7 @@ fn no_reflection_pass_without_a_mirror_in_front_or_on_screen() {
     assert!(plan.passes[0]
         .draws
         .iter()
-        .all(|d| d.geometry != Geometry::Ground));
+        .all(|d| d.geometry != Geometry::MirrorQuad));
     // Unculled, the seed's two passes stay.
     assert_eq!(plan_of(&below, Stage::Oblique, 1.4, false).passes.len(), 2);
 }
@@ -293,7 +296,7 @@ fn the_texture_method_draws_the_reflection_into_its_texture_then_the_frame_in_on
     );
     assert!(reflection[0].scissor.is_some());
     let main: Vec<PipelineId> = plan.passes[1].draws.iter().map(|d| d.pipeline).collect();
-    assert_eq!(main, [P::GroundReflected, P::Object]);
+    assert_eq!(main, [P::MirrorSampled, P::Object]);
     // The texture pass keeps nothing but colour.
     let ops = PassKind::ReflectionTexture.ops(true);
     assert_eq!(ops.color, (LoadOp::Clear, StoreOp::Store));
@@ -339,7 +342,7 @@ fn the_recursion_nests_enter_clear_view_and_leave_per_level() {
         .draws
         .iter()
         .map(|d| {
-            let mirror = (d.geometry == Ground).then_some(d.instances.start);
+            let mirror = (d.geometry == MirrorQuad).then_some(d.instances.start);
             (d.pipeline, d.stencil_reference, mirror)
         })
         .collect();
@@ -435,7 +438,7 @@ fn a_mirror_seen_from_behind_is_drawn_first_and_not_looked_through() {
     scene.camera.look_at = DVec3::new(0.0, -1.5, -3.0);
     let plan = recursive_plan(&scene, 2);
     let draws = &plan.passes[0].draws;
-    assert_eq!(draws[0].pipeline, P::Ground);
+    assert_eq!(draws[0].pipeline, P::MirrorBlended);
     assert!(draws.iter().all(|d| d.pipeline != P::MirrorEnter));
     assert_eq!(plan.stats.reflections_per_level(), &[] as &[u32]);
 }

@@ -20,9 +20,9 @@ pub struct FrameState {
     pub objects: Vec<InstanceData>,
     /// The mesh (index into the scene's meshes) of each object.
     pub object_meshes: Vec<u32>,
-    /// The mesh each object's reflection draws: the same, unless `--lod auto` chose a coarser
-    /// one (see `lod`).
-    pub reflected_meshes: Vec<u32>,
+    /// The mesh each object's reflection draws where `--lod auto` chose for the reflection on
+    /// its own (see `view_lod`); `None`: the objects' own meshes.
+    pub reflected_meshes: Option<Vec<u32>>,
     /// The real world: `P·V`, no world transform.
     pub real: WorldUniforms,
     /// The mirror world with the ordinary projection (stages 1–3, and the clip-distance and
@@ -229,7 +229,7 @@ impl FrameState {
             stage,
             objects,
             object_meshes: scene.objects.iter().map(|o| o.mesh as u32).collect(),
-            reflected_meshes: scene.objects.iter().map(|o| o.mesh as u32).collect(),
+            reflected_meshes: None,
             real,
             mirrored: mirror_world(view_projection),
             mirrored_oblique: oblique.map(|o| mirror_world(o * view)),

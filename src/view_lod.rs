@@ -24,7 +24,7 @@ impl Lod {
         let reflected =
             self.meshes_through(frame, &base, frame.mirrors[0].reflection, weight, height);
         frame.object_meshes = real;
-        frame.reflected_meshes = reflected;
+        frame.reflected_meshes = Some(reflected);
         frame.lod = Some(ViewLod {
             table: std::sync::Arc::new(self.clone()),
             base_meshes: base,
@@ -87,7 +87,11 @@ impl Lod {
                 .map(|l| l.level)
         };
         let mut choice = LodChoice::default();
-        for (&real, &mirrored) in frame.object_meshes.iter().zip(&frame.reflected_meshes) {
+        let reflected = frame
+            .reflected_meshes
+            .as_ref()
+            .unwrap_or(&frame.object_meshes);
+        for (&real, &mirrored) in frame.object_meshes.iter().zip(reflected) {
             if let (Some(real), Some(mirrored)) = (level_of(real), level_of(mirrored)) {
                 choice.real_triangles += triangles(real);
                 choice.reflected_triangles += triangles(mirrored);
@@ -128,7 +132,12 @@ mod tests {
             lod.apply(&mut frame, height);
             (
                 level_of(frame.object_meshes[0]),
-                level_of(frame.reflected_meshes[0]),
+                level_of(
+                    frame
+                        .reflected_meshes
+                        .as_ref()
+                        .unwrap_or(&frame.object_meshes)[0],
+                ),
             )
         };
         let (real, reflected) = chosen(&scene, 540);

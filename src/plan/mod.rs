@@ -33,7 +33,7 @@ pub use options::{reflection_size, PlanOptions, ReflectionMethod};
 pub use passes::{
     Clears, LoadOp, Moment, PassKind, PassOps, StoreOp, TargetKind, Timestamp, TIMESTAMPS,
 };
-pub use recursion::record_reference;
+pub use recursion::tag_reference;
 pub use states::{
     state_of, states_with, DepthTest, PipelineId, PipelineState, Shaders, StencilUse, LEVEL_BITS,
 };
@@ -219,8 +219,7 @@ impl<'a> Builder<'a> {
             meshes,
             options,
             by_mesh: order(&frame.object_meshes),
-            by_reflected_mesh: (frame.reflected_meshes != frame.object_meshes)
-                .then(|| order(&frame.reflected_meshes)),
+            by_reflected_mesh: frame.reflected_meshes.as_deref().map(order),
             instance_objects: Vec::with_capacity(frame.objects.len() * 2),
             stats: PlanStats::default(),
             frustum: culling::frustum_planes(frame.clip_from_world),
@@ -313,7 +312,8 @@ impl<'a> Builder<'a> {
             }
             None if reflection => {
                 let order = self.by_reflected_mesh.as_ref().unwrap_or(&self.by_mesh);
-                (&frame.reflected_meshes, order.clone())
+                let meshes = frame.reflected_meshes.as_deref();
+                (meshes.unwrap_or(&frame.object_meshes), order.clone())
             }
             None => (&frame.object_meshes, self.by_mesh.clone()),
         };

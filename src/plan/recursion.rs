@@ -43,9 +43,9 @@ pub(super) struct Recursion {
     pub(super) first_method: Option<ClipMethod>,
 }
 
-/// The stencil reference that records level `level` into the high four bits (and tests it in the
-/// low four).
-pub fn record_reference(level: u32) -> u32 {
+/// The stencil reference that tags a region with level `level` in the high four bits (and tests
+/// it in the low four).
+pub fn tag_reference(level: u32) -> u32 {
     (level << 4) | level
 }
 
@@ -327,7 +327,7 @@ impl Builder<'_> {
             geometry: Geometry::Screen,
             instances: 0..1,
             texture: None,
-            ..quad(PipelineId::MirrorClear, world, record_reference(level))
+            ..quad(PipelineId::MirrorClear, world, tag_reference(level))
         });
         self.count_quads(2);
         if let Some(through) = region.view {

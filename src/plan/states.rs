@@ -25,7 +25,7 @@ pub enum PipelineId {
     /// `L` to `L + 1`), ...
     MirrorEnter,
     /// ... the region cleared to the clear colour and the far depth (a triangle over the target,
-    /// cut by the scissor and the stencil), its level recorded, ...
+    /// cut by the scissor and the stencil), its level tagged, ...
     MirrorClear,
     /// ... and the quad blended over the region's reflection, leaving it (back to `L`).
     MirrorLeave,
@@ -85,7 +85,7 @@ pub enum Shaders {
 }
 
 /// How a draw uses the stencil, both faces alike, with the draw's reference `r`. The low four
-/// bits ([`LEVEL_BITS`]) count levels; the high four record the level of the mirror
+/// bits ([`LEVEL_BITS`]) count levels; the high four (the tag bits) hold the level of the mirror
 /// last drawn at each pixel.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum StencilUse {
@@ -96,13 +96,13 @@ pub enum StencilUse {
     InsideMask,
     /// Level bits EQUAL `r`, INCREMENT the level bits where depth passes.
     Enter,
-    /// Level bits EQUAL `r`'s, REPLACE the record bits with `r`'s.
-    Record,
+    /// Level bits EQUAL `r`'s, REPLACE the tag bits with `r`'s.
+    TagLevel,
     /// Level bits EQUAL `r`, DECREMENT the level bits.
     Leave,
 }
 
-/// The stencil bits that count levels; the other four record.
+/// The stencil bits that count levels; the other four are the tag bits.
 pub const LEVEL_BITS: u32 = 0x0F;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -116,9 +116,9 @@ pub enum StencilCompare {
 pub enum StencilOp {
     Keep,
     Replace,
-    /// Clamped; with the level bits at most 14 it never carries into the record bits.
+    /// Clamped; with the level bits at most 14 it never carries into the tag bits.
     Increment,
-    /// Clamped; applied to a level of at least 1 it never borrows from the record bits.
+    /// Clamped; applied to a level of at least 1 it never borrows from the tag bits.
     Decrement,
 }
 
@@ -147,7 +147,7 @@ impl StencilUse {
             StencilUse::WriteMask => ops(Always, StencilOp::Replace, 0xFF, 0xFF),
             StencilUse::InsideMask => ops(Equal, StencilOp::Keep, LEVEL_BITS, 0),
             StencilUse::Enter => ops(Equal, StencilOp::Increment, LEVEL_BITS, LEVEL_BITS),
-            StencilUse::Record => ops(Equal, StencilOp::Replace, LEVEL_BITS, !LEVEL_BITS & 0xFF),
+            StencilUse::TagLevel => ops(Equal, StencilOp::Replace, LEVEL_BITS, !LEVEL_BITS & 0xFF),
             StencilUse::Leave => ops(Equal, StencilOp::Decrement, LEVEL_BITS, LEVEL_BITS),
         })
     }
@@ -228,7 +228,7 @@ pub const PIPELINES: [PipelineState; PipelineId::ALL.len()] = {
         state(Mesh, true, false, true, Off, false),
         state(MirrorSampled, true, false, true, Off, false),
         state(Mirror, false, false, false, Enter, false),
-        always(state(MirrorClear, true, false, true, Record, false)),
+        always(state(MirrorClear, true, false, true, TagLevel, false)),
         always(state(Mirror, true, true, true, Leave, false)),
         state(Mesh, true, false, true, InsideMask, false),
         state(MeshClipDistance, true, false, true, InsideMask, false),

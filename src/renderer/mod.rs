@@ -43,7 +43,7 @@ use record::FrameRecorder;
 
 /// A frame-in-flight slot's uniforms and instances, and the descriptor sets that name them, one
 /// per mirror texture (the sets differ only in binding 1).
-struct FrameSlot {
+struct FrameData {
     /// `worlds` world blocks at `uniform_stride` apart, then the instances from
     /// `instances_offset`.
     buffer: Buffer,
@@ -62,7 +62,7 @@ const INITIAL_WORLDS: usize = 4;
 
 pub struct Renderer {
     // Fields in reverse creation order; `Drop` destroys them top to bottom.
-    slots: Vec<FrameSlot>,
+    slots: Vec<FrameData>,
     uniform_stride: u64,
     descriptor_pool: vk::DescriptorPool,
     /// Linear, clamped: the texture method's reflection texture, sampled at screen positions.
@@ -244,7 +244,7 @@ impl Renderer {
                     .allocate_descriptor_sets(&alloc)
                     .named("vkAllocateDescriptorSets")?
             };
-            self.slots.push(FrameSlot {
+            self.slots.push(FrameData {
                 buffer: Buffer::null(),
                 capacity: 0,
                 worlds: 0,

@@ -58,10 +58,8 @@ vec2 reflected_in(vec2 at, int k) {
 // coarser level as that reflection's weight falls to nothing, so that the factor changes
 // smoothly from pixel to pixel; 1 if no level has one. That level is as coarse as the distance to
 // the nearest reflection, so the factor is a local one, and footprints keep their least factor,
-// which is what keeps a contact sharp from outside. Every level is read by every pixel, each texel
-// with textureLod at its centre: texelFetch at levels that differ between neighbouring pixels (a
-// loop that stops early, a bisection) returned zeros for some of them on lavapipe, speckles of a
-// sharp mirror in the blur.
+// which is what keeps a contact sharp from outside. Every pixel reads every level, each texel with
+// textureLod at its centre (the README's "Rough reflections" says why not texelFetch).
 float nearest_reflected(vec2 at) {
     int levels = textureQueryLevels(reflection_texture);
     float rho = 1.0;

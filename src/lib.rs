@@ -4,10 +4,22 @@
 //! quad) drawn with a reflection matrix, alpha blending, a stencil mask and Lengyel's oblique
 //! near-plane clipping.
 //!
-//! Layout: [`scene`] and [`mirror`] are the scene and its math and know nothing of Vulkan;
-//! [`assets`], [`teapot`] and [`texture`] load and make the meshes and images; [`vk`] holds one
-//! module per Vulkan concept; [`renderer`] records the frame into a target it is given, and
-//! [`offscreen`] is the headless target with read-back that `reflector render` and the tests use.
+//! A map, in the order a newcomer reads it (the README's layout section says the same per file):
+//! - the scene and its math, free of any GPU API: [`scene`], [`scene_file`], [`mirror`],
+//!   [`teapot`], [`assets`], [`texture`];
+//! - the frame: [`frame`] (a scene at a time as instances and world blocks), [`frame_spec`]
+//!   (what the flags ask for), [`lod`] and [`view_lod`], [`culling`];
+//! - [`plan`]: the frame as data, every pass, target, draw and timestamp, built once and checked
+//!   once; the backends only execute it;
+//! - what both backends share: [`gpu_data`] (the shaders' interface), [`render_options`],
+//!   [`texture_filter`], [`fresnel`], [`gloss`], [`capture`];
+//! - the Vulkan backend: [`vk`] (one module per Vulkan concept), [`renderer`] (executes a plan
+//!   into a target it is given), [`offscreen`] (the headless target with read-back);
+//! - the wgpu backend: `wgpu_renderer` (feature `wgpu`), and `compare`, both backends side by
+//!   side, with [`image_compare`];
+//! - [`window`]: the demo;
+//! - the ground truth and the measurements: [`reference`](mod@reference), [`accuracy`], [`precision`],
+//!   [`coverage`], [`bench`](mod@bench), [`memory`]; the command is `src/main.rs` and `src/cli`.
 
 pub mod accuracy;
 pub mod assets;

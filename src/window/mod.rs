@@ -1,4 +1,4 @@
-//! The windowed demo: winit 0.30, a swapchain, the scene drawn by the same [`Renderer`] as the
+//! The windowed demo: winit 0.30, a swapchain, the scene drawn by the same [`Renderer`](crate::renderer::Renderer) as the
 //! offscreen capture, and an egui panel with the seed's sliders and the frame's timings.
 //!
 //! A frame: wait for the frame slot's fence (then its timestamps and deferred texture frees are

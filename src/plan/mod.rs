@@ -26,7 +26,7 @@ use std::rc::Rc;
 
 use crate::culling::{self, Bounds, PixelRect, Sphere};
 use crate::frame::FrameState;
-use crate::gpu_data::{target_size, InstanceData, WorldUniforms};
+use crate::gpu_data::{InstanceData, WorldUniforms};
 use crate::scene::{ClipMethod, Stage};
 pub use check::{check_choices, Choices};
 pub use options::{reflection_size, PlanOptions, ReflectionMethod};
@@ -405,138 +405,31 @@ impl<'a> Builder<'a> {
         }
         let mirror_seen = !cull || mirror_rect.is_some();
         let scissor = if cull { mirror_rect } else { None };
-        let reflection = frame.reflection;
-        let single = |draws: Vec<Draw>, reflection_draws| Drafted {
-            kind: PassKind::Single,
-            draws,
-            reflection_draws,
+        let sight = Sight {
+            method,
+            mirror_seen,
+            scissor,
         };
-
-        let mut passes = Vec::new();
         let mut blur = false;
         let mut extra_worlds = Vec::new();
         let mut method = method;
-        match frame.stage {
+        let passes = match frame.stage {
             Stage::Oblique if frame.recursive() => {
                 let recursion = self.recursive_frame();
                 self.stats.recursive = true;
                 method = recursion.first_method;
                 extra_worlds = recursion.worlds;
-                passes.push(single(recursion.draws, 0));
+                vec![Drafted::single(recursion.draws, 0)]
             }
-            Stage::Mirror | Stage::Blend => {
-                let mut draws = Vec::new();
-                if reflection {
-                    draws = self.reflected_draws(PipelineId::Reflected, WorldBlock::MIRRORED, None);
-                }
-                let reflection_draws = draws.len();
-                if frame.stage == Stage::Blend && mirror_seen {
-                    draws.push(self.ground_draw(PipelineId::MirrorBlended, None));
-                }
-                draws.extend(self.real_draws());
-                passes.push(single(draws, reflection_draws));
-            }
-            Stage::Stencil => {
-                let mut draws = Vec::new();
-                if mirror_seen {
-                    draws.push(self.ground_draw(PipelineId::Mask, scissor));
-                    if reflection {
-                        draws.extend(self.reflected_draws(
-                            PipelineId::ReflectedMasked,
-                            WorldBlock::MIRRORED,
-                            scissor,
-                        ));
-                    }
-                }
-                let reflection_draws = draws.len();
-                if mirror_seen {
-                    draws.push(self.ground_draw(PipelineId::MirrorBlended, None));
-                }
-                draws.extend(self.real_draws());
-                passes.push(single(draws, reflection_draws));
-            }
+            Stage::Mirror | Stage::Blend => self.one_pass_stage(&sight),
+            Stage::Stencil => self.stencil_stage(&sight),
             Stage::Oblique => {
-                // Without reflected objects (a frame drawn without the reflection) the mask has
-                // nothing to keep in, so culling drops the whole pass.
-                let reflects = method.is_some() && mirror_seen && reflection;
-                let texture = self.options.method == ReflectionMethod::Texture;
-                if texture && (reflects || !cull) {
-                    // The reflected objects into their texture (no mask: its stencil is cleared
-                    // to 1), then the frame in one pass with the ground sampling it. A rough
-                    // mirror's blur reads the texture beyond the mirror's own pixels, so the
-                    // reflection is then drawn beyond the mirror's scissor too.
-                    blur = frame.real.lobe_angle > 0.0;
-                    let scissor = if blur { None } else { scissor };
-                    let draws = match method {
-                        Some(method) if reflection => {
-                            self.stats.reflections[0] = 1;
-                            let (pipeline, world) = Self::reflected_pipeline(method);
-                            self.reflected_draws(pipeline, world, scissor)
-                        }
-                        _ => Vec::new(),
-                    };
-                    let reflection_draws = draws.len();
-                    passes.push(Drafted {
-                        kind: PassKind::ReflectionTexture,
-                        draws,
-                        reflection_draws,
-                    });
-                    let mut draws = vec![self.ground_draw(PipelineId::MirrorSampled, None)];
-                    draws.extend(self.real_draws());
-                    passes.push(single(draws, 0));
-                } else if reflects || !cull {
-                    let mut draws = vec![self.ground_draw(PipelineId::Mask, scissor)];
-                    if let (Some(method), true) = (method, reflection) {
-                        self.stats.reflections[0] = 1;
-                        let (pipeline, world) = Self::reflected_pipeline(method);
-                        draws.extend(self.reflected_draws(pipeline, world, scissor));
-                    }
-                    let reflection_draws = draws.len();
-                    passes.push(Drafted {
-                        kind: PassKind::Reflection,
-                        draws,
-                        reflection_draws,
-                    });
-                    let mut draws = vec![self.ground_draw(PipelineId::MirrorBlended, None)];
-                    draws.extend(self.real_draws());
-                    passes.push(Drafted {
-                        kind: PassKind::Composition,
-                        draws,
-                        reflection_draws: 0,
-                    });
-                } else {
-                    // Nothing to reflect: no mask, no reflection pass, depth never cleared twice.
-                    self.stats.reflection.skipped += frame.objects.len() as u32;
-                    let mut draws = Vec::new();
-                    if mirror_seen {
-                        draws.push(self.ground_draw(PipelineId::MirrorBlended, None));
-                    }
-                    draws.extend(self.real_draws());
-                    passes.push(single(draws, 0));
-                }
+                let (passes, rough) = self.oblique_stage(&sight);
+                blur = rough;
+                passes
             }
-        }
-        let mut worlds = vec![
-            frame.real,
-            frame.mirrored,
-            frame.mirrored_oblique.unwrap_or(frame.mirrored),
-        ];
-        worlds.extend(extra_worlds);
-        let size = target_size(self.options.width, self.options.height);
-        for world in &mut worlds {
-            world.target_size = size;
-        }
-        let texture_method = self.options.method == ReflectionMethod::Texture
-            && frame.stage == Stage::Oblique
-            && !self.stats.recursive;
-        if texture_method {
-            // The texture method's reflected objects leave their blur factor in the reflection
-            // texture's alpha. Stages 1–3 and the recursion draw reflections into the frame
-            // itself, whose alpha stays opaque.
-            for world in &mut worlds[1..] {
-                world.writes_blur = 1;
-            }
-        }
+        };
+        let worlds = self.worlds(extra_worlds);
         let instances = frame
             .mirrors
             .iter()
@@ -571,8 +464,10 @@ struct Drafted {
 
 mod finish;
 mod instances;
+mod stages;
 mod stats;
 use instances::{world_clip, MeshChoice};
+use stages::Sight;
 
 #[cfg(test)]
 mod tests;

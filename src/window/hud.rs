@@ -91,7 +91,7 @@ pub fn panel(
             if let Some(refusal) = refusal {
                 ui.colored_label(
                     egui::Color32::from_rgb(255, 170, 60),
-                    format!("not drawn: {refusal}; the last accepted choices are"),
+                    format!("refused: {refusal} (the last accepted choices are drawn)"),
                 );
             }
             ui.separator();

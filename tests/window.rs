@@ -425,6 +425,9 @@ fn real_x_input_changes_exactly_what_each_input_means() {
     assert_eq!(field("mirror"), "1", "{view}");
     assert_eq!(field("centre"), "0.0000 -1.0000 -3.2000", "{view}");
     assert_eq!(field("depth"), "2", "{view}");
+    // Stage 2 at depth 2 is refused, as `render --stage 2 --depth 2` is: the frame is only
+    // cleared and the panel names the rule.
+    assert_eq!(field("refused"), "yes", "{view}");
     assert!(number_before(&stdout, "resize events") >= 1, "{stdout}");
 }
 

@@ -165,6 +165,16 @@ pub fn build(frame: &FrameState, meshes: &[MeshInfo], options: &PlanOptions) -> 
     Builder::new(frame, meshes, options).build()
 }
 
+/// A plan that clears the target to the frame's clear colour and draws nothing.
+pub fn cleared(frame: &FrameState, options: &PlanOptions) -> FramePlan {
+    Builder::new(frame, &[], options).finish(
+        vec![Drafted::single(Vec::new(), 0)],
+        false,
+        None,
+        Vec::new(),
+    )
+}
+
 /// Checks the frame and plans it: the call every backend and the window make.
 pub fn checked(
     frame: &FrameState,
@@ -429,7 +439,20 @@ impl<'a> Builder<'a> {
                 passes
             }
         };
-        let worlds = self.worlds(extra_worlds);
+        self.finish(passes, blur, method, extra_worlds)
+    }
+
+    /// The plan of the drafted passes: the world blocks (the recursion's `extra` after the
+    /// three), the instance data in upload order, the passes' sizes and the timestamps.
+    fn finish(
+        self,
+        passes: Vec<Drafted>,
+        blur: bool,
+        method: Option<ClipMethod>,
+        extra: Vec<WorldUniforms>,
+    ) -> FramePlan {
+        let frame = self.frame;
+        let worlds = self.worlds(extra);
         let instances = frame
             .mirrors
             .iter()

@@ -17,12 +17,16 @@ pub(super) struct Sight {
 }
 
 impl Drafted {
-    pub(super) fn single(draws: Vec<Draw>, reflection_draws: usize) -> Drafted {
+    pub(super) fn new(kind: PassKind, draws: Vec<Draw>, reflection_draws: usize) -> Drafted {
         Drafted {
-            kind: PassKind::Single,
+            kind,
             draws,
             reflection_draws,
         }
+    }
+
+    pub(super) fn single(draws: Vec<Draw>, reflection_draws: usize) -> Drafted {
+        Drafted::new(PassKind::Single, draws, reflection_draws)
     }
 }
 
@@ -89,11 +93,7 @@ impl Builder<'_> {
             let mut frame = vec![self.ground_draw(PipelineId::MirrorSampled, None)];
             frame.extend(self.real_draws());
             let passes = vec![
-                Drafted {
-                    kind: PassKind::ReflectionTexture,
-                    draws,
-                    reflection_draws,
-                },
+                Drafted::new(PassKind::ReflectionTexture, draws, reflection_draws),
                 Drafted::single(frame, 0),
             ];
             return (passes, blur);
@@ -109,16 +109,8 @@ impl Builder<'_> {
             let mut composed = vec![self.ground_draw(PipelineId::MirrorBlended, None)];
             composed.extend(self.real_draws());
             let passes = vec![
-                Drafted {
-                    kind: PassKind::Reflection,
-                    draws,
-                    reflection_draws,
-                },
-                Drafted {
-                    kind: PassKind::Composition,
-                    draws: composed,
-                    reflection_draws: 0,
-                },
+                Drafted::new(PassKind::Reflection, draws, reflection_draws),
+                Drafted::new(PassKind::Composition, composed, 0),
             ];
             return (passes, false);
         }

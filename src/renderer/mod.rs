@@ -423,9 +423,10 @@ impl Renderer {
         }
     }
 
-    /// Refuses a frame this renderer does not draw ([`plan::check`]), without planning it.
-    pub fn check(&self, frame: &FrameState) -> Result<()> {
-        plan::check(frame, &self.plan_options((1, 1), true))
+    /// A plan of `frame`'s target that draws nothing but its clear colour: what the window
+    /// shows of a frame the plan refuses.
+    pub fn cleared_plan(&self, frame: &FrameState, size: (u32, u32)) -> FramePlan {
+        plan::cleared(frame, &self.plan_options(size, true))
     }
 
     /// The most instances one frame's storage buffer holds on this device.

@@ -10,14 +10,14 @@ use super::gpu::{FrameOutcome, WindowGpu};
 use super::overlay::present_mode_of;
 use super::FRAMES_IN_FLIGHT;
 use crate::error::VkResultExt;
-use crate::frame::FrameState;
+use crate::plan::FramePlan;
 use crate::{Error, Result};
 
 impl WindowGpu {
     #[allow(clippy::too_many_arguments)]
     pub(super) fn frame(
         &mut self,
-        frame_state: &FrameState,
+        plan: &FramePlan,
         size: (u32, u32),
         textures: &mut egui::TexturesDelta,
         primitives: &mut [egui::ClippedPrimitive],
@@ -50,12 +50,6 @@ impl WindowGpu {
         let egui_renderer = self.egui_renderer.as_mut().expect("made in new");
         let panel_textures = self.panel_textures.as_mut().expect("made in new");
         panel_textures.release(&ctx, slot_index, egui_renderer);
-        // Planned and checked before an image is acquired: a refused frame leaves no image
-        // acquired and never presented.
-        let extent = self.swapchain.extent;
-        let plan = self
-            .renderer
-            .plan(frame_state, (extent.width, extent.height), true)?;
         if self.inject_out_of_date > 0 && self.inject_at_acquire {
             // As if the acquire had returned ERROR_OUT_OF_DATE_KHR: nothing was acquired.
             self.inject_out_of_date -= 1;
@@ -119,7 +113,7 @@ impl WindowGpu {
         let marks = self.timer.as_ref().map(|t| t.marks(slot_index));
         slot.timed = marks.is_some();
         self.renderer
-            .record(cmd, &self.framebuffers[image], &plan, slot_index, marks)?;
+            .record(cmd, &self.framebuffers[image], plan, slot_index, marks)?;
         let screenshot = want_screenshot && self.screenshot_buffer.is_some();
         if screenshot && !self.screenshot_with_panel {
             self.record_screenshot_copy(cmd, image, false);

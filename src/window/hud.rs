@@ -91,7 +91,7 @@ pub fn panel(
             if let Some(refusal) = refusal {
                 ui.colored_label(
                     egui::Color32::from_rgb(255, 170, 60),
-                    format!("refused: {refusal} (the last accepted choices are drawn)"),
+                    format!("not drawn: {refusal}"),
                 );
             }
             ui.separator();

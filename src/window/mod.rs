@@ -102,13 +102,15 @@ pub struct ViewReport {
     pub mirror: usize,
     pub mirror_centre: glam::DVec3,
     pub depth: u32,
+    /// The plan refused the last frame's choices (it was only cleared, the panel says why).
+    pub refused: bool,
 }
 
 impl std::fmt::Display for ViewReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "view: stage {}, yaw {:.6}, pitch {:.6}, distance {:.6}, panel {}, jump {}, swapchain {}x{}, mirror {}, centre {:.4} {:.4} {:.4}, depth {}",
+            "view: stage {}, yaw {:.6}, pitch {:.6}, distance {:.6}, panel {}, jump {}, swapchain {}x{}, mirror {}, centre {:.4} {:.4} {:.4}, depth {}, refused {}",
             self.stage as u32,
             self.orbit.yaw,
             self.orbit.pitch,
@@ -122,6 +124,7 @@ impl std::fmt::Display for ViewReport {
             self.mirror_centre.y,
             self.mirror_centre.z,
             self.depth,
+            if self.refused { "yes" } else { "no" },
         )
     }
 }
@@ -184,7 +187,6 @@ pub fn run(options: WindowOptions) -> Result<WindowReport> {
         pending_textures: egui::TexturesDelta::default(),
         last_clip_method: None,
         probe_texture: None,
-        accepted: None,
         refusal: None,
     };
     event_loop
@@ -200,6 +202,7 @@ pub fn run(options: WindowOptions) -> Result<WindowReport> {
         mirror: app.state.selected_mirror + 1,
         mirror_centre: app.state.scene.mirror(app.state.selected_mirror).centre(),
         depth: app.state.depth,
+        refused: app.refusal.is_some(),
     });
     let error = app.error.take();
     let log = app.validation_log.take();
@@ -233,9 +236,7 @@ struct App {
     last_clip_method: Option<&'static str>,
     /// The texture `upload_probe_every` loads; replacing it frees the previous one.
     probe_texture: Option<egui::TextureHandle>,
-    /// The last choices the plan accepted, drawn while the view's are refused.
-    accepted: Option<crate::frame_spec::FrameChoices>,
-    /// Why the view's choices are refused (the plan's line), shown in the panel.
+    /// Why the plan refuses the view's frame (its line), shown in the panel.
     refusal: Option<String>,
 }
 
@@ -300,33 +301,13 @@ impl App {
         // The frame is composed once: the panel shows its clip method, the GPU draws it. Its
         // shape is the swapchain's, which the surface may clamp away from the window's.
         let extent = gpu.swapchain.extent;
-        let scene = self.state.current_scene();
-        let compose = |choices| {
-            drawn_frame(
-                &scene,
-                choices,
-                self.options.spec.lod.as_ref(),
-                self.state.time,
-                (extent.width, extent.height),
-            )
-        };
-        // The plan's rules are the command line's: choices it refuses (several mirrors in stages
-        // 1–3, say) are named in the panel, and the last accepted ones drawn meanwhile.
-        let mut frame_state = compose(self.state.choices());
-        match gpu.renderer.check(&frame_state) {
-            Ok(()) => {
-                self.accepted = Some(self.state.choices());
-                self.refusal = None;
-            }
-            Err(refused) => {
-                if self.refusal.is_none() {
-                    log::warn!("{refused}");
-                }
-                self.refusal = Some(refused.to_string());
-                let accepted = self.accepted.unwrap_or(self.options.spec.choices);
-                frame_state = compose(accepted);
-            }
-        }
+        let frame_state = drawn_frame(
+            &self.state.current_scene(),
+            self.state.choices(),
+            self.options.spec.lod.as_ref(),
+            self.state.time,
+            (extent.width, extent.height),
+        );
         let method = gpu.renderer.clip_method(&frame_state);
         let clip_method = match (self.state.stage, method) {
             (Stage::Oblique, Some(m)) => m.name(),
@@ -375,10 +356,29 @@ impl App {
                 return self.fail(event_loop, err);
             }
         }
+        // Planned after any rebuild, by the renderer that records it. The plan's rules are the
+        // command line's: a frame it refuses (several mirrors in stages 1–3, a rough mirror with
+        // the stencil method) is named in the panel and only cleared, until the view changes.
+        let extent = gpu.swapchain.extent;
+        let size_now = (extent.width, extent.height);
+        let plan = match gpu.renderer.plan(&frame_state, size_now, true) {
+            Ok(plan) => {
+                self.refusal = None;
+                plan
+            }
+            Err(Error::InvalidArgument(refused)) => {
+                if self.refusal.as_ref() != Some(&refused) {
+                    log::warn!("not drawn: {refused}");
+                }
+                self.refusal = Some(refused);
+                gpu.renderer.cleared_plan(&frame_state, size_now)
+            }
+            Err(err) => return self.fail(event_loop, err),
+        };
         let screenshot = self.state.screenshot_requested
             || (self.options.frames == Some(n + 1) && self.options.screenshot.is_some());
         let outcome = gpu.frame(
-            &frame_state,
+            &plan,
             (size.width, size.height),
             &mut self.pending_textures,
             &mut primitives,

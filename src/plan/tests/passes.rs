@@ -154,3 +154,16 @@ fn pass_operations_are_the_cheapest_that_work() {
     assert_eq!(PassKind::Composition.ops(false).stencil.0, LoadOp::DontCare);
     assert_eq!(PassKind::Reflection.ops(false).color.1, StoreOp::Store);
 }
+
+#[test]
+fn a_cleared_plan_draws_nothing_but_the_clear_colour() {
+    let frame = FrameState::new(&Scene::default(), Stage::Oblique, 1.4, 1.6);
+    let plan = cleared(&frame, &PlanOptions::new(WIDTH, HEIGHT));
+    assert_eq!(plan.passes.len(), 1);
+    let pass = &plan.passes[0];
+    assert_eq!((pass.kind, pass.size), (PassKind::Single, (WIDTH, HEIGHT)));
+    assert!(pass.draws.is_empty());
+    assert_eq!(pass.ops.color.0, LoadOp::Clear);
+    assert_eq!(pass.clears.color, frame.clear_color);
+    assert_eq!(plan.stats.main.draws + plan.stats.reflection.draws, 0);
+}

@@ -17,7 +17,8 @@ use crate::scene::{ClipChoice, ClipMethod, Scene, Stage, OBLIQUE_CONDITION_LIMIT
 pub struct FrameState {
     pub stage: Stage,
     /// One per object of the scene, in its order: eye-relative model, normal matrix, material.
-    pub objects: Vec<InstanceData>,
+    /// Shared with the frame's plans, which draw from it without a copy.
+    pub objects: std::sync::Arc<[InstanceData]>,
     /// The mesh (index into the scene's meshes) of each object.
     pub object_meshes: Vec<u32>,
     /// The mesh each object's reflection draws where `--lod auto` chose for the reflection on

@@ -138,8 +138,10 @@ pub struct FramePlan {
     /// The instance array after the mirrors' quads: object indices into
     /// [`FrameState::objects`], so that instance `mirrors + k` is object `instance_objects[k]`.
     pub instance_objects: Vec<u32>,
-    /// The instance data in upload order: every mirror's quad, then every listed object.
-    pub instances: Vec<InstanceData>,
+    /// The mirrors' quads, the first instances.
+    pub mirror_quads: Vec<InstanceData>,
+    /// The frame's objects (shared, not copied), which [`FramePlan::instance_objects`] lists.
+    pub objects: std::sync::Arc<[InstanceData]>,
     /// Indexed by [`WorldBlock`], each with the frame's target size.
     pub worlds: Vec<WorldUniforms>,
     /// Stage 4's clip method; `None` in stages 1–3 and where nothing is reflected.
@@ -150,7 +152,16 @@ pub struct FramePlan {
 impl FramePlan {
     /// Instances the frame uploads: every mirror's quad, then every listed object.
     pub fn instance_count(&self) -> usize {
-        self.instances.len()
+        self.mirror_quads.len() + self.instance_objects.len()
+    }
+
+    /// The instance data in upload order: every mirror's quad, then every listed object.
+    pub fn instances(&self) -> impl Iterator<Item = &InstanceData> + '_ {
+        self.mirror_quads.iter().chain(
+            self.instance_objects
+                .iter()
+                .map(|&i| &self.objects[i as usize]),
+        )
     }
 
     /// Whether the frame builds the rough reflection's pyramid.
@@ -453,23 +464,14 @@ impl<'a> Builder<'a> {
     ) -> FramePlan {
         let frame = self.frame;
         let worlds = self.worlds(extra);
-        let instances = frame
-            .mirrors
-            .iter()
-            .map(|m| m.ground)
-            .chain(
-                self.instance_objects
-                    .iter()
-                    .map(|&i| frame.objects[i as usize]),
-            )
-            .collect();
         let (passes, timestamps) = finish::passes(passes, blur, frame.clear_color, self.options);
         FramePlan {
             passes,
             timestamps,
             mirrors: frame.mirrors.len() as u32,
             instance_objects: self.instance_objects,
-            instances,
+            mirror_quads: frame.mirrors.iter().map(|m| m.ground).collect(),
+            objects: frame.objects.clone(),
             worlds,
             clip_method: method,
             stats: self.stats,

@@ -480,8 +480,12 @@ impl Renderer {
             mapped[i * stride..i * stride + std::mem::size_of::<WorldUniforms>()]
                 .copy_from_slice(bytemuck::bytes_of(world));
         }
-        let instances = bytemuck::cast_slice(&plan.instances);
-        mapped[offset..offset + instances.len()].copy_from_slice(instances);
+        let size = std::mem::size_of::<InstanceData>();
+        let instances: &mut [InstanceData] =
+            bytemuck::cast_slice_mut(&mut mapped[offset..offset + plan.instance_count() * size]);
+        for (dst, src) in instances.iter_mut().zip(plan.instances()) {
+            *dst = *src;
+        }
     }
 
     /// The clip method stage 4 uses for `frame` on this device (`None`: nothing reflected).

@@ -202,7 +202,11 @@ impl FrameData {
             self.staging[i * stride..i * stride + std::mem::size_of::<WorldUniforms>()]
                 .copy_from_slice(bytemuck::bytes_of(&world));
         }
-        self.staging[offset..].copy_from_slice(bytemuck::cast_slice(&plan.instances));
+        // Byte-wise: a Vec<u8> promises no alignment for a cast.
+        for (i, instance) in plan.instances().enumerate() {
+            let at = offset + i * instance_size;
+            self.staging[at..at + instance_size].copy_from_slice(bytemuck::bytes_of(instance));
+        }
         queue.write_buffer(&self.buffer, 0, &self.staging);
         Ok(())
     }

@@ -253,6 +253,8 @@ pub(super) struct Timestamps {
 }
 
 const TIMESTAMP_BYTES: u64 = 8 * plan::TIMESTAMPS as u64;
+/// WebGPU resolves queries to offsets of this alignment.
+const RESOLVE_ALIGNMENT: u64 = wgpu::QUERY_RESOLVE_BUFFER_ALIGNMENT;
 
 impl Timestamps {
     pub(super) fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Timestamps {
@@ -264,7 +266,7 @@ impl Timestamps {
             }),
             resolve: device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("timestamp resolve"),
-                size: TIMESTAMP_BYTES,
+                size: RESOLVE_ALIGNMENT * plan::TIMESTAMPS as u64,
                 usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
                 mapped_at_creation: false,
             }),
@@ -273,12 +275,23 @@ impl Timestamps {
         }
     }
 
-    /// Resolves the queries the frame wrote (the others hold nothing to resolve).
+    /// Resolves the queries the frame wrote (the others hold nothing to resolve), each run of
+    /// consecutive ones at once.
     pub(super) fn resolve(&self, encoder: &mut wgpu::CommandEncoder, written: &[Timestamp]) {
-        for t in written {
-            encoder.resolve_query_set(&self.queries, t.index..t.index + 1, &self.resolve, 0);
-            let at = 8 * t.index as u64;
-            encoder.copy_buffer_to_buffer(&self.resolve, 0, &self.readback, at, 8);
+        let mut indices: Vec<u32> = written.iter().map(|t| t.index).collect();
+        indices.sort_unstable();
+        for (run, chunk) in indices.chunk_by(|a, b| b == &(a + 1)).enumerate() {
+            let (first, count) = (chunk[0], chunk.len() as u32);
+            let at = RESOLVE_ALIGNMENT * run as u64;
+            encoder.resolve_query_set(&self.queries, first..first + count, &self.resolve, at);
+            let bytes = 8 * count as u64;
+            encoder.copy_buffer_to_buffer(
+                &self.resolve,
+                at,
+                &self.readback,
+                8 * first as u64,
+                bytes,
+            );
         }
     }
 

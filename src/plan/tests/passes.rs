@@ -89,9 +89,11 @@ fn a_rough_texture_reflection_plans_its_pyramid_at_the_textures_size() {
     let size = crate::gpu_data::target_size(WIDTH, HEIGHT);
     assert!(plan.worlds.iter().all(|w| w.target_size == size));
     // The instances are the frame's: the mirror's quad, then each listed object.
-    assert_eq!(plan.instances[0], frame.mirrors[0].ground);
+    let instances: Vec<_> = plan.instances().copied().collect();
+    assert_eq!(instances.len(), plan.instance_count());
+    assert_eq!(instances[0], frame.mirrors[0].ground);
     for (k, &object) in plan.instance_objects.iter().enumerate() {
-        assert_eq!(plan.instances[k + 1], frame.objects[object as usize]);
+        assert_eq!(instances[k + 1], frame.objects[object as usize]);
     }
 }
 

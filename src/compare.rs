@@ -5,13 +5,13 @@ use std::sync::Arc;
 
 use image::{GrayImage, RgbImage, RgbaImage};
 
+use crate::backend::vulkan::offscreen::{OffscreenRenderer, OffscreenSettings};
+use crate::backend::vulkan::vk::{Context, ContextOptions};
+use crate::backend::wgpu::{WgpuRenderer, WgpuSettings};
 use crate::bench::stats::median;
 use crate::capture::Capture;
 use crate::frame_spec::FrameSpec;
 use crate::image_compare::{compare, Comparison};
-use crate::offscreen::{OffscreenRenderer, OffscreenSettings};
-use crate::vk::{Context, ContextOptions};
-use crate::wgpu_renderer::{WgpuRenderer, WgpuSettings};
 use crate::{Error, Result};
 
 #[derive(Clone, Debug)]

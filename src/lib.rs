@@ -13,16 +13,18 @@
 //!   once; the backends only execute it;
 //! - what both backends share: [`gpu_data`] (the shaders' interface), [`render_options`],
 //!   [`texture_filter`], [`fresnel`], [`gloss`], [`capture`];
-//! - the Vulkan backend: [`vk`] (one module per Vulkan concept), [`renderer`] (executes a plan
-//!   into a target it is given), [`offscreen`] (the headless target with read-back);
-//! - the wgpu backend: `wgpu_renderer` (feature `wgpu`), and `compare`, both backends side by
-//!   side, with [`image_compare`];
+//! - [`backend`]: the two that execute a plan, with the same calls and nothing of each other:
+//!   `backend::vulkan` ([`backend::vulkan::vk`], one module per Vulkan concept; its renderer,
+//!   which executes a plan into a target it is given; the offscreen target with read-back) and
+//!   `backend::wgpu` (feature `wgpu`); `compare` sets them side by side, with
+//!   [`image_compare`];
 //! - [`window`]: the demo;
 //! - the ground truth and the measurements: [`reference`](mod@reference), [`accuracy`], [`precision`],
 //!   [`coverage`], [`bench`](mod@bench), [`memory`]; the command is `src/main.rs` and `src/cli`.
 
 pub mod accuracy;
 pub mod assets;
+pub mod backend;
 pub mod bench;
 pub mod capture;
 #[cfg(feature = "wgpu")]
@@ -39,22 +41,17 @@ pub mod image_compare;
 pub mod lod;
 pub mod memory;
 pub mod mirror;
-pub mod offscreen;
 pub mod output;
 pub mod plan;
 pub mod precision;
 pub mod reference;
 pub mod render_options;
-pub mod renderer;
 pub mod scene;
 pub mod scene_file;
 pub mod teapot;
 pub mod texture;
 pub mod texture_filter;
 pub mod view_lod;
-pub mod vk;
-#[cfg(feature = "wgpu")]
-pub mod wgpu_renderer;
 pub mod window;
 
 pub use error::{Error, Result};

@@ -167,7 +167,7 @@ fn main() -> ExitCode {
     .build();
     let level = logger.filter();
     #[cfg(feature = "wgpu")]
-    planar_reflector::wgpu_renderer::install_logger(Some(Box::new(logger)), level);
+    planar_reflector::backend::wgpu::install_logger(Some(Box::new(logger)), level);
     #[cfg(not(feature = "wgpu"))]
     if log::set_boxed_logger(Box::new(logger)).is_ok() {
         log::set_max_level(level);

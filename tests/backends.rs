@@ -6,14 +6,14 @@
 //! errors and the Khronos layer's fail its frames and its `finish` (shown here by misuses).
 
 use crate::common::*;
+use planar_reflector::backend::vulkan::offscreen::OffscreenSettings;
+use planar_reflector::backend::wgpu::{Misuse, WgpuRenderer, WgpuSettings};
 use planar_reflector::compare::stencil_difference;
 use planar_reflector::frame::FrameState;
 use planar_reflector::image_compare::compare;
-use planar_reflector::offscreen::OffscreenSettings;
 use planar_reflector::plan::{state_of, PipelineId, PipelineState, StencilUse};
 use planar_reflector::render_options::RenderOptions;
 use planar_reflector::scene::{Scene, Stage};
-use planar_reflector::wgpu_renderer::{Misuse, WgpuRenderer, WgpuSettings};
 
 /// Mean FLIP allowed between the backends. On lavapipe (Mesa 22.3.6) the two are bit-identical
 /// (mean 0) on all 20 frames; the bound is what another driver's shader compilers may add from

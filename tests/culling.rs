@@ -6,12 +6,12 @@
 
 use crate::common::*;
 use glam::DVec3;
+use planar_reflector::backend::vulkan::offscreen::{OffscreenRenderer, OffscreenSettings};
+use planar_reflector::backend::wgpu::{WgpuRenderer, WgpuSettings};
 use planar_reflector::frame::FrameState;
-use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::plan::{PassKind, PlanStats};
 use planar_reflector::render_options::RenderOptions;
 use planar_reflector::scene::{Scene, Stage};
-use planar_reflector::wgpu_renderer::{WgpuRenderer, WgpuSettings};
 
 const W: u32 = 430;
 const H: u32 = 270;

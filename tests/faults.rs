@@ -9,14 +9,14 @@ use std::sync::Arc;
 
 use crate::common::*;
 use planar_reflector::assets::SceneAssets;
+use planar_reflector::backend::vulkan::offscreen::{OffscreenRenderer, OffscreenSettings};
+use planar_reflector::backend::vulkan::vk::faults::Faults;
+use planar_reflector::backend::vulkan::vk::{Context, ContextOptions};
+use planar_reflector::backend::wgpu::{WgpuRenderer, WgpuSettings};
 use planar_reflector::frame::FrameState;
-use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::plan::ReflectionMethod;
 use planar_reflector::render_options::RenderOptions;
 use planar_reflector::scene::{Scene, Stage};
-use planar_reflector::vk::faults::Faults;
-use planar_reflector::vk::{Context, ContextOptions};
-use planar_reflector::wgpu_renderer::{WgpuRenderer, WgpuSettings};
 
 const W: u32 = 64;
 const H: u32 = 40;

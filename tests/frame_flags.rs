@@ -312,13 +312,13 @@ fn check_case(case: &Case) -> Vec<String> {
 /// rendered by the binary with `Setting::render_flags`.
 #[test]
 fn the_sweep_measures_what_render_draws() {
+    use planar_reflector::backend::vulkan::vk::DepthFormat;
     use planar_reflector::bench::setting::{Backend, Hundredths, Level, Setting};
     use planar_reflector::bench::sweep::{self, References, SweepOptions};
     use planar_reflector::frame_spec::FrameSpec;
     use planar_reflector::plan::ReflectionMethod;
     use planar_reflector::scene::{ClipMethod, Scene};
     use planar_reflector::texture_filter::TextureFilter;
-    use planar_reflector::vk::DepthFormat;
 
     let at = Setting {
         width: 96,

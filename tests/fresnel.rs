@@ -8,10 +8,10 @@ use crate::common::*;
 use glam::{DVec2, DVec4, Vec4Swizzles};
 use image::RgbaImage;
 use planar_reflector::assets::SceneAssets;
+use planar_reflector::backend::vulkan::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::coverage::Coverage;
 use planar_reflector::frame::FrameState;
 use planar_reflector::fresnel;
-use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::render_options::RenderOptions;
 use planar_reflector::scene::{Scene, Stage};
 

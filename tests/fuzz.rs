@@ -18,8 +18,8 @@ use proptest::test_runner::{RngSeed, TestCaseResult, TestRunner};
 
 use crate::common::*;
 use planar_reflector::assets::{self, SceneAssets};
+use planar_reflector::backend::vulkan::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::frame::FrameState;
-use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::plan::ReflectionMethod;
 use planar_reflector::render_options::RenderOptions;
 use planar_reflector::scene::{Scene, Stage};

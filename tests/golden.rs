@@ -9,8 +9,8 @@
 use std::path::PathBuf;
 
 use crate::common::*;
+use planar_reflector::backend::vulkan::offscreen::OffscreenSettings;
 use planar_reflector::image_compare::compare;
-use planar_reflector::offscreen::OffscreenSettings;
 use planar_reflector::output::write_png;
 use planar_reflector::scene::{Scene, Stage};
 

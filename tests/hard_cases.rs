@@ -5,10 +5,10 @@
 use crate::common::*;
 use glam::{DVec3, Vec3};
 use image::RgbaImage;
+use planar_reflector::backend::vulkan::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::coverage::Coverage;
 use planar_reflector::frame::FrameState;
 use planar_reflector::image_compare::compare;
-use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::reference::{ReferenceOptions, ReferenceScene};
 use planar_reflector::scene::{ClipChoice, ClipMethod, Scene, Stage, OBLIQUE_CONDITION_LIMIT};
 

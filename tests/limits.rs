@@ -4,8 +4,8 @@
 
 use crate::common::*;
 use planar_reflector::assets::SceneAssets;
+use planar_reflector::backend::vulkan::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::gpu_data::MeshVertex;
-use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::scene::{Scene, Stage};
 use planar_reflector::teapot::Mesh;
 

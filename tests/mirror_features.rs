@@ -15,15 +15,15 @@ use image::{GrayImage, RgbaImage};
 
 use crate::common::*;
 use planar_reflector::assets::SceneAssets;
+use planar_reflector::backend::vulkan::offscreen::{OffscreenRenderer, OffscreenSettings};
+use planar_reflector::backend::vulkan::vk::Context;
 use planar_reflector::frame::{FrameState, MAX_DEPTH};
 use planar_reflector::fresnel;
 use planar_reflector::image_compare::compare;
-use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::reference::{ReferenceOptions, ReferenceScene};
 use planar_reflector::render_options::RenderOptions;
 use planar_reflector::scene::{Scene, Stage};
 use planar_reflector::scene_file;
-use planar_reflector::vk::Context;
 
 /// The target of every frame here.
 const W: u32 = 480;

@@ -12,9 +12,9 @@ use image::{GrayImage, RgbaImage};
 
 use crate::common::*;
 use planar_reflector::assets::SceneAssets;
+use planar_reflector::backend::vulkan::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::frame::FrameState;
 use planar_reflector::image_compare::compare;
-use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::plan::{self, state_of, MeshInfo, PipelineId, PlanOptions, StencilUse};
 use planar_reflector::reference::{ReferenceOptions, ReferenceScene};
 use planar_reflector::scene::{Reflector, Scene, Stage};
@@ -55,7 +55,7 @@ fn settings(stencil_readback: bool) -> OffscreenSettings {
 
 /// The image and the stencil of `frame`, on a validated device.
 fn render(
-    ctx: &Arc<planar_reflector::vk::Context>,
+    ctx: &Arc<planar_reflector::backend::vulkan::vk::Context>,
     assets: &SceneAssets,
     frame: &FrameState,
     overrides: &[(PipelineId, plan::PipelineState)],
@@ -306,7 +306,10 @@ fn trace(scene: &Scene, assets: &SceneAssets, depth: u32) -> RgbaImage {
 }
 
 /// A W × H renderer at the defaults (MSAA 4).
-fn renderer(ctx: &Arc<planar_reflector::vk::Context>, assets: &SceneAssets) -> OffscreenRenderer {
+fn renderer(
+    ctx: &Arc<planar_reflector::backend::vulkan::vk::Context>,
+    assets: &SceneAssets,
+) -> OffscreenRenderer {
     let settings = OffscreenSettings {
         width: W,
         height: H,
@@ -316,7 +319,7 @@ fn renderer(ctx: &Arc<planar_reflector::vk::Context>, assets: &SceneAssets) -> O
 }
 
 fn vulkan(
-    ctx: &Arc<planar_reflector::vk::Context>,
+    ctx: &Arc<planar_reflector::backend::vulkan::vk::Context>,
     scene: &Scene,
     assets: &SceneAssets,
     depth: u32,
@@ -400,10 +403,10 @@ fn wgpu_draws_the_recursive_frames_as_vulkan_does() {
         println!("{name}: {differing} pixels differ by more than 2 levels");
         assert!(differing <= (W * H / 1000) as usize, "{name}: {differing}");
         let vulkan_stencil = with_validated_context(|ctx| render(ctx, &assets, &frames[0], &[]).1);
-        let mut w = planar_reflector::wgpu_renderer::WgpuRenderer::new(
+        let mut w = planar_reflector::backend::wgpu::WgpuRenderer::new(
             None,
             true,
-            planar_reflector::wgpu_renderer::WgpuSettings {
+            planar_reflector::backend::wgpu::WgpuSettings {
                 width: W,
                 height: H,
                 samples: 1,

@@ -221,18 +221,19 @@ fn reached(graph: &BTreeMap<Module, BTreeSet<Module>>, from: &Module) -> BTreeSe
     seen
 }
 
-/// The Vulkan backend (`vk`, `renderer`, `offscreen`) and the wgpu backend (`wgpu_renderer`)
-/// reach, even through the modules they share (the plan, the frame, the capture), nothing of
-/// each other.
+/// The Vulkan backend (`backend::vulkan`) and the wgpu backend (`backend::wgpu`) reach, even
+/// through the modules they share (the plan, the frame, the capture), nothing of each other.
 #[test]
 fn neither_backend_reaches_into_the_other() {
     let graph = library();
-    let vulkan = ["vk", "renderer", "offscreen"];
-    let side = |m: &Module| match m.first().map(String::as_str) {
-        Some("wgpu_renderer") => Some("wgpu"),
-        Some(m) if vulkan.contains(&m) => Some("vulkan"),
+    let side = |m: &Module| match (m.first().map(String::as_str), m.get(1)) {
+        (Some("backend"), Some(side)) => Some(side.clone()),
         _ => None,
     };
+    assert!(
+        graph.keys().filter_map(side).collect::<BTreeSet<_>>().len() == 2,
+        "both backends are read"
+    );
     let mut crossings = Vec::new();
     for module in graph.keys() {
         let Some(from) = side(module) else { continue };

@@ -2,12 +2,12 @@
 
 use crate::common::*;
 use image::RgbaImage;
+use planar_reflector::backend::vulkan::offscreen::{OffscreenRenderer, OffscreenSettings};
+use planar_reflector::backend::vulkan::vk::DepthFormat;
 use planar_reflector::coverage::Coverage;
 use planar_reflector::frame::FrameState;
 use planar_reflector::image_compare::compare;
-use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::scene::{Scene, Stage};
-use planar_reflector::vk::DepthFormat;
 
 const W: u32 = 860;
 const H: u32 = 540;

@@ -10,12 +10,12 @@ use image::RgbaImage;
 use crate::common::*;
 use planar_reflector::accuracy::PixelClass;
 use planar_reflector::assets::SceneAssets;
+use planar_reflector::backend::vulkan::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::bench::measure;
 use planar_reflector::bench::setting::{AnyRenderer, Setting};
 use planar_reflector::frame::FrameState;
 use planar_reflector::frame_spec::FrameSpec;
 use planar_reflector::image_compare::compare;
-use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::plan::{state_of, PipelineId};
 use planar_reflector::reference::{ReferenceImage, ReferenceOptions, ReferenceScene, TracedPoint};
 use planar_reflector::scene::{Scene, Stage};
@@ -188,7 +188,7 @@ fn a_finer_search_tessellation_no_longer_changes_the_image() {
 /// The default setting at W × H, its spec of `scene`, and its frame at t = 0.5 with the classes
 /// of its pixels.
 fn default_rendered(
-    ctx: &Arc<planar_reflector::vk::Context>,
+    ctx: &Arc<planar_reflector::backend::vulkan::vk::Context>,
     scene: &Scene,
     assets: &planar_reflector::assets::SceneAssets,
 ) -> (FrameSpec, measure::Rendered) {

@@ -7,8 +7,8 @@
 use crate::common::*;
 use image::{Rgba, RgbaImage};
 use planar_reflector::assets::SceneAssets;
+use planar_reflector::backend::vulkan::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::frame::FrameState;
-use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::render_options::RenderOptions;
 use planar_reflector::scene::{Scene, Stage};
 use planar_reflector::texture_filter::TextureFilter;

@@ -8,8 +8,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 use crate::common::*;
+use planar_reflector::backend::vulkan::offscreen::OffscreenSettings;
 use planar_reflector::image_compare::compare;
-use planar_reflector::offscreen::OffscreenSettings;
 use planar_reflector::scene::{Scene, Stage};
 use planar_reflector::window::controls::{Input, ViewState};
 
@@ -349,7 +349,7 @@ fn the_facing_mirrors_in_the_window_match_the_offscreen_render() {
     let scene = planar_reflector::scene_file::load(&facing).unwrap();
     let offscreen = with_validated_context(|ctx| {
         let assets = assets_of(&scene);
-        let mut r = planar_reflector::offscreen::OffscreenRenderer::new(
+        let mut r = planar_reflector::backend::vulkan::offscreen::OffscreenRenderer::new(
             ctx.clone(),
             OffscreenSettings::default(),
             &assets,

@@ -7,11 +7,11 @@
 use std::sync::Arc;
 
 use crate::assets::SceneAssets;
+use crate::backend::vulkan::vk::{Context, ContextOptions};
 use crate::bench::report::{progress_bar, Cell, Plot, Series, Table};
 use crate::bench::stats::median;
 use crate::frame_spec::FrameSpec;
 use crate::scene::{ClipMethod, Scene};
-use crate::vk::{Context, ContextOptions};
 use crate::{Error, Result};
 
 use super::measure::frame_time;

@@ -9,15 +9,18 @@ use image::RgbaImage;
 use super::setting::{AnyRenderer, Setting};
 use super::stats::{median, percentiles, Percentiles};
 use crate::accuracy::{self, Coverage, ErrorFigures};
+use crate::backend::vulkan::vk::Context;
 use crate::frame_spec::FrameSpec;
 use crate::plan::PlanStats;
 use crate::reference::ReferenceImage;
-use crate::vk::Context;
 use crate::{Error, Result};
 
 /// Ends a benchmark's device: drops the context (its last reports come at destruction) and fails
 /// on the first validation error logged.
-pub fn finish_device(ctx: Arc<Context>, log: &crate::vk::validation::ValidationLog) -> Result<()> {
+pub fn finish_device(
+    ctx: Arc<Context>,
+    log: &crate::backend::vulkan::vk::validation::ValidationLog,
+) -> Result<()> {
     drop(ctx);
     match log.errors().first() {
         Some(first) => Err(Error::Unsupported(format!(

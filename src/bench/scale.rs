@@ -14,6 +14,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use crate::assets::{self, SceneAssets};
+use crate::backend::vulkan::vk::{Context, ContextOptions};
 use crate::bench::report::{progress_bar, Cell, Plot, Series, Table};
 use crate::bench::stats::{median, percentiles, Percentiles};
 use crate::capture::Capture;
@@ -21,7 +22,6 @@ use crate::frame_spec::FrameSpec;
 use crate::plan::{DrawCounts, PlanStats};
 use crate::scene::{ClipMethod, Scene};
 use crate::teapot;
-use crate::vk::{Context, ContextOptions};
 use crate::{Error, Result};
 
 use super::measure::frame_time;

@@ -7,16 +7,16 @@ use crate::render_options::RenderOptions;
 use crate::texture_filter::TextureFilter;
 use std::sync::Arc;
 
+use crate::backend::vulkan::offscreen::{OffscreenRenderer, OffscreenSettings};
+use crate::backend::vulkan::vk::{Context, DepthFormat};
+#[cfg(feature = "wgpu")]
+use crate::backend::wgpu::{WgpuRenderer, WgpuSettings};
 use crate::capture::Capture;
 use crate::frame::FrameState;
 use crate::frame_spec::{FrameChoices, FrameSpec};
 use crate::lod::{self, Lod};
-use crate::offscreen::{OffscreenRenderer, OffscreenSettings};
 use crate::scene::{ClipChoice, ClipMethod};
 use crate::teapot;
-use crate::vk::{Context, DepthFormat};
-#[cfg(feature = "wgpu")]
-use crate::wgpu_renderer::{WgpuRenderer, WgpuSettings};
 use crate::Result;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]

@@ -22,11 +22,11 @@ use super::setting::{Backend, Level, Setting};
 pub use super::sweep_options::SweepOptions;
 pub use super::sweep_row::{measure_row, References};
 use crate::accuracy::ErrorFigures;
+use crate::backend::vulkan::vk::{Context, ContextOptions, DepthFormat};
 use crate::frame_spec::FrameSpec;
 use crate::plan::ReflectionMethod;
 use crate::scene::ClipMethod;
 use crate::texture_filter::TextureFilter;
-use crate::vk::{Context, ContextOptions, DepthFormat};
 use crate::Result;
 
 /// The texture method's reflection scales the sweep measures, in hundredths.

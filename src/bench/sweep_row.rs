@@ -8,9 +8,9 @@ use std::time::Instant;
 use super::measure;
 use super::setting::{Hundredths, Setting};
 use super::sweep_options::SweepOptions;
+use crate::backend::vulkan::vk::Context;
 use crate::frame_spec::FrameSpec;
 use crate::reference::{ReferenceImage, ReferenceOptions, ReferenceScene};
-use crate::vk::Context;
 use crate::Result;
 
 /// The reference images of a sweep, traced once per size and roughness (the reference traces

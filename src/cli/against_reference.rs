@@ -8,6 +8,7 @@ use std::time::Instant;
 use anyhow::{bail, Result};
 
 use planar_reflector::accuracy::ErrorFigures;
+use planar_reflector::backend::vulkan::vk::{Context, ContextOptions};
 use planar_reflector::bench::measure::{self, Timing};
 use planar_reflector::bench::setting::{Backend, Hundredths, Level, Setting};
 use planar_reflector::image_compare::difference_image;
@@ -15,7 +16,6 @@ use planar_reflector::output::write_png;
 use planar_reflector::reference::ReferenceScene;
 use planar_reflector::scene::{ClipMethod, Stage};
 use planar_reflector::teapot;
-use planar_reflector::vk::{Context, ContextOptions};
 
 use super::args::CompareArgs;
 use planar_reflector::frame_spec::FrameSpec;

@@ -4,15 +4,15 @@ use std::sync::Arc;
 
 use anyhow::{bail, Context as _, Result};
 
+use planar_reflector::backend::vulkan::offscreen::{OffscreenRenderer, OffscreenSettings};
+use planar_reflector::backend::vulkan::vk::context::Validation;
+use planar_reflector::backend::vulkan::vk::swapchain::PresentMode;
+use planar_reflector::backend::vulkan::vk::{Context, ContextOptions, DepthFormat};
 use planar_reflector::frame::FrameState;
 use planar_reflector::frame_spec::FrameSpec;
-use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::output::write_png;
 use planar_reflector::reference::ReferenceScene;
 use planar_reflector::scene::{ClipMethod, Stage};
-use planar_reflector::vk::context::Validation;
-use planar_reflector::vk::swapchain::PresentMode;
-use planar_reflector::vk::{Context, ContextOptions, DepthFormat};
 use planar_reflector::window::WindowOptions;
 
 use super::args::*;
@@ -446,7 +446,7 @@ pub(crate) fn window(args: WindowArgs) -> Result<()> {
         inject_out_of_date: args.inject_out_of_date,
         faults: (args.inject_allocation_failure.is_some() || args.inject_device_lost.is_some())
             .then(|| {
-                std::sync::Arc::new(planar_reflector::vk::faults::Faults::new(
+                std::sync::Arc::new(planar_reflector::backend::vulkan::vk::faults::Faults::new(
                     args.inject_allocation_failure,
                     args.inject_device_lost,
                 ))

@@ -4,11 +4,11 @@ use anyhow::{bail, Result};
 use clap::Parser;
 
 use planar_reflector::assets::SceneAssets;
+use planar_reflector::backend::vulkan::offscreen::{OffscreenRenderer, OffscreenSettings};
+use planar_reflector::backend::vulkan::vk::DepthFormat;
 use planar_reflector::frame::FrameState;
-use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::render_options::RenderOptions;
 use planar_reflector::scene::{ClipChoice, ClipMethod, Scene, Stage};
-use planar_reflector::vk::DepthFormat;
 
 use super::args::*;
 use super::commands::context;

@@ -9,9 +9,9 @@ use std::time::Instant;
 use anyhow::{bail, Result};
 use clap::Args;
 
-use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
-use planar_reflector::vk::context::Validation;
-use planar_reflector::vk::{Context, ContextOptions};
+use planar_reflector::backend::vulkan::offscreen::{OffscreenRenderer, OffscreenSettings};
+use planar_reflector::backend::vulkan::vk::context::Validation;
+use planar_reflector::backend::vulkan::vk::{Context, ContextOptions};
 
 use super::args::FrameArgs;
 

@@ -3,13 +3,13 @@
 
 use anyhow::{bail, Result};
 
+use planar_reflector::backend::wgpu::{WgpuRenderer, WgpuSettings};
 use planar_reflector::capture::Capture;
 use planar_reflector::compare::{self, CompareOptions};
 use planar_reflector::frame::FrameState;
 use planar_reflector::frame_spec::FrameSpec;
 use planar_reflector::output::write_png;
 use planar_reflector::scene::ClipMethod;
-use planar_reflector::wgpu_renderer::{WgpuRenderer, WgpuSettings};
 
 use super::args::{CompareArgs, RenderArgs};
 

@@ -9,18 +9,18 @@ use image::RgbaImage;
 use raw_window_handle::{HasDisplayHandle, HasWindowHandle};
 use winit::window::Window;
 
+use crate::backend::vulkan::renderer::Renderer;
+use crate::backend::vulkan::vk::context::WindowHandles;
+use crate::backend::vulkan::vk::framebuffers::Framebuffers;
+use crate::backend::vulkan::vk::passes::TargetFormat;
+use crate::backend::vulkan::vk::render_targets::RenderTargets;
+use crate::backend::vulkan::vk::resources::Buffer;
+use crate::backend::vulkan::vk::swapchain::{create_swapchain, PresentMode, Swapchain};
+use crate::backend::vulkan::vk::timing::GpuTimer;
+use crate::backend::vulkan::vk::{Context, ContextOptions, DepthFormat};
 use crate::capture::PassTimes;
 use crate::plan::PlanStats;
 use crate::render_options::RenderOptions;
-use crate::renderer::Renderer;
-use crate::vk::context::WindowHandles;
-use crate::vk::framebuffers::Framebuffers;
-use crate::vk::passes::TargetFormat;
-use crate::vk::render_targets::RenderTargets;
-use crate::vk::resources::Buffer;
-use crate::vk::swapchain::{create_swapchain, PresentMode, Swapchain};
-use crate::vk::timing::GpuTimer;
-use crate::vk::{Context, ContextOptions, DepthFormat};
 use crate::{Error, Result};
 
 use super::overlay::*;

@@ -1,4 +1,4 @@
-//! The windowed demo: winit 0.30, a swapchain, the scene drawn by the same [`Renderer`](crate::renderer::Renderer) as the
+//! The windowed demo: winit 0.30, a swapchain, the scene drawn by the same [`Renderer`](crate::backend::vulkan::renderer::Renderer) as the
 //! offscreen capture, and an egui panel with the seed's sliders and the frame's timings.
 //!
 //! A frame: wait for the frame slot's fence (then its timestamps and deferred texture frees are
@@ -28,11 +28,11 @@ use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
 use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
 use winit::window::{Window, WindowId};
 
+use crate::backend::vulkan::vk::context::Validation;
+use crate::backend::vulkan::vk::swapchain::PresentMode;
+use crate::backend::vulkan::vk::{DepthFormat, ValidationLog};
 use crate::frame_spec::{drawn_frame, FrameSpec};
 use crate::scene::Stage;
-use crate::vk::context::Validation;
-use crate::vk::swapchain::PresentMode;
-use crate::vk::{DepthFormat, ValidationLog};
 use crate::{Error, Result};
 use controls::{Input, ViewState};
 
@@ -66,7 +66,7 @@ pub struct WindowOptions {
     pub inject_out_of_date: u64,
     /// Faults to inject (tests): an allocation that fails, a submission from which the device is
     /// lost.
-    pub faults: Option<Arc<crate::vk::faults::Faults>>,
+    pub faults: Option<Arc<crate::backend::vulkan::vk::faults::Faults>>,
     /// Print resident and device memory every this many presented frames (a windowed soak).
     pub memory_every: Option<u64>,
     /// Measure the panel's texture uploads: load a new 512×512 panel texture every this many

@@ -2,9 +2,9 @@
 
 use ash::vk;
 
+use crate::backend::vulkan::vk::swapchain::PresentMode;
+use crate::backend::vulkan::vk::Context;
 use crate::error::VkResultExt;
-use crate::vk::swapchain::PresentMode;
-use crate::vk::Context;
 use crate::Result;
 
 pub(super) fn present_mode_of(mode: vk::PresentModeKHR) -> PresentMode {

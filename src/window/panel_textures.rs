@@ -29,10 +29,10 @@ use egui::epaint::Primitive;
 use egui::{ClippedPrimitive, ImageData, TextureId, TextureOptions};
 use egui_ash_renderer::allocator::DefaultAllocator;
 
+use crate::backend::vulkan::vk::resources::{whole_image_copy, Buffer, Image, ImageDesc};
+use crate::backend::vulkan::vk::upload::record_texture_copy;
+use crate::backend::vulkan::vk::Context;
 use crate::error::VkResultExt;
-use crate::vk::resources::{whole_image_copy, Buffer, Image, ImageDesc};
-use crate::vk::upload::record_texture_copy;
-use crate::vk::Context;
 use crate::{Error, Result};
 
 type EguiRenderer = egui_ash_renderer::Renderer<DefaultAllocator>;

@@ -5,7 +5,7 @@ use ash::vk;
 use image::RgbaImage;
 
 use super::gpu::WindowGpu;
-use crate::vk::resources::{color_image_barrier, whole_image_copy};
+use crate::backend::vulkan::vk::resources::{color_image_barrier, whole_image_copy};
 
 impl WindowGpu {
     /// Copies swapchain image `image` into the screenshot buffer and returns it to the layout it

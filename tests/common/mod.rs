@@ -9,16 +9,16 @@ use glam::{Vec2, Vec3};
 use image::{Rgba, RgbaImage};
 
 use planar_reflector::assets::SceneAssets;
+use planar_reflector::backend::vulkan::offscreen::{OffscreenRenderer, OffscreenSettings};
+use planar_reflector::backend::vulkan::vk::context::Validation;
+use planar_reflector::backend::vulkan::vk::{Context, ContextOptions};
+use planar_reflector::backend::wgpu::{WgpuRenderer, WgpuSettings};
 use planar_reflector::coverage::{classify, screen_polygon, Coverage};
 use planar_reflector::frame::FrameState;
-use planar_reflector::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::plan::{state_of, PipelineId, StencilUse};
 use planar_reflector::render_options::RenderOptions;
 use planar_reflector::scene::Scene;
 use planar_reflector::teapot::Mesh;
-use planar_reflector::vk::context::Validation;
-use planar_reflector::vk::{Context, ContextOptions};
-use planar_reflector::wgpu_renderer::{WgpuRenderer, WgpuSettings};
 use planar_reflector::{assets, scene};
 
 /// Runs `f` with a context that has validation and synchronization validation on, then destroys

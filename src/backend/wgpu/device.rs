@@ -166,7 +166,7 @@ fn warn_layer_unchecked() {
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| {
         log::warn!(
-            "wgpu validation: the process's logger is not wgpu_renderer::install_logger's, so \
+            "wgpu validation: the process's logger is not backend::wgpu::install_logger's, so \
              the Khronos layer prints its messages to stdout and they fail nothing"
         );
     });

@@ -118,7 +118,8 @@ impl WgpuRenderer {
         } = device::open(gpu, validation, &settings, &validation_state.messages)?;
         let adapter_info = adapter.get_info();
 
-        let shader = device.create_shader_module(wgpu::include_wgsl!("../../shaders/scene.wgsl"));
+        let shader =
+            device.create_shader_module(wgpu::include_wgsl!("../../../shaders/scene.wgsl"));
         let bind_group_layout = pipelines::bind_group_layout(&device);
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("scene"),

@@ -5,13 +5,13 @@
 use ash::vk;
 
 use super::Renderer;
+use crate::backend::vulkan::vk::framebuffers::Framebuffers;
+use crate::backend::vulkan::vk::passes::whole_viewport;
+use crate::backend::vulkan::vk::timing::TimestampMarks;
 use crate::culling::PixelRect;
 use crate::plan::bound::Bound;
 use crate::plan::meshes::index_range;
 use crate::plan::{self, FramePlan, Geometry, Moment, PassKind, PassPlan, Timestamp};
-use crate::vk::framebuffers::Framebuffers;
-use crate::vk::passes::whole_viewport;
-use crate::vk::timing::TimestampMarks;
 
 /// Records one frame's commands.
 pub(super) struct FrameRecorder<'a> {

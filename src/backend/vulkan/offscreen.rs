@@ -11,19 +11,19 @@ use image::{GrayImage, RgbaImage};
 pub use crate::capture::{Capture, FrameTiming};
 
 use crate::assets::SceneAssets;
+use crate::backend::vulkan::renderer::Renderer;
+use crate::backend::vulkan::vk::framebuffers::Framebuffers;
+use crate::backend::vulkan::vk::passes::TargetFormat;
+use crate::backend::vulkan::vk::render_targets::RenderTargets;
+use crate::backend::vulkan::vk::resources::{whole_image_copy, Buffer, Image, ImageDesc};
+use crate::backend::vulkan::vk::timing::GpuTimer;
+use crate::backend::vulkan::vk::{Context, DepthFormat};
 use crate::error::VkResultExt;
 use crate::frame::FrameState;
 use crate::plan::{FramePlan, PipelineId, PipelineState};
 use crate::render_options::RenderOptions;
-use crate::renderer::Renderer;
 use crate::scene::{Scene, Stage};
 use crate::texture_filter::TextureFilter;
-use crate::vk::framebuffers::Framebuffers;
-use crate::vk::passes::TargetFormat;
-use crate::vk::render_targets::RenderTargets;
-use crate::vk::resources::{whole_image_copy, Buffer, Image, ImageDesc};
-use crate::vk::timing::GpuTimer;
-use crate::vk::{Context, DepthFormat};
 use crate::{Error, Result};
 
 /// The output's colour format: 8-bit UNORM, colours stored as computed (no sRGB encoding).

@@ -16,6 +16,19 @@ use gpu_allocator::MemoryLocation;
 
 use crate::assets::SceneAssets;
 
+use crate::backend::vulkan::vk::framebuffers::Framebuffers;
+use crate::backend::vulkan::vk::ground_texture::upload_texture;
+use crate::backend::vulkan::vk::passes::{create_render_pass, TargetFormat};
+use crate::backend::vulkan::vk::pipelines::{
+    create_pipelines, destroy_pipelines, PipelineLayout, Pipelines,
+};
+use crate::backend::vulkan::vk::pyramid::PyramidPipeline;
+use crate::backend::vulkan::vk::render_targets::RenderTargets;
+use crate::backend::vulkan::vk::resources::{Buffer, Image};
+use crate::backend::vulkan::vk::samplers::{ground_sampler, reflection_sampler};
+use crate::backend::vulkan::vk::timing::{TimestampMarks, MARKS};
+use crate::backend::vulkan::vk::upload::upload_buffer;
+use crate::backend::vulkan::vk::Context;
 use crate::error::VkResultExt;
 use crate::frame::FrameState;
 use crate::gpu_data::{InstanceData, WorldUniforms, GROUND_INDICES, GROUND_QUAD};
@@ -25,17 +38,6 @@ use crate::plan::{PipelineId, PipelineState, ReflectionMethod};
 use crate::render_options::RenderOptions;
 use crate::scene::ClipMethod;
 use crate::texture_filter::TextureFilter;
-use crate::vk::framebuffers::Framebuffers;
-use crate::vk::ground_texture::upload_texture;
-use crate::vk::passes::{create_render_pass, TargetFormat};
-use crate::vk::pipelines::{create_pipelines, destroy_pipelines, PipelineLayout, Pipelines};
-use crate::vk::pyramid::PyramidPipeline;
-use crate::vk::render_targets::RenderTargets;
-use crate::vk::resources::{Buffer, Image};
-use crate::vk::samplers::{ground_sampler, reflection_sampler};
-use crate::vk::timing::{TimestampMarks, MARKS};
-use crate::vk::upload::upload_buffer;
-use crate::vk::Context;
 use crate::Result;
 
 mod record;

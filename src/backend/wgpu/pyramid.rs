@@ -17,7 +17,7 @@ impl Pyramid {
     /// For the reflection texture whose single-level views are `levels`.
     pub(super) fn new(device: &wgpu::Device, levels: &[wgpu::TextureView]) -> Pyramid {
         let shader =
-            device.create_shader_module(wgpu::include_wgsl!("../../shaders/downsample.wgsl"));
+            device.create_shader_module(wgpu::include_wgsl!("../../../shaders/downsample.wgsl"));
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("pyramid level"),
             entries: &[texture_entry(0), sampler_entry(1)],

@@ -9,11 +9,11 @@ use image::RgbaImage;
 use raw_window_handle::{HasDisplayHandle, HasWindowHandle};
 use winit::window::Window;
 
+use crate::backend::vulkan::framebuffers::Framebuffers;
+use crate::backend::vulkan::render_targets::RenderTargets;
 use crate::backend::vulkan::renderer::Renderer;
 use crate::backend::vulkan::vk::context::WindowHandles;
-use crate::backend::vulkan::vk::framebuffers::Framebuffers;
 use crate::backend::vulkan::vk::passes::TargetFormat;
-use crate::backend::vulkan::vk::render_targets::RenderTargets;
 use crate::backend::vulkan::vk::resources::Buffer;
 use crate::backend::vulkan::vk::swapchain::{create_swapchain, PresentMode, Swapchain};
 use crate::backend::vulkan::vk::timing::GpuTimer;

@@ -1,8 +1,16 @@
-//! The Vulkan backend: [`vk`] holds one module per Vulkan concept; [`renderer`] executes a plan
-//! into framebuffers it is given (the window's swapchain images or the offscreen target), and
-//! [`offscreen`] is the headless target with read-back that `reflector render` and the tests
-//! use.
+//! The Vulkan backend. [`vk`] holds one module per Vulkan concept (context, device, resources,
+//! uploads, samplers, attachments, render passes, pipelines, swapchain, timestamps); the
+//! modules here use them for this renderer's targets: the ground textures, the reflection
+//! target and its pyramid, the render targets of a frame and their framebuffers. [`renderer`]
+//! executes a plan into framebuffers it is given (the window's swapchain images or the
+//! offscreen target), and [`offscreen`] is the headless target with read-back that
+//! `reflector render` and the tests use.
 
+pub mod framebuffers;
+pub mod ground_texture;
 pub mod offscreen;
+pub mod pyramid;
+pub mod reflection_target;
+pub mod render_targets;
 pub mod renderer;
 pub mod vk;

@@ -11,10 +11,10 @@ use image::{GrayImage, RgbaImage};
 pub use crate::capture::{Capture, FrameTiming};
 
 use crate::assets::SceneAssets;
+use crate::backend::vulkan::framebuffers::Framebuffers;
+use crate::backend::vulkan::render_targets::RenderTargets;
 use crate::backend::vulkan::renderer::Renderer;
-use crate::backend::vulkan::vk::framebuffers::Framebuffers;
 use crate::backend::vulkan::vk::passes::TargetFormat;
-use crate::backend::vulkan::vk::render_targets::RenderTargets;
 use crate::backend::vulkan::vk::resources::{whole_image_copy, Buffer, Image, ImageDesc};
 use crate::backend::vulkan::vk::timing::GpuTimer;
 use crate::backend::vulkan::vk::{Context, DepthFormat};

@@ -16,14 +16,14 @@ use gpu_allocator::MemoryLocation;
 
 use crate::assets::SceneAssets;
 
-use crate::backend::vulkan::vk::framebuffers::Framebuffers;
-use crate::backend::vulkan::vk::ground_texture::upload_texture;
+use crate::backend::vulkan::framebuffers::Framebuffers;
+use crate::backend::vulkan::ground_texture::upload_texture;
+use crate::backend::vulkan::pyramid::PyramidPipeline;
+use crate::backend::vulkan::render_targets::RenderTargets;
 use crate::backend::vulkan::vk::passes::{create_render_pass, TargetFormat};
 use crate::backend::vulkan::vk::pipelines::{
     create_pipelines, destroy_pipelines, PipelineLayout, Pipelines,
 };
-use crate::backend::vulkan::vk::pyramid::PyramidPipeline;
-use crate::backend::vulkan::vk::render_targets::RenderTargets;
 use crate::backend::vulkan::vk::resources::{Buffer, Image};
 use crate::backend::vulkan::vk::samplers::{ground_sampler, reflection_sampler};
 use crate::backend::vulkan::vk::timing::{TimestampMarks, MARKS};

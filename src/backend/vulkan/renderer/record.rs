@@ -5,7 +5,7 @@
 use ash::vk;
 
 use super::Renderer;
-use crate::backend::vulkan::vk::framebuffers::Framebuffers;
+use crate::backend::vulkan::framebuffers::Framebuffers;
 use crate::backend::vulkan::vk::passes::whole_viewport;
 use crate::backend::vulkan::vk::timing::TimestampMarks;
 use crate::culling::PixelRect;

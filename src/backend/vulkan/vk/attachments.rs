@@ -103,7 +103,7 @@ impl Drop for Attachments {
 
 impl Attachments {
     /// The views `kind`'s framebuffer binds, `output` among them.
-    pub(super) fn views(
+    pub(crate) fn views(
         &self,
         target: &TargetFormat,
         kind: PassKind,

@@ -103,7 +103,7 @@ struct ShaderModules {
     clear_frag: vk::ShaderModule,
 }
 
-pub(super) fn shader_module(ctx: &Context, spirv: &[u8]) -> Result<vk::ShaderModule> {
+pub(crate) fn shader_module(ctx: &Context, spirv: &[u8]) -> Result<vk::ShaderModule> {
     let words = ash::util::read_spv(&mut Cursor::new(spirv)).expect("build.rs writes valid SPIR-V");
     let info = vk::ShaderModuleCreateInfo::default().code(&words);
     // SAFETY: valid SPIR-V from shaderc.
@@ -119,7 +119,7 @@ macro_rules! spirv {
         include_bytes!(concat!(env!("OUT_DIR"), "/", $name, ".spv"))
     };
 }
-pub(super) use spirv;
+pub(crate) use spirv;
 
 impl ShaderModules {
     fn new(ctx: &Context) -> Result<ShaderModules> {

@@ -9,11 +9,11 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use super::attachments::Attachments;
-use super::passes::TargetFormat;
 use super::pyramid::{mip_levels, PyramidLevels, PyramidPipeline};
-use super::resources::{color_image_barrier, Image, ImageDesc};
-use super::Context;
+use super::vk::attachments::Attachments;
+use super::vk::passes::TargetFormat;
+use super::vk::resources::{color_image_barrier, Image, ImageDesc};
+use super::vk::Context;
 use crate::Result;
 
 /// Owns its images; destroyed with it (the owner has waited for the frames that used them).

@@ -15,11 +15,11 @@
 
 use ash::vk;
 
-use super::passes::whole_viewport;
-use super::pipelines::{shader_module, spirv};
-use super::resources::Image;
-use super::samplers::linear_clamped_sampler;
-use super::Context;
+use super::vk::passes::whole_viewport;
+use super::vk::pipelines::{shader_module, spirv};
+use super::vk::resources::Image;
+use super::vk::samplers::linear_clamped_sampler;
+use super::vk::Context;
 use crate::error::VkResultExt;
 use crate::{Error, Result};
 

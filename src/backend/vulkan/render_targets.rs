@@ -6,12 +6,12 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use super::attachments::Attachments;
-use super::passes::TargetFormat;
 use super::pyramid::PyramidPipeline;
 use super::reflection_target::ReflectionTarget;
-use super::resources::Image;
-use super::Context;
+use super::vk::attachments::Attachments;
+use super::vk::passes::TargetFormat;
+use super::vk::resources::Image;
+use super::vk::Context;
 use crate::Result;
 
 pub struct RenderTargets {

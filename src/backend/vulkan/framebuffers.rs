@@ -4,10 +4,10 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use super::passes::{PassKind, TargetFormat};
 use super::pyramid::LevelPasses;
 use super::render_targets::RenderTargets;
-use super::Context;
+use super::vk::passes::{PassKind, TargetFormat};
+use super::vk::Context;
 use crate::error::VkResultExt;
 use crate::Result;
 

@@ -3,9 +3,9 @@
 use ash::vk;
 use image::RgbaImage;
 
-use super::resources::{whole_image_copy, Buffer, Image, ImageDesc};
-use super::upload::record_texture_copy;
-use super::Context;
+use super::vk::resources::{whole_image_copy, Buffer, Image, ImageDesc};
+use super::vk::upload::record_texture_copy;
+use super::vk::Context;
 use crate::assets;
 use crate::texture_filter::{self, TextureFilter};
 use crate::Result;

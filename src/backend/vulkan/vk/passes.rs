@@ -37,7 +37,7 @@ use crate::Result;
 
 use crate::error::VkResultExt;
 pub use crate::plan::PassKind;
-use crate::plan::{LoadOp, StoreOp};
+use crate::plan::{LoadOp, PassOps, StoreOp};
 
 /// What the passes need to know of the target they draw into.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -96,145 +96,199 @@ pub fn whole_viewport(extent: vk::Extent2D) -> vk::Viewport {
     }
 }
 
+/// The render pass of `kind` drawing into `target`: its attachments from the plan's operations
+/// ([`PassKind::ops`]), resolves where the pass is multisampled and hands its colour on, and the
+/// dependencies every pass shares.
 pub fn create_render_pass(
     ctx: &Context,
     target: &TargetFormat,
     kind: PassKind,
 ) -> Result<vk::RenderPass> {
-    use vk::AttachmentLoadOp as Load;
-    use vk::AttachmentStoreOp as Store;
-    use vk::ImageLayout as Layout;
-
-    let multisampled = target.multisampled();
-    let clears_color = kind != PassKind::Composition;
-    // The texture method's reflection pass resolves into its texture, which the next pass samples.
-    let texture = kind == PassKind::ReflectionTexture;
-    let resolves = multisampled && (kind.is_final() || texture);
-    let resolved_layout = if texture {
-        Layout::SHADER_READ_ONLY_OPTIMAL
-    } else {
-        target.output_layout
-    };
-    let color_attachment_layout = Layout::COLOR_ATTACHMENT_OPTIMAL;
-    let depth_attachment_layout = Layout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL;
-
-    let color = vk::AttachmentDescription2::default()
-        .format(target.color_format)
-        .samples(target.samples)
-        .load_op(if clears_color {
-            Load::CLEAR
-        } else {
-            Load::LOAD
-        })
-        // A multisampled colour attachment is only needed beyond a pass that does not resolve it.
-        .store_op(if resolves {
-            Store::DONT_CARE
-        } else {
-            Store::STORE
-        })
-        .stencil_load_op(Load::DONT_CARE)
-        .stencil_store_op(Store::DONT_CARE)
-        .initial_layout(if clears_color {
-            Layout::UNDEFINED
-        } else {
-            color_attachment_layout
-        })
-        .final_layout(if !multisampled && (kind.is_final() || texture) {
-            resolved_layout
-        } else {
-            color_attachment_layout
-        });
-
-    // The plan's operations; a multisampled final pass needs no stored stencil beyond the
-    // single-sample resolve that read-back copies from.
-    let ops = kind.ops(target.stencil_readback);
-    let stencil_load = match ops.stencil.0 {
-        LoadOp::Clear => Load::CLEAR,
-        LoadOp::Load => Load::LOAD,
-        LoadOp::DontCare => Load::DONT_CARE,
-    };
-    let keeps_stencil = ops.stencil.1 == StoreOp::Store && !(multisampled && kind.is_final());
-    let depth_stencil = vk::AttachmentDescription2::default()
-        .format(target.depth_format)
-        .samples(target.samples)
-        .load_op(Load::CLEAR)
-        .store_op(Store::DONT_CARE)
-        .stencil_load_op(stencil_load)
-        .stencil_store_op(if keeps_stencil {
-            Store::STORE
-        } else {
-            Store::DONT_CARE
-        })
-        .initial_layout(if kind == PassKind::Composition {
-            depth_attachment_layout
-        } else {
-            Layout::UNDEFINED
-        })
-        .final_layout(if kind.is_final() {
-            target.depth_final_layout()
-        } else {
-            depth_attachment_layout
-        });
-
-    let mut attachments = vec![color, depth_stencil];
-    let resolve_ref;
-    let depth_resolve_ref;
-    let color_refs = [vk::AttachmentReference2::default()
-        .attachment(0)
-        .layout(color_attachment_layout)
-        .aspect_mask(vk::ImageAspectFlags::COLOR)];
-    let depth_ref = vk::AttachmentReference2::default()
-        .attachment(1)
-        .layout(depth_attachment_layout)
-        .aspect_mask(vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL);
+    let shape = Shape::of(target, kind);
+    let mut attachments = vec![
+        color_attachment(target, &shape),
+        depth_attachment(target, &shape),
+    ];
+    let color_refs = [reference(0, COLOR_LAYOUT, vk::ImageAspectFlags::COLOR)];
+    let depth_ref = reference(1, DEPTH_LAYOUT, DEPTH_STENCIL);
+    let resolve_ref = [reference(2, COLOR_LAYOUT, vk::ImageAspectFlags::COLOR)];
+    let depth_resolve_ref = reference(3, DEPTH_LAYOUT, DEPTH_STENCIL);
     let mut subpass = vk::SubpassDescription2::default()
         .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
         .color_attachments(&color_refs)
         .depth_stencil_attachment(&depth_ref);
-
-    let mut depth_resolve;
-    if resolves {
-        attachments.push(
-            vk::AttachmentDescription2::default()
-                .format(target.color_format)
-                .samples(vk::SampleCountFlags::TYPE_1)
-                .load_op(Load::DONT_CARE)
-                .store_op(Store::STORE)
-                .stencil_load_op(Load::DONT_CARE)
-                .stencil_store_op(Store::DONT_CARE)
-                .initial_layout(Layout::UNDEFINED)
-                .final_layout(resolved_layout),
-        );
-        resolve_ref = [vk::AttachmentReference2::default()
-            .attachment(2)
-            .layout(color_attachment_layout)
-            .aspect_mask(vk::ImageAspectFlags::COLOR)];
+    // SAMPLE_ZERO is the one mode every Vulkan 1.2 device supports for both aspects.
+    let mut depth_resolve = vk::SubpassDescriptionDepthStencilResolve::default()
+        .depth_resolve_mode(vk::ResolveModeFlags::SAMPLE_ZERO)
+        .stencil_resolve_mode(vk::ResolveModeFlags::SAMPLE_ZERO)
+        .depth_stencil_resolve_attachment(&depth_resolve_ref);
+    if shape.resolves {
+        attachments.push(single_sample(target.color_format, shape.resolved_layout));
         subpass = subpass.resolve_attachments(&resolve_ref);
-        if target.stencil_readback && !texture {
-            attachments.push(
-                vk::AttachmentDescription2::default()
-                    .format(target.depth_format)
-                    .samples(vk::SampleCountFlags::TYPE_1)
-                    .load_op(Load::DONT_CARE)
-                    .store_op(Store::DONT_CARE)
-                    .stencil_load_op(Load::DONT_CARE)
-                    .stencil_store_op(Store::STORE)
-                    .initial_layout(Layout::UNDEFINED)
-                    .final_layout(Layout::TRANSFER_SRC_OPTIMAL),
-            );
-            depth_resolve_ref = vk::AttachmentReference2::default()
-                .attachment(3)
-                .layout(depth_attachment_layout)
-                .aspect_mask(vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL);
-            // SAMPLE_ZERO is the one mode every Vulkan 1.2 device supports for both aspects.
-            depth_resolve = vk::SubpassDescriptionDepthStencilResolve::default()
-                .depth_resolve_mode(vk::ResolveModeFlags::SAMPLE_ZERO)
-                .stencil_resolve_mode(vk::ResolveModeFlags::SAMPLE_ZERO)
-                .depth_stencil_resolve_attachment(&depth_resolve_ref);
+        if target.stencil_readback && !shape.texture {
+            // Only the stencil is kept: read-back copies it.
+            let stencil = single_sample(target.depth_format, vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
+                .store_op(vk::AttachmentStoreOp::DONT_CARE)
+                .stencil_store_op(vk::AttachmentStoreOp::STORE);
+            attachments.push(stencil);
             subpass = subpass.push_next(&mut depth_resolve);
         }
     }
+    let subpasses = [subpass];
+    let dependencies = dependencies(target);
+    let info = vk::RenderPassCreateInfo2::default()
+        .attachments(&attachments)
+        .subpasses(&subpasses)
+        .dependencies(&dependencies);
+    // SAFETY: every array the create info points to lives until the call returns.
+    Ok(unsafe {
+        ctx.device
+            .create_render_pass2(&info, None)
+            .named("vkCreateRenderPass2")?
+    })
+}
 
+const COLOR_LAYOUT: vk::ImageLayout = vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL;
+const DEPTH_LAYOUT: vk::ImageLayout = vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL;
+const DEPTH_STENCIL: vk::ImageAspectFlags = vk::ImageAspectFlags::from_raw(
+    vk::ImageAspectFlags::DEPTH.as_raw() | vk::ImageAspectFlags::STENCIL.as_raw(),
+);
+
+/// What decides a pass's attachments: the plan's operations and where its colour goes.
+struct Shape {
+    kind: PassKind,
+    ops: PassOps,
+    multisampled: bool,
+    /// The texture method's reflection pass: its colour is sampled by the next pass.
+    texture: bool,
+    /// The multisampled colour is resolved into a single-sample image the pass hands on.
+    resolves: bool,
+    /// The layout the handed-on colour is left in.
+    resolved_layout: vk::ImageLayout,
+}
+
+impl Shape {
+    fn of(target: &TargetFormat, kind: PassKind) -> Shape {
+        let multisampled = target.multisampled();
+        let texture = kind == PassKind::ReflectionTexture;
+        Shape {
+            kind,
+            ops: kind.ops(target.stencil_readback),
+            multisampled,
+            texture,
+            resolves: multisampled && (kind.is_final() || texture),
+            resolved_layout: if texture {
+                vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL
+            } else {
+                target.output_layout
+            },
+        }
+    }
+}
+
+fn load(op: LoadOp) -> vk::AttachmentLoadOp {
+    match op {
+        LoadOp::Clear => vk::AttachmentLoadOp::CLEAR,
+        LoadOp::Load => vk::AttachmentLoadOp::LOAD,
+        LoadOp::DontCare => vk::AttachmentLoadOp::DONT_CARE,
+    }
+}
+
+fn store(op: StoreOp) -> vk::AttachmentStoreOp {
+    match op {
+        StoreOp::Store => vk::AttachmentStoreOp::STORE,
+        StoreOp::DontCare => vk::AttachmentStoreOp::DONT_CARE,
+    }
+}
+
+/// The colour attachment: loaded and stored as the plan says, except that a multisampled colour
+/// the pass resolves is needed no further.
+fn color_attachment(target: &TargetFormat, shape: &Shape) -> vk::AttachmentDescription2<'static> {
+    let (load_op, store_op) = shape.ops.color;
+    let loads = load_op == LoadOp::Load;
+    let hands_on = !shape.multisampled && (shape.kind.is_final() || shape.texture);
+    vk::AttachmentDescription2::default()
+        .format(target.color_format)
+        .samples(target.samples)
+        .load_op(load(load_op))
+        .store_op(if shape.resolves {
+            vk::AttachmentStoreOp::DONT_CARE
+        } else {
+            store(store_op)
+        })
+        .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
+        .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
+        .initial_layout(if loads {
+            COLOR_LAYOUT
+        } else {
+            vk::ImageLayout::UNDEFINED
+        })
+        .final_layout(if hands_on {
+            shape.resolved_layout
+        } else {
+            COLOR_LAYOUT
+        })
+}
+
+/// The depth-stencil attachment, as the plan says; a multisampled final pass needs no stored
+/// stencil beyond the single-sample resolve that read-back copies from.
+fn depth_attachment(target: &TargetFormat, shape: &Shape) -> vk::AttachmentDescription2<'static> {
+    let ops = shape.ops;
+    let final_pass = shape.kind.is_final();
+    let keeps_stencil = ops.stencil.1 == StoreOp::Store && !(shape.multisampled && final_pass);
+    let loads = ops.depth.0 == LoadOp::Load || ops.stencil.0 == LoadOp::Load;
+    vk::AttachmentDescription2::default()
+        .format(target.depth_format)
+        .samples(target.samples)
+        .load_op(load(ops.depth.0))
+        .store_op(store(ops.depth.1))
+        .stencil_load_op(load(ops.stencil.0))
+        .stencil_store_op(if keeps_stencil {
+            vk::AttachmentStoreOp::STORE
+        } else {
+            vk::AttachmentStoreOp::DONT_CARE
+        })
+        .initial_layout(if loads {
+            DEPTH_LAYOUT
+        } else {
+            vk::ImageLayout::UNDEFINED
+        })
+        .final_layout(if final_pass {
+            target.depth_final_layout()
+        } else {
+            DEPTH_LAYOUT
+        })
+}
+
+/// A single-sample resolve target of `format`, written whole, left in `final_layout`.
+fn single_sample(
+    format: vk::Format,
+    final_layout: vk::ImageLayout,
+) -> vk::AttachmentDescription2<'static> {
+    vk::AttachmentDescription2::default()
+        .format(format)
+        .samples(vk::SampleCountFlags::TYPE_1)
+        .load_op(vk::AttachmentLoadOp::DONT_CARE)
+        .store_op(vk::AttachmentStoreOp::STORE)
+        .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
+        .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
+        .initial_layout(vk::ImageLayout::UNDEFINED)
+        .final_layout(final_layout)
+}
+
+fn reference(
+    attachment: u32,
+    layout: vk::ImageLayout,
+    aspect: vk::ImageAspectFlags,
+) -> vk::AttachmentReference2<'static> {
+    vk::AttachmentReference2::default()
+        .attachment(attachment)
+        .layout(layout)
+        .aspect_mask(aspect)
+}
+
+/// The dependencies every pass has (the module docs say why each).
+fn dependencies(target: &TargetFormat) -> [vk::SubpassDependency2<'static>; 2] {
     // Legacy stage and access masks: `VkMemoryBarrier2` in a dependency needs synchronization2,
     // which Vulkan 1.2 devices need not have.
     let attachment_stages = vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT
@@ -244,7 +298,7 @@ pub fn create_render_pass(
         vk::AccessFlags::COLOR_ATTACHMENT_WRITE | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE;
     // Earlier fragment shaders too: the texture method's reflection pass overwrites the texture
     // the previous frame's ground sampled (an execution dependency suffices for that hazard).
-    let mut dependencies = vec![vk::SubpassDependency2::default()
+    let incoming = vk::SubpassDependency2::default()
         .src_subpass(vk::SUBPASS_EXTERNAL)
         .dst_subpass(0)
         .src_stage_mask(
@@ -258,34 +312,20 @@ pub fn create_render_pass(
             attachment_writes
                 | vk::AccessFlags::COLOR_ATTACHMENT_READ
                 | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ,
-        )];
+        );
     // Every pass carries the same outgoing dependency, the reflection passes too: one pipeline
     // serves all four passes only if they are compatible, and compatible render passes have
     // identical dependencies. It orders the pass's writes (resolves included) before the output's
     // consumer and before fragment shaders' reads: the texture method's ground samples the
     // reflection texture. For the stencil method's reflection pass the next pass's incoming
     // dependency already orders its writes before anything that reads them.
-    {
-        let (consumer_stage, consumer_access) = target.output_consumer;
-        dependencies.push(
-            vk::SubpassDependency2::default()
-                .src_subpass(0)
-                .dst_subpass(vk::SUBPASS_EXTERNAL)
-                .src_stage_mask(attachment_stages)
-                .src_access_mask(attachment_writes)
-                .dst_stage_mask(consumer_stage | vk::PipelineStageFlags::FRAGMENT_SHADER)
-                .dst_access_mask(consumer_access | vk::AccessFlags::SHADER_READ),
-        );
-    }
-    let subpasses = [subpass];
-    let info = vk::RenderPassCreateInfo2::default()
-        .attachments(&attachments)
-        .subpasses(&subpasses)
-        .dependencies(&dependencies);
-    // SAFETY: every array the create info points to lives until the call returns.
-    Ok(unsafe {
-        ctx.device
-            .create_render_pass2(&info, None)
-            .named("vkCreateRenderPass2")?
-    })
+    let (consumer_stage, consumer_access) = target.output_consumer;
+    let outgoing = vk::SubpassDependency2::default()
+        .src_subpass(0)
+        .dst_subpass(vk::SUBPASS_EXTERNAL)
+        .src_stage_mask(attachment_stages)
+        .src_access_mask(attachment_writes)
+        .dst_stage_mask(consumer_stage | vk::PipelineStageFlags::FRAGMENT_SHADER)
+        .dst_access_mask(consumer_access | vk::AccessFlags::SHADER_READ);
+    [incoming, outgoing]
 }

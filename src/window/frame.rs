@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use ash::vk;
 
-use super::gpu::{FrameOutcome, WindowGpu};
+use super::gpu::{FrameOutcome, Presented, WindowGpu};
 use super::overlay::present_mode_of;
 use super::FRAMES_IN_FLIGHT;
 use crate::error::VkResultExt;
@@ -207,12 +207,12 @@ impl WindowGpu {
         } else {
             None
         };
-        Ok(FrameOutcome::Presented {
+        Ok(FrameOutcome::Presented(Presented {
             cpu_ms,
             upload_ms,
             gpu_passes,
             plan: plan.stats,
             screenshot: shot,
-        })
+        }))
     }
 }

@@ -29,15 +29,18 @@ use super::*;
 use crate::error::VkResultExt;
 
 pub(super) enum FrameOutcome {
-    Presented {
-        cpu_ms: f64,
-        /// CPU time spent applying the panel's texture changes.
-        upload_ms: f64,
-        gpu_passes: Option<PassTimes>,
-        plan: PlanStats,
-        screenshot: Option<RgbaImage>,
-    },
+    Presented(Presented),
     Recreated,
+}
+
+/// What a presented frame reports.
+pub(super) struct Presented {
+    pub(super) cpu_ms: f64,
+    /// CPU time spent applying the panel's texture changes.
+    pub(super) upload_ms: f64,
+    pub(super) gpu_passes: Option<PassTimes>,
+    pub(super) plan: PlanStats,
+    pub(super) screenshot: Option<RgbaImage>,
 }
 
 /// Per frame slot: its command buffer, the fence its submission signals (waited on before the slot

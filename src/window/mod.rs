@@ -16,9 +16,12 @@ mod frame;
 mod gpu;
 mod overlay;
 mod panel_textures;
+mod report;
 mod screenshot;
 
 use gpu::{FrameOutcome, WindowGpu};
+use report::FrameFacts;
+
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
@@ -35,6 +38,7 @@ use crate::frame_spec::{drawn_frame, FrameSpec};
 use crate::scene::Stage;
 use crate::{Error, Result};
 use controls::{Input, ViewState};
+pub use report::{UploadProbe, ViewReport, WindowReport};
 
 /// Frames the CPU may record ahead of the GPU.
 pub const FRAMES_IN_FLIGHT: usize = 2;
@@ -72,69 +76,6 @@ pub struct WindowOptions {
     /// Measure the panel's texture uploads: load a new 512×512 panel texture every this many
     /// frames, and report the frame times of frames with and without an upload.
     pub upload_probe_every: Option<u64>,
-}
-
-/// What a run did, for scripted checks.
-#[derive(Debug, Default)]
-pub struct WindowReport {
-    pub frames: u64,
-    pub swapchain_recreations: u64,
-    pub resize_events: u64,
-    pub validation_errors: Vec<String>,
-    pub screenshot: Option<PathBuf>,
-    /// With `upload_probe_every`: each presented frame's duration (from the start of its
-    /// drawing to its present) in milliseconds, split by whether it uploaded a panel texture.
-    pub upload_probe: Option<UploadProbe>,
-    /// The view when the run ended: what the inputs left it at.
-    pub view: Option<ViewReport>,
-}
-
-/// The state the window's inputs change, as it was at the end of a run.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ViewReport {
-    pub stage: Stage,
-    pub orbit: controls::Orbit,
-    pub panel_visible: bool,
-    pub jumping: bool,
-    /// The swapchain's extent, which follows the window's size.
-    pub extent: (u32, u32),
-    /// The selected mirror (from 1, as the panel numbers them), its centre and the depth.
-    pub mirror: usize,
-    pub mirror_centre: glam::DVec3,
-    pub depth: u32,
-    /// The plan refused the last frame's choices (it was only cleared, the panel says why).
-    pub refused: bool,
-}
-
-impl std::fmt::Display for ViewReport {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "view: stage {}, yaw {:.6}, pitch {:.6}, distance {:.6}, panel {}, jump {}, swapchain {}x{}, mirror {}, centre {:.4} {:.4} {:.4}, depth {}, refused {}",
-            self.stage as u32,
-            self.orbit.yaw,
-            self.orbit.pitch,
-            self.orbit.distance,
-            if self.panel_visible { "shown" } else { "hidden" },
-            if self.jumping { "on" } else { "off" },
-            self.extent.0,
-            self.extent.1,
-            self.mirror,
-            self.mirror_centre.x,
-            self.mirror_centre.y,
-            self.mirror_centre.z,
-            self.depth,
-            if self.refused { "yes" } else { "no" },
-        )
-    }
-}
-
-#[derive(Debug, Default)]
-pub struct UploadProbe {
-    pub with_upload_ms: Vec<f64>,
-    pub without_upload_ms: Vec<f64>,
-    /// Of the frames with an upload: the CPU time the upload step took.
-    pub upload_step_ms: Vec<f64>,
 }
 
 /// Whether a display is reachable; the message says what to do otherwise.
@@ -265,8 +206,62 @@ impl App {
         }
     }
 
+    /// The scripted changes of frame `n` (`--cycle-stages`, the resize sequence) and the view's
+    /// animation by `dt` seconds.
+    fn step(&mut self, window: &Window, dt: f32) {
+        let n = self.report.frames;
+        if self.options.cycle_stages {
+            self.state.stage = Stage::ALL[(n / 3 % 4) as usize];
+        }
+        if !self.options.resize_sequence.is_empty() && n % 3 == 0 && n > 0 {
+            let index = (n / 3 - 1) as usize;
+            if let Some(&(w, h)) = self.options.resize_sequence.get(index) {
+                let _ = window.request_inner_size(winit::dpi::PhysicalSize::new(w, h));
+            }
+        }
+        self.state.advance(dt);
+    }
+
+    /// The panel of this frame, tessellated, its texture changes queued for the next frame that
+    /// applies them; `caps` are the device's sample counts and anisotropy.
+    fn panel(
+        &mut self,
+        window: &Window,
+        frame_state: &crate::frame::FrameState,
+        caps: (&[u32], bool),
+        clip_method: &str,
+    ) -> (Vec<egui::ClippedPrimitive>, f32) {
+        let raw_input = match self.egui_state.as_mut() {
+            Some(state) => state.take_egui_input(window),
+            None => egui::RawInput::default(),
+        };
+        let full_output = self.egui_ctx.run_ui(raw_input, |ui| {
+            if self.state.panel_visible {
+                hud::panel(
+                    ui,
+                    &mut self.state,
+                    &self.hud,
+                    caps,
+                    clip_method,
+                    self.refusal.as_deref(),
+                );
+                let size = ui.ctx().content_rect().size();
+                mirror_panel::outline(ui.ctx(), &self.state, frame_state, size);
+            }
+        });
+        if let Some(state) = self.egui_state.as_mut() {
+            state.handle_platform_output(window, full_output.platform_output.clone());
+        }
+        let primitives = self
+            .egui_ctx
+            .tessellate(full_output.shapes, full_output.pixels_per_point);
+        // Texture changes wait here until a frame applies them (a recreated swapchain skips one).
+        self.pending_textures.append(full_output.textures_delta);
+        (primitives, full_output.pixels_per_point)
+    }
+
     fn draw(&mut self, event_loop: &ActiveEventLoop) {
-        let (Some(window), Some(gpu)) = (self.window.clone(), self.gpu.as_mut()) else {
+        let (Some(window), true) = (self.window.clone(), self.gpu.is_some()) else {
             return;
         };
         let size = window.inner_size();
@@ -280,22 +275,9 @@ impl App {
             .map_or(0.0, |last| (now - last).as_secs_f32());
         self.last_frame = Some(now);
         let n = self.report.frames;
-        if self.options.cycle_stages {
-            self.state.stage = Stage::ALL[(n / 3 % 4) as usize];
-        }
-        if !self.options.resize_sequence.is_empty() && n % 3 == 0 && n > 0 {
-            let index = (n / 3 - 1) as usize;
-            if let Some(&(w, h)) = self.options.resize_sequence.get(index) {
-                let _ = window.request_inner_size(winit::dpi::PhysicalSize::new(w, h));
-            }
-        }
-        self.state.advance(dt);
+        self.step(&window, dt);
 
-        // The panel, built before recording so that its texture uploads precede the frame.
-        let raw_input = match self.egui_state.as_mut() {
-            Some(state) => state.take_egui_input(&window),
-            None => egui::RawInput::default(),
-        };
+        let gpu = self.gpu.as_ref().expect("checked above");
         let supported_msaa = gpu.ctx.supported_sample_counts();
         let anisotropy = gpu.ctx.sampler_anisotropy;
         // The frame is composed once: the panel shows its clip method, the GPU draws it. Its
@@ -318,61 +300,20 @@ impl App {
             log::info!("reflection clipping: {clip_method}");
             self.last_clip_method = Some(clip_method);
         }
-        let full_output = self.egui_ctx.run_ui(raw_input, |ui| {
-            if self.state.panel_visible {
-                hud::panel(
-                    ui,
-                    &mut self.state,
-                    &self.hud,
-                    (&supported_msaa, anisotropy),
-                    clip_method,
-                    self.refusal.as_deref(),
-                );
-                let size = ui.ctx().content_rect().size();
-                mirror_panel::outline(ui.ctx(), &self.state, &frame_state, size);
-            }
-        });
-        if let Some(state) = self.egui_state.as_mut() {
-            state.handle_platform_output(&window, full_output.platform_output.clone());
-        }
-        let mut primitives = self
-            .egui_ctx
-            .tessellate(full_output.shapes, full_output.pixels_per_point);
-        // Texture changes wait here until a frame applies them (a recreated swapchain skips one).
-        self.pending_textures.append(full_output.textures_delta);
+        // The panel, built before recording so that its texture uploads precede the frame.
+        let (mut primitives, pixels_per_point) = self.panel(
+            &window,
+            &frame_state,
+            (&supported_msaa, anisotropy),
+            clip_method,
+        );
         let uploads = !self.pending_textures.set.is_empty();
+        let gpu = self.gpu.as_mut().expect("checked above");
 
-        let method = (self.state.method, self.state.reflection_scale);
-        if self.state.msaa != gpu.renderer.target_format().samples.as_raw()
-            || self.state.texture_filter != gpu.renderer.texture_filter()
-            || method != gpu.renderer.method()
-        {
-            let render = crate::render_options::RenderOptions {
-                texture_filter: Some(self.state.texture_filter),
-                method: method.0,
-                reflection_scale: method.1,
-            };
-            if let Err(err) = gpu.rebuild_renderer(&self.options, self.state.msaa, render) {
-                return self.fail(event_loop, err);
-            }
-        }
-        // Planned after any rebuild, by the renderer that records it. The plan's rules are the
-        // command line's: a frame it refuses (several mirrors in stages 1–3, a rough mirror with
-        // the stencil method) is named in the panel and only cleared, until the view changes.
-        let extent = gpu.swapchain.extent;
-        let size_now = (extent.width, extent.height);
-        let plan = match gpu.renderer.plan(&frame_state, size_now, true) {
-            Ok(plan) => {
-                self.refusal = None;
-                plan
-            }
-            Err(Error::InvalidArgument(refused)) => {
-                if self.refusal.as_ref() != Some(&refused) {
-                    log::warn!("not drawn: {refused}");
-                }
-                self.refusal = Some(refused);
-                gpu.renderer.cleared_plan(&frame_state, size_now)
-            }
+        let plan = rebuild_if_changed(gpu, &self.options, &self.state)
+            .and_then(|()| plan_or_clear(gpu, &frame_state, &mut self.refusal));
+        let plan = match plan {
+            Ok(plan) => plan,
             Err(err) => return self.fail(event_loop, err),
         };
         let screenshot = self.state.screenshot_requested
@@ -382,70 +323,26 @@ impl App {
             (size.width, size.height),
             &mut self.pending_textures,
             &mut primitives,
-            full_output.pixels_per_point,
+            pixels_per_point,
             screenshot,
         );
+        // The allocator's total, only for the frame that prints it.
+        let next = self.report.frames + 1;
+        let device_bytes = (self.options.memory_every)
+            .is_some_and(|every| next % every == 0)
+            .then(|| gpu.ctx.allocated_bytes());
+        let timed = gpu.timer.is_some();
         match outcome {
-            Ok(FrameOutcome::Presented {
-                cpu_ms,
-                upload_ms,
-                gpu_passes,
-                plan,
-                screenshot: shot,
-            }) => {
-                self.report.frames += 1;
-                if let Some(every) = self.options.memory_every {
-                    if self.report.frames % every == 0 {
-                        let mib = |b: u64| b as f64 / (1024.0 * 1024.0);
-                        println!(
-                            "frame {}: resident {:.1} MiB, device {:.1} MiB, {} swapchain recreations",
-                            self.report.frames,
-                            mib(crate::memory::resident_bytes().unwrap_or(0)),
-                            mib(gpu.ctx.allocated_bytes()),
-                            self.report.swapchain_recreations
-                        );
-                    }
-                }
-                self.hud.plan = plan;
-                self.hud.record(dt, cpu_ms, gpu_passes, gpu.timer.is_some());
-                if self.options.upload_probe_every.is_some() {
-                    let probe = self
-                        .report
-                        .upload_probe
-                        .get_or_insert_with(Default::default);
-                    let took = now.elapsed().as_secs_f64() * 1e3;
-                    match uploads {
-                        true => {
-                            probe.with_upload_ms.push(took);
-                            probe.upload_step_ms.push(upload_ms);
-                        }
-                        false => probe.without_upload_ms.push(took),
-                    }
-                }
-                // The next frame's probe texture, made outside any measured frame.
-                let frames = self.report.frames;
-                if let Some(every) = self.options.upload_probe_every {
-                    if frames % every == 0 {
-                        self.probe_texture = Some(probe_texture(&self.egui_ctx, frames));
-                    }
-                }
-                if let Some(image) = shot {
-                    let path = if self.state.screenshot_requested {
-                        PathBuf::from(format!("screenshot-{}.png", self.report.frames))
-                    } else {
-                        self.options
-                            .screenshot
-                            .clone()
-                            .unwrap_or_else(|| PathBuf::from("screenshot.png"))
-                    };
-                    self.state.screenshot_requested = false;
-                    match crate::output::write_png(&path, &image) {
-                        Ok(()) => {
-                            log::info!("saved {}", path.display());
-                            self.report.screenshot = Some(path);
-                        }
-                        Err(err) => return self.fail(event_loop, err),
-                    }
+            Ok(FrameOutcome::Presented(presented)) => {
+                let frame = FrameFacts {
+                    dt,
+                    started: now,
+                    uploads,
+                    timed,
+                    device_bytes,
+                };
+                if let Err(err) = self.presented(presented, frame) {
+                    return self.fail(event_loop, err);
                 }
             }
             Ok(FrameOutcome::Recreated) => self.report.swapchain_recreations += 1,
@@ -549,6 +446,54 @@ impl ApplicationHandler for App {
         if let Some(window) = &self.window {
             window.request_redraw();
         }
+    }
+}
+
+/// Rebuilds the renderer where the panel changed its sample count, texture filter or method.
+fn rebuild_if_changed(
+    gpu: &mut WindowGpu,
+    options: &WindowOptions,
+    state: &ViewState,
+) -> Result<()> {
+    let method = (state.method, state.reflection_scale);
+    if state.msaa == gpu.renderer.target_format().samples.as_raw()
+        && state.texture_filter == gpu.renderer.texture_filter()
+        && method == gpu.renderer.method()
+    {
+        return Ok(());
+    }
+    let render = crate::render_options::RenderOptions {
+        texture_filter: Some(state.texture_filter),
+        method: method.0,
+        reflection_scale: method.1,
+    };
+    gpu.rebuild_renderer(options, state.msaa, render)
+}
+
+/// The plan of `frame_state` for the swapchain, by the renderer that records it (after any
+/// rebuild). The plan's rules are the command line's: a frame it refuses (several mirrors in
+/// stages 1–3, a rough mirror with the stencil method) is only cleared, and `refusal` holds the
+/// plan's line for the panel until the view changes.
+fn plan_or_clear(
+    gpu: &WindowGpu,
+    frame_state: &crate::frame::FrameState,
+    refusal: &mut Option<String>,
+) -> Result<crate::plan::FramePlan> {
+    let extent = gpu.swapchain.extent;
+    let size = (extent.width, extent.height);
+    match gpu.renderer.plan(frame_state, size, true) {
+        Ok(plan) => {
+            *refusal = None;
+            Ok(plan)
+        }
+        Err(Error::InvalidArgument(refused)) => {
+            if refusal.as_ref() != Some(&refused) {
+                log::warn!("not drawn: {refused}");
+            }
+            *refusal = Some(refused);
+            Ok(gpu.renderer.cleared_plan(frame_state, size))
+        }
+        Err(err) => Err(err),
     }
 }
 

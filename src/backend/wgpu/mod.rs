@@ -19,6 +19,7 @@ mod pipelines;
 mod pyramid;
 mod record;
 mod targets;
+mod upload;
 mod validation;
 
 pub use device::vulkan_adapters;
@@ -26,17 +27,14 @@ pub use misuse::Misuse;
 pub use validation::install_logger;
 
 use crate::render_options::RenderOptions;
-use crate::texture_filter::{self, TextureFilter};
+use crate::texture_filter::TextureFilter;
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
-
-use wgpu::util::DeviceExt as _;
 
 use crate::assets::SceneAssets;
 use crate::capture::{Capture, FrameTiming};
 use crate::frame::FrameState;
-use crate::gpu_data::{GROUND_INDICES, GROUND_QUAD};
-use crate::plan::meshes::{IndexRange, PackedMeshes};
+use crate::plan::meshes::IndexRange;
 use crate::plan::{self, FramePlan, MeshInfo, PipelineId, PipelineState, PlanOptions};
 use crate::scene::ClipMethod;
 use crate::{Error, Result};
@@ -129,78 +127,18 @@ impl WgpuRenderer {
         let pipelines =
             pipelines::create_pipelines(&device, &layout, &shader, settings.samples, overrides);
 
-        // The mirrors' textures, flipped in y on upload as the seed does, with the mip chain the
-        // Vulkan renderer uploads (`texture_filter::mip_chain`), level after level.
+        // The best filter the adapter has, unless the settings name one.
         let anisotropy = adapter
             .get_downlevel_capabilities()
             .flags
             .contains(wgpu::DownlevelFlags::ANISOTROPIC_FILTERING);
         settings.render.check()?;
         let texture_filter = TextureFilter::resolve(settings.render.texture_filter, anisotropy)?;
-        let max_side = device.limits().max_texture_dimension_2d;
-        let ground_textures: Vec<wgpu::Texture> = assets
-            .textures
-            .iter()
-            .map(|texture| {
-                let texture = crate::assets::fit_texture(texture, max_side);
-                let chain = texture_filter::mip_chain(texture.as_ref(), texture_filter.mipmapped());
-                let (tw, th) = chain[0].dimensions();
-                let levels: Vec<u8> = chain
-                    .iter()
-                    .flat_map(crate::assets::rows_bottom_up)
-                    .collect();
-                device.create_texture_with_data(
-                    &queue,
-                    &wgpu::TextureDescriptor {
-                        label: Some("ground"),
-                        size: wgpu::Extent3d {
-                            width: tw,
-                            height: th,
-                            depth_or_array_layers: 1,
-                        },
-                        mip_level_count: chain.len() as u32,
-                        sample_count: 1,
-                        dimension: wgpu::TextureDimension::D2,
-                        format: wgpu::TextureFormat::Rgba8Unorm,
-                        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-                        view_formats: &[],
-                    },
-                    wgpu::util::TextureDataOrder::LayerMajor,
-                    &levels,
-                )
-            })
-            .collect();
+        let ground_textures = upload::ground_textures(&device, &queue, assets, texture_filter);
         let ground_texture = &ground_textures[0];
-        // Repeat addressing and linear filtering, as the seed samples its ground, with the
-        // filter's use of the mip chain.
-        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
-            label: Some("ground"),
-            address_mode_u: wgpu::AddressMode::Repeat,
-            address_mode_v: wgpu::AddressMode::Repeat,
-            mag_filter: wgpu::FilterMode::Linear,
-            min_filter: wgpu::FilterMode::Linear,
-            mipmap_filter: if texture_filter.mipmapped() {
-                wgpu::MipmapFilterMode::Linear
-            } else {
-                wgpu::MipmapFilterMode::Nearest
-            },
-            anisotropy_clamp: if texture_filter == TextureFilter::Anisotropic {
-                texture_filter::MAX_ANISOTROPY as u16
-            } else {
-                1
-            },
-            ..Default::default()
-        });
+        let sampler = upload::ground_sampler(&device, texture_filter);
         let targets = Targets::new(&device, &settings);
-        // Linear and clamped, trilinear between levels: the reflection texture is read at ground
-        // fragments' screen positions, which it covers exactly, at a rough mirror's blur.
-        let reflection_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
-            label: Some("reflection"),
-            mag_filter: wgpu::FilterMode::Linear,
-            min_filter: wgpu::FilterMode::Linear,
-            mipmap_filter: wgpu::MipmapFilterMode::Linear,
-            ..Default::default()
-        });
+        let reflection_sampler = upload::reflection_sampler(&device);
         let pyramid = targets
             .reflection
             .as_ref()
@@ -220,43 +158,14 @@ impl WgpuRenderer {
             (reflection_view, reflection_sampler),
         );
 
-        let buffer = |label, contents: &[u8], usage| {
-            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some(label),
-                contents,
-                usage,
-            })
-        };
-        // Every mesh into one vertex and one index buffer.
-        let PackedMeshes {
-            vertices,
-            indices,
-            ranges: meshes,
-            info: mesh_info,
-        } = PackedMeshes::new(&assets.meshes);
-        let mesh_vertices = buffer(
-            "mesh vertices",
-            bytemuck::cast_slice(&vertices),
-            wgpu::BufferUsages::VERTEX,
-        );
-        let mesh_indices = buffer(
-            "mesh indices",
-            bytemuck::cast_slice(&indices),
-            wgpu::BufferUsages::INDEX,
-        );
-        let ground_vertices = buffer(
-            "ground vertices",
-            bytemuck::cast_slice(&GROUND_QUAD),
-            wgpu::BufferUsages::VERTEX,
-        );
-        // Index buffers are padded to 4 bytes in WebGPU.
-        let mut ground_index_bytes = bytemuck::cast_slice::<u16, u8>(&GROUND_INDICES).to_vec();
-        ground_index_bytes.resize(ground_index_bytes.len().div_ceil(4) * 4, 0);
-        let ground_indices = buffer(
-            "ground indices",
-            &ground_index_bytes,
-            wgpu::BufferUsages::INDEX,
-        );
+        let upload::Geometry {
+            mesh_vertices,
+            mesh_indices,
+            meshes,
+            mesh_info,
+            ground_vertices,
+            ground_indices,
+        } = upload::geometry(&device, assets);
 
         let timestamps = timestamps_available.then(|| Timestamps::new(&device, &queue));
         let renderer = WgpuRenderer {

@@ -329,16 +329,7 @@ fn create_render_pass(ctx: &Context, format: vk::Format) -> Result<vk::RenderPas
             .dst_stage_mask(vk::PipelineStageFlags::FRAGMENT_SHADER)
             .dst_access_mask(vk::AccessFlags::SHADER_READ),
     ];
-    let info = vk::RenderPassCreateInfo2::default()
-        .attachments(&attachments)
-        .subpasses(&subpasses)
-        .dependencies(&dependencies);
-    // SAFETY: every array the create info points to lives until the call returns.
-    Ok(unsafe {
-        ctx.device
-            .create_render_pass2(&info, None)
-            .named("vkCreateRenderPass2")?
-    })
+    super::vk::passes::create(ctx, &attachments, &subpasses, &dependencies)
 }
 
 fn create_pipeline(

@@ -34,7 +34,6 @@ use std::time::Instant;
 use crate::assets::SceneAssets;
 use crate::capture::{Capture, FrameTiming};
 use crate::frame::FrameState;
-use crate::plan::meshes::IndexRange;
 use crate::plan::{self, FramePlan, MeshInfo, PipelineId, PipelineState, PlanOptions};
 use crate::scene::ClipMethod;
 use crate::{Error, Result};
@@ -67,12 +66,8 @@ pub struct WgpuRenderer {
     cull: bool,
     pipelines: Pipelines,
     frame_data: FrameData,
-    mesh_vertices: wgpu::Buffer,
-    mesh_indices: wgpu::Buffer,
-    meshes: Vec<IndexRange>,
-    mesh_info: Vec<MeshInfo>,
-    ground_vertices: wgpu::Buffer,
-    ground_indices: wgpu::Buffer,
+    /// The scene's meshes and the mirrors' quad.
+    geometry: upload::Geometry,
     targets: Targets,
     /// The texture method's pyramid, for a rough mirror.
     pyramid: Option<pyramid::Pyramid>,
@@ -158,14 +153,7 @@ impl WgpuRenderer {
             (reflection_view, reflection_sampler),
         );
 
-        let upload::Geometry {
-            mesh_vertices,
-            mesh_indices,
-            meshes,
-            mesh_info,
-            ground_vertices,
-            ground_indices,
-        } = upload::geometry(&device, assets);
+        let geometry = upload::geometry(&device, assets);
 
         let timestamps = timestamps_available.then(|| Timestamps::new(&device, &queue));
         let renderer = WgpuRenderer {
@@ -176,12 +164,7 @@ impl WgpuRenderer {
             cull: true,
             pipelines,
             frame_data,
-            mesh_vertices,
-            mesh_indices,
-            meshes,
-            mesh_info,
-            ground_vertices,
-            ground_indices,
+            geometry,
             targets,
             pyramid,
             timestamps,
@@ -257,7 +240,7 @@ impl WgpuRenderer {
 
     /// The scene's meshes as the plan sees them.
     pub fn mesh_info(&self) -> &[MeshInfo] {
-        &self.mesh_info
+        &self.geometry.mesh_info
     }
 
     /// The clip method stage 4 uses for `frame` here: never clip distances, which WebGPU lacks.
@@ -270,7 +253,7 @@ impl WgpuRenderer {
     pub fn plan(&self, frame: &FrameState) -> Result<FramePlan> {
         plan::checked(
             frame,
-            &self.mesh_info,
+            &self.geometry.mesh_info,
             &PlanOptions {
                 width: self.settings.width,
                 height: self.settings.height,

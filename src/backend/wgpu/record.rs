@@ -208,14 +208,20 @@ impl WgpuRenderer {
         }
         if let Some(ground) = changes.quad_buffers {
             if ground {
-                rpass.set_vertex_buffer(0, self.ground_vertices.slice(..));
-                rpass.set_index_buffer(self.ground_indices.slice(..), wgpu::IndexFormat::Uint16);
+                rpass.set_vertex_buffer(0, self.geometry.ground_vertices.slice(..));
+                rpass.set_index_buffer(
+                    self.geometry.ground_indices.slice(..),
+                    wgpu::IndexFormat::Uint16,
+                );
             } else {
-                rpass.set_vertex_buffer(0, self.mesh_vertices.slice(..));
-                rpass.set_index_buffer(self.mesh_indices.slice(..), wgpu::IndexFormat::Uint32);
+                rpass.set_vertex_buffer(0, self.geometry.mesh_vertices.slice(..));
+                rpass.set_index_buffer(
+                    self.geometry.mesh_indices.slice(..),
+                    wgpu::IndexFormat::Uint32,
+                );
             }
         }
-        let range = index_range(draw.geometry, &self.meshes);
+        let range = index_range(draw.geometry, &self.geometry.meshes);
         rpass.draw_indexed(
             range.first_index..range.first_index + range.index_count,
             range.base_vertex,

@@ -134,12 +134,20 @@ pub fn create_render_pass(
             subpass = subpass.push_next(&mut depth_resolve);
         }
     }
-    let subpasses = [subpass];
-    let dependencies = dependencies(target);
+    create(ctx, &attachments, &[subpass], &dependencies(target))
+}
+
+/// `vkCreateRenderPass2` of these attachments, subpasses and dependencies.
+pub(crate) fn create(
+    ctx: &Context,
+    attachments: &[vk::AttachmentDescription2],
+    subpasses: &[vk::SubpassDescription2],
+    dependencies: &[vk::SubpassDependency2],
+) -> Result<vk::RenderPass> {
     let info = vk::RenderPassCreateInfo2::default()
-        .attachments(&attachments)
-        .subpasses(&subpasses)
-        .dependencies(&dependencies);
+        .attachments(attachments)
+        .subpasses(subpasses)
+        .dependencies(dependencies);
     // SAFETY: every array the create info points to lives until the call returns.
     Ok(unsafe {
         ctx.device

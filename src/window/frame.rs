@@ -28,15 +28,14 @@ impl WindowGpu {
         // clamped to what the surface allows, so comparing it with the window's size could ask
         // for a new swapchain every frame and present none.
         if self.needs_recreate {
-            let mode = present_mode_of(self.swapchain.present_mode);
-            self.recreate_swapchain(size, mode)?;
+            self.recreate(size)?;
             return Ok(FrameOutcome::Recreated);
         }
         let started = Instant::now();
         let ctx = self.ctx.clone();
         let device = &ctx.device;
         let slot_index = self.current;
-        let slot = &mut self.slots[slot_index];
+        let slot = &self.slots[slot_index];
         // SAFETY: the fence belongs to this slot's last submission (or starts signalled).
         unsafe {
             device
@@ -50,42 +49,10 @@ impl WindowGpu {
         let egui_renderer = self.egui_renderer.as_mut().expect("made in new");
         let panel_textures = self.panel_textures.as_mut().expect("made in new");
         panel_textures.release(&ctx, slot_index, egui_renderer);
-        if self.inject_out_of_date > 0 && self.inject_at_acquire {
-            // As if the acquire had returned ERROR_OUT_OF_DATE_KHR: nothing was acquired.
-            self.inject_out_of_date -= 1;
-            self.inject_at_acquire = false;
-            let mode = present_mode_of(self.swapchain.present_mode);
-            self.recreate_swapchain(size, mode)?;
+        let Some(image_index) = self.acquire(size, slot_index)? else {
             return Ok(FrameOutcome::Recreated);
-        }
-        // SAFETY: acquiring with this slot's semaphore, unsignalled since its last wait.
-        let acquired = unsafe {
-            self.swapchain_loader.acquire_next_image(
-                self.swapchain.raw,
-                u64::MAX,
-                slot.image_available,
-                vk::Fence::null(),
-            )
         };
-        let (image_index, suboptimal) = match acquired {
-            Ok(acquired) => acquired,
-            Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => {
-                let mode = present_mode_of(self.swapchain.present_mode);
-                self.recreate_swapchain(size, mode)?;
-                return Ok(FrameOutcome::Recreated);
-            }
-            Err(result) => {
-                return Err(Error::Vulkan {
-                    call: "vkAcquireNextImageKHR",
-                    result,
-                })
-            }
-        };
-        if suboptimal {
-            self.needs_recreate = true;
-        }
-        let slot = &mut self.slots[slot_index];
-        let cmd = slot.cmd;
+        let cmd = self.slots[slot_index].cmd;
         let image = image_index as usize;
         // SAFETY: the slot's previous submission has completed (fence waited above).
         unsafe {
@@ -111,13 +78,102 @@ impl WindowGpu {
         panel_textures.rename(primitives);
         let upload_ms = uploading.elapsed().as_secs_f64() * 1e3;
         let marks = self.timer.as_ref().map(|t| t.marks(slot_index));
-        slot.timed = marks.is_some();
+        self.slots[slot_index].timed = marks.is_some();
         self.renderer
             .record(cmd, &self.framebuffers[image], plan, slot_index, marks)?;
         let screenshot = want_screenshot && self.screenshot_buffer.is_some();
         if screenshot && !self.screenshot_with_panel {
             self.record_screenshot_copy(cmd, image, false);
         }
+        self.record_panel(
+            cmd,
+            image,
+            slot_index,
+            textures,
+            primitives,
+            pixels_per_point,
+        )?;
+        if screenshot && self.screenshot_with_panel {
+            self.record_screenshot_copy(cmd, image, true);
+        }
+        self.submit(cmd, slot_index, image)?;
+        let cpu_ms = started.elapsed().as_secs_f64() * 1e3;
+        self.present(image_index)?;
+        self.current = (self.current + 1) % FRAMES_IN_FLIGHT;
+        let shot = if screenshot {
+            // SAFETY: wait for this frame only; its copy is then in the host-visible buffer.
+            unsafe {
+                device
+                    .wait_for_fences(&[self.slots[slot_index].in_flight], true, u64::MAX)
+                    .named("vkWaitForFences")?
+            };
+            Some(self.read_screenshot())
+        } else {
+            None
+        };
+        Ok(FrameOutcome::Presented(Presented {
+            cpu_ms,
+            upload_ms,
+            gpu_passes,
+            plan: plan.stats,
+            screenshot: shot,
+        }))
+    }
+
+    fn recreate(&mut self, size: (u32, u32)) -> Result<()> {
+        let mode = present_mode_of(self.swapchain.present_mode);
+        self.recreate_swapchain(size, mode)
+    }
+
+    /// The next swapchain image, signalling the slot's semaphore; `None` where the swapchain
+    /// was out of date and has been recreated (nothing was acquired).
+    fn acquire(&mut self, size: (u32, u32), slot_index: usize) -> Result<Option<u32>> {
+        if self.inject_out_of_date > 0 && self.inject_at_acquire {
+            // As if the acquire had returned ERROR_OUT_OF_DATE_KHR: nothing was acquired.
+            self.inject_out_of_date -= 1;
+            self.inject_at_acquire = false;
+            self.recreate(size)?;
+            return Ok(None);
+        }
+        // SAFETY: acquiring with this slot's semaphore, unsignalled since its last wait.
+        let acquired = unsafe {
+            self.swapchain_loader.acquire_next_image(
+                self.swapchain.raw,
+                u64::MAX,
+                self.slots[slot_index].image_available,
+                vk::Fence::null(),
+            )
+        };
+        match acquired {
+            Ok((image_index, suboptimal)) => {
+                if suboptimal {
+                    self.needs_recreate = true;
+                }
+                Ok(Some(image_index))
+            }
+            Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => {
+                self.recreate(size)?;
+                Ok(None)
+            }
+            Err(result) => Err(Error::Vulkan {
+                call: "vkAcquireNextImageKHR",
+                result,
+            }),
+        }
+    }
+
+    /// The overlay pass: the panel drawn over the finished scene; the textures egui frees after
+    /// this frame are freed once the slot's frame has finished.
+    fn record_panel(
+        &mut self,
+        cmd: vk::CommandBuffer,
+        image: usize,
+        slot_index: usize,
+        textures: &mut egui::TexturesDelta,
+        primitives: &mut [egui::ClippedPrimitive],
+        pixels_per_point: f32,
+    ) -> Result<()> {
+        let device = &self.ctx.device;
         let extent = self.swapchain.extent;
         let begin = vk::RenderPassBeginInfo::default()
             .render_pass(self.overlay_pass)
@@ -141,14 +197,19 @@ impl WindowGpu {
             .as_mut()
             .expect("made in new")
             .free(slot_index, freed);
+        // SAFETY: ends the pass begun above.
+        unsafe { device.cmd_end_render_pass(cmd) };
+        Ok(())
+    }
+
+    /// Ends `cmd` and submits it, waiting on the slot's acquire at colour output, signalling the
+    /// image's render-finished semaphore and the slot's fence.
+    fn submit(&self, cmd: vk::CommandBuffer, slot_index: usize, image: usize) -> Result<()> {
+        let ctx = &self.ctx;
+        let device = &ctx.device;
         let slot = &self.slots[slot_index];
         let render_finished = self.swapchain.render_finished[image];
-        // SAFETY: ends the pass begun above; the semaphores and fence are this frame's.
-        unsafe { device.cmd_end_render_pass(cmd) };
-        if screenshot && self.screenshot_with_panel {
-            self.record_screenshot_copy(cmd, image, true);
-        }
-        // SAFETY: as above.
+        // SAFETY: `cmd` is recording; the semaphores and fence are this frame's.
         unsafe {
             device.end_command_buffer(cmd).named("vkEndCommandBuffer")?;
             let waits = [slot.image_available];
@@ -170,16 +231,24 @@ impl WindowGpu {
                 .queue_submit(ctx.queue, &submit, slot.in_flight)
                 .named("vkQueueSubmit")?;
         }
-        let cpu_ms = started.elapsed().as_secs_f64() * 1e3;
+        Ok(())
+    }
+
+    /// Presents image `image_index` after its render-finished semaphore; an out-of-date or
+    /// suboptimal swapchain is recreated before the next frame.
+    fn present(&mut self, image_index: u32) -> Result<()> {
         let swapchains = [self.swapchain.raw];
         let indices = [image_index];
-        let waits = [render_finished];
+        let waits = [self.swapchain.render_finished[image_index as usize]];
         let present = vk::PresentInfoKHR::default()
             .wait_semaphores(&waits)
             .swapchains(&swapchains)
             .image_indices(&indices);
         // SAFETY: presenting the image rendered above, after its semaphore.
-        match unsafe { self.swapchain_loader.queue_present(ctx.queue, &present) } {
+        match unsafe {
+            self.swapchain_loader
+                .queue_present(self.ctx.queue, &present)
+        } {
             Ok(false) => {}
             Ok(true) | Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => self.needs_recreate = true,
             Err(result) => {
@@ -195,24 +264,6 @@ impl WindowGpu {
             self.inject_at_acquire = true;
             self.needs_recreate = true;
         }
-        self.current = (self.current + 1) % FRAMES_IN_FLIGHT;
-        let shot = if screenshot {
-            // SAFETY: wait for this frame only; its copy is then in the host-visible buffer.
-            unsafe {
-                device
-                    .wait_for_fences(&[slot.in_flight], true, u64::MAX)
-                    .named("vkWaitForFences")?
-            };
-            Some(self.read_screenshot())
-        } else {
-            None
-        };
-        Ok(FrameOutcome::Presented(Presented {
-            cpu_ms,
-            upload_ms,
-            gpu_passes,
-            plan: plan.stats,
-            screenshot: shot,
-        }))
+        Ok(())
     }
 }

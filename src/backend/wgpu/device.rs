@@ -1,10 +1,10 @@
-//! Opening the wgpu device: the instance with or without validation, the adapter, the device
-//! with its error and loss handlers.
+//! Opening the wgpu device: the instance with or without validation, a window's surface, the
+//! adapter (one that presents to the surface), the device with its error and loss handlers.
 
 use std::sync::{Arc, Mutex};
 
 use super::validation::{self, Messages};
-use super::{wgpu_error, WgpuSettings, DEPTH_FORMAT, OUTPUT_FORMAT};
+use super::{wgpu_error, DEPTH_FORMAT};
 use crate::{Error, Result};
 
 /// An open device and what the renderer needs to know of its adapter.
@@ -15,6 +15,8 @@ pub(super) struct OpenDevice {
     pub timestamps_available: bool,
     /// Why the device was lost, once it has been (wgpu's device-lost callback).
     pub lost: Arc<Mutex<Option<String>>>,
+    /// The window's surface, where one was asked for.
+    pub surface: Option<wgpu::Surface<'static>>,
 }
 
 /// The Vulkan adapters wgpu sees, optionally filtered by a name substring.
@@ -28,10 +30,16 @@ pub fn vulkan_adapters(instance: &wgpu::Instance, gpu: Option<&str>) -> Vec<wgpu
         .collect()
 }
 
-/// The adapter to draw with: the best kind among those `gpu` names.
-fn choose_adapter(instance: &wgpu::Instance, gpu: Option<&str>) -> Result<wgpu::Adapter> {
+/// The adapter to draw with: the best kind among those `gpu` names (and that present to
+/// `surface`, where there is one).
+fn choose_adapter(
+    instance: &wgpu::Instance,
+    gpu: Option<&str>,
+    surface: Option<&wgpu::Surface<'_>>,
+) -> Result<wgpu::Adapter> {
     vulkan_adapters(instance, gpu)
         .into_iter()
+        .filter(|a| surface.is_none_or(|s| a.is_surface_supported(s)))
         .max_by_key(|a| match a.get_info().device_type {
             wgpu::DeviceType::DiscreteGpu => 4,
             wgpu::DeviceType::IntegratedGpu => 3,
@@ -40,21 +48,26 @@ fn choose_adapter(instance: &wgpu::Instance, gpu: Option<&str>) -> Result<wgpu::
             wgpu::DeviceType::Other => 0,
         })
         .ok_or_else(|| {
+            let presenting = if surface.is_some() {
+                " that presents to the window"
+            } else {
+                ""
+            };
             Error::Unsupported(match gpu {
-                Some(s) => format!("wgpu: no Vulkan adapter matches --gpu {s:?}"),
-                None => "wgpu: no Vulkan adapter".into(),
+                Some(s) => format!("wgpu: no Vulkan adapter{presenting} matches --gpu {s:?}"),
+                None => format!("wgpu: no Vulkan adapter{presenting}"),
             })
         })
 }
 
-/// Opens a device on the adapter `gpu` names for `settings`; with `validation`, wgpu-core's
-/// errors and (where the process's logger is [`validation::install_logger`]'s) the Khronos
-/// layer's go to `messages`.
+/// Opens a device on the adapter `gpu` names, with a surface for `window` where given; with
+/// `validation`, wgpu-core's errors and (where the process's logger is
+/// [`validation::install_logger`]'s) the Khronos layer's go to `messages`.
 pub(super) fn open(
     gpu: Option<&str>,
     validation: bool,
-    settings: &WgpuSettings,
     messages: &Arc<Messages>,
+    window: Option<wgpu::SurfaceTarget<'static>>,
 ) -> Result<OpenDevice> {
     let instance = if validation {
         let captured = validation::install_logger(None, log::LevelFilter::Error);
@@ -69,19 +82,15 @@ pub(super) fn open(
             ..wgpu::InstanceDescriptor::new_without_display_handle()
         })
     };
-    let adapter = choose_adapter(&instance, gpu)?;
-    let adapter_info = adapter.get_info();
-    let sample_flags = adapter.get_texture_format_features(OUTPUT_FORMAT).flags;
-    let depth_flags = adapter.get_texture_format_features(DEPTH_FORMAT).flags;
-    if settings.samples != 1
-        && !(sample_flags.sample_count_supported(settings.samples)
-            && depth_flags.sample_count_supported(settings.samples))
-    {
-        return Err(Error::Unsupported(format!(
-            "wgpu on {} does not support --msaa {}",
-            adapter_info.name, settings.samples
-        )));
-    }
+    let surface = match window {
+        Some(window) => Some(
+            instance
+                .create_surface(window)
+                .map_err(|e| wgpu_error("cannot make the window's surface", e))?,
+        ),
+        None => None,
+    };
+    let adapter = choose_adapter(&instance, gpu, surface.as_ref())?;
     let timestamps_available = adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY);
     let required_features = if timestamps_available {
         wgpu::Features::TIMESTAMP_QUERY
@@ -121,7 +130,18 @@ pub(super) fn open(
         queue,
         timestamps_available,
         lost,
+        surface,
     })
+}
+
+/// The sample counts both `format` and the depth-stencil format support on `adapter`.
+pub(super) fn sample_counts(adapter: &wgpu::Adapter, format: wgpu::TextureFormat) -> Vec<u32> {
+    let color = adapter.get_texture_format_features(format).flags;
+    let depth = adapter.get_texture_format_features(DEPTH_FORMAT).flags;
+    [1, 2, 4, 8, 16]
+        .into_iter()
+        .filter(|&n| n == 1 || (color.sample_count_supported(n) && depth.sample_count_supported(n)))
+        .collect()
 }
 
 /// An instance with wgpu's checks and the Khronos layer (`InstanceFlags::VALIDATION`), and where

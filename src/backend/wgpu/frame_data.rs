@@ -211,6 +211,12 @@ impl FrameData {
         Ok(())
     }
 
+    /// Names `view` as the reflection texture (a resized one) in every bind group.
+    pub(super) fn set_reflection(&mut self, device: &wgpu::Device, view: wgpu::TextureView) {
+        self.reflection.0 = view;
+        self.grow(device, self.worlds, self.capacity);
+    }
+
     /// The bind group of mirror texture `texture` in a pass; `drawing_reflection`: the pass that
     /// draws into the reflection texture, whose group names the ground texture in its place.
     pub(super) fn group(&self, texture: u32, drawing_reflection: bool) -> &wgpu::BindGroup {

@@ -17,15 +17,19 @@ mod frame_data;
 mod misuse;
 mod pipelines;
 mod pyramid;
+mod readback;
 mod record;
 mod targets;
+mod timestamps;
 mod upload;
 mod validation;
 
 pub use device::vulkan_adapters;
 pub use misuse::Misuse;
-pub use validation::install_logger;
+pub use readback::ImageReadback;
+pub use validation::{install_logger, Scope};
 
+use crate::capture::PassTimes;
 use crate::render_options::RenderOptions;
 use crate::texture_filter::TextureFilter;
 use std::sync::{Arc, Mutex};
@@ -38,9 +42,11 @@ use crate::plan::{self, FramePlan, MeshInfo, PipelineId, PipelineState, PlanOpti
 use crate::scene::ClipMethod;
 use crate::{Error, Result};
 
+use device::OpenDevice;
 use frame_data::FrameData;
 use pipelines::Pipelines;
-use targets::{Targets, Timestamps};
+use targets::Targets;
+use timestamps::Timestamps;
 use validation::Validation;
 
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth24PlusStencil8;
@@ -57,11 +63,45 @@ pub struct WgpuSettings {
     pub render: RenderOptions,
 }
 
+/// Where a renderer's frames end.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Output {
+    /// Its own texture of [`OUTPUT_FORMAT`], read back after each frame
+    /// ([`WgpuRenderer::render_frame`]).
+    Readback,
+    /// A view of this format that the caller passes to [`WgpuRenderer::record`]: a window's
+    /// surface texture.
+    View(wgpu::TextureFormat),
+}
+
+impl Output {
+    pub fn format(self) -> wgpu::TextureFormat {
+        match self {
+            Output::Readback => OUTPUT_FORMAT,
+            Output::View(format) => format,
+        }
+    }
+}
+
+/// A window's surface, made on the renderer's instance, and what it offers.
+pub struct WindowSurface {
+    pub surface: wgpu::Surface<'static>,
+    pub capabilities: wgpu::SurfaceCapabilities,
+    /// The 4-byte UNORM format frames are drawn in: colours as computed, like the Vulkan
+    /// window's swapchain and the seed's `bgra8unorm` canvas.
+    pub format: wgpu::TextureFormat,
+}
+
 pub struct WgpuRenderer {
     device: wgpu::Device,
     queue: wgpu::Queue,
     pub adapter_info: wgpu::AdapterInfo,
     settings: WgpuSettings,
+    output: Output,
+    /// The MSAA sample counts the adapter supports for the output and depth formats.
+    sample_counts: Vec<u32>,
+    /// The adapter filters anisotropically.
+    anisotropy: bool,
     /// Build plans with culling (the default); off, every object is drawn in every pass.
     cull: bool,
     pipelines: Pipelines,
@@ -71,8 +111,11 @@ pub struct WgpuRenderer {
     targets: Targets,
     /// The texture method's pyramid, for a rough mirror.
     pyramid: Option<pyramid::Pyramid>,
-    timestamps: Option<Timestamps>,
+    /// One set per frame slot, where the adapter has timestamp queries.
+    timestamps: Vec<Timestamps>,
     texture_filter: TextureFilter,
+    /// Pipeline states replacing the table's (tests only), kept for [`WgpuRenderer::reconfigure`].
+    overrides: Vec<(PipelineId, PipelineState)>,
     /// Why the device was lost, once it has been (wgpu's device-lost callback).
     lost: Arc<Mutex<Option<String>>>,
     /// wgpu's and the layer's errors. Declared last, as fields drop in order: its teardown
@@ -80,14 +123,98 @@ pub struct WgpuRenderer {
     validation: Validation,
 }
 
+/// What depends on the settings, made anew by [`WgpuRenderer::reconfigure`].
+struct Configured {
+    pipelines: Pipelines,
+    texture_filter: TextureFilter,
+    frame_data: FrameData,
+    targets: Targets,
+    pyramid: Option<pyramid::Pyramid>,
+}
+
 fn wgpu_error(what: &str, err: impl std::fmt::Display) -> Error {
     Error::Unsupported(format!("wgpu: {what}: {err}"))
 }
 
+/// The surface's capabilities on `adapter` and the format to draw in.
+fn window_surface(
+    surface: wgpu::Surface<'static>,
+    adapter: &wgpu::Adapter,
+) -> Result<WindowSurface> {
+    let capabilities = surface.get_capabilities(adapter);
+    let format = [
+        wgpu::TextureFormat::Bgra8Unorm,
+        wgpu::TextureFormat::Rgba8Unorm,
+    ]
+    .into_iter()
+    .find(|f| capabilities.formats.contains(f))
+    .ok_or_else(|| {
+        Error::Unsupported(format!(
+            "wgpu: the window's surface offers no Bgra8Unorm or Rgba8Unorm format (it offers {:?})",
+            capabilities.formats
+        ))
+    })?;
+    Ok(WindowSurface {
+        surface,
+        capabilities,
+        format,
+    })
+}
+
+/// The renderer's parts for `settings`: pipelines, textures, targets and the frame's data.
+fn configure(
+    (device, queue): (&wgpu::Device, &wgpu::Queue),
+    anisotropy: bool,
+    (settings, output): (&WgpuSettings, Output),
+    assets: &SceneAssets,
+    overrides: &[(PipelineId, PipelineState)],
+) -> Result<Configured> {
+    settings.render.check()?;
+    let shader = device.create_shader_module(wgpu::include_wgsl!("../../../shaders/scene.wgsl"));
+    let bind_group_layout = pipelines::bind_group_layout(device);
+    let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("scene"),
+        bind_group_layouts: &[Some(&bind_group_layout)],
+        immediate_size: 0,
+    });
+    let target = (output.format(), settings.samples);
+    let pipelines = pipelines::create_pipelines(device, &layout, &shader, target, overrides);
+    // The best filter the adapter has, unless the settings name one.
+    let texture_filter = TextureFilter::resolve(settings.render.texture_filter, anisotropy)?;
+    let ground_textures = upload::ground_textures(device, queue, assets, texture_filter);
+    let sampler = upload::ground_sampler(device, texture_filter);
+    let targets = Targets::new(device, settings, output);
+    let pyramid = targets
+        .reflection
+        .as_ref()
+        .map(|r| pyramid::Pyramid::new(device, &r.levels, output.format()));
+    let reflection_view = match &targets.reflection {
+        Some(reflection) => reflection.texture_view.clone(),
+        None => ground_textures[0].create_view(&Default::default()),
+    };
+    let frame_data = FrameData::new(
+        device,
+        bind_group_layout,
+        ground_textures
+            .iter()
+            .map(|t| t.create_view(&Default::default()))
+            .collect(),
+        sampler,
+        (reflection_view, upload::reflection_sampler(device)),
+    );
+    Ok(Configured {
+        pipelines,
+        texture_filter,
+        frame_data,
+        targets,
+        pyramid,
+    })
+}
+
 impl WgpuRenderer {
-    /// Opens a device on the adapter `gpu` names (the best one if `None`) and uploads `assets`.
-    /// `overrides` replaces pipeline states of the table (tests only: a deliberately broken state
-    /// must be caught).
+    /// Opens a device on the adapter `gpu` names (the best one if `None`) and uploads `assets`,
+    /// for frames read back by [`WgpuRenderer::render_frame`]. `overrides` replaces pipeline
+    /// states of the table (tests only: a deliberately broken state must be caught).
     pub fn new(
         gpu: Option<&str>,
         validation: bool,
@@ -95,6 +222,32 @@ impl WgpuRenderer {
         assets: &SceneAssets,
         overrides: &[(PipelineId, PipelineState)],
     ) -> Result<WgpuRenderer> {
+        let (renderer, _) = Self::open(gpu, validation, (settings, None), assets, overrides)?;
+        Ok(renderer)
+    }
+
+    /// A renderer that draws into a surface of `window`, made with it on one adapter that
+    /// presents there, with timestamps for `frames_in_flight` frame slots; frames go through
+    /// [`WgpuRenderer::record`] into the surface's textures.
+    pub fn for_window(
+        gpu: Option<&str>,
+        validation: bool,
+        settings: WgpuSettings,
+        assets: &SceneAssets,
+        (window, frames_in_flight): (wgpu::SurfaceTarget<'static>, usize),
+    ) -> Result<(WgpuRenderer, WindowSurface)> {
+        let window = Some((window, frames_in_flight));
+        let (renderer, surface) = Self::open(gpu, validation, (settings, window), assets, &[])?;
+        Ok((renderer, surface.expect("asked for")))
+    }
+
+    fn open(
+        gpu: Option<&str>,
+        validation: bool,
+        (settings, window): (WgpuSettings, Option<(wgpu::SurfaceTarget<'static>, usize)>),
+        assets: &SceneAssets,
+        overrides: &[(PipelineId, PipelineState)],
+    ) -> Result<(WgpuRenderer, Option<WindowSurface>)> {
         if settings.stencil_readback && settings.samples != 1 {
             return Err(Error::InvalidArgument(
                 "wgpu reads the stencil back only at MSAA 1 (WebGPU cannot copy a multisampled texture)".into(),
@@ -102,78 +255,138 @@ impl WgpuRenderer {
         }
         let validation_state = Validation::new();
         let _scope = validation_state.enter();
-        let device::OpenDevice {
+        let (target, slots) = match window {
+            Some((target, slots)) => (Some(target), slots),
+            None => (None, 1),
+        };
+        let OpenDevice {
             adapter,
             device,
             queue,
             timestamps_available,
             lost,
-        } = device::open(gpu, validation, &settings, &validation_state.messages)?;
+            surface,
+        } = device::open(gpu, validation, &validation_state.messages, target)?;
         let adapter_info = adapter.get_info();
-
-        let shader =
-            device.create_shader_module(wgpu::include_wgsl!("../../../shaders/scene.wgsl"));
-        let bind_group_layout = pipelines::bind_group_layout(&device);
-        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("scene"),
-            bind_group_layouts: &[Some(&bind_group_layout)],
-            immediate_size: 0,
-        });
-        let pipelines =
-            pipelines::create_pipelines(&device, &layout, &shader, settings.samples, overrides);
-
-        // The best filter the adapter has, unless the settings name one.
+        let surface = match surface {
+            Some(surface) => Some(window_surface(surface, &adapter)?),
+            None => None,
+        };
+        let output = surface
+            .as_ref()
+            .map_or(Output::Readback, |s| Output::View(s.format));
+        let sample_counts = device::sample_counts(&adapter, output.format());
+        check_samples(&sample_counts, settings.samples, &adapter_info)?;
         let anisotropy = adapter
             .get_downlevel_capabilities()
             .flags
             .contains(wgpu::DownlevelFlags::ANISOTROPIC_FILTERING);
-        settings.render.check()?;
-        let texture_filter = TextureFilter::resolve(settings.render.texture_filter, anisotropy)?;
-        let ground_textures = upload::ground_textures(&device, &queue, assets, texture_filter);
-        let ground_texture = &ground_textures[0];
-        let sampler = upload::ground_sampler(&device, texture_filter);
-        let targets = Targets::new(&device, &settings);
-        let reflection_sampler = upload::reflection_sampler(&device);
-        let pyramid = targets
-            .reflection
-            .as_ref()
-            .map(|r| pyramid::Pyramid::new(&device, &r.levels));
-        let reflection_view = match &targets.reflection {
-            Some(reflection) => reflection.texture_view.clone(),
-            None => ground_texture.create_view(&Default::default()),
-        };
-        let frame_data = FrameData::new(
-            &device,
-            bind_group_layout,
-            ground_textures
-                .iter()
-                .map(|t| t.create_view(&Default::default()))
-                .collect(),
-            sampler,
-            (reflection_view, reflection_sampler),
-        );
-
+        let configured = configure(
+            (&device, &queue),
+            anisotropy,
+            (&settings, output),
+            assets,
+            overrides,
+        )?;
         let geometry = upload::geometry(&device, assets);
-
-        let timestamps = timestamps_available.then(|| Timestamps::new(&device, &queue));
+        let timestamps = match timestamps_available {
+            true => (0..slots)
+                .map(|_| Timestamps::new(&device, &queue))
+                .collect(),
+            false => Vec::new(),
+        };
         let renderer = WgpuRenderer {
             device,
             queue,
             adapter_info,
             settings,
+            output,
+            sample_counts,
+            anisotropy,
             cull: true,
-            pipelines,
-            frame_data,
+            pipelines: configured.pipelines,
+            frame_data: configured.frame_data,
             geometry,
-            targets,
-            pyramid,
+            targets: configured.targets,
+            pyramid: configured.pyramid,
             timestamps,
-            texture_filter,
+            texture_filter: configured.texture_filter,
+            overrides: overrides.to_vec(),
             lost,
             validation: validation_state,
         };
         renderer.check_validation()?;
-        Ok(renderer)
+        Ok((renderer, surface))
+    }
+
+    /// Makes everything `settings` decides anew on the same device (a window's new sample
+    /// count, texture filter or method): the caller has waited for the frames in flight.
+    pub fn reconfigure(&mut self, settings: WgpuSettings, assets: &SceneAssets) -> Result<()> {
+        let _scope = self.validation.enter();
+        check_samples(&self.sample_counts, settings.samples, &self.adapter_info)?;
+        let configured = configure(
+            (&self.device, &self.queue),
+            self.anisotropy,
+            (&settings, self.output),
+            assets,
+            &self.overrides,
+        )?;
+        self.pipelines = configured.pipelines;
+        self.frame_data = configured.frame_data;
+        self.targets = configured.targets;
+        self.pyramid = configured.pyramid;
+        self.texture_filter = configured.texture_filter;
+        self.settings = settings;
+        self.check_validation()
+    }
+
+    /// Makes the size-dependent targets for frames of `width`×`height` (a resized window).
+    pub fn resize(&mut self, (width, height): (u32, u32)) -> Result<()> {
+        let _scope = self.validation.enter();
+        self.settings.width = width;
+        self.settings.height = height;
+        self.targets = Targets::new(&self.device, &self.settings, self.output);
+        let format = self.output.format();
+        self.pyramid = self
+            .targets
+            .reflection
+            .as_ref()
+            .map(|r| pyramid::Pyramid::new(&self.device, &r.levels, format));
+        if let Some(reflection) = &self.targets.reflection {
+            let view = reflection.texture_view.clone();
+            self.frame_data.set_reflection(&self.device, view);
+        }
+        self.check_validation()
+    }
+
+    /// The device frames are recorded on, for a window's own commands (its panel).
+    pub fn device(&self) -> &wgpu::Device {
+        &self.device
+    }
+
+    pub fn queue(&self) -> &wgpu::Queue {
+        &self.queue
+    }
+
+    /// Routes the Khronos layer's messages of wgpu calls made on this thread to this renderer
+    /// while the scope lives (a window's own calls on its device).
+    pub fn enter_validation(&self) -> Scope {
+        self.validation.enter()
+    }
+
+    /// The MSAA sample counts this adapter supports for the renderer's formats.
+    pub fn sample_counts(&self) -> &[u32] {
+        &self.sample_counts
+    }
+
+    /// The adapter filters anisotropically.
+    pub fn anisotropy(&self) -> bool {
+        self.anisotropy
+    }
+
+    /// The adapter has timestamp queries: frames report their GPU times.
+    pub fn timed(&self) -> bool {
+        !self.timestamps.is_empty()
     }
 
     /// How the ground's texture is filtered (the requested filter, resolved for the adapter).
@@ -213,12 +426,18 @@ impl WgpuRenderer {
     /// Destroys the renderer, its device included, and fails on the first validation error it
     /// reported, the layer's reports of objects left at device destruction included.
     pub fn finish(self) -> Result<()> {
-        let messages = self.validation.messages.clone();
-        drop(self);
-        match messages.first() {
+        match self.finish_errors().into_iter().next() {
             Some(first) => Err(wgpu_error("validation error", first)),
             None => Ok(()),
         }
+    }
+
+    /// Destroys the renderer, its device included, and returns every validation error it
+    /// reported, the layer's reports of objects left at device destruction included.
+    pub fn finish_errors(self) -> Vec<String> {
+        let messages = self.validation.messages.clone();
+        drop(self);
+        messages.all()
     }
 
     pub fn settings(&self) -> &WgpuSettings {
@@ -251,25 +470,67 @@ impl WgpuRenderer {
     /// The plan [`WgpuRenderer::render_frame`] executes for `frame`, checked: a frame this
     /// renderer cannot draw is refused before anything is written for it.
     pub fn plan(&self, frame: &FrameState) -> Result<FramePlan> {
-        plan::checked(
-            frame,
-            &self.geometry.mesh_info,
-            &PlanOptions {
-                width: self.settings.width,
-                height: self.settings.height,
-                clip_distance: false,
-                cull: self.cull,
-                method: self.settings.render.method,
-                reflection_scale: self.settings.render.reflection_scale,
-                stencil_readback: self.settings.stencil_readback,
-                // WebGPU writes timestamps where passes begin and end only.
-                timestamps_in_passes: false,
-                max_instances: FramePlan::instances_within(
-                    self.device.limits().max_storage_buffer_binding_size,
-                ),
-                textures: self.frame_data.textures() as u32,
-            },
-        )
+        plan::checked(frame, &self.geometry.mesh_info, &self.plan_options())
+    }
+
+    /// A plan that only clears the target (a window's frame the plan refused).
+    pub fn cleared_plan(&self, frame: &FrameState) -> FramePlan {
+        plan::cleared(frame, &self.plan_options())
+    }
+
+    fn plan_options(&self) -> PlanOptions {
+        PlanOptions {
+            width: self.settings.width,
+            height: self.settings.height,
+            clip_distance: false,
+            cull: self.cull,
+            method: self.settings.render.method,
+            reflection_scale: self.settings.render.reflection_scale,
+            stencil_readback: self.settings.stencil_readback,
+            // WebGPU writes timestamps where passes begin and end only.
+            timestamps_in_passes: false,
+            max_instances: FramePlan::instances_within(
+                self.device.limits().max_storage_buffer_binding_size,
+            ),
+            textures: self.frame_data.textures() as u32,
+        }
+    }
+
+    /// Writes `plan`'s data and records its passes into `encoder`, the final one into
+    /// `output` (the renderer's own texture where `None`), and resolves its timestamps into
+    /// frame slot `slot`'s set. The queue orders the data's write before the submission.
+    pub fn record(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        plan: &FramePlan,
+        output: Option<&wgpu::TextureView>,
+        slot: usize,
+    ) -> Result<()> {
+        let _scope = self.validation.enter();
+        self.check_lost()?;
+        self.frame_data.write(&self.device, &self.queue, plan)?;
+        let view = self.targets.output_view(output)?;
+        self.record_passes(encoder, plan, view, slot)?;
+        if let Some(t) = self.timestamps.get_mut(slot) {
+            t.resolve(encoder, &plan.timestamps);
+        }
+        Ok(())
+    }
+
+    /// The GPU times of the frame last recorded for `slot`, once `submission` (which carried
+    /// it) has finished: the total and, where every timestamp was written, the split.
+    pub fn read_times(
+        &self,
+        slot: usize,
+        submission: Option<wgpu::SubmissionIndex>,
+    ) -> Result<Option<(f64, Option<PassTimes>)>> {
+        let _scope = self.validation.enter();
+        let times = match self.timestamps.get(slot) {
+            Some(t) => Some(t.read(&self.device, submission)?),
+            None => None,
+        };
+        self.check_lost()?;
+        Ok(times)
     }
 
     /// Plans and renders a prepared frame and reads it back.
@@ -280,13 +541,9 @@ impl WgpuRenderer {
         let plan = self.plan(frame)?;
         let plan_ms = planning.elapsed().as_secs_f64() * 1e3;
         let started = Instant::now();
-        self.frame_data.write(&self.device, &self.queue, &plan)?;
         let mut encoder = self.device.create_command_encoder(&Default::default());
-        self.record_passes(&mut encoder, &plan)?;
-        self.targets.copy_out(&mut encoder);
-        if let Some(t) = &self.timestamps {
-            t.resolve(&mut encoder, &plan.timestamps);
-        }
+        self.record(&mut encoder, &plan, None, 0)?;
+        self.targets.copy_out(&mut encoder)?;
         self.queue.submit([encoder.finish()]);
         let cpu_ms = started.elapsed().as_secs_f64() * 1e3;
 
@@ -294,10 +551,7 @@ impl WgpuRenderer {
         let read = self.targets.read(&self.device);
         self.check_lost()?;
         let (color, stencil) = read?;
-        let times = match &self.timestamps {
-            Some(t) => Some(t.read(&self.device, &plan.timestamps)?),
-            None => None,
-        };
+        let times = self.read_times(0, None)?;
         self.check_validation()?;
         Ok(Capture {
             color,
@@ -311,6 +565,17 @@ impl WgpuRenderer {
             },
             stats: plan.stats,
         })
+    }
+}
+
+/// Refuses a sample count the adapter lacks for the output and depth formats.
+fn check_samples(counts: &[u32], samples: u32, adapter: &wgpu::AdapterInfo) -> Result<()> {
+    match counts.contains(&samples) {
+        true => Ok(()),
+        false => Err(Error::Unsupported(format!(
+            "wgpu on {} does not support --msaa {samples}",
+            adapter.name
+        ))),
     }
 }
 

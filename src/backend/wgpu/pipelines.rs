@@ -8,7 +8,7 @@ use crate::gpu_data::{GroundVertex, InstanceData, MeshVertex, WorldUniforms};
 use crate::plan::states::{states_with, StencilCompare, StencilOp};
 use crate::plan::{DepthTest, PipelineId, PipelineState, Shaders, StencilUse};
 
-use super::{DEPTH_FORMAT, OUTPUT_FORMAT};
+use super::DEPTH_FORMAT;
 
 /// Indexed by [`PipelineId::index`]. `ReflectedClipDistance` and `LevelClipDistance` have none:
 /// WebGPU has no clip distances, and a plan built with `clip_distance: false` never names them.
@@ -74,18 +74,19 @@ pub(super) fn sampler_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
     }
 }
 
-/// Every pipeline the plan can name, from the table with `overrides` applied.
+/// Every pipeline the plan can name, from the table with `overrides` applied, drawing into
+/// `target`: a colour format and a sample count.
 pub(super) fn create_pipelines(
     device: &wgpu::Device,
     layout: &wgpu::PipelineLayout,
     shader: &wgpu::ShaderModule,
-    samples: u32,
+    target: (wgpu::TextureFormat, u32),
     overrides: &[(PipelineId, PipelineState)],
 ) -> Pipelines {
     let states = states_with(overrides);
     PipelineId::ALL.map(|id| {
         (!id.uses_clip_distance())
-            .then(|| create_pipeline(device, layout, shader, states[id.index()], samples))
+            .then(|| create_pipeline(device, layout, shader, states[id.index()], target))
     })
 }
 
@@ -109,9 +110,9 @@ const BLEND: wgpu::BlendState = wgpu::BlendState {
     },
 };
 
-fn color_target(state: &PipelineState) -> wgpu::ColorTargetState {
+fn color_target(state: &PipelineState, format: wgpu::TextureFormat) -> wgpu::ColorTargetState {
     wgpu::ColorTargetState {
-        format: OUTPUT_FORMAT,
+        format,
         blend: state.blend.then_some(BLEND),
         write_mask: if state.color_write {
             wgpu::ColorWrites::ALL
@@ -166,7 +167,7 @@ fn create_pipeline(
     layout: &wgpu::PipelineLayout,
     shader: &wgpu::ShaderModule,
     state: PipelineState,
-    samples: u32,
+    (format, samples): (wgpu::TextureFormat, u32),
 ) -> wgpu::RenderPipeline {
     let ground = matches!(
         state.shaders,
@@ -247,7 +248,7 @@ fn create_pipeline(
                 constants,
                 ..Default::default()
             },
-            targets: &[Some(color_target(&state))],
+            targets: &[Some(color_target(&state, format))],
         }),
         multiview_mask: None,
         cache: None,
@@ -259,6 +260,8 @@ mod tests {
     use super::*;
     use crate::plan::state_of;
 
+    const OUTPUT: wgpu::TextureFormat = crate::backend::wgpu::OUTPUT_FORMAT;
+
     #[test]
     fn the_mask_writes_stencil_and_nothing_else() {
         let mask = state_of(PipelineId::Mask);
@@ -267,7 +270,10 @@ mod tests {
         assert_eq!(stencil.front.compare, wgpu::CompareFunction::Always);
         assert_eq!(stencil.front.pass_op, wgpu::StencilOperation::Replace);
         assert_eq!(stencil.write_mask, 0xff);
-        assert_eq!(color_target(&mask).write_mask, wgpu::ColorWrites::empty());
+        assert_eq!(
+            color_target(&mask, OUTPUT).write_mask,
+            wgpu::ColorWrites::empty()
+        );
         assert_eq!(depth_stencil(&mask).depth_write_enabled, Some(false));
     }
 
@@ -287,7 +293,7 @@ mod tests {
         for id in PipelineId::ALL {
             let state = state_of(id);
             assert_eq!(
-                color_target(&state).blend.is_some(),
+                color_target(&state, OUTPUT).blend.is_some(),
                 matches!(id, PipelineId::MirrorBlended | PipelineId::MirrorLeave)
             );
             assert_eq!(

@@ -4,7 +4,6 @@
 //! wgpu orders the passes' writes before the reads that follow them, level by level.
 
 use super::pipelines::{sampler_entry, texture_entry};
-use super::OUTPUT_FORMAT;
 
 /// The pipeline, and a bind group per level below the first that samples the level above.
 pub(super) struct Pyramid {
@@ -14,8 +13,12 @@ pub(super) struct Pyramid {
 }
 
 impl Pyramid {
-    /// For the reflection texture whose single-level views are `levels`.
-    pub(super) fn new(device: &wgpu::Device, levels: &[wgpu::TextureView]) -> Pyramid {
+    /// For the reflection texture of `format` whose single-level views are `levels`.
+    pub(super) fn new(
+        device: &wgpu::Device,
+        levels: &[wgpu::TextureView],
+        format: wgpu::TextureFormat,
+    ) -> Pyramid {
         let shader =
             device.create_shader_module(wgpu::include_wgsl!("../../../shaders/downsample.wgsl"));
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -44,7 +47,7 @@ impl Pyramid {
                 entry_point: Some("fs_main"),
                 compilation_options: Default::default(),
                 targets: &[Some(wgpu::ColorTargetState {
-                    format: OUTPUT_FORMAT,
+                    format,
                     blend: None,
                     write_mask: wgpu::ColorWrites::ALL,
                 })],

@@ -35,11 +35,14 @@ struct Attachments<'a> {
 }
 
 impl WgpuRenderer {
-    /// Records the plan's passes into `encoder`; the frame's data must have been written.
+    /// Records the plan's passes into `encoder`, the final one into `output`, with the
+    /// timestamps of frame slot `slot`; the frame's data must have been written.
     pub(super) fn record_passes(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         plan: &FramePlan,
+        output: &wgpu::TextureView,
+        slot: usize,
     ) -> Result<()> {
         for (index, pass) in plan.passes.iter().enumerate() {
             let at = |moment: Moment| {
@@ -51,7 +54,7 @@ impl WgpuRenderer {
             let begins =
                 at(Moment::BeforePass(index)).or(at(Moment::FrameStart).filter(|_| index == 0));
             let ends = at(Moment::AfterPass(index));
-            let timestamps = match &self.timestamps {
+            let timestamps = match self.timestamps.get(slot) {
                 Some(t) if begins.is_some() || ends.is_some() => {
                     Some(wgpu::RenderPassTimestampWrites {
                         query_set: &t.queries,
@@ -70,7 +73,7 @@ impl WgpuRenderer {
                 pyramid.record_level(encoder, &r.levels, pass.level, timestamps);
                 continue;
             }
-            let attachments = self.attachments(pass)?;
+            let attachments = self.attachments(pass, output)?;
             let mut rpass = self.begin(encoder, pass, &attachments, timestamps);
             let mut bound = Bound::default();
             let drawing_reflection = pass.kind == PassKind::ReflectionTexture;
@@ -84,8 +87,12 @@ impl WgpuRenderer {
     }
 
     /// The views a scene pass draws into: the reflection texture's (resolved into its first
-    /// level where multisampled) or the frame's (resolved into the output at the frame's end).
-    fn attachments(&self, pass: &PassPlan) -> Result<Attachments<'_>> {
+    /// level where multisampled) or the frame's (resolved into `output` at the frame's end).
+    fn attachments<'a>(
+        &'a self,
+        pass: &PassPlan,
+        output: &'a wgpu::TextureView,
+    ) -> Result<Attachments<'a>> {
         let targets = &self.targets;
         if pass.kind.target() == plan::TargetKind::ReflectionTexture {
             let Some(r) = &targets.reflection else {
@@ -106,11 +113,9 @@ impl WgpuRenderer {
         }
         // A multisampled final pass resolves into the output; its samples are needed no further.
         let (color, resolve, color_store) = match &targets.multisampled {
-            Some(ms) if pass.kind.is_final() => {
-                (ms, Some(&targets.output_view), wgpu::StoreOp::Discard)
-            }
+            Some(ms) if pass.kind.is_final() => (ms, Some(output), wgpu::StoreOp::Discard),
             Some(ms) => (ms, None, store(pass.ops.color.1)),
-            None => (&targets.output_view, None, store(pass.ops.color.1)),
+            None => (output, None, store(pass.ops.color.1)),
         };
         Ok(Attachments {
             color,

@@ -1,27 +1,34 @@
-//! What a frame draws into and reads back: the output texture (and the multisampled colour it is
-//! resolved from), the depth-stencil texture, their read-back buffers, and the frame's timestamps.
+//! What a frame draws into and reads back: the multisampled colour the output is resolved
+//! from, the depth-stencil texture, the texture method's reflection target, and for an
+//! offscreen renderer its own output texture with the read-back buffers.
 
 use image::{GrayImage, RgbaImage};
 
-use super::{wgpu_error, WgpuSettings, DEPTH_FORMAT, OUTPUT_FORMAT};
-use crate::capture::PassTimes;
-use crate::plan::{self, ReflectionMethod, Timestamp};
+use super::readback::{copy_to_buffer, padded_row, read_rows, readback_buffer};
+use super::{wgpu_error, Output, WgpuSettings, DEPTH_FORMAT};
+use crate::plan::ReflectionMethod;
 use crate::Result;
 
 pub(super) struct Targets {
-    /// The multisampled colour, where MSAA is on; the final pass resolves it into `output`.
+    /// The multisampled colour, where MSAA is on; the final pass resolves it into the output.
     pub(super) multisampled: Option<wgpu::TextureView>,
-    output: wgpu::Texture,
-    pub(super) output_view: wgpu::TextureView,
     depth: wgpu::Texture,
     pub(super) depth_view: wgpu::TextureView,
-    color_readback: wgpu::Buffer,
-    /// Single-sample only: WebGPU cannot copy a multisampled texture.
-    stencil_readback: Option<wgpu::Buffer>,
+    /// The output texture and its read-back, for [`Output::Readback`].
+    pub(super) readback: Option<Readback>,
     width: u32,
     height: u32,
     /// The texture method's reflection target.
     pub(super) reflection: Option<ReflectionTargets>,
+}
+
+/// An offscreen renderer's output texture and the buffers its frame is copied into.
+pub(super) struct Readback {
+    output: wgpu::Texture,
+    pub(super) output_view: wgpu::TextureView,
+    color: wgpu::Buffer,
+    /// Single-sample only: WebGPU cannot copy a multisampled texture.
+    stencil: Option<wgpu::Buffer>,
 }
 
 /// The texture method's reflection target: colour (multisampled where MSAA is on, resolved into
@@ -68,37 +75,18 @@ fn texture(
     })
 }
 
-/// Bytes per row of a buffer copy, padded to WebGPU's 256-byte alignment.
-fn padded_row(bytes: u32) -> u32 {
-    bytes.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT
-}
-
-fn readback_buffer(device: &wgpu::Device, label: &str, size: u64) -> wgpu::Buffer {
-    device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some(label),
-        size,
-        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-        mapped_at_creation: false,
-    })
-}
-
 impl Targets {
-    pub(super) fn new(device: &wgpu::Device, settings: &WgpuSettings) -> Targets {
+    /// The targets of frames of `settings` whose output is `output`.
+    pub(super) fn new(device: &wgpu::Device, settings: &WgpuSettings, output: Output) -> Targets {
         let frame_size = (settings.width, settings.height);
+        let format = output.format();
         let target = |label, format, samples, usage| {
             attachment(device, frame_size, (label, format, samples, usage))
         };
-        let output = target(
-            "output",
-            OUTPUT_FORMAT,
-            1,
-            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-        );
-        let output_view = output.create_view(&Default::default());
         let multisampled = (settings.samples > 1).then(|| {
             target(
                 "multisampled colour",
-                OUTPUT_FORMAT,
+                format,
                 settings.samples,
                 wgpu::TextureUsages::RENDER_ATTACHMENT,
             )
@@ -110,19 +98,7 @@ impl Targets {
         }
         let depth = target("depth-stencil", DEPTH_FORMAT, settings.samples, depth_usage);
         let depth_view = depth.create_view(&Default::default());
-        let rows = settings.height as u64;
-        let color_readback = readback_buffer(
-            device,
-            "colour read-back",
-            padded_row(settings.width * 4) as u64 * rows,
-        );
-        let stencil_readback = settings.stencil_readback.then(|| {
-            readback_buffer(
-                device,
-                "stencil read-back",
-                padded_row(settings.width) as u64 * rows,
-            )
-        });
+        let readback = (output == Output::Readback).then(|| Readback::new(device, settings));
         let reflection = (settings.render.method == ReflectionMethod::Texture).then(|| {
             let (width, height) = settings
                 .render
@@ -137,7 +113,7 @@ impl Targets {
                 (width, height),
                 (
                     "reflection texture",
-                    OUTPUT_FORMAT,
+                    format,
                     1,
                     wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
                 ),
@@ -147,7 +123,7 @@ impl Targets {
                 multisampled: (settings.samples > 1).then(|| {
                     target(
                         "reflection multisampled colour",
-                        OUTPUT_FORMAT,
+                        format,
                         settings.samples,
                         wgpu::TextureUsages::RENDER_ATTACHMENT,
                     )
@@ -172,70 +148,62 @@ impl Targets {
         });
         Targets {
             multisampled,
-            output,
-            output_view,
             depth,
             depth_view,
-            color_readback,
-            stencil_readback,
+            readback,
             width: settings.width,
             height: settings.height,
             reflection,
         }
     }
 
-    /// Copies the output (and the stencil, where it is read back) into the read-back buffers.
-    pub(super) fn copy_out(&self, encoder: &mut wgpu::CommandEncoder) {
-        let (w, h) = (self.width, self.height);
-        let copy = |encoder: &mut wgpu::CommandEncoder, texture, aspect, buffer, row| {
-            encoder.copy_texture_to_buffer(
-                wgpu::TexelCopyTextureInfo {
-                    texture,
-                    mip_level: 0,
-                    origin: wgpu::Origin3d::ZERO,
-                    aspect,
-                },
-                wgpu::TexelCopyBufferInfo {
-                    buffer,
-                    layout: wgpu::TexelCopyBufferLayout {
-                        offset: 0,
-                        bytes_per_row: Some(row),
-                        rows_per_image: Some(h),
-                    },
-                },
-                wgpu::Extent3d {
-                    width: w,
-                    height: h,
-                    depth_or_array_layers: 1,
-                },
-            );
-        };
-        copy(
-            encoder,
-            &self.output,
-            wgpu::TextureAspect::All,
-            &self.color_readback,
-            padded_row(w * 4),
-        );
-        if let Some(stencil) = &self.stencil_readback {
-            copy(
-                encoder,
-                &self.depth,
-                wgpu::TextureAspect::StencilOnly,
-                stencil,
-                padded_row(w),
-            );
+    /// The view the final pass writes: the output texture's (offscreen), or `external` (a
+    /// window's surface texture).
+    pub(super) fn output_view<'a>(
+        &'a self,
+        external: Option<&'a wgpu::TextureView>,
+    ) -> Result<&'a wgpu::TextureView> {
+        match (&self.readback, external) {
+            (_, Some(view)) => Ok(view),
+            (Some(readback), None) => Ok(&readback.output_view),
+            (None, None) => Err(wgpu_error(
+                "recording a frame",
+                "a renderer for a window's surface needs the surface texture's view",
+            )),
         }
+    }
+
+    /// Copies the output (and the stencil, where it is read back) into the read-back buffers.
+    pub(super) fn copy_out(&self, encoder: &mut wgpu::CommandEncoder) -> Result<()> {
+        let readback = self.readback()?;
+        let size = (self.width, self.height);
+        let color = (&readback.output, wgpu::TextureAspect::All);
+        copy_to_buffer(encoder, color, &readback.color, size, 4);
+        if let Some(stencil) = &readback.stencil {
+            let aspect = (&self.depth, wgpu::TextureAspect::StencilOnly);
+            copy_to_buffer(encoder, aspect, stencil, size, 1);
+        }
+        Ok(())
+    }
+
+    fn readback(&self) -> Result<&Readback> {
+        self.readback.as_ref().ok_or_else(|| {
+            wgpu_error(
+                "reading a frame back",
+                "a window's renderer has no output texture",
+            )
+        })
     }
 
     /// The colour and stencil copied by [`Targets::copy_out`]; waits for the frame.
     pub(super) fn read(&self, device: &wgpu::Device) -> Result<(RgbaImage, Option<GrayImage>)> {
+        let readback = self.readback()?;
         let (w, h) = (self.width, self.height);
-        let color = read_rows(device, &self.color_readback, w * 4, h)?;
+        let color = read_rows(device, &readback.color, (w * 4, h), None)?;
         let color = RgbaImage::from_raw(w, h, color).expect("colour read-back size");
-        let stencil = match &self.stencil_readback {
+        let stencil = match &readback.stencil {
             Some(buffer) => Some(
-                GrayImage::from_raw(w, h, read_rows(device, buffer, w, h)?)
+                GrayImage::from_raw(w, h, read_rows(device, buffer, (w, h), None)?)
                     .expect("stencil read-back size"),
             ),
             None => None,
@@ -244,111 +212,31 @@ impl Targets {
     }
 }
 
-/// The frame's timestamps ([`plan::TIMESTAMPS`]), written where the plan places them.
-pub(super) struct Timestamps {
-    pub(super) queries: wgpu::QuerySet,
-    resolve: wgpu::Buffer,
-    readback: wgpu::Buffer,
-    period_ns: f32,
-}
-
-const TIMESTAMP_BYTES: u64 = 8 * plan::TIMESTAMPS as u64;
-/// WebGPU resolves queries to offsets of this alignment.
-const RESOLVE_ALIGNMENT: u64 = wgpu::QUERY_RESOLVE_BUFFER_ALIGNMENT;
-
-impl Timestamps {
-    pub(super) fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Timestamps {
-        Timestamps {
-            queries: device.create_query_set(&wgpu::QuerySetDescriptor {
-                label: Some("frame timestamps"),
-                ty: wgpu::QueryType::Timestamp,
-                count: plan::TIMESTAMPS,
+impl Readback {
+    fn new(device: &wgpu::Device, settings: &WgpuSettings) -> Readback {
+        let (width, height) = (settings.width, settings.height);
+        let output = attachment(
+            device,
+            (width, height),
+            (
+                "output",
+                Output::Readback.format(),
+                1,
+                wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            ),
+        );
+        let rows = height as u64;
+        Readback {
+            output_view: output.create_view(&Default::default()),
+            output,
+            color: readback_buffer(
+                device,
+                "colour read-back",
+                padded_row(width * 4) as u64 * rows,
+            ),
+            stencil: settings.stencil_readback.then(|| {
+                readback_buffer(device, "stencil read-back", padded_row(width) as u64 * rows)
             }),
-            resolve: device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("timestamp resolve"),
-                size: RESOLVE_ALIGNMENT * plan::TIMESTAMPS as u64,
-                usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
-                mapped_at_creation: false,
-            }),
-            readback: readback_buffer(device, "timestamp read-back", TIMESTAMP_BYTES),
-            period_ns: queue.get_timestamp_period(),
         }
     }
-
-    /// Resolves the queries the frame wrote (the others hold nothing to resolve), each run of
-    /// consecutive ones at once.
-    pub(super) fn resolve(&self, encoder: &mut wgpu::CommandEncoder, written: &[Timestamp]) {
-        let mut indices: Vec<u32> = written.iter().map(|t| t.index).collect();
-        indices.sort_unstable();
-        for (run, chunk) in indices.chunk_by(|a, b| b == &(a + 1)).enumerate() {
-            let (first, count) = (chunk[0], chunk.len() as u32);
-            let at = RESOLVE_ALIGNMENT * run as u64;
-            encoder.resolve_query_set(&self.queries, first..first + count, &self.resolve, at);
-            let bytes = 8 * count as u64;
-            encoder.copy_buffer_to_buffer(
-                &self.resolve,
-                at,
-                &self.readback,
-                8 * first as u64,
-                bytes,
-            );
-        }
-    }
-
-    /// The frame's GPU milliseconds, and their split where every timestamp was written; waits
-    /// for the frame.
-    pub(super) fn read(
-        &self,
-        device: &wgpu::Device,
-        written: &[Timestamp],
-    ) -> Result<(f64, Option<PassTimes>)> {
-        let bytes = read_rows(device, &self.readback, TIMESTAMP_BYTES as u32, 1)?;
-        let ticks: [u64; plan::TIMESTAMPS as usize] = bytemuck::pod_read_unaligned(&bytes);
-        let ms = |a: usize, b: usize| {
-            ticks[b].wrapping_sub(ticks[a]) as f64 * self.period_ns as f64 * 1e-6
-        };
-        let split = (written.len() == plan::TIMESTAMPS as usize).then(|| PassTimes {
-            reflection_ms: ms(0, 1),
-            blur_ms: ms(1, 2),
-            main_ms: ms(2, 3),
-        });
-        Ok((ms(0, 3), split))
-    }
-}
-
-/// Maps `buffer`, copies out `height` rows of `row_bytes` (dropping the row padding), unmaps.
-fn read_rows(
-    device: &wgpu::Device,
-    buffer: &wgpu::Buffer,
-    row_bytes: u32,
-    height: u32,
-) -> Result<Vec<u8>> {
-    let slice = buffer.slice(..);
-    let (sender, receiver) = std::sync::mpsc::channel();
-    slice.map_async(wgpu::MapMode::Read, move |result| {
-        let _ = sender.send(result);
-    });
-    device
-        .poll(wgpu::PollType::wait_indefinitely())
-        .map_err(|e| wgpu_error("waiting for the frame", e))?;
-    receiver
-        .recv()
-        .map_err(|e| wgpu_error("mapping the read-back buffer", e))?
-        .map_err(|e| wgpu_error("mapping the read-back buffer", e))?;
-    let padded = if height == 1 {
-        row_bytes as usize
-    } else {
-        padded_row(row_bytes) as usize
-    };
-    let mut out = Vec::with_capacity(row_bytes as usize * height as usize);
-    {
-        let mapped = slice
-            .get_mapped_range()
-            .map_err(|e| wgpu_error("reading the read-back buffer", e))?;
-        for row in 0..height as usize {
-            out.extend_from_slice(&mapped[row * padded..row * padded + row_bytes as usize]);
-        }
-    }
-    buffer.unmap();
-    Ok(out)
 }

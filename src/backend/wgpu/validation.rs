@@ -37,9 +37,9 @@ thread_local! {
     static CURRENT: RefCell<Option<Arc<Messages>>> = const { RefCell::new(None) };
 }
 
-/// While alive, layer messages logged on this thread go to `messages`; on drop the previous
-/// scope (if any) is current again.
-pub(super) struct Scope {
+/// While alive, layer messages logged on this thread go to one renderer's messages; on drop
+/// the previous scope (if any) is current again.
+pub struct Scope {
     previous: Option<Arc<Messages>>,
 }
 

@@ -18,7 +18,7 @@
 //!   which executes a plan into a target it is given; the offscreen target with read-back) and
 //!   `backend::wgpu` (feature `wgpu`); `compare` sets them side by side, with
 //!   [`image_compare`];
-//! - [`window`]: the demo;
+//! - [`window`]: the demo, on either backend (`--backend vulkan|wgpu`);
 //! - the ground truth and the measurements: [`reference`](mod@reference), [`accuracy`], [`precision`],
 //!   [`coverage`], [`bench`](mod@bench), [`memory`]; the command is `src/main.rs` and `src/cli`.
 

@@ -122,14 +122,26 @@ fn number_before(text: &str, what: &str) -> u64 {
 
 #[test]
 fn every_stage_through_resizes_down_to_one_pixel() {
+    every_stage_through_resizes("vulkan");
+}
+
+#[test]
+fn every_stage_through_resizes_down_to_one_pixel_on_wgpu() {
+    every_stage_through_resizes("wgpu");
+}
+
+fn every_stage_through_resizes(backend: &str) {
     let sizes = "640x400,1x1,300x200,1000x700,1x1,860x540,200x600,600x200,1x1,860x540";
     let output = under_xvfb(&[
+        "--backend",
+        backend,
         "--frames",
         "48",
         "--cycle-stages",
         "--resize-sequence",
         sizes,
         "--validation",
+        "--report-view",
     ]);
     let stdout = String::from_utf8_lossy(&output.stdout);
     let stderr = String::from_utf8_lossy(&output.stderr);
@@ -142,6 +154,10 @@ fn every_stage_through_resizes_down_to_one_pixel() {
         number_before(&stdout, "swapchain recreations") >= 8,
         "{stdout}"
     );
+    // The last size asked for is the swapchain's, drawn by the backend asked for.
+    assert!(stdout.contains("swapchain 860x540, "), "{stdout}");
+    let name = if backend == "wgpu" { "wgpu" } else { "Vulkan" };
+    assert!(stdout.contains(&format!("backend {name}\n")), "{stdout}");
 }
 
 /// The screenshot of four paused frames of the window with `args`, validated.
@@ -175,6 +191,64 @@ fn the_screenshot_matches_the_offscreen_render() {
     });
     let c = compare(&offscreen, &window);
     assert!(c.mean_flip <= 0.001, "mean FLIP {}", c.mean_flip);
+}
+
+/// The wgpu window's screenshot is `render --backend wgpu`'s frame: the same renderer draws
+/// both, into the surface's Bgra8Unorm texture and an Rgba8Unorm one, so on lavapipe every
+/// pixel is equal (the stencil method and the texture method, rough). Against the Vulkan
+/// window, the backends' own threshold (`tests/backends.rs`): mean FLIP 0.001.
+#[test]
+fn the_wgpu_window_matches_the_wgpu_offscreen_render() {
+    use planar_reflector::frame::FrameState;
+    use planar_reflector::plan::ReflectionMethod;
+    use planar_reflector::render_options::RenderOptions;
+    let stencil = ["--time", "1.4", "--stage", "3"];
+    let window = screenshot(
+        "wgpu-shot.png",
+        &[&["--backend", "wgpu"], &stencil[..]].concat(),
+    );
+    let rough = ["--time", "1.4", "--method", "texture", "--roughness", "0.4"];
+    let rough_window = screenshot(
+        "wgpu-rough.png",
+        &[&["--backend", "wgpu"], &rough[..]].concat(),
+    );
+    let vulkan_window = screenshot("vulkan-shot.png", &stencil);
+    assert_eq!(window.dimensions(), (860, 540));
+    let mut scene = Scene::default();
+    let assets = seed_assets(&seed_texture());
+    let offscreen = |scene: &Scene, stage, render| {
+        let mut w = wgpu_msaa4(860, 540, render, &assets);
+        let frame = FrameState::new(scene, stage, 1.4, 860.0 / 540.0);
+        let image = w.render_frame(&frame).unwrap().color;
+        w.finish().unwrap();
+        image
+    };
+    let stencil_offscreen = offscreen(&scene, Stage::Stencil, RenderOptions::default());
+    scene.reflector.roughness = 0.4;
+    let texture = RenderOptions {
+        method: ReflectionMethod::Texture,
+        ..RenderOptions::default()
+    };
+    let rough_offscreen = offscreen(&scene, Stage::Oblique, texture);
+    assert_eq!(off_by_more_than(&stencil_offscreen, &window, 0), 0);
+    assert_eq!(off_by_more_than(&rough_offscreen, &rough_window, 0), 0);
+    let across = compare(&vulkan_window, &window);
+    assert!(across.mean_flip <= 0.001, "mean FLIP {}", across.mean_flip);
+}
+
+/// The Vulkan window's options refused on wgpu, in one line each, before a window opens.
+#[test]
+fn the_wgpu_window_refuses_the_vulkan_only_flags_in_one_line() {
+    for flags in [
+        &["--depth-format", "d24s8"][..],
+        &["--inject-device-lost", "3"][..],
+    ] {
+        let output = under_xvfb(&[&["--backend", "wgpu", "--frames", "2"], flags].concat());
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(1), "{flags:?}: {stderr}");
+        assert_eq!(stderr.lines().count(), 1, "{flags:?}: {stderr}");
+        assert!(stderr.contains("the Vulkan backend's only"), "{stderr}");
+    }
 }
 
 #[test]
@@ -267,7 +341,18 @@ fn view_state_inputs_change_what_is_drawn() {
 /// stays quiet and the run ends cleanly.
 #[test]
 fn a_hundred_out_of_date_swapchains_are_survived() {
+    out_of_date_swapchains_are_survived("vulkan");
+}
+
+#[test]
+fn a_hundred_out_of_date_surfaces_are_survived_on_wgpu() {
+    out_of_date_swapchains_are_survived("wgpu");
+}
+
+fn out_of_date_swapchains_are_survived(backend: &str) {
     let output = under_xvfb(&[
+        "--backend",
+        backend,
         "--frames",
         "80",
         "--inject-out-of-date",
@@ -290,8 +375,20 @@ fn a_hundred_out_of_date_swapchains_are_survived() {
 /// panel texture every third frame passes synchronization validation.
 #[test]
 fn the_panel_draws_its_text_from_textures_uploaded_in_the_frame() {
-    let shot = scratch("with-panel.png");
+    the_panel_draws_its_text("vulkan");
+}
+
+/// The same on wgpu, whose panel egui-wgpu draws, its textures written by the queue.
+#[test]
+fn the_wgpu_panel_draws_its_text_from_textures_uploaded_in_the_frame() {
+    the_panel_draws_its_text("wgpu");
+}
+
+fn the_panel_draws_its_text(backend: &str) {
+    let shot = scratch(&format!("with-panel-{backend}.png"));
     let output = under_xvfb(&[
+        "--backend",
+        backend,
         "--frames",
         "30",
         "--paused",
@@ -374,15 +471,25 @@ fn the_facing_mirrors_in_the_window_match_the_offscreen_render() {
 /// window in Xvfb (`tests/scripts/drive-window.sh`), each checked for exactly what it must change.
 #[test]
 fn real_x_input_changes_exactly_what_each_input_means() {
+    real_x_input("vulkan");
+}
+
+#[test]
+fn real_x_input_changes_exactly_what_each_input_means_on_wgpu() {
+    real_x_input("wgpu");
+}
+
+fn real_x_input(backend: &str) {
     require_xvfb_programs();
-    let out = scratch("driven.out");
-    let err = scratch("driven.err");
+    let out = scratch(&format!("driven-{backend}.out"));
+    let err = scratch(&format!("driven-{backend}.err"));
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scripts/drive-window.sh");
-    let code = scratch("driven.code");
+    let code = scratch(&format!("driven-{backend}.code"));
     let status = xvfb_run()
         .arg(&script)
         .args([reflector(), out.to_str().unwrap(), err.to_str().unwrap()])
         .arg(&code)
+        .args(["--backend", backend])
         .env("RUST_LOG", "error")
         .stderr(std::process::Stdio::null())
         .status()
@@ -429,6 +536,8 @@ fn real_x_input_changes_exactly_what_each_input_means() {
     // cleared and the panel names the rule.
     assert_eq!(field("refused"), "yes", "{view}");
     assert!(number_before(&stdout, "resize events") >= 1, "{stdout}");
+    let name = if backend == "wgpu" { "wgpu" } else { "Vulkan" };
+    assert_eq!(field("backend"), name, "{view}");
 }
 
 /// Runs the demo in its own Xvfb, failing the test if it has not exited within `limit`.
@@ -540,7 +649,18 @@ fn a_lost_device_ends_the_window_with_one_line_and_no_hang() {
 /// pyramid is its one level) and every stage, with validation on.
 #[test]
 fn the_texture_method_survives_resizes_and_stages() {
+    the_texture_method_survives("vulkan");
+}
+
+#[test]
+fn the_texture_method_survives_resizes_and_stages_on_wgpu() {
+    the_texture_method_survives("wgpu");
+}
+
+fn the_texture_method_survives(backend: &str) {
     let output = under_xvfb(&[
+        "--backend",
+        backend,
         "--frames",
         "40",
         "--method",

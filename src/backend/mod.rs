@@ -5,7 +5,9 @@
 //!
 //! Each offers the same calls: build a renderer for a scene's assets and a target
 //! (`OffscreenRenderer::new`, `WgpuRenderer::new`), plan a frame for it (`plan`, checked),
-//! switch culling (`set_culling`), and render a frame and read it back (`render_frame`).
+//! switch culling (`set_culling`), and render a frame and read it back (`render_frame`). For a
+//! window each records a plan into a target it did not make: the Vulkan `Renderer::record` into
+//! a swapchain image's framebuffers, `WgpuRenderer::record` into a surface texture's view.
 
 pub mod vulkan;
 #[cfg(feature = "wgpu")]

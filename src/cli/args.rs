@@ -212,6 +212,14 @@ pub(crate) struct RenderArgs {
     pub(crate) frame: FrameArgs,
 }
 
+/// The backend that draws the window.
+#[derive(Clone, Copy, ValueEnum)]
+pub(crate) enum WindowBackendArg {
+    Vulkan,
+    /// wgpu (WebGPU run natively), as `render --backend wgpu` draws.
+    Wgpu,
+}
+
 #[derive(Clone, Copy, ValueEnum)]
 pub(crate) enum PresentModeArg {
     Fifo,
@@ -221,6 +229,8 @@ pub(crate) enum PresentModeArg {
 
 #[derive(Args)]
 pub(crate) struct WindowArgs {
+    #[arg(long, value_enum, default_value = "vulkan")]
+    pub(crate) backend: WindowBackendArg,
     #[arg(long, value_enum, default_value = "fifo")]
     pub(crate) present_mode: PresentModeArg,
     /// Exit after this many frames.

@@ -6,7 +6,6 @@ use anyhow::{bail, Context as _, Result};
 
 use planar_reflector::backend::vulkan::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::backend::vulkan::vk::context::Validation;
-use planar_reflector::backend::vulkan::vk::swapchain::PresentMode;
 use planar_reflector::backend::vulkan::vk::{Context, ContextOptions, DepthFormat};
 use planar_reflector::frame::FrameState;
 use planar_reflector::frame_spec::FrameSpec;
@@ -14,6 +13,7 @@ use planar_reflector::output::write_png;
 use planar_reflector::reference::ReferenceScene;
 use planar_reflector::scene::{ClipMethod, Stage};
 use planar_reflector::window::WindowOptions;
+use planar_reflector::window::{Backend as WindowBackend, PresentMode};
 
 use super::args::*;
 use super::wgpu;
@@ -421,6 +421,10 @@ pub(crate) fn window(args: WindowArgs) -> Result<()> {
     let f = &args.frame;
     let frame = f.load()?;
     let options = WindowOptions {
+        backend: match args.backend {
+            WindowBackendArg::Vulkan => WindowBackend::Vulkan,
+            WindowBackendArg::Wgpu => WindowBackend::Wgpu,
+        },
         spec: frame,
         time: f.time,
         animate: !args.paused,

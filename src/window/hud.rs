@@ -55,13 +55,14 @@ pub fn panel(
     state: &mut ViewState,
     stats: &HudStats,
     (msaa_counts, anisotropy): (&[u32], bool),
-    clip_method: &str,
+    (backend, clip_method): (&str, &str),
     refusal: Option<&str>,
 ) {
     egui::Window::new("planar-reflector")
         .default_pos([10.0, 10.0])
         .resizable(false)
         .show(ui.ctx(), |ui| {
+            ui.label(format!("backend: {backend}"));
             ui.label(format!("{:.1} fps", stats.fps()));
             ui.label(format!("CPU per frame: {}", ms(stats.mean(|f| Some(f.1)))));
             let gpu = |f: fn(&PassTimes) -> f64| {

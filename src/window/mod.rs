@@ -1,25 +1,28 @@
-//! The windowed demo: winit 0.30, a swapchain, the scene drawn by the same [`Renderer`](crate::backend::vulkan::renderer::Renderer) as the
-//! offscreen capture, and an egui panel with the seed's sliders and the frame's timings.
+//! The windowed demo: winit 0.30, a swapchain, the scene drawn by either backend's renderer
+//! (`--backend vulkan`, the default, or `wgpu`) executing the same plan as the offscreen
+//! capture, and an egui panel with the seed's sliders, the frame's timings and the backend's
+//! name. `backend.rs` is what the window asks of a backend; `vulkan/` and `wgpu/` answer it.
 //!
-//! A frame: wait for the frame slot's fence (then its timestamps and deferred texture frees are
-//! safe to read and run), acquire an image (semaphore per frame slot), record the scene passes
-//! into the image's framebuffers, optionally copy the image out for a screenshot, draw the panel in
-//! an overlay pass that ends in `PRESENT_SRC_KHR`, submit (waiting on the acquire semaphore at
-//! colour output, signalling the image's render-finished semaphore and the slot's fence), present.
-//! `ERROR_OUT_OF_DATE_KHR` and `SUBOPTIMAL_KHR` recreate the swapchain; a 0×0 window draws nothing.
+//! A Vulkan frame: wait for the frame slot's fence (then its timestamps and deferred texture
+//! frees are safe to read and run), acquire an image (semaphore per frame slot), record the scene
+//! passes into the image's framebuffers, optionally copy the image out for a screenshot, draw the
+//! panel in an overlay pass that ends in `PRESENT_SRC_KHR`, submit (waiting on the acquire
+//! semaphore at colour output, signalling the image's render-finished semaphore and the slot's
+//! fence), present. A wgpu frame is the same in WebGPU's terms: read the slot's timestamps once
+//! its submission has finished, take the surface's texture, record the plan and the panel into
+//! one encoder, submit, present. An out-of-date or suboptimal swapchain (surface) is recreated;
+//! a 0×0 window draws nothing.
 
+mod backend;
 pub mod controls;
 mod hud;
 mod mirror_panel;
-
-mod frame;
-mod gpu;
-mod overlay;
-mod panel_textures;
 mod report;
-mod screenshot;
+mod vulkan;
+#[cfg(feature = "wgpu")]
+mod wgpu;
 
-use gpu::{FrameOutcome, WindowGpu};
+use backend::{FrameOutcome, PanelFrame, RendererChoices, WindowBackend};
 use report::FrameFacts;
 
 use std::path::PathBuf;
@@ -32,8 +35,7 @@ use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
 use winit::window::{Window, WindowId};
 
 use crate::backend::vulkan::vk::context::Validation;
-use crate::backend::vulkan::vk::swapchain::PresentMode;
-use crate::backend::vulkan::vk::{DepthFormat, ValidationLog};
+use crate::backend::vulkan::vk::DepthFormat;
 use crate::frame_spec::{drawn_frame, FrameSpec};
 use crate::scene::Stage;
 use crate::{Error, Result};
@@ -43,7 +45,33 @@ pub use report::{UploadProbe, ViewReport, WindowReport};
 /// Frames the CPU may record ahead of the GPU.
 pub const FRAMES_IN_FLIGHT: usize = 2;
 
+/// The backend that draws the window's frames.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Backend {
+    Vulkan,
+    /// wgpu (feature `wgpu`), WebGPU as the seed used it, run natively.
+    Wgpu,
+}
+
+impl Backend {
+    pub fn name(self) -> &'static str {
+        match self {
+            Backend::Vulkan => "Vulkan",
+            Backend::Wgpu => "wgpu",
+        }
+    }
+}
+
+/// How presented images are queued (where the surface lacks it, FIFO, with a log line).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PresentMode {
+    Fifo,
+    Mailbox,
+    Immediate,
+}
+
 pub struct WindowOptions {
+    pub backend: Backend,
     /// The frame the flags ask for: the panel and the keys then change its scene and choices,
     /// and every frame is composed from those by `frame_spec::drawn_frame`, as `render`'s is.
     pub spec: FrameSpec,
@@ -52,6 +80,7 @@ pub struct WindowOptions {
     pub msaa: u32,
     pub size: (u32, u32),
     pub present_mode: PresentMode,
+    /// The Vulkan backend's depth-stencil format (wgpu's is Depth24PlusStencil8).
     pub depth_format: Option<DepthFormat>,
     pub gpu: Option<String>,
     pub validation: Validation,
@@ -68,8 +97,8 @@ pub struct WindowOptions {
     /// Scripted checks: report this many out-of-date swapchains, alternately at acquire (before
     /// acquiring, as if the call had returned it) and after a present, each recreating.
     pub inject_out_of_date: u64,
-    /// Faults to inject (tests): an allocation that fails, a submission from which the device is
-    /// lost.
+    /// Faults to inject (tests, Vulkan backend): an allocation that fails, a submission from
+    /// which the device is lost.
     pub faults: Option<Arc<crate::backend::vulkan::vk::faults::Faults>>,
     /// Print resident and device memory every this many presented frames (a windowed soak).
     pub memory_every: Option<u64>,
@@ -91,6 +120,7 @@ pub fn check_display() -> Result<()> {
 }
 
 pub fn run(options: WindowOptions) -> Result<WindowReport> {
+    check_options(&options)?;
     check_display()?;
     let event_loop = EventLoop::new().map_err(|e| {
         Error::Unsupported(format!(
@@ -124,7 +154,6 @@ pub fn run(options: WindowOptions) -> Result<WindowReport> {
         dragging: false,
         cursor: None,
         hud: hud::HudStats::default(),
-        validation_log: None,
         pending_textures: egui::TexturesDelta::default(),
         last_clip_method: None,
         probe_texture: None,
@@ -135,23 +164,23 @@ pub fn run(options: WindowOptions) -> Result<WindowReport> {
         .map_err(|e| Error::window("the window's event loop failed", e))?;
     let mut report = std::mem::take(&mut app.report);
     report.view = app.gpu.as_ref().map(|gpu| ViewReport {
+        backend: gpu.backend(),
         stage: app.state.stage,
         orbit: app.state.orbit,
         panel_visible: app.state.panel_visible,
         jumping: app.state.jumping(),
-        extent: (gpu.swapchain.extent.width, gpu.swapchain.extent.height),
+        extent: gpu.extent(),
         mirror: app.state.selected_mirror + 1,
         mirror_centre: app.state.scene.mirror(app.state.selected_mirror).centre(),
         depth: app.state.depth,
         refused: app.refusal.is_some(),
     });
     let error = app.error.take();
-    let log = app.validation_log.take();
-    // The GPU objects go before the context; the log outlives both.
-    drop(app);
-    if let Some(log) = log {
-        report.validation_errors = log.errors();
+    // The GPU state goes before the window; its validation errors include its teardown's.
+    if let Some(gpu) = app.gpu.take() {
+        report.validation_errors = gpu.finish();
     }
+    drop(app);
     match error {
         Some(err) => Err(err),
         None => Ok(report),
@@ -162,7 +191,7 @@ struct App {
     options: WindowOptions,
     state: ViewState,
     // Dropped in this order: the GPU state (surface included) before the window.
-    gpu: Option<WindowGpu>,
+    gpu: Option<Box<dyn WindowBackend>>,
     egui_state: Option<egui_winit::State>,
     window: Option<Arc<Window>>,
     egui_ctx: egui::Context,
@@ -172,7 +201,6 @@ struct App {
     dragging: bool,
     cursor: Option<(f64, f64)>,
     hud: hud::HudStats,
-    validation_log: Option<Arc<ValidationLog>>,
     pending_textures: egui::TexturesDelta,
     last_clip_method: Option<&'static str>,
     /// The texture `upload_probe_every` loads; replacing it frees the previous one.
@@ -229,7 +257,7 @@ impl App {
         window: &Window,
         frame_state: &crate::frame::FrameState,
         caps: (&[u32], bool),
-        clip_method: &str,
+        (backend, clip_method): (Backend, &str),
     ) -> (Vec<egui::ClippedPrimitive>, f32) {
         let raw_input = match self.egui_state.as_mut() {
             Some(state) => state.take_egui_input(window),
@@ -242,7 +270,7 @@ impl App {
                     &mut self.state,
                     &self.hud,
                     caps,
-                    clip_method,
+                    (backend.name(), clip_method),
                     self.refusal.as_deref(),
                 );
                 let size = ui.ctx().content_rect().size();
@@ -278,19 +306,19 @@ impl App {
         self.step(&window, dt);
 
         let gpu = self.gpu.as_ref().expect("checked above");
-        let supported_msaa = gpu.ctx.supported_sample_counts();
-        let anisotropy = gpu.ctx.sampler_anisotropy;
+        let supported_msaa = gpu.sample_counts();
+        let anisotropy = gpu.anisotropy();
+        let backend = gpu.backend();
         // The frame is composed once: the panel shows its clip method, the GPU draws it. Its
         // shape is the swapchain's, which the surface may clamp away from the window's.
-        let extent = gpu.swapchain.extent;
         let frame_state = drawn_frame(
             &self.state.current_scene(),
             self.state.choices(),
             self.options.spec.lod.as_ref(),
             self.state.time,
-            (extent.width, extent.height),
+            gpu.extent(),
         );
-        let method = gpu.renderer.clip_method(&frame_state);
+        let method = gpu.clip_method(&frame_state);
         let clip_method = match (self.state.stage, method) {
             (Stage::Oblique, Some(m)) => m.name(),
             (Stage::Oblique, None) => "none: mirror not seen from the front",
@@ -305,33 +333,32 @@ impl App {
             &window,
             &frame_state,
             (&supported_msaa, anisotropy),
-            clip_method,
+            (backend, clip_method),
         );
         let uploads = !self.pending_textures.set.is_empty();
         let gpu = self.gpu.as_mut().expect("checked above");
 
-        let plan = rebuild_if_changed(gpu, &self.options, &self.state)
-            .and_then(|()| plan_or_clear(gpu, &frame_state, &mut self.refusal));
+        let plan = rebuild_if_changed(gpu.as_mut(), &self.options, &self.state)
+            .and_then(|()| plan_or_clear(gpu.as_ref(), &frame_state, &mut self.refusal));
         let plan = match plan {
             Ok(plan) => plan,
             Err(err) => return self.fail(event_loop, err),
         };
         let screenshot = self.state.screenshot_requested
             || (self.options.frames == Some(n + 1) && self.options.screenshot.is_some());
-        let outcome = gpu.frame(
-            &plan,
-            (size.width, size.height),
-            &mut self.pending_textures,
-            &mut primitives,
+        let panel = PanelFrame {
+            textures: &mut self.pending_textures,
+            primitives: &mut primitives,
             pixels_per_point,
-            screenshot,
-        );
+        };
+        let outcome = gpu.frame(&plan, (size.width, size.height), panel, screenshot);
         // The allocator's total, only for the frame that prints it.
         let next = self.report.frames + 1;
         let device_bytes = (self.options.memory_every)
             .is_some_and(|every| next % every == 0)
-            .then(|| gpu.ctx.allocated_bytes());
-        let timed = gpu.timer.is_some();
+            .then(|| gpu.allocated_bytes())
+            .flatten();
+        let timed = gpu.timed();
         match outcome {
             Ok(FrameOutcome::Presented(presented)) => {
                 let frame = FrameFacts {
@@ -367,11 +394,10 @@ impl ApplicationHandler for App {
             Ok(window) => Arc::new(window),
             Err(err) => return self.fail(event_loop, Error::window("cannot create a window", err)),
         };
-        match WindowGpu::new(&self.options, &window) {
+        match open_backend(&self.options, &window) {
             Ok(gpu) => {
-                self.validation_log = Some(gpu.ctx.validation_log());
-                self.state.texture_filter = gpu.renderer.texture_filter();
-                let max_side = gpu.ctx.properties.limits.max_image_dimension2_d as usize;
+                self.state.texture_filter = gpu.choices().texture_filter;
+                let max_side = gpu.max_texture_side();
                 self.egui_state = Some(egui_winit::State::new(
                     self.egui_ctx.clone(),
                     egui::ViewportId::ROOT,
@@ -402,7 +428,7 @@ impl ApplicationHandler for App {
             WindowEvent::Resized(_) => {
                 self.report.resize_events += 1;
                 if let Some(gpu) = self.gpu.as_mut() {
-                    gpu.needs_recreate = true;
+                    gpu.resized();
                 }
             }
             WindowEvent::RedrawRequested => self.draw(event_loop),
@@ -449,25 +475,56 @@ impl ApplicationHandler for App {
     }
 }
 
+/// The window's backend for `options`, drawing into `window`.
+fn open_backend(
+    options: &WindowOptions,
+    window: &std::sync::Arc<winit::window::Window>,
+) -> Result<Box<dyn WindowBackend>> {
+    match options.backend {
+        Backend::Vulkan => Ok(Box::new(vulkan::WindowGpu::new(options, window)?)),
+        #[cfg(feature = "wgpu")]
+        Backend::Wgpu => Ok(Box::new(wgpu::WgpuWindow::new(options, window)?)),
+        #[cfg(not(feature = "wgpu"))]
+        Backend::Wgpu => Err(Error::WithoutWgpu),
+    }
+}
+
+/// Refuses the options only the Vulkan window applies, for `backend`.
+fn check_options(options: &WindowOptions) -> Result<()> {
+    if options.backend == Backend::Vulkan {
+        return Ok(());
+    }
+    let vulkan_only = [
+        (options.depth_format.is_some(), "--depth-format"),
+        (
+            options.faults.is_some(),
+            "--inject-allocation-failure and --inject-device-lost",
+        ),
+    ];
+    match vulkan_only.iter().find(|(set, _)| *set) {
+        Some((_, flag)) => Err(Error::InvalidArgument(format!(
+            "{flag}: the Vulkan backend's only (wgpu uses Depth24PlusStencil8 and injects no faults)"
+        ))),
+        None => Ok(()),
+    }
+}
+
 /// Rebuilds the renderer where the panel changed its sample count, texture filter or method.
 fn rebuild_if_changed(
-    gpu: &mut WindowGpu,
+    gpu: &mut dyn WindowBackend,
     options: &WindowOptions,
     state: &ViewState,
 ) -> Result<()> {
-    let method = (state.method, state.reflection_scale);
-    if state.msaa == gpu.renderer.target_format().samples.as_raw()
-        && state.texture_filter == gpu.renderer.texture_filter()
-        && method == gpu.renderer.method()
-    {
+    let wanted = RendererChoices {
+        msaa: state.msaa,
+        texture_filter: state.texture_filter,
+        method: state.method,
+        reflection_scale: state.reflection_scale,
+    };
+    if wanted == gpu.choices() {
         return Ok(());
     }
-    let render = crate::render_options::RenderOptions {
-        texture_filter: Some(state.texture_filter),
-        method: method.0,
-        reflection_scale: method.1,
-    };
-    gpu.rebuild_renderer(options, state.msaa, render)
+    gpu.rebuild_renderer(options, wanted)
 }
 
 /// The plan of `frame_state` for the swapchain, by the renderer that records it (after any
@@ -475,13 +532,11 @@ fn rebuild_if_changed(
 /// stages 1–3, a rough mirror with the stencil method) is only cleared, and `refusal` holds the
 /// plan's line for the panel until the view changes.
 fn plan_or_clear(
-    gpu: &WindowGpu,
+    gpu: &dyn WindowBackend,
     frame_state: &crate::frame::FrameState,
     refusal: &mut Option<String>,
 ) -> Result<crate::plan::FramePlan> {
-    let extent = gpu.swapchain.extent;
-    let size = (extent.width, extent.height);
-    match gpu.renderer.plan(frame_state, size, true) {
+    match gpu.plan(frame_state) {
         Ok(plan) => {
             *refusal = None;
             Ok(plan)
@@ -491,7 +546,7 @@ fn plan_or_clear(
                 log::warn!("not drawn: {refused}");
             }
             *refusal = Some(refused);
-            Ok(gpu.renderer.cleared_plan(frame_state, size))
+            Ok(gpu.cleared_plan(frame_state))
         }
         Err(err) => Err(err),
     }

@@ -4,8 +4,8 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use super::gpu::Presented;
-use super::{controls, probe_texture, App};
+use super::backend::Presented;
+use super::{controls, probe_texture, App, Backend};
 use crate::scene::Stage;
 use crate::Result;
 
@@ -27,6 +27,8 @@ pub struct WindowReport {
 /// The state the window's inputs change, as it was at the end of a run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ViewReport {
+    /// The backend that drew the frames.
+    pub backend: Backend,
     pub stage: Stage,
     pub orbit: controls::Orbit,
     pub panel_visible: bool,
@@ -45,7 +47,7 @@ impl std::fmt::Display for ViewReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "view: stage {}, yaw {:.6}, pitch {:.6}, distance {:.6}, panel {}, jump {}, swapchain {}x{}, mirror {}, centre {:.4} {:.4} {:.4}, depth {}, refused {}",
+            "view: stage {}, yaw {:.6}, pitch {:.6}, distance {:.6}, panel {}, jump {}, swapchain {}x{}, mirror {}, centre {:.4} {:.4} {:.4}, depth {}, refused {}, backend {}",
             self.stage as u32,
             self.orbit.yaw,
             self.orbit.pitch,
@@ -60,6 +62,7 @@ impl std::fmt::Display for ViewReport {
             self.mirror_centre.z,
             self.depth,
             if self.refused { "yes" } else { "no" },
+            self.backend.name(),
         )
     }
 }

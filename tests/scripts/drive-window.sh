@@ -1,6 +1,7 @@
 #!/bin/sh
 # Drives the demo with real X input (xdotool, through the XTEST extension) inside an X server
-# started by xvfb-run: `xvfb-run --server-num=N tests/scripts/drive-window.sh REFLECTOR OUT ERR CODE`. The
+# started by xvfb-run: `xvfb-run --server-num=N tests/scripts/drive-window.sh REFLECTOR OUT ERR CODE
+# [FLAG...]` (the flags go to `reflector window`, e.g. `--backend wgpu`). The
 # window gets the keys 2, h, Up, Up and plus, a left-button drag of +100 px to the right, two wheel clicks up,
 # Space, a resize to 500x300 and Escape, in that order; the demo's stdout goes to OUT, stderr to
 # ERR and its exit code to CODE (xvfb-run may replace the exit status when its cleanup races).
@@ -9,7 +10,8 @@ reflector=$1
 out=$2
 err=$3
 code=$4
-"$reflector" window --paused --report-view --size 640x400 --validation >"$out" 2>"$err" &
+shift 4
+"$reflector" window --paused --report-view --size 640x400 --validation "$@" >"$out" 2>"$err" &
 pid=$!
 wid=""
 for _ in $(seq 1200); do

@@ -12,23 +12,6 @@ use super::Context;
 use crate::error::VkResultExt;
 use crate::{Error, Result};
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum PresentMode {
-    Fifo,
-    Mailbox,
-    Immediate,
-}
-
-impl PresentMode {
-    pub fn vk(self) -> vk::PresentModeKHR {
-        match self {
-            PresentMode::Fifo => vk::PresentModeKHR::FIFO,
-            PresentMode::Mailbox => vk::PresentModeKHR::MAILBOX,
-            PresentMode::Immediate => vk::PresentModeKHR::IMMEDIATE,
-        }
-    }
-}
-
 pub struct Swapchain {
     pub raw: vk::SwapchainKHR,
     pub format: vk::SurfaceFormatKHR,
@@ -51,7 +34,7 @@ pub fn create_swapchain(
     swapchain_loader: &ash::khr::swapchain::Device,
     surface: vk::SurfaceKHR,
     wanted: vk::Extent2D,
-    present_mode: PresentMode,
+    present_mode: vk::PresentModeKHR,
     old: vk::SwapchainKHR,
 ) -> Result<Swapchain> {
     let pd = ctx.physical_device;
@@ -101,8 +84,8 @@ pub fn create_swapchain(
     .into_iter()
     .find(|&mode| capabilities.supported_composite_alpha.contains(mode))
     .ok_or_else(|| Error::Unsupported("the surface supports no composite alpha mode".into()))?;
-    let mode = if modes.contains(&present_mode.vk()) {
-        present_mode.vk()
+    let mode = if modes.contains(&present_mode) {
+        present_mode
     } else {
         log::info!("present mode {present_mode:?} is not supported: falling back to FIFO");
         vk::PresentModeKHR::FIFO

@@ -6,24 +6,27 @@ use std::time::Instant;
 
 use ash::vk;
 
-use super::gpu::{FrameOutcome, Presented, WindowGpu};
 use super::overlay::present_mode_of;
-use super::FRAMES_IN_FLIGHT;
+use super::WindowGpu;
 use crate::error::VkResultExt;
 use crate::plan::FramePlan;
+use crate::window::backend::{FrameOutcome, PanelFrame, Presented};
+use crate::window::FRAMES_IN_FLIGHT;
 use crate::{Error, Result};
 
 impl WindowGpu {
-    #[allow(clippy::too_many_arguments)]
     pub(super) fn frame(
         &mut self,
         plan: &FramePlan,
         size: (u32, u32),
-        textures: &mut egui::TexturesDelta,
-        primitives: &mut [egui::ClippedPrimitive],
-        pixels_per_point: f32,
+        panel: PanelFrame<'_>,
         want_screenshot: bool,
     ) -> Result<FrameOutcome> {
+        let PanelFrame {
+            textures,
+            primitives,
+            pixels_per_point,
+        } = panel;
         // Only a resize, an out-of-date or a suboptimal swapchain recreate it: its extent is
         // clamped to what the surface allows, so comparing it with the window's size could ask
         // for a new swapchain every frame and present none.

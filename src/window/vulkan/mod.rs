@@ -1,11 +1,16 @@
-//! The window's Vulkan side: the swapchain and its framebuffers, the frames in flight, the
-//! renderer and the egui overlay, and one frame's recording, submission and presentation.
+//! The window's Vulkan backend: the swapchain and its framebuffers, the frames in flight, the
+//! renderer and the egui overlay (egui-ash-renderer), and one frame's recording, submission
+//! and presentation (`frame.rs`).
+
+mod frame;
+mod overlay;
+mod panel_textures;
+mod screenshot;
 
 use std::sync::Arc;
 
 use ash::vk;
 use gpu_allocator::MemoryLocation;
-use image::RgbaImage;
 use raw_window_handle::{HasDisplayHandle, HasWindowHandle};
 use winit::window::Window;
 
@@ -15,71 +20,58 @@ use crate::backend::vulkan::renderer::Renderer;
 use crate::backend::vulkan::vk::context::WindowHandles;
 use crate::backend::vulkan::vk::passes::TargetFormat;
 use crate::backend::vulkan::vk::resources::Buffer;
-use crate::backend::vulkan::vk::swapchain::{create_swapchain, PresentMode, Swapchain};
+use crate::backend::vulkan::vk::swapchain::{create_swapchain, Swapchain};
 use crate::backend::vulkan::vk::timing::GpuTimer;
 use crate::backend::vulkan::vk::{Context, ContextOptions, DepthFormat};
-use crate::capture::PassTimes;
-use crate::plan::PlanStats;
+use crate::frame::FrameState;
+use crate::plan::FramePlan;
 use crate::render_options::RenderOptions;
+use crate::scene::ClipMethod;
 use crate::{Error, Result};
 
-use super::overlay::*;
-use super::panel_textures::PanelTextures;
-use super::*;
+use super::backend::{FrameOutcome, PanelFrame, RendererChoices, WindowBackend};
+use super::{Backend, PresentMode, WindowOptions, FRAMES_IN_FLIGHT};
 use crate::error::VkResultExt;
-
-pub(super) enum FrameOutcome {
-    Presented(Presented),
-    Recreated,
-}
-
-/// What a presented frame reports.
-pub(super) struct Presented {
-    pub(super) cpu_ms: f64,
-    /// CPU time spent applying the panel's texture changes.
-    pub(super) upload_ms: f64,
-    pub(super) gpu_passes: Option<PassTimes>,
-    pub(super) plan: PlanStats,
-    pub(super) screenshot: Option<RgbaImage>,
-}
+use overlay::*;
+use panel_textures::PanelTextures;
 
 /// Per frame slot: its command buffer, the fence its submission signals (waited on before the slot
 /// is reused), and the semaphore the acquire signals and the submission waits on.
-pub(super) struct FrameSlot {
-    pub(super) cmd: vk::CommandBuffer,
-    pub(super) in_flight: vk::Fence,
-    pub(super) image_available: vk::Semaphore,
+struct FrameSlot {
+    cmd: vk::CommandBuffer,
+    in_flight: vk::Fence,
+    image_available: vk::Semaphore,
     /// Whether this slot's last submission wrote timestamps not read yet.
-    pub(super) timed: bool,
+    timed: bool,
 }
 
 pub(super) struct WindowGpu {
     // Fields in reverse creation order; `Drop` destroys them top to bottom after a wait.
-    pub(super) panel_textures: Option<PanelTextures>,
-    pub(super) egui_renderer:
+    panel_textures: Option<PanelTextures>,
+    egui_renderer:
         Option<egui_ash_renderer::Renderer<egui_ash_renderer::allocator::DefaultAllocator>>,
-    pub(super) overlay_framebuffers: Vec<vk::Framebuffer>,
-    pub(super) overlay_pass: vk::RenderPass,
-    pub(super) framebuffers: Vec<Framebuffers>,
-    pub(super) targets: Option<RenderTargets>,
-    pub(super) screenshot_buffer: Option<Buffer>,
-    pub(super) timer: Option<GpuTimer>,
-    pub(super) slots: Vec<FrameSlot>,
-    pub(super) current: usize,
-    pub(super) command_pool: vk::CommandPool,
-    pub(super) renderer: Renderer,
-    pub(super) swapchain: Swapchain,
-    pub(super) swapchain_loader: ash::khr::swapchain::Device,
-    pub(super) surface: vk::SurfaceKHR,
-    pub(super) surface_loader: ash::khr::surface::Instance,
-    pub(super) needs_recreate: bool,
+    overlay_framebuffers: Vec<vk::Framebuffer>,
+    overlay_pass: vk::RenderPass,
+    framebuffers: Vec<Framebuffers>,
+    targets: Option<RenderTargets>,
+    screenshot_buffer: Option<Buffer>,
+    timer: Option<GpuTimer>,
+    slots: Vec<FrameSlot>,
+    current: usize,
+    command_pool: vk::CommandPool,
+    renderer: Renderer,
+    swapchain: Swapchain,
+    swapchain_loader: ash::khr::swapchain::Device,
+    surface: vk::SurfaceKHR,
+    surface_loader: ash::khr::surface::Instance,
+    needs_recreate: bool,
     /// Screenshots copy the image after the panel is drawn, not before.
-    pub(super) screenshot_with_panel: bool,
+    screenshot_with_panel: bool,
     /// Out-of-date results still to report on purpose (scripted checks), and whether the next
     /// is at acquire (else after a present).
-    pub(super) inject_out_of_date: u64,
-    pub(super) inject_at_acquire: bool,
-    pub(super) ctx: Arc<Context>,
+    inject_out_of_date: u64,
+    inject_at_acquire: bool,
+    ctx: Arc<Context>,
 }
 
 pub(super) fn target_format(
@@ -144,7 +136,7 @@ impl WindowGpu {
                 width: size.width.max(1),
                 height: size.height.max(1),
             },
-            options.present_mode,
+            vk_present_mode(options.present_mode),
             vk::SwapchainKHR::null(),
         )?;
         let target = target_format(
@@ -340,7 +332,7 @@ impl WindowGpu {
                 width: size.0.max(1),
                 height: size.1.max(1),
             },
-            mode,
+            vk_present_mode(mode),
             self.swapchain.raw,
         )?;
         let mut old = std::mem::replace(&mut self.swapchain, new);
@@ -411,5 +403,91 @@ impl Drop for WindowGpu {
         self.swapchain.destroy(&ctx, &self.swapchain_loader);
         // The surface is the context's, destroyed with it.
         // The renderer drops with the fields, after this, and the context after it.
+    }
+}
+
+impl WindowBackend for WindowGpu {
+    fn backend(&self) -> Backend {
+        Backend::Vulkan
+    }
+
+    fn extent(&self) -> (u32, u32) {
+        (self.swapchain.extent.width, self.swapchain.extent.height)
+    }
+
+    fn sample_counts(&self) -> Vec<u32> {
+        self.ctx.supported_sample_counts()
+    }
+
+    fn anisotropy(&self) -> bool {
+        self.ctx.sampler_anisotropy
+    }
+
+    fn max_texture_side(&self) -> usize {
+        self.ctx.properties.limits.max_image_dimension2_d as usize
+    }
+
+    fn clip_method(&self, frame: &FrameState) -> Option<ClipMethod> {
+        self.renderer.clip_method(frame)
+    }
+
+    fn choices(&self) -> RendererChoices {
+        let (method, reflection_scale) = self.renderer.method();
+        RendererChoices {
+            msaa: self.renderer.target_format().samples.as_raw(),
+            texture_filter: self.renderer.texture_filter(),
+            method,
+            reflection_scale,
+        }
+    }
+
+    fn rebuild_renderer(
+        &mut self,
+        options: &WindowOptions,
+        choices: RendererChoices,
+    ) -> Result<()> {
+        let render = RenderOptions {
+            texture_filter: Some(choices.texture_filter),
+            method: choices.method,
+            reflection_scale: choices.reflection_scale,
+        };
+        WindowGpu::rebuild_renderer(self, options, choices.msaa, render)
+    }
+
+    fn plan(&self, frame: &FrameState) -> Result<FramePlan> {
+        self.renderer.plan(frame, self.extent(), true)
+    }
+
+    fn cleared_plan(&self, frame: &FrameState) -> FramePlan {
+        self.renderer.cleared_plan(frame, self.extent())
+    }
+
+    fn frame(
+        &mut self,
+        plan: &FramePlan,
+        window_size: (u32, u32),
+        panel: PanelFrame<'_>,
+        screenshot: bool,
+    ) -> Result<FrameOutcome> {
+        WindowGpu::frame(self, plan, window_size, panel, screenshot)
+    }
+
+    fn resized(&mut self) {
+        self.needs_recreate = true;
+    }
+
+    fn allocated_bytes(&self) -> Option<u64> {
+        Some(self.ctx.allocated_bytes())
+    }
+
+    fn timed(&self) -> bool {
+        self.timer.is_some()
+    }
+
+    fn finish(self: Box<Self>) -> Vec<String> {
+        let log = self.ctx.validation_log();
+        // Everything made from the context goes here, the context last; the log outlives it.
+        drop(self);
+        log.errors()
     }
 }

@@ -4,7 +4,7 @@
 use ash::vk;
 use image::RgbaImage;
 
-use super::gpu::WindowGpu;
+use super::WindowGpu;
 use crate::backend::vulkan::vk::resources::{color_image_barrier, whole_image_copy};
 
 impl WindowGpu {

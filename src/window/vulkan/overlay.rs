@@ -1,11 +1,20 @@
-//! The overlay render pass the egui panel draws in, and the present-mode mapping.
+//! The overlay render pass the egui panel draws in, and the present-mode mappings.
 
 use ash::vk;
 
-use crate::backend::vulkan::vk::swapchain::PresentMode;
 use crate::backend::vulkan::vk::Context;
 use crate::error::VkResultExt;
+use crate::window::PresentMode;
 use crate::Result;
+
+/// Vulkan's present mode for the flag's.
+pub(super) fn vk_present_mode(mode: PresentMode) -> vk::PresentModeKHR {
+    match mode {
+        PresentMode::Fifo => vk::PresentModeKHR::FIFO,
+        PresentMode::Mailbox => vk::PresentModeKHR::MAILBOX,
+        PresentMode::Immediate => vk::PresentModeKHR::IMMEDIATE,
+    }
+}
 
 pub(super) fn present_mode_of(mode: vk::PresentModeKHR) -> PresentMode {
     match mode {

@@ -28,12 +28,19 @@ pub(super) struct Presented {
     pub(super) screenshot: Option<RgbaImage>,
 }
 
-/// The panel of a frame: its tessellated shapes and the texture changes still to apply (a
-/// frame that recreates the swapchain applies none and leaves them for the next).
-pub(super) struct PanelFrame<'a> {
+/// What one frame draws: the plan, the panel over it, and whether to copy the result out.
+pub(super) struct FrameInput<'a> {
+    pub(super) plan: &'a FramePlan,
+    /// The window's size: an out-of-date swapchain is recreated at it.
+    pub(super) window_size: (u32, u32),
+    /// The panel's texture changes still to apply (a frame that recreates the swapchain
+    /// applies none and leaves them for the next).
     pub(super) textures: &'a mut egui::TexturesDelta,
+    /// The panel's tessellated shapes.
     pub(super) primitives: &'a mut [egui::ClippedPrimitive],
     pub(super) pixels_per_point: f32,
+    /// Copy the frame out (`Presented::screenshot`).
+    pub(super) screenshot: bool,
 }
 
 /// The renderer's settings the panel changes; a different one rebuilds the renderer.
@@ -67,16 +74,9 @@ pub(super) trait WindowBackend {
     fn plan(&self, frame: &FrameState) -> Result<FramePlan>;
     /// A plan that only clears (the frame the plan refused).
     fn cleared_plan(&self, frame: &FrameState) -> FramePlan;
-    /// Draws `plan` and the panel into the next image and presents it; a window of
-    /// `window_size` recreates an out-of-date swapchain first. With `screenshot`, the image
-    /// is copied out too.
-    fn frame(
-        &mut self,
-        plan: &FramePlan,
-        window_size: (u32, u32),
-        panel: PanelFrame<'_>,
-        screenshot: bool,
-    ) -> Result<FrameOutcome>;
+    /// Draws the frame's plan and panel into the next image and presents it, recreating an
+    /// out-of-date swapchain first.
+    fn frame(&mut self, input: FrameInput<'_>) -> Result<FrameOutcome>;
     /// The window was resized: the next frame recreates the swapchain.
     fn resized(&mut self);
     /// GPU memory the backend's allocator holds.

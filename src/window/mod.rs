@@ -22,7 +22,7 @@ mod vulkan;
 #[cfg(feature = "wgpu")]
 mod wgpu;
 
-use backend::{FrameOutcome, PanelFrame, RendererChoices, WindowBackend};
+use backend::{FrameInput, FrameOutcome, RendererChoices, WindowBackend};
 use report::FrameFacts;
 
 use std::path::PathBuf;
@@ -37,7 +37,7 @@ use winit::window::{Window, WindowId};
 use crate::backend::vulkan::vk::context::Validation;
 use crate::backend::vulkan::vk::DepthFormat;
 use crate::frame_spec::{drawn_frame, FrameSpec};
-use crate::scene::Stage;
+use crate::scene::{ClipMethod, Stage};
 use crate::{Error, Result};
 use controls::{Input, ViewState};
 pub use report::{UploadProbe, ViewReport, WindowReport};
@@ -288,6 +288,20 @@ impl App {
         (primitives, full_output.pixels_per_point)
     }
 
+    /// The panel's line for stage 4's clip method `method`, logged when it changes.
+    fn clip_method_line(&mut self, method: Option<ClipMethod>) -> &'static str {
+        let line = match (self.state.stage, method) {
+            (Stage::Oblique, Some(m)) => m.name(),
+            (Stage::Oblique, None) => "none: mirror not seen from the front",
+            _ => "none (stages 1-3)",
+        };
+        if self.last_clip_method != Some(line) {
+            log::info!("reflection clipping: {line}");
+            self.last_clip_method = Some(line);
+        }
+        line
+    }
+
     fn draw(&mut self, event_loop: &ActiveEventLoop) {
         let (Some(window), true) = (self.window.clone(), self.gpu.is_some()) else {
             return;
@@ -318,16 +332,7 @@ impl App {
             self.state.time,
             gpu.extent(),
         );
-        let method = gpu.clip_method(&frame_state);
-        let clip_method = match (self.state.stage, method) {
-            (Stage::Oblique, Some(m)) => m.name(),
-            (Stage::Oblique, None) => "none: mirror not seen from the front",
-            _ => "none (stages 1-3)",
-        };
-        if self.last_clip_method != Some(clip_method) {
-            log::info!("reflection clipping: {clip_method}");
-            self.last_clip_method = Some(clip_method);
-        }
+        let clip_method = self.clip_method_line(gpu.clip_method(&frame_state));
         // The panel, built before recording so that its texture uploads precede the frame.
         let (mut primitives, pixels_per_point) = self.panel(
             &window,
@@ -346,18 +351,17 @@ impl App {
         };
         let screenshot = self.state.screenshot_requested
             || (self.options.frames == Some(n + 1) && self.options.screenshot.is_some());
-        let panel = PanelFrame {
+        let outcome = gpu.frame(FrameInput {
+            plan: &plan,
+            window_size: (size.width, size.height),
             textures: &mut self.pending_textures,
             primitives: &mut primitives,
             pixels_per_point,
-        };
-        let outcome = gpu.frame(&plan, (size.width, size.height), panel, screenshot);
+            screenshot,
+        });
         // The allocator's total, only for the frame that prints it.
-        let next = self.report.frames + 1;
-        let device_bytes = (self.options.memory_every)
-            .is_some_and(|every| next % every == 0)
-            .then(|| gpu.allocated_bytes())
-            .flatten();
+        let prints = (self.options.memory_every).is_some_and(|every| (n + 1) % every == 0);
+        let device_bytes = prints.then(|| gpu.allocated_bytes()).flatten();
         let timed = gpu.timed();
         match outcome {
             Ok(FrameOutcome::Presented(presented)) => {

@@ -2,6 +2,7 @@
 #![allow(dead_code)]
 
 pub mod walk;
+pub mod xvfb;
 
 use std::sync::Arc;
 

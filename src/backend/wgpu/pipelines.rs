@@ -9,6 +9,7 @@ use crate::plan::states::{states_with, StencilCompare, StencilOp};
 use crate::plan::{DepthTest, PipelineId, PipelineState, Shaders, StencilUse};
 
 use super::DEPTH_FORMAT;
+use wgpu::VertexFormat::{Float32x2, Float32x3};
 
 /// Indexed by [`PipelineId::index`]. `ReflectedClipDistance` and `LevelClipDistance` have none:
 /// WebGPU has no clip distances, and a plan built with `clip_distance: false` never names them.
@@ -162,6 +163,41 @@ fn depth_stencil(state: &PipelineState) -> wgpu::DepthStencilState {
     }
 }
 
+/// A pipeline's entry points and its vertex layout's stride, second attribute's format and
+/// offset (the first is the position at 0).
+struct Stages {
+    vs: &'static str,
+    fs: &'static str,
+    stride: usize,
+    second: (wgpu::VertexFormat, usize),
+}
+
+/// The entry points and vertex layout of `shaders`: a mirror's quad (position, uv), its
+/// screen-wide clear (the same layout, unused: no buffers) or a mesh (position, normal).
+fn stages(shaders: Shaders) -> Stages {
+    let (vs, fs) = match shaders {
+        Shaders::MirrorClear => ("vs_clear", "fs_clear"),
+        Shaders::Mirror | Shaders::MirrorSampled => ("vs_ground", "fs_ground"),
+        _ => ("vs_mesh", "fs_mesh"),
+    };
+    let (stride, second) = match vs {
+        "vs_mesh" => (
+            std::mem::size_of::<MeshVertex>(),
+            (Float32x3, std::mem::offset_of!(MeshVertex, normal)),
+        ),
+        _ => (
+            std::mem::size_of::<GroundVertex>(),
+            (Float32x2, std::mem::offset_of!(GroundVertex, uv)),
+        ),
+    };
+    Stages {
+        vs,
+        fs,
+        stride,
+        second,
+    }
+}
+
 fn create_pipeline(
     device: &wgpu::Device,
     layout: &wgpu::PipelineLayout,
@@ -169,28 +205,13 @@ fn create_pipeline(
     state: PipelineState,
     (format, samples): (wgpu::TextureFormat, u32),
 ) -> wgpu::RenderPipeline {
-    let ground = matches!(
-        state.shaders,
-        Shaders::Mirror | Shaders::MirrorSampled | Shaders::MirrorClear
-    );
     let clear = state.shaders == Shaders::MirrorClear;
-    let (vs, fs, stride, second, second_offset) = if ground {
-        (
-            if clear { "vs_clear" } else { "vs_ground" },
-            if clear { "fs_clear" } else { "fs_ground" },
-            std::mem::size_of::<GroundVertex>(),
-            wgpu::VertexFormat::Float32x2,
-            std::mem::offset_of!(GroundVertex, uv),
-        )
-    } else {
-        (
-            "vs_mesh",
-            "fs_mesh",
-            std::mem::size_of::<MeshVertex>(),
-            wgpu::VertexFormat::Float32x3,
-            std::mem::offset_of!(MeshVertex, normal),
-        )
-    };
+    let Stages {
+        vs,
+        fs,
+        stride,
+        second: (second, second_offset),
+    } = stages(state.shaders);
     let attributes = [
         wgpu::VertexAttribute {
             format: wgpu::VertexFormat::Float32x3,

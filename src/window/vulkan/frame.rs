@@ -8,25 +8,22 @@ use ash::vk;
 
 use super::overlay::present_mode_of;
 use super::WindowGpu;
+use crate::capture::PassTimes;
 use crate::error::VkResultExt;
-use crate::plan::FramePlan;
-use crate::window::backend::{FrameOutcome, PanelFrame, Presented};
+use crate::window::backend::{FrameInput, FrameOutcome, Presented};
 use crate::window::FRAMES_IN_FLIGHT;
 use crate::{Error, Result};
 
 impl WindowGpu {
-    pub(super) fn frame(
-        &mut self,
-        plan: &FramePlan,
-        size: (u32, u32),
-        panel: PanelFrame<'_>,
-        want_screenshot: bool,
-    ) -> Result<FrameOutcome> {
-        let PanelFrame {
+    pub(super) fn frame(&mut self, input: FrameInput<'_>) -> Result<FrameOutcome> {
+        let FrameInput {
+            plan,
+            window_size: size,
             textures,
             primitives,
             pixels_per_point,
-        } = panel;
+            screenshot: want_screenshot,
+        } = input;
         // Only a resize, an out-of-date or a suboptimal swapchain recreate it: its extent is
         // clamped to what the surface allows, so comparing it with the window's size could ask
         // for a new swapchain every frame and present none.
@@ -38,26 +35,13 @@ impl WindowGpu {
         let ctx = self.ctx.clone();
         let device = &ctx.device;
         let slot_index = self.current;
-        let slot = &self.slots[slot_index];
-        // SAFETY: the fence belongs to this slot's last submission (or starts signalled).
-        unsafe {
-            device
-                .wait_for_fences(&[slot.in_flight], true, u64::MAX)
-                .named("vkWaitForFences")?
-        };
-        let gpu_passes = match (&self.timer, slot.timed) {
-            (Some(timer), true) => Some(timer.read(&ctx, slot_index)?),
-            _ => None,
-        };
-        let egui_renderer = self.egui_renderer.as_mut().expect("made in new");
-        let panel_textures = self.panel_textures.as_mut().expect("made in new");
-        panel_textures.release(&ctx, slot_index, egui_renderer);
+        let gpu_passes = self.wait_for_slot(slot_index)?;
         let Some(image_index) = self.acquire(size, slot_index)? else {
             return Ok(FrameOutcome::Recreated);
         };
         let cmd = self.slots[slot_index].cmd;
         let image = image_index as usize;
-        // SAFETY: the slot's previous submission has completed (fence waited above).
+        // SAFETY: the slot's previous submission has completed (its fence was waited for).
         unsafe {
             device
                 .reset_command_buffer(cmd, vk::CommandBufferResetFlags::empty())
@@ -70,16 +54,7 @@ impl WindowGpu {
                 )
                 .named("vkBeginCommandBuffer")?;
         }
-        // The panel's new and changed textures, before anything in the frame samples them.
-        let uploading = Instant::now();
-        let uploads = std::mem::take(&mut textures.set)
-            .into_iter()
-            .flat_map(|(id, deltas)| deltas.into_iter().map(move |delta| (id, delta)));
-        let egui_renderer = self.egui_renderer.as_mut().expect("made in new");
-        let panel_textures = self.panel_textures.as_mut().expect("made in new");
-        panel_textures.record_uploads(&ctx, cmd, slot_index, uploads, egui_renderer)?;
-        panel_textures.rename(primitives);
-        let upload_ms = uploading.elapsed().as_secs_f64() * 1e3;
+        let upload_ms = self.record_panel_uploads(cmd, slot_index, textures, primitives)?;
         let marks = self.timer.as_ref().map(|t| t.marks(slot_index));
         self.slots[slot_index].timed = marks.is_some();
         self.renderer
@@ -103,16 +78,9 @@ impl WindowGpu {
         let cpu_ms = started.elapsed().as_secs_f64() * 1e3;
         self.present(image_index)?;
         self.current = (self.current + 1) % FRAMES_IN_FLIGHT;
-        let shot = if screenshot {
-            // SAFETY: wait for this frame only; its copy is then in the host-visible buffer.
-            unsafe {
-                device
-                    .wait_for_fences(&[self.slots[slot_index].in_flight], true, u64::MAX)
-                    .named("vkWaitForFences")?
-            };
-            Some(self.read_screenshot())
-        } else {
-            None
+        let shot = match screenshot {
+            true => Some(self.screenshot_of(slot_index)?),
+            false => None,
         };
         Ok(FrameOutcome::Presented(Presented {
             cpu_ms,
@@ -121,6 +89,60 @@ impl WindowGpu {
             plan: plan.stats,
             screenshot: shot,
         }))
+    }
+
+    /// The screenshot the slot's frame copied, once that frame alone has finished.
+    fn screenshot_of(&self, slot_index: usize) -> Result<image::RgbaImage> {
+        let fence = self.slots[slot_index].in_flight;
+        // SAFETY: wait for this frame only; its copy is then in the host-visible buffer.
+        unsafe {
+            self.ctx
+                .device
+                .wait_for_fences(&[fence], true, u64::MAX)
+                .named("vkWaitForFences")?
+        };
+        Ok(self.read_screenshot())
+    }
+
+    /// Waits for the slot's last submission, then reads its timestamps and frees the panel
+    /// textures it was the last to draw.
+    fn wait_for_slot(&mut self, slot_index: usize) -> Result<Option<PassTimes>> {
+        let ctx = self.ctx.clone();
+        let slot = &self.slots[slot_index];
+        // SAFETY: the fence belongs to this slot's last submission (or starts signalled).
+        unsafe {
+            ctx.device
+                .wait_for_fences(&[slot.in_flight], true, u64::MAX)
+                .named("vkWaitForFences")?
+        };
+        let gpu_passes = match (&self.timer, slot.timed) {
+            (Some(timer), true) => Some(timer.read(&ctx, slot_index)?),
+            _ => None,
+        };
+        let egui_renderer = self.egui_renderer.as_mut().expect("made in new");
+        let panel_textures = self.panel_textures.as_mut().expect("made in new");
+        panel_textures.release(&ctx, slot_index, egui_renderer);
+        Ok(gpu_passes)
+    }
+
+    /// Records the panel's new and changed textures at the start of `cmd`, before anything in
+    /// the frame samples them, and names them in `primitives`; returns the CPU milliseconds.
+    fn record_panel_uploads(
+        &mut self,
+        cmd: vk::CommandBuffer,
+        slot_index: usize,
+        textures: &mut egui::TexturesDelta,
+        primitives: &mut [egui::ClippedPrimitive],
+    ) -> Result<f64> {
+        let uploading = Instant::now();
+        let uploads = std::mem::take(&mut textures.set)
+            .into_iter()
+            .flat_map(|(id, deltas)| deltas.into_iter().map(move |delta| (id, delta)));
+        let egui_renderer = self.egui_renderer.as_mut().expect("made in new");
+        let panel_textures = self.panel_textures.as_mut().expect("made in new");
+        panel_textures.record_uploads(&self.ctx, cmd, slot_index, uploads, egui_renderer)?;
+        panel_textures.rename(primitives);
+        Ok(uploading.elapsed().as_secs_f64() * 1e3)
     }
 
     fn recreate(&mut self, size: (u32, u32)) -> Result<()> {

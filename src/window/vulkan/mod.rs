@@ -29,7 +29,7 @@ use crate::render_options::RenderOptions;
 use crate::scene::ClipMethod;
 use crate::{Error, Result};
 
-use super::backend::{FrameOutcome, PanelFrame, RendererChoices, WindowBackend};
+use super::backend::{FrameInput, FrameOutcome, RendererChoices, WindowBackend};
 use super::{Backend, PresentMode, WindowOptions, FRAMES_IN_FLIGHT};
 use crate::error::VkResultExt;
 use overlay::*;
@@ -96,33 +96,38 @@ pub(super) fn target_format(
     })
 }
 
+/// The context for `window`: its instance has the surface extensions the window needs, and it
+/// makes the surface and takes a device and queue family that can present to it (it destroys
+/// the surface after everything made from it).
+fn window_context(options: &WindowOptions, window: &Window) -> Result<Arc<Context>> {
+    let display = window
+        .display_handle()
+        .map_err(|e| Error::window("the window has no display handle", e))?;
+    let handle = window
+        .window_handle()
+        .map_err(|e| Error::window("the window has no window handle", e))?;
+    let extensions = ash_window::enumerate_required_extensions(display.as_raw())
+        .named("ash_window::enumerate_required_extensions")?
+        .iter()
+        // SAFETY: ash-window returns pointers to static NUL-terminated names.
+        .map(|&p| unsafe { std::ffi::CStr::from_ptr(p) })
+        .collect();
+    Ok(Arc::new(Context::new(&ContextOptions {
+        validation: options.validation,
+        gpu: options.gpu.clone(),
+        instance_extensions: extensions,
+        device_extensions: vec![ash::khr::swapchain::NAME],
+        faults: options.faults.clone(),
+        window: Some(WindowHandles {
+            display: display.as_raw(),
+            window: handle.as_raw(),
+        }),
+    })?))
+}
+
 impl WindowGpu {
     pub(super) fn new(options: &WindowOptions, window: &Window) -> Result<WindowGpu> {
-        let display = window
-            .display_handle()
-            .map_err(|e| Error::window("the window has no display handle", e))?;
-        let handle = window
-            .window_handle()
-            .map_err(|e| Error::window("the window has no window handle", e))?;
-        let extensions = ash_window::enumerate_required_extensions(display.as_raw())
-            .named("ash_window::enumerate_required_extensions")?
-            .iter()
-            // SAFETY: ash-window returns pointers to static NUL-terminated names.
-            .map(|&p| unsafe { std::ffi::CStr::from_ptr(p) })
-            .collect();
-        // The context makes the surface and takes a device and queue family that can present
-        // to it; it destroys the surface after everything made from it.
-        let ctx = Arc::new(Context::new(&ContextOptions {
-            validation: options.validation,
-            gpu: options.gpu.clone(),
-            instance_extensions: extensions,
-            device_extensions: vec![ash::khr::swapchain::NAME],
-            faults: options.faults.clone(),
-            window: Some(WindowHandles {
-                display: display.as_raw(),
-                window: handle.as_raw(),
-            }),
-        })?);
+        let ctx = window_context(options, window)?;
         let surface_loader = ash::khr::surface::Instance::new(&ctx.entry, &ctx.instance);
         let surface = ctx.surface;
         let swapchain_loader = ash::khr::swapchain::Device::new(&ctx.instance, &ctx.device);
@@ -192,17 +197,28 @@ impl WindowGpu {
                 "--screenshot: this window's swapchain images cannot be copied from (the surface does not offer TRANSFER_SRC usage)".into(),
             ));
         }
+        gpu.create_slots()?;
+        gpu.timer = GpuTimer::new(&ctx, FRAMES_IN_FLIGHT)?;
+        gpu.overlay_pass = create_overlay_pass(&ctx, gpu.swapchain.format.format)?;
+        gpu.create_size_dependent()?;
+        gpu.create_panel()?;
+        Ok(gpu)
+    }
+
+    /// The command pool and, per frame slot, its command buffer, fence and acquire semaphore.
+    fn create_slots(&mut self) -> Result<()> {
+        let ctx = self.ctx.clone();
         let pool_info = vk::CommandPoolCreateInfo::default()
             .queue_family_index(ctx.queue_family)
             .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
         // SAFETY: valid create infos; destroyed in `Drop`.
         unsafe {
-            gpu.command_pool = ctx
+            self.command_pool = ctx
                 .device
                 .create_command_pool(&pool_info, None)
                 .named("vkCreateCommandPool")?;
             let alloc = vk::CommandBufferAllocateInfo::default()
-                .command_pool(gpu.command_pool)
+                .command_pool(self.command_pool)
                 .level(vk::CommandBufferLevel::PRIMARY)
                 .command_buffer_count(FRAMES_IN_FLIGHT as u32);
             let cmds = ctx
@@ -229,7 +245,7 @@ impl WindowGpu {
                         });
                     }
                 };
-                gpu.slots.push(FrameSlot {
+                self.slots.push(FrameSlot {
                     cmd,
                     in_flight,
                     image_available,
@@ -237,14 +253,16 @@ impl WindowGpu {
                 });
             }
         }
-        gpu.timer = GpuTimer::new(&ctx, FRAMES_IN_FLIGHT)?;
-        gpu.overlay_pass = create_overlay_pass(&ctx, gpu.swapchain.format.format)?;
-        gpu.create_size_dependent()?;
+        Ok(())
+    }
+
+    /// The panel's renderer (egui-ash-renderer in the overlay pass) and its textures.
+    fn create_panel(&mut self) -> Result<()> {
         let renderer = egui_ash_renderer::Renderer::with_default_allocator(
-            &ctx.instance,
-            ctx.physical_device,
-            ctx.device.clone(),
-            egui_ash_renderer::RenderMode::RenderPass(gpu.overlay_pass),
+            &self.ctx.instance,
+            self.ctx.physical_device,
+            self.ctx.device.clone(),
+            egui_ash_renderer::RenderMode::RenderPass(self.overlay_pass),
             egui_ash_renderer::Options {
                 in_flight_frames: FRAMES_IN_FLIGHT,
                 srgb_framebuffer: false,
@@ -252,9 +270,9 @@ impl WindowGpu {
             },
         )
         .map_err(|e| Error::window("cannot make the panel's renderer", e))?;
-        gpu.egui_renderer = Some(renderer);
-        gpu.panel_textures = Some(PanelTextures::new(&ctx, FRAMES_IN_FLIGHT)?);
-        Ok(gpu)
+        self.egui_renderer = Some(renderer);
+        self.panel_textures = Some(PanelTextures::new(&self.ctx, FRAMES_IN_FLIGHT)?);
+        Ok(())
     }
 
     /// Attachments, scene framebuffers, overlay framebuffers and the screenshot buffer for the
@@ -462,14 +480,8 @@ impl WindowBackend for WindowGpu {
         self.renderer.cleared_plan(frame, self.extent())
     }
 
-    fn frame(
-        &mut self,
-        plan: &FramePlan,
-        window_size: (u32, u32),
-        panel: PanelFrame<'_>,
-        screenshot: bool,
-    ) -> Result<FrameOutcome> {
-        WindowGpu::frame(self, plan, window_size, panel, screenshot)
+    fn frame(&mut self, input: FrameInput<'_>) -> Result<FrameOutcome> {
+        WindowGpu::frame(self, input)
     }
 
     fn resized(&mut self) {

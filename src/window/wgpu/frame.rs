@@ -7,8 +7,8 @@ use std::time::Instant;
 
 use super::WgpuWindow;
 use crate::backend::wgpu::ImageReadback;
-use crate::plan::FramePlan;
-use crate::window::backend::{FrameOutcome, PanelFrame, Presented};
+use crate::capture::PassTimes;
+use crate::window::backend::{FrameInput, FrameOutcome, Presented};
 use crate::window::FRAMES_IN_FLIGHT;
 use crate::{Error, Result};
 
@@ -17,48 +17,20 @@ fn surface_error(what: &str) -> Error {
 }
 
 impl WgpuWindow {
-    pub(super) fn frame(
-        &mut self,
-        plan: &FramePlan,
-        size: (u32, u32),
-        panel: PanelFrame<'_>,
-        want_screenshot: bool,
-    ) -> Result<FrameOutcome> {
+    pub(super) fn frame(&mut self, input: FrameInput<'_>) -> Result<FrameOutcome> {
         // As on Vulkan, only a resize or an out-of-date or suboptimal surface reconfigures it.
         if self.needs_recreate {
-            self.recreate(size)?;
+            self.recreate(input.window_size)?;
             return Ok(FrameOutcome::Recreated);
         }
         let started = Instant::now();
         let slot = self.current;
-        // The slot's last frame has finished once its times are read; without timestamps,
-        // the wait alone orders this frame's reuse of its query results.
-        let submission = self.submissions[slot].take();
-        let gpu_passes = match (&submission, self.renderer.timed()) {
-            (Some(_), true) => self
-                .renderer
-                .read_times(slot, submission)?
-                .and_then(|(_, passes)| passes),
-            _ => None,
-        };
-        let Some(texture) = self.acquire(size)? else {
+        let gpu_passes = self.read_slot_times(slot)?;
+        let Some(texture) = self.acquire(input.window_size)? else {
             return Ok(FrameOutcome::Recreated);
         };
         let _scope = self.renderer.enter_validation();
-        let PanelFrame {
-            textures,
-            primitives,
-            pixels_per_point,
-        } = panel;
-        // The panel's new and changed textures, written by the queue before this submission.
-        let uploading = Instant::now();
-        for (id, deltas) in std::mem::take(&mut textures.set) {
-            let (device, queue) = (self.renderer.device(), self.renderer.queue());
-            for delta in &deltas {
-                self.panel.update_texture(device, queue, id, delta);
-            }
-        }
-        let upload_ms = uploading.elapsed().as_secs_f64() * 1e3;
+        let upload_ms = self.apply_panel_uploads(input.textures);
 
         let view = texture.texture.create_view(&Default::default());
         let mut encoder = self
@@ -66,8 +38,8 @@ impl WgpuWindow {
             .device()
             .create_command_encoder(&Default::default());
         self.renderer
-            .record(&mut encoder, plan, Some(&view), slot)?;
-        let screenshot = match want_screenshot && self.copyable {
+            .record(&mut encoder, input.plan, Some(&view), slot)?;
+        let screenshot = match input.screenshot && self.copyable {
             true => Some(ImageReadback::new(
                 self.renderer.device(),
                 self.extent_of(&texture),
@@ -78,7 +50,12 @@ impl WgpuWindow {
         if let (Some(shot), false) = (&screenshot, self.screenshot_with_panel) {
             shot.record(&mut encoder, &texture.texture);
         }
-        let panel_commands = self.record_panel(&mut encoder, &view, primitives, pixels_per_point);
+        let panel_commands = self.record_panel(
+            &mut encoder,
+            &view,
+            input.primitives,
+            input.pixels_per_point,
+        );
         if let (Some(shot), true) = (&screenshot, self.screenshot_with_panel) {
             shot.record(&mut encoder, &texture.texture);
         }
@@ -86,7 +63,7 @@ impl WgpuWindow {
         let submission = self.renderer.queue().submit(commands);
         self.submissions[slot] = Some(submission.clone());
         // wgpu keeps what this frame draws alive until it has finished.
-        for id in std::mem::take(&mut textures.free) {
+        for id in std::mem::take(&mut input.textures.free) {
             self.panel.free_texture(&id);
         }
         let cpu_ms = started.elapsed().as_secs_f64() * 1e3;
@@ -106,9 +83,35 @@ impl WgpuWindow {
             cpu_ms,
             upload_ms,
             gpu_passes,
-            plan: plan.stats,
+            plan: input.plan.stats,
             screenshot: shot,
         }))
+    }
+
+    /// The GPU times of the slot's last frame, read once that frame has finished (its
+    /// timestamp set is then free for this frame).
+    fn read_slot_times(&mut self, slot: usize) -> Result<Option<PassTimes>> {
+        let submission = self.submissions[slot].take();
+        Ok(match (&submission, self.renderer.timed()) {
+            (Some(_), true) => self
+                .renderer
+                .read_times(slot, submission)?
+                .and_then(|(_, passes)| passes),
+            _ => None,
+        })
+    }
+
+    /// The panel's new and changed textures, written by the queue before this frame's
+    /// submission; returns the CPU milliseconds.
+    fn apply_panel_uploads(&mut self, textures: &mut egui::TexturesDelta) -> f64 {
+        let uploading = Instant::now();
+        for (id, deltas) in std::mem::take(&mut textures.set) {
+            let (device, queue) = (self.renderer.device(), self.renderer.queue());
+            for delta in &deltas {
+                self.panel.update_texture(device, queue, id, delta);
+            }
+        }
+        uploading.elapsed().as_secs_f64() * 1e3
     }
 
     fn extent_of(&self, texture: &wgpu::SurfaceTexture) -> (u32, u32) {

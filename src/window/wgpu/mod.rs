@@ -8,7 +8,7 @@ use std::sync::Arc;
 
 use winit::window::Window;
 
-use super::backend::{FrameOutcome, PanelFrame, RendererChoices, WindowBackend};
+use super::backend::{FrameInput, FrameOutcome, RendererChoices, WindowBackend};
 use super::{Backend, PresentMode, WindowOptions, FRAMES_IN_FLIGHT};
 use crate::backend::vulkan::vk::context::Validation;
 use crate::backend::wgpu::{WgpuRenderer, WgpuSettings, WindowSurface};
@@ -235,14 +235,8 @@ impl WindowBackend for WgpuWindow {
         self.renderer.cleared_plan(frame)
     }
 
-    fn frame(
-        &mut self,
-        plan: &FramePlan,
-        window_size: (u32, u32),
-        panel: PanelFrame<'_>,
-        screenshot: bool,
-    ) -> Result<FrameOutcome> {
-        WgpuWindow::frame(self, plan, window_size, panel, screenshot)
+    fn frame(&mut self, input: FrameInput<'_>) -> Result<FrameOutcome> {
+        WgpuWindow::frame(self, input)
     }
 
     fn resized(&mut self) {

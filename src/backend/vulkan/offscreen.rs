@@ -96,40 +96,11 @@ impl OffscreenRenderer {
         overrides: &[(PipelineId, PipelineState)],
     ) -> Result<OffscreenRenderer> {
         let OffscreenSettings { width, height, .. } = settings;
-        if !(1..=MAX_SIZE).contains(&width) || !(1..=MAX_SIZE).contains(&height) {
-            return Err(Error::InvalidArgument(format!(
-                "--size {width}x{height}: each side must be 1 to {MAX_SIZE}"
-            )));
-        }
-        let samples = ctx.sample_count(settings.samples)?;
-        let depth_format =
-            ctx.choose_depth_format(settings.depth_format, settings.stencil_readback)?;
-        let target = TargetFormat {
-            color_format: OUTPUT_FORMAT,
-            depth_format: depth_format.vk(),
-            samples,
-            output_layout: vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-            output_consumer: (
-                vk::PipelineStageFlags::TRANSFER,
-                vk::AccessFlags::TRANSFER_READ,
-            ),
-            stencil_readback: settings.stencil_readback,
-        };
+        let (target, depth_format) = target_format(&ctx, &settings)?;
         let mut renderer =
             Renderer::new(ctx.clone(), target, assets, settings.render, 1, overrides)?;
         let extent = vk::Extent2D { width, height };
-        let mut output = Image::new(
-            &ctx,
-            &ImageDesc {
-                name: "output",
-                format: OUTPUT_FORMAT,
-                extent,
-                samples: vk::SampleCountFlags::TYPE_1,
-                usage: vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
-                aspect: vk::ImageAspectFlags::COLOR,
-                mip_levels: 1,
-            },
-        )?;
+        let mut output = create_output(&ctx, extent)?;
         let made = renderer.create_targets(extent).and_then(|targets| {
             let framebuffers = renderer.create_framebuffers(&targets, output.view)?;
             Ok((targets, framebuffers))
@@ -164,44 +135,48 @@ impl OffscreenRenderer {
             settings,
             ctx: ctx.clone(),
         };
-        let pixels = width as u64 * height as u64;
+        this.create_readback_buffers()?;
+        this.create_commands()?;
+        this.timer = GpuTimer::new(&ctx, 1)?;
+        Ok(this)
+    }
+
+    /// Makes the host-visible buffers the frame is copied into: the colour, and the stencil
+    /// where the settings ask for it. On an error, `Drop` destroys what was made.
+    fn create_readback_buffers(&mut self) -> Result<()> {
+        let ctx = &self.ctx;
+        let pixels = self.settings.width as u64 * self.settings.height as u64;
         let readback = |name, size| {
             Buffer::new(
-                &ctx,
+                ctx,
                 name,
                 size,
                 vk::BufferUsageFlags::TRANSFER_DST,
                 MemoryLocation::GpuToCpu,
             )
         };
-        this.color_buffer = readback("colour read-back", pixels * 4)?;
-        if settings.stencil_readback {
-            this.stencil_buffer = Some(readback("stencil read-back", pixels)?);
+        self.color_buffer = readback("colour read-back", pixels * 4)?;
+        if self.settings.stencil_readback {
+            self.stencil_buffer = Some(readback("stencil read-back", pixels)?);
         }
-        let pool_info = vk::CommandPoolCreateInfo::default()
-            .queue_family_index(ctx.queue_family)
-            .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
-        // SAFETY: valid create infos; each object is destroyed in `Drop`.
+        Ok(())
+    }
+
+    /// Makes the command pool, the frame's one command buffer and the fence its submission
+    /// signals. On an error, `Drop` destroys what was made.
+    fn create_commands(&mut self) -> Result<()> {
+        let ctx = &self.ctx;
+        self.command_pool =
+            ctx.create_command_pool(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER)?;
+        self.command_buffer = ctx.allocate_command_buffers(self.command_pool, 1)?[0];
+        // SAFETY: a valid create info; the fence is destroyed in `Drop`.
         unsafe {
-            this.command_pool = ctx
-                .device
-                .create_command_pool(&pool_info, None)
-                .named("vkCreateCommandPool")?;
-            let alloc = vk::CommandBufferAllocateInfo::default()
-                .command_pool(this.command_pool)
-                .level(vk::CommandBufferLevel::PRIMARY)
-                .command_buffer_count(1);
-            this.command_buffer = ctx
-                .device
-                .allocate_command_buffers(&alloc)
-                .named("vkAllocateCommandBuffers")?[0];
-            this.fence = ctx
+            self.fence = ctx
                 .device
                 .create_fence(&vk::FenceCreateInfo::default(), None)
                 .named("vkCreateFence")?;
         }
-        this.timer = GpuTimer::new(&ctx, 1)?;
-        Ok(this)
+        Ok(())
     }
 
     /// Turns the plan's culling on or off for the frames that follow.
@@ -252,8 +227,48 @@ impl OffscreenRenderer {
         let (width, height) = (self.settings.width, self.settings.height);
         let extent = vk::Extent2D { width, height };
         let started = Instant::now();
-        let device = &self.ctx.device;
         let cmd = self.command_buffer;
+        self.begin_commands(cmd)?;
+        let marks = self.timer.as_ref().map(|t| t.marks(0));
+        self.renderer
+            .record(cmd, &self.framebuffers, plan, 0, marks)?;
+        self.record_readback(cmd, extent);
+        self.submit(cmd)?;
+        let cpu_ms = started.elapsed().as_secs_f64() * 1e3;
+        // SAFETY: the fence was submitted above.
+        unsafe {
+            self.ctx
+                .device
+                .wait_for_fences(&[self.fence], true, u64::MAX)
+                .named("vkWaitForFences")?
+        };
+        let passes = match &self.timer {
+            Some(t) => Some(t.read(&self.ctx, 0)?),
+            None => None,
+        };
+        let color = RgbaImage::from_raw(width, height, self.color_buffer.read().to_vec())
+            .expect("read-back buffer holds the frame");
+        let stencil = self.stencil_buffer.as_ref().map(|b| {
+            GrayImage::from_raw(width, height, b.read().to_vec()).expect("stencil read-back")
+        });
+        let timing = FrameTiming {
+            plan_ms: 0.0,
+            cpu_ms,
+            frame_ms: started.elapsed().as_secs_f64() * 1e3,
+            gpu_ms: passes.map(|p| p.total_ms()),
+            passes,
+        };
+        Ok(Capture {
+            color,
+            stencil,
+            timing,
+            stats: plan.stats,
+        })
+    }
+
+    /// Resets the frame's command buffer and begins recording it, for one submission.
+    fn begin_commands(&self, cmd: vk::CommandBuffer) -> Result<()> {
+        let device = &self.ctx.device;
         let begin = vk::CommandBufferBeginInfo::default()
             .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
         // SAFETY: the previous submission of `cmd` has completed (we waited on the fence).
@@ -265,9 +280,13 @@ impl OffscreenRenderer {
                 .begin_command_buffer(cmd, &begin)
                 .named("vkBeginCommandBuffer")?;
         }
-        let marks = self.timer.as_ref().map(|t| t.marks(0));
-        self.renderer
-            .record(cmd, &self.framebuffers, plan, 0, marks)?;
+        Ok(())
+    }
+
+    /// Records the copies of the output (and the stencil, where read back) into the read-back
+    /// buffers, and the barrier that makes them visible to the host once the fence signals.
+    fn record_readback(&self, cmd: vk::CommandBuffer, extent: vk::Extent2D) {
+        let device = &self.ctx.device;
         // SAFETY: the render pass left the output (and the stencil source) in
         // TRANSFER_SRC_OPTIMAL, made visible to transfers by its final dependency.
         unsafe {
@@ -301,6 +320,15 @@ impl OffscreenRenderer {
                 &[],
                 &[],
             );
+        }
+    }
+
+    /// Ends recording `cmd` and submits it to the queue, signalling the frame's fence.
+    fn submit(&self, cmd: vk::CommandBuffer) -> Result<()> {
+        let device = &self.ctx.device;
+        // SAFETY: `cmd` is recording and the fence is unsignalled once reset: its previous
+        // submission was waited for.
+        unsafe {
             device.end_command_buffer(cmd).named("vkEndCommandBuffer")?;
             let cmds = [cmd];
             let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
@@ -314,35 +342,7 @@ impl OffscreenRenderer {
                     result,
                 })?;
         }
-        let cpu_ms = started.elapsed().as_secs_f64() * 1e3;
-        // SAFETY: the fence was submitted above.
-        unsafe {
-            device
-                .wait_for_fences(&[self.fence], true, u64::MAX)
-                .named("vkWaitForFences")?
-        };
-        let passes = match &self.timer {
-            Some(t) => Some(t.read(&self.ctx, 0)?),
-            None => None,
-        };
-        let color = RgbaImage::from_raw(width, height, self.color_buffer.read().to_vec())
-            .expect("read-back buffer holds the frame");
-        let stencil = self.stencil_buffer.as_ref().map(|b| {
-            GrayImage::from_raw(width, height, b.read().to_vec()).expect("stencil read-back")
-        });
-        let timing = FrameTiming {
-            plan_ms: 0.0,
-            cpu_ms,
-            frame_ms: started.elapsed().as_secs_f64() * 1e3,
-            gpu_ms: passes.map(|p| p.total_ms()),
-            passes,
-        };
-        Ok(Capture {
-            color,
-            stencil,
-            timing,
-            stats: plan.stats,
-        })
+        Ok(())
     }
 }
 
@@ -366,4 +366,49 @@ impl Drop for OffscreenRenderer {
         // a view be destroyed first once no pending work uses it.
         self.output.destroy(&ctx);
     }
+}
+
+/// Checks the requested size and resolves the sample count and depth format for this device:
+/// the target the renderer's passes and pipelines are made for.
+fn target_format(
+    ctx: &Context,
+    settings: &OffscreenSettings,
+) -> Result<(TargetFormat, DepthFormat)> {
+    let OffscreenSettings { width, height, .. } = *settings;
+    if !(1..=MAX_SIZE).contains(&width) || !(1..=MAX_SIZE).contains(&height) {
+        return Err(Error::InvalidArgument(format!(
+            "--size {width}x{height}: each side must be 1 to {MAX_SIZE}"
+        )));
+    }
+    let samples = ctx.sample_count(settings.samples)?;
+    let depth_format = ctx.choose_depth_format(settings.depth_format, settings.stencil_readback)?;
+    let target = TargetFormat {
+        color_format: OUTPUT_FORMAT,
+        depth_format: depth_format.vk(),
+        samples,
+        output_layout: vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+        output_consumer: (
+            vk::PipelineStageFlags::TRANSFER,
+            vk::AccessFlags::TRANSFER_READ,
+        ),
+        stencil_readback: settings.stencil_readback,
+    };
+    Ok((target, depth_format))
+}
+
+/// Makes the single-sample output image the frame resolves or draws into and is read back
+/// from.
+fn create_output(ctx: &Context, extent: vk::Extent2D) -> Result<Image> {
+    Image::new(
+        ctx,
+        &ImageDesc {
+            name: "output",
+            format: OUTPUT_FORMAT,
+            extent,
+            samples: vk::SampleCountFlags::TYPE_1,
+            usage: vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+            aspect: vk::ImageAspectFlags::COLOR,
+            mip_levels: 1,
+        },
+    )
 }

@@ -208,23 +208,11 @@ impl WindowGpu {
     /// The command pool and, per frame slot, its command buffer, fence and acquire semaphore.
     fn create_slots(&mut self) -> Result<()> {
         let ctx = self.ctx.clone();
-        let pool_info = vk::CommandPoolCreateInfo::default()
-            .queue_family_index(ctx.queue_family)
-            .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
+        self.command_pool =
+            ctx.create_command_pool(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER)?;
+        let cmds = ctx.allocate_command_buffers(self.command_pool, FRAMES_IN_FLIGHT as u32)?;
         // SAFETY: valid create infos; destroyed in `Drop`.
         unsafe {
-            self.command_pool = ctx
-                .device
-                .create_command_pool(&pool_info, None)
-                .named("vkCreateCommandPool")?;
-            let alloc = vk::CommandBufferAllocateInfo::default()
-                .command_pool(self.command_pool)
-                .level(vk::CommandBufferLevel::PRIMARY)
-                .command_buffer_count(FRAMES_IN_FLIGHT as u32);
-            let cmds = ctx
-                .device
-                .allocate_command_buffers(&alloc)
-                .named("vkAllocateCommandBuffers")?;
             for cmd in cmds {
                 let signalled =
                     vk::FenceCreateInfo::default().flags(vk::FenceCreateFlags::SIGNALED);

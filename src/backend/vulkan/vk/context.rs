@@ -7,7 +7,7 @@
 //! `VK_EXT_layer_settings`). The callback only records messages into a [`ValidationLog`] shared
 //! with the caller, which outlives the context so that leak reports at `vkDestroyDevice` are seen.
 
-use std::ffi::{c_char, c_void, CStr};
+use std::ffi::CStr;
 use std::sync::{Arc, Mutex};
 
 use ash::vk;
@@ -16,22 +16,14 @@ use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 pub use super::device_choice::GpuInfo;
 use super::device_choice::{self, ChosenDevice};
 use super::faults::Faults;
-use super::validation::debug_callback;
+use super::instance::{
+    create_instance, create_messenger, create_surface, messenger_create_info, validation_wanted,
+    DebugMessenger, InstanceObjects,
+};
+pub use super::instance::{Validation, WindowHandles};
 pub use super::validation::{ValidationLog, ValidationMessage};
 use crate::error::VkResultExt;
 use crate::{Error, Result};
-
-const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
-
-/// How to handle the validation layer.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Validation {
-    Off,
-    /// On where the layer is installed, with a log line where it is not.
-    IfAvailable,
-    /// On, or an error naming the package to install.
-    Required,
-}
 
 #[derive(Clone, Debug)]
 pub struct ContextOptions {
@@ -45,13 +37,6 @@ pub struct ContextOptions {
     /// A window to present to: the context makes its surface (`Context::surface`) and takes only
     /// a device and queue family that can present to it.
     pub window: Option<WindowHandles>,
-}
-
-/// The raw handles of a window (they must outlive the context).
-#[derive(Clone, Copy, Debug)]
-pub struct WindowHandles {
-    pub display: raw_window_handle::RawDisplayHandle,
-    pub window: raw_window_handle::RawWindowHandle,
 }
 
 impl Default for ContextOptions {
@@ -110,11 +95,6 @@ impl DepthFormat {
     }
 }
 
-struct DebugMessenger {
-    loader: ash::ext::debug_utils::Instance,
-    messenger: vk::DebugUtilsMessengerEXT,
-}
-
 pub struct Context {
     // Fields in reverse creation order; `Drop` destroys them top to bottom.
     allocator: Mutex<Option<Allocator>>,
@@ -143,224 +123,114 @@ pub struct Context {
 }
 
 impl Context {
+    /// Makes the instance (validated as `options` asks), the window's surface where there is a
+    /// window, the device with its queue, and the allocator.
     pub fn new(options: &ContextOptions) -> Result<Context> {
         // SAFETY: loading the system's Vulkan loader; nothing else runs during the load.
         let entry = unsafe { ash::Entry::load()? };
         let validation = Arc::new(ValidationLog::default());
-        let layer_available = {
-            // SAFETY: plain query.
-            let layers = unsafe {
-                entry
-                    .enumerate_instance_layer_properties()
-                    .named("vkEnumerateInstanceLayerProperties")?
-            };
-            layers
-                .iter()
-                .any(|l| l.layer_name_as_c_str().ok() == Some(VALIDATION_LAYER))
-        };
-        let validation_enabled = match options.validation {
-            Validation::Off => false,
-            Validation::IfAvailable => {
-                if !layer_available {
-                    log::info!(
-                        "VK_LAYER_KHRONOS_validation is not installed: running without validation"
-                    );
-                }
-                layer_available
-            }
-            Validation::Required => {
-                if !layer_available {
-                    return Err(Error::Unsupported(
-                        "VK_LAYER_KHRONOS_validation is not installed (Debian: apt-get install vulkan-validationlayers)".into(),
-                    ));
-                }
-                true
-            }
-        };
-
-        let app_info = vk::ApplicationInfo::default()
-            .application_name(c"planar-reflector")
-            .engine_name(c"planar-reflector")
-            .api_version(vk::API_VERSION_1_2);
-        let mut extensions: Vec<*const c_char> = options
-            .instance_extensions
-            .iter()
-            .map(|e| e.as_ptr())
-            .collect();
-        let mut layers: Vec<*const c_char> = Vec::new();
-        // VkValidationFeaturesEXT may only be chained with VK_EXT_validation_features enabled;
-        // the Khronos layer provides that extension itself.
-        let sync_validation = validation_enabled && {
-            // SAFETY: plain query of the layer's own instance extensions.
-            let layer_extensions =
-                unsafe { entry.enumerate_instance_extension_properties(Some(VALIDATION_LAYER)) }
-                    .unwrap_or_default();
-            layer_extensions.iter().any(|e| {
-                e.extension_name_as_c_str().ok() == Some(ash::ext::validation_features::NAME)
-            })
-        };
-        if validation_enabled {
-            extensions.push(ash::ext::debug_utils::NAME.as_ptr());
-            layers.push(VALIDATION_LAYER.as_ptr());
-            if sync_validation {
-                extensions.push(ash::ext::validation_features::NAME.as_ptr());
-            } else {
-                log::warn!(
-                    "the validation layer lacks VK_EXT_validation_features: running without synchronization validation"
-                );
-            }
-        }
-        let mut messenger_info = vk::DebugUtilsMessengerCreateInfoEXT::default()
-            .message_severity(
-                vk::DebugUtilsMessageSeverityFlagsEXT::WARNING
-                    | vk::DebugUtilsMessageSeverityFlagsEXT::ERROR,
-            )
-            .message_type(
-                vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
-                    | vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION
-                    | vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE,
-            )
-            .pfn_user_callback(Some(debug_callback))
-            .user_data(Arc::as_ptr(&validation) as *mut c_void);
-        let enabled_features = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION];
-        let mut validation_features =
-            vk::ValidationFeaturesEXT::default().enabled_validation_features(&enabled_features);
-        let mut instance_info = vk::InstanceCreateInfo::default()
-            .application_info(&app_info)
-            .enabled_layer_names(&layers)
-            .enabled_extension_names(&extensions);
-        if validation_enabled {
-            instance_info = instance_info.push_next(&mut messenger_info);
-        }
-        if sync_validation {
-            instance_info = instance_info.push_next(&mut validation_features);
-        }
-        // SAFETY: every pointer in `instance_info` outlives the call.
-        let instance = unsafe {
-            entry
-                .create_instance(&instance_info, None)
-                .named("vkCreateInstance")?
-        };
-
+        let validation_enabled = validation_wanted(&entry, options.validation)?;
+        let mut messenger_info = messenger_create_info(&validation);
+        let instance = create_instance(
+            &entry,
+            &options.instance_extensions,
+            validation_enabled,
+            &mut messenger_info,
+        )?;
         let debug = if validation_enabled {
-            let loader = ash::ext::debug_utils::Instance::new(&entry, &instance);
-            // SAFETY: valid create info; destroyed in `Drop` before the instance.
-            match unsafe { loader.create_debug_utils_messenger(&messenger_info, None) } {
-                Ok(messenger) => Some(DebugMessenger { loader, messenger }),
-                Err(err) => {
-                    // SAFETY: nothing was created from the instance yet.
-                    unsafe { instance.destroy_instance(None) };
-                    return Err(Error::Vulkan {
-                        call: "vkCreateDebugUtilsMessengerEXT",
-                        result: err,
-                    });
-                }
-            }
+            Some(create_messenger(&entry, &instance, &messenger_info)?)
         } else {
             None
         };
-
         let surface_loader = ash::khr::surface::Instance::new(&entry, &instance);
         let surface = match options.window {
-            // SAFETY: the caller keeps the window alive longer than the context.
-            Some(w) => match unsafe {
-                ash_window::create_surface(&entry, &instance, w.display, w.window, None)
-            } {
-                Ok(surface) => surface,
-                Err(err) => {
-                    // SAFETY: the messenger and instance have no other users.
-                    unsafe {
-                        if let Some(debug) = &debug {
-                            debug
-                                .loader
-                                .destroy_debug_utils_messenger(debug.messenger, None);
-                        }
-                        instance.destroy_instance(None);
-                    }
-                    return Err(Error::Vulkan {
-                        call: "ash_window::create_surface (vkCreate*SurfaceKHR)",
-                        result: err,
-                    });
-                }
-            },
+            Some(window) => create_surface(&entry, &instance, debug.as_ref(), window)?,
             None => vk::SurfaceKHR::null(),
         };
-        let presents = |pd: vk::PhysicalDevice, family: u32| {
-            // SAFETY: plain query on a live surface; an error counts as no support.
-            unsafe { surface_loader.get_physical_device_surface_support(pd, family, surface) }
-                .unwrap_or(false)
+        let objects = InstanceObjects {
+            entry,
+            instance,
+            debug,
+            surface_loader,
+            surface,
         };
-        let present_check: Option<&dyn Fn(vk::PhysicalDevice, u32) -> bool> = options
-            .window
-            .map(|_| &presents as &dyn Fn(vk::PhysicalDevice, u32) -> bool);
 
         // From here on, a failure must destroy what was made: build the rest in a helper.
-        match device_choice::create_device(
-            &instance,
-            options.gpu.as_deref(),
-            &options.device_extensions,
-            present_check,
-        ) {
-            Ok(ChosenDevice {
-                physical_device,
-                queue_family,
-                device,
-                gpu,
-                all_gpus,
-                properties,
-                features,
-            }) => {
-                // SAFETY: the queue family was requested with one queue.
-                let queue = unsafe { device.get_device_queue(queue_family, 0) };
-                let allocator = Allocator::new(&AllocatorCreateDesc {
-                    instance: instance.clone(),
-                    device: device.clone(),
-                    physical_device,
-                    debug_settings: Default::default(),
-                    buffer_device_address: false,
-                    allocation_sizes: Default::default(),
-                });
-                let context = Context {
-                    allocator: Mutex::new(None),
-                    device,
-                    queue,
-                    queue_family,
-                    physical_device,
-                    gpu,
-                    all_gpus,
-                    properties,
-                    shader_clip_distance: features.shader_clip_distance == vk::TRUE,
-                    sampler_anisotropy: features.sampler_anisotropy == vk::TRUE,
-                    debug,
-                    instance,
-                    entry,
-                    validation,
-                    validation_enabled,
-                    faults: options.faults.clone(),
-                    surface,
-                    surface_loader,
-                };
-                // Dropping `context` on error cleans up the device and instance.
-                *context.allocator.lock().unwrap() = Some(allocator?);
-                log::info!("device: {}", context.gpu);
-                Ok(context)
-            }
+        match choose_device(&objects, options) {
+            Ok(chosen) => Context::with_device(
+                objects,
+                chosen,
+                validation,
+                validation_enabled,
+                options.faults.clone(),
+            ),
             Err(err) => {
                 // SAFETY: the surface, messenger and instance have no other users.
-                unsafe {
-                    if surface != vk::SurfaceKHR::null() {
-                        surface_loader.destroy_surface(surface, None);
-                    }
-                    if let Some(debug) = &debug {
-                        debug
-                            .loader
-                            .destroy_debug_utils_messenger(debug.messenger, None);
-                    }
-                    instance.destroy_instance(None);
-                }
+                unsafe { objects.destroy() };
                 Err(err)
             }
         }
+    }
+
+    /// Takes the device's queue and makes the allocator, completing the context; where the
+    /// allocator fails, dropping the context destroys the device and everything before it.
+    fn with_device(
+        objects: InstanceObjects,
+        chosen: ChosenDevice,
+        validation: Arc<ValidationLog>,
+        validation_enabled: bool,
+        faults: Option<Arc<Faults>>,
+    ) -> Result<Context> {
+        let ChosenDevice {
+            physical_device,
+            queue_family,
+            device,
+            gpu,
+            all_gpus,
+            properties,
+            features,
+        } = chosen;
+        // SAFETY: the queue family was requested with one queue.
+        let queue = unsafe { device.get_device_queue(queue_family, 0) };
+        let allocator = Allocator::new(&AllocatorCreateDesc {
+            instance: objects.instance.clone(),
+            device: device.clone(),
+            physical_device,
+            debug_settings: Default::default(),
+            buffer_device_address: false,
+            allocation_sizes: Default::default(),
+        });
+        let InstanceObjects {
+            entry,
+            instance,
+            debug,
+            surface_loader,
+            surface,
+        } = objects;
+        let context = Context {
+            allocator: Mutex::new(None),
+            device,
+            queue,
+            queue_family,
+            physical_device,
+            gpu,
+            all_gpus,
+            properties,
+            shader_clip_distance: features.shader_clip_distance == vk::TRUE,
+            sampler_anisotropy: features.sampler_anisotropy == vk::TRUE,
+            debug,
+            instance,
+            entry,
+            validation,
+            validation_enabled,
+            faults,
+            surface,
+            surface_loader,
+        };
+        // Dropping `context` on error cleans up the device and instance.
+        *context.allocator.lock().unwrap() = Some(allocator?);
+        log::info!("device: {}", context.gpu);
+        Ok(context)
     }
 
     /// Before each memory allocation: fails where a test injected a fault.
@@ -471,26 +341,39 @@ impl Context {
         }
     }
 
+    /// A command pool of the queue's family with `flags`; the caller destroys it.
+    pub fn create_command_pool(
+        &self,
+        flags: vk::CommandPoolCreateFlags,
+    ) -> Result<vk::CommandPool> {
+        let info = vk::CommandPoolCreateInfo::default()
+            .queue_family_index(self.queue_family)
+            .flags(flags);
+        // SAFETY: a valid create info; the pool is the caller's to destroy.
+        unsafe { self.device.create_command_pool(&info, None) }.named("vkCreateCommandPool")
+    }
+
+    /// `count` primary command buffers from `pool` (freed with it).
+    pub fn allocate_command_buffers(
+        &self,
+        pool: vk::CommandPool,
+        count: u32,
+    ) -> Result<Vec<vk::CommandBuffer>> {
+        let info = vk::CommandBufferAllocateInfo::default()
+            .command_pool(pool)
+            .level(vk::CommandBufferLevel::PRIMARY)
+            .command_buffer_count(count);
+        // SAFETY: `pool` is a live pool of this device.
+        unsafe { self.device.allocate_command_buffers(&info) }.named("vkAllocateCommandBuffers")
+    }
+
     /// Records commands with `record`, submits them and waits for them to finish.
     pub fn submit_and_wait(&self, record: impl FnOnce(vk::CommandBuffer)) -> Result<()> {
-        let pool_info = vk::CommandPoolCreateInfo::default()
-            .queue_family_index(self.queue_family)
-            .flags(vk::CommandPoolCreateFlags::TRANSIENT);
+        let pool = self.create_command_pool(vk::CommandPoolCreateFlags::TRANSIENT)?;
         // SAFETY: the pool and fence are destroyed below, after the wait.
         unsafe {
-            let pool = self
-                .device
-                .create_command_pool(&pool_info, None)
-                .named("vkCreateCommandPool")?;
             let result = (|| -> Result<()> {
-                let alloc = vk::CommandBufferAllocateInfo::default()
-                    .command_pool(pool)
-                    .level(vk::CommandBufferLevel::PRIMARY)
-                    .command_buffer_count(1);
-                let cmd = self
-                    .device
-                    .allocate_command_buffers(&alloc)
-                    .named("vkAllocateCommandBuffers")?[0];
+                let cmd = self.allocate_command_buffers(pool, 1)?[0];
                 let begin = vk::CommandBufferBeginInfo::default()
                     .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
                 self.device
@@ -555,4 +438,27 @@ impl Drop for Context {
             self.instance.destroy_instance(None);
         }
     }
+}
+
+/// Chooses and creates the device; with a window, only a queue family that can present to its
+/// surface is taken.
+fn choose_device(objects: &InstanceObjects, options: &ContextOptions) -> Result<ChosenDevice> {
+    let presents = |pd: vk::PhysicalDevice, family: u32| {
+        // SAFETY: plain query on a live surface; an error counts as no support.
+        unsafe {
+            objects
+                .surface_loader
+                .get_physical_device_surface_support(pd, family, objects.surface)
+        }
+        .unwrap_or(false)
+    };
+    let present_check: Option<&dyn Fn(vk::PhysicalDevice, u32) -> bool> = options
+        .window
+        .map(|_| &presents as &dyn Fn(vk::PhysicalDevice, u32) -> bool);
+    device_choice::create_device(
+        &objects.instance,
+        options.gpu.as_deref(),
+        &options.device_extensions,
+        present_check,
+    )
 }

@@ -54,6 +54,48 @@ pub(super) fn create_device(
     device_extensions: &[&CStr],
     presents: Option<&dyn Fn(vk::PhysicalDevice, u32) -> bool>,
 ) -> Result<ChosenDevice> {
+    let (physical_device, queue_family, gpu, all_gpus) =
+        choose_physical_device(instance, gpu_filter, presents)?;
+    let priorities = [1.0];
+    let queue_infos = [vk::DeviceQueueCreateInfo::default()
+        .queue_family_index(queue_family)
+        .queue_priorities(&priorities)];
+    let extensions: Vec<*const c_char> = device_extensions.iter().map(|e| e.as_ptr()).collect();
+    // SAFETY: plain query.
+    let supported = unsafe { instance.get_physical_device_features(physical_device) };
+    let features = vk::PhysicalDeviceFeatures::default()
+        .shader_clip_distance(supported.shader_clip_distance == vk::TRUE)
+        .sampler_anisotropy(supported.sampler_anisotropy == vk::TRUE);
+    let device_info = vk::DeviceCreateInfo::default()
+        .queue_create_infos(&queue_infos)
+        .enabled_extension_names(&extensions)
+        .enabled_features(&features);
+    // SAFETY: valid create info; the device is destroyed by `Context::drop`.
+    let device = unsafe {
+        instance
+            .create_device(physical_device, &device_info, None)
+            .named("vkCreateDevice")?
+    };
+    // SAFETY: plain query.
+    let properties = unsafe { instance.get_physical_device_properties(physical_device) };
+    Ok(ChosenDevice {
+        physical_device,
+        queue_family,
+        device,
+        gpu,
+        all_gpus,
+        properties,
+        features,
+    })
+}
+
+/// The best device `create_device` may take, with its graphics (and presenting) queue family,
+/// and every device the instance reports; an error naming them all where none fits.
+fn choose_physical_device(
+    instance: &ash::Instance,
+    gpu_filter: Option<&str>,
+    presents: Option<&dyn Fn(vk::PhysicalDevice, u32) -> bool>,
+) -> Result<(vk::PhysicalDevice, u32, GpuInfo, Vec<GpuInfo>)> {
     // SAFETY: plain queries on a live instance.
     let physical_devices = unsafe {
         instance
@@ -88,61 +130,37 @@ pub(super) fn create_device(
     };
     candidates.sort_by_key(|(_, _, info)| rank(info.device_type));
     let Some((physical_device, queue_family, gpu)) = candidates.into_iter().next() else {
-        let names: Vec<String> = all_gpus.iter().map(|g| g.name.clone()).collect();
-        let present_note = if presents.is_some() {
-            " that can present to this window"
-        } else {
-            ""
-        };
-        return Err(Error::Unsupported(match gpu_filter {
-            Some(filter) => {
-                format!(
-                "no Vulkan 1.2 device with a graphics queue{} matches --gpu {filter:?}; devices: {}",
-                present_note,
-                if names.is_empty() { "none".into() } else { names.join(", ") }
-            )
+        return Err(no_device_error(&all_gpus, gpu_filter, presents.is_some()));
+    };
+    Ok((physical_device, queue_family, gpu, all_gpus))
+}
+
+/// The error for no usable device: what was required (`--gpu`, presenting to the window) and
+/// the devices there are, so the user sees what `--gpu` could name.
+fn no_device_error(all_gpus: &[GpuInfo], gpu_filter: Option<&str>, for_window: bool) -> Error {
+    let names: Vec<String> = all_gpus.iter().map(|g| g.name.clone()).collect();
+    let present_note = if for_window {
+        " that can present to this window"
+    } else {
+        ""
+    };
+    Error::Unsupported(match gpu_filter {
+        Some(filter) => {
+            format!(
+            "no Vulkan 1.2 device with a graphics queue{} matches --gpu {filter:?}; devices: {}",
+            present_note,
+            if names.is_empty() { "none".into() } else { names.join(", ") }
+        )
+        }
+        None => format!(
+            "no Vulkan 1.2 device with a graphics queue{}; devices: {}",
+            present_note,
+            if names.is_empty() {
+                "none".into()
+            } else {
+                names.join(", ")
             }
-            None => format!(
-                "no Vulkan 1.2 device with a graphics queue{}; devices: {}",
-                present_note,
-                if names.is_empty() {
-                    "none".into()
-                } else {
-                    names.join(", ")
-                }
-            ),
-        }));
-    };
-    let priorities = [1.0];
-    let queue_infos = [vk::DeviceQueueCreateInfo::default()
-        .queue_family_index(queue_family)
-        .queue_priorities(&priorities)];
-    let extensions: Vec<*const c_char> = device_extensions.iter().map(|e| e.as_ptr()).collect();
-    // SAFETY: plain query.
-    let supported = unsafe { instance.get_physical_device_features(physical_device) };
-    let features = vk::PhysicalDeviceFeatures::default()
-        .shader_clip_distance(supported.shader_clip_distance == vk::TRUE)
-        .sampler_anisotropy(supported.sampler_anisotropy == vk::TRUE);
-    let device_info = vk::DeviceCreateInfo::default()
-        .queue_create_infos(&queue_infos)
-        .enabled_extension_names(&extensions)
-        .enabled_features(&features);
-    // SAFETY: valid create info; the device is destroyed by `Context::drop`.
-    let device = unsafe {
-        instance
-            .create_device(physical_device, &device_info, None)
-            .named("vkCreateDevice")?
-    };
-    // SAFETY: plain query.
-    let properties = unsafe { instance.get_physical_device_properties(physical_device) };
-    Ok(ChosenDevice {
-        physical_device,
-        queue_family,
-        device,
-        gpu,
-        all_gpus,
-        properties,
-        features,
+        ),
     })
 }
 

@@ -7,6 +7,7 @@ pub mod attachments;
 pub mod context;
 mod device_choice;
 pub mod faults;
+mod instance;
 pub mod passes;
 pub mod pipelines;
 pub mod resources;

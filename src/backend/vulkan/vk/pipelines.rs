@@ -219,6 +219,16 @@ pub fn destroy_pipelines(ctx: &Context, pipelines: &Pipelines) {
     }
 }
 
+/// The states left dynamic, set while recording: the viewport, the scissor and the stencil
+/// reference.
+const DYNAMIC_STATES: [vk::DynamicState; 3] = [
+    vk::DynamicState::VIEWPORT,
+    vk::DynamicState::SCISSOR,
+    vk::DynamicState::STENCIL_REFERENCE,
+];
+
+/// Creates one pipeline of the table: `state`'s shaders, vertex layout and fixed-function states,
+/// with the viewport, scissor and stencil reference left dynamic.
 fn create_pipeline(
     ctx: &Context,
     layout: &PipelineLayout,
@@ -227,12 +237,6 @@ fn create_pipeline(
     samples: vk::SampleCountFlags,
     state: PipelineState,
 ) -> Result<vk::Pipeline> {
-    let (vert, frag) = match state.shaders {
-        Shaders::Mesh | Shaders::MeshDiscard => (modules.mesh_vert, modules.mesh_frag),
-        Shaders::MeshClipDistance => (modules.mesh_clip_vert, modules.mesh_frag),
-        Shaders::Mirror | Shaders::MirrorSampled => (modules.ground_vert, modules.ground_frag),
-        Shaders::MirrorClear => (modules.clear_vert, modules.clear_frag),
-    };
     // Fragment constant 0 (a 32-bit bool): mesh.frag's DISCARD_BEHIND_PLANE, ground.frag's
     // SAMPLE_REFLECTION.
     let discard = [u32::from(matches!(
@@ -247,7 +251,66 @@ fn create_pipeline(
     let specialization = vk::SpecializationInfo::default()
         .map_entries(&entries)
         .data(bytemuck::cast_slice(&discard));
-    let stages = [
+    let stages = shader_stages(modules, state.shaders, &specialization);
+    let (bindings, attributes) = vertex_layout(state.shaders);
+    // The clear's triangle comes from the vertex index alone.
+    let vertex_input = if state.shaders == Shaders::MirrorClear {
+        vk::PipelineVertexInputStateCreateInfo::default()
+    } else {
+        vk::PipelineVertexInputStateCreateInfo::default()
+            .vertex_binding_descriptions(&bindings)
+            .vertex_attribute_descriptions(&attributes)
+    };
+    let input_assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
+        .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+    let viewport = vk::PipelineViewportStateCreateInfo::default()
+        .viewport_count(1)
+        .scissor_count(1);
+    let rasterization = rasterization_state(state.mirrored);
+    let multisample =
+        vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(samples);
+    let depth_stencil = depth_stencil_state(&state);
+    let blend = [blend_attachment(&state)];
+    let color_blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend);
+    let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&DYNAMIC_STATES);
+    let info = [vk::GraphicsPipelineCreateInfo::default()
+        .stages(&stages)
+        .vertex_input_state(&vertex_input)
+        .input_assembly_state(&input_assembly)
+        .viewport_state(&viewport)
+        .rasterization_state(&rasterization)
+        .multisample_state(&multisample)
+        .depth_stencil_state(&depth_stencil)
+        .color_blend_state(&color_blend)
+        .dynamic_state(&dynamic)
+        .layout(layout.layout)
+        .render_pass(render_pass)
+        .subpass(0)];
+    // SAFETY: every state struct lives until the call returns.
+    let pipelines = unsafe {
+        ctx.device
+            .create_graphics_pipelines(vk::PipelineCache::null(), &info, None)
+            .map_err(|(_, result)| Error::Vulkan {
+                call: "vkCreateGraphicsPipelines",
+                result,
+            })?
+    };
+    Ok(pipelines[0])
+}
+
+/// The vertex and fragment stages that draw `shaders`, the fragment one specialized.
+fn shader_stages<'a>(
+    modules: &ShaderModules,
+    shaders: Shaders,
+    specialization: &'a vk::SpecializationInfo<'a>,
+) -> [vk::PipelineShaderStageCreateInfo<'a>; 2] {
+    let (vert, frag) = match shaders {
+        Shaders::Mesh | Shaders::MeshDiscard => (modules.mesh_vert, modules.mesh_frag),
+        Shaders::MeshClipDistance => (modules.mesh_clip_vert, modules.mesh_frag),
+        Shaders::Mirror | Shaders::MirrorSampled => (modules.ground_vert, modules.ground_frag),
+        Shaders::MirrorClear => (modules.clear_vert, modules.clear_frag),
+    };
+    [
         vk::PipelineShaderStageCreateInfo::default()
             .stage(vk::ShaderStageFlags::VERTEX)
             .module(vert)
@@ -256,9 +319,19 @@ fn create_pipeline(
             .stage(vk::ShaderStageFlags::FRAGMENT)
             .module(frag)
             .name(c"main")
-            .specialization_info(&specialization),
-    ];
-    let (stride, second_format, second_offset) = match state.shaders {
+            .specialization_info(specialization),
+    ]
+}
+
+/// The vertex buffer binding and attributes `shaders` read: the position, then the mesh's normal
+/// or the ground's texture coordinate.
+fn vertex_layout(
+    shaders: Shaders,
+) -> (
+    [vk::VertexInputBindingDescription; 1],
+    [vk::VertexInputAttributeDescription; 2],
+) {
+    let (stride, second_format, second_offset) = match shaders {
         Shaders::Mesh | Shaders::MeshClipDistance | Shaders::MeshDiscard => (
             std::mem::size_of::<MeshVertex>(),
             vk::Format::R32G32B32_SFLOAT,
@@ -286,32 +359,42 @@ fn create_pipeline(
             .format(second_format)
             .offset(second_offset as u32),
     ];
-    // The clear's triangle comes from the vertex index alone.
-    let vertex_input = if state.shaders == Shaders::MirrorClear {
-        vk::PipelineVertexInputStateCreateInfo::default()
-    } else {
-        vk::PipelineVertexInputStateCreateInfo::default()
-            .vertex_binding_descriptions(&bindings)
-            .vertex_attribute_descriptions(&attributes)
-    };
-    let input_assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
-        .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
-    let viewport = vk::PipelineViewportStateCreateInfo::default()
-        .viewport_count(1)
-        .scissor_count(1);
-    let rasterization = vk::PipelineRasterizationStateCreateInfo::default()
+    (bindings, attributes)
+}
+
+/// Filled triangles without culling; `mirrored` draws see the mirror image, whose front faces
+/// are clockwise.
+fn rasterization_state(mirrored: bool) -> vk::PipelineRasterizationStateCreateInfo<'static> {
+    vk::PipelineRasterizationStateCreateInfo::default()
         .polygon_mode(vk::PolygonMode::FILL)
         .cull_mode(vk::CullModeFlags::NONE)
-        .front_face(if state.mirrored {
+        .front_face(if mirrored {
             vk::FrontFace::CLOCKWISE
         } else {
             vk::FrontFace::COUNTER_CLOCKWISE
         })
-        .line_width(1.0);
-    let multisample =
-        vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(samples);
+        .line_width(1.0)
+}
+
+/// The depth test and write of `state`, and its stencil test, the same for both faces.
+fn depth_stencil_state(state: &PipelineState) -> vk::PipelineDepthStencilStateCreateInfo<'static> {
+    let stencil = stencil_op_state(state);
+    vk::PipelineDepthStencilStateCreateInfo::default()
+        .depth_test_enable(true)
+        .depth_write_enable(state.depth_write)
+        .depth_compare_op(match state.depth_test {
+            DepthTest::Less => vk::CompareOp::LESS,
+            DepthTest::Always => vk::CompareOp::ALWAYS,
+        })
+        .stencil_test_enable(state.stencil.ops().is_some())
+        .front(stencil)
+        .back(stencil)
+}
+
+/// The stencil ops of `state` in Vulkan's terms (defaults where it has no stencil test).
+fn stencil_op_state(state: &PipelineState) -> vk::StencilOpState {
     // The reference is dynamic: each draw sets its own.
-    let stencil = state
+    state
         .stencil
         .ops()
         .map_or_else(vk::StencilOpState::default, |ops| {
@@ -333,18 +416,12 @@ fn create_pipeline(
                 write_mask: ops.write_mask,
                 reference: 0,
             }
-        });
-    let depth_stencil = vk::PipelineDepthStencilStateCreateInfo::default()
-        .depth_test_enable(true)
-        .depth_write_enable(state.depth_write)
-        .depth_compare_op(match state.depth_test {
-            DepthTest::Less => vk::CompareOp::LESS,
-            DepthTest::Always => vk::CompareOp::ALWAYS,
         })
-        .stencil_test_enable(state.stencil.ops().is_some())
-        .front(stencil)
-        .back(stencil);
-    let blend = [vk::PipelineColorBlendAttachmentState {
+}
+
+/// The colour attachment's blending (source alpha over, where `state` blends) and write mask.
+fn blend_attachment(state: &PipelineState) -> vk::PipelineColorBlendAttachmentState {
+    vk::PipelineColorBlendAttachmentState {
         blend_enable: state.blend.into(),
         src_color_blend_factor: vk::BlendFactor::SRC_ALPHA,
         dst_color_blend_factor: vk::BlendFactor::ONE_MINUS_SRC_ALPHA,
@@ -357,35 +434,5 @@ fn create_pipeline(
         } else {
             vk::ColorComponentFlags::empty()
         },
-    }];
-    let color_blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend);
-    let dynamic_states = [
-        vk::DynamicState::VIEWPORT,
-        vk::DynamicState::SCISSOR,
-        vk::DynamicState::STENCIL_REFERENCE,
-    ];
-    let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
-    let info = [vk::GraphicsPipelineCreateInfo::default()
-        .stages(&stages)
-        .vertex_input_state(&vertex_input)
-        .input_assembly_state(&input_assembly)
-        .viewport_state(&viewport)
-        .rasterization_state(&rasterization)
-        .multisample_state(&multisample)
-        .depth_stencil_state(&depth_stencil)
-        .color_blend_state(&color_blend)
-        .dynamic_state(&dynamic)
-        .layout(layout.layout)
-        .render_pass(render_pass)
-        .subpass(0)];
-    // SAFETY: every state struct lives until the call returns.
-    let pipelines = unsafe {
-        ctx.device
-            .create_graphics_pipelines(vk::PipelineCache::null(), &info, None)
-            .map_err(|(_, result)| Error::Vulkan {
-                call: "vkCreateGraphicsPipelines",
-                result,
-            })?
-    };
-    Ok(pipelines[0])
+    }
 }

@@ -175,21 +175,7 @@ impl Image {
     }
 
     pub fn new(ctx: &Context, desc: &ImageDesc<'_>) -> Result<Image> {
-        let info = vk::ImageCreateInfo::default()
-            .image_type(vk::ImageType::TYPE_2D)
-            .format(desc.format)
-            .extent(vk::Extent3D {
-                width: desc.extent.width,
-                height: desc.extent.height,
-                depth: 1,
-            })
-            .mip_levels(desc.mip_levels)
-            .array_layers(1)
-            .samples(desc.samples)
-            .tiling(vk::ImageTiling::OPTIMAL)
-            .usage(desc.usage)
-            .sharing_mode(vk::SharingMode::EXCLUSIVE)
-            .initial_layout(vk::ImageLayout::UNDEFINED);
+        let info = image_create_info(desc);
         ctx.before_allocation(desc.name)?;
         // SAFETY: valid create info; destroyed in `destroy`.
         let raw = unsafe {
@@ -268,6 +254,25 @@ impl Image {
             let _ = ctx.with_allocator(|a| a.free(allocation));
         }
     }
+}
+
+/// A single-layer, optimally tiled 2D image as `desc` describes it, starting undefined.
+fn image_create_info(desc: &ImageDesc<'_>) -> vk::ImageCreateInfo<'static> {
+    vk::ImageCreateInfo::default()
+        .image_type(vk::ImageType::TYPE_2D)
+        .format(desc.format)
+        .extent(vk::Extent3D {
+            width: desc.extent.width,
+            height: desc.extent.height,
+            depth: 1,
+        })
+        .mip_levels(desc.mip_levels)
+        .array_layers(1)
+        .samples(desc.samples)
+        .tiling(vk::ImageTiling::OPTIMAL)
+        .usage(desc.usage)
+        .sharing_mode(vk::SharingMode::EXCLUSIVE)
+        .initial_layout(vk::ImageLayout::UNDEFINED)
 }
 
 pub fn subresource_range(aspect: vk::ImageAspectFlags) -> vk::ImageSubresourceRange {

@@ -10,6 +10,7 @@ use crate::backend::vulkan::vk::{Context, ContextOptions};
 use crate::backend::wgpu::{WgpuRenderer, WgpuSettings};
 use crate::bench::stats::median;
 use crate::capture::Capture;
+use crate::frame::FrameState;
 use crate::frame_spec::FrameSpec;
 use crate::image_compare::{compare, Comparison};
 use crate::{Error, Result};
@@ -209,32 +210,63 @@ pub fn stencil_difference(a: &GrayImage, b: &GrayImage) -> usize {
     a.pixels().zip(b.pixels()).filter(|(p, q)| p != q).count()
 }
 
+/// The pipeline states the wgpu side draws with in place of the plan's (empty in the command).
+type Overrides<'a> = &'a [(crate::plan::PipelineId, crate::plan::PipelineState)];
+
+/// One backend's draws of the frame: the timed frames and the stencil of an MSAA 1 frame.
+struct Drawn {
+    captures: Vec<Capture>,
+    stencil: GrayImage,
+}
+
 /// Renders and compares. With `wgpu_overrides` empty this is the command's run; tests pass a
 /// broken state to the wgpu side to show the comparison catches it.
 pub fn run(
     options: &CompareOptions,
     wgpu_overrides: &[(crate::plan::PipelineId, crate::plan::PipelineState)],
 ) -> Result<CompareReport> {
+    let frame = options
+        .spec
+        .frame(options.time, (options.width, options.height));
+    let (vulkan, vulkan_device) = draw_vulkan(options, &frame)?;
+    let (wgpu, wgpu_adapter) = draw_wgpu(options, &frame, &vulkan_device, wgpu_overrides)?;
+
+    let vulkan_image = vulkan.captures.last().expect("frames").color.clone();
+    let wgpu_image = wgpu.captures.last().expect("frames").color.clone();
+    Ok(CompareReport {
+        vulkan_device,
+        wgpu_adapter,
+        image: compare(&vulkan_image, &wgpu_image),
+        stencil_differing: stencil_difference(&vulkan.stencil, &wgpu.stencil),
+        stencil_inside: vulkan.stencil.pixels().filter(|p| p[0] == 1).count(),
+        stencil_values: stencil_values(&vulkan.stencil, &wgpu.stencil),
+        vulkan: summarize(&vulkan.captures),
+        wgpu: summarize(&wgpu.captures),
+        vulkan_image,
+        wgpu_image,
+    })
+}
+
+/// The Vulkan renderer's timed frames and MSAA 1 stencil, with the device's name; a
+/// validation error fails the comparison.
+fn draw_vulkan(options: &CompareOptions, frame: &FrameState) -> Result<(Drawn, String)> {
     let ctx = Arc::new(Context::new(&ContextOptions::measuring(
         options.gpu.clone(),
         options.validation,
     ))?);
     let log = ctx.validation_log();
-    let frame = options
-        .spec
-        .frame(options.time, (options.width, options.height));
-    let (assets, render) = (&options.spec.assets, options.spec.render);
+    let assets = &options.spec.assets;
     let vk_settings = OffscreenSettings {
         width: options.width,
         height: options.height,
         samples: options.samples,
         depth_format: None,
         stencil_readback: false,
-        render,
+        render: options.spec.render,
     };
-    let (vulkan_captures, vulkan_stencil) = {
+    let drawn = {
         let mut offscreen = OffscreenRenderer::new(ctx.clone(), vk_settings, assets)?;
-        let captures = timed(options.frames, || offscreen.render_frame(&frame))?;
+        let captures = timed(options.frames, || offscreen.render_frame(frame))?;
         drop(offscreen);
         let mut single = OffscreenRenderer::new(
             ctx.clone(),
@@ -246,10 +278,10 @@ pub fn run(
             assets,
         )?;
         let stencil = single
-            .render_frame(&frame)?
+            .render_frame(frame)?
             .stencil
             .expect("stencil read back");
-        (captures, stencil)
+        Drawn { captures, stencil }
     };
     let vulkan_device = ctx.gpu.name.clone();
     drop(ctx);
@@ -260,14 +292,25 @@ pub fn run(
             errors.len()
         )));
     }
+    Ok((drawn, vulkan_device))
+}
 
-    let gpu = options.gpu.as_deref().or(Some(vulkan_device.as_str()));
+/// The wgpu renderer's timed frames and MSAA 1 stencil on the adapter Vulkan used (by
+/// `--gpu`, else by its name), with the adapter's name; another adapter fails the comparison.
+fn draw_wgpu(
+    options: &CompareOptions,
+    frame: &FrameState,
+    vulkan_device: &str,
+    wgpu_overrides: Overrides,
+) -> Result<(Drawn, String)> {
+    let assets = &options.spec.assets;
+    let gpu = options.gpu.as_deref().or(Some(vulkan_device));
     let wgpu_settings = WgpuSettings {
         width: options.width,
         height: options.height,
         samples: options.samples,
         stencil_readback: false,
-        render,
+        render: options.spec.render,
     };
     let mut wgpu = WgpuRenderer::new(
         gpu,
@@ -282,7 +325,7 @@ pub fn run(
             "the backends chose different devices ({vulkan_device} and {wgpu_adapter}): pass --gpu"
         )));
     }
-    let wgpu_captures = timed(options.frames, || wgpu.render_frame(&frame))?;
+    let captures = timed(options.frames, || wgpu.render_frame(frame))?;
     wgpu.finish()?;
     let mut wgpu_single = WgpuRenderer::new(
         gpu,
@@ -295,24 +338,10 @@ pub fn run(
         assets,
         wgpu_overrides,
     )?;
-    let wgpu_stencil = wgpu_single
-        .render_frame(&frame)?
+    let stencil = wgpu_single
+        .render_frame(frame)?
         .stencil
         .expect("stencil read back");
     wgpu_single.finish()?;
-
-    let vulkan_image = vulkan_captures.last().expect("frames").color.clone();
-    let wgpu_image = wgpu_captures.last().expect("frames").color.clone();
-    Ok(CompareReport {
-        vulkan_device,
-        wgpu_adapter,
-        image: compare(&vulkan_image, &wgpu_image),
-        stencil_differing: stencil_difference(&vulkan_stencil, &wgpu_stencil),
-        stencil_inside: vulkan_stencil.pixels().filter(|p| p[0] == 1).count(),
-        stencil_values: stencil_values(&vulkan_stencil, &wgpu_stencil),
-        vulkan: summarize(&vulkan_captures),
-        wgpu: summarize(&wgpu_captures),
-        vulkan_image,
-        wgpu_image,
-    })
+    Ok((Drawn { captures, stencil }, wgpu_adapter))
 }

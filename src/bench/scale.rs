@@ -109,26 +109,12 @@ pub fn run(options: &ScaleOptions, mut on_row: impl FnMut(&[ScaleRow])) -> Resul
         meshes: vec![teapot::tessellate(options.level)],
         textures: vec![assets::load_texture(&assets::default_texture_path())?],
     };
-    let size = (options.width, options.height);
     let bar = progress_bar((options.counts.len() * 4) as u64, "settings");
     let mut rows = Vec::new();
     for &n in &options.counts {
         let scene = FrameSpec::new(Scene::teapots(n), assets.clone())?;
         for backend in Backend::ALL {
-            let setting = Setting {
-                backend,
-                samples: options.samples,
-                level: Level::Fixed(options.level),
-                // The context's choice (D24S8 where supported); the plan's own clip choice.
-                depth_format: None,
-                clip: ClipMethod::Oblique,
-                texture_filter: Setting::DEFAULT.texture_filter,
-                method: Setting::DEFAULT.method,
-                reflection_scale: Setting::DEFAULT.reflection_scale,
-                roughness: Setting::DEFAULT.roughness,
-                width: options.width,
-                height: options.height,
-            };
+            let setting = scale_setting(options, backend);
             let spec = FrameSpec {
                 render: setting.render(),
                 ..scene.clone()
@@ -140,21 +126,7 @@ pub fn run(options: &ScaleOptions, mut on_row: impl FnMut(&[ScaleRow])) -> Resul
                     backend.name(),
                     if reflection { "on" } else { "off" }
                 ));
-                let mut samples = Vec::with_capacity(options.frames);
-                let mut scene_ms = Vec::with_capacity(options.frames);
-                for i in 0..options.warmup + options.frames {
-                    let started = Instant::now();
-                    let mut frame = spec.frame(frame_time(0.5, i), size);
-                    if !reflection {
-                        frame = frame.without_reflection();
-                    }
-                    let scene_time = started.elapsed().as_secs_f64() * 1e3;
-                    let capture = renderer.render(&frame)?;
-                    if i >= options.warmup {
-                        samples.push(capture);
-                        scene_ms.push(scene_time);
-                    }
-                }
+                let (samples, scene_ms) = time_frames(options, &spec, &mut renderer, reflection)?;
                 let memory_bytes = renderer.memory_bytes(&ctx);
                 rows.push(summarize(
                     backend,
@@ -177,6 +149,52 @@ pub fn run(options: &ScaleOptions, mut on_row: impl FnMut(&[ScaleRow])) -> Resul
         device,
         options: options.clone(),
     })
+}
+
+/// The setting `backend` is measured at: the options' samples, level and size, the defaults
+/// elsewhere.
+fn scale_setting(options: &ScaleOptions, backend: Backend) -> Setting {
+    Setting {
+        backend,
+        samples: options.samples,
+        level: Level::Fixed(options.level),
+        // The context's choice (D24S8 where supported); the plan's own clip choice.
+        depth_format: None,
+        clip: ClipMethod::Oblique,
+        texture_filter: Setting::DEFAULT.texture_filter,
+        method: Setting::DEFAULT.method,
+        reflection_scale: Setting::DEFAULT.reflection_scale,
+        roughness: Setting::DEFAULT.roughness,
+        width: options.width,
+        height: options.height,
+    }
+}
+
+/// Draws the warm-up and timed frames of the animated scene, with or without the reflection;
+/// returns the timed frames' captures and the milliseconds each took to evaluate the scene.
+fn time_frames(
+    options: &ScaleOptions,
+    spec: &FrameSpec,
+    renderer: &mut AnyRenderer,
+    reflection: bool,
+) -> Result<(Vec<Capture>, Vec<f64>)> {
+    let size = (options.width, options.height);
+    let mut samples = Vec::with_capacity(options.frames);
+    let mut scene_ms = Vec::with_capacity(options.frames);
+    for i in 0..options.warmup + options.frames {
+        let started = Instant::now();
+        let mut frame = spec.frame(frame_time(0.5, i), size);
+        if !reflection {
+            frame = frame.without_reflection();
+        }
+        let scene_time = started.elapsed().as_secs_f64() * 1e3;
+        let capture = renderer.render(&frame)?;
+        if i >= options.warmup {
+            samples.push(capture);
+            scene_ms.push(scene_time);
+        }
+    }
+    Ok((samples, scene_ms))
 }
 
 fn summarize(

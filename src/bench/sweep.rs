@@ -57,6 +57,28 @@ pub fn settings(
     } else {
         (&RESOLUTIONS, &LEVELS, &AUTO_BUDGETS)
     };
+    let mut settings = grid(
+        sample_counts,
+        depth_formats,
+        resolutions,
+        levels,
+        auto_budgets,
+    );
+    let base = base_setting(quick, sample_counts, depth_formats);
+    settings.extend(depth_and_clip_settings(base, clip_distance, depth_formats));
+    settings.extend(texture_settings(base));
+    unique_supported(settings, depth_formats)
+}
+
+/// Backend × resolution × MSAA × level (fixed levels, then the auto budgets), at the device's
+/// default depth format and the default clip method.
+fn grid(
+    sample_counts: &[u32],
+    depth_formats: &[DepthFormat],
+    resolutions: &[(u32, u32)],
+    levels: &[u32],
+    auto_budgets: &[u32],
+) -> Vec<Setting> {
     let mut settings = Vec::new();
     for backend in Backend::ALL {
         // wgpu offers 1 and 4 samples everywhere, other counts only through adapter features.
@@ -88,12 +110,18 @@ pub fn settings(
             }
         }
     }
+    settings
+}
+
+/// The default setting the axes outside the grid vary from: the default (or quick) size, the
+/// device's default depth format, and 4 samples where the device has them, else its most.
+fn base_setting(quick: bool, sample_counts: &[u32], depth_formats: &[DepthFormat]) -> Setting {
     let (width, height) = if quick {
         QUICK_RESOLUTION
     } else {
         (Setting::DEFAULT.width, Setting::DEFAULT.height)
     };
-    let base = Setting {
+    Setting {
         width,
         height,
         depth_format: depth_formats.first().copied(),
@@ -103,7 +131,16 @@ pub fn settings(
             sample_counts.iter().copied().max().unwrap_or(1)
         },
         ..Setting::DEFAULT
-    };
+    }
+}
+
+/// Every depth format with every clip method the device has, at `base`, and wgpu's one.
+fn depth_and_clip_settings(
+    base: Setting,
+    clip_distance: bool,
+    depth_formats: &[DepthFormat],
+) -> Vec<Setting> {
+    let mut settings = Vec::new();
     let mut clips = vec![ClipMethod::Oblique, ClipMethod::Discard];
     if clip_distance {
         clips.insert(1, ClipMethod::ClipDistance);
@@ -124,6 +161,13 @@ pub fn settings(
         clip: ClipMethod::Discard,
         ..base
     });
+    settings
+}
+
+/// Per backend at `base`: each texture filter, the texture method at each scale, and at each
+/// roughness.
+fn texture_settings(base: Setting) -> Vec<Setting> {
+    let mut settings = Vec::new();
     // The texture filters and the texture method at its scales, at the default, in both
     // backends: the ground's error is mostly the texture's, which no other axis changes, and the
     // method's scale trades the reflection's sharpness for its cost.
@@ -155,6 +199,11 @@ pub fn settings(
             });
         }
     }
+    settings
+}
+
+/// `settings` without repeats and without a depth format the device lacks, in order.
+fn unique_supported(settings: Vec<Setting>, depth_formats: &[DepthFormat]) -> Vec<Setting> {
     // The grid already holds the defaults; keep every setting once, in order.
     let mut unique = Vec::new();
     for s in settings {
@@ -284,40 +333,52 @@ pub fn fronts(rows: &[SweepRow]) -> Vec<((u32, u32), Vec<usize>)> {
         .collect()
 }
 
+/// The sweep table's columns, those the issue names first.
+const COLUMNS: [&str; 29] = [
+    "backend",
+    "msaa",
+    "level",
+    "depth_format",
+    "clip",
+    "texture_filter",
+    "method",
+    "roughness",
+    "width",
+    "height",
+    "gpu_ms_p50",
+    "cpu_ms_p50",
+    "flip_mean",
+    "flip_p99",
+    "psnr",
+    "class_mismatch_pct",
+    "flip_object",
+    "flip_reflection",
+    "flip_ground",
+    "flip_background",
+    "over_half_pct",
+    "gpu_ms_p5",
+    "gpu_ms_p95",
+    "cpu_ms_p5",
+    "cpu_ms_p95",
+    "frame_ms_p50",
+    "triangles",
+    "device_memory_mib",
+    "pareto",
+];
+
 /// One row per setting, with the columns the issue names first.
 pub fn table(rows: &[SweepRow]) -> Table {
     let on_front: Vec<usize> = fronts(rows).into_iter().flat_map(|(_, f)| f).collect();
-    let mut table = Table::new(&[
-        "backend",
-        "msaa",
-        "level",
-        "depth_format",
-        "clip",
-        "texture_filter",
-        "method",
-        "roughness",
-        "width",
-        "height",
-        "gpu_ms_p50",
-        "cpu_ms_p50",
-        "flip_mean",
-        "flip_p99",
-        "psnr",
-        "class_mismatch_pct",
-        "flip_object",
-        "flip_reflection",
-        "flip_ground",
-        "flip_background",
-        "over_half_pct",
-        "gpu_ms_p5",
-        "gpu_ms_p95",
-        "cpu_ms_p5",
-        "cpu_ms_p95",
-        "frame_ms_p50",
-        "triangles",
-        "device_memory_mib",
-        "pareto",
-    ]);
+    let mut table = Table::new(&COLUMNS);
+    for (i, r) in rows.iter().enumerate() {
+        table.push(row_cells(r, on_front.contains(&i)));
+    }
+    table
+}
+
+/// A row's cells in `COLUMNS`' order; a figure the run has none of (no timestamps, no pixels
+/// of a class, an infinite PSNR) is missing.
+fn row_cells(r: &SweepRow, on_front: bool) -> Vec<Cell> {
     let float = |value: f64, digits: usize| Cell::Float { value, digits };
     let gpu = |r: &SweepRow, f: fn(&crate::bench::stats::Percentiles) -> f64| {
         r.timing
@@ -332,56 +393,53 @@ pub fn table(rows: &[SweepRow]) -> Table {
             Cell::Missing
         }
     };
-    for (i, r) in rows.iter().enumerate() {
-        let s = &r.setting;
-        let stats = &r.timing.stats;
-        table.push(vec![
-            Cell::Text(s.backend.name().into()),
-            Cell::Int(s.samples as i64),
-            match s.level {
-                Level::Fixed(level) => Cell::Int(level as i64),
-                Level::Auto { budget_centipixels } => {
-                    Cell::Text(format!("auto:{}", budget_centipixels as f64 / 100.0))
-                }
-            },
-            Cell::Text(s.depth_format_name().into()),
-            Cell::Text(s.clip_name().into()),
-            Cell::Text(s.texture_filter.name().into()),
-            Cell::Text(match s.method {
-                ReflectionMethod::Stencil => "stencil".into(),
-                ReflectionMethod::Texture => format!("texture {}", s.reflection_scale.value()),
-            }),
-            float(s.roughness.value() as f64, 2),
-            Cell::Int(s.width as i64),
-            Cell::Int(s.height as i64),
-            gpu(r, |g| g.p50),
-            float(r.timing.cpu_ms.p50, 3),
-            float(r.error.flip_mean as f64, 4),
-            float(r.error.flip_p99 as f64, 4),
-            if r.error.psnr_db.is_finite() {
-                float(r.error.psnr_db, 2)
-            } else {
-                Cell::Missing
-            },
-            float(100.0 * r.error.class_mismatch, 3),
-            by_class(r.error.flip_by_class[0]),
-            by_class(r.error.flip_by_class[1]),
-            by_class(r.error.flip_by_class[2]),
-            by_class(r.error.flip_by_class[3]),
-            float(100.0 * r.error.share_over_half, 3),
-            gpu(r, |g| g.p5),
-            gpu(r, |g| g.p95),
-            float(r.timing.cpu_ms.p5, 3),
-            float(r.timing.cpu_ms.p95, 3),
-            float(r.timing.frame_ms, 3),
-            Cell::Int((stats.main.triangles + stats.reflection.triangles) as i64),
-            r.timing
-                .memory_bytes
-                .map_or(Cell::Missing, |b| float(b as f64 / (1024.0 * 1024.0), 1)),
-            Cell::Text(if on_front.contains(&i) { "yes" } else { "" }.into()),
-        ]);
-    }
-    table
+    let s = &r.setting;
+    let stats = &r.timing.stats;
+    vec![
+        Cell::Text(s.backend.name().into()),
+        Cell::Int(s.samples as i64),
+        match s.level {
+            Level::Fixed(level) => Cell::Int(level as i64),
+            Level::Auto { budget_centipixels } => {
+                Cell::Text(format!("auto:{}", budget_centipixels as f64 / 100.0))
+            }
+        },
+        Cell::Text(s.depth_format_name().into()),
+        Cell::Text(s.clip_name().into()),
+        Cell::Text(s.texture_filter.name().into()),
+        Cell::Text(match s.method {
+            ReflectionMethod::Stencil => "stencil".into(),
+            ReflectionMethod::Texture => format!("texture {}", s.reflection_scale.value()),
+        }),
+        float(s.roughness.value() as f64, 2),
+        Cell::Int(s.width as i64),
+        Cell::Int(s.height as i64),
+        gpu(r, |g| g.p50),
+        float(r.timing.cpu_ms.p50, 3),
+        float(r.error.flip_mean as f64, 4),
+        float(r.error.flip_p99 as f64, 4),
+        if r.error.psnr_db.is_finite() {
+            float(r.error.psnr_db, 2)
+        } else {
+            Cell::Missing
+        },
+        float(100.0 * r.error.class_mismatch, 3),
+        by_class(r.error.flip_by_class[0]),
+        by_class(r.error.flip_by_class[1]),
+        by_class(r.error.flip_by_class[2]),
+        by_class(r.error.flip_by_class[3]),
+        float(100.0 * r.error.share_over_half, 3),
+        gpu(r, |g| g.p5),
+        gpu(r, |g| g.p95),
+        float(r.timing.cpu_ms.p5, 3),
+        float(r.timing.cpu_ms.p95, 3),
+        float(r.timing.frame_ms, 3),
+        Cell::Int((stats.main.triangles + stats.reflection.triangles) as i64),
+        r.timing
+            .memory_bytes
+            .map_or(Cell::Missing, |b| float(b as f64 / (1024.0 * 1024.0), 1)),
+        Cell::Text(if on_front { "yes" } else { "" }.into()),
+    ]
 }
 
 /// Time against mean FLIP: every setting, and each resolution's front drawn and labelled.

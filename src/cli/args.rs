@@ -1,20 +1,15 @@
-//! The command line's arguments: what each command takes, parsed and checked by clap, and the
-//! scene, stage and assets the frame flags ask for.
+//! The command line's arguments: what each command takes, parsed and checked by clap. The
+//! scene, stage and assets the frame flags ask for are loaded in `frame_load`.
 
 use std::path::PathBuf;
 
-use anyhow::{bail, Result};
 use clap::{Args, ValueEnum};
-use glam::{DVec3, Vec3};
+use glam::DVec3;
 
 use super::parsers::*;
-use planar_reflector::assets::SceneAssets;
 use planar_reflector::frame::MAX_DEPTH;
-use planar_reflector::frame_spec::{FrameChoices, FrameSpec};
-use planar_reflector::lod::{self, Lod};
-use planar_reflector::plan::ReflectionMethod;
-use planar_reflector::render_options::RenderOptions;
-use planar_reflector::scene::{self, ClipChoice, ClipMethod, MeshSource, Scene, Stage};
+use planar_reflector::lod;
+use planar_reflector::scene::{self, ClipChoice, ClipMethod};
 use planar_reflector::texture_filter::TextureFilter;
 use planar_reflector::{reference, teapot};
 
@@ -383,140 +378,11 @@ pub(crate) enum LodArg {
     Auto,
 }
 
-impl FrameArgs {
-    /// The frame these flags ask for, checked: the one spec every command draws or measures
-    /// (`FrameSpec::frame`).
-    pub(crate) fn load(&self) -> Result<FrameSpec> {
-        let mut scene = match (&self.scene, self.teapots) {
-            (Some(path), _) => planar_reflector::scene_file::load(path)?,
-            (None, Some(n)) => Scene::teapots(n as usize),
-            (None, None) => Scene::default(),
-        };
-        if let Some(path) = &self.mesh {
-            let source = MeshSource::File {
-                path: path.clone(),
-                fit: self.fit,
-            };
-            // The teapot's objects draw the mesh instead; a scene without the teapot gets it as
-            // the first object's mesh.
-            match scene.meshes.iter().position(|m| *m == MeshSource::Teapot) {
-                Some(i) => scene.meshes[i] = source,
-                None if !scene.objects.is_empty() => {
-                    scene.meshes.push(source);
-                    scene.objects[0].mesh = scene.meshes.len() - 1;
-                }
-                None => bail!("--mesh: the scene has no object to draw it"),
-            }
-        }
-        if let Some(path) = &self.texture {
-            scene.ground_texture = Some(path.clone());
-        }
-        if self.fresnel {
-            scene.reflector.fresnel = true;
-        }
-        if let Some(alpha) = self.alpha {
-            scene.reflector.alpha = alpha;
-        }
-        if let Some(roughness) = self.roughness {
-            scene.reflector.roughness = roughness;
-        }
-        if let Some(eye) = self.eye {
-            scene.camera.eye = eye;
-        }
-        if let Some(look_at) = self.look_at {
-            scene.camera.look_at = look_at;
-        }
-        if let Some(fov) = self.fov {
-            scene.camera.fov_y_degrees = fov;
-        }
-        if let Some(near) = self.near {
-            scene.camera.near = near;
-        }
-        if let Some(far) = self.far {
-            scene.camera.far = far;
-        }
-        if self.teapot.is_some() || self.teapot_scale.is_some() {
-            let Some(first) = scene.objects.first_mut() else {
-                bail!("--teapot and --teapot-scale move the first object, and the scene has none");
-            };
-            if let Some(position) = self.teapot {
-                first.position = position;
-            }
-            if let Some(scale) = self.teapot_scale {
-                first.scale = Vec3::splat(scale);
-            }
-        }
-        // The seed's floor resized and tilted about its near edge; a scene's mirror is kept as
-        // placed unless these are given.
-        if self.mirror_size.is_some() || self.mirror_tilt.is_some() {
-            let (width, depth) = self.mirror_size.unwrap_or((
-                scene.reflector.u_edge.length(),
-                scene.reflector.v_edge.length(),
-            ));
-            let tilt = self.mirror_tilt.unwrap_or(0.0).to_radians();
-            scene.reflector.u_edge = Vec3::new(width, 0.0, 0.0);
-            scene.reflector.v_edge = Vec3::new(0.0, depth * tilt.sin(), -depth * tilt.cos());
-        }
-        if let Some(offset) = self.offset {
-            scene.translate(offset);
-        }
-        let forward = scene.camera.look_at - scene.camera.eye;
-        if forward.length() < 1e-6 {
-            bail!("--eye and --look-at must differ");
-        }
-        if forward
-            .normalize()
-            .cross(scene.camera.up.as_dvec3())
-            .length()
-            < 1e-6
-        {
-            bail!(
-                "the view direction is parallel to the up vector (0,1,0): move --eye or --look-at"
-            );
-        }
-        if !self.time.is_finite() {
-            bail!("--time must be a finite number of seconds");
-        }
-        let choices = FrameChoices {
-            stage: Stage::from_number(self.stage).expect("clap checks the range"),
-            clip: self.clip.choice(),
-            depth: self.depth,
-        };
-        let render = RenderOptions {
-            texture_filter: self.texture_filter.map(TextureFilterArg::filter),
-            method: match self.method {
-                MethodArg::Stencil => ReflectionMethod::Stencil,
-                MethodArg::Texture => ReflectionMethod::Texture,
-            },
-            reflection_scale: self.reflection_scale,
-        };
-        FrameSpec::check_choices(&scene, choices, &render)?;
-        let mut assets = SceneAssets::load(&scene)?;
-        if let Some(level) = self.teapot_level {
-            assets.tessellate_teapot(&scene, level);
-        }
-        let (assets, lod) = match self.lod {
-            LodArg::Fixed => (assets, None),
-            LodArg::Auto => {
-                let (assets, lod) = Lod::new(&scene, &assets, self.lod_budget);
-                (assets, Some(lod))
-            }
-        };
-        let spec = FrameSpec {
-            scene,
-            choices,
-            render,
-            assets,
-            lod,
-        };
-        Ok(spec)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use clap::Parser;
+    use planar_reflector::frame_spec::FrameSpec;
 
     #[derive(Parser)]
     struct Flags {

@@ -7,6 +7,7 @@ use anyhow::{bail, Context as _, Result};
 use planar_reflector::backend::vulkan::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::backend::vulkan::vk::context::Validation;
 use planar_reflector::backend::vulkan::vk::{Context, ContextOptions, DepthFormat};
+use planar_reflector::capture::Capture;
 use planar_reflector::frame::FrameState;
 use planar_reflector::frame_spec::FrameSpec;
 use planar_reflector::output::write_png;
@@ -65,15 +66,29 @@ pub(crate) fn render(args: RenderArgs) -> Result<()> {
     check_png(&args.out)?;
     let f = &args.frame;
     let frame = f.load()?;
-    let (width, height) = f.size;
     let validation = f.device.validation || cfg!(debug_assertions);
     // The reference traces the exact surface: --lod is the rasterizers' choice.
     let state = match args.backend {
         Backend::Reference => frame.traced_frame(f.time, f.size),
         Backend::Vulkan | Backend::Wgpu => frame.frame(f.time, f.size),
     };
-    if let (Some(lod), false) = (&frame.lod, args.backend == Backend::Reference) {
-        let chosen = lod.choice(&state);
+    if args.backend != Backend::Reference {
+        print_lod_choice(&frame, &state);
+    }
+    let (capture, method) = match args.backend {
+        Backend::Reference => return render_reference(&args, &frame, &state),
+        Backend::Vulkan => render_vulkan(&args, &frame, &state)?,
+        Backend::Wgpu => wgpu::render(&args, &frame, &state, validation)?,
+    };
+    write_png(&args.out, &capture.color)?;
+    print_rendered(&args, &frame, &state, &capture, method);
+    Ok(())
+}
+
+/// With `--lod auto`, the triangles its choice draws for the objects and their reflections.
+fn print_lod_choice(frame: &FrameSpec, state: &FrameState) {
+    if let Some(lod) = &frame.lod {
+        let chosen = lod.choice(state);
         println!(
             "--lod auto: {} triangles for the objects, {} for their reflections{}",
             chosen.real_triangles,
@@ -85,66 +100,81 @@ pub(crate) fn render(args: RenderArgs) -> Result<()> {
             }
         );
     }
-    let (capture, method) = match args.backend {
-        Backend::Reference => {
-            if frame.choices.stage != Stage::Oblique {
-                bail!(
-                    "the reference renders the finished technique, stage 4 (got --stage {})",
-                    frame.choices.stage.number()
-                );
-            }
-            let started = std::time::Instant::now();
-            let scene =
-                ReferenceScene::new(&frame.scene, &frame.assets, args.reference.reference_level)?;
-            let traced = scene.render(&state, width, height, &args.reference.options())?;
-            write_png(&args.out, &traced.image)?;
-            println!(
-                "wrote {} (reference, {} spp, seed {}, teapot level {}, {} triangles, t = {}, {width}x{height}) in {:.1} s",
-                args.out.display(),
-                args.reference.spp,
-                args.reference.seed,
-                args.reference.reference_level,
-                scene.triangle_count(),
-                f.time,
-                started.elapsed().as_secs_f64(),
-            );
-            return Ok(());
-        }
-        Backend::Vulkan => {
-            let ctx = context(&f.device)?;
-            let log = ctx.validation_log();
-            let settings = OffscreenSettings {
-                width,
-                height,
-                samples: f.msaa,
-                depth_format: args.depth_format.map(|f| match f {
-                    DepthFormatArg::D24s8 => DepthFormat::D24S8,
-                    DepthFormatArg::D32s8 => DepthFormat::D32S8,
-                }),
-                stencil_readback: false,
-                render: frame.render,
-            };
-            let (capture, method) = {
-                let mut offscreen = OffscreenRenderer::new(ctx.clone(), settings, &frame.assets)?;
-                (
-                    offscreen.render_frame(&state)?,
-                    offscreen.clip_method(&state),
-                )
-            };
-            drop(ctx);
-            let errors = log.errors();
-            if !errors.is_empty() {
-                bail!(
-                    "the validation layer reported {} error(s); the first: {}",
-                    errors.len(),
-                    errors[0]
-                );
-            }
-            (capture, method)
-        }
-        Backend::Wgpu => wgpu::render(&args, &frame, &state, validation)?,
+}
+
+/// `render --backend reference`: traces the frame, writes it and says how it was traced.
+fn render_reference(args: &RenderArgs, frame: &FrameSpec, state: &FrameState) -> Result<()> {
+    let f = &args.frame;
+    let (width, height) = f.size;
+    if frame.choices.stage != Stage::Oblique {
+        bail!(
+            "the reference renders the finished technique, stage 4 (got --stage {})",
+            frame.choices.stage.number()
+        );
+    }
+    let started = std::time::Instant::now();
+    let scene = ReferenceScene::new(&frame.scene, &frame.assets, args.reference.reference_level)?;
+    let traced = scene.render(state, width, height, &args.reference.options())?;
+    write_png(&args.out, &traced.image)?;
+    println!(
+        "wrote {} (reference, {} spp, seed {}, teapot level {}, {} triangles, t = {}, {width}x{height}) in {:.1} s",
+        args.out.display(),
+        args.reference.spp,
+        args.reference.seed,
+        args.reference.reference_level,
+        scene.triangle_count(),
+        f.time,
+        started.elapsed().as_secs_f64(),
+    );
+    Ok(())
+}
+
+/// `render --backend vulkan`: the frame drawn offscreen and the clipping it used; any
+/// validation error fails the command.
+fn render_vulkan(
+    args: &RenderArgs,
+    frame: &FrameSpec,
+    state: &FrameState,
+) -> Result<(Capture, Option<ClipMethod>)> {
+    let f = &args.frame;
+    let (width, height) = f.size;
+    let ctx = context(&f.device)?;
+    let log = ctx.validation_log();
+    let settings = OffscreenSettings {
+        width,
+        height,
+        samples: f.msaa,
+        depth_format: depth_format(args.depth_format),
+        stencil_readback: false,
+        render: frame.render,
     };
-    write_png(&args.out, &capture.color)?;
+    let (capture, method) = {
+        let mut offscreen = OffscreenRenderer::new(ctx.clone(), settings, &frame.assets)?;
+        (offscreen.render_frame(state)?, offscreen.clip_method(state))
+    };
+    drop(ctx);
+    let errors = log.errors();
+    if !errors.is_empty() {
+        bail!(
+            "the validation layer reported {} error(s); the first: {}",
+            errors.len(),
+            errors[0]
+        );
+    }
+    Ok((capture, method))
+}
+
+/// What a rasterizer's `render` wrote: the file and frame, the clipping, the reflections per
+/// level of a recursive frame, and the triangles drawn.
+fn print_rendered(
+    args: &RenderArgs,
+    frame: &FrameSpec,
+    state: &FrameState,
+    capture: &Capture,
+    method: Option<ClipMethod>,
+) {
+    let f = &args.frame;
+    let (width, height) = f.size;
     println!(
         "wrote {} ({} backend, stage {}, t = {}, {width}x{height}, MSAA {})",
         args.out.display(),
@@ -157,7 +187,7 @@ pub(crate) fn render(args: RenderArgs) -> Result<()> {
         f.time,
         f.msaa,
     );
-    println!("{}", clip_line(&state, method));
+    println!("{}", clip_line(state, method));
     let stats = &capture.stats;
     if state.recursive() {
         println!("{}", reflections_line(stats, state.depth));
@@ -168,7 +198,6 @@ pub(crate) fn render(args: RenderArgs) -> Result<()> {
         stats.reflection.triangles,
         stats.main.triangles
     );
-    Ok(())
 }
 
 pub(crate) fn compare_backends(args: CompareArgs) -> Result<()> {
@@ -418,9 +447,43 @@ pub(crate) fn window(args: WindowArgs) -> Result<()> {
     if let Some(path) = &args.screenshot {
         check_png(path)?;
     }
+    let frame = args.frame.load()?;
+    let options = window_options(&args, frame);
+    let report = planar_reflector::window::run(options)?;
+    if let Some(first) = report.validation_errors.first() {
+        bail!(
+            "the validation layer reported {} error(s); the first: {first}",
+            report.validation_errors.len()
+        );
+    }
+    println!(
+        "window: {} frames, {} resize events, {} swapchain recreations{}",
+        report.frames,
+        report.resize_events,
+        report.swapchain_recreations,
+        report
+            .screenshot
+            .map(|p| format!(", screenshot {}", p.display()))
+            .unwrap_or_default()
+    );
+    if let (true, Some(view)) = (args.report_view, &report.view) {
+        println!("{view}");
+    }
+    if let Some(probe) = &report.upload_probe {
+        println!(
+            "panel texture uploads: frame time with an upload {}, without {}; the upload step itself {}",
+            median_and_max(&probe.with_upload_ms),
+            median_and_max(&probe.without_upload_ms),
+            median_and_max(&probe.upload_step_ms)
+        );
+    }
+    Ok(())
+}
+
+/// The window's options from its flags, drawing `frame` (the frame flags' spec).
+fn window_options(args: &WindowArgs, frame: FrameSpec) -> WindowOptions {
     let f = &args.frame;
-    let frame = f.load()?;
-    let options = WindowOptions {
+    WindowOptions {
         backend: match args.backend {
             WindowBackendArg::Vulkan => WindowBackend::Vulkan,
             WindowBackendArg::Wgpu => WindowBackend::Wgpu,
@@ -457,36 +520,7 @@ pub(crate) fn window(args: WindowArgs) -> Result<()> {
             }),
         memory_every: args.memory_every,
         upload_probe_every: args.upload_probe_every,
-    };
-    let report = planar_reflector::window::run(options)?;
-    if let Some(first) = report.validation_errors.first() {
-        bail!(
-            "the validation layer reported {} error(s); the first: {first}",
-            report.validation_errors.len()
-        );
     }
-    println!(
-        "window: {} frames, {} resize events, {} swapchain recreations{}",
-        report.frames,
-        report.resize_events,
-        report.swapchain_recreations,
-        report
-            .screenshot
-            .map(|p| format!(", screenshot {}", p.display()))
-            .unwrap_or_default()
-    );
-    if let (true, Some(view)) = (args.report_view, &report.view) {
-        println!("{view}");
-    }
-    if let Some(probe) = &report.upload_probe {
-        println!(
-            "panel texture uploads: frame time with an upload {}, without {}; the upload step itself {}",
-            median_and_max(&probe.with_upload_ms),
-            median_and_max(&probe.without_upload_ms),
-            median_and_max(&probe.upload_step_ms)
-        );
-    }
-    Ok(())
 }
 
 /// "median X ms, p95 Y ms, largest Z ms over N frames" of frame times in milliseconds.

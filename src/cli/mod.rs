@@ -4,6 +4,7 @@
 pub(crate) mod against_reference;
 pub(crate) mod args;
 pub(crate) mod commands;
+pub(crate) mod frame_load;
 pub(crate) mod parsers;
 pub(crate) mod precision;
 pub(crate) mod soak;

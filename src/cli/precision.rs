@@ -32,31 +32,18 @@ pub(crate) const PRECISION_CASES: [(&str, &str); 11] = [
     ("mirror tilted 15 degrees", "--time 1.2 --mirror-tilt 15"),
 ];
 
+/// The frame size every case is drawn at, which the heading names.
+const SIZE: (u32, u32) = (430, 270);
+
 pub(crate) fn precision_table(device: &DeviceArgs) -> Result<String> {
-    use planar_reflector::precision::depth_steps;
-    use std::fmt::Write as _;
-    let (width, height) = (430u32, 270u32);
     let ctx = context(device)?;
     let log = ctx.validation_log();
-    let mut table = String::new();
-    let _ = writeln!(
-        table,
-        "Depth precision at the reflected teapot (the mirror image of the lid's apex): the world distance one depth step spans \
-         along the view ray, with the ordinary projection P and the oblique P′, and the pixels where \
-         the oblique image differs from the clip-distance method's ({width}×{height}, MSAA 4, stage 4).\n\n\
-         Made by `reflector precision --out docs/precision.md` on {}.\n",
-        ctx.gpu.name
-    );
-    let _ = writeln!(
-        table,
-        "| case | `render` flags | auto method | ρ | D24 step, P | D24 step, P′ | D32F step, P | D32F step, P′ | differing px, D24 | differing px, D32F |\n\
-         | --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"
-    );
+    let mut table = table_heading(&ctx.gpu.name);
     let mut renderers = Vec::new();
     for format in [DepthFormat::D24S8, DepthFormat::D32S8] {
         let settings = OffscreenSettings {
-            width,
-            height,
+            width: SIZE.0,
+            height: SIZE.1,
             samples: 4,
             depth_format: Some(format),
             stencil_readback: false,
@@ -65,61 +52,8 @@ pub(crate) fn precision_table(device: &DeviceArgs) -> Result<String> {
         let assets = SceneAssets::load(&Scene::default())?;
         renderers.push(OffscreenRenderer::new(ctx.clone(), settings, &assets)?);
     }
-    let sci = |v: Option<f64>| v.map_or("n/a".to_string(), |v| format!("{v:.2e}"));
     for (name, flags) in PRECISION_CASES {
-        let argv = ["reflector", "render", "--out", "unused.png"]
-            .into_iter()
-            .chain(flags.split_whitespace());
-        let Some(Command::Render(args)) = Cli::try_parse_from(argv)?.command else {
-            unreachable!("the cases are render flags");
-        };
-        let f = &args.frame;
-        let frame = f.load()?;
-        let aspect = width as f32 / height as f32;
-        let state = FrameState::new(&frame.scene, Stage::Oblique, f.time, aspect);
-        let method = renderers[0].clip_method(&state);
-        let steps = depth_steps(&frame.scene, f.time, aspect);
-        let mut differing = Vec::new();
-        for renderer in &mut renderers {
-            if state.mirrored_oblique.is_none() || !state.mirror_in_front {
-                differing.push("n/a".to_string());
-                continue;
-            }
-            let oblique = renderer
-                .render_frame(
-                    &state
-                        .clone()
-                        .with_clip(ClipChoice::Forced(ClipMethod::Oblique)),
-                )?
-                .color;
-            let clipped = renderer
-                .render_frame(
-                    &state
-                        .clone()
-                        .with_clip(ClipChoice::Forced(ClipMethod::ClipDistance)),
-                )?
-                .color;
-            let n = oblique
-                .pixels()
-                .zip(clipped.pixels())
-                .filter(|(a, b)| a != b)
-                .count();
-            differing.push(n.to_string());
-        }
-        let _ = writeln!(
-            table,
-            "| {name} | `{flags}` | {} | {} | {} | {} | {} | {} | {} | {} |",
-            method.map_or("no reflection", ClipMethod::name),
-            state
-                .oblique_conditioning
-                .map_or("n/a".to_string(), |r| format!("{r:.3}")),
-            sci(Some(steps.ordinary_d24)),
-            sci(steps.oblique_d24),
-            sci(Some(steps.ordinary_d32f)),
-            sci(steps.oblique_d32f),
-            differing[0],
-            differing[1],
-        );
+        table += &case_row(&mut renderers, name, flags)?;
     }
     drop(renderers);
     drop(ctx);
@@ -127,4 +61,93 @@ pub(crate) fn precision_table(device: &DeviceArgs) -> Result<String> {
         bail!("the validation layer reported an error: {first}");
     }
     Ok(table)
+}
+
+/// What the table measures and on which device, then the Markdown table's header.
+fn table_heading(device_name: &str) -> String {
+    use std::fmt::Write as _;
+    let (width, height) = SIZE;
+    let mut table = String::new();
+    let _ = writeln!(
+        table,
+        "Depth precision at the reflected teapot (the mirror image of the lid's apex): the world distance one depth step spans \
+         along the view ray, with the ordinary projection P and the oblique P′, and the pixels where \
+         the oblique image differs from the clip-distance method's ({width}×{height}, MSAA 4, stage 4).\n\n\
+         Made by `reflector precision --out docs/precision.md` on {}.\n",
+        device_name
+    );
+    let _ = writeln!(
+        table,
+        "| case | `render` flags | auto method | ρ | D24 step, P | D24 step, P′ | D32F step, P | D32F step, P′ | differing px, D24 | differing px, D32F |\n\
+         | --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"
+    );
+    table
+}
+
+/// The table's line for the case `name` of these `render` flags: the auto method, the oblique
+/// matrix's conditioning, the depth steps and, per renderer, the pixels oblique clipping changes.
+fn case_row(renderers: &mut [OffscreenRenderer], name: &str, flags: &str) -> Result<String> {
+    use planar_reflector::precision::depth_steps;
+    use std::fmt::Write as _;
+    let sci = |v: Option<f64>| v.map_or("n/a".to_string(), |v| format!("{v:.2e}"));
+    let argv = ["reflector", "render", "--out", "unused.png"]
+        .into_iter()
+        .chain(flags.split_whitespace());
+    let Some(Command::Render(args)) = Cli::try_parse_from(argv)?.command else {
+        unreachable!("the cases are render flags");
+    };
+    let f = &args.frame;
+    let frame = f.load()?;
+    let aspect = SIZE.0 as f32 / SIZE.1 as f32;
+    let state = FrameState::new(&frame.scene, Stage::Oblique, f.time, aspect);
+    let method = renderers[0].clip_method(&state);
+    let steps = depth_steps(&frame.scene, f.time, aspect);
+    let mut differing = Vec::new();
+    for renderer in renderers.iter_mut() {
+        differing.push(differing_pixels(renderer, &state)?);
+    }
+    let mut row = String::new();
+    let _ = writeln!(
+        row,
+        "| {name} | `{flags}` | {} | {} | {} | {} | {} | {} | {} | {} |",
+        method.map_or("no reflection", ClipMethod::name),
+        state
+            .oblique_conditioning
+            .map_or("n/a".to_string(), |r| format!("{r:.3}")),
+        sci(Some(steps.ordinary_d24)),
+        sci(steps.oblique_d24),
+        sci(Some(steps.ordinary_d32f)),
+        sci(steps.oblique_d32f),
+        differing[0],
+        differing[1],
+    );
+    Ok(row)
+}
+
+/// The pixels where the oblique-clipped frame differs from the clip-distance one, or "n/a"
+/// where the frame has no oblique matrix or the mirror is behind the camera.
+fn differing_pixels(renderer: &mut OffscreenRenderer, state: &FrameState) -> Result<String> {
+    if state.mirrored_oblique.is_none() || !state.mirror_in_front {
+        return Ok("n/a".to_string());
+    }
+    let oblique = renderer
+        .render_frame(
+            &state
+                .clone()
+                .with_clip(ClipChoice::Forced(ClipMethod::Oblique)),
+        )?
+        .color;
+    let clipped = renderer
+        .render_frame(
+            &state
+                .clone()
+                .with_clip(ClipChoice::Forced(ClipMethod::ClipDistance)),
+        )?
+        .color;
+    let n = oblique
+        .pixels()
+        .zip(clipped.pixels())
+        .filter(|(a, b)| a != b)
+        .count();
+    Ok(n.to_string())
 }

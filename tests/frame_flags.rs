@@ -12,6 +12,13 @@ use std::sync::Arc;
 use crate::common;
 use crate::common::{run_reflector, scratch_path};
 use image::RgbaImage;
+use planar_reflector::backend::vulkan::vk::DepthFormat;
+use planar_reflector::bench::setting::{Backend, Hundredths, Level, Setting};
+use planar_reflector::bench::sweep::{self, References, SweepOptions};
+use planar_reflector::frame_spec::FrameSpec;
+use planar_reflector::plan::ReflectionMethod;
+use planar_reflector::scene::{ClipMethod, Scene};
+use planar_reflector::texture_filter::TextureFilter;
 
 const SIZE: &str = "96x60";
 
@@ -312,20 +319,48 @@ fn check_case(case: &Case) -> Vec<String> {
 /// rendered by the binary with `Setting::render_flags`.
 #[test]
 fn the_sweep_measures_what_render_draws() {
-    use planar_reflector::backend::vulkan::vk::DepthFormat;
-    use planar_reflector::bench::setting::{Backend, Hundredths, Level, Setting};
-    use planar_reflector::bench::sweep::{self, References, SweepOptions};
-    use planar_reflector::frame_spec::FrameSpec;
-    use planar_reflector::plan::ReflectionMethod;
-    use planar_reflector::scene::{ClipMethod, Scene};
-    use planar_reflector::texture_filter::TextureFilter;
+    let settings = one_setting_per_sweep_axis();
+    let options = SweepOptions {
+        frames: 1,
+        warmup: 0,
+        reference: planar_reflector::reference::ReferenceOptions { spp: 1, seed: 0 },
+        reference_level: 4,
+        ..SweepOptions::quick()
+    };
+    let scene = Scene::default();
+    let base = FrameSpec::new(scene.clone(), common::assets_of(&scene)).unwrap();
+    let measured: Vec<RgbaImage> = common::with_validated_context(|ctx: &Arc<_>| {
+        let mut references = References::new(&base, options.reference_level).unwrap();
+        settings
+            .iter()
+            .map(|s| {
+                sweep::measure_row(ctx, true, &options, &base, s, &mut references)
+                    .unwrap()
+                    .rendered
+                    .image
+            })
+            .collect()
+    });
+    for (setting, image) in settings.iter().zip(&measured) {
+        let drawn = drawn_by_render(setting, options.time);
+        assert!(
+            &drawn == image,
+            "{}: the sweep measures another frame than `render {}` draws",
+            setting.label(),
+            setting.render_flags().join(" ")
+        );
+    }
+}
 
+/// The settings the sweep test measures: the seed's at 96 × 60, and one changing each axis the
+/// sweep varies (backend, samples, level, depth format, clip, filter, method and its options).
+fn one_setting_per_sweep_axis() -> [Setting; 8] {
     let at = Setting {
         width: 96,
         height: 60,
         ..Setting::DEFAULT
     };
-    let settings = [
+    [
         at,
         Setting {
             backend: Backend::Wgpu,
@@ -361,47 +396,18 @@ fn the_sweep_measures_what_render_draws() {
             roughness: Hundredths(50),
             ..at
         },
-    ];
-    let options = SweepOptions {
-        frames: 1,
-        warmup: 0,
-        reference: planar_reflector::reference::ReferenceOptions { spp: 1, seed: 0 },
-        reference_level: 4,
-        ..SweepOptions::quick()
-    };
-    let scene = Scene::default();
-    let base = FrameSpec::new(scene.clone(), common::assets_of(&scene)).unwrap();
-    let measured: Vec<RgbaImage> = common::with_validated_context(|ctx: &Arc<_>| {
-        let mut references = References::new(&base, options.reference_level).unwrap();
-        settings
-            .iter()
-            .map(|s| {
-                sweep::measure_row(ctx, true, &options, &base, s, &mut references)
-                    .unwrap()
-                    .rendered
-                    .image
-            })
-            .collect()
-    });
-    for (setting, image) in settings.iter().zip(&measured) {
-        let out = scratch_path("frame-flags", &format!("sweep-{}.png", setting.label()));
-        let mut args = vec![
-            "render".to_string(),
-            "--time".into(),
-            options.time.to_string(),
-        ];
-        args.extend(setting.render_flags());
-        args.extend([
-            "--validation".into(),
-            "--out".into(),
-            out.display().to_string(),
-        ]);
-        let drawn = image_from(&args, &out);
-        assert!(
-            &drawn == image,
-            "{}: the sweep measures another frame than `render {}` draws",
-            setting.label(),
-            setting.render_flags().join(" ")
-        );
-    }
+    ]
+}
+
+/// The frame the binary's `render` draws at `time` with `setting`'s flags, validation on.
+fn drawn_by_render(setting: &Setting, time: f32) -> RgbaImage {
+    let out = scratch_path("frame-flags", &format!("sweep-{}.png", setting.label()));
+    let mut args = vec!["render".to_string(), "--time".into(), time.to_string()];
+    args.extend(setting.render_flags());
+    args.extend([
+        "--validation".into(),
+        "--out".into(),
+        out.display().to_string(),
+    ]);
+    image_from(&args, &out)
 }

@@ -8,16 +8,17 @@ use std::sync::Arc;
 
 use crate::common::*;
 use glam::{DVec2, DVec3, DVec4, Vec3};
-use planar_reflector::accuracy::PixelClass;
+use planar_reflector::accuracy::{ErrorFigures, PixelClass};
 use planar_reflector::assets::SceneAssets;
 use planar_reflector::backend::vulkan::offscreen::{OffscreenRenderer, OffscreenSettings};
+use planar_reflector::backend::vulkan::vk::Context;
 use planar_reflector::bench::measure;
 use planar_reflector::bench::setting::{AnyRenderer, Backend, Setting};
 use planar_reflector::frame::FrameState;
 use planar_reflector::frame_spec::FrameSpec;
 use planar_reflector::gpu_data::MeshVertex;
-use planar_reflector::plan::{state_of, PipelineId};
-use planar_reflector::reference::{ReferenceOptions, ReferenceScene};
+use planar_reflector::plan::{state_of, PipelineId, PipelineState};
+use planar_reflector::reference::{ReferenceImage, ReferenceOptions, ReferenceScene};
 use planar_reflector::render_options::RenderOptions;
 use planar_reflector::scene::{Material, MeshSource, Object, Scene, Stage};
 use planar_reflector::teapot::Mesh;
@@ -231,8 +232,45 @@ fn the_inside_of_an_open_surface_is_lit_facing_the_viewer_in_the_reflection_too(
         false,
     );
     let assets = assets_with(sphere(96, 192, |c| c.z < 0.0));
-    let frame = FrameState::new(&scene, Stage::Oblique, 0.5, W as f32 / H as f32);
-    let reference = ReferenceScene::new(&scene, &assets, 1)
+    let reference = bowl_reference(&scene, &assets);
+    with_validated_context(|ctx| {
+        let setting = Setting {
+            width: W,
+            height: H,
+            ..Setting::DEFAULT
+        };
+        let base = FrameSpec::new(scene.clone(), assets.clone()).unwrap();
+        let reflection = assert_two_sided_in_each_backend(ctx, &reference, &base, &setting);
+
+        let mut broken = AnyRenderer::from_vulkan(
+            OffscreenRenderer::with_overrides(
+                Arc::clone(ctx),
+                OffscreenSettings {
+                    width: W,
+                    height: H,
+                    ..OffscreenSettings::default()
+                },
+                &assets,
+                &mirrored_front_faces_counter_clockwise(),
+            )
+            .unwrap(),
+            (W, H),
+        );
+        let bad = error_of(ctx, &reference, &base, &mut broken, &setting);
+        println!("mirrored front faces counter-clockwise: {bad:?}");
+        assert!(
+            bad.flip_by_class[1] > 3.0 * reflection.max(0.01),
+            "the broken reflection's mean FLIP {} against {reflection}",
+            bad.flip_by_class[1]
+        );
+    });
+}
+
+/// The reference renderer's image of the bowl scene, checked to hold enough object and
+/// reflection pixels for the per-class means compared against it to say something.
+fn bowl_reference(scene: &Scene, assets: &SceneAssets) -> ReferenceImage {
+    let frame = FrameState::new(scene, Stage::Oblique, 0.5, W as f32 / H as f32);
+    let reference = ReferenceScene::new(scene, assets, 1)
         .unwrap()
         .render(&frame, W, H, &ReferenceOptions { spp: 64, seed: 0 })
         .unwrap();
@@ -251,79 +289,74 @@ fn the_inside_of_an_open_surface_is_lit_facing_the_viewer_in_the_reflection_too(
         objects > 3_000 && reflections > 1_500,
         "{objects} object and {reflections} reflection pixels"
     );
-    with_validated_context(|ctx| {
-        let setting = Setting {
-            width: W,
-            height: H,
-            ..Setting::DEFAULT
-        };
-        let base = FrameSpec::new(scene.clone(), assets.clone()).unwrap();
-        let error_of = |renderer: &mut AnyRenderer, setting: &Setting| {
-            let spec = setting.spec(&base);
-            let rendered =
-                measure::render_with_coverage(ctx, true, renderer, setting, &spec, 0.5).unwrap();
-            measure::error_against(&reference, &rendered)
-        };
-        let mut reflection = 0.0f32;
-        for backend in Backend::ALL {
-            let setting = Setting {
-                backend,
-                depth_format: setting.depth_format.filter(|_| backend == Backend::Vulkan),
-                ..setting
-            };
-            let mut renderer = AnyRenderer::new(ctx, true, &setting, &setting.spec(&base)).unwrap();
-            let good = error_of(&mut renderer, &setting);
-            drop(renderer);
-            let name = backend.name();
-            println!("two-sided, {name}: {good:?}");
-            let [object, reflected, _, _] = good.flip_by_class;
-            assert!(object < 0.02, "{name}: object mean FLIP {object}");
-            // 0.0095 on lavapipe, 0.034 on NVIDIA's driver (an H100), whose blend keeps the
-            // ground alpha's exact half where lavapipe's rounds it to 128/255, so half the
-            // reflection's pixels land a level apart from lavapipe's; the broken state below is
-            // at 0.81.
-            assert!(reflected < 0.05, "{name}: reflection mean FLIP {reflected}");
-            assert!(
-                good.share_over_half < 0.003,
-                "{name}: {}",
-                good.share_over_half
-            );
-            reflection = reflection.max(reflected);
-        }
+    reference
+}
 
-        let overrides: Vec<_> = [
-            PipelineId::Reflected,
-            PipelineId::ReflectedMasked,
-            PipelineId::ReflectedClipDistance,
-            PipelineId::ReflectedDiscard,
-        ]
-        .into_iter()
-        .map(|id| {
-            let mut state = state_of(id);
-            state.mirrored = false;
-            (id, state)
-        })
-        .collect();
-        let mut broken = AnyRenderer::from_vulkan(
-            OffscreenRenderer::with_overrides(
-                Arc::clone(ctx),
-                OffscreenSettings {
-                    width: W,
-                    height: H,
-                    ..OffscreenSettings::default()
-                },
-                &assets,
-                &overrides,
-            )
-            .unwrap(),
-            (W, H),
-        );
-        let bad = error_of(&mut broken, &setting);
-        println!("mirrored front faces counter-clockwise: {bad:?}");
+/// Renders the bowl in each backend and asserts that the object and its reflection match the
+/// reference; returns the worst reflection mean FLIP, which the broken state must exceed.
+fn assert_two_sided_in_each_backend(
+    ctx: &Arc<Context>,
+    reference: &ReferenceImage,
+    base: &FrameSpec,
+    setting: &Setting,
+) -> f32 {
+    let mut reflection = 0.0f32;
+    for backend in Backend::ALL {
+        let setting = Setting {
+            backend,
+            depth_format: setting.depth_format.filter(|_| backend == Backend::Vulkan),
+            ..*setting
+        };
+        let mut renderer = AnyRenderer::new(ctx, true, &setting, &setting.spec(base)).unwrap();
+        let good = error_of(ctx, reference, base, &mut renderer, &setting);
+        drop(renderer);
+        let name = backend.name();
+        println!("two-sided, {name}: {good:?}");
+        let [object, reflected, _, _] = good.flip_by_class;
+        assert!(object < 0.02, "{name}: object mean FLIP {object}");
+        // 0.0095 on lavapipe, 0.034 on NVIDIA's driver (an H100), whose blend keeps the
+        // ground alpha's exact half where lavapipe's rounds it to 128/255, so half the
+        // reflection's pixels land a level apart from lavapipe's; the broken state below is
+        // at 0.81.
+        assert!(reflected < 0.05, "{name}: reflection mean FLIP {reflected}");
         assert!(
-            bad.flip_by_class[1] > 3.0 * reflection.max(0.01),
-            "the broken reflection's mean FLIP {} against {reflection}",
-            bad.flip_by_class[1]
+            good.share_over_half < 0.003,
+            "{name}: {}",
+            good.share_over_half
         );
-    });
+        reflection = reflection.max(reflected);
+    }
+    reflection
+}
+
+/// The error figures of `renderer`'s frame of `base` at t = 0.5 (with its coverage, so that
+/// they come per pixel class) against `reference`.
+fn error_of(
+    ctx: &Arc<Context>,
+    reference: &ReferenceImage,
+    base: &FrameSpec,
+    renderer: &mut AnyRenderer,
+    setting: &Setting,
+) -> ErrorFigures {
+    let spec = setting.spec(base);
+    let rendered = measure::render_with_coverage(ctx, true, renderer, setting, &spec, 0.5).unwrap();
+    measure::error_against(reference, &rendered)
+}
+
+/// The mirrored pipelines with their front faces left counter-clockwise: the broken state,
+/// which shades the reflection's inside with the outward normal.
+fn mirrored_front_faces_counter_clockwise() -> Vec<(PipelineId, PipelineState)> {
+    [
+        PipelineId::Reflected,
+        PipelineId::ReflectedMasked,
+        PipelineId::ReflectedClipDistance,
+        PipelineId::ReflectedDiscard,
+    ]
+    .into_iter()
+    .map(|id| {
+        let mut state = state_of(id);
+        state.mirrored = false;
+        (id, state)
+    })
+    .collect()
 }

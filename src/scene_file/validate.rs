@@ -7,8 +7,8 @@ use toml::Spanned;
 
 use super::location::{first_given, At, Checker, Table};
 use super::schema::{
-    CameraFile, Field, LightFile, MaterialFile, MeshFile, MirrorFile, ObjectFile, ReflectorFile,
-    SceneFile,
+    CameraFile, Field, JumpFile, LightFile, MaterialFile, MeshFile, MirrorFile, ObjectFile,
+    ReflectorFile, Scale, SceneFile,
 };
 use super::TEAPOT;
 use crate::scene::{
@@ -25,6 +25,9 @@ struct Surface<'a> {
 }
 use crate::Result;
 
+/// A checked mirror's quad and its texture's path (`None`: the project's texture).
+type TexturedMirror = (Reflector, Option<std::path::PathBuf>);
+
 impl Checker<'_> {
     pub(super) fn scene(&self, file: SceneFile) -> Result<Scene> {
         let seed = Scene::default();
@@ -34,11 +37,30 @@ impl Checker<'_> {
             .value;
         let camera = self.camera(file.camera.as_ref(), &seed.camera)?;
         let light = self.light(file.light.as_ref(), &seed.light)?;
+        let ((reflector, ground_texture), more_mirrors) = self.mirrors(&file, &seed.reflector)?;
+        let declared = self.meshes(file.meshes.as_ref())?;
+        let objects = file.object.unwrap_or_default();
+        let (meshes, objects) = self.objects(&objects, &declared)?;
+        Ok(Scene {
+            camera,
+            light,
+            reflector,
+            ground_texture,
+            more_mirrors,
+            meshes,
+            objects,
+            clear_color,
+        })
+    }
+
+    /// The scene's mirrors, checked: the first (the ground, with its texture) and the rest,
+    /// refusing a file that gives none or more than [`MAX_MIRRORS`].
+    fn mirrors(&self, file: &SceneFile, seed: &Reflector) -> Result<(TexturedMirror, Vec<Mirror>)> {
         // The mirrors: `[reflector]` (the seed's floor where it is left out) and then every
         // `[[mirror]]`; a file of `[[mirror]]`s alone has no floor.
         let mut mirrors = Vec::new();
         if file.reflector.is_some() || file.mirror.is_none() {
-            mirrors.push(self.reflector(file.reflector.as_ref(), &seed.reflector)?);
+            mirrors.push(self.reflector(file.reflector.as_ref(), seed)?);
         }
         for (i, mirror) in file.mirror.iter().flatten().enumerate() {
             mirrors.push(self.mirror(i, mirror)?);
@@ -59,13 +81,21 @@ impl Checker<'_> {
             ));
         }
         let mut mirrors = mirrors.into_iter();
-        let (reflector, ground_texture) = mirrors.next().expect("refused above when empty");
+        let ground = mirrors.next().expect("refused above when empty");
         let more_mirrors = mirrors
             .map(|(reflector, texture)| Mirror { reflector, texture })
             .collect();
-        let declared = self.meshes(file.meshes.as_ref())?;
+        Ok((ground, more_mirrors))
+    }
 
-        let objects = file.object.unwrap_or_default();
+    /// The `[[object]]`s, checked, and the meshes they use, each once, in the order objects
+    /// first name them (each object's `mesh` is an index into that list); at most
+    /// [`MAX_TEAPOTS`] objects.
+    fn objects(
+        &self,
+        objects: &[Spanned<ObjectFile>],
+        declared: &BTreeMap<String, MeshSource>,
+    ) -> Result<(Vec<MeshSource>, Vec<Object>)> {
         if let Some(first_too_many) = objects.get(MAX_TEAPOTS) {
             return Err(self.error(
                 Some(first_too_many.span()),
@@ -85,45 +115,45 @@ impl Checker<'_> {
             let mesh = match mesh_index.get(name) {
                 Some(&index) => index,
                 None => {
-                    let source = match declared.get(name) {
-                        Some(source) => source.clone(),
-                        None if name == TEAPOT => MeshSource::Teapot,
-                        None => {
-                            let mut names: Vec<&str> =
-                                declared.keys().map(String::as_str).collect();
-                            if !declared.contains_key(TEAPOT) {
-                                names.push(TEAPOT);
-                            }
-                            names.sort_unstable();
-                            let list: Vec<String> =
-                                names.iter().map(|name| format!("`{name}`")).collect();
-                            return Err(self.error(
-                                fields.mesh.as_ref().map(Spanned::span),
-                                format!(
-                                    "object {}: mesh `{name}` is not defined; defined meshes: {}",
-                                    i + 1,
-                                    list.join(", ")
-                                ),
-                            ));
-                        }
-                    };
-                    meshes.push(source);
+                    meshes.push(self.mesh_source(i, fields, name, declared)?);
                     mesh_index.insert(name, meshes.len() - 1);
                     meshes.len() - 1
                 }
             };
             scene_objects.push(self.object(&table, fields, mesh)?);
         }
-        Ok(Scene {
-            camera,
-            light,
-            reflector,
-            ground_texture,
-            more_mirrors,
-            meshes,
-            objects: scene_objects,
-            clear_color,
-        })
+        Ok((meshes, scene_objects))
+    }
+
+    /// The mesh that object `index` names `name`: a `[meshes]` entry, or else the built-in
+    /// teapot; any other name is refused with the list of the names that are defined.
+    fn mesh_source(
+        &self,
+        index: usize,
+        fields: &ObjectFile,
+        name: &str,
+        declared: &BTreeMap<String, MeshSource>,
+    ) -> Result<MeshSource> {
+        match declared.get(name) {
+            Some(source) => Ok(source.clone()),
+            None if name == TEAPOT => Ok(MeshSource::Teapot),
+            None => {
+                let mut names: Vec<&str> = declared.keys().map(String::as_str).collect();
+                if !declared.contains_key(TEAPOT) {
+                    names.push(TEAPOT);
+                }
+                names.sort_unstable();
+                let list: Vec<String> = names.iter().map(|name| format!("`{name}`")).collect();
+                Err(self.error(
+                    fields.mesh.as_ref().map(Spanned::span),
+                    format!(
+                        "object {}: mesh `{name}` is not defined; defined meshes: {}",
+                        index + 1,
+                        list.join(", ")
+                    ),
+                ))
+            }
+        }
     }
 
     fn camera(&self, file: Option<&Spanned<CameraFile>>, seed: &Camera) -> Result<Camera> {
@@ -212,7 +242,7 @@ impl Checker<'_> {
         &self,
         file: Option<&Spanned<ReflectorFile>>,
         seed: &Reflector,
-    ) -> Result<(Reflector, Option<std::path::PathBuf>)> {
+    ) -> Result<TexturedMirror> {
         let table = self.table("reflector.", file);
         let default = ReflectorFile::default();
         let fields = file.map_or(&default, Spanned::get_ref);
@@ -266,11 +296,7 @@ impl Checker<'_> {
     /// (`Reflector::placed`), or a parallelogram given as the reflector's is (`origin`,
     /// `u_edge`, `v_edge`, all three, which is how scenes are written out), with the reflector's
     /// surface fields.
-    fn mirror(
-        &self,
-        index: usize,
-        file: &Spanned<MirrorFile>,
-    ) -> Result<(Reflector, Option<std::path::PathBuf>)> {
+    fn mirror(&self, index: usize, file: &Spanned<MirrorFile>) -> Result<TexturedMirror> {
         let table = self.table(format!("mirror {}: ", index + 1), Some(file));
         let fields = file.get_ref();
         let surface = Surface {
@@ -316,12 +342,7 @@ impl Checker<'_> {
     }
 
     /// A mirror's alpha, Fresnel weighting, roughness and texture, checked, on `placed`.
-    fn surface(
-        &self,
-        table: &Table,
-        placed: Reflector,
-        fields: Surface,
-    ) -> Result<(Reflector, Option<std::path::PathBuf>)> {
+    fn surface(&self, table: &Table, placed: Reflector, fields: Surface) -> Result<TexturedMirror> {
         let alpha = table.number(fields.alpha, "alpha", placed.alpha)?;
         let roughness = table.number(fields.roughness, "roughness", placed.roughness)?;
         if !(0.0..=1.0).contains(&alpha.value) {
@@ -396,41 +417,42 @@ impl Checker<'_> {
         let seed = Object::seed_teapot();
         let position = table.position(&fields.position, "position", glam::DVec3::ZERO)?;
         let rotation = table.vec3(&fields.rotation_degrees, "rotation_degrees", Vec3::ZERO)?;
-        let scale = match &fields.scale {
-            None => At {
-                value: seed.scale.to_array(),
-                span: table.span.clone(),
-                given: false,
-            },
-            Some(scale) => table.check_finite("scale", scale.get_ref().0, Some(scale.span()))?,
+        let scale = object_scale(table, &fields.scale, seed.scale)?;
+        let material = self.material(table, fields.material.as_ref(), &seed.material)?;
+        let jump = match &fields.jump {
+            None => None,
+            Some(jump) => Some(self.jump(table, jump)?),
         };
-        if scale.value.contains(&0.0) {
-            return Err(table.error(
-                &scale,
-                format!(
-                    "{}scale must have no zero component, got {:?}",
-                    table.prefix, scale.value
-                ),
-            ));
-        }
+        Ok(Object {
+            mesh,
+            position: position.value,
+            rotation_degrees: rotation.value,
+            scale,
+            material,
+            jump,
+        })
+    }
 
+    /// An object's `material` table, checked: a colour and `kd`, `ks` ≥ 0 and a shininess ≥ 1,
+    /// each term the seed's where absent; errors name `<object>material.<term>`.
+    fn material(
+        &self,
+        table: &Table,
+        file: Option<&Spanned<MaterialFile>>,
+        seed: &Material,
+    ) -> Result<Material> {
         let material_table = Table {
             checker: self,
             prefix: format!("{}material.", table.prefix),
-            span: fields
-                .material
-                .as_ref()
-                .map(Spanned::span)
-                .or_else(|| table.span.clone()),
+            span: file.map(Spanned::span).or_else(|| table.span.clone()),
         };
         let default = MaterialFile::default();
-        let material = fields.material.as_ref().map_or(&default, Spanned::get_ref);
+        let material = file.map_or(&default, Spanned::get_ref);
         let base_color =
-            material_table.vec3(&material.base_color, "base_color", seed.material.base_color)?;
-        let kd = material_table.number(&material.kd, "kd", seed.material.kd)?;
-        let ks = material_table.number(&material.ks, "ks", seed.material.ks)?;
-        let shininess =
-            material_table.number(&material.shininess, "shininess", seed.material.shininess)?;
+            material_table.vec3(&material.base_color, "base_color", seed.base_color)?;
+        let kd = material_table.number(&material.kd, "kd", seed.kd)?;
+        let ks = material_table.number(&material.ks, "ks", seed.ks)?;
+        let shininess = material_table.number(&material.shininess, "shininess", seed.shininess)?;
         if base_color.value.min_element() < 0.0 {
             return Err(material_table.error(
                 &base_color,
@@ -461,43 +483,56 @@ impl Checker<'_> {
                 ),
             ));
         }
-
-        let jump = match &fields.jump {
-            None => None,
-            Some(jump) => {
-                let jump_table = self.table(format!("{}jump.", table.prefix), Some(jump));
-                let fields = jump.get_ref();
-                let seed = Jump::SEED;
-                Some(Jump {
-                    base_y: jump_table
-                        .number(&fields.base_y, "base_y", seed.base_y)?
-                        .value,
-                    amplitude: jump_table
-                        .number(&fields.amplitude, "amplitude", seed.amplitude)?
-                        .value,
-                    phase: jump_table.number(&fields.phase, "phase", seed.phase)?.value,
-                    enabled: fields
-                        .enabled
-                        .as_ref()
-                        .map_or(seed.enabled, |enabled| *enabled.get_ref()),
-                })
-            }
-        };
-
-        Ok(Object {
-            mesh,
-            position: position.value,
-            rotation_degrees: rotation.value,
-            scale: Vec3::from_array(scale.value),
-            material: Material {
-                base_color: base_color.value,
-                kd: kd.value,
-                ks: ks.value,
-                shininess: shininess.value,
-            },
-            jump,
+        Ok(Material {
+            base_color: base_color.value,
+            kd: kd.value,
+            ks: ks.value,
+            shininess: shininess.value,
         })
     }
+
+    /// An object's `jump` table: each term the seed jump's ([`Jump::SEED`]) where absent.
+    fn jump(&self, table: &Table, jump: &Spanned<JumpFile>) -> Result<Jump> {
+        let jump_table = self.table(format!("{}jump.", table.prefix), Some(jump));
+        let fields = jump.get_ref();
+        let seed = Jump::SEED;
+        Ok(Jump {
+            base_y: jump_table
+                .number(&fields.base_y, "base_y", seed.base_y)?
+                .value,
+            amplitude: jump_table
+                .number(&fields.amplitude, "amplitude", seed.amplitude)?
+                .value,
+            phase: jump_table.number(&fields.phase, "phase", seed.phase)?.value,
+            enabled: fields
+                .enabled
+                .as_ref()
+                .map_or(seed.enabled, |enabled| *enabled.get_ref()),
+        })
+    }
+}
+
+/// An object's `scale` (one number or three; the seed teapot's where absent), refused where a
+/// component is zero, which would flatten the mesh.
+fn object_scale(table: &Table, field: &Field<Scale>, seed: Vec3) -> Result<Vec3> {
+    let scale = match field {
+        None => At {
+            value: seed.to_array(),
+            span: table.span.clone(),
+            given: false,
+        },
+        Some(scale) => table.check_finite("scale", scale.get_ref().0, Some(scale.span()))?,
+    };
+    if scale.value.contains(&0.0) {
+        return Err(table.error(
+            &scale,
+            format!(
+                "{}scale must have no zero component, got {:?}",
+                table.prefix, scale.value
+            ),
+        ));
+    }
+    Ok(Vec3::from_array(scale.value))
 }
 
 /// Whether two non-zero vectors are parallel, to a relative tolerance: `|a × b| ≤ 10⁻⁶·|a|·|b|`

@@ -1,11 +1,12 @@
 //! [`to_toml`]: a scene written out as a scene file, every field included.
 
 use std::collections::BTreeSet;
+use std::path::PathBuf;
 
 use glam::Vec3;
 
 use super::TEAPOT;
-use crate::scene::{MeshSource, Scene};
+use crate::scene::{Camera, MeshSource, Object, PointLight, Reflector, Scene};
 
 /// Writes `scene` as a scene file that [`load`] reads back to an equal scene, given that every
 /// mesh is used, in the order objects first name it (as in every loaded scene and in
@@ -16,48 +17,83 @@ use crate::scene::{MeshSource, Scene};
 /// [`load`]: super::load
 pub fn to_toml(scene: &Scene) -> String {
     let mut out = String::new();
-    let mut line = |text: String| {
-        out.push_str(&text);
-        out.push('\n');
-    };
-    line(format!("clear_color = {}", numbers(&scene.clear_color)));
-
-    let camera = &scene.camera;
-    line(String::new());
-    line("[camera]".into());
-    line(format!("eye = {}", position(camera.eye)));
-    line(format!("look_at = {}", position(camera.look_at)));
-    line(format!("up = {}", vec3(camera.up)));
-    line(format!("fov_y_degrees = {}", number(camera.fov_y_degrees)));
-    line(format!("near = {}", number(camera.near)));
-    line(format!("far = {}", number(camera.far)));
-
-    let light = &scene.light;
-    line(String::new());
-    line("[light]".into());
-    line(format!("position = {}", position(light.position)));
-    line(format!("emitted = {}", number(light.emitted)));
-    line(format!("ambient = {}", number(light.ambient)));
-
+    line(
+        &mut out,
+        format!("clear_color = {}", numbers(&scene.clear_color)),
+    );
+    write_camera(&mut out, &scene.camera);
+    write_light(&mut out, &scene.light);
     for (i, (reflector, texture)) in scene.mirrors().enumerate() {
-        line(String::new());
-        line(if i == 0 { "[reflector]" } else { "[[mirror]]" }.into());
-        line(format!("origin = {}", position(reflector.origin)));
-        line(format!("u_edge = {}", vec3(reflector.u_edge)));
-        line(format!("v_edge = {}", vec3(reflector.v_edge)));
-        line(format!("alpha = {}", number(reflector.alpha)));
-        if reflector.fresnel {
-            line("fresnel = true".into());
-        }
-        if reflector.roughness > 0.0 {
-            line(format!("roughness = {}", number(reflector.roughness)));
-        }
-        if let Some(texture) = texture {
-            line(format!("texture = {}", string(&texture.to_string_lossy())));
-        }
+        let header = if i == 0 { "[reflector]" } else { "[[mirror]]" };
+        write_mirror(&mut out, header, reflector, texture);
     }
-
     let names = mesh_names(scene);
+    write_meshes(&mut out, scene, &names);
+    for object in &scene.objects {
+        write_object(&mut out, object, &names);
+    }
+    out
+}
+
+/// Appends one line of the file, with its newline.
+fn line(out: &mut String, text: impl AsRef<str>) {
+    out.push_str(text.as_ref());
+    out.push('\n');
+}
+
+/// Appends a blank line and a table's header: each table of the file is set apart this way.
+fn table_header(out: &mut String, header: &str) {
+    line(out, "");
+    line(out, header);
+}
+
+/// Appends the `[camera]` table.
+fn write_camera(out: &mut String, camera: &Camera) {
+    table_header(out, "[camera]");
+    line(out, format!("eye = {}", position(camera.eye)));
+    line(out, format!("look_at = {}", position(camera.look_at)));
+    line(out, format!("up = {}", vec3(camera.up)));
+    line(
+        out,
+        format!("fov_y_degrees = {}", number(camera.fov_y_degrees)),
+    );
+    line(out, format!("near = {}", number(camera.near)));
+    line(out, format!("far = {}", number(camera.far)));
+}
+
+/// Appends the `[light]` table.
+fn write_light(out: &mut String, light: &PointLight) {
+    table_header(out, "[light]");
+    line(out, format!("position = {}", position(light.position)));
+    line(out, format!("emitted = {}", number(light.emitted)));
+    line(out, format!("ambient = {}", number(light.ambient)));
+}
+
+/// Appends one mirror under `header` (`[reflector]` for the first, `[[mirror]]` for the rest);
+/// `fresnel`, `roughness` and `texture` are written only where they differ from the default.
+fn write_mirror(out: &mut String, header: &str, reflector: &Reflector, texture: Option<&PathBuf>) {
+    table_header(out, header);
+    line(out, format!("origin = {}", position(reflector.origin)));
+    line(out, format!("u_edge = {}", vec3(reflector.u_edge)));
+    line(out, format!("v_edge = {}", vec3(reflector.v_edge)));
+    line(out, format!("alpha = {}", number(reflector.alpha)));
+    if reflector.fresnel {
+        line(out, "fresnel = true");
+    }
+    if reflector.roughness > 0.0 {
+        line(out, format!("roughness = {}", number(reflector.roughness)));
+    }
+    if let Some(texture) = texture {
+        line(
+            out,
+            format!("texture = {}", string(&texture.to_string_lossy())),
+        );
+    }
+}
+
+/// Appends the `[meshes]` table, declaring each used file mesh under its name from
+/// [`mesh_names`]; nothing when only the built-in teapot is used.
+fn write_meshes(out: &mut String, scene: &Scene, names: &[(usize, String)]) {
     let declared: Vec<String> = names
         .iter()
         .filter_map(|(index, name)| match scene.meshes.get(*index) {
@@ -73,49 +109,57 @@ pub fn to_toml(scene: &Scene) -> String {
         })
         .collect();
     if !declared.is_empty() {
-        line(String::new());
-        line("[meshes]".into());
-        declared.into_iter().for_each(&mut line);
+        table_header(out, "[meshes]");
+        declared.into_iter().for_each(|text| line(out, text));
     }
+}
 
-    for object in &scene.objects {
-        // An index past the mesh list has no name; one the loader refuses says what went wrong.
-        let mesh = names
-            .iter()
-            .find(|(index, _)| *index == object.mesh)
-            .map_or_else(
-                || format!("undefined_mesh_{}", object.mesh),
-                |(_, n)| n.clone(),
-            );
-        let scale = object.scale;
-        let uniform =
-            scale.x.to_bits() == scale.y.to_bits() && scale.x.to_bits() == scale.z.to_bits();
-        let material = &object.material;
-        line(String::new());
-        line("[[object]]".into());
-        line(format!("mesh = {}", string(&mesh)));
-        line(format!("position = {}", position(object.position)));
-        line(format!(
-            "rotation_degrees = {}",
-            vec3(object.rotation_degrees)
-        ));
-        line(format!(
+/// Appends one `[[object]]` table, naming its mesh by `names`; the scale is one number when
+/// its three components are bit-for-bit equal.
+fn write_object(out: &mut String, object: &Object, names: &[(usize, String)]) {
+    // An index past the mesh list has no name; one the loader refuses says what went wrong.
+    let mesh = names
+        .iter()
+        .find(|(index, _)| *index == object.mesh)
+        .map_or_else(
+            || format!("undefined_mesh_{}", object.mesh),
+            |(_, n)| n.clone(),
+        );
+    let scale = object.scale;
+    let uniform = scale.x.to_bits() == scale.y.to_bits() && scale.x.to_bits() == scale.z.to_bits();
+    let material = &object.material;
+    table_header(out, "[[object]]");
+    line(out, format!("mesh = {}", string(&mesh)));
+    line(out, format!("position = {}", position(object.position)));
+    line(
+        out,
+        format!("rotation_degrees = {}", vec3(object.rotation_degrees)),
+    );
+    line(
+        out,
+        format!(
             "scale = {}",
             if uniform {
                 number(scale.x)
             } else {
                 vec3(scale)
             }
-        ));
-        line(format!(
+        ),
+    );
+    line(
+        out,
+        format!(
             "material = {{ base_color = {}, kd = {}, ks = {}, shininess = {} }}",
             vec3(material.base_color),
             number(material.kd),
             number(material.ks),
             number(material.shininess)
-        ));
-        if let Some(jump) = &object.jump {
-            line(format!(
+        ),
+    );
+    if let Some(jump) = &object.jump {
+        line(
+            out,
+            format!(
                 "jump = {{ base_y = {}, amplitude = {}, phase = {}{} }}",
                 number(jump.base_y),
                 number(jump.amplitude),
@@ -125,10 +169,9 @@ pub fn to_toml(scene: &Scene) -> String {
                 } else {
                     ", enabled = false"
                 }
-            ));
-        }
+            ),
+        );
     }
-    out
 }
 
 /// The name `to_toml` gives each used mesh, as (index into `Scene::meshes`, name) in the order

@@ -55,8 +55,8 @@ fn an_undefined_mesh_is_refused_naming_it_and_the_defined_ones() {
 }
 
 #[test]
-fn each_check_refuses_naming_its_field() {
-    let cases = [
+fn each_camera_check_refuses_naming_its_field() {
+    refuses_each(&[
         ("[camera]\nnear = 0.0\n", 2, "camera.near must be > 0"),
         (
             "[camera]\nnear = 60.0\n",
@@ -99,6 +99,17 @@ fn each_check_refuses_naming_its_field() {
             "camera.eye must be finite",
         ),
         (
+            "[camera]\neye = [-1e308, 0.0, 0.0]\nlook_at = [1e308, 0.0, 0.0]\n",
+            2,
+            "camera.eye must lie within 1e9 of the origin",
+        ),
+    ]);
+}
+
+#[test]
+fn a_light_or_clear_colour_that_is_not_finite_is_refused_naming_its_field() {
+    refuses_each(&[
+        (
             "[light]\nemitted = inf\n",
             2,
             "light.emitted must be finite",
@@ -109,20 +120,16 @@ fn each_check_refuses_naming_its_field() {
             "light.ambient must be finite",
         ),
         (
-            "[camera]\neye = [-1e308, 0.0, 0.0]\nlook_at = [1e308, 0.0, 0.0]\n",
-            2,
-            "camera.eye must lie within 1e9 of the origin",
-        ),
-        (
-            "[[object]]\nposition = [0.0, 2e9, 0.0]\n",
-            2,
-            "object 1: position must lie within 1e9 of the origin",
-        ),
-        (
             "clear_color = [0.0, 0.0, 0.0, -inf]\n",
             1,
             "clear_color must be finite",
         ),
+    ]);
+}
+
+#[test]
+fn each_reflector_check_refuses_naming_its_field() {
+    refuses_each(&[
         (
             "[reflector]\nu_edge = [0.0, 0.0, 0.0]\n",
             2,
@@ -148,6 +155,12 @@ fn each_check_refuses_naming_its_field() {
             2,
             "reflector.texture: no such texture file scenes/missing.png",
         ),
+    ]);
+}
+
+#[test]
+fn each_mirror_check_refuses_naming_its_field() {
+    refuses_each(&[
         (
             "[[mirror]]\nsize = [1.0, 0.0]\n",
             2,
@@ -177,6 +190,17 @@ fn each_check_refuses_naming_its_field() {
             "[[mirror]]\norigin = [0.0, 0.0, 0.0]\nu_edge = [1.0, 0.0, 0.0]\nv_edge = [2.0, 0.0, 0.0]\n",
             4,
             "mirror 1: v_edge is parallel to mirror 1: u_edge",
+        ),
+    ]);
+}
+
+#[test]
+fn each_object_check_refuses_naming_its_field() {
+    refuses_each(&[
+        (
+            "[[object]]\nposition = [0.0, 2e9, 0.0]\n",
+            2,
+            "object 1: position must lie within 1e9 of the origin",
         ),
         (
             "[[object]]\nscale = 0\n",
@@ -224,13 +248,22 @@ fn each_check_refuses_naming_its_field() {
             2,
             "object 1: jump.amplitude must be finite",
         ),
-        (
-            "[meshes]\nbox = \"missing.obj\"\n",
-            2,
-            "meshes.box: no such mesh file scenes/missing.obj",
-        ),
-    ];
-    for (text, line, expected) in cases {
+    ]);
+}
+
+#[test]
+fn a_missing_mesh_file_is_refused_naming_it() {
+    refuses_each(&[(
+        "[meshes]\nbox = \"missing.obj\"\n",
+        2,
+        "meshes.box: no such mesh file scenes/missing.obj",
+    )]);
+}
+
+/// Asserts that each `(text, line, expected)` is refused with an error at `line` of the file
+/// whose message contains `expected`: each check names its field and points at its value.
+fn refuses_each(cases: &[(&str, usize, &str)]) {
+    for &(text, line, expected) in cases {
         let message = refusal(text);
         let at = format!("scenes/x.toml:{line}:");
         assert!(

@@ -288,6 +288,17 @@ impl App {
         (primitives, full_output.pixels_per_point)
     }
 
+    /// Counts a drawn frame: a presented one's bookkeeping, or a recreated swapchain.
+    fn count(&mut self, outcome: FrameOutcome, frame: FrameFacts) -> Result<()> {
+        match outcome {
+            FrameOutcome::Presented(presented) => self.presented(presented, frame),
+            FrameOutcome::Recreated => {
+                self.report.swapchain_recreations += 1;
+                Ok(())
+            }
+        }
+    }
+
     /// The panel's line for stage 4's clip method `method`, logged when it changes.
     fn clip_method_line(&mut self, method: Option<ClipMethod>) -> &'static str {
         let line = match (self.state.stage, method) {
@@ -363,21 +374,15 @@ impl App {
         let prints = (self.options.memory_every).is_some_and(|every| (n + 1) % every == 0);
         let device_bytes = prints.then(|| gpu.allocated_bytes()).flatten();
         let timed = gpu.timed();
-        match outcome {
-            Ok(FrameOutcome::Presented(presented)) => {
-                let frame = FrameFacts {
-                    dt,
-                    started: now,
-                    uploads,
-                    timed,
-                    device_bytes,
-                };
-                if let Err(err) = self.presented(presented, frame) {
-                    return self.fail(event_loop, err);
-                }
-            }
-            Ok(FrameOutcome::Recreated) => self.report.swapchain_recreations += 1,
-            Err(err) => return self.fail(event_loop, err),
+        let frame = FrameFacts {
+            dt,
+            started: now,
+            uploads,
+            timed,
+            device_bytes,
+        };
+        if let Err(err) = outcome.and_then(|outcome| self.count(outcome, frame)) {
+            return self.fail(event_loop, err);
         }
         if self.state.quit || self.options.frames.is_some_and(|f| self.report.frames >= f) {
             event_loop.exit();

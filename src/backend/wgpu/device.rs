@@ -4,19 +4,23 @@
 use std::sync::{Arc, Mutex};
 
 use super::validation::{self, Messages};
-use super::{wgpu_error, DEPTH_FORMAT};
+use super::{wgpu_error, WindowSurface, DEPTH_FORMAT, OUTPUT_FORMAT};
 use crate::{Error, Result};
 
 /// An open device and what the renderer needs to know of its adapter.
 pub(super) struct OpenDevice {
-    pub adapter: wgpu::Adapter,
     pub device: wgpu::Device,
     pub queue: wgpu::Queue,
+    pub adapter_info: wgpu::AdapterInfo,
     pub timestamps_available: bool,
+    /// The adapter filters anisotropically.
+    pub anisotropy: bool,
+    /// The MSAA sample counts of the output's format and the depth format.
+    pub sample_counts: Vec<u32>,
     /// Why the device was lost, once it has been (wgpu's device-lost callback).
     pub lost: Arc<Mutex<Option<String>>>,
     /// The window's surface, where one was asked for.
-    pub surface: Option<wgpu::Surface<'static>>,
+    pub surface: Option<WindowSurface>,
 }
 
 /// The Vulkan adapters wgpu sees, optionally filtered by a name substring.
@@ -124,18 +128,53 @@ pub(super) fn open(
             *lost = Some(format!("{reason:?}: {message}"));
         }
     });
+    let surface = match surface {
+        Some(surface) => Some(window_surface(surface, &adapter)?),
+        None => None,
+    };
+    let output = surface.as_ref().map_or(OUTPUT_FORMAT, |s| s.format);
     Ok(OpenDevice {
-        adapter,
         device,
         queue,
+        adapter_info: adapter.get_info(),
         timestamps_available,
+        anisotropy: adapter
+            .get_downlevel_capabilities()
+            .flags
+            .contains(wgpu::DownlevelFlags::ANISOTROPIC_FILTERING),
+        sample_counts: sample_counts(&adapter, output),
         lost,
         surface,
     })
 }
 
+/// The surface's capabilities on `adapter` and the format to draw in.
+fn window_surface(
+    surface: wgpu::Surface<'static>,
+    adapter: &wgpu::Adapter,
+) -> Result<WindowSurface> {
+    let capabilities = surface.get_capabilities(adapter);
+    let format = [
+        wgpu::TextureFormat::Bgra8Unorm,
+        wgpu::TextureFormat::Rgba8Unorm,
+    ]
+    .into_iter()
+    .find(|f| capabilities.formats.contains(f))
+    .ok_or_else(|| {
+        Error::Unsupported(format!(
+            "wgpu: the window's surface offers no Bgra8Unorm or Rgba8Unorm format (it offers {:?})",
+            capabilities.formats
+        ))
+    })?;
+    Ok(WindowSurface {
+        surface,
+        capabilities,
+        format,
+    })
+}
+
 /// The sample counts both `format` and the depth-stencil format support on `adapter`.
-pub(super) fn sample_counts(adapter: &wgpu::Adapter, format: wgpu::TextureFormat) -> Vec<u32> {
+fn sample_counts(adapter: &wgpu::Adapter, format: wgpu::TextureFormat) -> Vec<u32> {
     let color = adapter.get_texture_format_features(format).flags;
     let depth = adapter.get_texture_format_features(DEPTH_FORMAT).flags;
     [1, 2, 4, 8, 16]

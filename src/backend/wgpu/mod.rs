@@ -42,7 +42,6 @@ use crate::plan::{self, FramePlan, MeshInfo, PipelineId, PipelineState, PlanOpti
 use crate::scene::ClipMethod;
 use crate::{Error, Result};
 
-use device::OpenDevice;
 use frame_data::FrameData;
 use pipelines::Pipelines;
 use targets::Targets;
@@ -134,31 +133,6 @@ struct Configured {
 
 fn wgpu_error(what: &str, err: impl std::fmt::Display) -> Error {
     Error::Unsupported(format!("wgpu: {what}: {err}"))
-}
-
-/// The surface's capabilities on `adapter` and the format to draw in.
-fn window_surface(
-    surface: wgpu::Surface<'static>,
-    adapter: &wgpu::Adapter,
-) -> Result<WindowSurface> {
-    let capabilities = surface.get_capabilities(adapter);
-    let format = [
-        wgpu::TextureFormat::Bgra8Unorm,
-        wgpu::TextureFormat::Rgba8Unorm,
-    ]
-    .into_iter()
-    .find(|f| capabilities.formats.contains(f))
-    .ok_or_else(|| {
-        Error::Unsupported(format!(
-            "wgpu: the window's surface offers no Bgra8Unorm or Rgba8Unorm format (it offers {:?})",
-            capabilities.formats
-        ))
-    })?;
-    Ok(WindowSurface {
-        surface,
-        capabilities,
-        format,
-    })
 }
 
 /// The renderer's parts for `settings`: pipelines, textures, targets and the frame's data.
@@ -259,28 +233,14 @@ impl WgpuRenderer {
             Some((target, slots)) => (Some(target), slots),
             None => (None, 1),
         };
-        let OpenDevice {
-            adapter,
-            device,
-            queue,
-            timestamps_available,
-            lost,
-            surface,
-        } = device::open(gpu, validation, &validation_state.messages, target)?;
-        let adapter_info = adapter.get_info();
-        let surface = match surface {
-            Some(surface) => Some(window_surface(surface, &adapter)?),
-            None => None,
-        };
-        let output = surface
-            .as_ref()
-            .map_or(Output::Readback, |s| Output::View(s.format));
-        let sample_counts = device::sample_counts(&adapter, output.format());
-        check_samples(&sample_counts, settings.samples, &adapter_info)?;
-        let anisotropy = adapter
-            .get_downlevel_capabilities()
-            .flags
-            .contains(wgpu::DownlevelFlags::ANISOTROPIC_FILTERING);
+        let opened = device::open(gpu, validation, &validation_state.messages, target)?;
+        let output = (opened.surface.as_ref()).map_or(Output::Readback, |s| Output::View(s.format));
+        check_samples(
+            &opened.sample_counts,
+            settings.samples,
+            &opened.adapter_info,
+        )?;
+        let (device, queue, anisotropy) = (opened.device, opened.queue, opened.anisotropy);
         let configured = configure(
             (&device, &queue),
             anisotropy,
@@ -289,7 +249,7 @@ impl WgpuRenderer {
             overrides,
         )?;
         let geometry = upload::geometry(&device, assets);
-        let timestamps = match timestamps_available {
+        let timestamps = match opened.timestamps_available {
             true => (0..slots)
                 .map(|_| Timestamps::new(&device, &queue))
                 .collect(),
@@ -298,10 +258,10 @@ impl WgpuRenderer {
         let renderer = WgpuRenderer {
             device,
             queue,
-            adapter_info,
+            adapter_info: opened.adapter_info,
             settings,
             output,
-            sample_counts,
+            sample_counts: opened.sample_counts,
             anisotropy,
             cull: true,
             pipelines: configured.pipelines,
@@ -312,11 +272,11 @@ impl WgpuRenderer {
             timestamps,
             texture_filter: configured.texture_filter,
             overrides: overrides.to_vec(),
-            lost,
+            lost: opened.lost,
             validation: validation_state,
         };
         renderer.check_validation()?;
-        Ok((renderer, surface))
+        Ok((renderer, opened.surface))
     }
 
     /// Makes everything `settings` decides anew on the same device (a window's new sample

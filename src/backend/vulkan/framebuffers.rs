@@ -9,6 +9,7 @@ use super::render_targets::RenderTargets;
 use super::vk::passes::{PassKind, TargetFormat};
 use super::vk::Context;
 use crate::error::VkResultExt;
+use crate::plan::TargetKind;
 use crate::Result;
 
 /// A framebuffer for each pass, drawing into one output image with shared [`RenderTargets`].
@@ -42,7 +43,7 @@ impl Framebuffers {
             ctx: ctx.clone(),
         };
         for kind in PassKind::SCENE {
-            let (views, extent) = if kind == PassKind::ReflectionTexture {
+            let (views, extent) = if kind.target() == TargetKind::ReflectionTexture {
                 match reflection {
                     Some(reflection) => (reflection.views(), reflection.extent),
                     None => continue,

@@ -6,7 +6,9 @@
 use crate::culling::PixelRect;
 use crate::plan::bound::Bound;
 use crate::plan::meshes::index_range;
-use crate::plan::{self, FramePlan, Geometry, LoadOp, Moment, PassKind, PassPlan, StoreOp};
+use crate::plan::{
+    self, FramePlan, Geometry, LoadOp, Moment, PassKind, PassPlan, StoreOp, TargetKind,
+};
 use crate::{Error, Result};
 
 use super::WgpuRenderer;
@@ -76,7 +78,7 @@ impl WgpuRenderer {
             let attachments = self.attachments(pass, output)?;
             let mut rpass = self.begin(encoder, pass, &attachments, timestamps);
             let mut bound = Bound::default();
-            let drawing_reflection = pass.kind == PassKind::ReflectionTexture;
+            let drawing_reflection = pass.kind.target() == TargetKind::ReflectionTexture;
             let full = PixelRect::full(pass.size.0, pass.size.1);
             for draw in &pass.draws {
                 let scissor = draw.scissor.unwrap_or(full);
@@ -94,7 +96,7 @@ impl WgpuRenderer {
         output: &'a wgpu::TextureView,
     ) -> Result<Attachments<'a>> {
         let targets = &self.targets;
-        if pass.kind.target() == plan::TargetKind::ReflectionTexture {
+        if pass.kind.target() == TargetKind::ReflectionTexture {
             let Some(r) = &targets.reflection else {
                 return Err(Error::Unsupported(
                     "wgpu: a reflection-texture pass without its target".into(),

@@ -37,7 +37,7 @@ use crate::Result;
 
 use crate::error::VkResultExt;
 pub use crate::plan::PassKind;
-use crate::plan::{LoadOp, PassOps, StoreOp};
+use crate::plan::{LoadOp, PassOps, StoreOp, TargetKind};
 
 /// What the passes need to know of the target they draw into.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -60,7 +60,7 @@ impl TargetFormat {
 
     /// Attachment count of `kind`'s framebuffer.
     pub fn attachment_count(&self, kind: PassKind) -> usize {
-        if kind == PassKind::ReflectionTexture {
+        if kind.target() == TargetKind::ReflectionTexture {
             // Colour (multisampled, or the texture itself), depth-stencil, the texture resolved.
             return if self.multisampled() { 3 } else { 2 };
         }
@@ -178,7 +178,7 @@ struct Shape {
 impl Shape {
     fn of(target: &TargetFormat, kind: PassKind) -> Shape {
         let multisampled = target.multisampled();
-        let texture = kind == PassKind::ReflectionTexture;
+        let texture = kind.target() == TargetKind::ReflectionTexture;
         Shape {
             kind,
             ops: kind.ops(target.stencil_readback),

@@ -14,6 +14,7 @@ mod bad_input;
 mod bench_levels;
 mod cli;
 mod cli_outputs;
+mod code_size;
 mod culling;
 mod faults;
 mod frame_flags;

@@ -393,8 +393,14 @@ fn a_mirror_beyond_a_views_far_plane_is_drawn_by_neither() {
 /// Vulkan's to the bit.
 #[test]
 fn wgpu_draws_the_recursive_frames_as_vulkan_does() {
-    for (name, depth) in [("facing-mirrors.toml", 4), ("floor-and-wall.toml", 2)] {
-        let mut scene = scene_asset(name);
+    let cases = [
+        (scene_path("facing-mirrors.toml"), 4),
+        (scene_path("floor-and-wall.toml"), 2),
+        (test_scene_path("back-in-floor.toml"), 2),
+    ];
+    for (path, depth) in cases {
+        let name = path.file_name().unwrap().to_string_lossy();
+        let mut scene = scene_file::load(&path).unwrap();
         scene.set_jumps(false);
         let assets = assets_of(&scene);
         let frames = [frame(&scene, depth)];
@@ -425,6 +431,63 @@ fn wgpu_draws_the_recursive_frames_as_vulkan_does() {
             "{name}: the stencils differ"
         );
     }
+}
+
+/// A mirror seen from behind inside a view through a mirror is drawn as the camera's view draws
+/// one, its texture over the clear colour: a panel standing on a floor mirror, the camera behind
+/// the panel (`tests/scenes/back-in-floor.toml`), shows the panel's back in the floor. The frame
+/// matches the reference within the recursive frames' bounds; with the back's draw writing
+/// nothing (views skipping such mirrors, as they did) the reflected back is missing and the
+/// frame must fail them.
+#[test]
+fn a_mirror_seen_from_behind_in_a_mirror_is_drawn_as_the_reference_traces_it() {
+    let mut scene = scene_file::load(&test_scene_path("back-in-floor.toml")).unwrap();
+    scene.set_jumps(false);
+    let assets = assets_of(&scene);
+    let reference = trace(&scene, &assets, 2);
+    let skipped = plan::PipelineState {
+        color_write: false,
+        depth_write: false,
+        ..state_of(PipelineId::MirrorBack)
+    };
+    let (drawn, without) = with_validated_context(|ctx| {
+        let drawn = vulkan(ctx, &scene, &assets, 2);
+        let settings = OffscreenSettings {
+            width: W,
+            height: H,
+            ..OffscreenSettings::default()
+        };
+        let overrides = [(PipelineId::MirrorBack, skipped)];
+        let mut r =
+            OffscreenRenderer::with_overrides(ctx.clone(), settings, &assets, &overrides).unwrap();
+        (drawn, r.render_frame(&frame(&scene, 2)).unwrap().color)
+    });
+    let (c, broken) = (compare(&reference, &drawn), compare(&reference, &without));
+    let share = |c: &planar_reflector::image_compare::Comparison, level| {
+        c.count_over(level) as f64 / (W * H) as f64
+    };
+    println!(
+        "drawn: mean FLIP {:.4}, p99 {:.3}, over 0.2 {:.4}; without the back: mean {:.4}, p99 {:.3}, over 0.2 {:.4}",
+        c.mean_flip,
+        c.p99_flip,
+        share(&c, 0.2),
+        broken.mean_flip,
+        broken.p99_flip,
+        share(&broken, 0.2)
+    );
+    // The p99 bound is looser than the other scenes': much of this frame is the textures' fine
+    // cracks seen at a distance, which the reference's samples and the mipmapped, MSAA
+    // rasterizer filter differently. Pixels over 0.2 set the two frames apart: the missing
+    // back leaves some 5 % of the frame wrong.
+    assert!(c.mean_flip < 0.015, "mean FLIP {}", c.mean_flip);
+    assert!(c.p99_flip < 0.25, "p99 FLIP {}", c.p99_flip);
+    assert!(share(&c, 0.5) < 0.001, "{} over 0.5", share(&c, 0.5));
+    assert!(share(&c, 0.2) < 0.002, "{} over 0.2", share(&c, 0.2));
+    assert!(
+        share(&broken, 0.2) > 0.01,
+        "without the back: {}",
+        share(&broken, 0.2)
+    );
 }
 
 /// A reference stopped one level short is far from the frame where the last level's teapot is.

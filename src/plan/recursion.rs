@@ -19,9 +19,11 @@
 //! The view through mirror `m` from a view whose world transform is `W` (the product of the
 //! reflections along its path) has the transform `W·R_m`; it is clipped by the image of `m`'s
 //! plane in the parent view, `−W⁻ᵀ·(n, d)`, with Lengyel's oblique near plane where that is well
-//! conditioned, else the fallback `auto` picks (each view on its own). A mirror is skipped where
-//! the view's virtual eye is behind it, where it lies wholly behind the mirror the view is seen
-//! through, or where its image falls outside the parent's screen rectangle. Siblings share a
+//! conditioned, else the fallback `auto` picks (each view on its own). A mirror the view's
+//! virtual eye is behind is drawn first in the view, its texture over the clear colour masked to
+//! the view's level (as the camera's view draws the mirrors it sees from behind), and has no
+//! region; a mirror is skipped where it lies wholly behind the mirror the view is seen through,
+//! or where its image falls outside the parent's screen rectangle. Siblings share a
 //! stencil value: the depth-first order finishes one mirror's region (leave restores the level)
 //! before the next one enters, so each is masked alone, and the eight bits are left for levels.
 //! With one mirror at depth 1 the frame is the seed's two passes instead (`super::Builder`).
@@ -111,7 +113,7 @@ impl Builder<'_> {
             let mut candidates = Vec::new();
             for index in level.clone() {
                 let deeper = views[index].level < self.frame.depth;
-                for (mirror, rect) in self.mirrors_seen(&views[index]) {
+                for (mirror, rect) in self.mirrors_seen(&views[index], true) {
                     let regions = &mut views[index].regions;
                     if deeper {
                         candidates.push((index, regions.len()));
@@ -156,17 +158,17 @@ impl Builder<'_> {
         views
     }
 
-    /// The mirrors `view` sees from the front, each with its pixels inside the view's.
-    fn mirrors_seen(&self, view: &View) -> Vec<(usize, PixelRect)> {
+    /// The mirrors `view` sees from the front (`front`) or from behind, each with its pixels
+    /// inside the view's; one seen edge on is neither.
+    fn mirrors_seen(&self, view: &View, front: bool) -> Vec<(usize, PixelRect)> {
         let frame = self.frame;
         let virtual_eye = view.transform.inverse().transform_point3(DVec3::ZERO);
         let through = view.through.map(|t| &frame.mirrors[t]);
         let mut seen = Vec::new();
         for (index, mirror) in frame.mirrors.iter().enumerate() {
-            if Some(index) == view.through
-                || mirror.plane.dot(virtual_eye.extend(1.0)) <= 0.0
-                || !in_front_of(mirror, through)
-            {
+            let side = mirror.plane.dot(virtual_eye.extend(1.0));
+            let facing = if front { side > 0.0 } else { side < 0.0 };
+            if Some(index) == view.through || !facing || !in_front_of(mirror, through) {
                 continue;
             }
             let image = mirror.corners.map(|c| view.transform.transform_point3(c));
@@ -217,55 +219,91 @@ impl Builder<'_> {
             self.mirror_backs(recursion);
             let draws = self.real_draws();
             recursion.draws.extend(draws);
-        } else if frame.reflection {
-            let mirror = view
-                .through
-                .expect("a reflected view is seen through a mirror");
-            let pipeline = level_pipeline(view.level, method);
-            let transform = view.transform;
-            let plane = frame.mirrors[mirror].plane;
-            let image = frame.mirrors[mirror]
-                .corners
-                .map(|c| transform.transform_point3(c));
-            let portal = culling::portal_planes(&image);
-            let clipped = method != ClipMethod::None;
-            // What the view's projection (oblique or not) holds is drawn, and so kept.
-            let drawn =
-                culling::frustum_planes(super::world_clip(&self.world_block(recursion, world)));
-            let keep = move |b: &Builder, object: u32| {
-                if !b.options.cull {
-                    return true;
-                }
-                let sphere = b.sphere(object).transformed(transform);
-                !culling::outside_any(&drawn, &sphere)
-                    && !culling::outside_any(&portal, &sphere)
-                    && (!clipped || b.reaches_above(object, plane))
-            };
-            // `--lod auto` picks each view's meshes for its own transform and weight.
-            let meshes = frame.lod.as_ref().map(|lod| {
-                let chosen = lod.table.meshes_through(
-                    frame,
-                    &lod.base_meshes,
-                    transform,
-                    view.weight,
-                    lod.height,
-                );
-                MeshChoice::new(chosen)
-            });
-            let mut draws = self.object_draws(pipeline, world, view.rect, meshes, keep);
-            for draw in &mut draws {
-                draw.stencil_reference = view.level;
+        } else {
+            self.view_backs(view, world, recursion);
+            if frame.reflection {
+                self.view_objects(view, world, method, recursion);
             }
-            recursion.draws.extend(draws);
         }
         for region in &view.regions {
             self.mirror_region(views, view, world, region, recursion);
         }
     }
 
+    /// The objects of `view` (at a level above 0), drawn in `world` and clipped by `method`,
+    /// masked to its level; those it cannot show culled, at the meshes `--lod auto` picks.
+    fn view_objects(
+        &mut self,
+        view: &View,
+        world: WorldBlock,
+        method: ClipMethod,
+        recursion: &mut Recursion,
+    ) {
+        let frame = self.frame;
+        let mirror = view
+            .through
+            .expect("a reflected view is seen through a mirror");
+        let pipeline = level_pipeline(view.level, method);
+        let transform = view.transform;
+        let plane = frame.mirrors[mirror].plane;
+        let image = frame.mirrors[mirror]
+            .corners
+            .map(|c| transform.transform_point3(c));
+        let portal = culling::portal_planes(&image);
+        let clipped = method != ClipMethod::None;
+        // What the view's projection (oblique or not) holds is drawn, and so kept.
+        let drawn = culling::frustum_planes(super::world_clip(&self.world_block(recursion, world)));
+        let keep = move |b: &Builder, object: u32| {
+            if !b.options.cull {
+                return true;
+            }
+            let sphere = b.sphere(object).transformed(transform);
+            !culling::outside_any(&drawn, &sphere)
+                && !culling::outside_any(&portal, &sphere)
+                && (!clipped || b.reaches_above(object, plane))
+        };
+        // `--lod auto` picks each view's meshes for its own transform and weight.
+        let meshes = frame.lod.as_ref().map(|lod| {
+            let chosen = lod.table.meshes_through(
+                frame,
+                &lod.base_meshes,
+                transform,
+                view.weight,
+                lod.height,
+            );
+            MeshChoice::new(chosen)
+        });
+        let mut draws = self.object_draws(pipeline, world, view.rect, meshes, keep);
+        for draw in &mut draws {
+            draw.stencil_reference = view.level;
+        }
+        recursion.draws.extend(draws);
+    }
+
+    /// The mirrors `view` (above level 0) sees from behind, drawn first in it as the camera's
+    /// view draws its own: the texture over the view's clear colour, masked to its level, its
+    /// depth hiding what lies beyond.
+    fn view_backs(&mut self, view: &View, world: WorldBlock, recursion: &mut Recursion) {
+        for (index, rect) in self.mirrors_seen(view, false) {
+            let mirror = &self.frame.mirrors[index];
+            let surface = surface_block(self.world_block(recursion, world), mirror);
+            let surface = Self::push_world(recursion, surface);
+            recursion.draws.push(Draw {
+                pipeline: PipelineId::MirrorBack,
+                world: surface,
+                geometry: Geometry::MirrorQuad,
+                instances: index as u32..index as u32 + 1,
+                scissor: Some(rect),
+                stencil_reference: view.level,
+                texture: Some(mirror.texture),
+            });
+            self.count_quads(1);
+        }
+    }
+
     /// The camera's mirrors seen from behind, as the seed's frame draws its ground from below:
     /// textured over the clear colour, first, so that their depth hides what lies beyond them.
-    /// (In a view through a mirror a mirror seen from behind is not drawn.)
+    /// (A view through mirrors draws its own: [`Builder::view_backs`].)
     fn mirror_backs(&mut self, recursion: &mut Recursion) {
         let frame = self.frame;
         for (index, mirror) in frame.mirrors.iter().enumerate() {

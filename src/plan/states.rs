@@ -29,6 +29,10 @@ pub enum PipelineId {
     MirrorClear,
     /// ... and the quad blended over the region's reflection, leaving it (back to `L`).
     MirrorLeave,
+    /// A mirror a view through mirrors sees from behind: its texture blended over the view's
+    /// clear colour, masked to the view's level, its depth written (as the camera's view draws
+    /// the mirrors it sees from behind with `MirrorBlended`).
+    MirrorBack,
     /// The objects of a view behind an even number of mirrors (not mirrored), masked to its
     /// level, clipped by the oblique plane, a clip distance or discard.
     LevelMasked,
@@ -37,7 +41,7 @@ pub enum PipelineId {
 }
 
 impl PipelineId {
-    pub const ALL: [PipelineId; 14] = [
+    pub const ALL: [PipelineId; 15] = [
         PipelineId::Mask,
         PipelineId::Reflected,
         PipelineId::ReflectedMasked,
@@ -49,6 +53,7 @@ impl PipelineId {
         PipelineId::MirrorEnter,
         PipelineId::MirrorClear,
         PipelineId::MirrorLeave,
+        PipelineId::MirrorBack,
         PipelineId::LevelMasked,
         PipelineId::LevelClipDistance,
         PipelineId::LevelDiscard,
@@ -230,6 +235,7 @@ pub const PIPELINES: [PipelineState; PipelineId::ALL.len()] = {
         state(Mirror, false, false, false, Enter, false),
         always(state(MirrorClear, true, false, true, TagLevel, false)),
         always(state(Mirror, true, true, true, Leave, false)),
+        state(Mirror, true, true, true, InsideMask, false),
         state(Mesh, true, false, true, InsideMask, false),
         state(MeshClipDistance, true, false, true, InsideMask, false),
         state(MeshDiscard, true, false, true, InsideMask, false),

@@ -5,9 +5,9 @@
 //! - a mirror from the front: `alpha·texture + (1 − alpha)·L`, with `L` the ray reflected off it
 //!   while levels are left (the mirror it leaves is not met again at once), the clear colour once
 //!   the depth is reached, as the rasterizer's last mirrors show it;
-//! - a mirror from behind: seen directly, its texture over the clear colour, hiding what lies
-//!   beyond (the rasterizer draws it first, as the seed's frame does); seen in a mirror, not at
-//!   all (the rasterizer's views skip a mirror their eye is behind);
+//! - a mirror from behind: its texture over the clear colour, hiding what lies beyond, seen
+//!   directly or in a mirror (the rasterizer draws it first in each view, as the seed's frame
+//!   draws its ground from below);
 //! - an object: the seed's Blinn-Phong, lit by the light as the view through the mirrors sees it
 //!   (the object point itself, lit in the real world, is the same: reflections are isometries).
 //!
@@ -90,21 +90,19 @@ impl FrameView<'_> {
         }
     }
 
-    /// The nearest mirror along a ray within `(t_min, t_max)`, other than `skip`; with
-    /// `backs`, mirrors met from behind count too.
+    /// The nearest mirror along a ray within `(t_min, t_max)`, from the front or from behind,
+    /// other than `skip`.
     fn nearest_mirror(
         &self,
         origin: DVec3,
         direction: DVec3,
-        t_min: f64,
-        t_max: f64,
+        (t_min, t_max): (f64, f64),
         skip: Option<usize>,
-        backs: bool,
     ) -> Option<MirrorHit> {
         let mut nearest: Option<MirrorHit> = None;
         for (index, m) in self.mirrors.iter().enumerate() {
             let facing = m.plane.xyz().dot(direction);
-            if Some(index) == skip || facing == 0.0 || (!backs && facing > 0.0) {
+            if Some(index) == skip || facing == 0.0 {
                 continue;
             }
             let limit = nearest.as_ref().map_or(t_max, |n| n.t);
@@ -147,7 +145,7 @@ impl FrameView<'_> {
         // Beyond a virtual camera's far plane nothing is drawn, mirrors as objects: the
         // rasterizer's view clips both there.
         let mirror = self
-            .nearest_mirror(origin, direction, t_min, t_object, through, level == 0)
+            .nearest_mirror(origin, direction, (t_min, t_object), through)
             .filter(|hit| level == 0 || self.within_far_plane(transform, hit.point));
         if level == 0 {
             met.mirror = mirror.is_some();

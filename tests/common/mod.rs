@@ -186,6 +186,13 @@ pub fn differing(a: &RgbaImage, b: &RgbaImage) -> Vec<bool> {
 }
 
 /// A scene file shipped in `assets/scenes/`.
+/// A test-only scene of `tests/scenes`.
+pub fn test_scene_path(name: &str) -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/scenes")
+        .join(name)
+}
+
 pub fn scene_path(name: &str) -> std::path::PathBuf {
     planar_reflector::assets::asset_dir()
         .join("scenes")

@@ -315,7 +315,10 @@ mod tests {
             let state = state_of(id);
             assert_eq!(
                 color_target(&state, OUTPUT).blend.is_some(),
-                matches!(id, PipelineId::MirrorBlended | PipelineId::MirrorLeave)
+                matches!(
+                    id,
+                    PipelineId::MirrorBlended | PipelineId::MirrorLeave | PipelineId::MirrorBack
+                )
             );
             assert_eq!(
                 discards(state.shaders),

@@ -7,6 +7,7 @@ use super::*;
 use crate::scene::{ClipChoice, Scene};
 use crate::teapot;
 
+mod mirror_backs;
 mod passes;
 
 const WIDTH: u32 = 860;

@@ -2,10 +2,13 @@
 //! `a·T + (1 − a)·C` (flat texture T over the clear colour C that the empty reflection leaves),
 //! so its blend weight `a` is measured, and checked against Schlick's weight at the angle of the
 //! pixel's ray, from near the camera (steep) to the far edge (grazing), in both backends; without
-//! `fresnel` the weight is the ground alpha everywhere.
+//! `fresnel` the weight is the ground alpha everywhere. The same holds at every level of the
+//! recursion, in a corridor of two Fresnel-weighted wall mirrors.
 
 use crate::common::*;
 use glam::{DVec2, DVec4, Vec4Swizzles};
+
+use crate::common;
 use image::RgbaImage;
 use planar_reflector::assets::SceneAssets;
 use planar_reflector::backend::vulkan::offscreen::{OffscreenRenderer, OffscreenSettings};
@@ -128,4 +131,128 @@ fn without_fresnel_the_weight_is_the_ground_alpha_at_every_angle() {
             .fold(0.0, f64::max);
         assert!(worst < 2.5 / 177.0, "{backend}: weight off by {worst}");
     }
+}
+
+/// The corridor's frame at `depth` (`tests/scenes/fresnel-corridor.toml`).
+fn corridor_frame(scene: &Scene, depth: u32) -> FrameState {
+    FrameState::new(scene, Stage::Oblique, 0.0, W as f32 / H as f32).with_depth(depth)
+}
+
+/// Per pixel away from footprint edges (its eight neighbours' rays meet the same mirrors): the
+/// mirrors its ray meets, in order, the last drawn over the clear colour, and the colour a
+/// correct frame shows there in the blue channel: from the deepest mirror out, each mirror's
+/// flat texture blended over what lies behind it with its own Schlick weight at that bounce's
+/// angle.
+fn corridor_expected(
+    scene: &Scene,
+    assets: &SceneAssets,
+    frame: &FrameState,
+) -> Vec<(u32, u32, Vec<usize>, f64)> {
+    let bounces = frame.depth as usize + 1;
+    let far = scene.camera.far as f64;
+    let walk = |x, y| common::walk::ray_walk(frame, (W, H), far, (x, y), bounces);
+    let texture = |m: usize| {
+        let index = scene.mirror_textures().1[m] as usize;
+        assets.textures[index].get_pixel(0, 0)[2] as f64
+    };
+    let mut out = Vec::new();
+    for y in 1..H - 1 {
+        for x in 1..W - 1 {
+            let path = walk(x, y);
+            if path.is_empty() || (0..9).any(|k| walk(x + k % 3 - 1, y + k / 3 - 1) != path) {
+                continue;
+            }
+            // The ray's direction at each bounce, reflected off each mirror in turn.
+            let mut d = common::walk::primary(frame, (W, H), x, y);
+            let mut weights = Vec::new();
+            for &m in &path {
+                let n = frame.mirrors[m].plane.xyz();
+                let mirror = scene.mirror(m);
+                weights.push(fresnel::ground_alpha(
+                    mirror.alpha as f64,
+                    mirror.fresnel,
+                    n.dot(d),
+                ));
+                d -= 2.0 * n.dot(d) * n;
+            }
+            let clear = scene.clear_color[2] as f64 * 255.0;
+            let blue = path
+                .iter()
+                .zip(&weights)
+                .rev()
+                .fold(clear, |behind, (&m, &a)| {
+                    a * texture(m) + (1.0 - a) * behind
+                });
+            out.push((x, y, path, blue));
+        }
+    }
+    out
+}
+
+/// Per level (a pixel's count of mirrors met), its pixels and the worst blue-channel difference
+/// from the expected colour.
+fn corridor_errors(
+    expected: &[(u32, u32, Vec<usize>, f64)],
+    image: &RgbaImage,
+) -> Vec<(usize, f64)> {
+    let mut levels = vec![(0usize, 0.0f64); 8];
+    for (x, y, path, blue) in expected {
+        let level = &mut levels[path.len()];
+        level.0 += 1;
+        level.1 = level
+            .1
+            .max((image.get_pixel(*x, *y)[2] as f64 - blue).abs());
+    }
+    levels
+}
+
+/// The corridor's bound on a pixel's blue channel, in 8-bit levels, at every level: each level's
+/// blend rounds once more (measured: at most 1.6 on lavapipe, levels 1 to 4), and the frame with
+/// one wall unweighted is off by 3.7 at level 4, where three blends in front dim it, and by 15 to
+/// 66 above.
+const LEVEL_BOUND: f64 = 2.5;
+
+/// Fresnel at every level of the recursion, in both backends: in a corridor of two parallel,
+/// Fresnel-weighted, flat-textured wall mirrors, each pixel down to the fourth mirror its ray
+/// meets (`--depth 3`) is each mirror's texture weighted by its own Schlick weight at its bounce's
+/// angle over what lies behind. The test that must fail: the same frame with the right wall's
+/// flag off (its images at every level weighted by its alpha alone) is caught.
+#[test]
+fn every_level_of_the_recursion_weighs_its_mirror_with_fresnel() {
+    let path = test_scene_path("fresnel-corridor.toml");
+    let scene = planar_reflector::scene_file::load(&path).unwrap();
+    let assets = assets_of(&scene);
+    let frame = corridor_frame(&scene, 3);
+    let mut unweighted = frame.clone();
+    unweighted.mirrors[1].fresnel = false;
+    let expected = corridor_expected(&scene, &assets, &frame);
+    let settings = OffscreenSettings {
+        width: W,
+        height: H,
+        ..OffscreenSettings::default()
+    };
+    let [vulkan, broken] = with_validated_context(|ctx| {
+        let mut r = OffscreenRenderer::new(ctx.clone(), settings, &assets).unwrap();
+        [&frame, &unweighted].map(|f| r.render_frame(f).unwrap().color)
+    });
+    let mut w = wgpu_msaa4(W, H, RenderOptions::default(), &assets);
+    let wgpu = w.render_frame(&frame).unwrap().color;
+    w.finish().unwrap();
+    for (backend, image) in [("vulkan", &vulkan), ("wgpu", &wgpu)] {
+        let errors = corridor_errors(&expected, image);
+        println!("{backend}: (pixels, worst blue difference) per level {errors:?}");
+        for (level, &(pixels, worst)) in errors.iter().enumerate().skip(1).take(4) {
+            assert!(pixels > 200, "{backend}: {pixels} pixels at level {level}");
+            assert!(
+                worst < LEVEL_BOUND,
+                "{backend}: level {level} off by {worst}"
+            );
+        }
+    }
+    let errors = corridor_errors(&expected, &broken);
+    println!("the right wall unweighted: {errors:?}");
+    assert!(
+        errors[1..5].iter().all(|&(_, worst)| worst > LEVEL_BOUND),
+        "the frame with the right wall unweighted passes at some level: {errors:?}"
+    );
 }

@@ -181,21 +181,13 @@ impl Context {
         validation_enabled: bool,
         faults: Option<Arc<Faults>>,
     ) -> Result<Context> {
-        let ChosenDevice {
-            physical_device,
-            queue_family,
-            device,
-            gpu,
-            all_gpus,
-            properties,
-            features,
-        } = chosen;
+        let (device, queue_family) = (chosen.device, chosen.queue_family);
         // SAFETY: the queue family was requested with one queue.
         let queue = unsafe { device.get_device_queue(queue_family, 0) };
         let allocator = Allocator::new(&AllocatorCreateDesc {
             instance: objects.instance.clone(),
             device: device.clone(),
-            physical_device,
+            physical_device: chosen.physical_device,
             debug_settings: Default::default(),
             buffer_device_address: false,
             allocation_sizes: Default::default(),
@@ -212,12 +204,12 @@ impl Context {
             device,
             queue,
             queue_family,
-            physical_device,
-            gpu,
-            all_gpus,
-            properties,
-            shader_clip_distance: features.shader_clip_distance == vk::TRUE,
-            sampler_anisotropy: features.sampler_anisotropy == vk::TRUE,
+            physical_device: chosen.physical_device,
+            gpu: chosen.gpu,
+            all_gpus: chosen.all_gpus,
+            properties: chosen.properties,
+            shader_clip_distance: chosen.features.shader_clip_distance == vk::TRUE,
+            sampler_anisotropy: chosen.features.sampler_anisotropy == vk::TRUE,
             debug,
             instance,
             entry,

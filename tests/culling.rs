@@ -71,6 +71,32 @@ fn reflections_outside_the_portal_are_skipped_without_changing_the_image() {
     });
 }
 
+/// The same with a second mirror, a wall behind the grid, in stages 1–3, where each mirror's
+/// reflection is culled on its own (its portal in stage 3).
+#[test]
+fn each_mirrors_reflection_is_culled_without_changing_stages_1_to_3() {
+    with_validated_context(|ctx| {
+        let mut scene = grid();
+        scene.more_mirrors.push(planar_reflector::scene::Mirror {
+            reflector: planar_reflector::scene::Reflector::placed(
+                DVec3::new(0.0, 0.5, -6.0),
+                glam::Vec3::ZERO,
+                [3.0, 2.0],
+            ),
+            texture: None,
+        });
+        let assets = assets_of(&scene);
+        let mut r = OffscreenRenderer::new(ctx.clone(), settings(), &assets).unwrap();
+        let mut skipped = 0;
+        for stage in [Stage::Mirror, Stage::Blend, Stage::Stencil] {
+            let s = culled_equals_unculled(&mut r, &frame(&scene, stage, 0.7), "two mirrors");
+            assert_eq!(s.reflections_per_level(), &[2], "{stage:?}");
+            skipped += s.reflection.skipped;
+        }
+        assert!(skipped > 0, "no reflection was culled");
+    });
+}
+
 #[test]
 fn objects_behind_the_camera_are_skipped_in_both_passes() {
     with_validated_context(|ctx| {

@@ -255,3 +255,105 @@ fn renders_are_deterministic_and_depth_formats_agree() {
         }
     });
 }
+
+/// Per pixel, where it lies against every mirror's footprint (1.5 px edge bands): inside one,
+/// outside all, or on an edge.
+fn mirrors_footprint(frame: &FrameState) -> Vec<Coverage> {
+    let unit_quad = [
+        glam::Vec3::new(0.0, 0.0, 0.0),
+        glam::Vec3::new(1.0, 0.0, 0.0),
+        glam::Vec3::new(1.0, 0.0, 1.0),
+        glam::Vec3::new(0.0, 0.0, 1.0),
+    ];
+    let each: Vec<Vec<Coverage>> = frame
+        .mirrors
+        .iter()
+        .map(|m| {
+            let clip_from_quad = frame.clip_from_world.as_mat4() * m.ground.model();
+            let polygon =
+                planar_reflector::coverage::screen_polygon(clip_from_quad, &unit_quad, W, H);
+            planar_reflector::coverage::classify(&polygon, W, H, 1.5)
+        })
+        .collect();
+    (0..(W * H) as usize)
+        .map(|i| {
+            if each.iter().any(|c| c[i] == Coverage::Inside) {
+                Coverage::Inside
+            } else if each.iter().all(|c| c[i] == Coverage::Outside) {
+                Coverage::Outside
+            } else {
+                Coverage::Edge
+            }
+        })
+        .collect()
+}
+
+/// The floor and wall mirrors' reflection pixels at `stage`, counted against both footprints.
+fn two_mirror_reflection(offscreen: &mut OffscreenRenderer, stage: Stage) -> ReflectionPixels {
+    let mut scene = planar_reflector::scene_file::load(&scene_path("floor-and-wall.toml")).unwrap();
+    scene.set_jumps(true);
+    let f = frame(&scene, stage, HIGH);
+    let with = offscreen.render_frame(&f).unwrap().color;
+    let without = offscreen
+        .render_frame(&f.clone().without_reflection())
+        .unwrap()
+        .color;
+    let mut counts = ReflectionPixels {
+        inside: 0,
+        outside: 0,
+    };
+    for (changed, coverage) in differing(&with, &without)
+        .into_iter()
+        .zip(mirrors_footprint(&f))
+    {
+        match (changed, coverage) {
+            (true, Coverage::Inside) => counts.inside += 1,
+            (true, Coverage::Outside) => counts.outside += 1,
+            _ => {}
+        }
+    }
+    counts
+}
+
+/// Stages 1–3 with several mirrors teach what they teach with one: in stage 2 the floor's and
+/// the wall's reflections leak past their mirrors; in stage 3 each stays inside its own, and with
+/// the masked reflection's stencil test off (the state that must fail) they leak again.
+#[test]
+fn with_two_mirrors_stage_2_leaks_and_stage_3_keeps_each_reflection_in_its_mirror() {
+    let scene = planar_reflector::scene_file::load(&scene_path("floor-and-wall.toml")).unwrap();
+    let assets = assets_of(&scene);
+    let mut broken =
+        planar_reflector::plan::state_of(planar_reflector::plan::PipelineId::ReflectedMasked);
+    broken.stencil = planar_reflector::plan::StencilUse::Off;
+    let overrides = [(planar_reflector::plan::PipelineId::ReflectedMasked, broken)];
+    with_validated_context(|ctx| {
+        let settings = OffscreenSettings::default();
+        let mut good = OffscreenRenderer::new(ctx.clone(), settings, &assets).unwrap();
+        let blend = two_mirror_reflection(&mut good, Stage::Blend);
+        let stencil = two_mirror_reflection(&mut good, Stage::Stencil);
+        let mut bad =
+            OffscreenRenderer::with_overrides(ctx.clone(), settings, &assets, &overrides).unwrap();
+        bad.set_culling(false);
+        let leaked = two_mirror_reflection(&mut bad, Stage::Stencil);
+        println!(
+            "outside / inside the mirrors: stage 2 {} / {}, stage 3 {} / {}, stage 3 unmasked {} / {}",
+            blend.outside, blend.inside, stencil.outside, stencil.inside, leaked.outside, leaked.inside
+        );
+        // Measured on lavapipe: 747 pixels leak past the mirrors in stage 2, 7 165 lie inside.
+        assert!(blend.outside > 300, "stage 2 leaked only {}", blend.outside);
+        assert_eq!(
+            stencil.outside, 0,
+            "stage 3 draws reflection outside the mirrors"
+        );
+        assert!(
+            stencil.inside > 1000,
+            "stage 3 shows {} reflection pixels",
+            stencil.inside
+        );
+        assert!(
+            leaked.outside > 300,
+            "the broken stencil went unnoticed ({})",
+            leaked.outside
+        );
+    });
+}

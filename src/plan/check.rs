@@ -37,13 +37,18 @@ pub fn check_choices(c: &Choices) -> Result<()> {
         ));
     }
     let (mirrors, depth) = (c.mirrors, c.depth);
-    let recursive = mirrors > 1 || depth > 1;
-    if recursive && c.stage != Stage::Oblique {
-        return refuse(format!(
-            "{mirrors} mirror(s) at --depth {depth}: stages 1–3 show the seed's one mirror; use \
-             --stage 4"
-        ));
+    if c.stage != Stage::Oblique {
+        // Stages 1–3 draw every mirror at depth 1 (`Builder::stage_for_mirrors`); the method
+        // is stage 4's.
+        return match depth {
+            1 => Ok(()),
+            _ => refuse(format!(
+                "--depth {depth}: stages 1–3 show one level of reflection (mirrors in mirrors \
+                 are stage 4's); use --stage 4"
+            )),
+        };
     }
+    let recursive = mirrors > 1 || depth > 1;
     if recursive && texture {
         return refuse(format!(
             "{mirrors} mirror(s) at --depth {depth}: --method texture reflects one mirror at \

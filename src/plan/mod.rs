@@ -442,6 +442,11 @@ impl<'a> Builder<'a> {
                 extra_worlds = recursion.worlds;
                 vec![Drafted::single(recursion.draws, 0)]
             }
+            _ if frame.stage != Stage::Oblique && frame.mirrors.len() > 1 => {
+                let (passes, worlds) = self.stage_for_mirrors();
+                extra_worlds = worlds;
+                passes
+            }
             Stage::Mirror | Stage::Blend => self.one_pass_stage(&sight),
             Stage::Stencil => self.stencil_stage(&sight),
             Stage::Oblique => {

@@ -421,7 +421,7 @@ impl Builder<'_> {
 
 /// A view's world block as a mirror's surface takes it: with the mirror's alpha and Fresnel
 /// switch.
-fn surface_block(view: WorldUniforms, mirror: &MirrorView) -> WorldUniforms {
+pub(super) fn surface_block(view: WorldUniforms, mirror: &MirrorView) -> WorldUniforms {
     let mut surface = view;
     surface.mirror_alpha = mirror.alpha;
     surface.fresnel = u32::from(mirror.fresnel);

@@ -1,8 +1,12 @@
 //! The passes of the seed's four stages with its one mirror, as the builder drafts them (the
 //! recursive frame's are `super::recursion`'s), and the frame's world blocks.
 
-use super::{Builder, Drafted, Draw, PassKind, PipelineId, ReflectionMethod, WorldBlock};
-use crate::culling::PixelRect;
+use super::{
+    Builder, Drafted, Draw, Geometry, MeshChoice, PassKind, PipelineId, ReflectionMethod,
+    WorldBlock, MASK,
+};
+use crate::culling::{self, PixelRect};
+use crate::frame::world_through;
 use crate::gpu_data::{target_size, WorldUniforms};
 use crate::scene::{ClipMethod, Stage};
 
@@ -64,6 +68,136 @@ impl Builder<'_> {
         }
         draws.extend(self.real_draws());
         vec![Drafted::single(draws, reflection_draws)]
+    }
+
+    /// Stages 1–3 with several mirrors, at depth 1: each stage's technique for every mirror,
+    /// mirror by mirror in the scene's order. Stage 1 draws each mirror's reflected objects
+    /// everywhere; stage 2 then blends every mirror over them; stage 3 draws each mirror's mask
+    /// (stencil 1), its reflection inside it, and the mask again with 0, so that the next
+    /// mirror's reflection stays inside its own. Only mirrors seen from the front reflect;
+    /// every mirror on screen is blended, and in stage 3 only those are masked and reflect.
+    /// Returns the pass and the world blocks it adds.
+    pub(super) fn stage_for_mirrors(&mut self) -> (Vec<Drafted>, Vec<WorldUniforms>) {
+        let frame = self.frame;
+        let (stage, cull) = (frame.stage, self.options.cull);
+        let (mut draws, mut extra) = (Vec::new(), Vec::new());
+        let seen: Vec<(usize, Option<PixelRect>)> = (0..frame.mirrors.len())
+            .filter_map(|i| {
+                let corners = &frame.mirrors[i].corners;
+                let (w, h) = (self.options.width, self.options.height);
+                let rect = culling::screen_rect(frame.clip_from_world, corners, w, h);
+                (rect.is_some() || !cull).then_some((i, rect.filter(|_| cull)))
+            })
+            .collect();
+        // Unmasked (stages 1 and 2), a reflection shows wherever it falls, whether its mirror is
+        // on screen or not; masked, only inside its mirror.
+        let masked = stage == Stage::Stencil;
+        for index in 0..frame.mirrors.len() {
+            let on_screen = seen.iter().find(|(i, _)| *i == index);
+            if frame.mirrors[index].plane.w <= 0.0 || (masked && on_screen.is_none()) {
+                continue;
+            }
+            let scissor = on_screen.and_then(|&(_, rect)| rect).filter(|_| masked);
+            self.stats.reflections[0] += 1;
+            if masked {
+                draws.push(self.quad_draw(PipelineId::Mask, index, WorldBlock::REAL, scissor));
+            }
+            if frame.reflection {
+                let pipeline = match masked {
+                    true => PipelineId::ReflectedMasked,
+                    false => PipelineId::Reflected,
+                };
+                let world = push_world(&mut extra, self.mirror_world(index));
+                draws.extend(self.reflected_draws_of(index, pipeline, world, scissor));
+            }
+            if masked {
+                let mut unmask = self.quad_draw(PipelineId::Mask, index, WorldBlock::REAL, scissor);
+                unmask.stencil_reference = 0;
+                draws.push(unmask);
+            }
+        }
+        let reflection_draws = draws.len();
+        if stage != Stage::Mirror {
+            for &(index, _) in &seen {
+                let surface = super::recursion::surface_block(frame.real, &frame.mirrors[index]);
+                let world = push_world(&mut extra, surface);
+                draws.push(self.quad_draw(PipelineId::MirrorBlended, index, world, None));
+            }
+        }
+        draws.extend(self.real_draws());
+        (vec![Drafted::single(draws, reflection_draws)], extra)
+    }
+
+    /// The real world reflected in mirror `index`, drawn with the ordinary projection.
+    fn mirror_world(&self, index: usize) -> WorldUniforms {
+        let (frame, mirror) = (self.frame, &self.frame.mirrors[index]);
+        let transform = mirror.reflection;
+        world_through(
+            &frame.real,
+            frame.light,
+            transform,
+            frame.clip_from_world,
+            -mirror.plane,
+        )
+    }
+
+    /// Mirror `index`'s reflected objects with `pipeline` in `world`: those its reflection can
+    /// show (in the frustum and, in stage 3, in the mirror's portal), at the meshes `--lod auto`
+    /// picks for its view.
+    fn reflected_draws_of(
+        &mut self,
+        index: usize,
+        pipeline: PipelineId,
+        world: WorldBlock,
+        scissor: Option<PixelRect>,
+    ) -> Vec<Draw> {
+        let frame = self.frame;
+        let mirror = &frame.mirrors[index];
+        let transform = mirror.reflection;
+        let portal = culling::portal_planes(&mirror.corners);
+        let masked = frame.stage == Stage::Stencil;
+        let keep = move |b: &Builder, object: u32| {
+            if !b.options.cull {
+                return true;
+            }
+            let sphere = b.sphere(object).transformed(transform);
+            let outside_portal = masked && culling::outside_any(&portal, &sphere);
+            !culling::outside_any(&b.frustum, &sphere) && !outside_portal
+        };
+        let weight = crate::lod::view_weight([(mirror.alpha, mirror.fresnel)]);
+        let meshes = frame.lod.as_ref().map(|lod| {
+            let chosen =
+                lod.table
+                    .meshes_through(frame, &lod.base_meshes, transform, weight, lod.height);
+            MeshChoice::new(chosen)
+        });
+        self.object_draws(pipeline, world, scissor, meshes, keep)
+    }
+
+    /// Mirror `index`'s quad with `pipeline` in `world` (stencil reference 1).
+    fn quad_draw(
+        &mut self,
+        pipeline: PipelineId,
+        index: usize,
+        world: WorldBlock,
+        scissor: Option<PixelRect>,
+    ) -> Draw {
+        let counts = match pipeline {
+            PipelineId::Mask => &mut self.stats.reflection,
+            _ => &mut self.stats.main,
+        };
+        counts.draws += 1;
+        counts.instances += 1;
+        counts.triangles += 2;
+        Draw {
+            pipeline,
+            world,
+            geometry: Geometry::MirrorQuad,
+            instances: index as u32..index as u32 + 1,
+            scissor,
+            stencil_reference: MASK,
+            texture: Some(self.frame.mirrors[index].texture),
+        }
     }
 
     /// Stage 4 with one mirror at depth 1, by either method; and whether the reflection is
@@ -151,4 +285,10 @@ impl Builder<'_> {
         }
         worlds
     }
+}
+
+/// Appends `world` to the blocks after the plan's three and names it.
+fn push_world(extra: &mut Vec<WorldUniforms>, world: WorldUniforms) -> WorldBlock {
+    extra.push(world);
+    WorldBlock(2 + extra.len() as u32)
 }

@@ -57,7 +57,7 @@ pub fn mirrors(ui: &mut egui::Ui, state: &mut ViewState, plan: &PlanStats) {
     ui.add(egui::Slider::new(&mut state.depth, 1..=MAX_DEPTH).text("depth (+ −)"));
     ui.label(format!("reflections: {}", plan.reflections_text()));
     if count > 1 {
-        ui.label("stages 1–3 show the first mirror alone");
+        ui.label("stages 1–3 show each mirror's technique at depth 1");
     }
     if count > 1 || state.depth > 1 {
         ui.label("stage 4 is the stencil recursion, whatever the reflection method");

@@ -9,6 +9,7 @@ use crate::teapot;
 
 mod mirror_backs;
 mod passes;
+mod stages_for_mirrors;
 
 const WIDTH: u32 = 860;
 const HEIGHT: u32 = 540;

@@ -108,11 +108,18 @@ fn the_checked_plan_refuses_what_the_command_line_refuses() {
         ),
         texture: None,
     });
+    // Stage 2 draws both mirrors at depth 1, and refuses mirrors in mirrors.
     let frame = FrameState::new(&scene, Stage::Blend, 1.4, 1.6);
-    let err = checked(&frame, &meshes(), &PlanOptions::new(WIDTH, HEIGHT)).unwrap_err();
+    assert!(checked(&frame, &meshes(), &PlanOptions::new(WIDTH, HEIGHT)).is_ok());
+    let err = checked(
+        &frame.with_depth(2),
+        &meshes(),
+        &PlanOptions::new(WIDTH, HEIGHT),
+    );
+    let err = err.unwrap_err();
     assert!(
         err.to_string()
-            .contains("stages 1–3 show the seed's one mirror"),
+            .contains("stages 1–3 show one level of reflection"),
         "{err}"
     );
     let frame = FrameState::new(&Scene::default(), Stage::Oblique, 1.4, 1.6).with_roughness(0.2);

@@ -3,8 +3,8 @@
 # is byte-identical: the check that a refactoring changed no pixel, on either backend.
 #   scripts/same-images.sh OLD_REFLECTOR NEW_REFLECTOR
 # Each frame: every stage, both methods (sharp and rough), a scaled reflection texture, MSAA 1
-# and 4, several mirrors at depth 4, mirrors seen from behind, directly and in a mirror; Vulkan
-# and wgpu.
+# and 4, several mirrors at depth 4 and in stage 3, mirrors seen from behind, directly and in a
+# mirror; Vulkan and wgpu.
 set -eu
 old=$1
 new=$2
@@ -25,6 +25,7 @@ frames="--stage 1
 --stage 4 --scene assets/scenes/mixed.toml --depth 2
 --stage 4 --eye 0,-1.6,1 --look-at 0,-1,-3
 --stage 4 --scene tests/scenes/back-in-floor.toml --depth 2
+--stage 3 --scene assets/scenes/floor-and-wall.toml
 --stage 3 --teapots 40 --lod auto"
 for backend in vulkan wgpu; do
   echo "$frames" | while read -r flags; do

@@ -40,12 +40,20 @@ fn reflection_pixels(
         .render_frame(&f.clone().without_reflection())
         .unwrap()
         .color;
-    let footprint = ground_footprint(&f, W, H, 1.5);
+    count_against(&with, &without, ground_footprint(&f, W, H, 1.5))
+}
+
+/// The pixels where `with` and `without` differ, by their place in `footprint`.
+fn count_against(
+    with: &RgbaImage,
+    without: &RgbaImage,
+    footprint: Vec<Coverage>,
+) -> ReflectionPixels {
     let mut counts = ReflectionPixels {
         inside: 0,
         outside: 0,
     };
-    for (changed, coverage) in differing(&with, &without).into_iter().zip(footprint) {
+    for (changed, coverage) in differing(with, without).into_iter().zip(footprint) {
         match (changed, coverage) {
             (true, Coverage::Inside) => counts.inside += 1,
             (true, Coverage::Outside) => counts.outside += 1,
@@ -259,21 +267,8 @@ fn renders_are_deterministic_and_depth_formats_agree() {
 /// Per pixel, where it lies against every mirror's footprint (1.5 px edge bands): inside one,
 /// outside all, or on an edge.
 fn mirrors_footprint(frame: &FrameState) -> Vec<Coverage> {
-    let unit_quad = [
-        glam::Vec3::new(0.0, 0.0, 0.0),
-        glam::Vec3::new(1.0, 0.0, 0.0),
-        glam::Vec3::new(1.0, 0.0, 1.0),
-        glam::Vec3::new(0.0, 0.0, 1.0),
-    ];
-    let each: Vec<Vec<Coverage>> = frame
-        .mirrors
-        .iter()
-        .map(|m| {
-            let clip_from_quad = frame.clip_from_world.as_mat4() * m.ground.model();
-            let polygon =
-                planar_reflector::coverage::screen_polygon(clip_from_quad, &unit_quad, W, H);
-            planar_reflector::coverage::classify(&polygon, W, H, 1.5)
-        })
+    let each: Vec<Vec<Coverage>> = (0..frame.mirrors.len())
+        .map(|m| mirror_footprint(frame, m, (W, H), 1.5))
         .collect();
     (0..(W * H) as usize)
         .map(|i| {
@@ -298,21 +293,7 @@ fn two_mirror_reflection(offscreen: &mut OffscreenRenderer, stage: Stage) -> Ref
         .render_frame(&f.clone().without_reflection())
         .unwrap()
         .color;
-    let mut counts = ReflectionPixels {
-        inside: 0,
-        outside: 0,
-    };
-    for (changed, coverage) in differing(&with, &without)
-        .into_iter()
-        .zip(mirrors_footprint(&f))
-    {
-        match (changed, coverage) {
-            (true, Coverage::Inside) => counts.inside += 1,
-            (true, Coverage::Outside) => counts.outside += 1,
-            _ => {}
-        }
-    }
-    counts
+    count_against(&with, &without, mirrors_footprint(&f))
 }
 
 /// Stages 1–3 with several mirrors teach what they teach with one: in stage 2 the floor's and

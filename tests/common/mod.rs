@@ -139,13 +139,24 @@ pub fn flat_texture() -> RgbaImage {
 
 /// The ground quad's screen footprint, from the frame's matrices.
 pub fn ground_footprint(frame: &FrameState, width: u32, height: u32, margin: f32) -> Vec<Coverage> {
+    mirror_footprint(frame, 0, (width, height), margin)
+}
+
+/// Mirror `index`'s screen footprint, from the frame's matrices.
+pub fn mirror_footprint(
+    frame: &FrameState,
+    index: usize,
+    (width, height): (u32, u32),
+    margin: f32,
+) -> Vec<Coverage> {
     let unit_quad = [
         Vec3::new(0.0, 0.0, 0.0),
         Vec3::new(1.0, 0.0, 0.0),
         Vec3::new(1.0, 0.0, 1.0),
         Vec3::new(0.0, 0.0, 1.0),
     ];
-    let polygon = screen_polygon(frame.clip_from_ground(), &unit_quad, width, height);
+    let clip_from_quad = frame.clip_from_world.as_mat4() * frame.mirrors[index].ground.model();
+    let polygon = screen_polygon(clip_from_quad, &unit_quad, width, height);
     classify(&polygon, width, height, margin)
 }
 

@@ -21,7 +21,15 @@ layout(set = 0, binding = 0) uniform World {
     uint writes_blur;      // 1: the objects write their blur factor ρ into alpha
     float gloss_unused;
     vec4 background;       // the clear colour (the recursive frame's clear inside a mirror)
+    vec4 blur_plane;       // a reflection texture's mirror plane, that ρ is measured from
 } world;
+
+// The blur factor ρ = h / (h + h_eye) of a point (src/gloss.rs): h its distance behind the plane
+// of the mirror whose reflection texture it is drawn into, h_eye the eye's in front of it.
+float blur_factor(vec3 p) {
+    float h = max(dot(world.blur_plane, vec4(p, 1.0)), 0.0);
+    return h / (h - world.blur_plane.w);
+}
 
 struct Instance {
     mat4 world_from_model;

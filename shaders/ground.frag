@@ -99,6 +99,16 @@ vec3 reflection_at(vec2 at) {
     return textureLod(reflection_texture, at, level_for(texels * rho)).rgb;
 }
 
+// The blur factor this mirror's fragment leaves in the reflection texture it is drawn into
+// (src/gloss.rs): its own ρ_q, measured from that texture's mirror, where its reflection shows
+// nothing; where it shows a point of blur factor ρ_r (measured from this mirror), the point's,
+// measured from that texture's mirror along the same ray: 1 − (1 − ρ_r)(1 − ρ_q).
+float seen_blur_factor(vec2 at) {
+    float own = blur_factor(world_position);
+    float seen = textureLod(reflection_texture, at, 0.0).a;
+    return seen >= NOTHING_REFLECTED ? own : 1.0 - (1.0 - seen) * (1.0 - own);
+}
+
 // The ground is unlit: its texture colour with the ground alpha, blended over what lies beneath.
 // With Fresnel weighting (src/fresnel.rs) the alpha is 1 − F(θ), Schlick's reflectance with
 // F0 = 1 − alpha at the angle between the view ray and the normal.
@@ -117,8 +127,12 @@ void main() {
         alpha = 1.0 - (f0 + (1.0 - f0) * pow(1.0 - cos_theta, 5.0));
     }
     if (SAMPLE_REFLECTION) {
-        vec3 mirror = reflection_at(gl_FragCoord.xy * world.target_size.zw);
+        vec2 at = gl_FragCoord.xy * world.target_size.zw;
+        vec3 mirror = reflection_at(at);
         out_color = vec4(alpha * texel + (1.0 - alpha) * mirror, 1.0);
+        if (world.writes_blur != 0u) {
+            out_color.a = seen_blur_factor(at);
+        }
     } else {
         out_color = vec4(texel, alpha);
     }

@@ -41,13 +41,7 @@ void main() {
     float n_dot_l = dot(n, l);
     vec3 diffuse = kd * max(n_dot_l, 0.0) * base_color;
     vec3 specular = n_dot_l > 0.0 ? vec3(ks * pow(max(dot(n, h), 0.0), shininess)) : vec3(0.0);
-    // The texture method's reflection keeps each pixel's blur factor ρ = h / (h + h_eye) in
-    // alpha for a rough mirror (src/gloss.rs): h the point's distance behind the mirror plane,
-    // which is the clip plane here, h_eye the eye's in front of it.
-    float rho = 1.0;
-    if (world.writes_blur != 0u) {
-        float h = max(dot(world.clip_plane, vec4(world_position, 1.0)), 0.0);
-        rho = h / (h - world.clip_plane.w);
-    }
+    // The texture method's reflection keeps each pixel's blur factor ρ in alpha (src/gloss.rs).
+    float rho = world.writes_blur != 0u ? blur_factor(world_position) : 1.0;
     out_color = vec4(la * base_color + le * (diffuse + specular), rho);
 }

@@ -23,7 +23,14 @@ struct World {
     writes_blur: u32,              // 1: the objects write their blur factor ρ into alpha
     gloss_unused: f32,
     background: vec4<f32>,         // the clear colour (the recursive frame's clear in a mirror)
+    blur_plane: vec4<f32>,         // a reflection texture's mirror plane, that ρ is measured from
 };
+
+// The blur factor ρ = h / (h + h_eye) of a point (shaders/common.glsl).
+fn blur_factor(p: vec3<f32>) -> f32 {
+    let h = max(dot(world.blur_plane, vec4<f32>(p, 1.0)), 0.0);
+    return h / (h - world.blur_plane.w);
+}
 
 struct Instance {
     world_from_model: mat4x4<f32>,
@@ -113,8 +120,7 @@ fn fs_mesh(in: MeshOut, @builtin(front_facing) front: bool) -> @location(0) vec4
     // The texture method's reflection keeps the blur factor ρ in alpha (shaders/mesh.frag).
     var rho = 1.0;
     if (world.writes_blur != 0u) {
-        let h = max(dot(world.clip_plane, vec4<f32>(in.world_position, 1.0)), 0.0);
-        rho = h / (h - world.clip_plane.w);
+        rho = blur_factor(in.world_position);
     }
     return vec4<f32>(la * in.base_color + le * (diffuse + specular), rho);
 }
@@ -222,6 +228,17 @@ fn reflection_at(at: vec2<f32>) -> vec3<f32> {
     return textureSampleLevel(reflection_texture, reflection_sampler, at, level).rgb;
 }
 
+// The blur factor a mirror's fragment leaves in the reflection texture it is drawn into
+// (shaders/ground.frag).
+fn seen_blur_factor(at: vec2<f32>, p: vec3<f32>) -> f32 {
+    let own = blur_factor(p);
+    let seen = textureSampleLevel(reflection_texture, reflection_sampler, at, 0.0).a;
+    if (seen >= NOTHING_REFLECTED) {
+        return own;
+    }
+    return 1.0 - (1.0 - seen) * (1.0 - own);
+}
+
 // The ground is unlit: its texture colour with the ground alpha, blended over what lies beneath.
 // With Fresnel weighting (src/fresnel.rs) the alpha is 1 − F(θ), Schlick's reflectance with
 // F0 = 1 − alpha at the angle between the view ray and the normal.
@@ -242,8 +259,13 @@ fn fs_ground(in: GroundOut) -> @location(0) vec4<f32> {
     // An override is uniform, so the sample may sit under it: the stencil method's ground
     // fetches no reflection texel.
     if (SAMPLE_REFLECTION) {
-        let mirror = reflection_at(in.clip.xy * world.target_size.zw);
-        return vec4<f32>(alpha * texel + (1.0 - alpha) * mirror, 1.0);
+        let at = in.clip.xy * world.target_size.zw;
+        let mirror = reflection_at(at);
+        var rho = 1.0;
+        if (world.writes_blur != 0u) {
+            rho = seen_blur_factor(at, in.world_position);
+        }
+        return vec4<f32>(alpha * texel + (1.0 - alpha) * mirror, rho);
     }
     return vec4<f32>(texel, alpha);
 }

@@ -75,6 +75,12 @@ pub struct MirrorView {
     pub fresnel: bool,
     /// Index into the scene's distinct mirror textures (`Scene::mirror_textures`).
     pub texture: u32,
+    /// Its glossy lobe's σθ in radians (`crate::gloss`); 0 for a sharp mirror.
+    pub lobe_angle: f32,
+    /// How stage 4 draws its reflection; `None`: the frame's method (`PlanOptions::method`).
+    pub method: Option<crate::scene::ReflectionMethod>,
+    /// The texture method's target scale; `None`: the frame's.
+    pub reflection_scale: Option<f32>,
 }
 
 /// The deepest recursion `--depth` takes. The stencil's four level bits would allow 14 (the
@@ -161,6 +167,9 @@ impl MirrorView {
             alpha: mirror.alpha,
             fresnel: mirror.fresnel,
             texture,
+            lobe_angle: crate::gloss::lobe_angle(mirror.roughness),
+            method: mirror.method,
+            reflection_scale: mirror.reflection_scale,
         }
     }
 }
@@ -182,6 +191,7 @@ fn world(clip_from_world: DMat4, world_transform: DMat4) -> WorldUniforms {
         writes_blur: 0,
         gloss_unused: 0.0,
         background: [0.0; 4],
+        blur_plane: [0.0, 0.0, 0.0, 1.0],
     }
 }
 
@@ -264,6 +274,7 @@ impl FrameState {
         if let Some(w) = &mut self.mirrored_oblique {
             w.lobe_angle = angle;
         }
+        self.mirrors[0].lobe_angle = angle;
         self
     }
 

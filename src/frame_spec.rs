@@ -120,17 +120,14 @@ impl FrameSpec {
         if scene.camera.far <= scene.camera.near {
             return refuse("--far must be greater than --near".into());
         }
+        let mirrors = (0..scene.mirror_count()).map(|i| {
+            let m = scene.mirror(i);
+            (m.roughness, m.method)
+        });
         plan::check_choices(&plan::Choices {
             stage: choices.stage,
-            mirrors: scene.mirror_count(),
             depth: choices.depth,
-            method: render.method,
-            roughness: scene.reflector.roughness,
-            rough_other: scene
-                .more_mirrors
-                .iter()
-                .position(|m| m.reflector.roughness > 0.0)
-                .map(|i| i + 1),
+            rough_stencil: plan::RoughStencil::first(mirrors, render.method),
         })?;
         render.check()
     }

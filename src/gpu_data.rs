@@ -42,6 +42,10 @@ pub struct WorldUniforms {
     /// The clear colour: what the recursive frame paints inside a mirror before its reflection
     /// (nothing reflected shows the sky, as in the seed's reflection pass).
     pub background: [f32; 4],
+    /// The plane a reflection texture's blur factors are measured from: the plane of the
+    /// mirror whose texture the draw is in, eye-relative (the texture method's; the plan sets
+    /// it with `writes_blur`).
+    pub blur_plane: [f32; 4],
 }
 
 /// One drawn object, in the `Instances` storage buffer (std430): its eye-relative model matrix,
@@ -128,7 +132,7 @@ pub const GROUND_QUAD: [GroundVertex; 4] = [
 ];
 pub const GROUND_INDICES: [u16; 6] = [0, 1, 2, 0, 2, 3];
 
-const _: () = assert!(std::mem::size_of::<WorldUniforms>() == 224);
+const _: () = assert!(std::mem::size_of::<WorldUniforms>() == 240);
 const _: () = assert!(std::mem::size_of::<InstanceData>() == 144);
 
 /// [`WorldUniforms::target_size`] of a `width × height` target.

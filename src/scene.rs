@@ -72,6 +72,18 @@ impl Material {
     };
 }
 
+/// How stage 4 composes the reflection.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum ReflectionMethod {
+    /// The seed's: the reflected objects into the frame where the stencil mask is, then the
+    /// ground blended over them.
+    #[default]
+    Stencil,
+    /// The engines': the reflected objects into a texture of their own, which the ground samples
+    /// where each of its fragments is on screen.
+    Texture,
+}
+
 /// The ground quad, which is the mirror: a parallelogram `origin + u·u_edge + v·v_edge` with
 /// `u, v ∈ [0, 1]` as texture coordinates. Its reflecting side is the one `u_edge × v_edge`
 /// points to.
@@ -89,6 +101,11 @@ pub struct Reflector {
     /// Roughness in [0, 1] (`crate::gloss`): 0 a perfect mirror, more a wider glossy lobe.
     /// Rasterized by the texture method only.
     pub roughness: f32,
+    /// How stage 4 draws this mirror's reflection; `None`: the frame's (`--method`).
+    pub method: Option<ReflectionMethod>,
+    /// The texture method's target scale for this mirror; `None`: the frame's
+    /// (`--reflection-scale`).
+    pub reflection_scale: Option<f32>,
 }
 
 impl Reflector {
@@ -473,6 +490,8 @@ impl Default for Scene {
                 alpha: 0.5,
                 fresnel: false,
                 roughness: 0.0,
+                method: None,
+                reflection_scale: None,
             },
             ground_texture: None,
             more_mirrors: Vec::new(),

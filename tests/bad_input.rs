@@ -211,22 +211,28 @@ fn bad_flags_are_refused() {
         (&["--depth", "9"], 2, "error:"),
         (&["--depth", "two"], 2, "error:"),
         (&["--depth", "2", "--stage", "3"], 1, "use --stage 4"),
-        (
-            &["--depth", "2", "--method", "texture"],
-            1,
-            "use --method stencil",
-        ),
     ] {
         refused(&render_args(o, extra), &out, code, needle);
     }
     let facing = scene_path("facing-mirrors.toml");
     let facing = facing.to_str().unwrap();
-    refused(
-        &render_args(o, &["--scene", facing, "--method", "texture"]),
-        &out,
-        1,
-        "2 mirror(s) at --depth 1: --method texture reflects one mirror",
-    );
+    for (text, needle) in [
+        (
+            "[[mirror]]\nmethod = \"mirror\"\n",
+            "mirror 1: method must be \"stencil\" or \"texture\"",
+        ),
+        (
+            "[[mirror]]\nreflection_scale = 2.0\n",
+            "mirror 1: reflection_scale must be in [0.25, 1]",
+        ),
+        (
+            "[[mirror]]\nroughness = 0.5\nmethod = \"stencil\"\n",
+            "drawn by the stencil method",
+        ),
+    ] {
+        let scene = file("bad-method.toml", text.as_bytes());
+        refused(&render_args(o, &["--scene", &scene]), &out, 1, needle);
+    }
     let sweep_out = scratch("sweep-of-mirrors");
     refused(
         &[

@@ -36,4 +36,5 @@ mod roughness;
 mod scene_file;
 mod shading;
 mod texture_filter;
+mod textured_mirrors;
 mod window;

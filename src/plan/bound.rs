@@ -9,8 +9,8 @@ use crate::culling::PixelRect;
 #[derive(Default)]
 pub struct Bound {
     pipeline: Option<PipelineId>,
-    /// The world and the mirror texture of the bound set (bind group).
-    world: Option<(WorldBlock, u32)>,
+    /// The world, the mirror texture and the reflection target of the bound set (bind group).
+    world: Option<(WorldBlock, u32, Option<u32>)>,
     /// The ground's vertex and index buffers (`true`) or the meshes' (`false`).
     quad_buffers: Option<bool>,
     scissor: Option<PixelRect>,
@@ -21,8 +21,8 @@ pub struct Bound {
 #[derive(Debug, Default, PartialEq, Eq)]
 pub struct Changes {
     pub pipeline: Option<PipelineId>,
-    /// The world block and the mirror texture whose set holds it.
-    pub world: Option<(WorldBlock, u32)>,
+    /// The world block, and the mirror texture and reflection target whose set holds it.
+    pub world: Option<(WorldBlock, u32, Option<u32>)>,
     pub stencil_reference: Option<u32>,
     pub scissor: Option<PixelRect>,
     /// The ground's buffers (`true`) or the meshes' (`false`); never for a screen triangle,
@@ -34,14 +34,17 @@ impl Bound {
     /// What `draw`, cut to `scissor`, changes; the state then holds it as bound.
     pub fn changes(&mut self, draw: &Draw, scissor: PixelRect) -> Changes {
         // A mesh samples no mirror texture: any bound set serves it.
-        let texture = draw.texture.or(self.world.map(|(_, t)| t)).unwrap_or(0);
+        let texture = draw.texture.or(self.world.map(|(_, t, _)| t)).unwrap_or(0);
+        // A draw that samples no reflection target keeps the bound one: one sampled in this pass
+        // is never the target it draws into.
+        let reflection = draw.reflection.or(self.world.and_then(|(_, _, r)| r));
         let buffers = match draw.geometry {
             Geometry::Screen => None,
             geometry => Some(geometry == Geometry::MirrorQuad),
         };
         Changes {
             pipeline: update(&mut self.pipeline, draw.pipeline),
-            world: update(&mut self.world, (draw.world, texture)),
+            world: update(&mut self.world, (draw.world, texture, reflection)),
             stencil_reference: update(&mut self.stencil_reference, draw.stencil_reference),
             scissor: update(&mut self.scissor, scissor),
             quad_buffers: buffers.and_then(|ground| update(&mut self.quad_buffers, ground)),
@@ -70,6 +73,7 @@ mod tests {
             scissor: None,
             stencil_reference: 0,
             texture,
+            reflection: None,
         }
     }
 
@@ -89,7 +93,7 @@ mod tests {
             full,
         );
         assert_eq!(first.pipeline, Some(PipelineId::MirrorBlended));
-        assert_eq!(first.world, Some((WorldBlock::REAL, 2)));
+        assert_eq!(first.world, Some((WorldBlock::REAL, 2, None)));
         assert_eq!(first.quad_buffers, Some(true));
         let again = bound.changes(
             &draw(PipelineId::MirrorBlended, Geometry::MirrorQuad, Some(2)),
@@ -102,5 +106,21 @@ mod tests {
         let screen = bound.changes(&draw(PipelineId::MirrorClear, Geometry::Screen, None), full);
         assert_eq!(screen.quad_buffers, None);
         assert_eq!(screen.pipeline, Some(PipelineId::MirrorClear));
+        // A sampling quad binds its reflection target; the draws after it keep it.
+        let sampling = Draw {
+            reflection: Some(3),
+            ..draw(
+                PipelineId::MirrorSampledLevel,
+                Geometry::MirrorQuad,
+                Some(2),
+            )
+        };
+        let sampled = bound.changes(&sampling, full);
+        assert_eq!(sampled.world, Some((WorldBlock::REAL, 2, Some(3))));
+        let after = bound.changes(&draw(PipelineId::Object, Geometry::Mesh(0), None), full);
+        assert_eq!(
+            after.world, None,
+            "a mesh keeps the bound reflection target"
+        );
     }
 }

@@ -10,49 +10,67 @@ use crate::{Error, Result};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Choices {
     pub stage: Stage,
-    pub mirrors: usize,
     pub depth: u32,
-    pub method: ReflectionMethod,
-    /// The first mirror's roughness.
+    /// The first mirror that is rough and drawn by the stencil method (its own choice or the
+    /// frame's): its index in the scene (0 is the first), its roughness, and whether the method
+    /// is its own.
+    pub rough_stencil: Option<RoughStencil>,
+}
+
+/// A rough mirror drawn by the stencil method, which has no blur.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RoughStencil {
+    pub mirror: usize,
     pub roughness: f32,
-    /// The first of the other mirrors that is rough, by index in the scene (0 is the first).
-    pub rough_other: Option<usize>,
+    /// Its `method = "stencil"` is its own (else the frame's `--method`).
+    pub own: bool,
+}
+
+impl RoughStencil {
+    /// The first of `mirrors` (roughness, own method) that is rough and drawn by the stencil
+    /// method, `method` the frame's.
+    pub fn first(
+        mirrors: impl IntoIterator<Item = (f32, Option<ReflectionMethod>)>,
+        method: ReflectionMethod,
+    ) -> Option<RoughStencil> {
+        mirrors
+            .into_iter()
+            .enumerate()
+            .find(|(_, (r, own))| *r > 0.0 && own.unwrap_or(method) == ReflectionMethod::Stencil)
+            .map(|(mirror, (roughness, own))| RoughStencil {
+                mirror,
+                roughness,
+                own: own.is_some(),
+            })
+    }
 }
 
 /// Refuses the choices no plan draws, in one line naming the flag or the mirror.
 pub fn check_choices(c: &Choices) -> Result<()> {
     let refuse = |line: String| Err(Error::InvalidArgument(line));
-    let texture = c.method == ReflectionMethod::Texture;
-    if c.roughness > 0.0 && !texture {
-        return refuse(format!(
-            "a rough mirror (roughness {}) needs --method texture: the blur is a pyramid of the \
-             reflection texture",
-            c.roughness
-        ));
+    if let Some(r) = c.rough_stencil {
+        let why = "the blur is a pyramid of the reflection texture";
+        return refuse(match (r.mirror, r.own) {
+            (0, false) => format!(
+                "a rough mirror (roughness {}) needs --method texture: {why}",
+                r.roughness
+            ),
+            (i, own) => format!(
+                "mirror {} is rough (roughness {}) but drawn by the stencil method{}: a rough \
+                 mirror needs method = \"texture\" ({why})",
+                i + 1,
+                r.roughness,
+                if own { "" } else { " (--method)" },
+            ),
+        });
     }
-    if let Some(i) = c.rough_other {
-        return refuse(format!(
-            "mirror {} is rough: a rough mirror needs --method texture, which reflects one mirror",
-            i + 1
-        ));
-    }
-    let (mirrors, depth) = (c.mirrors, c.depth);
-    if c.stage != Stage::Oblique {
+    let depth = c.depth;
+    if c.stage != Stage::Oblique && depth != 1 {
         // Stages 1–3 draw every mirror at depth 1 (`Builder::stage_for_mirrors`); the method
         // is stage 4's.
-        return match depth {
-            1 => Ok(()),
-            _ => refuse(format!(
-                "--depth {depth}: stages 1–3 show one level of reflection (mirrors in mirrors \
-                 are stage 4's); use --stage 4"
-            )),
-        };
-    }
-    let recursive = mirrors > 1 || depth > 1;
-    if recursive && texture {
         return refuse(format!(
-            "{mirrors} mirror(s) at --depth {depth}: --method texture reflects one mirror at \
-             depth 1; use --method stencil"
+            "--depth {depth}: stages 1–3 show one level of reflection (mirrors in mirrors are \
+             stage 4's); use --stage 4"
         ));
     }
     Ok(())
@@ -61,13 +79,14 @@ pub fn check_choices(c: &Choices) -> Result<()> {
 /// Refuses a frame no plan of `options` draws: the choice rules, and a mirror texture the
 /// renderer does not have.
 pub fn check(frame: &FrameState, options: &PlanOptions) -> Result<()> {
+    let mirrors = frame.mirrors.iter().map(|m| {
+        let roughness = crate::gloss::roughness_of(m.lobe_angle);
+        (roughness, m.method)
+    });
     check_choices(&Choices {
         stage: frame.stage,
-        mirrors: frame.mirrors.len(),
         depth: frame.depth,
-        method: options.method,
-        roughness: crate::gloss::roughness_of(frame.real.lobe_angle),
-        rough_other: None,
+        rough_stencil: RoughStencil::first(mirrors, options.method),
     })?;
     frame.check_textures(options.textures as usize)
 }

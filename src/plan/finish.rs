@@ -5,31 +5,48 @@
 use super::{reflection_size, Clears, Drafted, Moment, PassKind, PassPlan, PlanOptions, Timestamp};
 use crate::gloss::{level_size, pyramid_levels};
 
-/// The passes of the drafts, and the frame's timestamps among them.
+/// The executable passes, the frame's timestamps among them, and the reflection targets' sizes.
+pub(super) struct Finished {
+    pub(super) passes: Vec<PassPlan>,
+    pub(super) timestamps: Vec<Timestamp>,
+    /// By slot.
+    pub(super) targets: Vec<(u32, u32)>,
+}
+
+/// The passes of the drafts: a reflection-texture pass at its target's size, its scissors
+/// scaled to it, and its pyramid after it where a rough mirror samples it.
 pub(super) fn passes(
     drafts: Vec<Drafted>,
-    blur: bool,
     clear_color: [f32; 4],
     options: &PlanOptions,
-) -> (Vec<PassPlan>, Vec<Timestamp>) {
+) -> Finished {
     let frame = (options.width, options.height);
-    let texture = reflection_size(options.width, options.height, options.reflection_scale);
     let mut passes = Vec::with_capacity(drafts.len());
-    // Where the reflection ends: after a pass of its own, or inside the single pass.
+    let mut targets = Vec::new();
+    // Where the reflection ends: after the last reflection texture (or the first pass of the
+    // stencil method), or inside the single pass; the pyramid's end, after its last level.
     let mut reflection_end = None;
     let mut pyramid_end = None;
     for draft in drafts {
-        let own_target = draft.kind == PassKind::ReflectionTexture;
-        let size = if own_target { texture } else { frame };
-        let mut draws = draft.draws;
-        if own_target {
-            for draw in &mut draws {
-                draw.scissor = draw.scissor.map(|r| r.scaled(frame, texture));
-            }
-        }
         let index = passes.len();
+        let size = match draft.target {
+            Some(t) => reflection_size(options.width, options.height, t.scale),
+            None => frame,
+        };
+        let mut draws = draft.draws;
+        if let Some(t) = draft.target {
+            for draw in &mut draws {
+                draw.scissor = draw.scissor.map(|r| r.scaled(frame, size));
+            }
+            let slot = t.slot as usize;
+            if targets.len() <= slot {
+                targets.resize(slot + 1, size);
+            }
+            targets[slot] = size;
+            reflection_end = Some(Moment::AfterPass(index));
+        }
         reflection_end = reflection_end.or(match draft.kind {
-            PassKind::Reflection | PassKind::ReflectionTexture => Some(Moment::AfterPass(index)),
+            PassKind::Reflection => Some(Moment::AfterPass(index)),
             _ => Some(Moment::InPass {
                 pass: index,
                 draw: draft.reflection_draws,
@@ -38,37 +55,56 @@ pub(super) fn passes(
         passes.push(PassPlan {
             kind: draft.kind,
             level: 0,
+            slot: draft.target.map_or(0, |t| t.slot),
             size,
             ops: draft.kind.ops(options.stencil_readback),
             clears: Clears {
                 color: clear_color,
                 depth: 1.0,
-                // The reflection texture's stencil starts inside the mask everywhere: the
-                // mirror's shape masks the texture where the ground samples it.
-                stencil: u32::from(own_target),
+                stencil: draft.target.map_or(0, |t| t.stencil),
             },
             draws,
         });
-        if own_target && blur {
-            for level in 1..pyramid_levels(texture.0, texture.1) {
-                passes.push(PassPlan {
-                    kind: PassKind::Downsample,
-                    level,
-                    size: level_size(texture, level),
-                    ops: PassKind::Downsample.ops(options.stencil_readback),
-                    clears: Clears {
-                        color: [0.0; 4],
-                        depth: 1.0,
-                        stencil: 0,
-                    },
-                    draws: Vec::new(),
-                });
-            }
-            pyramid_end = (passes.len() > index + 1).then(|| Moment::AfterPass(passes.len() - 1));
+        let Some(target) = draft.target.filter(|t| t.blur) else {
+            continue;
+        };
+        push_pyramid(&mut passes, size, target.slot, options);
+        if passes.len() > index + 1 {
+            pyramid_end = Some(Moment::AfterPass(passes.len() - 1));
+        }
+    }
+    // A pyramid that ends before the last reflection texture does not end the frame's pyramids.
+    if let (Some(Moment::AfterPass(p)), Some(Moment::AfterPass(r))) = (pyramid_end, reflection_end)
+    {
+        if p < r {
+            pyramid_end = None;
         }
     }
     let timestamps = timestamps(&passes, reflection_end, pyramid_end, options);
-    (passes, timestamps)
+    Finished {
+        passes,
+        timestamps,
+        targets,
+    }
+}
+
+/// The downsample passes of the pyramid of reflection target `slot`, of `size` at level 0.
+fn push_pyramid(passes: &mut Vec<PassPlan>, size: (u32, u32), slot: u32, options: &PlanOptions) {
+    for level in 1..pyramid_levels(size.0, size.1) {
+        passes.push(PassPlan {
+            kind: PassKind::Downsample,
+            level,
+            slot,
+            size: level_size(size, level),
+            ops: PassKind::Downsample.ops(options.stencil_readback),
+            clears: Clears {
+                color: [0.0; 4],
+                depth: 1.0,
+                stencil: 0,
+            },
+            draws: Vec::new(),
+        });
+    }
 }
 
 /// The frame's timestamps: its start, the reflection's end, the pyramid's end (the reflection's

@@ -28,12 +28,12 @@ use crate::culling::{self, Bounds, PixelRect, Sphere};
 use crate::frame::FrameState;
 use crate::gpu_data::{InstanceData, WorldUniforms};
 use crate::scene::{ClipMethod, Stage};
-pub use check::{check_choices, Choices};
+pub use check::{check_choices, Choices, RoughStencil};
 pub use options::{reflection_size, PlanOptions, ReflectionMethod};
 pub use passes::{
     Clears, LoadOp, Moment, PassKind, PassOps, StoreOp, TargetKind, Timestamp, TIMESTAMPS,
 };
-pub use recursion::tag_reference;
+pub use recursion::{tag_reference, MAX_REFLECTION_TARGETS};
 pub use states::{
     state_of, states_with, DepthTest, PipelineId, PipelineState, Shaders, StencilUse, LEVEL_BITS,
 };
@@ -86,6 +86,10 @@ pub struct Draw {
     /// The mirror texture a ground draw samples (an index into the scene's distinct textures);
     /// `None` for meshes.
     pub texture: Option<u32>,
+    /// The reflection target a sampling draw reads (an index into
+    /// [`FramePlan::reflection_targets`]); `None` for every other draw, which the backends bind
+    /// with no reflection target (a target may not be sampled in the pass that draws it).
+    pub reflection: Option<u32>,
 }
 
 /// One render pass: its target, size, operations and clears, and its draws in order.
@@ -94,6 +98,9 @@ pub struct PassPlan {
     pub kind: PassKind,
     /// The mip level of the target it draws (the pyramid's levels; 0 otherwise).
     pub level: u32,
+    /// The reflection target a reflection-texture or downsample pass draws (an index into
+    /// [`FramePlan::reflection_targets`]; 0 for the frame's passes).
+    pub slot: u32,
     /// Its render area and viewport: the whole target at `level`.
     pub size: (u32, u32),
     pub ops: PassOps,
@@ -146,6 +153,9 @@ pub struct FramePlan {
     pub worlds: Vec<WorldUniforms>,
     /// Stage 4's clip method; `None` in stages 1–3 and where nothing is reflected.
     pub clip_method: Option<ClipMethod>,
+    /// The size of each reflection target the frame draws into, by slot (the texture method's
+    /// targets; empty with the stencil method). A backend keeps a pool of at least these.
+    pub reflection_targets: Vec<(u32, u32)>,
     pub stats: PlanStats,
 }
 
@@ -178,12 +188,7 @@ pub fn build(frame: &FrameState, meshes: &[MeshInfo], options: &PlanOptions) -> 
 
 /// A plan that clears the target to the frame's clear colour and draws nothing.
 pub fn cleared(frame: &FrameState, options: &PlanOptions) -> FramePlan {
-    Builder::new(frame, &[], options).finish(
-        vec![Drafted::single(Vec::new(), 0)],
-        false,
-        None,
-        Vec::new(),
-    )
+    Builder::new(frame, &[], options).finish(vec![Drafted::single(Vec::new(), 0)], None, Vec::new())
 }
 
 /// Checks the frame and plans it: the call every backend and the window make.
@@ -371,6 +376,7 @@ impl<'a> Builder<'a> {
                     scissor,
                     stencil_reference: MASK,
                     texture: None,
+                    reflection: None,
                 });
             }
         }
@@ -404,6 +410,7 @@ impl<'a> Builder<'a> {
             scissor,
             stencil_reference: MASK,
             texture: Some(self.frame.mirrors[0].texture),
+            reflection: None,
         }
     }
 
@@ -431,7 +438,6 @@ impl<'a> Builder<'a> {
             mirror_seen,
             scissor,
         };
-        let mut blur = false;
         let mut extra_worlds = Vec::new();
         let mut method = method;
         let passes = match frame.stage {
@@ -440,7 +446,9 @@ impl<'a> Builder<'a> {
                 self.stats.recursive = true;
                 method = recursion.first_method;
                 extra_worlds = recursion.worlds;
-                vec![Drafted::single(recursion.draws, 0)]
+                let mut passes = recursion.passes;
+                passes.push(Drafted::single(recursion.draws, 0));
+                passes
             }
             _ if frame.stage != Stage::Oblique && frame.mirrors.len() > 1 => {
                 let (passes, worlds) = self.stage_for_mirrors();
@@ -449,13 +457,9 @@ impl<'a> Builder<'a> {
             }
             Stage::Mirror | Stage::Blend => self.one_pass_stage(&sight),
             Stage::Stencil => self.stencil_stage(&sight),
-            Stage::Oblique => {
-                let (passes, rough) = self.oblique_stage(&sight);
-                blur = rough;
-                passes
-            }
+            Stage::Oblique => self.oblique_stage(&sight),
         };
-        self.finish(passes, blur, method, extra_worlds)
+        self.finish(passes, method, extra_worlds)
     }
 
     /// The plan of the drafted passes: the world blocks (the recursion's `extra` after the
@@ -463,16 +467,16 @@ impl<'a> Builder<'a> {
     fn finish(
         self,
         passes: Vec<Drafted>,
-        blur: bool,
         method: Option<ClipMethod>,
         extra: Vec<WorldUniforms>,
     ) -> FramePlan {
         let frame = self.frame;
         let worlds = self.worlds(extra);
-        let (passes, timestamps) = finish::passes(passes, blur, frame.clear_color, self.options);
+        let finished = finish::passes(passes, frame.clear_color, self.options);
         FramePlan {
-            passes,
-            timestamps,
+            passes: finished.passes,
+            timestamps: finished.timestamps,
+            reflection_targets: finished.targets,
             mirrors: frame.mirrors.len() as u32,
             instance_objects: self.instance_objects,
             mirror_quads: frame.mirrors.iter().map(|m| m.ground).collect(),
@@ -490,6 +494,21 @@ struct Drafted {
     kind: PassKind,
     draws: Vec<Draw>,
     reflection_draws: usize,
+    /// A reflection-texture pass's target; `None` for the frame's passes.
+    target: Option<TextureTarget>,
+}
+
+/// The reflection target a drafted reflection-texture pass draws into.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct TextureTarget {
+    slot: u32,
+    /// Of the frame's size ([`REFLECTION_SCALES`]).
+    scale: f32,
+    /// A rough mirror samples it: its pyramid follows.
+    blur: bool,
+    /// What its stencil is cleared to: the level of the view it holds (1 for the single
+    /// mirror's, where the masked pipelines then draw everywhere).
+    stencil: u32,
 }
 
 mod finish;

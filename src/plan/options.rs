@@ -1,17 +1,7 @@
 //! What a plan is built for: the target, the device's abilities and limits, and the renderer's
 //! choices of method.
 
-/// How stage 4 composes the reflection.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
-pub enum ReflectionMethod {
-    /// The seed's: the reflected objects into the frame where the stencil mask is, then the
-    /// ground blended over them.
-    #[default]
-    Stencil,
-    /// The engines': the reflected objects into a texture of their own, which the ground samples
-    /// where each of its fragments is on screen.
-    Texture,
-}
+pub use crate::scene::ReflectionMethod;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlanOptions {

@@ -30,20 +30,48 @@
 
 use glam::{DMat4, DVec3};
 
-use super::{Builder, Draw, Geometry, MeshChoice, PipelineId, WorldBlock, MAX_VIEWS};
+use super::{
+    Builder, Drafted, Draw, Geometry, MeshChoice, PipelineId, ReflectionMethod, TextureTarget,
+    WorldBlock, MAX_VIEWS,
+};
 use crate::culling::{self, PixelRect};
 use crate::frame::{oblique_clip, resolve_clip, world_through, MirrorView};
 use crate::gpu_data::WorldUniforms;
 use crate::mirror;
 use crate::scene::ClipMethod;
 
-/// The recursive frame's draws (one pass) and the world blocks it adds after the plan's three.
+/// The recursive frame's draws and the world blocks it adds after the plan's three.
 pub(super) struct Recursion {
+    /// The draws of the pass being drafted: the frame's, or a reflection texture's.
     pub(super) draws: Vec<Draw>,
+    /// The reflection textures' passes, each before the pass that samples it.
+    pub(super) passes: Vec<Drafted>,
     pub(super) worlds: Vec<WorldUniforms>,
     /// The clip method of the first view through a mirror, for the frame's report.
     pub(super) first_method: Option<ClipMethod>,
+    /// The reflection texture being drafted into; `None`: the frame.
+    into: Option<Into>,
+    /// Reflection targets given out so far (a texture's slot is taken before its view's own
+    /// textures are drafted, so slots count in the order the views are entered).
+    slots: u32,
 }
+
+/// A reflection texture being drafted: what every world block drawn into it carries.
+#[derive(Clone, Copy)]
+struct Into {
+    size: (u32, u32),
+    /// The plane of the mirror whose view it holds, in that view's parent (eye-relative): what
+    /// its blur factors are measured from.
+    plane: [f32; 4],
+    /// The level of the view it holds.
+    level: u32,
+    /// The mirror is rough: its view is drawn beyond the mirror's pixels, which the blur reads.
+    rough: bool,
+}
+
+/// The most reflection textures a frame draws; a mirror of the texture method seen past them
+/// is drawn by the stencil method (sharp: [`crate::plan::PlanStats::sharpened`] counts them).
+pub const MAX_REFLECTION_TARGETS: usize = 16;
 
 /// The stencil reference that tags a region with level `level` in the high four bits (and tests
 /// it in the low four).
@@ -79,8 +107,11 @@ impl Builder<'_> {
     pub(super) fn recursive_frame(&mut self) -> Recursion {
         let mut recursion = Recursion {
             draws: Vec::new(),
+            passes: Vec::new(),
             worlds: Vec::new(),
             first_method: None,
+            into: None,
+            slots: 0,
         };
         let views = self.view_tree();
         self.visit(
@@ -198,7 +229,15 @@ impl Builder<'_> {
         }
     }
 
-    fn push_world(recursion: &mut Recursion, world: WorldUniforms) -> WorldBlock {
+    /// Appends `world` to the recursion's blocks, as the pass being drafted draws it: into a
+    /// reflection texture, with that texture's size, writing blur factors measured from its
+    /// mirror's plane.
+    fn push_world(recursion: &mut Recursion, mut world: WorldUniforms) -> WorldBlock {
+        if let Some(into) = recursion.into {
+            world.target_size = crate::gpu_data::target_size(into.size.0, into.size.1);
+            world.writes_blur = 1;
+            world.blur_plane = into.plane;
+        }
         recursion.worlds.push(world);
         WorldBlock(2 + recursion.worlds.len() as u32)
     }
@@ -273,7 +312,12 @@ impl Builder<'_> {
             );
             MeshChoice::new(chosen)
         });
-        let mut draws = self.object_draws(pipeline, world, view.rect, meshes, keep);
+        // A rough mirror's blur reads its texture beyond the mirror's own pixels.
+        let rough_root = recursion
+            .into
+            .is_some_and(|into| into.rough && into.level == view.level);
+        let scissor = if rough_root { None } else { view.rect };
+        let mut draws = self.object_draws(pipeline, world, scissor, meshes, keep);
         for draw in &mut draws {
             draw.stencil_reference = view.level;
         }
@@ -296,6 +340,7 @@ impl Builder<'_> {
                 scissor: Some(rect),
                 stencil_reference: view.level,
                 texture: Some(mirror.texture),
+                reflection: None,
             });
             self.count_quads(1);
         }
@@ -328,6 +373,7 @@ impl Builder<'_> {
                 scissor: None,
                 stencil_reference: 0,
                 texture: Some(mirror.texture),
+                reflection: None,
             });
             let counts = &mut self.stats.main;
             counts.draws += 1;
@@ -348,6 +394,12 @@ impl Builder<'_> {
         let frame = self.frame;
         let index = region.mirror;
         let mirror = &frame.mirrors[index];
+        if let Some(through) = region.view.filter(|_| self.textured(mirror)) {
+            if (recursion.slots as usize) < MAX_REFLECTION_TARGETS {
+                return self.textured_region(views, view, world, region, through, recursion);
+            }
+            self.stats.sharpened += 1;
+        }
         let level = view.level + 1;
         let quad = |pipeline, world, stencil_reference| Draw {
             pipeline,
@@ -357,6 +409,7 @@ impl Builder<'_> {
             scissor: Some(region.rect),
             stencil_reference,
             texture: Some(mirror.texture),
+            reflection: None,
         };
         recursion
             .draws
@@ -379,6 +432,76 @@ impl Builder<'_> {
         recursion
             .draws
             .push(quad(PipelineId::MirrorLeave, surface, level));
+        self.count_quads(1);
+    }
+
+    /// Whether `mirror` is drawn by the texture method (its own choice, else the frame's).
+    pub(super) fn textured(&self, mirror: &MirrorView) -> bool {
+        mirror.method.unwrap_or(self.options.method) == ReflectionMethod::Texture
+    }
+
+    /// A mirror of the texture method seen from `view` (drawn in `world`): the view through it,
+    /// `through`, into a reflection texture of its own (its own pass, before the pass being
+    /// drafted, which then samples it), then its quad sampling that texture where its level is
+    /// `view`'s, blurred by its own lobe.
+    fn textured_region(
+        &mut self,
+        views: &[View],
+        view: &View,
+        world: WorldBlock,
+        region: &Region,
+        through: usize,
+        recursion: &mut Recursion,
+    ) {
+        let frame = self.frame;
+        let index = region.mirror;
+        let mirror = &frame.mirrors[index];
+        let level = view.level + 1;
+        let slot = recursion.slots;
+        recursion.slots += 1;
+        let scale = mirror
+            .reflection_scale
+            .unwrap_or(self.options.reflection_scale);
+        let (width, height) = (self.options.width, self.options.height);
+        let keep = -mirror::f64::transform_plane(view.transform, mirror.plane);
+        let into = Into {
+            size: super::reflection_size(width, height, scale),
+            plane: keep.as_vec4().to_array(),
+            level,
+            rough: mirror.lobe_angle > 0.0,
+        };
+        let outer = (std::mem::take(&mut recursion.draws), recursion.into);
+        recursion.into = Some(into);
+        self.stats.reflections[level as usize - 1] += 1;
+        let (through_world, method) = self.view_world(view, mirror, recursion);
+        recursion.first_method.get_or_insert(method);
+        self.visit(views, through, through_world, method, recursion);
+        let draws = std::mem::replace(&mut recursion.draws, outer.0);
+        recursion.into = outer.1;
+        let reflection_draws = draws.len();
+        let target = TextureTarget {
+            slot,
+            scale,
+            blur: into.rough,
+            stencil: level,
+        };
+        recursion
+            .passes
+            .push(Drafted::texture(draws, reflection_draws, target));
+        let mut surface = surface_block(self.world_block(recursion, world), mirror);
+        surface.lobe_angle = mirror.lobe_angle;
+        let surface = Self::push_world(recursion, surface);
+        recursion.draws.push(Draw {
+            pipeline: PipelineId::MirrorSampledLevel,
+            world: surface,
+            geometry: Geometry::MirrorQuad,
+            instances: index as u32..index as u32 + 1,
+            scissor: Some(region.rect),
+            // Tests the view's level (low bits), tags the level it shows (high bits).
+            stencil_reference: (level << 4) | view.level,
+            texture: Some(mirror.texture),
+            reflection: Some(slot),
+        });
         self.count_quads(1);
     }
 

@@ -2,8 +2,8 @@
 //! recursive frame's are `super::recursion`'s), and the frame's world blocks.
 
 use super::{
-    Builder, Drafted, Draw, Geometry, MeshChoice, PassKind, PipelineId, ReflectionMethod,
-    WorldBlock, MASK,
+    Builder, Drafted, Draw, Geometry, MeshChoice, PassKind, PipelineId, TextureTarget, WorldBlock,
+    MASK,
 };
 use crate::culling::{self, PixelRect};
 use crate::frame::world_through;
@@ -26,6 +26,19 @@ impl Drafted {
             kind,
             draws,
             reflection_draws,
+            target: None,
+        }
+    }
+
+    /// A reflection-texture pass drawing into `target`.
+    pub(super) fn texture(
+        draws: Vec<Draw>,
+        reflection_draws: usize,
+        target: TextureTarget,
+    ) -> Drafted {
+        Drafted {
+            target: Some(target),
+            ..Drafted::new(PassKind::ReflectionTexture, draws, reflection_draws)
         }
     }
 
@@ -197,17 +210,19 @@ impl Builder<'_> {
             scissor,
             stencil_reference: MASK,
             texture: Some(self.frame.mirrors[index].texture),
+            reflection: None,
         }
     }
 
     /// Stage 4 with one mirror at depth 1, by either method; and whether the reflection is
     /// rough (its texture then gets a pyramid).
-    pub(super) fn oblique_stage(&mut self, sight: &Sight) -> (Vec<Drafted>, bool) {
+    pub(super) fn oblique_stage(&mut self, sight: &Sight) -> Vec<Drafted> {
         let (method, reflection, cull) = (sight.method, self.frame.reflection, self.options.cull);
         // Without reflected objects (a frame drawn without the reflection) the mask has nothing
         // to keep in, so culling drops the whole pass.
         let reflects = method.is_some() && sight.mirror_seen && reflection;
-        let texture = self.options.method == ReflectionMethod::Texture;
+        let first = &self.frame.mirrors[0];
+        let texture = self.textured(first);
         if texture && (reflects || !cull) {
             // The reflected objects into their texture (no mask: its stencil is cleared to 1),
             // then the frame in one pass with the mirror sampling it. A rough mirror's blur reads
@@ -224,13 +239,22 @@ impl Builder<'_> {
                 _ => Vec::new(),
             };
             let reflection_draws = draws.len();
-            let mut frame = vec![self.ground_draw(PipelineId::MirrorSampled, None)];
+            let mut ground = self.ground_draw(PipelineId::MirrorSampled, None);
+            ground.reflection = Some(0);
+            let mut frame = vec![ground];
             frame.extend(self.real_draws());
-            let passes = vec![
-                Drafted::new(PassKind::ReflectionTexture, draws, reflection_draws),
+            let target = TextureTarget {
+                slot: 0,
+                scale: first
+                    .reflection_scale
+                    .unwrap_or(self.options.reflection_scale),
+                blur,
+                stencil: 1,
+            };
+            return vec![
+                Drafted::texture(draws, reflection_draws, target),
                 Drafted::single(frame, 0),
             ];
-            return (passes, blur);
         }
         if reflects || !cull {
             let mut draws = vec![self.ground_draw(PipelineId::Mask, sight.scissor)];
@@ -242,11 +266,10 @@ impl Builder<'_> {
             let reflection_draws = draws.len();
             let mut composed = vec![self.ground_draw(PipelineId::MirrorBlended, None)];
             composed.extend(self.real_draws());
-            let passes = vec![
+            return vec![
                 Drafted::new(PassKind::Reflection, draws, reflection_draws),
                 Drafted::new(PassKind::Composition, composed, 0),
             ];
-            return (passes, false);
         }
         // Nothing to reflect: no mask, no reflection pass, depth never cleared twice.
         self.stats.reflection.skipped += self.frame.objects.len() as u32;
@@ -255,7 +278,7 @@ impl Builder<'_> {
             draws.push(self.ground_draw(PipelineId::MirrorBlended, None));
         }
         draws.extend(self.real_draws());
-        (vec![Drafted::single(draws, 0)], false)
+        vec![Drafted::single(draws, 0)]
     }
 
     /// The frame's world blocks: the real world, the mirror world with the ordinary and with the
@@ -268,11 +291,12 @@ impl Builder<'_> {
             frame.mirrored_oblique.unwrap_or(frame.mirrored),
         ];
         worlds.extend(extra);
+        // The recursion's blocks drawn into a reflection texture carry that target's size.
         let size = target_size(self.options.width, self.options.height);
-        for world in &mut worlds {
+        for world in worlds.iter_mut().filter(|w| w.target_size == [0.0; 4]) {
             world.target_size = size;
         }
-        let texture_method = self.options.method == ReflectionMethod::Texture
+        let texture_method = self.textured(&frame.mirrors[0])
             && frame.stage == Stage::Oblique
             && !self.stats.recursive;
         if texture_method {
@@ -281,6 +305,7 @@ impl Builder<'_> {
             // itself, whose alpha stays opaque.
             for world in &mut worlds[1..] {
                 world.writes_blur = 1;
+                world.blur_plane = world.clip_plane;
             }
         }
         worlds

@@ -38,10 +38,15 @@ pub enum PipelineId {
     LevelMasked,
     LevelClipDistance,
     LevelDiscard,
+    /// A mirror drawn by the texture method in the recursive frame: its quad sampling its view's
+    /// reflection texture, opaque, masked to the level of the view it is seen in, tagging the
+    /// level it shows (its reference's high bits) for the read-back, as the stencil method's
+    /// clear tags its region.
+    MirrorSampledLevel,
 }
 
 impl PipelineId {
-    pub const ALL: [PipelineId; 15] = [
+    pub const ALL: [PipelineId; 16] = [
         PipelineId::Mask,
         PipelineId::Reflected,
         PipelineId::ReflectedMasked,
@@ -57,6 +62,7 @@ impl PipelineId {
         PipelineId::LevelMasked,
         PipelineId::LevelClipDistance,
         PipelineId::LevelDiscard,
+        PipelineId::MirrorSampledLevel,
     ];
 
     /// Whether its vertex shader writes `gl_ClipDistance`, which a device may lack (wgpu has
@@ -239,6 +245,7 @@ pub const PIPELINES: [PipelineState; PipelineId::ALL.len()] = {
         state(Mesh, true, false, true, InsideMask, false),
         state(MeshClipDistance, true, false, true, InsideMask, false),
         state(MeshDiscard, true, false, true, InsideMask, false),
+        state(MirrorSampled, true, false, true, TagLevel, false),
     ]
 };
 

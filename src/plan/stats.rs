@@ -25,6 +25,9 @@ pub struct PlanStats {
     /// Mirror regions the recursion entered but did not look through because the frame had
     /// reached [`super::MAX_VIEWS`] (the views behind those are not counted).
     pub over_budget: u32,
+    /// Views through mirrors of the texture method drawn by the stencil method (sharp) because
+    /// the frame had drawn [`super::recursion::MAX_REFLECTION_TARGETS`] reflection textures.
+    pub sharpened: u32,
     /// The frame is the recursion's one pass (`recursion`): its parts interleave, so only its
     /// total is timed.
     pub recursive: bool,

@@ -29,6 +29,9 @@
 //!                                # approximation with F0 = 1 − alpha (alpha: straight on)
 //! roughness = 0.0                # in [0, 1]: the reflection's glossy blur (crate::gloss);
 //!                                # drawn by the texture method only
+//! method = "texture"             # "stencil" or "texture"; absent: the frame's --method
+//! reflection_scale = 0.5         # the texture method's target, of the frame's size, in
+//!                                # [0.25, 1]; absent: the frame's --reflection-scale
 //! texture = "ground.png"         # PNG or JPEG; absent: the project's assets/ground.png
 //!
 //! [meshes]                       # each mesh declared once by name, loaded once, shared

@@ -50,6 +50,8 @@ pub(super) struct ReflectorFile {
     pub(super) alpha: Field<f32>,
     pub(super) fresnel: Field<bool>,
     pub(super) roughness: Field<f32>,
+    pub(super) method: Field<String>,
+    pub(super) reflection_scale: Field<f32>,
     pub(super) texture: Field<String>,
 }
 
@@ -65,6 +67,8 @@ pub(super) struct MirrorFile {
     pub(super) alpha: Field<f32>,
     pub(super) fresnel: Field<bool>,
     pub(super) roughness: Field<f32>,
+    pub(super) method: Field<String>,
+    pub(super) reflection_scale: Field<f32>,
     pub(super) texture: Field<String>,
 }
 

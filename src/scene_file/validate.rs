@@ -12,8 +12,8 @@ use super::schema::{
 };
 use super::TEAPOT;
 use crate::scene::{
-    Camera, Jump, Material, MeshSource, Mirror, Object, PointLight, Reflector, Scene, MAX_MIRRORS,
-    MAX_TEAPOTS,
+    Camera, Jump, Material, MeshSource, Mirror, Object, PointLight, ReflectionMethod, Reflector,
+    Scene, MAX_MIRRORS, MAX_TEAPOTS,
 };
 
 /// The surface fields a `[reflector]` and a `[[mirror]]` share.
@@ -21,6 +21,8 @@ struct Surface<'a> {
     alpha: &'a Field<f32>,
     fresnel: &'a Field<bool>,
     roughness: &'a Field<f32>,
+    method: &'a Field<String>,
+    reflection_scale: &'a Field<f32>,
     texture: &'a Field<String>,
 }
 use crate::Result;
@@ -255,6 +257,8 @@ impl Checker<'_> {
             alpha: &fields.alpha,
             fresnel: &fields.fresnel,
             roughness: &fields.roughness,
+            method: &fields.method,
+            reflection_scale: &fields.reflection_scale,
             texture: &fields.texture,
         };
         self.surface(&table, placed, surface)
@@ -303,6 +307,8 @@ impl Checker<'_> {
             alpha: &fields.alpha,
             fresnel: &fields.fresnel,
             roughness: &fields.roughness,
+            method: &fields.method,
+            reflection_scale: &fields.reflection_scale,
             texture: &fields.texture,
         };
         let edges = (&fields.origin, [&fields.u_edge, &fields.v_edge]);
@@ -363,6 +369,7 @@ impl Checker<'_> {
                 ),
             ));
         }
+        let (method, reflection_scale) = self.method(table, &fields)?;
         let texture = match fields.texture {
             None => None,
             Some(texture) => {
@@ -387,9 +394,53 @@ impl Checker<'_> {
                 .as_ref()
                 .map_or(placed.fresnel, |fresnel| *fresnel.get_ref()),
             roughness: roughness.value,
+            method,
+            reflection_scale,
             ..placed
         };
         Ok((reflector, texture))
+    }
+
+    /// A mirror's `method` and `reflection_scale`, checked; `None` where absent (the frame's).
+    fn method(
+        &self,
+        table: &Table,
+        fields: &Surface,
+    ) -> Result<(Option<ReflectionMethod>, Option<f32>)> {
+        let method = match fields.method {
+            None => None,
+            Some(method) => Some(match method.get_ref().as_str() {
+                "stencil" => ReflectionMethod::Stencil,
+                "texture" => ReflectionMethod::Texture,
+                other => {
+                    return Err(self.error(
+                        Some(method.span()),
+                        format!(
+                            "{}method must be \"stencil\" or \"texture\", got {other:?}",
+                            table.prefix
+                        ),
+                    ))
+                }
+            }),
+        };
+        let scale = match fields.reflection_scale {
+            None => None,
+            Some(scale) => {
+                let value = *scale.get_ref();
+                if !crate::plan::REFLECTION_SCALES.contains(&value) {
+                    let (low, high) = crate::plan::REFLECTION_SCALES.into_inner();
+                    return Err(self.error(
+                        Some(scale.span()),
+                        format!(
+                            "{}reflection_scale must be in [{low}, {high}], got {value}",
+                            table.prefix
+                        ),
+                    ));
+                }
+                Some(value)
+            }
+        };
+        Ok((method, scale))
     }
 
     /// The `[meshes]` table, each path resolved and checked to exist (used or not: a misspelt

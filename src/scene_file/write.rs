@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use glam::Vec3;
 
 use super::TEAPOT;
-use crate::scene::{Camera, MeshSource, Object, PointLight, Reflector, Scene};
+use crate::scene::{Camera, MeshSource, Object, PointLight, ReflectionMethod, Reflector, Scene};
 
 /// Writes `scene` as a scene file that [`load`] reads back to an equal scene, given that every
 /// mesh is used, in the order objects first name it (as in every loaded scene and in
@@ -70,7 +70,8 @@ fn write_light(out: &mut String, light: &PointLight) {
 }
 
 /// Appends one mirror under `header` (`[reflector]` for the first, `[[mirror]]` for the rest);
-/// `fresnel`, `roughness` and `texture` are written only where they differ from the default.
+/// `fresnel`, `roughness`, `method`, `reflection_scale` and `texture` are written only where
+/// they differ from the default.
 fn write_mirror(out: &mut String, header: &str, reflector: &Reflector, texture: Option<&PathBuf>) {
     table_header(out, header);
     line(out, format!("origin = {}", position(reflector.origin)));
@@ -82,6 +83,16 @@ fn write_mirror(out: &mut String, header: &str, reflector: &Reflector, texture: 
     }
     if reflector.roughness > 0.0 {
         line(out, format!("roughness = {}", number(reflector.roughness)));
+    }
+    if let Some(method) = reflector.method {
+        let name = match method {
+            ReflectionMethod::Stencil => "stencil",
+            ReflectionMethod::Texture => "texture",
+        };
+        line(out, format!("method = {}", string(name)));
+    }
+    if let Some(scale) = reflector.reflection_scale {
+        line(out, format!("reflection_scale = {}", number(scale)));
     }
     if let Some(texture) = texture {
         line(

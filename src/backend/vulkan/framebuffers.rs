@@ -4,7 +4,6 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use super::pyramid::LevelPasses;
 use super::render_targets::RenderTargets;
 use super::vk::passes::{PassKind, TargetFormat};
 use super::vk::Context;
@@ -12,15 +11,11 @@ use crate::error::VkResultExt;
 use crate::plan::TargetKind;
 use crate::Result;
 
-/// A framebuffer for each pass, drawing into one output image with shared [`RenderTargets`].
+/// A framebuffer for each pass of the frame's target, drawing into one output image with shared
+/// [`RenderTargets`] (the reflection targets' are their own).
 pub struct Framebuffers {
-    /// Indexed by [`PassKind::index`].
+    /// Indexed by [`PassKind::index`]; null for the reflection-texture pass.
     framebuffers: [vk::Framebuffer; PassKind::SCENE.len()],
-    /// The reflection texture's, where the texture method has one.
-    pub reflection_extent: Option<vk::Extent2D>,
-    /// The passes of the reflection texture's pyramid, where there is one: handles the
-    /// attachments own, and these framebuffers never outlive them.
-    pub pyramid: Option<LevelPasses>,
     pub extent: vk::Extent2D,
     ctx: Arc<Context>,
 }
@@ -33,24 +28,18 @@ impl Framebuffers {
         targets: &RenderTargets,
         output: vk::ImageView,
     ) -> Result<Self> {
-        let (attachments, reflection) = (&targets.attachments, &targets.reflection);
+        let attachments = &targets.attachments;
         let extent = attachments.extent;
         let mut this = Framebuffers {
             framebuffers: [vk::Framebuffer::null(); PassKind::SCENE.len()],
-            reflection_extent: reflection.as_ref().map(|r| r.extent),
-            pyramid: reflection.as_ref().map(|r| r.levels.passes.clone()),
             extent,
             ctx: ctx.clone(),
         };
         for kind in PassKind::SCENE {
-            let (views, extent) = if kind.target() == TargetKind::ReflectionTexture {
-                match reflection {
-                    Some(reflection) => (reflection.views(), reflection.extent),
-                    None => continue,
-                }
-            } else {
-                (attachments.views(target, kind, output), extent)
-            };
+            if kind.target() == TargetKind::ReflectionTexture {
+                continue;
+            }
+            let views = attachments.views(target, kind, output);
             let info = vk::FramebufferCreateInfo::default()
                 .render_pass(render_passes[kind.index()])
                 .attachments(&views)

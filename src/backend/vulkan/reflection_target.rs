@@ -14,11 +14,15 @@ use super::vk::attachments::Attachments;
 use super::vk::passes::TargetFormat;
 use super::vk::resources::{color_image_barrier, Image, ImageDesc};
 use super::vk::Context;
+use crate::error::VkResultExt;
 use crate::Result;
 
-/// Owns its images; destroyed with it (the owner has waited for the frames that used them).
+/// Owns its images and its reflection pass's framebuffer; destroyed with it (the owner has
+/// waited for the frames that used them).
 pub struct ReflectionTarget {
     // Fields in reverse creation order.
+    /// The reflection-texture pass's, drawing into level 0.
+    pub framebuffer: vk::Framebuffer,
     /// Multisampled colour (at more than one sample) and depth-stencil: the frame's kind of
     /// attachments, at this target's extent.
     attachments: Attachments,
@@ -31,11 +35,14 @@ pub struct ReflectionTarget {
 }
 
 impl ReflectionTarget {
+    /// A target of `extent` for `render_pass` (the reflection-texture pass's), its pyramid's
+    /// levels made for `pyramid`.
     pub fn new(
         ctx: &Arc<Context>,
         target: &TargetFormat,
         extent: vk::Extent2D,
         pyramid: &PyramidPipeline,
+        render_pass: vk::RenderPass,
     ) -> Result<Self> {
         let mip_levels = mip_levels(extent);
         let mut texture = Image::new(
@@ -91,18 +98,40 @@ impl ReflectionTarget {
             .and_then(|attachments| {
                 PyramidLevels::new(ctx, pyramid, &texture).map(|levels| (attachments, levels))
             });
-        match made {
-            Ok((attachments, levels)) => Ok(ReflectionTarget {
+        let mut this = match made {
+            Ok((attachments, levels)) => ReflectionTarget {
+                framebuffer: vk::Framebuffer::null(),
                 attachments,
                 levels,
                 texture,
                 extent,
                 ctx: ctx.clone(),
-            }),
+            },
             Err(err) => {
                 texture.destroy(ctx);
-                Err(err)
+                return Err(err);
             }
+        };
+        // On failure `this` drops what was made.
+        this.framebuffer = this.create_framebuffer(render_pass)?;
+        Ok(this)
+    }
+
+    /// The reflection pass's framebuffer over this target's views.
+    fn create_framebuffer(&self, render_pass: vk::RenderPass) -> Result<vk::Framebuffer> {
+        let views = self.views();
+        let info = vk::FramebufferCreateInfo::default()
+            .render_pass(render_pass)
+            .attachments(&views)
+            .width(self.extent.width)
+            .height(self.extent.height)
+            .layers(1);
+        // SAFETY: views of live images matching the pass's attachments.
+        unsafe {
+            self.ctx
+                .device
+                .create_framebuffer(&info, None)
+                .named("vkCreateFramebuffer")
         }
     }
 
@@ -122,6 +151,8 @@ impl Drop for ReflectionTarget {
     fn drop(&mut self) {
         // The attachments destroy themselves as a field, after this.
         let ctx = self.ctx.clone();
+        // SAFETY: the owner has waited for the frames that used it; null is ignored.
+        unsafe { ctx.device.destroy_framebuffer(self.framebuffer, None) };
         self.levels.destroy(&ctx);
         self.texture.destroy(&ctx);
     }

@@ -20,10 +20,10 @@ pub(super) struct FrameData {
     /// Instances the buffer holds.
     capacity: usize,
     worlds: usize,
-    /// Per mirror texture: the frame's bind group, and the same with the ground texture in the
-    /// reflection texture's place, for the pass that draws into the reflection texture (a
-    /// texture may not be bound and drawn into in one pass).
-    groups: Vec<[wgpu::BindGroup; 2]>,
+    /// Per mirror texture: the bind group that names no reflection target (the ground texture
+    /// in its place: a texture may not be bound and drawn into in one pass), then one per
+    /// reflection target.
+    groups: Vec<Vec<wgpu::BindGroup>>,
     uniform_stride: u64,
     instances_offset: u64,
     /// The bytes of the next write, kept so that a frame allocates nothing.
@@ -32,9 +32,8 @@ pub(super) struct FrameData {
     /// The mirrors' distinct textures; the first is the ground's.
     textures: Vec<wgpu::TextureView>,
     sampler: wgpu::Sampler,
-    /// The texture method's reflection texture (the ground texture where there is none: a valid
-    /// view the stencil method never samples there), and its sampler.
-    reflection: (wgpu::TextureView, wgpu::Sampler),
+    /// The texture method's reflection targets' textures, by slot, and their sampler.
+    reflections: (Vec<wgpu::TextureView>, wgpu::Sampler),
 }
 
 fn align(value: u64, alignment: u64) -> u64 {
@@ -61,7 +60,7 @@ impl FrameData {
         layout: wgpu::BindGroupLayout,
         textures: Vec<wgpu::TextureView>,
         sampler: wgpu::Sampler,
-        reflection: (wgpu::TextureView, wgpu::Sampler),
+        reflection_sampler: wgpu::Sampler,
     ) -> FrameData {
         let limits = device.limits();
         let uniform_stride = align(
@@ -84,7 +83,7 @@ impl FrameData {
             layout,
             textures,
             sampler,
-            reflection,
+            reflections: (Vec::new(), reflection_sampler),
         };
         data.grow(device, INITIAL_WORLDS, INITIAL_INSTANCES);
         data
@@ -100,7 +99,7 @@ impl FrameData {
             device,
             &self.layout,
             (&self.textures, &self.sampler),
-            (&self.reflection.0, &self.reflection.1),
+            (&self.reflections.0, &self.reflections.1),
             instances_offset,
             capacity,
         );
@@ -115,10 +114,10 @@ impl FrameData {
         device: &wgpu::Device,
         layout: &wgpu::BindGroupLayout,
         (textures, sampler): (&[wgpu::TextureView], &wgpu::Sampler),
-        reflection: (&wgpu::TextureView, &wgpu::Sampler),
+        reflection: (&[wgpu::TextureView], &wgpu::Sampler),
         instances_offset: u64,
         capacity: usize,
-    ) -> (wgpu::Buffer, Vec<[wgpu::BindGroup; 2]>) {
+    ) -> (wgpu::Buffer, Vec<Vec<wgpu::BindGroup>>) {
         let buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("frame worlds and instances"),
             size: instances_offset + (capacity * std::mem::size_of::<InstanceData>()) as u64,
@@ -170,7 +169,12 @@ impl FrameData {
         };
         let groups = textures
             .iter()
-            .map(|texture| [group(texture, reflection.0), group(texture, texture)])
+            .map(|texture| {
+                let targets = reflection.0.iter().map(|view| group(texture, view));
+                std::iter::once(group(texture, texture))
+                    .chain(targets)
+                    .collect()
+            })
             .collect();
         (buffer, groups)
     }
@@ -211,16 +215,22 @@ impl FrameData {
         Ok(())
     }
 
-    /// Names `view` as the reflection texture (a resized one) in every bind group.
-    pub(super) fn set_reflection(&mut self, device: &wgpu::Device, view: wgpu::TextureView) {
-        self.reflection.0 = view;
+    /// Names `views` as the reflection targets' textures, by slot, in the bind groups.
+    pub(super) fn set_reflections(&mut self, device: &wgpu::Device, views: Vec<wgpu::TextureView>) {
+        self.reflections.0 = views;
         self.grow(device, self.worlds, self.capacity);
     }
 
-    /// The bind group of mirror texture `texture` in a pass; `drawing_reflection`: the pass that
-    /// draws into the reflection texture, whose group names the ground texture in its place.
-    pub(super) fn group(&self, texture: u32, drawing_reflection: bool) -> &wgpu::BindGroup {
-        &self.groups[texture as usize][usize::from(drawing_reflection)]
+    /// The bind group of mirror texture `texture` sampling reflection target `reflection`
+    /// (`None`: none, the ground texture in its place).
+    pub(super) fn group(&self, texture: u32, reflection: Option<u32>) -> Result<&wgpu::BindGroup> {
+        let index = reflection.map_or(0, |slot| slot as usize + 1);
+        self.groups[texture as usize].get(index).ok_or_else(|| {
+            super::wgpu_error(
+                "recording a frame",
+                format!("reflection target {index} is not among the renderer's"),
+            )
+        })
     }
 
     /// How many mirror textures the renderer has.
@@ -259,6 +269,7 @@ mod tests {
             writes_blur: 1,
             gloss_unused: 0.0,
             background: [0.0; 4],
+            blur_plane: [0.0, 0.0, 0.0, 1.0],
         };
         let flipped = webgpu_clip(&world);
         let p = Vec4::new(0.3, -0.7, -5.0, 1.0);

@@ -19,6 +19,7 @@ mod pipelines;
 mod pyramid;
 mod readback;
 mod record;
+mod reflection_pool;
 mod targets;
 mod timestamps;
 mod upload;
@@ -108,8 +109,9 @@ pub struct WgpuRenderer {
     /// The scene's meshes and the mirrors' quad.
     geometry: upload::Geometry,
     targets: Targets,
-    /// The texture method's pyramid, for a rough mirror.
-    pyramid: Option<pyramid::Pyramid>,
+    /// The texture method's reflection targets, by slot, made as plans ask
+    /// (`reflection_pool`).
+    reflection_targets: Vec<targets::ReflectionTargets>,
     /// One set per frame slot, where the adapter has timestamp queries.
     timestamps: Vec<Timestamps>,
     texture_filter: TextureFilter,
@@ -128,7 +130,6 @@ struct Configured {
     texture_filter: TextureFilter,
     frame_data: FrameData,
     targets: Targets,
-    pyramid: Option<pyramid::Pyramid>,
 }
 
 fn wgpu_error(what: &str, err: impl std::fmt::Display) -> Error {
@@ -158,14 +159,6 @@ fn configure(
     let ground_textures = upload::ground_textures(device, queue, assets, texture_filter);
     let sampler = upload::ground_sampler(device, texture_filter);
     let targets = Targets::new(device, settings, output);
-    let pyramid = targets
-        .reflection
-        .as_ref()
-        .map(|r| pyramid::Pyramid::new(device, &r.levels, output.format()));
-    let reflection_view = match &targets.reflection {
-        Some(reflection) => reflection.texture_view.clone(),
-        None => ground_textures[0].create_view(&Default::default()),
-    };
     let frame_data = FrameData::new(
         device,
         bind_group_layout,
@@ -174,14 +167,13 @@ fn configure(
             .map(|t| t.create_view(&Default::default()))
             .collect(),
         sampler,
-        (reflection_view, upload::reflection_sampler(device)),
+        upload::reflection_sampler(device),
     );
     Ok(Configured {
         pipelines,
         texture_filter,
         frame_data,
         targets,
-        pyramid,
     })
 }
 
@@ -268,7 +260,7 @@ impl WgpuRenderer {
             frame_data: configured.frame_data,
             geometry,
             targets: configured.targets,
-            pyramid: configured.pyramid,
+            reflection_targets: Vec::new(),
             timestamps,
             texture_filter: configured.texture_filter,
             overrides: overrides.to_vec(),
@@ -294,7 +286,7 @@ impl WgpuRenderer {
         self.pipelines = configured.pipelines;
         self.frame_data = configured.frame_data;
         self.targets = configured.targets;
-        self.pyramid = configured.pyramid;
+        self.reflection_targets.clear();
         self.texture_filter = configured.texture_filter;
         self.settings = settings;
         self.check_validation()
@@ -306,16 +298,9 @@ impl WgpuRenderer {
         self.settings.width = width;
         self.settings.height = height;
         self.targets = Targets::new(&self.device, &self.settings, self.output);
-        let format = self.output.format();
-        self.pyramid = self
-            .targets
-            .reflection
-            .as_ref()
-            .map(|r| pyramid::Pyramid::new(&self.device, &r.levels, format));
-        if let Some(reflection) = &self.targets.reflection {
-            let view = reflection.texture_view.clone();
-            self.frame_data.set_reflection(&self.device, view);
-        }
+        // The next plan's targets are made at its sizes.
+        self.reflection_targets.clear();
+        self.frame_data.set_reflections(&self.device, Vec::new());
         self.check_validation()
     }
 
@@ -468,6 +453,7 @@ impl WgpuRenderer {
     ) -> Result<()> {
         let _scope = self.validation.enter();
         self.check_lost()?;
+        self.ensure_reflection_targets(&plan.reflection_targets)?;
         self.frame_data.write(&self.device, &self.queue, plan)?;
         let view = self.targets.output_view(output)?;
         self.record_passes(encoder, plan, view, slot)?;

@@ -67,22 +67,18 @@ impl WgpuRenderer {
                 _ => None,
             };
             if pass.kind == PassKind::Downsample {
-                let (Some(r), Some(pyramid)) = (&self.targets.reflection, &self.pyramid) else {
-                    return Err(Error::Unsupported(
-                        "wgpu: a downsample pass without a pyramid".into(),
-                    ));
-                };
-                pyramid.record_level(encoder, &r.levels, pass.level, timestamps);
+                let r = self.reflection_target(pass)?;
+                r.pyramid
+                    .record_level(encoder, &r.levels, pass.level, timestamps);
                 continue;
             }
             let attachments = self.attachments(pass, output)?;
             let mut rpass = self.begin(encoder, pass, &attachments, timestamps);
             let mut bound = Bound::default();
-            let drawing_reflection = pass.kind.target() == TargetKind::ReflectionTexture;
             let full = PixelRect::full(pass.size.0, pass.size.1);
             for draw in &pass.draws {
                 let scissor = draw.scissor.unwrap_or(full);
-                self.draw(&mut rpass, draw, scissor, drawing_reflection, &mut bound)?;
+                self.draw(&mut rpass, draw, scissor, &mut bound)?;
             }
         }
         Ok(())
@@ -97,11 +93,7 @@ impl WgpuRenderer {
     ) -> Result<Attachments<'a>> {
         let targets = &self.targets;
         if pass.kind.target() == TargetKind::ReflectionTexture {
-            let Some(r) = &targets.reflection else {
-                return Err(Error::Unsupported(
-                    "wgpu: a reflection-texture pass without its target".into(),
-                ));
-            };
+            let r = self.reflection_target(pass)?;
             let (color, resolve, color_store) = match &r.multisampled {
                 Some(ms) => (ms, Some(&r.levels[0]), wgpu::StoreOp::Discard),
                 None => (&r.levels[0], None, wgpu::StoreOp::Store),
@@ -125,6 +117,18 @@ impl WgpuRenderer {
             color_store,
             depth: &targets.depth_view,
         })
+    }
+
+    /// The reflection target a reflection-texture or downsample pass draws into.
+    fn reflection_target(&self, pass: &PassPlan) -> Result<&super::targets::ReflectionTargets> {
+        self.reflection_targets
+            .get(pass.slot as usize)
+            .ok_or_else(|| {
+                Error::Unsupported(format!(
+                    "wgpu: a {:?} pass of reflection target {} the renderer has not made",
+                    pass.kind, pass.slot
+                ))
+            })
     }
 
     fn begin<'e>(
@@ -181,7 +185,6 @@ impl WgpuRenderer {
         rpass: &mut wgpu::RenderPass<'_>,
         draw: &plan::Draw,
         scissor: PixelRect,
-        drawing_reflection: bool,
         bound: &mut Bound,
     ) -> Result<()> {
         let changes = bound.changes(draw, scissor);
@@ -193,13 +196,10 @@ impl WgpuRenderer {
             })?;
             rpass.set_pipeline(pipeline);
         }
-        if let Some((world, texture)) = changes.world {
+        if let Some((world, texture, reflection)) = changes.world {
             let data = &self.frame_data;
-            rpass.set_bind_group(
-                0,
-                data.group(texture, drawing_reflection),
-                &[data.world_offset(world)],
-            );
+            let group = data.group(texture, reflection)?;
+            rpass.set_bind_group(0, group, &[data.world_offset(world)]);
         }
         if let Some(reference) = changes.stencil_reference {
             rpass.set_stencil_reference(reference);

@@ -6,7 +6,6 @@ use image::{GrayImage, RgbaImage};
 
 use super::readback::{copy_to_buffer, padded_row, read_rows, readback_buffer};
 use super::{wgpu_error, Output, WgpuSettings, DEPTH_FORMAT};
-use crate::plan::ReflectionMethod;
 use crate::Result;
 
 pub(super) struct Targets {
@@ -18,8 +17,6 @@ pub(super) struct Targets {
     pub(super) readback: Option<Readback>,
     width: u32,
     height: u32,
-    /// The texture method's reflection target.
-    pub(super) reflection: Option<ReflectionTargets>,
 }
 
 /// An offscreen renderer's output texture and the buffers its frame is copied into.
@@ -31,10 +28,12 @@ pub(super) struct Readback {
     stencil: Option<wgpu::Buffer>,
 }
 
-/// The texture method's reflection target: colour (multisampled where MSAA is on, resolved into
+/// A texture method's reflection target: colour (multisampled where MSAA is on, resolved into
 /// the texture's first level), depth-stencil, and the single-sample texture the ground samples,
-/// with the full mip chain of a rough mirror's pyramid (`super::pyramid`).
+/// with the full mip chain of a rough mirror's pyramid (`super::pyramid`) and its passes.
 pub(super) struct ReflectionTargets {
+    pub(super) size: (u32, u32),
+    pub(super) pyramid: super::pyramid::Pyramid,
     pub(super) multisampled: Option<wgpu::TextureView>,
     /// Every level, for the ground.
     pub(super) texture_view: wgpu::TextureView,
@@ -99,53 +98,6 @@ impl Targets {
         let depth = target("depth-stencil", DEPTH_FORMAT, settings.samples, depth_usage);
         let depth_view = depth.create_view(&Default::default());
         let readback = (output == Output::Readback).then(|| Readback::new(device, settings));
-        let reflection = (settings.render.method == ReflectionMethod::Texture).then(|| {
-            let (width, height) = settings
-                .render
-                .reflection_extent(settings.width, settings.height);
-            let target = |label, format, samples, usage| {
-                attachment(device, (width, height), (label, format, samples, usage))
-                    .create_view(&Default::default())
-            };
-            let mip_levels = crate::gloss::pyramid_levels(width, height);
-            let texture = texture(
-                device,
-                (width, height),
-                (
-                    "reflection texture",
-                    format,
-                    1,
-                    wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
-                ),
-                mip_levels,
-            );
-            ReflectionTargets {
-                multisampled: (settings.samples > 1).then(|| {
-                    target(
-                        "reflection multisampled colour",
-                        format,
-                        settings.samples,
-                        wgpu::TextureUsages::RENDER_ATTACHMENT,
-                    )
-                }),
-                texture_view: texture.create_view(&Default::default()),
-                levels: (0..mip_levels)
-                    .map(|level| {
-                        texture.create_view(&wgpu::TextureViewDescriptor {
-                            base_mip_level: level,
-                            mip_level_count: Some(1),
-                            ..Default::default()
-                        })
-                    })
-                    .collect(),
-                depth_view: target(
-                    "reflection depth-stencil",
-                    DEPTH_FORMAT,
-                    settings.samples,
-                    wgpu::TextureUsages::RENDER_ATTACHMENT,
-                ),
-            }
-        });
         Targets {
             multisampled,
             depth,
@@ -153,7 +105,6 @@ impl Targets {
             readback,
             width: settings.width,
             height: settings.height,
-            reflection,
         }
     }
 
@@ -237,6 +188,62 @@ impl Readback {
             stencil: settings.stencil_readback.then(|| {
                 readback_buffer(device, "stencil read-back", padded_row(width) as u64 * rows)
             }),
+        }
+    }
+}
+
+impl ReflectionTargets {
+    /// A reflection target of `size` for frames of `format` at `samples`.
+    pub(super) fn new(
+        device: &wgpu::Device,
+        (width, height): (u32, u32),
+        format: wgpu::TextureFormat,
+        samples: u32,
+    ) -> ReflectionTargets {
+        let target = |label, format, samples, usage| {
+            attachment(device, (width, height), (label, format, samples, usage))
+                .create_view(&Default::default())
+        };
+        let mip_levels = crate::gloss::pyramid_levels(width, height);
+        let texture = texture(
+            device,
+            (width, height),
+            (
+                "reflection texture",
+                format,
+                1,
+                wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+            ),
+            mip_levels,
+        );
+        let levels: Vec<wgpu::TextureView> = (0..mip_levels)
+            .map(|level| {
+                texture.create_view(&wgpu::TextureViewDescriptor {
+                    base_mip_level: level,
+                    mip_level_count: Some(1),
+                    ..Default::default()
+                })
+            })
+            .collect();
+        ReflectionTargets {
+            size: (width, height),
+            pyramid: super::pyramid::Pyramid::new(device, &levels, format),
+            multisampled: (samples > 1).then(|| {
+                target(
+                    "reflection multisampled colour",
+                    format,
+                    samples,
+                    wgpu::TextureUsages::RENDER_ATTACHMENT,
+                )
+            }),
+            texture_view: texture.create_view(&Default::default()),
+            levels,
+            depth_view: target(
+                "reflection depth-stencil",
+                DEPTH_FORMAT,
+                samples,
+                wgpu::TextureUsages::RENDER_ATTACHMENT,
+            ),
         }
     }
 }

@@ -10,6 +10,7 @@ use crate::teapot;
 mod mirror_backs;
 mod passes;
 mod stages_for_mirrors;
+mod textured_recursion;
 
 const WIDTH: u32 = 860;
 const HEIGHT: u32 = 540;

@@ -27,6 +27,9 @@ fn a_scene_of_several_mirrors_round_trips() {
             reflector: crate::scene::Reflector {
                 alpha: 0.25,
                 fresnel: true,
+                roughness: 0.5,
+                method: Some(crate::scene::ReflectionMethod::Texture),
+                reflection_scale: Some(0.5),
                 ..crate::scene::Reflector::placed(
                     DVec3::new(0.0, 0.5, -5.0),
                     Vec3::new(10.0, -35.0, 5.0),
@@ -36,11 +39,14 @@ fn a_scene_of_several_mirrors_round_trips() {
             texture: Some(asset("ground.png")),
         },
         crate::scene::Mirror {
-            reflector: crate::scene::Reflector::placed(
-                DVec3::new(2.0, 0.0, 1.0),
-                Vec3::new(0.0, 180.0, 0.0),
-                [1.0, 2.0],
-            ),
+            reflector: crate::scene::Reflector {
+                method: Some(crate::scene::ReflectionMethod::Stencil),
+                ..crate::scene::Reflector::placed(
+                    DVec3::new(2.0, 0.0, 1.0),
+                    Vec3::new(0.0, 180.0, 0.0),
+                    [1.0, 2.0],
+                )
+            },
             texture: None,
         },
     ];

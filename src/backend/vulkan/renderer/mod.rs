@@ -19,6 +19,7 @@ use crate::assets::SceneAssets;
 use crate::backend::vulkan::framebuffers::Framebuffers;
 use crate::backend::vulkan::ground_texture::upload_texture;
 use crate::backend::vulkan::pyramid::PyramidPipeline;
+use crate::backend::vulkan::reflection_target::ReflectionTarget;
 use crate::backend::vulkan::render_targets::RenderTargets;
 use crate::backend::vulkan::vk::passes::{create_render_pass, TargetFormat};
 use crate::backend::vulkan::vk::pipelines::{
@@ -41,10 +42,13 @@ use crate::texture_filter::TextureFilter;
 use crate::Result;
 
 mod record;
+mod reflection_targets;
 use record::FrameRecorder;
+use reflection_targets::SETS_PER_TEXTURE;
 
-/// A frame-in-flight slot's uniforms and instances, and the descriptor sets that name them, one
-/// per mirror texture (the sets differ only in binding 1).
+/// A frame-in-flight slot's uniforms and instances, and the descriptor sets that name them: per
+/// mirror texture (binding 1), one per reflection target it may sample (binding 3,
+/// `reflection_targets`).
 struct FrameData {
     /// `worlds` world blocks at `uniform_stride` apart, then the instances from
     /// `instances_offset`.
@@ -64,16 +68,15 @@ const INITIAL_WORLDS: usize = 4;
 
 pub struct Renderer {
     // Fields in reverse creation order; `Drop` destroys them top to bottom.
+    /// The texture method's targets by slot (`reflection_targets`), made as plans ask.
+    reflection_targets: Vec<ReflectionTarget>,
     slots: Vec<FrameData>,
     uniform_stride: u64,
     descriptor_pool: vk::DescriptorPool,
     /// Linear, clamped: the texture method's reflection texture, sampled at screen positions.
     reflection_sampler: vk::Sampler,
-    /// The texture method's pyramid pipeline (null with the stencil method).
+    /// The texture method's pyramid pipeline.
     pyramid: PyramidPipeline,
-    /// What the sets' binding 3 names: the reflection texture of the current attachments, or
-    /// the ground texture (a valid image the stencil method never samples there).
-    reflection_view: vk::ImageView,
     sampler: vk::Sampler,
     /// The mirrors' distinct textures (`Scene::mirror_textures`); the first is the ground's.
     textures: Vec<Image>,
@@ -121,6 +124,7 @@ impl Renderer {
         // Start from null handles and fill in: if a step fails, dropping the partial renderer
         // destroys what was made.
         let mut renderer = Renderer {
+            reflection_targets: Vec::new(),
             slots: Vec::new(),
             uniform_stride,
             descriptor_pool: vk::DescriptorPool::null(),
@@ -140,7 +144,6 @@ impl Renderer {
             options,
             reflection_sampler: vk::Sampler::null(),
             pyramid: PyramidPipeline::null(),
-            reflection_view: vk::ImageView::null(),
             ctx: ctx.clone(),
         };
         renderer.upload_meshes(assets)?;
@@ -173,10 +176,8 @@ impl Renderer {
         )?;
         renderer.sampler = ground_sampler(&ctx, texture_filter)?;
         renderer.reflection_sampler = reflection_sampler(&ctx)?;
-        if options.method == ReflectionMethod::Texture {
-            renderer.pyramid = PyramidPipeline::new(&ctx, target.color_format)?;
-        }
-        renderer.reflection_view = renderer.textures[0].view;
+        // Any mirror may be drawn by the texture method (its scene's choice or the frame's).
+        renderer.pyramid = PyramidPipeline::new(&ctx, target.color_format)?;
         renderer.create_slots(frames_in_flight.max(1))?;
         Ok(renderer)
     }
@@ -209,7 +210,7 @@ impl Renderer {
     fn create_slots(&mut self, count: usize) -> Result<()> {
         let ctx = &self.ctx;
         let textures = self.textures.len();
-        let n = (count * textures) as u32;
+        let n = (count * textures * SETS_PER_TEXTURE) as u32;
         let sizes = [
             vk::DescriptorPoolSize {
                 ty: vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
@@ -234,12 +235,12 @@ impl Renderer {
                 .create_descriptor_pool(&pool_info, None)
                 .named("vkCreateDescriptorPool")?
         };
-        let layouts = vec![self.layout.set_layout; textures];
+        let layouts = vec![self.layout.set_layout; textures * SETS_PER_TEXTURE];
         for _ in 0..count {
             let alloc = vk::DescriptorSetAllocateInfo::default()
                 .descriptor_pool(self.descriptor_pool)
                 .set_layouts(&layouts);
-            // SAFETY: the pool has room for `textures` sets of this layout per slot.
+            // SAFETY: the pool has room for these sets of this layout per slot.
             let sets = unsafe {
                 self.ctx
                     .device
@@ -292,7 +293,8 @@ impl Renderer {
             offset: instances_offset,
             range: vk::WHOLE_SIZE,
         }];
-        for (set, texture) in slot.sets.iter().zip(&self.textures) {
+        for (k, set) in slot.sets.iter().enumerate() {
+            let texture = &self.textures[k / SETS_PER_TEXTURE];
             let image_info = [vk::DescriptorImageInfo {
                 sampler: self.sampler,
                 image_view: texture.view,
@@ -318,7 +320,7 @@ impl Renderer {
             // SAFETY: no pending command buffer uses this set (the caller's guarantee).
             unsafe { self.ctx.device.update_descriptor_sets(&writes, &[]) };
         }
-        self.write_reflection_binding(index);
+        self.write_reflection_bindings(index);
         Ok(())
     }
 
@@ -341,40 +343,10 @@ impl Renderer {
         &self.mesh_info
     }
 
-    /// Makes the render targets for outputs of `extent` (with the texture method, the reflection
-    /// target too, whose texture the frame slots' sets then name). The caller guarantees that no
-    /// pending frame uses the renderer's descriptor sets.
+    /// Makes the render targets for outputs of `extent` (the reflection targets are the
+    /// renderer's, made as plans ask).
     pub fn create_targets(&mut self, extent: vk::Extent2D) -> Result<RenderTargets> {
-        let reflection = (self.options.method == ReflectionMethod::Texture).then(|| {
-            let (width, height) = self.options.reflection_extent(extent.width, extent.height);
-            (vk::Extent2D { width, height }, &self.pyramid)
-        });
-        let targets = RenderTargets::new(&self.ctx, &self.target, extent, reflection)?;
-        if let Some(texture) = targets.reflection_texture() {
-            self.reflection_view = texture.view;
-            for index in 0..self.slots.len() {
-                self.write_reflection_binding(index);
-            }
-        }
-        Ok(targets)
-    }
-
-    /// Points slot `index`'s sets' binding 3 at the current reflection view.
-    fn write_reflection_binding(&self, index: usize) {
-        let image_info = [vk::DescriptorImageInfo {
-            sampler: self.reflection_sampler,
-            image_view: self.reflection_view,
-            image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-        }];
-        for set in &self.slots[index].sets {
-            let write = [vk::WriteDescriptorSet::default()
-                .dst_set(*set)
-                .dst_binding(3)
-                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-                .image_info(&image_info)];
-            // SAFETY: no pending command buffer uses this set (the callers' guarantee).
-            unsafe { self.ctx.device.update_descriptor_sets(&write, &[]) };
-        }
+        RenderTargets::new(&self.ctx, &self.target, extent)
     }
 
     /// Makes the framebuffers for drawing into `output` (an image view of the target's colour
@@ -453,6 +425,7 @@ impl Renderer {
         if let Some((worlds, capacity)) = plan.grown_sizes(held, self.max_instances())? {
             self.grow_slot(slot, worlds, capacity)?;
         }
+        self.ensure_reflection_targets(&plan.reflection_targets)?;
         self.write_slot(slot, plan);
         let recorder = FrameRecorder {
             renderer: self,

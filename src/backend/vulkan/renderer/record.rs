@@ -4,6 +4,7 @@
 
 use ash::vk;
 
+use super::reflection_targets::set_index;
 use super::Renderer;
 use crate::backend::vulkan::framebuffers::Framebuffers;
 use crate::backend::vulkan::vk::passes::whole_viewport;
@@ -18,7 +19,7 @@ pub(super) struct FrameRecorder<'a> {
     pub(super) renderer: &'a Renderer,
     pub(super) cmd: vk::CommandBuffer,
     pub(super) framebuffers: &'a Framebuffers,
-    /// One per mirror texture.
+    /// Per mirror texture and reflection target (`set_index`).
     pub(super) sets: &'a [vk::DescriptorSet],
     pub(super) marks: Option<TimestampMarks>,
 }
@@ -53,13 +54,10 @@ impl FrameRecorder<'_> {
         for (index, pass) in plan.passes.iter().enumerate() {
             self.mark(marks, Moment::BeforePass(index));
             if pass.kind == PassKind::Downsample {
-                if let Some(pyramid) = &self.framebuffers.pyramid {
-                    pyramid.record_level(
-                        &self.renderer.ctx,
-                        self.cmd,
-                        &self.renderer.pyramid,
-                        pass.level,
-                    );
+                let r = self.renderer;
+                if let Some(target) = r.reflection_targets.get(pass.slot as usize) {
+                    let passes = &target.levels.passes;
+                    passes.record_level(&r.ctx, self.cmd, &r.pyramid, pass.level);
                 }
             } else {
                 self.record_pass(plan, index, pass);
@@ -90,7 +88,7 @@ impl FrameRecorder<'_> {
         ];
         let begin = vk::RenderPassBeginInfo::default()
             .render_pass(self.renderer.render_passes[pass.kind.index()])
-            .framebuffer(self.framebuffers.of(pass.kind))
+            .framebuffer(self.framebuffer(pass))
             .render_area(rect(full))
             .clear_values(&clears);
         let viewport = [whole_viewport(extent)];
@@ -119,6 +117,18 @@ impl FrameRecorder<'_> {
         unsafe { device.cmd_end_render_pass(self.cmd) };
     }
 
+    /// The framebuffer `pass` draws into: its reflection target's, or the frame's.
+    fn framebuffer(&self, pass: &PassPlan) -> vk::Framebuffer {
+        match pass.kind {
+            PassKind::ReflectionTexture => self
+                .renderer
+                .reflection_targets
+                .get(pass.slot as usize)
+                .map_or(vk::Framebuffer::null(), |t| t.framebuffer),
+            kind => self.framebuffers.of(kind),
+        }
+    }
+
     fn draw(&self, draw: &plan::Draw, scissor: PixelRect, bound: &mut Bound) {
         let r = self.renderer;
         let device = &r.ctx.device;
@@ -133,14 +143,14 @@ impl FrameRecorder<'_> {
                     r.pipelines[pipeline.index()],
                 );
             }
-            if let Some((world, texture)) = changes.world {
+            if let Some((world, texture, reflection)) = changes.world {
                 let offsets = [(world.index() as u64 * r.uniform_stride) as u32];
                 device.cmd_bind_descriptor_sets(
                     self.cmd,
                     vk::PipelineBindPoint::GRAPHICS,
                     r.layout.layout,
                     0,
-                    &[self.sets[texture as usize]],
+                    &[self.sets[set_index(texture, reflection)]],
                     &offsets,
                 );
             }

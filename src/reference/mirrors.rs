@@ -3,8 +3,10 @@
 //!
 //! A ray meets the nearest of the objects and the mirrors' rectangles:
 //! - a mirror from the front: `alpha·texture + (1 − alpha)·L`, with `L` the ray reflected off it
-//!   while levels are left (the mirror it leaves is not met again at once), the clear colour once
-//!   the depth is reached, as the rasterizer's last mirrors show it;
+//!   (scattered by the mirror's own glossy lobe where it is rough, `crate::gloss::scatter`, with
+//!   the pixel sample's lobe sample turned by a fixed offset per level, so that each bounce is
+//!   stratified on its own) while levels are left (the mirror it leaves is not met again at
+//!   once), the clear colour once the depth is reached, as the rasterizer's last mirrors show it;
 //! - a mirror from behind: its texture over the clear colour, hiding what lies beyond, seen
 //!   directly or in a mirror (the rasterizer draws it first in each view, as the seed's frame
 //!   draws its ground from below);
@@ -20,6 +22,7 @@ use super::shading::{saturate, shade_object, Texture};
 use super::{mirror_direction, off_the_mirror, rectangle_hit, FrameView, Sample};
 use crate::frame::FrameState;
 use crate::fresnel;
+use crate::gloss;
 
 /// One mirror as the tracer sees it, eye-relative.
 pub(super) struct TracedMirror {
@@ -30,6 +33,8 @@ pub(super) struct TracedMirror {
     alpha: f64,
     fresnel: bool,
     texture: usize,
+    /// The glossy lobe's σθ in radians; 0 for a sharp mirror.
+    lobe_angle: f64,
 }
 
 impl TracedMirror {
@@ -44,8 +49,32 @@ impl TracedMirror {
                 alpha: m.alpha as f64,
                 fresnel: m.fresnel,
                 texture: m.texture as usize,
+                lobe_angle: m.lobe_angle as f64,
             })
             .collect()
+    }
+}
+
+/// How a ray of the recursive frame got where it is: its level (0: the camera's), the
+/// reflections it has taken (for the virtual camera's far plane), the mirror it leaves, and the
+/// lobe sample its next rough bounce scatters by.
+#[derive(Clone, Copy)]
+struct Path {
+    level: u32,
+    transform: DMat4,
+    through: Option<usize>,
+    lobe: (f64, f64),
+}
+
+impl Path {
+    /// The lobe sample of the next bounce: this one turned by the plastic number's fractions
+    /// (a Cranley–Patterson rotation keeps each bounce's samples stratified over the pixel).
+    fn next_lobe(&self) -> (f64, f64) {
+        let turn = |u: f64, by: f64| (u + by).fract();
+        (
+            turn(self.lobe.0, 0.754_877_666),
+            turn(self.lobe.1, 0.569_840_291),
+        )
     }
 }
 
@@ -68,20 +97,18 @@ struct Met {
 }
 
 impl FrameView<'_> {
-    /// The sample through `ndc` in the recursive frame.
-    pub(super) fn trace_mirrors(&self, ndc: DVec2) -> Sample {
+    /// The sample through `ndc` in the recursive frame; `lobe` the uniform sample its rough
+    /// bounces scatter by.
+    pub(super) fn trace_mirrors(&self, ndc: DVec2, lobe: (f64, f64)) -> Sample {
         let (direction, t_near, t_far) = self.primary(ndc);
         let mut met = Met::default();
-        let colour = self.radiance(
-            DVec3::ZERO,
-            direction,
-            t_near,
-            t_far,
-            0,
-            DMat4::IDENTITY,
-            None,
-            &mut met,
-        );
+        let path = Path {
+            level: 0,
+            transform: DMat4::IDENTITY,
+            through: None,
+            lobe,
+        };
+        let colour = self.radiance(DVec3::ZERO, direction, (t_near, t_far), path, &mut met);
         Sample {
             colour,
             object: met.object,
@@ -120,20 +147,22 @@ impl FrameView<'_> {
         nearest
     }
 
-    /// The colour a ray brings back at `level` (0: the camera's), `transform` the reflections
-    /// it has taken so far (for the virtual camera's far plane), `through` the mirror it leaves.
-    #[allow(clippy::too_many_arguments)]
+    /// The colour a ray along `direction` from `origin` within `(t_min, t_max)` brings back,
+    /// `path` how it got there.
     fn radiance(
         &self,
         origin: DVec3,
         direction: DVec3,
-        t_min: f64,
-        t_max: f64,
-        level: u32,
-        transform: DMat4,
-        through: Option<usize>,
+        (t_min, t_max): (f64, f64),
+        path: Path,
         met: &mut Met,
     ) -> DVec3 {
+        let Path {
+            level,
+            transform,
+            through,
+            ..
+        } = path;
         let object = self
             .instances
             .closest(self.meshes, origin, direction, t_min, t_max)
@@ -156,16 +185,17 @@ impl FrameView<'_> {
             let beyond = if !hit.front {
                 self.clear
             } else if level < self.depth {
-                self.radiance(
-                    hit.point,
-                    mirror_direction(m.plane.xyz(), direction),
-                    off_the_mirror(hit.point),
-                    f64::INFINITY,
-                    level + 1,
-                    transform * m.reflection,
-                    Some(hit.index),
-                    met,
-                )
+                let n = m.plane.xyz();
+                let leaving =
+                    gloss::scatter(mirror_direction(n, direction), n, m.lobe_angle, path.lobe);
+                let next = Path {
+                    level: level + 1,
+                    transform: transform * m.reflection,
+                    through: Some(hit.index),
+                    lobe: path.next_lobe(),
+                };
+                let range = (off_the_mirror(hit.point), f64::INFINITY);
+                self.radiance(hit.point, leaving, range, next, met)
             } else {
                 self.clear
             };

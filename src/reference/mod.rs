@@ -366,7 +366,7 @@ impl<'a> FrameView<'a> {
     /// The sample through `ndc`; `lobe` is the uniform sample a rough mirror scatters by.
     fn trace(&self, ndc: DVec2, lobe: (f64, f64)) -> Sample {
         if !self.mirrors.is_empty() {
-            return self.trace_mirrors(ndc);
+            return self.trace_mirrors(ndc, lobe);
         }
         let (direction, object, ground) = self.first_hits(ndc);
         if let Some((_, point, uv, front)) = ground {

@@ -1,5 +1,6 @@
-//! `reflector bench --levels` writes what each depth drew and what its level adds; the draw
-//! counts are exact (the timings are only reported, never asserted).
+//! `reflector bench --levels` writes what each depth drew and what its level adds, for the
+//! stencil method, the texture method sharp and the texture method rough; the draw counts are
+//! exact (the timings are only reported, never asserted).
 
 use crate::common::*;
 
@@ -32,7 +33,15 @@ fn the_levels_benchmark_counts_each_levels_views_and_draws() {
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     let column = |name: &str| header.iter().position(|h| *h == name).unwrap();
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
-    assert_eq!(rows.len(), 6, "{csv}");
+    // Two backends, three variants, three depths.
+    assert_eq!(rows.len(), 18, "{csv}");
+    for variant in ["stencil,0", "texture,0", "texture,0.5"] {
+        let of_variant = rows
+            .iter()
+            .filter(|r| format!("{},{}", r[column("method")], r[column("roughness")]) == variant)
+            .count();
+        assert_eq!(of_variant, 6, "{variant}: {csv}");
+    }
     for row in &rows {
         let depth: usize = row[column("depth")].parse().unwrap();
         // The hall of mirrors: one view per level, down to the depth.
@@ -40,12 +49,19 @@ fn the_levels_benchmark_counts_each_levels_views_and_draws() {
             row[column("reflections_per_level")],
             vec!["1"; depth].join(" ")
         );
-        // Each level adds its objects' draw and its mirror's enter, clear and leave.
+        // With the stencil method each level adds its objects' draw and its mirror's enter,
+        // clear and leave; with the texture method its objects' draw and the quad sampling its
+        // texture (the last level's mirror shows its texture by enter, clear and leave either
+        // way).
         let added = row[column("level_draws")];
+        let per_level = match row[column("method")] {
+            "stencil" => "4",
+            _ => "2",
+        };
         if depth == 1 {
             assert_eq!(added, "", "{csv}");
         } else {
-            assert_eq!(added, "4", "{csv}");
+            assert_eq!(added, per_level, "{csv}");
         }
         assert!(row[column("gpu_ms_p50")].parse::<f64>().unwrap() > 0.0);
     }

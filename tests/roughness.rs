@@ -67,12 +67,17 @@ fn reflected_pixel(frame: &FrameState, eye: DVec3, p: DVec3) -> (f64, f64) {
 /// The 10–90 % width in pixels of the rising edge of luminance along row `y` within
 /// `x ± 24`, and the edge's contrast.
 fn edge_width(image: &RgbaImage, x: f64, y: f64) -> (u32, f64) {
+    edge_width_within(image, x, y, 24)
+}
+
+/// The same within `x ± half`.
+pub(crate) fn edge_width_within(image: &RgbaImage, x: f64, y: f64, half: u32) -> (u32, f64) {
     let row = y.round() as u32;
     let luminance = |px: u32| {
         let p = image.get_pixel(px, row);
         0.2126 * p[0] as f64 + 0.7152 * p[1] as f64 + 0.0722 * p[2] as f64
     };
-    let span: Vec<f64> = (x as u32 - 24..x as u32 + 24).map(luminance).collect();
+    let span: Vec<f64> = (x as u32 - half..x as u32 + half).map(luminance).collect();
     let (lo, hi) = span
         .iter()
         .fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)));
@@ -91,14 +96,23 @@ fn widths(image: &RgbaImage, scene: &Scene) -> [(u32, f64); 2] {
 
 /// The lobe's blur in pixels at height `h` above the mirror, at roughness `r`.
 fn lobe_sigma(scene: &Scene, r: f32, h: f64) -> f64 {
+    lobe_sigma_at(scene, r, h, H)
+}
+
+/// The same on a target `height` pixels tall, the mirror at y = −1.
+pub(crate) fn lobe_sigma_at(scene: &Scene, r: f32, h: f64, height: u32) -> f64 {
     let h_eye = scene.camera.eye.y + 1.0;
     let focal_y = 1.0 / (scene.camera.fov_y_degrees as f64 * 0.5).to_radians().tan();
-    gloss::blur_pixels(r, h, h_eye, focal_y, H)
+    gloss::blur_pixels(r, h, h_eye, focal_y, height)
 }
 
 /// Holds the contact's edge sharp: within a pixel and a half of the sharp mirror's and of the
 /// lobe's own there (a Gaussian edge's 10–90 % width is 2.563 σ), a fraction of a pixel at R = 1.
-fn contact_stays_sharp(near: u32, sharp_near: u32, lobe_near: f64) -> Result<(), String> {
+pub(crate) fn contact_stays_sharp(
+    near: u32,
+    sharp_near: u32,
+    lobe_near: f64,
+) -> Result<(), String> {
     let allowed = sharp_near as f64 + 2.563 * lobe_near + 1.5;
     if near as f64 > allowed {
         return Err(format!(

@@ -32,6 +32,7 @@ mod opaque;
 mod properties;
 mod reference;
 mod reflection_method;
+mod rough_levels;
 mod rough_mirrors;
 mod roughness;
 mod scene_file;

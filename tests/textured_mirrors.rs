@@ -7,7 +7,6 @@
 use crate::common::*;
 use image::RgbaImage;
 use planar_reflector::backend::vulkan::offscreen::{OffscreenRenderer, OffscreenSettings};
-use planar_reflector::backend::wgpu::{WgpuRenderer, WgpuSettings};
 use planar_reflector::frame::FrameState;
 use planar_reflector::image_compare::compare;
 use planar_reflector::plan::{state_of, PipelineId, StencilUse};
@@ -116,38 +115,13 @@ fn mixed_methods_compose_the_stencil_frame_both_ways() {
     }
 }
 
-/// Both backends at one sample, the texture method on every mirror.
-fn one_sample(assets: &planar_reflector::assets::SceneAssets, f: &FrameState) -> [RgbaImage; 2] {
-    let render = method(Method::Texture);
-    let vulkan = with_validated_context(|ctx| {
-        let settings = OffscreenSettings {
-            width: W,
-            height: H,
-            samples: 1,
-            render,
-            ..OffscreenSettings::default()
-        };
-        let mut r = OffscreenRenderer::new(ctx.clone(), settings, assets).unwrap();
-        r.render_frame(f).unwrap().color
-    });
-    let settings = WgpuSettings {
-        width: W,
-        height: H,
-        samples: 1,
-        stencil_readback: false,
-        render,
-    };
-    let mut w = WgpuRenderer::new(None, true, settings, assets, &[]).unwrap();
-    let wgpu = w.render_frame(f).unwrap().color;
-    w.finish().unwrap();
-    [vulkan, wgpu]
-}
-
 #[test]
 fn at_one_sample_the_backends_texture_every_mirror_to_the_bit() {
     for (name, scene, depth) in scenes() {
         let assets = assets_of(&scene);
-        let [vulkan, wgpu] = one_sample(&assets, &frame(&scene, depth));
+        let frames = [frame(&scene, depth)];
+        let [vulkan, wgpu] =
+            render_both_at((W, H), 1, method(Method::Texture), &assets, &frames).remove(0);
         let differing = differing(&vulkan, &wgpu).iter().filter(|&&d| d).count();
         assert_eq!(
             differing, 0,

@@ -267,7 +267,18 @@ pub fn wgpu_msaa4(
 /// Each of `frames` from both backends (Vulkan at its defaults but `render`, wgpu at MSAA 4), on
 /// a `width × height` target, validated: `[vulkan, wgpu]` per frame.
 pub fn render_both(
+    size: (u32, u32),
+    render: RenderOptions,
+    assets: &SceneAssets,
+    frames: &[FrameState],
+) -> Vec<[RgbaImage; 2]> {
+    render_both_at(size, 4, render, assets, frames)
+}
+
+/// The same with both backends at `samples` per pixel.
+pub fn render_both_at(
     (width, height): (u32, u32),
+    samples: u32,
     render: RenderOptions,
     assets: &SceneAssets,
     frames: &[FrameState],
@@ -276,6 +287,7 @@ pub fn render_both(
         let settings = OffscreenSettings {
             width,
             height,
+            samples,
             render,
             ..OffscreenSettings::default()
         };
@@ -285,7 +297,15 @@ pub fn render_both(
             .map(|f| r.render_frame(f).unwrap().color)
             .collect()
     });
-    let mut w = wgpu_msaa4(width, height, render, assets);
+    let settings = WgpuSettings {
+        width,
+        height,
+        samples,
+        stencil_readback: false,
+        render,
+    };
+    let mut w =
+        WgpuRenderer::new(None, true, settings, assets, &[]).expect("wgpu on a Vulkan adapter");
     let images = vulkan
         .into_iter()
         .zip(frames)

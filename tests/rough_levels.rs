@@ -2,13 +2,14 @@
 //! at level 2 (`tests/scenes/pillar-behind-camera.toml`): a pure wall mirror ahead (the first)
 //! shows the pillar behind the camera standing on a rough floor (the second) and, below it, the
 //! floor's reflection of it, the floor's bounce second. There the reflection's edge stays sharp
-//! at contact and widens with height and with roughness, in both backends, at one sample. At
-//! MSAA 4 the edge at contact is 11 px wide at R = 0.5 (3 px at one sample), and the blur
-//! smears a few pixels beyond the pillar's side above the contact: the resolve averages the
-//! blur factors of an edge's samples with the clear colour's, and the pyramid takes the mix for
-//! a reflection's. Why the pillar of `tests/roughness.rs`, at level 1, keeps its contact sharp
-//! at MSAA 4 is not yet understood (issue 23's note).
-
+//! at contact and widens with height and with roughness, in both backends, at one sample.
+//!
+//! At MSAA 4 the edge at contact is 11 px wide at R = 0.5 (3 px at one sample): the resolve
+//! averages an edge pixel's blur factors ρ with the clear colour's 1 (nothing reflected), so the
+//! texture's edge column holds ρ ≈ 0.55 where the pillar's is 0.03, and the pixels beside it,
+//! which take the nearest reflection's factor, blur by that. Resolving the alpha channel by the
+//! least of the samples instead of their mean would fix it (issue 23's note); the pillar of
+//! `tests/roughness.rs`, at level 1 and 430 × 270, keeps its contact within 2 px at MSAA 4.
 use glam::{DVec3, DVec4};
 
 use crate::common::*;

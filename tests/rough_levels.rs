@@ -13,7 +13,7 @@
 use glam::{DVec3, DVec4};
 
 use crate::common::*;
-use crate::roughness::{contact_stays_sharp, edge_width_within, lobe_sigma_at};
+use crate::roughness::{assert_edges, edge_width_within, lobe_sigma_at};
 use planar_reflector::frame::FrameState;
 use planar_reflector::reference::{ReferenceOptions, ReferenceScene};
 use planar_reflector::render_options::RenderOptions;
@@ -71,31 +71,8 @@ fn at_level_two_on_the_second_mirror_the_edge_widens_with_height_and_stays_sharp
                 })
             })
             .collect();
-        println!(
-            "backend {backend}: [near contact, high up] (width px, contrast) by R: {measured:?}"
-        );
-        for m in &measured {
-            assert!(
-                m[0].1 > 60.0 && m[1].1 > 40.0,
-                "no edge found: {measured:?}"
-            );
-        }
-        let sharp = measured[0];
-        assert!(
-            sharp[0].0 <= 2 && sharp[1].0 <= 2,
-            "R = 0 is not sharp: {sharp:?}"
-        );
-        for pair in measured.windows(2) {
-            assert!(
-                pair[1][1].0 > pair[0][1].0,
-                "backend {backend}: the high edge does not widen with R: {measured:?}"
-            );
-        }
-        for (m, &r) in measured.iter().zip(&ROUGHNESS) {
-            let lobe = lobe_sigma_at(&scenes[0], r, NEAR_CONTACT, H);
-            contact_stays_sharp(m[0].0, sharp[0].0, lobe).unwrap();
-            assert!(r == 0.0 || 4 * m[0].0 <= m[1].0, "R = {r}: {m:?}");
-        }
+        let lobe = |r| lobe_sigma_at(&scenes[0], r, NEAR_CONTACT, H);
+        assert_edges(backend, &measured, &ROUGHNESS, (60.0, 40.0), lobe);
     }
     // The reference's edge at R = 0.5, for the record (its lobe at the floor's bounce, second).
     let reference = ReferenceScene::new(&scenes[2], &assets, 64)

@@ -106,13 +106,45 @@ pub(crate) fn lobe_sigma_at(scene: &Scene, r: f32, h: f64, height: u32) -> f64 {
     gloss::blur_pixels(r, h, h_eye, focal_y, height)
 }
 
+/// Asserts the edge widths `measured` ([near contact, high up] per roughness of `roughness`,
+/// the first 0) in `backend`'s frames: an edge found (contrast over `contrast`), sharp at R = 0,
+/// widening high up with R, and at contact within `lobe_near(R)`'s allowance and far sharper
+/// than high up.
+pub(crate) fn assert_edges(
+    backend: usize,
+    measured: &[[(u32, f64); 2]],
+    roughness: &[f32],
+    contrast: (f64, f64),
+    lobe_near: impl Fn(f32) -> f64,
+) {
+    println!("backend {backend}: [near contact, high up] (width px, contrast) by R: {measured:?}");
+    for m in measured {
+        assert!(
+            m[0].1 > contrast.0 && m[1].1 > contrast.1,
+            "no edge found: {measured:?}"
+        );
+    }
+    let sharp = measured[0];
+    assert!(
+        sharp[0].0 <= 2 && sharp[1].0 <= 2,
+        "R = 0 is not sharp: {sharp:?}"
+    );
+    for pair in measured.windows(2) {
+        assert!(
+            pair[1][1].0 > pair[0][1].0,
+            "backend {backend}: the high edge does not widen with R: {measured:?}"
+        );
+    }
+    for (m, &r) in measured.iter().zip(roughness) {
+        contact_stays_sharp(m[0].0, sharp[0].0, lobe_near(r)).unwrap();
+        // And far sharper than high up.
+        assert!(r == 0.0 || 4 * m[0].0 <= m[1].0, "R = {r}: {m:?}");
+    }
+}
+
 /// Holds the contact's edge sharp: within a pixel and a half of the sharp mirror's and of the
 /// lobe's own there (a Gaussian edge's 10–90 % width is 2.563 σ), a fraction of a pixel at R = 1.
-pub(crate) fn contact_stays_sharp(
-    near: u32,
-    sharp_near: u32,
-    lobe_near: f64,
-) -> Result<(), String> {
+fn contact_stays_sharp(near: u32, sharp_near: u32, lobe_near: f64) -> Result<(), String> {
     let allowed = sharp_near as f64 + 2.563 * lobe_near + 1.5;
     if near as f64 > allowed {
         return Err(format!(
@@ -133,32 +165,8 @@ fn the_edge_widens_with_roughness_high_up_and_stays_sharp_at_contact() {
             .iter()
             .map(|i| widths(&i[backend], &scenes[0]))
             .collect();
-        println!(
-            "backend {backend}: [near contact, high up] (width px, contrast) by R: {measured:?}"
-        );
-        for m in &measured {
-            assert!(
-                m[0].1 > 60.0 && m[1].1 > 60.0,
-                "no edge found: {measured:?}"
-            );
-        }
-        let sharp = measured[0];
-        assert!(
-            sharp[0].0 <= 2 && sharp[1].0 <= 2,
-            "R = 0 is not sharp: {sharp:?}"
-        );
-        for pair in measured.windows(2) {
-            assert!(
-                pair[1][1].0 > pair[0][1].0,
-                "backend {backend}: the high edge does not widen with R: {measured:?}"
-            );
-        }
-        for (m, &r) in measured.iter().zip(&ROUGHNESS) {
-            let lobe = lobe_sigma(&scenes[0], r, NEAR_CONTACT);
-            contact_stays_sharp(m[0].0, sharp[0].0, lobe).unwrap();
-            // And far sharper than high up.
-            assert!(r == 0.0 || 4 * m[0].0 <= m[1].0, "R = {r}: {m:?}");
-        }
+        let lobe = |r| lobe_sigma(&scenes[0], r, NEAR_CONTACT);
+        assert_edges(backend, &measured, &ROUGHNESS, (60.0, 60.0), lobe);
     }
 }
 

@@ -309,15 +309,7 @@ pub fn plot(run: &LevelsRun) -> Plot {
                     .iter()
                     .filter_map(|r| f(r).map(|v| (r.depth as f64, v)))
                     .collect();
-                if !points.is_empty() {
-                    series.push(Series {
-                        label,
-                        points,
-                        point_labels: Vec::new(),
-                        line: true,
-                        highlight: false,
-                    });
-                }
+                series.extend(Series::line(label, points));
             };
             let name = format!(
                 "{} {} R {}",

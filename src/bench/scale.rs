@@ -363,15 +363,7 @@ pub fn plot(run: &ScaleRun) -> Plot {
             .filter(|r| r.backend == backend && r.reflection)
             .filter_map(|r| f(r).filter(|v| *v > 0.0).map(|v| (r.teapots as f64, v)))
             .collect();
-        if !points.is_empty() {
-            series.push(Series {
-                label,
-                points,
-                point_labels: Vec::new(),
-                line: true,
-                highlight: false,
-            });
-        }
+        series.extend(Series::line(label, points));
     };
     for backend in Backend::ALL {
         let name = backend.name();

@@ -37,6 +37,20 @@ pub struct Series {
     pub highlight: bool,
 }
 
+impl Series {
+    /// A line through `points` in their order, unlabelled, drawn plainly; `None` without points
+    /// (a series with nothing to draw has no legend entry either).
+    pub fn line(label: String, points: Vec<(f64, f64)>) -> Option<Series> {
+        (!points.is_empty()).then_some(Series {
+            label,
+            points,
+            point_labels: Vec::new(),
+            line: true,
+            highlight: false,
+        })
+    }
+}
+
 /// A chart of series on two axes, each linear or logarithmic. Series are drawn in order, so a
 /// later one lies on top of an earlier one; each gets the next colour of the palette.
 #[derive(Debug, Clone, PartialEq)]

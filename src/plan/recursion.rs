@@ -1,5 +1,6 @@
 //! Stage 4 with several mirrors, and mirrors seen in mirrors: Kilgard's stencil technique with the
-//! stencil counting levels, drawn depth first in one pass.
+//! stencil counting levels, drawn depth first in one pass; a mirror of the texture method draws
+//! the view through it into a reflection texture of its own instead (below).
 //!
 //! A view at level `L` (the camera itself at 0, a virtual camera behind `L` mirrors otherwise)
 //! draws, in order:
@@ -27,6 +28,14 @@
 //! stencil value: the depth-first order finishes one mirror's region (leave restores the level)
 //! before the next one enters, so each is masked alone, and the eight bits are left for levels.
 //! With one mirror at depth 1 the frame is the seed's two passes instead (`super::Builder`).
+//!
+//! **Mirrors of the texture method.** The view through such a mirror is drafted as a pass of its
+//! own into a reflection target (a slot of the frame's pool, [`MAX_REFLECTION_TARGETS`] at most),
+//! its stencil cleared to the view's level so that the same level tests hold inside it, its
+//! world blocks carrying the target's size and the mirror's plane the blur factors are measured
+//! from; its own textured mirrors become passes before it, its stencil mirrors recurse inside
+//! it. The region then draws one quad, [`PipelineId::MirrorSampledLevel`], sampling the texture
+//! where the parent's level is, blurred by the mirror's own lobe, and tagging the level it shows.
 
 use glam::{DMat4, DVec3};
 

@@ -214,8 +214,8 @@ impl Builder<'_> {
         }
     }
 
-    /// Stage 4 with one mirror at depth 1, by either method; and whether the reflection is
-    /// rough (its texture then gets a pyramid).
+    /// Stage 4 with one mirror at depth 1, by the mirror's method (its own, else the frame's);
+    /// a rough mirror's texture gets its pyramid.
     pub(super) fn oblique_stage(&mut self, sight: &Sight) -> Vec<Drafted> {
         let (method, reflection, cull) = (sight.method, self.frame.reflection, self.options.cull);
         // Without reflected objects (a frame drawn without the reflection) the mask has nothing

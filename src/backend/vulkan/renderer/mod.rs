@@ -476,6 +476,9 @@ impl Drop for Renderer {
         unsafe {
             let _ = ctx.device.device_wait_idle();
         }
+        // First, as the first field: their framebuffers name the reflection pass, their levels'
+        // sets the pyramid's layout.
+        self.reflection_targets.clear();
         for slot in &mut self.slots {
             slot.buffer.destroy(&ctx);
         }

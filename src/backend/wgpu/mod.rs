@@ -112,6 +112,8 @@ pub struct WgpuRenderer {
     /// The texture method's reflection targets, by slot, made as plans ask
     /// (`reflection_pool`).
     reflection_targets: Vec<targets::ReflectionTargets>,
+    /// The rough reflection's pyramid pipeline, for every target.
+    pyramid: pyramid::Pyramid,
     /// One set per frame slot, where the adapter has timestamp queries.
     timestamps: Vec<Timestamps>,
     texture_filter: TextureFilter,
@@ -130,6 +132,7 @@ struct Configured {
     texture_filter: TextureFilter,
     frame_data: FrameData,
     targets: Targets,
+    pyramid: pyramid::Pyramid,
 }
 
 fn wgpu_error(what: &str, err: impl std::fmt::Display) -> Error {
@@ -174,6 +177,7 @@ fn configure(
         texture_filter,
         frame_data,
         targets,
+        pyramid: pyramid::Pyramid::new(device, output.format()),
     })
 }
 
@@ -261,6 +265,7 @@ impl WgpuRenderer {
             geometry,
             targets: configured.targets,
             reflection_targets: Vec::new(),
+            pyramid: configured.pyramid,
             timestamps,
             texture_filter: configured.texture_filter,
             overrides: overrides.to_vec(),
@@ -287,6 +292,7 @@ impl WgpuRenderer {
         self.frame_data = configured.frame_data;
         self.targets = configured.targets;
         self.reflection_targets.clear();
+        self.pyramid = configured.pyramid;
         self.texture_filter = configured.texture_filter;
         self.settings = settings;
         self.check_validation()

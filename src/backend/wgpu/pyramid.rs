@@ -5,20 +5,17 @@
 
 use super::pipelines::{sampler_entry, texture_entry};
 
-/// The pipeline, and a bind group per level below the first that samples the level above.
+/// The pipeline, made once per renderer; each reflection target has its bind groups
+/// ([`Pyramid::groups`]).
 pub(super) struct Pyramid {
     pipeline: wgpu::RenderPipeline,
-    /// `groups[k - 1]` samples level `k - 1`.
-    groups: Vec<wgpu::BindGroup>,
+    layout: wgpu::BindGroupLayout,
+    sampler: wgpu::Sampler,
 }
 
 impl Pyramid {
-    /// For the reflection texture of `format` whose single-level views are `levels`.
-    pub(super) fn new(
-        device: &wgpu::Device,
-        levels: &[wgpu::TextureView],
-        format: wgpu::TextureFormat,
-    ) -> Pyramid {
+    /// For reflection textures of `format`.
+    pub(super) fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> Pyramid {
         let shader =
             device.create_shader_module(wgpu::include_wgsl!("../../../shaders/downsample.wgsl"));
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -61,12 +58,26 @@ impl Pyramid {
             min_filter: wgpu::FilterMode::Linear,
             ..Default::default()
         });
-        let groups = levels[..levels.len().saturating_sub(1)]
+        Pyramid {
+            pipeline,
+            layout,
+            sampler,
+        }
+    }
+
+    /// A bind group per level of `levels` below the first: `groups[k - 1]` samples level
+    /// `k - 1`.
+    pub(super) fn groups(
+        &self,
+        device: &wgpu::Device,
+        levels: &[wgpu::TextureView],
+    ) -> Vec<wgpu::BindGroup> {
+        levels[..levels.len().saturating_sub(1)]
             .iter()
             .map(|finer| {
                 device.create_bind_group(&wgpu::BindGroupDescriptor {
                     label: Some("pyramid level"),
-                    layout: &layout,
+                    layout: &self.layout,
                     entries: &[
                         wgpu::BindGroupEntry {
                             binding: 0,
@@ -74,25 +85,25 @@ impl Pyramid {
                         },
                         wgpu::BindGroupEntry {
                             binding: 1,
-                            resource: wgpu::BindingResource::Sampler(&sampler),
+                            resource: wgpu::BindingResource::Sampler(&self.sampler),
                         },
                     ],
                 })
             })
-            .collect();
-        Pyramid { pipeline, groups }
+            .collect()
     }
 
-    /// Records the pass that draws level `level` (from 1) of `levels` from the one above it.
+    /// Records the pass that draws level `level` (from 1) of `levels` from the one above it,
+    /// with `groups` made for them.
     pub(super) fn record_level(
         &self,
         encoder: &mut wgpu::CommandEncoder,
-        levels: &[wgpu::TextureView],
+        (levels, groups): (&[wgpu::TextureView], &[wgpu::BindGroup]),
         level: u32,
         timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) {
         let k = level as usize;
-        let (Some(group), Some(view)) = (self.groups.get(k.wrapping_sub(1)), levels.get(k)) else {
+        let (Some(group), Some(view)) = (groups.get(k.wrapping_sub(1)), levels.get(k)) else {
             debug_assert!(false, "the plan's level {level} is not among the target's");
             return;
         };

@@ -68,8 +68,9 @@ impl WgpuRenderer {
             };
             if pass.kind == PassKind::Downsample {
                 let r = self.reflection_target(pass)?;
-                r.pyramid
-                    .record_level(encoder, &r.levels, pass.level, timestamps);
+                let levels = (&r.levels[..], &r.pyramid_groups[..]);
+                self.pyramid
+                    .record_level(encoder, levels, pass.level, timestamps);
                 continue;
             }
             let attachments = self.attachments(pass, output)?;

@@ -25,8 +25,8 @@ impl WgpuRenderer {
             if pool.get(slot).is_some_and(|t| t.size == size) {
                 continue;
             }
-            let (format, samples) = (self.output.format(), self.settings.samples);
-            let made = ReflectionTargets::new(&self.device, size, format, samples);
+            let target = (self.output.format(), self.settings.samples);
+            let made = ReflectionTargets::new(&self.device, size, target, &self.pyramid);
             match pool.get_mut(slot) {
                 Some(old) => *old = made,
                 None => pool.push(made),

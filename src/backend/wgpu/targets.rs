@@ -33,7 +33,8 @@ pub(super) struct Readback {
 /// with the full mip chain of a rough mirror's pyramid (`super::pyramid`) and its passes.
 pub(super) struct ReflectionTargets {
     pub(super) size: (u32, u32),
-    pub(super) pyramid: super::pyramid::Pyramid,
+    /// The pyramid's bind groups for these levels (`super::pyramid::Pyramid::groups`).
+    pub(super) pyramid_groups: Vec<wgpu::BindGroup>,
     pub(super) multisampled: Option<wgpu::TextureView>,
     /// Every level, for the ground.
     pub(super) texture_view: wgpu::TextureView,
@@ -193,12 +194,13 @@ impl Readback {
 }
 
 impl ReflectionTargets {
-    /// A reflection target of `size` for frames of `format` at `samples`.
+    /// A reflection target of `size` for frames of `format` at `samples`, its levels bound for
+    /// `pyramid`.
     pub(super) fn new(
         device: &wgpu::Device,
         (width, height): (u32, u32),
-        format: wgpu::TextureFormat,
-        samples: u32,
+        (format, samples): (wgpu::TextureFormat, u32),
+        pyramid: &super::pyramid::Pyramid,
     ) -> ReflectionTargets {
         let target = |label, format, samples, usage| {
             attachment(device, (width, height), (label, format, samples, usage))
@@ -227,7 +229,7 @@ impl ReflectionTargets {
             .collect();
         ReflectionTargets {
             size: (width, height),
-            pyramid: super::pyramid::Pyramid::new(device, &levels, format),
+            pyramid_groups: pyramid.groups(device, &levels),
             multisampled: (samples > 1).then(|| {
                 target(
                     "reflection multisampled colour",

@@ -513,6 +513,7 @@ struct TextureTarget {
 
 mod finish;
 mod instances;
+mod quads;
 mod stages;
 mod stats;
 use instances::{world_clip, MeshChoice};

@@ -39,6 +39,7 @@
 
 use glam::{DMat4, DVec3};
 
+use super::quads::QuadDraw;
 use super::{
     Builder, Drafted, Draw, Geometry, MeshChoice, PipelineId, ReflectionMethod, TextureTarget,
     WorldBlock, MAX_VIEWS,
@@ -341,16 +342,8 @@ impl Builder<'_> {
             let mirror = &self.frame.mirrors[index];
             let surface = surface_block(self.world_block(recursion, world), mirror);
             let surface = Self::push_world(recursion, surface);
-            recursion.draws.push(Draw {
-                pipeline: PipelineId::MirrorBack,
-                world: surface,
-                geometry: Geometry::MirrorQuad,
-                instances: index as u32..index as u32 + 1,
-                scissor: Some(rect),
-                stencil_reference: view.level,
-                texture: Some(mirror.texture),
-                reflection: None,
-            });
+            let back = QuadDraw::new(PipelineId::MirrorBack, surface, Some(rect), view.level);
+            recursion.draws.push(back.of(index, mirror));
             self.count_quads(1);
         }
     }
@@ -374,16 +367,8 @@ impl Builder<'_> {
                 continue;
             }
             let world = Self::push_world(recursion, surface_block(frame.real, mirror));
-            recursion.draws.push(Draw {
-                pipeline: PipelineId::MirrorBlended,
-                world,
-                geometry: Geometry::MirrorQuad,
-                instances: index as u32..index as u32 + 1,
-                scissor: None,
-                stencil_reference: 0,
-                texture: Some(mirror.texture),
-                reflection: None,
-            });
+            let back = QuadDraw::new(PipelineId::MirrorBlended, world, None, 0);
+            recursion.draws.push(back.of(index, mirror));
             let counts = &mut self.stats.main;
             counts.draws += 1;
             counts.instances += 1;
@@ -410,15 +395,8 @@ impl Builder<'_> {
             self.stats.sharpened += 1;
         }
         let level = view.level + 1;
-        let quad = |pipeline, world, stencil_reference| Draw {
-            pipeline,
-            world,
-            geometry: Geometry::MirrorQuad,
-            instances: index as u32..index as u32 + 1,
-            scissor: Some(region.rect),
-            stencil_reference,
-            texture: Some(mirror.texture),
-            reflection: None,
+        let quad = |pipeline, world, stencil_reference| {
+            QuadDraw::new(pipeline, world, Some(region.rect), stencil_reference).of(index, mirror)
         };
         recursion
             .draws
@@ -500,16 +478,17 @@ impl Builder<'_> {
         let mut surface = surface_block(self.world_block(recursion, world), mirror);
         surface.lobe_angle = mirror.lobe_angle;
         let surface = Self::push_world(recursion, surface);
+        // Tests the view's level (low bits), tags the level it shows (high bits).
+        let reference = (level << 4) | view.level;
+        let sampled = QuadDraw::new(
+            PipelineId::MirrorSampledLevel,
+            surface,
+            Some(region.rect),
+            reference,
+        );
         recursion.draws.push(Draw {
-            pipeline: PipelineId::MirrorSampledLevel,
-            world: surface,
-            geometry: Geometry::MirrorQuad,
-            instances: index as u32..index as u32 + 1,
-            scissor: Some(region.rect),
-            // Tests the view's level (low bits), tags the level it shows (high bits).
-            stencil_reference: (level << 4) | view.level,
-            texture: Some(mirror.texture),
             reflection: Some(slot),
+            ..sampled.of(index, mirror)
         });
         self.count_quads(1);
     }

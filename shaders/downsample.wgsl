@@ -1,8 +1,11 @@
 // One level of the rough reflection's pyramid from the level above it: shaders/downsample.vert
-// and shaders/downsample.frag in WGSL (src/gloss.rs says what and why).
+// and shaders/downsample.frag in WGSL (src/gloss.rs says what and why); and the blur factors'
+// resolve before it, shaders/blur_resolve.frag.
 
 @group(0) @binding(0) var finer: texture_2d<f32>;
 @group(0) @binding(1) var finer_sampler: sampler;
+// The blur resolve's own binding (fs_blur_resolve).
+@group(0) @binding(2) var samples: texture_multisampled_2d<f32>;
 
 // One triangle over the whole target.
 @vertex
@@ -27,4 +30,16 @@ fn fs_main(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
         rho = min(rho, min(min(four.x, four.y), min(four.z, four.w)));
     }
     return vec4<f32>(color * 0.25, rho);
+}
+
+// The least of each texel's samples' blur factors (shaders/blur_resolve.frag); the pipeline
+// writes the alpha alone.
+@fragment
+fn fs_blur_resolve(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
+    let at = vec2<i32>(position.xy);
+    var rho = 1.0;
+    for (var s = 0u; s < textureNumSamples(samples); s++) {
+        rho = min(rho, textureLoad(samples, at, i32(s)).a);
+    }
+    return vec4<f32>(0.0, 0.0, 0.0, rho);
 }

@@ -2,19 +2,19 @@
 //! at level 2 (`tests/scenes/pillar-behind-camera.toml`): a pure wall mirror ahead (the first)
 //! shows the pillar behind the camera standing on a rough floor (the second) and, below it, the
 //! floor's reflection of it, the floor's bounce second. There the reflection's edge stays sharp
-//! at contact and widens with height and with roughness, in both backends, at one sample.
+//! at contact and widens with height and with roughness, in both backends, at MSAA 4.
 //!
-//! At MSAA 4 the edge at contact is 11 px wide at R = 0.5 (3 px at one sample): the resolve
-//! averages an edge pixel's blur factors ρ with the clear colour's 1 (nothing reflected), so the
-//! texture's edge column holds ρ ≈ 0.55 where the pillar's is 0.03, and the pixels beside it,
-//! which take the nearest reflection's factor, blur by that. Resolving the alpha channel by the
-//! least of the samples instead of their mean would fix it (issue 23's note); the pillar of
-//! `tests/roughness.rs`, at level 1 and 430 × 270, keeps its contact within 2 px at MSAA 4.
+//! MSAA 4 is the case that needs the blur resolve (`PassKind::BlurResolve`): the colour resolve
+//! averages an edge pixel's blur factors ρ with the clear colour's 1 (nothing reflected), and
+//! the pixels beside it, which take the nearest reflection's factor, would blur by that (11 px
+//! at contact at R = 0.5 before it, against 3 px at one sample).
 use glam::{DVec3, DVec4};
 
 use crate::common::*;
-use crate::roughness::{assert_edges, edge_width_within, lobe_sigma_at};
+use crate::roughness::{assert_edges, contact_stays_sharp, edge_width_within, lobe_sigma_at};
+use planar_reflector::backend::vulkan::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::frame::FrameState;
+use planar_reflector::plan::{FramePlan, Moment, PassKind, StoreOp};
 use planar_reflector::reference::{ReferenceOptions, ReferenceScene};
 use planar_reflector::render_options::RenderOptions;
 use planar_reflector::scene::{Scene, Stage};
@@ -57,7 +57,7 @@ fn at_level_two_on_the_second_mirror_the_edge_widens_with_height_and_stays_sharp
     let scenes: Vec<Scene> = ROUGHNESS.iter().map(|&r| scene(r)).collect();
     let assets = assets_of(&scenes[0]);
     let frames: Vec<FrameState> = scenes.iter().map(frame).collect();
-    let images = render_both_at((W, H), 1, RenderOptions::default(), &assets, &frames);
+    let images = render_both_at((W, H), 4, RenderOptions::default(), &assets, &frames);
     let eye = scenes[0].camera.eye;
     let at = |h: f64| level_two_pixel(&frames[0], eye, DVec3::new(LEFT_X, -1.0 + h, WALL_SIDE_Z));
     for backend in 0..2 {
@@ -84,4 +84,63 @@ fn at_level_two_on_the_second_mirror_the_edge_widens_with_height_and_stays_sharp
         edge_width_within(&reference.image, x, y, 48)
     });
     println!("the reference at R = 0.5: {traced:?}");
+}
+
+/// `plan` as it was before the blur resolve: the pass gone (the moments after it moved up) and
+/// the reflection's samples no longer kept.
+fn without_blur_resolve(mut plan: FramePlan) -> FramePlan {
+    let resolves: Vec<usize> = (0..plan.passes.len())
+        .filter(|&i| plan.passes[i].kind == PassKind::BlurResolve)
+        .collect();
+    assert!(
+        !resolves.is_empty(),
+        "a rough frame at MSAA 4 resolves its blur factors"
+    );
+    for &i in resolves.iter().rev() {
+        plan.passes.remove(i);
+        for t in &mut plan.timestamps {
+            if let Moment::BeforePass(p) | Moment::AfterPass(p) = &mut t.at {
+                *p -= (*p > i) as usize;
+            }
+        }
+    }
+    for pass in &mut plan.passes {
+        pass.ops.samples = StoreOp::DontCare;
+    }
+    plan
+}
+
+#[test]
+fn without_the_blur_resolve_the_contact_widens_at_msaa_4_and_is_caught() {
+    let scenes = [scene(0.0), scene(0.5)];
+    let assets = assets_of(&scenes[0]);
+    let frames = scenes.each_ref().map(frame);
+    let eye = scenes[0].camera.eye;
+    let near = level_two_pixel(
+        &frames[0],
+        eye,
+        DVec3::new(LEFT_X, -1.0 + NEAR_CONTACT, WALL_SIDE_Z),
+    );
+    let widths = with_validated_context(|ctx| {
+        let settings = OffscreenSettings {
+            width: W,
+            height: H,
+            samples: 4,
+            ..OffscreenSettings::default()
+        };
+        let mut r = OffscreenRenderer::new(ctx.clone(), settings, &assets).unwrap();
+        let width = |image| edge_width_within(&image, near.0, near.1, 48).0;
+        let sharp = width(r.render_frame(&frames[0]).unwrap().color);
+        let rough = width(r.render_frame(&frames[1]).unwrap().color);
+        let plan = without_blur_resolve(r.plan(&frames[1]).unwrap());
+        let broken = width(r.render_planned(&plan).unwrap().color);
+        [sharp, rough, broken]
+    });
+    println!("contact width (px): sharp, rough, rough without the blur resolve: {widths:?}");
+    let lobe = lobe_sigma_at(&scenes[0], 0.5, NEAR_CONTACT, H);
+    contact_stays_sharp(widths[1], widths[0], lobe).unwrap();
+    assert!(
+        contact_stays_sharp(widths[2], widths[0], lobe).is_err(),
+        "a frame whose blur factors are the samples' mean went unnoticed: {widths:?}"
+    );
 }

@@ -144,7 +144,11 @@ pub(crate) fn assert_edges(
 
 /// Holds the contact's edge sharp: within a pixel and a half of the sharp mirror's and of the
 /// lobe's own there (a Gaussian edge's 10–90 % width is 2.563 σ), a fraction of a pixel at R = 1.
-fn contact_stays_sharp(near: u32, sharp_near: u32, lobe_near: f64) -> Result<(), String> {
+pub(crate) fn contact_stays_sharp(
+    near: u32,
+    sharp_near: u32,
+    lobe_near: f64,
+) -> Result<(), String> {
     let allowed = sharp_near as f64 + 2.563 * lobe_near + 1.5;
     if near as f64 > allowed {
         return Err(format!(

@@ -1,8 +1,11 @@
 //! The drafted passes made executable: each with its target level and size, operations and
-//! clears, its scissors in its own pixels, the pyramid's downsample passes after a rough
-//! reflection's texture, and where the frame's timestamps go.
+//! clears, its scissors in its own pixels, the pyramid's passes after a rough reflection's
+//! texture (the blur factors' resolve where the frame is multisampled, then the downsample
+//! passes), and where the frame's timestamps go.
 
-use super::{reflection_size, Clears, Drafted, Moment, PassKind, PassPlan, PlanOptions, Timestamp};
+use super::{
+    reflection_size, Clears, Drafted, Moment, PassKind, PassPlan, PlanOptions, StoreOp, Timestamp,
+};
 use crate::gloss::{level_size, pyramid_levels};
 
 /// The executable passes, the frame's timestamps among them, and the reflection targets' sizes.
@@ -52,12 +55,18 @@ pub(super) fn passes(
                 draw: draft.reflection_draws,
             }),
         });
+        let blur = draft.target.filter(|t| t.blur);
+        let mut ops = draft.kind.ops(options.stencil_readback);
+        if blur.is_some() && options.multisampled {
+            // For the blur resolve.
+            ops.samples = StoreOp::Store;
+        }
         passes.push(PassPlan {
             kind: draft.kind,
             level: 0,
             slot: draft.target.map_or(0, |t| t.slot),
             size,
-            ops: draft.kind.ops(options.stencil_readback),
+            ops,
             clears: Clears {
                 color: clear_color,
                 depth: 1.0,
@@ -65,7 +74,7 @@ pub(super) fn passes(
             },
             draws,
         });
-        let Some(target) = draft.target.filter(|t| t.blur) else {
+        let Some(target) = blur else {
             continue;
         };
         push_pyramid(&mut passes, size, target.slot, options);
@@ -88,15 +97,18 @@ pub(super) fn passes(
     }
 }
 
-/// The downsample passes of the pyramid of reflection target `slot`, of `size` at level 0.
+/// The pyramid of reflection target `slot`, of `size` at level 0: the blur factors' resolve of a
+/// multisampled frame, then a downsample pass per level below the first.
 fn push_pyramid(passes: &mut Vec<PassPlan>, size: (u32, u32), slot: u32, options: &PlanOptions) {
-    for level in 1..pyramid_levels(size.0, size.1) {
+    let resolve = options.multisampled.then_some((PassKind::BlurResolve, 0));
+    let levels = (1..pyramid_levels(size.0, size.1)).map(|level| (PassKind::Downsample, level));
+    for (kind, level) in resolve.into_iter().chain(levels) {
         passes.push(PassPlan {
-            kind: PassKind::Downsample,
+            kind,
             level,
             slot,
             size: level_size(size, level),
-            ops: PassKind::Downsample.ops(options.stencil_readback),
+            ops: kind.ops(options.stencil_readback),
             clears: Clears {
                 color: [0.0; 4],
                 depth: 1.0,

@@ -19,6 +19,9 @@ pub struct PlanOptions {
     pub reflection_scale: f32,
     /// The frame's stencil is read back after it (the passes then keep it).
     pub stencil_readback: bool,
+    /// The frame draws at more than one sample (a rough reflection texture's blur factors are
+    /// then resolved by a pass of their own, [`super::PassKind::BlurResolve`]).
+    pub multisampled: bool,
     /// The backend writes timestamps between two draws of a pass (Vulkan can, WebGPU cannot).
     pub timestamps_in_passes: bool,
     /// The most instances the device's storage buffer holds ([`super::FramePlan::instances_within`]).
@@ -28,8 +31,8 @@ pub struct PlanOptions {
 }
 
 impl PlanOptions {
-    /// The options of a `width × height` target of a device without limits: culling on, the
-    /// stencil method, clip distances, timestamps anywhere.
+    /// The options of a `width × height` target at one sample of a device without limits:
+    /// culling on, the stencil method, clip distances, timestamps anywhere.
     pub fn new(width: u32, height: u32) -> PlanOptions {
         PlanOptions {
             width,
@@ -39,6 +42,7 @@ impl PlanOptions {
             method: ReflectionMethod::Stencil,
             reflection_scale: 1.0,
             stencil_readback: false,
+            multisampled: false,
             timestamps_in_passes: true,
             max_instances: usize::MAX,
             textures: u32::MAX,

@@ -16,6 +16,12 @@ pub enum PassKind {
     /// The rough reflection's pyramid: one pass per level below the first, each drawing one
     /// triangle over its level that averages the level above (`crate::gloss`).
     Downsample,
+    /// A multisampled rough reflection's blur factors, before its pyramid: each pixel of the
+    /// texture's first level takes the least of its samples' factors ρ (the alpha) from the
+    /// multisampled colour its reflection pass kept (`PassOps::samples`). The resolve averages
+    /// them, and an edge pixel's mean with the clear colour's 1 would blur the reflection beside
+    /// it as if it stood far from the mirror.
+    BlurResolve,
 }
 
 impl PassKind {
@@ -40,7 +46,9 @@ impl PassKind {
     pub fn target(self) -> TargetKind {
         match self {
             PassKind::Single | PassKind::Reflection | PassKind::Composition => TargetKind::Frame,
-            PassKind::ReflectionTexture | PassKind::Downsample => TargetKind::ReflectionTexture,
+            PassKind::ReflectionTexture | PassKind::Downsample | PassKind::BlurResolve => {
+                TargetKind::ReflectionTexture
+            }
         }
     }
 
@@ -59,6 +67,7 @@ impl PassKind {
                 color: (LoadOp::Clear, StoreOp::Store),
                 depth: (LoadOp::Clear, StoreOp::DontCare),
                 stencil: (LoadOp::Clear, kept),
+                samples: StoreOp::DontCare,
             },
             // Its stencil is cleared to 1, inside the mask everywhere: the mirror's shape masks
             // the texture where the ground samples it.
@@ -66,12 +75,21 @@ impl PassKind {
                 color: (LoadOp::Clear, StoreOp::Store),
                 depth: (LoadOp::Clear, StoreOp::DontCare),
                 stencil: (LoadOp::Clear, StoreOp::DontCare),
+                samples: StoreOp::DontCare,
             },
             // Every texel of the level is drawn; it has no depth-stencil attachment.
             PassKind::Downsample => PassOps {
                 color: (LoadOp::DontCare, StoreOp::Store),
                 depth: (LoadOp::DontCare, StoreOp::DontCare),
                 stencil: (LoadOp::DontCare, StoreOp::DontCare),
+                samples: StoreOp::DontCare,
+            },
+            // Only the alpha is written; the resolved colour stays.
+            PassKind::BlurResolve => PassOps {
+                color: (LoadOp::Load, StoreOp::Store),
+                depth: (LoadOp::DontCare, StoreOp::DontCare),
+                stencil: (LoadOp::DontCare, StoreOp::DontCare),
+                samples: StoreOp::DontCare,
             },
             PassKind::Composition => PassOps {
                 color: (LoadOp::Load, StoreOp::Store),
@@ -84,6 +102,7 @@ impl PassKind {
                     },
                     kept,
                 ),
+                samples: StoreOp::DontCare,
             },
         }
     }
@@ -108,6 +127,9 @@ pub struct PassOps {
     pub color: (LoadOp, StoreOp),
     pub depth: (LoadOp, StoreOp),
     pub stencil: (LoadOp, StoreOp),
+    /// The multisampled colour of a pass that resolves it: kept only for a later pass that
+    /// reads the samples ([`PassKind::BlurResolve`]).
+    pub samples: StoreOp,
 }
 
 /// The images a pass can draw into.

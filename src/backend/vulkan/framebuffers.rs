@@ -5,7 +5,7 @@ use std::sync::Arc;
 use ash::vk;
 
 use super::render_targets::RenderTargets;
-use super::vk::passes::{PassKind, TargetFormat};
+use super::vk::passes::{PassKind, ScenePasses, TargetFormat};
 use super::vk::Context;
 use crate::error::VkResultExt;
 use crate::plan::TargetKind;
@@ -24,7 +24,7 @@ impl Framebuffers {
     pub fn new(
         ctx: &Arc<Context>,
         target: &TargetFormat,
-        render_passes: &[vk::RenderPass; PassKind::SCENE.len()],
+        render_passes: &ScenePasses,
         targets: &RenderTargets,
         output: vk::ImageView,
     ) -> Result<Self> {
@@ -41,7 +41,7 @@ impl Framebuffers {
             }
             let views = attachments.views(target, kind, output);
             let info = vk::FramebufferCreateInfo::default()
-                .render_pass(render_passes[kind.index()])
+                .render_pass(render_passes.kind(kind))
                 .attachments(&views)
                 .width(extent.width)
                 .height(extent.height)

@@ -10,6 +10,7 @@ pub mod framebuffers;
 pub mod ground_texture;
 pub mod offscreen;
 pub mod pyramid;
+pub mod pyramid_levels;
 pub mod reflection_target;
 pub mod render_targets;
 pub mod renderer;

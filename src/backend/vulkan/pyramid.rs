@@ -1,23 +1,26 @@
 //! The rough reflection's pyramid on the device (`crate::gloss`): after the texture method's
 //! reflection pass, each level of the reflection texture is drawn from the one above it by
 //! `shaders/downsample.frag`, one small render pass per level, so that the ground can read a
-//! blur of any width with `textureLod`.
+//! blur of any width with `textureLod`. In a multisampled frame a pass before them,
+//! `shaders/blur_resolve.frag`, gives each texel of the first level the least of its samples' blur
+//! factors (`PassKind::BlurResolve` says why), from the multisampled colour the reflection pass
+//! kept, writing the alpha alone.
 //!
-//! Ownership: the [`PyramidPipeline`] (render pass, layouts, pipeline, sampler) is the
-//! renderer's, made once; the [`PyramidLevels`] (a view, framebuffer and descriptor set per
-//! level) belong to the reflection target whose texture they name, and go with it.
+//! Ownership: the [`PyramidPipeline`] (its two [`ScreenPass`]es and the sampler) is the
+//! renderer's, made once; the `PyramidLevels` (`super::pyramid_levels`: a view, framebuffer and
+//! descriptor set per level) belong to the reflection target whose texture they name, and go
+//! with it.
 //!
-//! Synchronization, in the render pass's dependencies: into a level's pass, earlier colour
-//! writes (the finer level, drawn by the previous pass) before this pass's fragment shader reads
-//! them, and earlier fragment shaders (the previous frame's ground, reading this level) before
-//! this pass overwrites it; out of it, its writes before later fragment shaders (the next level's
-//! pass, the ground). Each level is left in `SHADER_READ_ONLY_OPTIMAL` by its pass.
+//! Synchronization, in the render passes' dependencies: into a level's pass, earlier colour
+//! writes (the finer level, drawn by the previous pass or resolved by the reflection pass, and
+//! the multisampled colour it stored) before this pass's fragment shader reads them or its load
+//! op reads the level, and earlier fragment shaders (the previous frame's ground, reading this
+//! level) before this pass overwrites it; out of it, its writes before later fragment shaders
+//! (the next level's pass, the ground). Each level is left in `SHADER_READ_ONLY_OPTIMAL`.
 
 use ash::vk;
 
-use super::vk::passes::whole_viewport;
 use super::vk::pipelines::{shader_module, spirv};
-use super::vk::resources::Image;
 use super::vk::samplers::linear_clamped_sampler;
 use super::vk::Context;
 use crate::error::VkResultExt;
@@ -36,21 +39,37 @@ pub fn level_extent(extent: vk::Extent2D, level: u32) -> vk::Extent2D {
 
 /// Made once per renderer; destroyed by it after every target that used it.
 pub struct PyramidPipeline {
+    /// A level from the one above it, sampled through `sampler`.
+    pub downsample: ScreenPass,
+    /// The first level's blur factors from the multisampled colour (fetched, no sampler).
+    pub blur_resolve: ScreenPass,
+    /// Linear and clamped, one level: each downsample set's view is a single level.
+    pub sampler: vk::Sampler,
+}
+
+/// One triangle over one single-sample colour attachment, reading one image through set 0
+/// binding 0: a render pass, its set and pipeline layouts, and the pipeline.
+pub struct ScreenPass {
     pub render_pass: vk::RenderPass,
     pub set_layout: vk::DescriptorSetLayout,
-    layout: vk::PipelineLayout,
-    pipeline: vk::Pipeline,
-    /// Linear and clamped, one level: each set's view is a single level.
-    sampler: vk::Sampler,
+    pub layout: vk::PipelineLayout,
+    pub pipeline: vk::Pipeline,
+}
+
+/// What tells one [`ScreenPass`] from the other.
+struct ScreenPassDesc {
+    fragment: &'static [u8],
+    descriptor: vk::DescriptorType,
+    /// Whether the attachment keeps its contents (and so is written through `write_mask` alone).
+    loads: bool,
+    write_mask: vk::ColorComponentFlags,
 }
 
 impl PyramidPipeline {
     pub fn null() -> PyramidPipeline {
         PyramidPipeline {
-            render_pass: vk::RenderPass::null(),
-            set_layout: vk::DescriptorSetLayout::null(),
-            layout: vk::PipelineLayout::null(),
-            pipeline: vk::Pipeline::null(),
+            downsample: ScreenPass::null(),
+            blur_resolve: ScreenPass::null(),
             sampler: vk::Sampler::null(),
         }
     }
@@ -68,11 +87,51 @@ impl PyramidPipeline {
     }
 
     fn fill(&mut self, ctx: &Context, format: vk::Format) -> Result<()> {
+        let downsample = ScreenPassDesc {
+            fragment: spirv!("downsample.frag"),
+            descriptor: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+            loads: false,
+            write_mask: vk::ColorComponentFlags::RGBA,
+        };
+        self.downsample.fill(ctx, format, &downsample)?;
+        let blur_resolve = ScreenPassDesc {
+            fragment: spirv!("blur_resolve.frag"),
+            descriptor: vk::DescriptorType::SAMPLED_IMAGE,
+            loads: true,
+            write_mask: vk::ColorComponentFlags::A,
+        };
+        self.blur_resolve.fill(ctx, format, &blur_resolve)?;
+        self.sampler = linear_clamped_sampler(ctx, false)?;
+        Ok(())
+    }
+
+    pub fn destroy(&mut self, ctx: &Context) {
+        // SAFETY: no pending command buffer uses it; null is ignored.
+        unsafe { ctx.device.destroy_sampler(self.sampler, None) };
+        self.downsample.destroy(ctx);
+        self.blur_resolve.destroy(ctx);
+        *self = PyramidPipeline::null();
+    }
+}
+
+impl ScreenPass {
+    fn null() -> ScreenPass {
+        ScreenPass {
+            render_pass: vk::RenderPass::null(),
+            set_layout: vk::DescriptorSetLayout::null(),
+            layout: vk::PipelineLayout::null(),
+            pipeline: vk::Pipeline::null(),
+        }
+    }
+
+    /// Makes what `desc` describes for attachments of `format`; on failure the caller destroys
+    /// what was made.
+    fn fill(&mut self, ctx: &Context, format: vk::Format, desc: &ScreenPassDesc) -> Result<()> {
         let device = &ctx.device;
-        self.render_pass = create_render_pass(ctx, format)?;
+        self.render_pass = create_render_pass(ctx, format, desc.loads)?;
         let bindings = [vk::DescriptorSetLayoutBinding::default()
             .binding(0)
-            .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+            .descriptor_type(desc.descriptor)
             .descriptor_count(1)
             .stage_flags(vk::ShaderStageFlags::FRAGMENT)];
         let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
@@ -87,220 +146,43 @@ impl PyramidPipeline {
                 .create_pipeline_layout(&info, None)
                 .named("vkCreatePipelineLayout")?;
         }
-        self.sampler = linear_clamped_sampler(ctx, false)?;
-        self.pipeline = create_pipeline(ctx, self.layout, self.render_pass)?;
+        self.pipeline = create_pipeline(ctx, self, desc)?;
         Ok(())
     }
 
-    pub fn destroy(&mut self, ctx: &Context) {
+    fn destroy(&mut self, ctx: &Context) {
         // SAFETY: no pending command buffer uses these; null handles are ignored.
         unsafe {
             ctx.device.destroy_pipeline(self.pipeline, None);
-            ctx.device.destroy_sampler(self.sampler, None);
             ctx.device.destroy_pipeline_layout(self.layout, None);
             ctx.device
                 .destroy_descriptor_set_layout(self.set_layout, None);
             ctx.device.destroy_render_pass(self.render_pass, None);
         }
-        *self = PyramidPipeline::null();
+        *self = ScreenPass::null();
     }
 }
 
-/// A view of each level of a reflection texture, and for each level below the first a
-/// framebuffer and a descriptor set that samples the level above. Owned by the reflection
-/// target; destroyed with it.
-pub struct PyramidLevels {
-    /// One level each; `views[0]` is what the reflection pass draws or resolves into.
-    pub views: Vec<vk::ImageView>,
-    /// The framebuffers are these levels' (destroyed here); the sets go with the pool.
-    pub passes: LevelPasses,
-    pool: vk::DescriptorPool,
-}
-
-/// What recording the pyramid needs: handles owned by a [`PyramidLevels`], copied into the
-/// frame's `Framebuffers`, which never outlive the attachments that own the levels.
-#[derive(Clone, Debug, Default)]
-pub struct LevelPasses {
-    /// `framebuffers[k - 1]` draws level `k`.
-    framebuffers: Vec<vk::Framebuffer>,
-    /// `sets[k - 1]` samples level `k - 1`.
-    sets: Vec<vk::DescriptorSet>,
-    extent: vk::Extent2D,
-}
-
-impl PyramidLevels {
-    /// For `texture` (every level of it). On failure nothing is left behind.
-    pub fn new(ctx: &Context, pipeline: &PyramidPipeline, texture: &Image) -> Result<Self> {
-        let mut this = PyramidLevels {
-            views: Vec::new(),
-            passes: LevelPasses {
-                extent: texture.extent,
-                ..LevelPasses::default()
-            },
-            pool: vk::DescriptorPool::null(),
-        };
-        match this.fill(ctx, pipeline, texture) {
-            Ok(()) => Ok(this),
-            Err(err) => {
-                this.destroy(ctx);
-                Err(err)
-            }
-        }
-    }
-
-    fn fill(&mut self, ctx: &Context, pipeline: &PyramidPipeline, texture: &Image) -> Result<()> {
-        let device = &ctx.device;
-        let levels = texture.mip_levels;
-        for level in 0..levels {
-            let info = vk::ImageViewCreateInfo::default()
-                .image(texture.raw)
-                .view_type(vk::ImageViewType::TYPE_2D)
-                .format(texture.format)
-                .subresource_range(vk::ImageSubresourceRange {
-                    aspect_mask: vk::ImageAspectFlags::COLOR,
-                    base_mip_level: level,
-                    level_count: 1,
-                    base_array_layer: 0,
-                    layer_count: 1,
-                });
-            // SAFETY: a live image with this level; destroyed in `destroy`.
-            let view = unsafe {
-                device
-                    .create_image_view(&info, None)
-                    .named("vkCreateImageView")?
-            };
-            self.views.push(view);
-        }
-        for level in 1..levels {
-            let extent = level_extent(texture.extent, level);
-            let attachments = [self.views[level as usize]];
-            let info = vk::FramebufferCreateInfo::default()
-                .render_pass(pipeline.render_pass)
-                .attachments(&attachments)
-                .width(extent.width)
-                .height(extent.height)
-                .layers(1);
-            // SAFETY: a view matching the pass's one attachment; destroyed in `destroy`.
-            let framebuffer = unsafe {
-                device
-                    .create_framebuffer(&info, None)
-                    .named("vkCreateFramebuffer")?
-            };
-            self.passes.framebuffers.push(framebuffer);
-        }
-        if levels < 2 {
-            return Ok(());
-        }
-        let sizes = [vk::DescriptorPoolSize {
-            ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-            descriptor_count: levels - 1,
-        }];
-        let info = vk::DescriptorPoolCreateInfo::default()
-            .max_sets(levels - 1)
-            .pool_sizes(&sizes);
-        let layouts = vec![pipeline.set_layout; levels as usize - 1];
-        // SAFETY: valid create infos; the pool (and its sets) destroyed in `destroy`.
-        unsafe {
-            self.pool = device
-                .create_descriptor_pool(&info, None)
-                .named("vkCreateDescriptorPool")?;
-            let alloc = vk::DescriptorSetAllocateInfo::default()
-                .descriptor_pool(self.pool)
-                .set_layouts(&layouts);
-            self.passes.sets = device
-                .allocate_descriptor_sets(&alloc)
-                .named("vkAllocateDescriptorSets")?;
-        }
-        for (k, &set) in self.passes.sets.iter().enumerate() {
-            let image_info = [vk::DescriptorImageInfo {
-                sampler: pipeline.sampler,
-                image_view: self.views[k],
-                image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-            }];
-            let write = [vk::WriteDescriptorSet::default()
-                .dst_set(set)
-                .dst_binding(0)
-                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-                .image_info(&image_info)];
-            // SAFETY: a fresh set no command buffer uses.
-            unsafe { device.update_descriptor_sets(&write, &[]) };
-        }
-        Ok(())
-    }
-
-    pub fn destroy(&mut self, ctx: &Context) {
-        // SAFETY: the owner has waited for the frames that used these; null handles are ignored.
-        unsafe {
-            ctx.device.destroy_descriptor_pool(self.pool, None);
-            for &framebuffer in &self.passes.framebuffers {
-                ctx.device.destroy_framebuffer(framebuffer, None);
-            }
-            for &view in &self.views {
-                ctx.device.destroy_image_view(view, None);
-            }
-        }
-        self.pool = vk::DescriptorPool::null();
-        self.passes = LevelPasses::default();
-        self.views.clear();
-    }
-}
-
-impl LevelPasses {
-    /// Records the pass that draws level `level` (from 1) from the one above it.
-    pub fn record_level(
-        &self,
-        ctx: &Context,
-        cmd: vk::CommandBuffer,
-        pipeline: &PyramidPipeline,
-        level: u32,
-    ) {
-        let device = &ctx.device;
-        let k = (level as usize).wrapping_sub(1);
-        let (Some(&framebuffer), Some(&set)) = (self.framebuffers.get(k), self.sets.get(k)) else {
-            debug_assert!(false, "the plan's level {level} is not among the target's");
-            return;
-        };
-        let extent = level_extent(self.extent, level);
-        let area = vk::Rect2D {
-            offset: vk::Offset2D::default(),
-            extent,
-        };
-        let begin = vk::RenderPassBeginInfo::default()
-            .render_pass(pipeline.render_pass)
-            .framebuffer(framebuffer)
-            .render_area(area);
-        let viewport = [whole_viewport(extent)];
-        // SAFETY: recording outside a render pass; the framebuffer, set and pipeline live as
-        // long as the target and the renderer.
-        unsafe {
-            device.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE);
-            device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline.pipeline);
-            device.cmd_set_viewport(cmd, 0, &viewport);
-            device.cmd_set_scissor(cmd, 0, &[area]);
-            device.cmd_bind_descriptor_sets(
-                cmd,
-                vk::PipelineBindPoint::GRAPHICS,
-                pipeline.layout,
-                0,
-                &[set],
-                &[],
-            );
-            device.cmd_draw(cmd, 3, 1, 0, 0);
-            device.cmd_end_render_pass(cmd);
-        }
-    }
-}
-
-/// One colour attachment, its old contents discarded, left for sampling.
-fn create_render_pass(ctx: &Context, format: vk::Format) -> Result<vk::RenderPass> {
+/// One colour attachment, its old contents discarded (or loaded, where `loads`), left for
+/// sampling.
+fn create_render_pass(ctx: &Context, format: vk::Format, loads: bool) -> Result<vk::RenderPass> {
+    let (load_op, initial_layout) = if loads {
+        // Left so by the reflection pass's resolve.
+        (
+            vk::AttachmentLoadOp::LOAD,
+            vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+        )
+    } else {
+        (vk::AttachmentLoadOp::DONT_CARE, vk::ImageLayout::UNDEFINED)
+    };
     let attachments = [vk::AttachmentDescription2::default()
         .format(format)
         .samples(vk::SampleCountFlags::TYPE_1)
-        .load_op(vk::AttachmentLoadOp::DONT_CARE)
+        .load_op(load_op)
         .store_op(vk::AttachmentStoreOp::STORE)
         .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
         .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
-        .initial_layout(vk::ImageLayout::UNDEFINED)
+        .initial_layout(initial_layout)
         .final_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)];
     let color_refs = [vk::AttachmentReference2::default()
         .attachment(0)
@@ -319,7 +201,9 @@ fn create_render_pass(ctx: &Context, format: vk::Format) -> Result<vk::RenderPas
             .src_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_WRITE)
             .dst_stage_mask(stages)
             .dst_access_mask(
-                vk::AccessFlags::COLOR_ATTACHMENT_WRITE | vk::AccessFlags::SHADER_READ,
+                vk::AccessFlags::COLOR_ATTACHMENT_READ
+                    | vk::AccessFlags::COLOR_ATTACHMENT_WRITE
+                    | vk::AccessFlags::SHADER_READ,
             ),
         vk::SubpassDependency2::default()
             .src_subpass(0)
@@ -334,12 +218,12 @@ fn create_render_pass(ctx: &Context, format: vk::Format) -> Result<vk::RenderPas
 
 fn create_pipeline(
     ctx: &Context,
-    layout: vk::PipelineLayout,
-    render_pass: vk::RenderPass,
+    pass: &ScreenPass,
+    desc: &ScreenPassDesc,
 ) -> Result<vk::Pipeline> {
     let device = &ctx.device;
     let vert = shader_module(ctx, spirv!("downsample.vert"))?;
-    let frag = match shader_module(ctx, spirv!("downsample.frag")) {
+    let frag = match shader_module(ctx, desc.fragment) {
         Ok(frag) => frag,
         Err(err) => {
             // SAFETY: unused module.
@@ -370,7 +254,7 @@ fn create_pipeline(
     let multisample = vk::PipelineMultisampleStateCreateInfo::default()
         .rasterization_samples(vk::SampleCountFlags::TYPE_1);
     let blend = [vk::PipelineColorBlendAttachmentState {
-        color_write_mask: vk::ColorComponentFlags::RGBA,
+        color_write_mask: desc.write_mask,
         ..Default::default()
     }];
     let color_blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend);
@@ -385,8 +269,8 @@ fn create_pipeline(
         .multisample_state(&multisample)
         .color_blend_state(&color_blend)
         .dynamic_state(&dynamic)
-        .layout(layout)
-        .render_pass(render_pass)
+        .layout(pass.layout)
+        .render_pass(pass.render_pass)
         .subpass(0)];
     // SAFETY: every state struct lives until the call returns.
     let made = unsafe {

@@ -3,13 +3,16 @@
 //! texture (resolved from the multisampled colour, or drawn into directly at one sample) where
 //! each of its fragments is on screen. The same formats and samples as the frame's attachments,
 //! so the frame's pipelines draw into it. The texture has a full mip chain, the rough mirror's
-//! pyramid (`super::pyramid`): the reflection pass draws level 0, the pyramid's passes the rest.
+//! pyramid (`super::pyramid`): the reflection pass draws level 0, the pyramid's passes the rest
+//! (and, multisampled, the blur resolve reads the samples the reflection pass kept, the
+//! multisampled colour then left in `SHADER_READ_ONLY_OPTIMAL`).
 
 use std::sync::Arc;
 
 use ash::vk;
 
-use super::pyramid::{mip_levels, PyramidLevels, PyramidPipeline};
+use super::pyramid::{mip_levels, PyramidPipeline};
+use super::pyramid_levels::PyramidLevels;
 use super::vk::attachments::Attachments;
 use super::vk::passes::TargetFormat;
 use super::vk::resources::{color_image_barrier, Image, ImageDesc};
@@ -57,46 +60,19 @@ impl ReflectionTarget {
                 mip_levels,
             },
         )?;
-        // Every pipeline's layout names the texture (binding 3), and the validation layer holds
-        // a descriptor a shader declares to its layout even where a specialization constant
-        // leaves it unread: the texture starts out in the layout it is sampled in, every level
-        // (a sharp frame's ground reads only the first, and a rough one's every level is drawn
-        // before).
-        let raw = texture.raw;
-        let made = ctx
-            .submit_and_wait(|cmd| {
-                let mut barrier = color_image_barrier(
-                    raw,
-                    (
-                        vk::ImageLayout::UNDEFINED,
-                        vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-                    ),
-                    (vk::AccessFlags::empty(), vk::AccessFlags::SHADER_READ),
-                );
-                barrier.subresource_range.level_count = mip_levels;
-                // SAFETY: recording into a fresh command buffer; the image is live.
-                unsafe {
-                    ctx.device.cmd_pipeline_barrier(
-                        cmd,
-                        vk::PipelineStageFlags::TOP_OF_PIPE,
-                        vk::PipelineStageFlags::FRAGMENT_SHADER,
-                        vk::DependencyFlags::empty(),
-                        &[],
-                        &[],
-                        &[barrier],
-                    );
-                }
-            })
+        let made = ready_for_sampling(ctx, &texture)
             // Nothing of the reflection target's is read back.
             .and_then(|()| {
                 let target = TargetFormat {
                     stencil_readback: false,
                     ..*target
                 };
-                Attachments::new(ctx, &target, extent)
+                Attachments::sampled(ctx, &target, extent)
             })
             .and_then(|attachments| {
-                PyramidLevels::new(ctx, pyramid, &texture).map(|levels| (attachments, levels))
+                let samples = attachments.color.as_ref().map(|c| c.view);
+                PyramidLevels::new(ctx, pyramid, &texture, samples)
+                    .map(|levels| (attachments, levels))
             });
         let mut this = match made {
             Ok((attachments, levels)) => ReflectionTarget {
@@ -145,6 +121,37 @@ impl ReflectionTarget {
             None => vec![first_level, depth_stencil],
         }
     }
+}
+
+/// Every level of `texture` into the layout it is sampled in. Every pipeline's layout names the
+/// texture (binding 3), and the validation layer holds a descriptor a shader declares to its
+/// layout even where a specialization constant leaves it unread: the texture starts out so (a
+/// sharp frame's ground reads only the first level, and a rough one's every level is drawn
+/// before).
+fn ready_for_sampling(ctx: &Context, texture: &Image) -> Result<()> {
+    ctx.submit_and_wait(|cmd| {
+        let mut barrier = color_image_barrier(
+            texture.raw,
+            (
+                vk::ImageLayout::UNDEFINED,
+                vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+            ),
+            (vk::AccessFlags::empty(), vk::AccessFlags::SHADER_READ),
+        );
+        barrier.subresource_range.level_count = texture.mip_levels;
+        // SAFETY: recording into a fresh command buffer; the image is live.
+        unsafe {
+            ctx.device.cmd_pipeline_barrier(
+                cmd,
+                vk::PipelineStageFlags::TOP_OF_PIPE,
+                vk::PipelineStageFlags::FRAGMENT_SHADER,
+                vk::DependencyFlags::empty(),
+                &[],
+                &[],
+                &[barrier],
+            );
+        }
+    })
 }
 
 impl Drop for ReflectionTarget {

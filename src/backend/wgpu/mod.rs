@@ -438,6 +438,7 @@ impl WgpuRenderer {
             method: self.settings.render.method,
             reflection_scale: self.settings.render.reflection_scale,
             stencil_readback: self.settings.stencil_readback,
+            multisampled: self.settings.samples > 1,
             // WebGPU writes timestamps where passes begin and end only.
             timestamps_in_passes: false,
             max_instances: FramePlan::instances_within(

@@ -73,6 +73,15 @@ impl WgpuRenderer {
                     .record_level(encoder, levels, pass.level, timestamps);
                 continue;
             }
+            if pass.kind == PassKind::BlurResolve {
+                let r = self.reflection_target(pass)?;
+                let group = r.blur_resolve_group.as_ref().ok_or_else(|| {
+                    Error::Unsupported("wgpu: a blur resolve of a single-sample target".into())
+                })?;
+                self.pyramid
+                    .record_blur_resolve(encoder, (&r.levels[0], group), timestamps);
+                continue;
+            }
             let attachments = self.attachments(pass, output)?;
             let mut rpass = self.begin(encoder, pass, &attachments, timestamps);
             let mut bound = Bound::default();
@@ -96,7 +105,8 @@ impl WgpuRenderer {
         if pass.kind.target() == TargetKind::ReflectionTexture {
             let r = self.reflection_target(pass)?;
             let (color, resolve, color_store) = match &r.multisampled {
-                Some(ms) => (ms, Some(&r.levels[0]), wgpu::StoreOp::Discard),
+                // Kept where a blur resolve reads the samples.
+                Some(ms) => (ms, Some(&r.levels[0]), store(pass.ops.samples)),
                 None => (&r.levels[0], None, wgpu::StoreOp::Store),
             };
             return Ok(Attachments {
@@ -154,6 +164,7 @@ impl WgpuRenderer {
                 PassKind::Composition => "composition pass",
                 PassKind::ReflectionTexture => "reflection texture pass",
                 PassKind::Downsample => "pyramid level",
+                PassKind::BlurResolve => "blur resolve",
             }),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
                 view: attachments.color,

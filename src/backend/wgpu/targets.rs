@@ -29,12 +29,15 @@ pub(super) struct Readback {
 }
 
 /// A texture method's reflection target: colour (multisampled where MSAA is on, resolved into
-/// the texture's first level), depth-stencil, and the single-sample texture the ground samples,
+/// the texture's first level, its samples read by a rough reflection's blur resolve),
+/// depth-stencil, and the single-sample texture the ground samples,
 /// with the full mip chain of a rough mirror's pyramid (`super::pyramid`) and its passes.
 pub(super) struct ReflectionTargets {
     pub(super) size: (u32, u32),
     /// The pyramid's bind groups for these levels (`super::pyramid::Pyramid::groups`).
     pub(super) pyramid_groups: Vec<wgpu::BindGroup>,
+    /// The blur resolve's, naming `multisampled`, where there is one.
+    pub(super) blur_resolve_group: Option<wgpu::BindGroup>,
     pub(super) multisampled: Option<wgpu::TextureView>,
     /// Every level, for the ground.
     pub(super) texture_view: wgpu::TextureView,
@@ -227,17 +230,22 @@ impl ReflectionTargets {
                 })
             })
             .collect();
+        // Sampled by the blur resolve.
+        let multisampled = (samples > 1).then(|| {
+            target(
+                "reflection multisampled colour",
+                format,
+                samples,
+                wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+            )
+        });
         ReflectionTargets {
             size: (width, height),
             pyramid_groups: pyramid.groups(device, &levels),
-            multisampled: (samples > 1).then(|| {
-                target(
-                    "reflection multisampled colour",
-                    format,
-                    samples,
-                    wgpu::TextureUsages::RENDER_ATTACHMENT,
-                )
-            }),
+            blur_resolve_group: multisampled
+                .as_ref()
+                .map(|samples| pyramid.blur_resolve_group(device, samples)),
+            multisampled,
             texture_view: texture.create_view(&Default::default()),
             levels,
             depth_view: target(

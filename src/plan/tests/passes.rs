@@ -98,6 +98,48 @@ fn a_rough_texture_reflection_plans_its_pyramid_at_the_textures_size() {
 }
 
 #[test]
+fn a_multisampled_rough_reflection_keeps_its_samples_for_the_blur_resolve() {
+    let options = PlanOptions {
+        method: ReflectionMethod::Texture,
+        reflection_scale: 0.5,
+        multisampled: true,
+        ..PlanOptions::new(WIDTH, HEIGHT)
+    };
+    let sharp = FrameState::new(&Scene::default(), Stage::Oblique, 1.4, 1.6);
+    let rough = sharp.clone().with_roughness(0.3);
+    let plan = build(&rough, &meshes(), &options);
+    let texture = plan.passes[0].size;
+    assert_eq!(plan.passes[0].kind, PassKind::ReflectionTexture);
+    assert_eq!(plan.passes[0].ops.samples, StoreOp::Store);
+    let resolve = &plan.passes[1];
+    assert_eq!(
+        (resolve.kind, resolve.level, resolve.slot, resolve.size),
+        (PassKind::BlurResolve, 0, 0, texture)
+    );
+    assert_eq!(resolve.ops.color, (LoadOp::Load, StoreOp::Store));
+    assert_eq!(
+        (plan.passes[2].kind, plan.passes[2].level),
+        (PassKind::Downsample, 1)
+    );
+    // It belongs to the pyramid: timed after the last level still.
+    let levels = crate::gloss::pyramid_levels(texture.0, texture.1) as usize - 1;
+    assert_eq!(plan.timestamps[2].at, Moment::AfterPass(levels + 1));
+    // A sharp reflection keeps no samples; at one sample there are none to keep.
+    let sharp = build(&sharp, &meshes(), &options);
+    let one = PlanOptions {
+        multisampled: false,
+        ..options
+    };
+    let one_sample = build(&rough, &meshes(), &one);
+    for plan in [&sharp, &one_sample] {
+        assert!(plan
+            .passes
+            .iter()
+            .all(|p| p.kind != PassKind::BlurResolve && p.ops.samples == StoreOp::DontCare));
+    }
+}
+
+#[test]
 fn the_checked_plan_refuses_what_the_command_line_refuses() {
     let mut scene = Scene::default();
     scene.more_mirrors.push(crate::scene::Mirror {

@@ -21,7 +21,7 @@ use crate::backend::vulkan::ground_texture::upload_texture;
 use crate::backend::vulkan::pyramid::PyramidPipeline;
 use crate::backend::vulkan::reflection_target::ReflectionTarget;
 use crate::backend::vulkan::render_targets::RenderTargets;
-use crate::backend::vulkan::vk::passes::{create_render_pass, TargetFormat};
+use crate::backend::vulkan::vk::passes::{ScenePasses, TargetFormat};
 use crate::backend::vulkan::vk::pipelines::{
     create_pipelines, destroy_pipelines, PipelineLayout, Pipelines,
 };
@@ -88,8 +88,7 @@ pub struct Renderer {
     mesh_info: Vec<MeshInfo>,
     pipelines: Pipelines,
     layout: PipelineLayout,
-    /// Indexed by [`PassKind::index`].
-    render_passes: [vk::RenderPass; PassKind::SCENE.len()],
+    render_passes: ScenePasses,
     target: TargetFormat,
     texture_filter: TextureFilter,
     /// The options made with (the texture filter as asked for; `texture_filter` is resolved).
@@ -138,7 +137,7 @@ impl Renderer {
             mesh_info: Vec::new(),
             pipelines: [vk::Pipeline::null(); PipelineId::ALL.len()],
             layout: PipelineLayout::null(),
-            render_passes: [vk::RenderPass::null(); PassKind::SCENE.len()],
+            render_passes: ScenePasses::null(),
             target,
             texture_filter,
             options,
@@ -164,13 +163,11 @@ impl Renderer {
             bytemuck::cast_slice(&GROUND_QUAD),
         )?;
         renderer.layout = PipelineLayout::new(&ctx)?;
-        for kind in PassKind::SCENE {
-            renderer.render_passes[kind.index()] = create_render_pass(&ctx, &target, kind)?;
-        }
+        renderer.render_passes = ScenePasses::new(&ctx, &target)?;
         renderer.pipelines = create_pipelines(
             &ctx,
             &renderer.layout,
-            renderer.render_passes[PassKind::Single.index()],
+            renderer.render_passes.kind(PassKind::Single),
             target.samples,
             overrides,
         )?;
@@ -391,6 +388,7 @@ impl Renderer {
             method: self.options.method,
             reflection_scale: self.options.reflection_scale,
             stencil_readback: self.target.stencil_readback,
+            multisampled: self.target.multisampled(),
             timestamps_in_passes: true,
             max_instances: self.max_instances(),
             textures: self.textures.len() as u32,
@@ -491,12 +489,7 @@ impl Drop for Renderer {
         }
         self.pyramid.destroy(&ctx);
         destroy_pipelines(&ctx, &self.pipelines);
-        // SAFETY: as above.
-        unsafe {
-            for pass in self.render_passes {
-                ctx.device.destroy_render_pass(pass, None);
-            }
-        }
+        self.render_passes.destroy(&ctx);
         self.layout.destroy(&ctx);
         for texture in &mut self.textures {
             texture.destroy(&ctx);

@@ -1,6 +1,7 @@
 //! Recording one frame's plan into a command buffer: each pass begun on its target with the
 //! plan's size and clears, its draws binding only what changes from one draw to the next, the
-//! pyramid's downsample passes, and the plan's timestamps where it places them.
+//! pyramid's passes (the blur resolve, the downsamples), and the plan's timestamps where it
+//! places them.
 
 use ash::vk;
 
@@ -53,14 +54,19 @@ impl FrameRecorder<'_> {
         self.mark(marks, Moment::FrameStart);
         for (index, pass) in plan.passes.iter().enumerate() {
             self.mark(marks, Moment::BeforePass(index));
-            if pass.kind == PassKind::Downsample {
-                let r = self.renderer;
-                if let Some(target) = r.reflection_targets.get(pass.slot as usize) {
-                    let passes = &target.levels.passes;
-                    passes.record_level(&r.ctx, self.cmd, &r.pyramid, pass.level);
+            let r = self.renderer;
+            let target = r.reflection_targets.get(pass.slot as usize);
+            match (pass.kind, target.map(|t| &t.levels.passes)) {
+                (PassKind::Downsample, Some(levels)) => {
+                    levels.record_level(&r.ctx, self.cmd, &r.pyramid, pass.level);
                 }
-            } else {
-                self.record_pass(plan, index, pass);
+                (PassKind::BlurResolve, Some(levels)) => {
+                    levels.record_blur_resolve(&r.ctx, self.cmd, &r.pyramid);
+                }
+                (PassKind::Downsample | PassKind::BlurResolve, None) => {
+                    debug_assert!(false, "a pyramid pass of a target the pool has not made");
+                }
+                _ => self.record_pass(plan, index, pass),
             }
             self.mark(marks, Moment::AfterPass(index));
         }
@@ -87,7 +93,7 @@ impl FrameRecorder<'_> {
             },
         ];
         let begin = vk::RenderPassBeginInfo::default()
-            .render_pass(self.renderer.render_passes[pass.kind.index()])
+            .render_pass(self.renderer.render_passes.of(pass.kind, &pass.ops))
             .framebuffer(self.framebuffer(pass))
             .render_area(rect(full))
             .clear_values(&clears);

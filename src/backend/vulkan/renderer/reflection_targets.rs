@@ -59,7 +59,7 @@ impl Renderer {
                 &self.target,
                 vk::Extent2D { width, height },
                 &self.pyramid,
-                self.render_passes[PassKind::ReflectionTexture.index()],
+                self.render_passes.kind(PassKind::ReflectionTexture),
             )?;
             match self.reflection_targets.get_mut(slot) {
                 Some(old) => *old = made,

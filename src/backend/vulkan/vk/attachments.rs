@@ -27,6 +27,25 @@ pub struct Attachments {
 
 impl Attachments {
     pub fn new(ctx: &Arc<Context>, target: &TargetFormat, extent: vk::Extent2D) -> Result<Self> {
+        Attachments::with_color_usage(ctx, target, extent, vk::ImageUsageFlags::empty())
+    }
+
+    /// A reflection target's: its multisampled colour is also sampled (by the blur resolve,
+    /// `crate::backend::vulkan::pyramid`).
+    pub fn sampled(
+        ctx: &Arc<Context>,
+        target: &TargetFormat,
+        extent: vk::Extent2D,
+    ) -> Result<Self> {
+        Attachments::with_color_usage(ctx, target, extent, vk::ImageUsageFlags::SAMPLED)
+    }
+
+    fn with_color_usage(
+        ctx: &Arc<Context>,
+        target: &TargetFormat,
+        extent: vk::Extent2D,
+        color_usage: vk::ImageUsageFlags,
+    ) -> Result<Self> {
         let mut depth_usage = vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT;
         if target.stencil_readback && !target.multisampled() {
             depth_usage |= vk::ImageUsageFlags::TRANSFER_SRC;
@@ -58,7 +77,7 @@ impl Attachments {
                     format: target.color_format,
                     extent,
                     samples: target.samples,
-                    usage: vk::ImageUsageFlags::COLOR_ATTACHMENT,
+                    usage: vk::ImageUsageFlags::COLOR_ATTACHMENT | color_usage,
                     aspect: vk::ImageAspectFlags::COLOR,
                     mip_levels: 1,
                 },

@@ -96,15 +96,79 @@ pub fn whole_viewport(extent: vk::Extent2D) -> vk::Viewport {
     }
 }
 
+/// The scene's render passes, all compatible (one pipeline per state serves them all): one per
+/// kind of [`PassKind::SCENE`], and the texture method's reflection pass that keeps its
+/// multisampled colour for the blur resolve ([`PassOps::samples`]), the other's framebuffers
+/// serving it. Owned by the renderer; destroyed by it after every framebuffer and pipeline.
+pub struct ScenePasses {
+    by_kind: [vk::RenderPass; PassKind::SCENE.len()],
+    keeping_samples: vk::RenderPass,
+}
+
+impl ScenePasses {
+    pub fn null() -> ScenePasses {
+        ScenePasses {
+            by_kind: [vk::RenderPass::null(); PassKind::SCENE.len()],
+            keeping_samples: vk::RenderPass::null(),
+        }
+    }
+
+    /// The passes drawing into `target`. On failure nothing is left behind.
+    pub fn new(ctx: &Context, target: &TargetFormat) -> Result<ScenePasses> {
+        let mut this = ScenePasses::null();
+        let mut fill = || -> Result<()> {
+            for kind in PassKind::SCENE {
+                this.by_kind[kind.index()] =
+                    create_render_pass(ctx, target, kind, StoreOp::DontCare)?;
+            }
+            this.keeping_samples =
+                create_render_pass(ctx, target, PassKind::ReflectionTexture, StoreOp::Store)?;
+            Ok(())
+        };
+        match fill() {
+            Ok(()) => Ok(this),
+            Err(err) => {
+                this.destroy(ctx);
+                Err(err)
+            }
+        }
+    }
+
+    /// The pass of `kind` with the plan's `ops`.
+    pub fn of(&self, kind: PassKind, ops: &PassOps) -> vk::RenderPass {
+        if kind == PassKind::ReflectionTexture && ops.samples == StoreOp::Store {
+            self.keeping_samples
+        } else {
+            self.kind(kind)
+        }
+    }
+
+    /// The pass of `kind` that keeps no samples: what framebuffers and pipelines are made for.
+    pub fn kind(&self, kind: PassKind) -> vk::RenderPass {
+        self.by_kind[kind.index()]
+    }
+
+    pub fn destroy(&mut self, ctx: &Context) {
+        for pass in self.by_kind.into_iter().chain([self.keeping_samples]) {
+            // SAFETY: no framebuffer, pipeline or pending command buffer uses it any more; null
+            // is ignored.
+            unsafe { ctx.device.destroy_render_pass(pass, None) };
+        }
+        *self = ScenePasses::null();
+    }
+}
+
 /// The render pass of `kind` drawing into `target`: its attachments from the plan's operations
-/// ([`PassKind::ops`]), resolves where the pass is multisampled and hands its colour on, and the
-/// dependencies every pass shares.
-pub fn create_render_pass(
+/// ([`PassKind::ops`], a multisampled colour it resolves stored as `samples` says), resolves
+/// where the pass is multisampled and hands its colour on, and the dependencies every pass
+/// shares.
+fn create_render_pass(
     ctx: &Context,
     target: &TargetFormat,
     kind: PassKind,
+    samples: StoreOp,
 ) -> Result<vk::RenderPass> {
-    let shape = Shape::of(target, kind);
+    let shape = Shape::of(target, kind, samples);
     let mut attachments = vec![
         color_attachment(target, &shape),
         depth_attachment(target, &shape),
@@ -176,12 +240,15 @@ struct Shape {
 }
 
 impl Shape {
-    fn of(target: &TargetFormat, kind: PassKind) -> Shape {
+    fn of(target: &TargetFormat, kind: PassKind, samples: StoreOp) -> Shape {
         let multisampled = target.multisampled();
         let texture = kind.target() == TargetKind::ReflectionTexture;
         Shape {
             kind,
-            ops: kind.ops(target.stencil_readback),
+            ops: PassOps {
+                samples,
+                ..kind.ops(target.stencil_readback)
+            },
             multisampled,
             texture,
             resolves: multisampled && (kind.is_final() || texture),
@@ -210,17 +277,18 @@ fn store(op: StoreOp) -> vk::AttachmentStoreOp {
 }
 
 /// The colour attachment: loaded and stored as the plan says, except that a multisampled colour
-/// the pass resolves is needed no further.
+/// the pass resolves is kept only for a pass that reads its samples (left then for sampling).
 fn color_attachment(target: &TargetFormat, shape: &Shape) -> vk::AttachmentDescription2<'static> {
     let (load_op, store_op) = shape.ops.color;
     let loads = load_op == LoadOp::Load;
+    let keeps_samples = shape.resolves && shape.ops.samples == StoreOp::Store;
     let hands_on = !shape.multisampled && (shape.kind.is_final() || shape.texture);
     vk::AttachmentDescription2::default()
         .format(target.color_format)
         .samples(target.samples)
         .load_op(load(load_op))
         .store_op(if shape.resolves {
-            vk::AttachmentStoreOp::DONT_CARE
+            store(shape.ops.samples)
         } else {
             store(store_op)
         })
@@ -233,6 +301,8 @@ fn color_attachment(target: &TargetFormat, shape: &Shape) -> vk::AttachmentDescr
         })
         .final_layout(if hands_on {
             shape.resolved_layout
+        } else if keeps_samples {
+            vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL
         } else {
             COLOR_LAYOUT
         })

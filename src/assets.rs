@@ -258,18 +258,19 @@ pub fn rows_bottom_up(texture: &RgbaImage) -> Vec<u8> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::temp_folder::TempFolder;
 
-    fn temp_file(name: &str, content: &[u8]) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!("reflector-assets-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+    /// A file of `content` in a folder of its own, both removed when the guard is dropped.
+    fn temp_file(name: &str, content: &[u8]) -> (TempFolder, PathBuf) {
+        let dir = TempFolder::new("assets");
         let path = dir.join(name);
         std::fs::write(&path, content).unwrap();
-        path
+        (dir, path)
     }
 
     #[test]
     fn computes_normals_when_the_file_has_none() {
-        let path = temp_file(
+        let (_dir, path) = temp_file(
             "quad.obj",
             b"v 0 0 0\nv 1 0 0\nv 1 0 -1\nv 0 0 -1\nf 1 2 3 4\n",
         );
@@ -288,7 +289,7 @@ mod tests {
 
     #[test]
     fn fit_puts_a_mesh_where_the_teapot_sits() {
-        let path = temp_file(
+        let (_dir, path) = temp_file(
             "big-quad.obj",
             b"v 100 50 0\nv 300 50 0\nv 300 50 -20\nv 100 50 -20\nf 1 2 3 4\n",
         );
@@ -316,12 +317,12 @@ mod tests {
     fn bad_files_are_errors_not_panics() {
         let missing = load_mesh(Path::new("/nonexistent/teapot.obj")).unwrap_err();
         assert!(missing.to_string().contains("no such mesh file"));
-        let garbage = temp_file("garbage.obj", b"f 1 2 3\n");
+        let (_g, garbage) = temp_file("garbage.obj", b"f 1 2 3\n");
         assert!(load_mesh(&garbage).is_err());
-        let not_png = temp_file("fake.png", b"this is not an image");
+        let (_n, not_png) = temp_file("fake.png", b"this is not an image");
         let err = load_texture(&not_png).unwrap_err().to_string();
         assert!(err.contains("fake.png"), "{err}");
-        let truncated = temp_file("truncated.png", &b"\x89PNG\r\n\x1a\n\0\0\0\rIHDR"[..]);
+        let (_t, truncated) = temp_file("truncated.png", &b"\x89PNG\r\n\x1a\n\0\0\0\rIHDR"[..]);
         assert!(load_texture(&truncated).is_err());
     }
 }

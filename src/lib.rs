@@ -49,6 +49,8 @@ pub mod render_options;
 pub mod scene;
 pub mod scene_file;
 pub mod teapot;
+#[cfg(test)]
+mod temp_folder;
 pub mod texture;
 pub mod texture_filter;
 pub mod view_lod;

@@ -70,12 +70,11 @@ mod tests {
 
     #[test]
     fn writes_png_and_leaves_no_temporary() {
-        let dir = std::env::temp_dir().join(format!("reflector-output-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = crate::temp_folder::TempFolder::new("output");
         let path = dir.join("frame.png");
         write_png(&path, &RgbaImage::new(3, 2)).unwrap();
         assert_eq!(image::open(&path).unwrap().width(), 3);
-        let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        let leftovers: Vec<_> = std::fs::read_dir(&*dir)
             .unwrap()
             .filter(|e| {
                 e.as_ref()

@@ -5,20 +5,13 @@ mod refusals;
 mod writing;
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use super::parse;
+use crate::temp_folder::TempFolder;
 
-/// A fresh folder under the system's temporary one, unique to this process and call.
-fn temp_folder(name: &str) -> PathBuf {
-    static CALLS: AtomicUsize = AtomicUsize::new(0);
-    let dir = std::env::temp_dir().join(format!(
-        "reflector-scene-file-{}-{name}-{}",
-        std::process::id(),
-        CALLS.fetch_add(1, Ordering::Relaxed)
-    ));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+/// A fresh folder, removed when dropped.
+fn temp_folder(name: &str) -> TempFolder {
+    TempFolder::new(&format!("scene-file-{name}"))
 }
 
 fn write(dir: &Path, name: &str, text: &str) -> PathBuf {

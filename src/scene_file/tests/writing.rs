@@ -10,7 +10,8 @@ use crate::scene_file::{load, to_toml};
 
 fn round_trip(scene: &Scene) -> Scene {
     let text = to_toml(scene);
-    let path = write(&temp_folder("round-trip"), "scene.toml", &text);
+    let dir = temp_folder("round-trip");
+    let path = write(&dir, "scene.toml", &text);
     load(&path).unwrap_or_else(|err| panic!("{err}\n{text}"))
 }
 

@@ -2,25 +2,30 @@
 
 use std::path::PathBuf;
 
+#[cfg(not(target_arch = "wasm32"))]
 use ash::vk;
 
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// A Vulkan call that failed, named as the specification names it.
+    #[cfg(not(target_arch = "wasm32"))]
     #[error("{call} failed: {result:?} ({result})")]
     Vulkan {
         call: &'static str,
         result: vk::Result,
     },
     /// A failing Vulkan call at a boundary that names itself (submissions, allocations).
+    #[cfg(not(target_arch = "wasm32"))]
     #[error("{call} failed for {what}: {result:?} ({result})")]
     VulkanCall {
         call: &'static str,
         what: String,
         result: vk::Result,
     },
+    #[cfg(not(target_arch = "wasm32"))]
     #[error("GPU memory allocation failed: {0}")]
     Allocation(#[from] gpu_allocator::AllocationError),
+    #[cfg(not(target_arch = "wasm32"))]
     #[error("cannot load the Vulkan loader (libvulkan.so.1): {0}; install a Vulkan driver, e.g. `apt-get install mesa-vulkan-drivers libvulkan1`")]
     Loader(#[from] ash::LoadingError),
     /// A device or layer lacks what was asked for; the message names what would work.
@@ -67,6 +72,8 @@ pub enum Error {
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 impl Error {
+    // The native windows' (the web build has none of its own yet).
+    #[cfg_attr(target_arch = "wasm32", allow(dead_code))]
     pub(crate) fn window(
         what: &'static str,
         source: impl std::error::Error + Send + Sync + 'static,
@@ -88,10 +95,12 @@ impl Error {
 /// Names the Vulkan call a `vk::Result` came from, so that no failure reaches the user as a bare
 /// result code. There is deliberately no `From<vk::Result>` for [`Error`]: `?` on an unnamed
 /// call does not compile.
+#[cfg(not(target_arch = "wasm32"))]
 pub(crate) trait VkResultExt<T> {
     fn named(self, call: &'static str) -> Result<T>;
 }
 
+#[cfg(not(target_arch = "wasm32"))]
 impl<T> VkResultExt<T> for std::result::Result<T, vk::Result> {
     fn named(self, call: &'static str) -> Result<T> {
         self.map_err(|result| Error::Vulkan { call, result })

@@ -22,13 +22,17 @@
 //! - the ground truth and the measurements: [`reference`](mod@reference), [`accuracy`], [`precision`],
 //!   [`coverage`], [`bench`](mod@bench), [`memory`]; the command is `src/main.rs` and `src/cli`.
 
+#[cfg(not(target_arch = "wasm32"))]
 pub mod accuracy;
 pub mod assets;
 pub mod backend;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod bench;
 pub mod capture;
 #[cfg(feature = "wgpu")]
+#[cfg(not(target_arch = "wasm32"))]
 pub mod compare;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod coverage;
 pub mod culling;
 pub mod error;
@@ -37,13 +41,17 @@ pub mod frame_spec;
 pub mod fresnel;
 pub mod gloss;
 pub mod gpu_data;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod image_compare;
 pub mod lod;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod memory;
 pub mod mirror;
 pub mod output;
 pub mod plan;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod precision;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod reference;
 pub mod render_options;
 pub mod scene;
@@ -54,6 +62,7 @@ mod temp_folder;
 pub mod texture;
 pub mod texture_filter;
 pub mod view_lod;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod window;
 
 pub use error::{Error, Result};

@@ -9,6 +9,7 @@
 //! window each records a plan into a target it did not make: the Vulkan `Renderer::record` into
 //! a swapchain image's framebuffers, `WgpuRenderer::record` into a surface texture's view.
 
+#[cfg(not(target_arch = "wasm32"))]
 pub mod vulkan;
 #[cfg(feature = "wgpu")]
 pub mod wgpu;

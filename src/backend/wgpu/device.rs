@@ -1,9 +1,11 @@
 //! Opening the wgpu device: the instance with or without validation, a window's surface, the
 //! adapter (one that presents to the surface), the device with its error and loss handlers.
+//! Natively the adapter is one of wgpu's Vulkan adapters and the calls wait; in a browser
+//! (`wasm32`) it is the browser's WebGPU adapter and opening is asynchronous.
 
 use std::sync::{Arc, Mutex};
 
-use super::validation::{self, Messages};
+use super::validation::Messages;
 use super::{wgpu_error, WindowSurface, DEPTH_FORMAT, OUTPUT_FORMAT};
 use crate::{Error, Result};
 
@@ -24,6 +26,7 @@ pub(super) struct OpenDevice {
 }
 
 /// The Vulkan adapters wgpu sees, optionally filtered by a name substring.
+#[cfg(not(target_arch = "wasm32"))]
 pub fn vulkan_adapters(instance: &wgpu::Instance, gpu: Option<&str>) -> Vec<wgpu::Adapter> {
     let adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::VULKAN));
     adapters
@@ -36,6 +39,7 @@ pub fn vulkan_adapters(instance: &wgpu::Instance, gpu: Option<&str>) -> Vec<wgpu
 
 /// The adapter to draw with: the best kind among those `gpu` names (and that present to
 /// `surface`, where there is one).
+#[cfg(not(target_arch = "wasm32"))]
 fn choose_adapter(
     instance: &wgpu::Instance,
     gpu: Option<&str>,
@@ -67,6 +71,7 @@ fn choose_adapter(
 /// Opens a device on the adapter `gpu` names, with a surface for `window` where given; with
 /// `validation`, wgpu-core's errors and (where the process's logger is
 /// [`validation::install_logger`]'s) the Khronos layer's go to `messages`.
+#[cfg(not(target_arch = "wasm32"))]
 pub(super) fn open(
     gpu: Option<&str>,
     validation: bool,
@@ -74,7 +79,7 @@ pub(super) fn open(
     window: Option<wgpu::SurfaceTarget<'static>>,
 ) -> Result<OpenDevice> {
     let instance = if validation {
-        let captured = validation::install_logger(None, log::LevelFilter::Error);
+        let captured = super::validation::install_logger(None, log::LevelFilter::Error);
         if !captured {
             warn_layer_unchecked();
         }
@@ -86,34 +91,75 @@ pub(super) fn open(
             ..wgpu::InstanceDescriptor::new_without_display_handle()
         })
     };
-    let surface = match window {
-        Some(window) => Some(
+    let surface = surface_of(&instance, window)?;
+    let adapter = choose_adapter(&instance, gpu, surface.as_ref())?;
+    pollster::block_on(open_on(adapter, surface, messages))
+}
+
+/// Opens a device on the browser's WebGPU adapter, with a surface for `canvas`; wgpu-core's
+/// errors, and the browser's validation errors wgpu hands on, go to `messages`.
+#[cfg(target_arch = "wasm32")]
+pub(super) async fn open_in_browser(
+    messages: &Arc<Messages>,
+    canvas: wgpu::SurfaceTarget<'static>,
+) -> Result<OpenDevice> {
+    let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
+        backends: wgpu::Backends::BROWSER_WEBGPU,
+        ..wgpu::InstanceDescriptor::new_without_display_handle()
+    });
+    let surface = surface_of(&instance, Some(canvas))?;
+    let adapter = instance
+        .request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            compatible_surface: surface.as_ref(),
+            ..Default::default()
+        })
+        .await
+        .map_err(|e| Error::Unsupported(format!("this browser offers no WebGPU adapter ({e})")))?;
+    open_on(adapter, surface, messages).await
+}
+
+/// `window`'s surface on `instance`, where there is a window.
+fn surface_of(
+    instance: &wgpu::Instance,
+    window: Option<wgpu::SurfaceTarget<'static>>,
+) -> Result<Option<wgpu::Surface<'static>>> {
+    window
+        .map(|window| {
             instance
                 .create_surface(window)
-                .map_err(|e| wgpu_error("cannot make the window's surface", e))?,
-        ),
-        None => None,
-    };
-    let adapter = choose_adapter(&instance, gpu, surface.as_ref())?;
+                .map_err(|e| wgpu_error("cannot make the window's surface", e))
+        })
+        .transpose()
+}
+
+/// The device on `adapter`, its errors going to `messages`, and `surface`'s format.
+async fn open_on(
+    adapter: wgpu::Adapter,
+    surface: Option<wgpu::Surface<'static>>,
+    messages: &Arc<Messages>,
+) -> Result<OpenDevice> {
     let timestamps_available = adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY);
     let required_features = if timestamps_available {
         wgpu::Features::TIMESTAMP_QUERY
     } else {
         wgpu::Features::empty()
     };
-    let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
-        label: Some("planar-reflector"),
-        required_features,
-        // The adapter's own storage-buffer range, as the Vulkan backend takes the device's, so
-        // that both refuse the same frames (`FramePlan::check_instances`).
-        required_limits: wgpu::Limits {
-            max_storage_buffer_binding_size: adapter.limits().max_storage_buffer_binding_size,
-            max_buffer_size: adapter.limits().max_buffer_size,
-            ..wgpu::Limits::default().using_resolution(adapter.limits())
-        },
-        ..Default::default()
-    }))
-    .map_err(|e| wgpu_error("cannot open the device", e))?;
+    let (device, queue) = adapter
+        .request_device(&wgpu::DeviceDescriptor {
+            label: Some("planar-reflector"),
+            required_features,
+            // The adapter's own storage-buffer range, as the Vulkan backend takes the device's,
+            // so that both refuse the same frames (`FramePlan::check_instances`).
+            required_limits: wgpu::Limits {
+                max_storage_buffer_binding_size: adapter.limits().max_storage_buffer_binding_size,
+                max_buffer_size: adapter.limits().max_buffer_size,
+                ..wgpu::Limits::default().using_resolution(adapter.limits())
+            },
+            ..Default::default()
+        })
+        .await
+        .map_err(|e| wgpu_error("cannot open the device", e))?;
     let sink = messages.clone();
     device.on_uncaptured_error(Arc::new(move |err: wgpu::Error| {
         sink.push(match &err {
@@ -189,6 +235,7 @@ fn sample_counts(adapter: &wgpu::Adapter, format: wgpu::TextureFormat) -> Vec<u3
 /// captures them. Not `InstanceFlags::DEBUG`, which would add the extension: its shader debug
 /// info names WGSL as the OpSource language, which the 1.3.239 layer of Debian 12 predates and
 /// rejects as invalid SPIR-V.
+#[cfg(not(target_arch = "wasm32"))]
 fn validated_instance(debug_utils: bool) -> Result<wgpu::Instance> {
     use wgpu::hal::vulkan;
     let desc = wgpu::hal::InstanceDescriptor {
@@ -221,6 +268,7 @@ fn validated_instance(debug_utils: bool) -> Result<wgpu::Instance> {
 }
 
 /// Says once per process that the layer's messages are not checked.
+#[cfg(not(target_arch = "wasm32"))]
 fn warn_layer_unchecked() {
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| {

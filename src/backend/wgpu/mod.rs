@@ -14,6 +14,7 @@
 
 mod device;
 mod frame_data;
+#[cfg(not(target_arch = "wasm32"))]
 mod misuse;
 mod pipelines;
 mod pyramid;
@@ -25,7 +26,9 @@ mod timestamps;
 mod upload;
 mod validation;
 
+#[cfg(not(target_arch = "wasm32"))]
 pub use device::vulkan_adapters;
+#[cfg(not(target_arch = "wasm32"))]
 pub use misuse::Misuse;
 pub use readback::ImageReadback;
 pub use validation::{install_logger, Scope};
@@ -185,6 +188,7 @@ impl WgpuRenderer {
     /// Opens a device on the adapter `gpu` names (the best one if `None`) and uploads `assets`,
     /// for frames read back by [`WgpuRenderer::render_frame`]. `overrides` replaces pipeline
     /// states of the table (tests only: a deliberately broken state must be caught).
+    #[cfg(not(target_arch = "wasm32"))]
     pub fn new(
         gpu: Option<&str>,
         validation: bool,
@@ -199,6 +203,7 @@ impl WgpuRenderer {
     /// A renderer that draws into a surface of `window`, made with it on one adapter that
     /// presents there, with timestamps for `frames_in_flight` frame slots; frames go through
     /// [`WgpuRenderer::record`] into the surface's textures.
+    #[cfg(not(target_arch = "wasm32"))]
     pub fn for_window(
         gpu: Option<&str>,
         validation: bool,
@@ -211,6 +216,7 @@ impl WgpuRenderer {
         Ok((renderer, surface.expect("asked for")))
     }
 
+    #[cfg(not(target_arch = "wasm32"))]
     fn open(
         gpu: Option<&str>,
         validation: bool,
@@ -218,11 +224,7 @@ impl WgpuRenderer {
         assets: &SceneAssets,
         overrides: &[(PipelineId, PipelineState)],
     ) -> Result<(WgpuRenderer, Option<WindowSurface>)> {
-        if settings.stencil_readback && settings.samples != 1 {
-            return Err(Error::InvalidArgument(
-                "wgpu reads the stencil back only at MSAA 1 (WebGPU cannot copy a multisampled texture)".into(),
-            ));
-        }
+        check_stencil_readback(&settings)?;
         let validation_state = Validation::new();
         let _scope = validation_state.enter();
         let (target, slots) = match window {
@@ -230,6 +232,40 @@ impl WgpuRenderer {
             None => (None, 1),
         };
         let opened = device::open(gpu, validation, &validation_state.messages, target)?;
+        Self::on_device(
+            opened,
+            validation_state,
+            (settings, slots),
+            assets,
+            overrides,
+        )
+    }
+
+    /// A renderer in a browser that draws into a surface of `canvas` (the web build), with
+    /// timestamps for `frames_in_flight` frame slots where the adapter has them.
+    #[cfg(target_arch = "wasm32")]
+    pub async fn for_canvas(
+        settings: WgpuSettings,
+        assets: &SceneAssets,
+        (canvas, frames_in_flight): (wgpu::SurfaceTarget<'static>, usize),
+    ) -> Result<(WgpuRenderer, WindowSurface)> {
+        check_stencil_readback(&settings)?;
+        let validation_state = Validation::new();
+        let opened = device::open_in_browser(&validation_state.messages, canvas).await?;
+        let _scope = validation_state.enter();
+        let slots = (settings, frames_in_flight);
+        let (renderer, surface) = Self::on_device(opened, validation_state, slots, assets, &[])?;
+        Ok((renderer, surface.expect("asked for")))
+    }
+
+    /// The renderer on an open device, its frames of `settings` with `slots` frame slots.
+    fn on_device(
+        opened: device::OpenDevice,
+        validation_state: Validation,
+        (settings, slots): (WgpuSettings, usize),
+        assets: &SceneAssets,
+        overrides: &[(PipelineId, PipelineState)],
+    ) -> Result<(WgpuRenderer, Option<WindowSurface>)> {
         let output = (opened.surface.as_ref()).map_or(Output::Readback, |s| Output::View(s.format));
         check_samples(
             &opened.sample_counts,
@@ -347,6 +383,7 @@ impl WgpuRenderer {
 
     /// Destroys the device, as a driver reset or a removed GPU would lose it (fault tests: every
     /// later frame must end in an error naming the loss, without a hang or a panic).
+    #[cfg(not(target_arch = "wasm32"))]
     pub fn lose_device(&self) {
         let _scope = self.validation.enter();
         self.device.destroy();
@@ -519,6 +556,16 @@ impl WgpuRenderer {
             stats: plan.stats,
         })
     }
+}
+
+/// WebGPU copies no multisampled texture: the stencil is read back at one sample only.
+fn check_stencil_readback(settings: &WgpuSettings) -> Result<()> {
+    if settings.stencil_readback && settings.samples != 1 {
+        return Err(Error::InvalidArgument(
+            "wgpu reads the stencil back only at MSAA 1 (WebGPU cannot copy a multisampled texture)".into(),
+        ));
+    }
+    Ok(())
 }
 
 /// Refuses a sample count the adapter lacks for the output and depth formats.

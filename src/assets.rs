@@ -24,13 +24,40 @@ pub fn default_texture_path() -> PathBuf {
     asset_dir().join("ground.png")
 }
 
+/// Where a scene's files come from: the file system ([`FileSystem`]), or the files a web page
+/// carries. Paths are as the scene names them (absolute, or resolved against its folder).
+pub trait Files {
+    /// Whether `path` names a file.
+    fn is_file(&self, path: &Path) -> bool;
+    /// The bytes of the file at `path`, a `what` (mesh, texture); an error names the file.
+    fn read(&self, path: &Path, what: &str) -> Result<Vec<u8>>;
+}
+
+/// The process's file system.
+pub struct FileSystem;
+
+impl Files for FileSystem {
+    fn is_file(&self, path: &Path) -> bool {
+        path.is_file()
+    }
+
+    fn read(&self, path: &Path, what: &str) -> Result<Vec<u8>> {
+        if !path.is_file() {
+            return Err(Error::asset(path, format!("no such {what} file")));
+        }
+        std::fs::read(path).map_err(|err| Error::asset(path, err))
+    }
+}
+
 /// Loads every object of an OBJ file into one indexed mesh. Faces are triangulated; where the
 /// file has no normals (or not one per position), smooth normals are computed, each the
 /// area-weighted sum of the adjacent faces' normals.
 pub fn load_mesh(path: &Path) -> Result<Mesh> {
-    if !path.is_file() {
-        return Err(Error::asset(path, "no such mesh file"));
-    }
+    mesh_from_obj(path, &FileSystem.read(path, "mesh")?)
+}
+
+/// The mesh of the OBJ text `bytes`, read from `path` (named in errors), as [`load_mesh`].
+pub fn mesh_from_obj(path: &Path, bytes: &[u8]) -> Result<Mesh> {
     let options = tobj::LoadOptions {
         triangulate: true,
         single_index: true,
@@ -38,7 +65,8 @@ pub fn load_mesh(path: &Path) -> Result<Mesh> {
         ignore_lines: true,
     };
     // Materials are not used: the scene's Blinn-Phong material shades every mesh.
-    let (models, _) = tobj::load_obj(path, &options)
+    let no_materials = |_: &Path| Err(tobj::LoadError::OpenFileFailed);
+    let (models, _) = tobj::load_obj_buf(&mut std::io::Cursor::new(bytes), &options, no_materials)
         .map_err(|err| Error::asset(path, format!("not a readable OBJ file ({err})")))?;
     let mut mesh = Mesh::default();
     for model in models {
@@ -127,10 +155,16 @@ impl SceneAssets {
     }
 
     pub fn load(scene: &Scene) -> Result<SceneAssets> {
+        SceneAssets::load_from(scene, &FileSystem)
+    }
+
+    /// The assets of `scene`, its files read from `files`.
+    pub fn load_from(scene: &Scene, files: &dyn Files) -> Result<SceneAssets> {
+        let mesh = |path: &Path| mesh_from_obj(path, &files.read(path, "mesh")?);
         let mut teapot: Option<Mesh> = None;
         let mut load_teapot = || -> Result<Mesh> {
             if teapot.is_none() {
-                teapot = Some(load_mesh(&default_mesh_path())?);
+                teapot = Some(mesh(&default_mesh_path())?);
             }
             Ok(teapot.clone().expect("loaded above"))
         };
@@ -139,11 +173,11 @@ impl SceneAssets {
             meshes.push(match source {
                 MeshSource::Teapot => load_teapot()?,
                 MeshSource::File { path, fit } => {
-                    let mut mesh = load_mesh(path)?;
+                    let mut loaded = mesh(path)?;
                     if *fit {
-                        fit_to(&mut mesh, &bounds(&load_teapot()?));
+                        fit_to(&mut loaded, &bounds(&load_teapot()?));
                     }
-                    mesh
+                    loaded
                 }
             });
         }
@@ -157,7 +191,7 @@ impl SceneAssets {
         let mut textures = Vec::new();
         for path in scene.mirror_textures().0 {
             let path = path.cloned().unwrap_or_else(default_texture_path);
-            textures.push(load_texture(&path)?);
+            textures.push(texture_from_bytes(&path, &files.read(&path, "texture")?)?);
         }
         Ok(SceneAssets { meshes, textures })
     }
@@ -194,11 +228,12 @@ pub fn fit_to(mesh: &mut Mesh, target: &(Vec3, Vec3)) {
 
 /// Loads a PNG or JPEG as 8-bit RGBA.
 pub fn load_texture(path: &Path) -> Result<RgbaImage> {
-    if !path.is_file() {
-        return Err(Error::asset(path, "no such texture file"));
-    }
-    let reader = image::ImageReader::open(path)
-        .map_err(|err| Error::asset(path, err))?
+    texture_from_bytes(path, &FileSystem.read(path, "texture")?)
+}
+
+/// The PNG or JPEG `bytes`, read from `path` (named in errors), as 8-bit RGBA.
+pub fn texture_from_bytes(path: &Path, bytes: &[u8]) -> Result<RgbaImage> {
+    let reader = image::ImageReader::new(std::io::Cursor::new(bytes))
         .with_guessed_format()
         .map_err(|err| Error::asset(path, err))?;
     match reader.format() {

@@ -178,7 +178,7 @@ fn functions(text: &str) -> Vec<Function> {
 fn sources() -> Vec<PathBuf> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let mut files = vec![root.join("build.rs")];
-    let mut stack = vec![root.join("src"), root.join("tests")];
+    let mut stack = vec![root.join("src"), root.join("tests"), root.join("web/src")];
     while let Some(dir) = stack.pop() {
         for entry in std::fs::read_dir(&dir).unwrap() {
             let path = entry.unwrap().path();

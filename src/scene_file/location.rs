@@ -15,6 +15,8 @@ use crate::{Error, Result};
 pub(super) struct Checker<'a> {
     pub(super) path: &'a Path,
     pub(super) text: &'a str,
+    /// Where the mesh and texture files it names are looked for.
+    pub(super) files: &'a dyn crate::assets::Files,
 }
 
 /// A value read from the file, or its default, with where to point an error about it: at the

@@ -101,7 +101,13 @@ pub fn load(path: &Path) -> Result<Scene> {
 /// Parses the text of a scene file. `path` names the file in errors, and its folder is the one
 /// relative mesh and texture paths are resolved against.
 pub fn parse(text: &str, path: &Path) -> Result<Scene> {
-    let checker = Checker { path, text };
+    parse_with(text, path, &crate::assets::FileSystem)
+}
+
+/// As [`parse`], the mesh and texture files the scene names looked for in `files` (a web page's
+/// own files) instead of the file system.
+pub fn parse_with(text: &str, path: &Path, files: &dyn crate::assets::Files) -> Result<Scene> {
+    let checker = Checker { path, text, files };
     let file: SceneFile =
         toml::from_str(text).map_err(|err| checker.error(err.span(), err.message()))?;
     checker.scene(file)

@@ -374,7 +374,7 @@ impl Checker<'_> {
             None => None,
             Some(texture) => {
                 let path = self.folder().join(texture.get_ref());
-                if !path.is_file() {
+                if !self.files.is_file(&path) {
                     return Err(self.error(
                         Some(texture.span()),
                         format!(
@@ -452,7 +452,7 @@ impl Checker<'_> {
         let mut meshes = BTreeMap::new();
         for (name, mesh) in file.into_iter().flat_map(|table| table.get_ref()) {
             let path = self.folder().join(&mesh.get_ref().path);
-            if !path.is_file() {
+            if !self.files.is_file(&path) {
                 return Err(self.error(
                     Some(mesh.span()),
                     format!("meshes.{name}: no such mesh file {}", path.display()),

@@ -96,18 +96,18 @@ pub(super) fn open(
     pollster::block_on(open_on(adapter, surface, messages))
 }
 
-/// Opens a device on the browser's WebGPU adapter, with a surface for `canvas`; wgpu-core's
-/// errors, and the browser's validation errors wgpu hands on, go to `messages`.
+/// Opens a device on the browser's WebGPU adapter, with a surface for `canvas` where given;
+/// the browser's validation errors, which wgpu hands on, go to `messages`.
 #[cfg(target_arch = "wasm32")]
 pub(super) async fn open_in_browser(
     messages: &Arc<Messages>,
-    canvas: wgpu::SurfaceTarget<'static>,
+    canvas: Option<wgpu::SurfaceTarget<'static>>,
 ) -> Result<OpenDevice> {
     let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
         backends: wgpu::Backends::BROWSER_WEBGPU,
         ..wgpu::InstanceDescriptor::new_without_display_handle()
     });
-    let surface = surface_of(&instance, Some(canvas))?;
+    let surface = surface_of(&instance, canvas)?;
     let adapter = instance
         .request_adapter(&wgpu::RequestAdapterOptions {
             power_preference: wgpu::PowerPreference::HighPerformance,
@@ -200,18 +200,26 @@ fn window_surface(
     adapter: &wgpu::Adapter,
 ) -> Result<WindowSurface> {
     let capabilities = surface.get_capabilities(adapter);
-    let format = [
+    // A browser's canvas prefers RGBA (another format costs it a copy per frame).
+    #[cfg(target_arch = "wasm32")]
+    let preferred = [
+        wgpu::TextureFormat::Rgba8Unorm,
+        wgpu::TextureFormat::Bgra8Unorm,
+    ];
+    #[cfg(not(target_arch = "wasm32"))]
+    let preferred = [
         wgpu::TextureFormat::Bgra8Unorm,
         wgpu::TextureFormat::Rgba8Unorm,
-    ]
-    .into_iter()
-    .find(|f| capabilities.formats.contains(f))
-    .ok_or_else(|| {
-        Error::Unsupported(format!(
+    ];
+    let format = preferred
+        .into_iter()
+        .find(|f| capabilities.formats.contains(f))
+        .ok_or_else(|| {
+            Error::Unsupported(format!(
             "wgpu: the window's surface offers no Bgra8Unorm or Rgba8Unorm format (it offers {:?})",
             capabilities.formats
         ))
-    })?;
+        })?;
     Ok(WindowSurface {
         surface,
         capabilities,

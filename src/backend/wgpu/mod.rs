@@ -12,6 +12,8 @@
 //! uploaded with clip-space y negated (see `frame_data::webgpu_clip`), which puts every pixel
 //! where Vulkan puts it, so the plan's scissor rectangles apply unchanged.
 
+#[cfg(target_arch = "wasm32")]
+mod browser;
 mod device;
 mod frame_data;
 #[cfg(not(target_arch = "wasm32"))]
@@ -239,23 +241,6 @@ impl WgpuRenderer {
             assets,
             overrides,
         )
-    }
-
-    /// A renderer in a browser that draws into a surface of `canvas` (the web build), with
-    /// timestamps for `frames_in_flight` frame slots where the adapter has them.
-    #[cfg(target_arch = "wasm32")]
-    pub async fn for_canvas(
-        settings: WgpuSettings,
-        assets: &SceneAssets,
-        (canvas, frames_in_flight): (wgpu::SurfaceTarget<'static>, usize),
-    ) -> Result<(WgpuRenderer, WindowSurface)> {
-        check_stencil_readback(&settings)?;
-        let validation_state = Validation::new();
-        let opened = device::open_in_browser(&validation_state.messages, canvas).await?;
-        let _scope = validation_state.enter();
-        let slots = (settings, frames_in_flight);
-        let (renderer, surface) = Self::on_device(opened, validation_state, slots, assets, &[])?;
-        Ok((renderer, surface.expect("asked for")))
     }
 
     /// The renderer on an open device, its frames of `settings` with `slots` frame slots.

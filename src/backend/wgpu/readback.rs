@@ -75,6 +75,15 @@ pub(super) fn read_rows(
         .recv()
         .map_err(|e| wgpu_error("mapping the read-back buffer", e))?
         .map_err(|e| wgpu_error("mapping the read-back buffer", e))?;
+    unpadded_rows(buffer, (row_bytes, height))
+}
+
+/// `height` rows of `row_bytes` of the mapped `buffer`, its row padding dropped; unmaps it.
+pub(super) fn unpadded_rows(
+    buffer: &wgpu::Buffer,
+    (row_bytes, height): (u32, u32),
+) -> Result<Vec<u8>> {
+    let slice = buffer.slice(..);
     let padded = if height == 1 {
         row_bytes as usize
     } else {
@@ -139,12 +148,18 @@ impl ImageReadback {
         submission: wgpu::SubmissionIndex,
     ) -> Result<RgbaImage> {
         let (w, h) = self.size;
-        let mut bytes = read_rows(device, &self.buffer, (w * 4, h), Some(submission))?;
+        let bytes = read_rows(device, &self.buffer, (w * 4, h), Some(submission))?;
+        Ok(self.image(bytes))
+    }
+
+    /// The read-back `bytes` as RGBA.
+    fn image(&self, mut bytes: Vec<u8>) -> RgbaImage {
         if self.bgra {
             for texel in bytes.chunks_exact_mut(4) {
                 texel.swap(0, 2);
             }
         }
-        Ok(RgbaImage::from_raw(w, h, bytes).expect("screenshot read-back size"))
+        let (w, h) = self.size;
+        RgbaImage::from_raw(w, h, bytes).expect("screenshot read-back size")
     }
 }

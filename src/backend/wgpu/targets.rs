@@ -4,6 +4,8 @@
 
 use image::{GrayImage, RgbaImage};
 
+#[cfg(target_arch = "wasm32")]
+use super::readback::unpadded_rows;
 use super::readback::{copy_to_buffer, padded_row, read_rows, readback_buffer};
 use super::{wgpu_error, Output, WgpuSettings, DEPTH_FORMAT};
 use crate::Result;
@@ -138,6 +140,28 @@ impl Targets {
             let aspect = (&self.depth, wgpu::TextureAspect::StencilOnly);
             copy_to_buffer(encoder, aspect, stencil, size, 1);
         }
+        Ok(())
+    }
+
+    /// Calls `done` with the colour [`Targets::copy_out`] copied, once the frame has finished,
+    /// without waiting for it (a page's frames: from the browser's event loop).
+    #[cfg(target_arch = "wasm32")]
+    pub(super) fn read_color_then(
+        &self,
+        done: impl FnOnce(Result<RgbaImage>) + 'static,
+    ) -> Result<()> {
+        let buffer = self.readback()?.color.clone();
+        let (w, h) = (self.width, self.height);
+        let mapped = buffer.clone();
+        buffer
+            .slice(..)
+            .map_async(wgpu::MapMode::Read, move |result| {
+                let image = result
+                    .map_err(|e| wgpu_error("mapping the read-back buffer", e))
+                    .and_then(|()| unpadded_rows(&mapped, (w * 4, h)))
+                    .map(|bytes| RgbaImage::from_raw(w, h, bytes).expect("colour read-back size"));
+                done(image);
+            });
         Ok(())
     }
 

@@ -14,6 +14,7 @@ mod cdp;
 use std::path::PathBuf;
 use std::time::Duration;
 
+use base64::Engine as _;
 use cdp::Browser;
 use image::RgbaImage;
 use planar_reflector::assets::SceneAssets;
@@ -58,29 +59,10 @@ fn page_frame(browser: &mut Browser, stage: Stage, time: f32) -> RgbaImage {
     let base64 = data
         .strip_prefix("data:image/png;base64,")
         .expect("a PNG data URL");
-    let png = decode_base64(base64);
+    let png = base64::engine::general_purpose::STANDARD
+        .decode(base64)
+        .expect("the page's btoa");
     image::load_from_memory(&png).expect("a PNG").to_rgba8()
-}
-
-/// Standard base64 (the page's `btoa`).
-fn decode_base64(text: &str) -> Vec<u8> {
-    let value = |c: u8| -> u32 {
-        match c {
-            b'A'..=b'Z' => (c - b'A') as u32,
-            b'a'..=b'z' => (c - b'a' + 26) as u32,
-            b'0'..=b'9' => (c - b'0' + 52) as u32,
-            b'+' => 62,
-            b'/' => 63,
-            _ => panic!("not base64: {c}"),
-        }
-    };
-    let bytes: Vec<u8> = text.bytes().filter(|&c| c != b'=').collect();
-    let mut out = Vec::with_capacity(bytes.len() * 3 / 4);
-    for chunk in bytes.chunks(4) {
-        let n = chunk.iter().fold(0u32, |n, &c| (n << 6) | value(c)) << (6 * (4 - chunk.len()));
-        out.extend_from_slice(&n.to_be_bytes()[1..chunk.len()]);
-    }
-    out
 }
 
 fn frame(stage: Stage, time: f32) -> FrameState {

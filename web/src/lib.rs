@@ -7,7 +7,8 @@
 //! count or method reloads the page with new URL parameters (`params`); the other controls are
 //! read every frame. A frame the plan refuses (a rough mirror drawn by the stencil method)
 //! shows the clear colour and the refusal's line under the canvas. `?t=T` draws a still frame
-//! at time T and `?capture` writes it into `#frame` as a PNG data URL, for the tests.
+//! at time T and `?capture` writes it into `#frame` as a PNG data URL, for the tests. A browser
+//! without WebGPU never starts the module: the page says so (`web/index.html`).
 #![cfg(target_arch = "wasm32")]
 
 mod files;
@@ -69,13 +70,6 @@ struct App {
 }
 
 async fn run() -> Result<(), String> {
-    if js_sys_gpu_missing() {
-        return Err(
-            "this browser offers no WebGPU (navigator.gpu is missing): open the page in a \
-                    browser with WebGPU on, e.g. Chromium with --enable-unsafe-webgpu"
-                .into(),
-        );
-    }
     let window = web_sys::window().ok_or("no window")?;
     let search = window.location().search().map_err(|_| "no URL")?;
     let params = Params::from_query(&search)?;
@@ -145,18 +139,6 @@ async fn run() -> Result<(), String> {
     app.borrow_mut().report_validation();
     animate(app);
     Ok(())
-}
-
-/// Whether `navigator.gpu` is missing.
-fn js_sys_gpu_missing() -> bool {
-    let navigator = web_sys::window().map(|w| w.navigator());
-    let gpu =
-        navigator.and_then(|n| js_sys_get(&n, "gpu").filter(|v| !v.is_undefined() && !v.is_null()));
-    gpu.is_none()
-}
-
-fn js_sys_get(target: &JsValue, key: &str) -> Option<JsValue> {
-    web_sys::js_sys::Reflect::get(target, &JsValue::from_str(key)).ok()
 }
 
 /// `requestAnimationFrame`'s callback, given the page time in milliseconds.

@@ -47,6 +47,7 @@ pub mod lod;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod memory;
 pub mod mirror;
+pub mod orbit;
 pub mod output;
 pub mod plan;
 #[cfg(not(target_arch = "wasm32"))]

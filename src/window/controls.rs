@@ -4,6 +4,7 @@
 
 use glam::Vec3;
 
+pub use crate::orbit::Orbit;
 use crate::plan::ReflectionMethod;
 use crate::scene::{ClipChoice, Scene, Stage};
 use crate::texture_filter::TextureFilter;
@@ -89,20 +90,6 @@ pub fn input_for_key(key: &winit::keyboard::Key) -> Option<Input> {
     })
 }
 
-/// Orbit of the camera around its look-at point: yaw about +y, pitch above the horizon.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Orbit {
-    pub yaw: f32,
-    pub pitch: f32,
-    pub distance: f32,
-}
-
-/// Radians per pixel of drag, and the zoom factor per wheel line.
-const ORBIT_SPEED: f32 = 0.005;
-const ZOOM_STEP: f32 = 0.9;
-const PITCH_LIMIT: f32 = 1.5;
-const DISTANCE_RANGE: (f32, f32) = (0.3, 40.0);
-
 #[derive(Clone, Debug, PartialEq)]
 pub struct ViewState {
     /// The scene the sliders edit (light, material, alpha); its camera is the orbit's base.
@@ -131,7 +118,7 @@ pub struct ViewState {
 impl ViewState {
     pub fn new(scene: Scene, stage: Stage, time: f32, msaa: u32) -> ViewState {
         ViewState {
-            orbit: Self::orbit_of(&scene),
+            orbit: Orbit::of(&scene),
             scene,
             stage,
             clip: ClipChoice::Auto,
@@ -149,17 +136,6 @@ impl ViewState {
         }
     }
 
-    /// The orbit that reproduces the scene's camera.
-    fn orbit_of(scene: &Scene) -> Orbit {
-        let offset = (scene.camera.eye - scene.camera.look_at).as_vec3();
-        let distance = offset.length();
-        Orbit {
-            yaw: offset.x.atan2(offset.z),
-            pitch: (offset.y / distance).clamp(-1.0, 1.0).asin(),
-            distance,
-        }
-    }
-
     pub fn apply(&mut self, input: Input) {
         match input {
             Input::SelectStage(stage) => self.stage = stage,
@@ -167,18 +143,11 @@ impl ViewState {
                 let jumping = self.jumping();
                 self.scene.set_jumps(!jumping);
             }
-            Input::Drag { dx, dy } => {
-                self.orbit.yaw -= dx * ORBIT_SPEED;
-                self.orbit.pitch =
-                    (self.orbit.pitch + dy * ORBIT_SPEED).clamp(-PITCH_LIMIT, PITCH_LIMIT);
-            }
-            Input::Wheel(lines) => {
-                self.orbit.distance = (self.orbit.distance * ZOOM_STEP.powf(lines))
-                    .clamp(DISTANCE_RANGE.0, DISTANCE_RANGE.1);
-            }
+            Input::Drag { dx, dy } => self.orbit.drag(dx, dy),
+            Input::Wheel(lines) => self.orbit.zoom(lines),
             Input::ResetCamera => {
                 self.scene.camera = Scene::default().camera;
-                self.orbit = Self::orbit_of(&self.scene);
+                self.orbit = Orbit::of(&self.scene);
             }
             Input::SelectNextMirror => {
                 self.selected_mirror = (self.selected_mirror + 1) % self.scene.mirror_count();
@@ -238,17 +207,7 @@ impl ViewState {
     /// The scene with the orbiting camera.
     pub fn current_scene(&self) -> Scene {
         let mut scene = self.scene.clone();
-        let Orbit {
-            yaw,
-            pitch,
-            distance,
-        } = self.orbit;
-        let offset = Vec3::new(
-            distance * pitch.cos() * yaw.sin(),
-            distance * pitch.sin(),
-            distance * pitch.cos() * yaw.cos(),
-        );
-        scene.camera.eye = scene.camera.look_at + offset.as_dvec3();
+        self.orbit.apply(&mut scene);
         scene
     }
 }
@@ -304,7 +263,7 @@ mod tests {
         let zoomed = (s.current_scene().camera.eye - look_at).length();
         assert!((zoomed - 4.0 * 0.9f64.powi(3)).abs() < 1e-4);
         s.apply(Input::Drag { dx: 0.0, dy: 1e6 });
-        assert_eq!(s.orbit.pitch, PITCH_LIMIT);
+        assert_eq!(s.orbit.pitch, crate::orbit::PITCH_LIMIT);
         s.apply(Input::ResetCamera);
         assert!(s
             .current_scene()

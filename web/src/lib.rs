@@ -20,11 +20,12 @@ use std::rc::Rc;
 use planar_reflector::assets::SceneAssets;
 use planar_reflector::backend::wgpu::{WgpuRenderer, WgpuSettings, WindowSurface};
 use planar_reflector::frame::FrameState;
+use planar_reflector::orbit::Orbit;
 use planar_reflector::render_options::RenderOptions;
 use planar_reflector::scene::Scene;
 use wasm_bindgen::prelude::*;
 use wasm_bindgen::JsCast;
-use web_sys::{Document, HtmlCanvasElement};
+use web_sys::{js_sys, Document, HtmlCanvasElement};
 
 use params::{Controls, Params};
 
@@ -61,6 +62,8 @@ struct App {
     scene: Scene,
     params: Params,
     controls: Controls,
+    /// The mouse camera: drag to turn, wheel to zoom.
+    orbit: Orbit,
     /// The animation's clock: seconds of jumping so far, and the page time it was last read.
     time: f32,
     last_ms: Option<f64>,
@@ -93,7 +96,7 @@ async fn run() -> Result<(), String> {
         },
     };
     if params.capture {
-        let frame = controls.frame(&scene, params.time.unwrap_or(0.0), (width, height));
+        let frame = controls.frame(&scene, None, params.time.unwrap_or(0.0), (width, height));
         return capture(settings, &assets, &frame).await;
     }
     let target = (wgpu::SurfaceTarget::Canvas(canvas), FRAMES_IN_FLIGHT);
@@ -125,6 +128,7 @@ async fn run() -> Result<(), String> {
         surface,
         config,
         time: params.time.unwrap_or(0.0),
+        orbit: Orbit::of(&scene),
         scene,
         params,
         controls,
@@ -133,11 +137,46 @@ async fn run() -> Result<(), String> {
         reported: 0,
     };
     let app = Rc::new(RefCell::new(app));
+    listen_to_the_mouse(&app)?;
     // The first frame at once: a still frame for the tests needs no animation frame.
     let first = app.borrow_mut().frame(now());
     show("status", &first.unwrap_or_else(|message| message));
     app.borrow_mut().report_validation();
     animate(app);
+    Ok(())
+}
+
+/// Drags on the canvas turn the camera and the wheel zooms it, as in the native window.
+fn listen_to_the_mouse(app: &Rc<RefCell<App>>) -> Result<(), String> {
+    let canvas = document()
+        .get_element_by_id("view")
+        .ok_or("the page has no canvas #view")?;
+    let dragged = app.clone();
+    let drag = Closure::<dyn FnMut(web_sys::PointerEvent)>::new(move |e: web_sys::PointerEvent| {
+        if e.buttons() != 0 {
+            let (dx, dy) = (e.movement_x() as f32, e.movement_y() as f32);
+            dragged.borrow_mut().orbit.drag(dx, dy);
+        }
+    });
+    let zoomed = app.clone();
+    let wheel = Closure::<dyn FnMut(web_sys::WheelEvent)>::new(move |e: web_sys::WheelEvent| {
+        e.prevent_default();
+        // A line is about 100 pixels of a wheel's delta; up (negative) is nearer.
+        zoomed
+            .borrow_mut()
+            .orbit
+            .zoom((-e.delta_y() / 100.0) as f32);
+    });
+    let listen = |name: &str, f: &js_sys::Function| {
+        canvas
+            .add_event_listener_with_callback(name, f)
+            .map_err(|_| format!("cannot listen to {name}"))
+    };
+    listen("pointermove", drag.as_ref().unchecked_ref())?;
+    listen("wheel", wheel.as_ref().unchecked_ref())?;
+    // The page keeps them for as long as it lives.
+    drag.forget();
+    wheel.forget();
     Ok(())
 }
 
@@ -181,7 +220,9 @@ impl App {
         }
         self.last_ms = Some(now_ms);
         let size = (self.config.width, self.config.height);
-        let frame = self.controls.frame(&self.scene, self.time, size);
+        let frame = self
+            .controls
+            .frame(&self.scene, Some(&self.orbit), self.time, size);
         let started = now();
         let (plan, line) = match self.renderer.plan(&frame) {
             Ok(plan) => {

@@ -2,6 +2,7 @@
 //! sample count or method reloads with, and the live controls read each frame.
 
 use planar_reflector::frame::FrameState;
+use planar_reflector::orbit::Orbit;
 use planar_reflector::plan::ReflectionMethod;
 use planar_reflector::scene::{Scene, Stage};
 use web_sys::{Document, HtmlInputElement, HtmlSelectElement, UrlSearchParams};
@@ -158,9 +159,19 @@ impl Controls {
         }
     }
 
-    /// The frame of `scene` with these values at `time` on a target of `size`.
-    pub fn frame(&self, scene: &Scene, time: f32, (width, height): (u32, u32)) -> FrameState {
-        let scene = self.apply(scene);
+    /// The frame of `scene` with these values, seen from `orbit` where given, at `time` on a
+    /// target of `size`.
+    pub fn frame(
+        &self,
+        scene: &Scene,
+        orbit: Option<&Orbit>,
+        time: f32,
+        (width, height): (u32, u32),
+    ) -> FrameState {
+        let mut scene = self.apply(scene);
+        if let Some(orbit) = orbit {
+            orbit.apply(&mut scene);
+        }
         FrameState::new(&scene, self.stage, time, width as f32 / height as f32)
             .with_depth(self.depth)
     }

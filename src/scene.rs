@@ -380,6 +380,13 @@ impl Scene {
         (distinct, indices)
     }
 
+    /// Whether any object jumps.
+    pub fn jumping(&self) -> bool {
+        self.objects
+            .iter()
+            .any(|o| o.jump.is_some_and(|j| j.enabled))
+    }
+
     /// Every object's jump on or off (the window's Space).
     pub fn set_jumps(&mut self, enabled: bool) {
         for jump in self.objects.iter_mut().filter_map(|o| o.jump.as_mut()) {

@@ -182,10 +182,7 @@ impl ViewState {
 
     /// Whether any object jumps (Space turns all of them on or off).
     pub fn jumping(&self) -> bool {
-        self.scene
-            .objects
-            .iter()
-            .any(|o| o.jump.is_some_and(|j| j.enabled))
+        self.scene.jumping()
     }
 
     /// Advances the animation by `dt` seconds when it runs.

@@ -64,7 +64,7 @@ struct App {
     controls: Controls,
     /// The mouse camera: drag to turn, wheel to zoom.
     orbit: Orbit,
-    /// The animation's clock: seconds of jumping so far, and the page time it was last read.
+    /// The animation's clock: seconds so far, and the page time it was last read.
     time: f32,
     last_ms: Option<f64>,
     slot: usize,
@@ -213,7 +213,7 @@ impl App {
     fn frame(&mut self, now_ms: f64) -> Result<String, String> {
         let document = document();
         self.controls = self.controls.read(&document);
-        if self.params.time.is_none() && self.controls.jump {
+        if self.params.time.is_none() {
             if let Some(last) = self.last_ms {
                 self.time += ((now_ms - last).max(0.0) / 1000.0) as f32;
             }

@@ -97,7 +97,7 @@ impl Controls {
             shininess: material.map_or(80.0, |m| m.shininess),
             fresnel: query.get("fresnel").is_some() || scene.reflector.fresnel,
             roughness: parsed(&query, "roughness")?.unwrap_or(scene.reflector.roughness),
-            jump: true,
+            jump: scene.jumping(),
         };
         controls.write(document);
         Ok(controls)
@@ -177,7 +177,9 @@ impl Controls {
     }
 
     /// `scene` with these values: the first mirror's alpha, Fresnel and roughness, the light,
-    /// every object's material.
+    /// the jumps on or off (off holds each object at its lowest), and, once the material
+    /// controls move off the first object's material, every object's (the native panel's rule:
+    /// a scene's own materials stand until then).
     pub fn apply(&self, scene: &Scene) -> Scene {
         let mut scene = scene.clone();
         scene.reflector.alpha = self.alpha;
@@ -185,10 +187,16 @@ impl Controls {
         scene.reflector.roughness = self.roughness;
         scene.light.emitted = self.emitted;
         scene.light.ambient = self.ambient;
-        for object in &mut scene.objects {
-            object.material.kd = self.kd;
-            object.material.ks = self.ks;
-            object.material.shininess = self.shininess;
+        scene.set_jumps(self.jump);
+        if let Some(first) = scene.objects.first().map(|o| o.material) {
+            let chosen = (self.kd, self.ks, self.shininess);
+            if chosen != (first.kd, first.ks, first.shininess) {
+                for object in &mut scene.objects {
+                    object.material.kd = self.kd;
+                    object.material.ks = self.ks;
+                    object.material.shininess = self.shininess;
+                }
+            }
         }
         scene
     }

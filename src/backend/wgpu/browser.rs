@@ -3,11 +3,12 @@
 //! nothing on a page may block for the GPU: the image comes to a callback from the browser's
 //! event loop.
 
-use image::RgbaImage;
+use web_time::Instant;
 
 use super::validation::Validation;
 use super::{check_stencil_readback, device, WgpuRenderer, WgpuSettings, WindowSurface};
 use crate::assets::SceneAssets;
+use crate::capture::{Capture, FrameTiming, PassTimes};
 use crate::frame::FrameState;
 use crate::Result;
 
@@ -47,20 +48,51 @@ impl WgpuRenderer {
         Self::on_device(opened, validation, (settings, slots), assets, &[])
     }
 
-    /// Plans and renders `frame` into the renderer's own texture and calls `done` with the
-    /// image once the frame has finished. A frame the plan refuses is refused here.
+    /// Plans and renders `frame` into the renderer's own texture and calls `done` with what a
+    /// native [`WgpuRenderer::render_frame`] returns (the image, the CPU times, the GPU time
+    /// where the adapter has timestamps) once the frame has finished and been read back. A
+    /// frame the plan refuses is refused here.
     pub fn render_frame_then(
         &mut self,
         frame: &FrameState,
-        done: impl FnOnce(Result<RgbaImage>) + 'static,
+        done: impl FnOnce(Result<Capture>) + 'static,
     ) -> Result<()> {
         let _scope = self.validation.enter();
         self.check_lost()?;
+        let planning = Instant::now();
         let plan = self.plan(frame)?;
+        let plan_ms = planning.elapsed().as_secs_f64() * 1e3;
+        let started = Instant::now();
         let mut encoder = self.device.create_command_encoder(&Default::default());
         self.record(&mut encoder, &plan, None, 0)?;
         self.targets.copy_out(&mut encoder)?;
         self.queue.submit([encoder.finish()]);
-        self.targets.read_color_then(done)
+        let cpu_ms = started.elapsed().as_secs_f64() * 1e3;
+        let stats = plan.stats;
+        let reader = self.timestamps.first().map(|t| t.reader());
+        self.targets.read_color_then(move |image| {
+            let timed = move |times: Result<Option<(f64, Option<PassTimes>)>>| {
+                let capture = image.and_then(|color| {
+                    let times = times?;
+                    Ok(Capture {
+                        color,
+                        stencil: None,
+                        timing: FrameTiming {
+                            plan_ms,
+                            cpu_ms,
+                            frame_ms: started.elapsed().as_secs_f64() * 1e3,
+                            gpu_ms: times.map(|(total, _)| total),
+                            passes: times.and_then(|(_, passes)| passes),
+                        },
+                        stats,
+                    })
+                });
+                done(capture);
+            };
+            match reader {
+                Some(reader) => reader.read_then(move |times| timed(times.map(Some))),
+                None => timed(Ok(None)),
+            }
+        })
     }
 }

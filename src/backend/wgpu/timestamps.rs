@@ -68,17 +68,72 @@ impl Timestamps {
         device: &wgpu::Device,
         submission: Option<wgpu::SubmissionIndex>,
     ) -> Result<(f64, Option<PassTimes>)> {
-        let row = (TIMESTAMP_BYTES as u32, 1);
-        let bytes = read_rows(device, &self.readback, row, submission)?;
-        let ticks: [u64; plan::TIMESTAMPS as usize] = bytemuck::pod_read_unaligned(&bytes);
-        let ms = |a: usize, b: usize| {
-            ticks[b].wrapping_sub(ticks[a]) as f64 * self.period_ns as f64 * 1e-6
-        };
-        let split = (self.written.len() == plan::TIMESTAMPS as usize).then(|| PassTimes {
-            reflection_ms: ms(0, 1),
-            blur_ms: ms(1, 2),
-            main_ms: ms(2, 3),
-        });
-        Ok((ms(0, 3), split))
+        let bytes = read_rows(device, &self.readback, ROW, submission)?;
+        Ok(self.times(&bytes))
     }
+
+    /// What reads the last resolved frame's times without waiting (a page may not block for
+    /// the GPU): [`TimesReader::read_then`].
+    #[cfg(target_arch = "wasm32")]
+    pub(super) fn reader(&self) -> TimesReader {
+        TimesReader {
+            buffer: self.readback.clone(),
+            period_ns: self.period_ns,
+            complete: self.complete(),
+        }
+    }
+
+    /// Whether the last frame wrote every timestamp (then its times split by pass).
+    fn complete(&self) -> bool {
+        self.written.len() == plan::TIMESTAMPS as usize
+    }
+
+    fn times(&self, bytes: &[u8]) -> (f64, Option<PassTimes>) {
+        times_of(bytes, self.period_ns, self.complete())
+    }
+}
+
+/// A frame's resolved timestamps, to be read once the frame has finished.
+#[cfg(target_arch = "wasm32")]
+pub(super) struct TimesReader {
+    buffer: wgpu::Buffer,
+    period_ns: f32,
+    complete: bool,
+}
+
+#[cfg(target_arch = "wasm32")]
+impl TimesReader {
+    /// Maps the buffer and gives `done` the frame's times once the frame has finished.
+    pub(super) fn read_then(self, done: impl FnOnce(Result<(f64, Option<PassTimes>)>) + 'static) {
+        let TimesReader {
+            buffer,
+            period_ns,
+            complete,
+        } = self;
+        let mapped = buffer.clone();
+        buffer
+            .slice(..)
+            .map_async(wgpu::MapMode::Read, move |result| {
+                let times = result
+                    .map_err(|e| super::wgpu_error("mapping the timestamps", e))
+                    .and_then(|()| super::readback::unpadded_rows(&mapped, ROW))
+                    .map(|bytes| times_of(&bytes, period_ns, complete));
+                done(times);
+            });
+    }
+}
+
+/// The resolved timestamps as one row.
+const ROW: (u32, u32) = (TIMESTAMP_BYTES as u32, 1);
+
+/// The frame's GPU milliseconds from its resolved ticks, split by pass where `complete`.
+fn times_of(bytes: &[u8], period_ns: f32, complete: bool) -> (f64, Option<PassTimes>) {
+    let ticks: [u64; plan::TIMESTAMPS as usize] = bytemuck::pod_read_unaligned(bytes);
+    let ms = |a: usize, b: usize| ticks[b].wrapping_sub(ticks[a]) as f64 * period_ns as f64 * 1e-6;
+    let split = complete.then(|| PassTimes {
+        reflection_ms: ms(0, 1),
+        blur_ms: ms(1, 2),
+        main_ms: ms(2, 3),
+    });
+    (ms(0, 3), split)
 }

@@ -10,6 +10,8 @@
 
 #[path = "web/cdp.rs"]
 mod cdp;
+#[path = "web/picker.rs"]
+mod picker;
 
 use std::path::PathBuf;
 use std::time::Duration;
@@ -43,19 +45,26 @@ fn page() -> PathBuf {
     page
 }
 
-/// The page's frame of `stage` at `time`, and the console's errors.
+/// The page's frame of `stage` at `time`.
 fn page_frame(browser: &mut Browser, stage: Stage, time: f32) -> RgbaImage {
-    let url = format!(
-        "file://{}?stage={}&t={time}&capture",
-        page().display(),
-        stage.number()
-    );
-    let session = browser.open(&url);
+    let query = format!("stage={}&t={time}", stage.number());
+    let session = browser.open(&capture_url(&query));
+    captured(browser, &session)
+}
+
+fn capture_url(query: &str) -> String {
+    format!("file://{}?{query}&capture", page().display())
+}
+
+/// Waits for the frame the page in `session` captures into `#frame`, and empties it (so that
+/// the next wait sees the next capture).
+fn captured(browser: &mut Browser, session: &str) -> RgbaImage {
     let frame =
         "document.getElementById('frame') ? document.getElementById('frame').textContent : ''";
-    let data = browser.wait_for(&session, frame, Duration::from_secs(60));
-    let status = browser.evaluate(&session, "document.getElementById('status').textContent");
+    let data = browser.wait_for(session, frame, Duration::from_secs(60));
+    let status = browser.evaluate(session, "document.getElementById('status').textContent");
     let data = data.unwrap_or_else(|| panic!("no frame from the page; its status: {status}"));
+    browser.evaluate(session, "document.getElementById('frame').textContent = ''");
     let base64 = data
         .strip_prefix("data:image/png;base64,")
         .expect("a PNG data URL");
@@ -69,9 +78,10 @@ fn frame(stage: Stage, time: f32) -> FrameState {
     FrameState::new(&Scene::default(), stage, time, W as f32 / H as f32)
 }
 
-/// The same frames natively: wgpu, then Vulkan, on lavapipe at MSAA 4, opaque as the page's.
-fn native_frames(frames: &[FrameState]) -> Vec<[RgbaImage; 2]> {
-    let assets = SceneAssets::load(&Scene::default()).unwrap();
+/// The same frames of `scene` natively: wgpu, then Vulkan, on lavapipe at MSAA 4, opaque as
+/// the page's.
+fn native_frames(scene: &Scene, frames: &[FrameState]) -> Vec<[RgbaImage; 2]> {
+    let assets = SceneAssets::load(scene).unwrap();
     let settings = WgpuSettings {
         width: W,
         height: H,
@@ -115,6 +125,22 @@ fn native_frames(frames: &[FrameState]) -> Vec<[RgbaImage; 2]> {
     out
 }
 
+/// The page's frame agrees with a native one: SwiftShader's rasterizer against lavapipe's, at
+/// MSAA 4 (bounds from the measured differences, README: "In a browser").
+fn assert_agrees(native: &RgbaImage, page: &RgbaImage, what: &str) {
+    let c = compare(native, page);
+    let over = c.flip.iter().filter(|&&f| f > 0.1).count();
+    println!(
+        "{what}: mean FLIP {:.5}, p99 {:.4}, {} px over FLIP 0.1, {:.3} % off by > 2 levels",
+        c.mean_flip,
+        c.p99_flip,
+        over,
+        100.0 * c.fraction_over_2
+    );
+    assert!(c.mean_flip <= 0.006 && c.p99_flip <= 0.45, "{what}");
+    assert!(over <= 2500, "{what}");
+}
+
 /// Pixels where `a` and `b` differ by more than 2 levels in a channel.
 fn differing(a: &RgbaImage, b: &RgbaImage) -> Vec<bool> {
     a.pixels()
@@ -148,30 +174,15 @@ fn the_page_draws_every_stage_as_the_native_backends_do_and_keeps_each_stages_pr
         .flat_map(|&t| Stage::ALL.map(|s| (s, t)))
         .collect();
     let frames: Vec<FrameState> = cases.iter().map(|&(s, t)| frame(s, t)).collect();
-    let native = native_frames(&frames);
+    let native = native_frames(&Scene::default(), &frames);
     let pages: Vec<RgbaImage> = cases
         .iter()
         .map(|&(s, t)| page_frame(&mut browser, s, t))
         .collect();
     for ((&(stage, time), page), [wgpu, vulkan]) in cases.iter().zip(&pages).zip(&native) {
         for (name, native) in [("wgpu", wgpu), ("Vulkan", vulkan)] {
-            let c = compare(native, page);
-            let over = c.flip.iter().filter(|&&f| f > 0.1).count();
-            println!(
-                "stage {} t {time}: page against {name}: mean FLIP {:.5}, p99 {:.4}, {} px over \
-                 FLIP 0.1, {:.3} % off by > 2 levels",
-                stage.number(),
-                c.mean_flip,
-                c.p99_flip,
-                over,
-                100.0 * c.fraction_over_2
-            );
-            assert!(
-                c.mean_flip <= 0.006 && c.p99_flip <= 0.45,
-                "stage {}: {name}",
-                stage.number()
-            );
-            assert!(over <= 2500, "stage {}: {name}", stage.number());
+            let what = format!("stage {} t {time}: page against {name}", stage.number());
+            assert_agrees(native, page, &what);
         }
     }
     // Where the stages differ natively, the page shows the later stage's pixels: the stencil

@@ -149,6 +149,19 @@ impl Browser {
         result["result"]["value"].clone()
     }
 
+    /// Puts the files at `paths` into the page's file input `#id`, as a user picking them does
+    /// (the page sees its `change` event).
+    pub fn pick_files(&mut self, session: &str, id: &str, paths: &[&std::path::Path]) {
+        let expression = format!("document.getElementById('{id}')");
+        let params = json!({ "expression": expression, "returnByValue": false });
+        let input = self.call("Runtime.evaluate", params, Some(session));
+        let object = input["result"]["objectId"].clone();
+        assert!(object.is_string(), "the page has no #{id}");
+        let files: Vec<String> = paths.iter().map(|p| p.display().to_string()).collect();
+        let params = json!({ "files": files, "objectId": object });
+        self.call("DOM.setFileInputFiles", params, Some(session));
+    }
+
     /// Polls `expression` until it is a non-empty string, for at most `limit`.
     pub fn wait_for(&mut self, session: &str, expression: &str, limit: Duration) -> Option<String> {
         let started = Instant::now();

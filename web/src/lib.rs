@@ -3,43 +3,56 @@
 //! is only where the surface (the page's canvas) and the frame loop (`requestAnimationFrame`)
 //! come from. `scripts/build-web.sh` builds it into `target/web/`.
 //!
-//! The page (`web/index.html`) holds the canvas and the controls. A change of scene, sample
-//! count or method reloads the page with new URL parameters (`params`); the other controls are
-//! read every frame. A frame the plan refuses (a rough mirror drawn by the stencil method)
-//! shows the clear colour and the refusal's line under the canvas. `?t=T` draws a still frame
-//! at time T and `?capture` writes it into `#frame` as a PNG data URL, for the tests. A browser
-//! without WebGPU never starts the module: the page says so (`web/index.html`).
+//! The page (`web/index.html`) holds the canvas and the controls. A change of shipped scene,
+//! sample count or method reloads the page with new URL parameters (`params`); a scene file
+//! picked on the page (`picker`) replaces the drawn scene in place; the other controls are read
+//! when one of them moves. A frame the plan refuses (a rough mirror drawn by the stencil method)
+//! shows the clear colour and the refusal's line under the canvas. `?t=T` draws a still frame at
+//! time T, `?capture` writes it into `#frame` as a PNG and `?bench=N` times N frames into
+//! `#bench` (`offscreen`), for the tests and the benchmark. A browser without WebGPU never
+//! starts the module: the page says so (`web/index.html`).
 #![cfg(target_arch = "wasm32")]
 
 mod files;
+mod offscreen;
 mod params;
+mod picker;
 
 use std::cell::RefCell;
 use std::rc::Rc;
 
-use planar_reflector::assets::SceneAssets;
+use planar_reflector::assets::{Files, SceneAssets};
 use planar_reflector::backend::wgpu::{WgpuRenderer, WgpuSettings, WindowSurface};
-use planar_reflector::frame::FrameState;
 use planar_reflector::orbit::Orbit;
 use planar_reflector::render_options::RenderOptions;
 use planar_reflector::scene::Scene;
 use wasm_bindgen::prelude::*;
 use wasm_bindgen::JsCast;
-use web_sys::{js_sys, Document, HtmlCanvasElement};
+use web_sys::{Document, HtmlCanvasElement, HtmlInputElement};
 
 use params::{Controls, Params};
 
 /// Frames the renderer keeps data for while earlier ones may still be drawn.
 const FRAMES_IN_FLIGHT: usize = 2;
 
+thread_local! {
+    /// What the canvas shows: replaced when a scene file is picked.
+    static APP: RefCell<Option<App>> = const { RefCell::new(None) };
+}
+
 #[wasm_bindgen(start)]
 pub fn start() {
     wasm_bindgen_futures::spawn_local(async {
         if let Err(message) = run().await {
-            show("status", &message);
-            web_sys::console::error_1(&message.into());
+            fail(&message);
         }
     });
+}
+
+/// A line the page shows, and an error in the console (the tests read it there).
+fn fail(message: &str) {
+    show("status", message);
+    web_sys::console::error_1(&message.into());
 }
 
 fn document() -> Document {
@@ -55,6 +68,194 @@ fn show(id: &str, text: &str) {
     }
 }
 
+fn query() -> Result<String, String> {
+    let window = web_sys::window().ok_or("no window")?;
+    window.location().search().map_err(|_| "no URL".into())
+}
+
+async fn run() -> Result<(), String> {
+    let params = Params::from_query(&query()?)?;
+    let scene = files::scene(&params.scene).map_err(|e| e.to_string())?;
+    listen_to_the_picker(&params)?;
+    if !params.capture && params.bench.is_none() {
+        listen_to_the_mouse()?;
+        listen_to_the_controls()?;
+        animate();
+    }
+    show_scene(scene, &files::Embedded, &params).await
+}
+
+/// Draws `scene`, its meshes and textures read from `files`, as the URL asks: one still frame
+/// captured, frames timed, or the canvas's animation (replacing what it showed).
+async fn show_scene(scene: Scene, files: &dyn Files, params: &Params) -> Result<(), String> {
+    let document = document();
+    let controls = Controls::initial(&scene, &query()?, &document)?;
+    let assets = SceneAssets::load_from(&scene, files).map_err(|e| e.to_string())?;
+    let canvas: HtmlCanvasElement = document
+        .get_element_by_id("view")
+        .and_then(|e| e.dyn_into().ok())
+        .ok_or("the page has no canvas #view")?;
+    let size = (canvas.width(), canvas.height());
+    let settings = WgpuSettings {
+        width: size.0,
+        height: size.1,
+        samples: params.samples,
+        stencil_readback: false,
+        render: RenderOptions {
+            method: params.method,
+            ..RenderOptions::default()
+        },
+    };
+    let time = params.time.unwrap_or(0.0);
+    if params.capture || params.bench.is_some() {
+        let mut renderer = offscreen::renderer(settings, &assets).await?;
+        let viewed = controls.view(&scene, None);
+        return match params.bench {
+            Some(count) => {
+                let frame_at = |t| controls.frame(&viewed, t, size);
+                offscreen::bench(&mut renderer, &settings, frame_at, (time, count)).await
+            }
+            None => offscreen::capture(&mut renderer, &controls.frame(&viewed, time, size)).await,
+        };
+    }
+    // The old renderer lets go of the canvas before the new one configures it.
+    APP.with(|app| app.borrow_mut().take());
+    let target = (wgpu::SurfaceTarget::Canvas(canvas), FRAMES_IN_FLIGHT);
+    let (renderer, surface) = WgpuRenderer::for_canvas(settings, &assets, target)
+        .await
+        .map_err(|e| e.to_string())?;
+    let app = App::new(renderer, surface, scene, params, controls);
+    APP.with(|slot| *slot.borrow_mut() = Some(app));
+    // The first frame at once: a still frame needs no animation frame.
+    draw(now());
+    Ok(())
+}
+
+/// A scene file picked on the page (with the meshes and textures it names) is drawn in place of
+/// the one shown, or captured where the URL asks for captures.
+fn listen_to_the_picker(params: &Params) -> Result<(), String> {
+    let input: HtmlInputElement = document()
+        .get_element_by_id("scene-file")
+        .and_then(|e| e.dyn_into().ok())
+        .ok_or("the page has no file picker #scene-file")?;
+    let picker = input.clone();
+    let params = params.clone();
+    let picked = Closure::<dyn FnMut()>::new(move || {
+        let (input, params) = (picker.clone(), params.clone());
+        wasm_bindgen_futures::spawn_local(async move {
+            show("status", "loading the picked scene…");
+            let shown = match picker::scene(&input).await {
+                Ok((scene, files, name)) => {
+                    show("scene-name", &format!("picked: {name}"));
+                    show_scene(scene, &files, &params).await
+                }
+                Err(message) => Err(message),
+            };
+            if let Err(message) = shown {
+                fail(&message);
+            }
+        });
+    });
+    input
+        .add_event_listener_with_callback("change", picked.as_ref().unchecked_ref())
+        .map_err(|_| "cannot listen to the file picker")?;
+    // The page keeps it for as long as it lives.
+    picked.forget();
+    Ok(())
+}
+
+/// Listens to `name` events of the element `id` for as long as the page lives.
+fn listen<E: wasm_bindgen::convert::FromWasmAbi + 'static>(
+    id: &str,
+    name: &str,
+    f: impl FnMut(E) + 'static,
+) -> Result<(), String> {
+    let element = document()
+        .get_element_by_id(id)
+        .ok_or(format!("the page has no #{id}"))?;
+    let callback = Closure::<dyn FnMut(E)>::new(f);
+    element
+        .add_event_listener_with_callback(name, callback.as_ref().unchecked_ref())
+        .map_err(|_| format!("cannot listen to {name}"))?;
+    callback.forget();
+    Ok(())
+}
+
+/// Runs `f` on the shown scene's app, where one is shown.
+fn with_app(f: impl FnOnce(&mut App)) {
+    APP.with(|app| {
+        if let Some(app) = app.borrow_mut().as_mut() {
+            f(app);
+        }
+    });
+}
+
+/// Drags on the canvas turn the camera and the wheel zooms it, as in the native window.
+fn listen_to_the_mouse() -> Result<(), String> {
+    listen("view", "pointermove", |e: web_sys::PointerEvent| {
+        if e.buttons() != 0 {
+            let (dx, dy) = (e.movement_x() as f32, e.movement_y() as f32);
+            with_app(|app| {
+                app.orbit.drag(dx, dy);
+                app.viewed = None;
+            });
+        }
+    })?;
+    listen("view", "wheel", |e: web_sys::WheelEvent| {
+        e.prevent_default();
+        // A line is about 100 pixels of a wheel's delta; up (negative) is nearer.
+        let lines = (-e.delta_y() / 100.0) as f32;
+        with_app(|app| {
+            app.orbit.zoom(lines);
+            app.viewed = None;
+        });
+    })
+}
+
+/// A moved control is read before the next frame.
+fn listen_to_the_controls() -> Result<(), String> {
+    for name in ["input", "change"] {
+        listen("controls", name, |_: web_sys::Event| {
+            with_app(|app| app.moved = true);
+        })?;
+    }
+    Ok(())
+}
+
+/// Draws the shown scene's frame at page time `now_ms`, and says what it drew.
+fn draw(now_ms: f64) {
+    with_app(|app| {
+        match app.frame(now_ms) {
+            Ok(line) | Err(line) => show("status", &line),
+        }
+        app.report_validation();
+    });
+}
+
+/// `requestAnimationFrame`'s callback, given the page time in milliseconds.
+type FrameCallback = Closure<dyn FnMut(f64)>;
+
+/// Draws a frame on every animation frame of the page, of whichever scene is shown then.
+fn animate() {
+    let callback: Rc<RefCell<Option<FrameCallback>>> = Rc::new(RefCell::new(None));
+    let next = callback.clone();
+    let request = |f: &FrameCallback| {
+        if let Some(window) = web_sys::window() {
+            let _ = window.request_animation_frame(f.as_ref().unchecked_ref());
+        }
+    };
+    *callback.borrow_mut() = Some(Closure::new(move |now_ms: f64| {
+        draw(now_ms);
+        if let Some(f) = next.borrow().as_ref() {
+            request(f);
+        }
+    }));
+    let first = callback.borrow();
+    if let Some(f) = first.as_ref() {
+        request(f);
+    }
+}
+
 struct App {
     renderer: WgpuRenderer,
     surface: WindowSurface,
@@ -62,8 +263,12 @@ struct App {
     scene: Scene,
     params: Params,
     controls: Controls,
+    /// A control moved since the frame before: read them again.
+    moved: bool,
     /// The mouse camera: drag to turn, wheel to zoom.
     orbit: Orbit,
+    /// The scene with the controls and the camera applied; `None` once either moves.
+    viewed: Option<Scene>,
     /// The animation's clock: seconds so far, and the page time it was last read.
     time: f32,
     last_ms: Option<f64>,
@@ -72,157 +277,73 @@ struct App {
     reported: usize,
 }
 
-async fn run() -> Result<(), String> {
-    let window = web_sys::window().ok_or("no window")?;
-    let search = window.location().search().map_err(|_| "no URL")?;
-    let params = Params::from_query(&search)?;
-    let scene = files::scene(&params.scene).map_err(|e| e.to_string())?;
-    let document = document();
-    let controls = Controls::initial(&scene, &search, &document)?;
-    let assets = SceneAssets::load_from(&scene, &files::Embedded).map_err(|e| e.to_string())?;
-    let canvas: HtmlCanvasElement = document
-        .get_element_by_id("view")
-        .and_then(|e| e.dyn_into().ok())
-        .ok_or("the page has no canvas #view")?;
-    let (width, height) = (canvas.width(), canvas.height());
-    let settings = WgpuSettings {
-        width,
-        height,
-        samples: params.samples,
-        stencil_readback: false,
-        render: RenderOptions {
-            method: params.method,
-            ..RenderOptions::default()
-        },
-    };
-    if params.capture {
-        let frame = controls.frame(&scene, None, params.time.unwrap_or(0.0), (width, height));
-        return capture(settings, &assets, &frame).await;
-    }
-    let target = (wgpu::SurfaceTarget::Canvas(canvas), FRAMES_IN_FLIGHT);
-    let (renderer, surface) = WgpuRenderer::for_canvas(settings, &assets, target)
-        .await
-        .map_err(|e| e.to_string())?;
-    // Copied from for a capture.
-    let config = wgpu::SurfaceConfiguration {
-        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-        format: surface.format,
-        color_space: wgpu::SurfaceColorSpace::Auto,
-        width,
-        height,
-        present_mode: wgpu::PresentMode::Fifo,
-        desired_maximum_frame_latency: FRAMES_IN_FLIGHT as u32,
-        alpha_mode: wgpu::CompositeAlphaMode::Opaque,
-        view_formats: Vec::new(),
-    };
-    surface.surface.configure(renderer.device(), &config);
-    show(
-        "adapter",
-        &format!(
+impl App {
+    fn new(
+        renderer: WgpuRenderer,
+        surface: WindowSurface,
+        scene: Scene,
+        params: &Params,
+        controls: Controls,
+    ) -> App {
+        let (width, height) = (renderer.settings().width, renderer.settings().height);
+        let config = wgpu::SurfaceConfiguration {
+            // Copied from for a capture.
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            format: surface.format,
+            color_space: wgpu::SurfaceColorSpace::Auto,
+            width,
+            height,
+            present_mode: wgpu::PresentMode::Fifo,
+            desired_maximum_frame_latency: FRAMES_IN_FLIGHT as u32,
+            alpha_mode: wgpu::CompositeAlphaMode::Opaque,
+            view_formats: Vec::new(),
+        };
+        surface.surface.configure(renderer.device(), &config);
+        let info = &renderer.adapter_info;
+        let line = format!(
             "{} ({:?}), MSAA {}",
-            renderer.adapter_info.name, renderer.adapter_info.backend, params.samples
-        ),
-    );
-    let app = App {
-        renderer,
-        surface,
-        config,
-        time: params.time.unwrap_or(0.0),
-        orbit: Orbit::of(&scene),
-        scene,
-        params,
-        controls,
-        last_ms: None,
-        slot: 0,
-        reported: 0,
-    };
-    let app = Rc::new(RefCell::new(app));
-    listen_to_the_mouse(&app)?;
-    // The first frame at once: a still frame for the tests needs no animation frame.
-    let first = app.borrow_mut().frame(now());
-    show("status", &first.unwrap_or_else(|message| message));
-    app.borrow_mut().report_validation();
-    animate(app);
-    Ok(())
-}
-
-/// Drags on the canvas turn the camera and the wheel zooms it, as in the native window.
-fn listen_to_the_mouse(app: &Rc<RefCell<App>>) -> Result<(), String> {
-    let canvas = document()
-        .get_element_by_id("view")
-        .ok_or("the page has no canvas #view")?;
-    let dragged = app.clone();
-    let drag = Closure::<dyn FnMut(web_sys::PointerEvent)>::new(move |e: web_sys::PointerEvent| {
-        if e.buttons() != 0 {
-            let (dx, dy) = (e.movement_x() as f32, e.movement_y() as f32);
-            dragged.borrow_mut().orbit.drag(dx, dy);
+            info.name, info.backend, params.samples
+        );
+        show("adapter", &line);
+        App {
+            renderer,
+            surface,
+            config,
+            time: params.time.unwrap_or(0.0),
+            orbit: Orbit::of(&scene),
+            scene,
+            params: params.clone(),
+            controls,
+            moved: false,
+            viewed: None,
+            last_ms: None,
+            slot: 0,
+            reported: 0,
         }
-    });
-    let zoomed = app.clone();
-    let wheel = Closure::<dyn FnMut(web_sys::WheelEvent)>::new(move |e: web_sys::WheelEvent| {
-        e.prevent_default();
-        // A line is about 100 pixels of a wheel's delta; up (negative) is nearer.
-        zoomed
-            .borrow_mut()
-            .orbit
-            .zoom((-e.delta_y() / 100.0) as f32);
-    });
-    let listen = |name: &str, f: &js_sys::Function| {
-        canvas
-            .add_event_listener_with_callback(name, f)
-            .map_err(|_| format!("cannot listen to {name}"))
-    };
-    listen("pointermove", drag.as_ref().unchecked_ref())?;
-    listen("wheel", wheel.as_ref().unchecked_ref())?;
-    // The page keeps them for as long as it lives.
-    drag.forget();
-    wheel.forget();
-    Ok(())
-}
+    }
 
-/// `requestAnimationFrame`'s callback, given the page time in milliseconds.
-type FrameCallback = Closure<dyn FnMut(f64)>;
-
-/// Draws a frame on every animation frame of the page.
-fn animate(app: Rc<RefCell<App>>) {
-    let callback: Rc<RefCell<Option<FrameCallback>>> = Rc::new(RefCell::new(None));
-    let next = callback.clone();
-    *callback.borrow_mut() = Some(Closure::new(move |now_ms: f64| {
-        let mut app = app.borrow_mut();
-        match app.frame(now_ms) {
-            Ok(line) => show("status", &line),
-            Err(message) => show("status", &message),
-        }
-        app.report_validation();
-        if let Some(window) = web_sys::window() {
-            if let Some(f) = next.borrow().as_ref() {
-                let _ = window.request_animation_frame(f.as_ref().unchecked_ref());
+    /// One frame at page time `now_ms`: the scene's frame planned, recorded into the canvas's
+    /// texture, submitted and presented. The line says what was drawn, or why the plan refused
+    /// the frame (then only the clear colour is drawn).
+    fn frame(&mut self, now_ms: f64) -> Result<String, String> {
+        if std::mem::take(&mut self.moved) {
+            let controls = self.controls.read(&document());
+            if controls != self.controls {
+                self.controls = controls;
+                self.viewed = None;
             }
         }
-    }));
-    let first = callback.borrow();
-    if let (Some(window), Some(f)) = (web_sys::window(), first.as_ref()) {
-        let _ = window.request_animation_frame(f.as_ref().unchecked_ref());
-    }
-}
-
-impl App {
-    /// One frame at page time `now_ms`: the controls read, the scene's frame planned, recorded
-    /// into the canvas's texture, submitted and presented. The line says what was drawn, or
-    /// why the plan refused the frame (then only the clear colour is drawn).
-    fn frame(&mut self, now_ms: f64) -> Result<String, String> {
-        let document = document();
-        self.controls = self.controls.read(&document);
         if self.params.time.is_none() {
             if let Some(last) = self.last_ms {
                 self.time += ((now_ms - last).max(0.0) / 1000.0) as f32;
             }
         }
         self.last_ms = Some(now_ms);
+        let viewed = self
+            .viewed
+            .get_or_insert_with(|| self.controls.view(&self.scene, Some(&self.orbit)));
         let size = (self.config.width, self.config.height);
-        let frame = self
-            .controls
-            .frame(&self.scene, Some(&self.orbit), self.time, size);
+        let frame = self.controls.frame(viewed, self.time, size);
         let started = now();
         let (plan, line) = match self.renderer.plan(&frame) {
             Ok(plan) => {
@@ -267,65 +388,6 @@ impl App {
             web_sys::console::error_1(&format!("WebGPU validation: {message}").into());
         }
         self.reported = errors.len();
-    }
-}
-
-/// The tests' still frame: drawn into a texture of the renderer's own (a page's canvas, under
-/// headless Chromium's SwiftShader, loses its device after two presents) and read back into
-/// `#frame` as a PNG data URL; the browser's validation errors go to the console.
-async fn capture(
-    settings: WgpuSettings,
-    assets: &SceneAssets,
-    frame: &FrameState,
-) -> Result<(), String> {
-    let renderer = WgpuRenderer::offscreen_in_browser(settings, assets)
-        .await
-        .map_err(|e| e.to_string())?;
-    show(
-        "adapter",
-        &format!(
-            "{} ({:?})",
-            renderer.adapter_info.name, renderer.adapter_info.backend
-        ),
-    );
-    let renderer = Rc::new(RefCell::new(renderer));
-    let kept = renderer.clone();
-    let drawn = renderer
-        .borrow_mut()
-        .render_frame_then(frame, move |image| {
-            for message in kept.borrow().errors() {
-                web_sys::console::error_1(&format!("WebGPU validation: {message}").into());
-            }
-            show_capture(image);
-        });
-    drawn.map_err(|e| e.to_string())?;
-    show("status", "captured");
-    Ok(())
-}
-
-/// The captured frame into `#frame`, as a PNG data URL (opaque: the canvas is).
-fn show_capture(image: planar_reflector::Result<image::RgbaImage>) {
-    let png = image.and_then(|mut image| {
-        for texel in image.pixels_mut() {
-            texel.0[3] = 255;
-        }
-        let mut png = std::io::Cursor::new(Vec::new());
-        image
-            .write_to(&mut png, image::ImageFormat::Png)
-            .map_err(|e| planar_reflector::Error::InvalidArgument(format!("PNG: {e}")))?;
-        Ok(png.into_inner())
-    });
-    // btoa takes a string of one character per byte.
-    let encoded = png.map_err(|e| e.to_string()).and_then(|png| {
-        let binary: String = png.iter().map(|&b| b as char).collect();
-        let window = web_sys::window().ok_or("no window")?;
-        window
-            .btoa(&binary)
-            .map_err(|_| "cannot encode the PNG".to_string())
-    });
-    match encoded {
-        Ok(base64) => show("frame", &format!("data:image/png;base64,{base64}")),
-        Err(message) => web_sys::console::error_1(&format!("capture: {message}").into()),
     }
 }
 

@@ -1,5 +1,5 @@
 //! What the page draws: the URL's parameters (`?scene=…&stage=…`), which a change of scene,
-//! sample count or method reloads with, and the live controls read each frame.
+//! sample count or method reloads with, and the live controls, read when one of them moves.
 
 use planar_reflector::frame::FrameState;
 use planar_reflector::orbit::Orbit;
@@ -17,6 +17,8 @@ pub struct Params {
     pub time: Option<f32>,
     /// Write the first frame into the page as a PNG (`#frame`) for the tests.
     pub capture: bool,
+    /// Time this many frames of the animation and write their times into `#bench`.
+    pub bench: Option<usize>,
 }
 
 fn parsed<T: std::str::FromStr>(query: &UrlSearchParams, key: &str) -> Result<Option<T>, String> {
@@ -47,6 +49,10 @@ impl Params {
             method,
             time: parsed(&query, "t")?,
             capture: query.get("capture").is_some(),
+            bench: match parsed(&query, "bench")? {
+                Some(0) => return Err("?bench=0: time at least one frame".into()),
+                n => n,
+            },
         })
     }
 }
@@ -159,20 +165,19 @@ impl Controls {
         }
     }
 
-    /// The frame of `scene` with these values, seen from `orbit` where given, at `time` on a
-    /// target of `size`.
-    pub fn frame(
-        &self,
-        scene: &Scene,
-        orbit: Option<&Orbit>,
-        time: f32,
-        (width, height): (u32, u32),
-    ) -> FrameState {
+    /// `scene` with these values, seen from `orbit` where given: what the frames are drawn
+    /// from until a control or the camera moves.
+    pub fn view(&self, scene: &Scene, orbit: Option<&Orbit>) -> Scene {
         let mut scene = self.apply(scene);
         if let Some(orbit) = orbit {
             orbit.apply(&mut scene);
         }
-        FrameState::new(&scene, self.stage, time, width as f32 / height as f32)
+        scene
+    }
+
+    /// The frame of `viewed` (a [`Controls::view`]) at `time` on a target of `size`.
+    pub fn frame(&self, viewed: &Scene, time: f32, (width, height): (u32, u32)) -> FrameState {
+        FrameState::new(viewed, self.stage, time, width as f32 / height as f32)
             .with_depth(self.depth)
     }
 

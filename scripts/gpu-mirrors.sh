@@ -8,15 +8,22 @@
 set -uo pipefail
 # shellcheck source=scripts/gpu-setup.sh
 source scripts/gpu-setup.sh release
+# Each test of a module in a process of its own: on the NVIDIA driver about the seventeenth
+# Vulkan instance of one process fails to be created (docs/mirrors.md), which a module's tests
+# together can reach. Appends each test's exit code to $2.
+each_test() {
+  .dev/suite "$1" --list 2>/dev/null | sed -n 's/: test$//p' | while read -r name; do
+    timeout 200 .dev/suite "$name" --exact --test-threads 1 --nocapture
+    echo $? >> "$2"
+  done
+}
 {
   .dev/reflector info
   echo "== tests/mirrors.rs"
-  timeout 200 .dev/suite mirrors:: --test-threads 1 --nocapture > "$OUT/mirrors-tests.log" 2>&1
-  echo $? > "$OUT/mirrors-tests.rc"
+  each_test mirrors:: "$OUT/mirrors-tests.rc" > "$OUT/mirrors-tests.log" 2>&1
   grep -E '^test |panicked|test result|FLIP|wrong|differ|level' "$OUT/mirrors-tests.log"
   echo "== tests/hard_cases.rs"
-  timeout 200 .dev/suite hard_cases:: --test-threads 1 --nocapture > "$OUT/hard-cases.log" 2>&1
-  echo $? >> "$OUT/mirrors-tests.rc"
+  each_test hard_cases:: "$OUT/mirrors-tests.rc" > "$OUT/hard-cases.log" 2>&1
   grep -E '^test |panicked|test result|FLIP' "$OUT/hard-cases.log" | grep -v ' 0 px off'
   echo "far mirrors: $(grep -c ' 0 px off' "$OUT/hard-cases.log") of $(grep -c 'px off' "$OUT/hard-cases.log") comparisons with 0 pixels off"
   for s in wall-mirror:1 facing-mirrors:4 floor-and-wall:2; do

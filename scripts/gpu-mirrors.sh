@@ -8,9 +8,8 @@
 set -uo pipefail
 # shellcheck source=scripts/gpu-setup.sh
 source scripts/gpu-setup.sh release
-# Each test of a module in a process of its own: on the NVIDIA driver about the seventeenth
-# Vulkan instance of one process fails to be created (docs/mirrors.md), which a module's tests
-# together can reach. Appends each test's exit code to $2.
+# Each test of a module in a process of its own, so that one test's failure or hang leaves the
+# others' figures in the log. Appends each test's exit code to $2.
 each_test() {
   .dev/suite "$1" --list 2>/dev/null | sed -n 's/: test$//p' | while read -r name; do
     timeout 200 .dev/suite "$name" --exact --test-threads 1 --nocapture

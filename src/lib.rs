@@ -12,7 +12,7 @@
 //! - [`plan`]: the frame as data, every pass, target, draw and timestamp, built once and checked
 //!   once; the backends only execute it;
 //! - what both backends share: [`gpu_data`] (the shaders' interface), [`render_options`],
-//!   [`texture_filter`], [`fresnel`], [`gloss`], [`capture`];
+//!   [`texture_filter`], [`fresnel`], [`gloss`], [`capture`], [`vulkan_loader`];
 //! - [`backend`]: the two that execute a plan, with the same calls and nothing of each other:
 //!   `backend::vulkan` ([`backend::vulkan::vk`], one module per Vulkan concept; its renderer,
 //!   which executes a plan into a target it is given; the offscreen target with read-back) and
@@ -63,6 +63,8 @@ mod temp_folder;
 pub mod texture;
 pub mod texture_filter;
 pub mod view_lod;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod vulkan_loader;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod window;
 

@@ -22,6 +22,7 @@ mod fresnel;
 mod fuzz;
 mod golden;
 mod hard_cases;
+mod instances;
 mod limits;
 mod lod_views;
 mod mirror_features;

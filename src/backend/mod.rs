@@ -1,7 +1,8 @@
 //! The two backends that execute a [`crate::plan::FramePlan`]: [`vulkan`] (raw Vulkan on ash)
 //! and `wgpu` (WebGPU through wgpu, feature `wgpu`). Neither reaches into the other
 //! (`tests/module_graph.rs`); what both use (the plan, the frame, the shaders' data, the
-//! capture) lives beside them, outside this module.
+//! capture, [`crate::vulkan_loader`], which keeps the Vulkan drivers loaded for both) lives
+//! beside them, outside this module.
 //!
 //! Each offers the same calls: build a renderer for a scene's assets and a target
 //! (`OffscreenRenderer::new`, `WgpuRenderer::new`), plan a frame for it (`plan`, checked),
@@ -11,5 +12,6 @@
 
 #[cfg(not(target_arch = "wasm32"))]
 pub mod vulkan;
+
 #[cfg(feature = "wgpu")]
 pub mod wgpu;

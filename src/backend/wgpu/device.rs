@@ -78,6 +78,7 @@ pub(super) fn open(
     messages: &Arc<Messages>,
     window: Option<wgpu::SurfaceTarget<'static>>,
 ) -> Result<OpenDevice> {
+    crate::vulkan_loader::keep_drivers_loaded();
     let instance = if validation {
         let captured = super::validation::install_logger(None, log::LevelFilter::Error);
         if !captured {

@@ -126,6 +126,7 @@ impl Context {
     /// Makes the instance (validated as `options` asks), the window's surface where there is a
     /// window, the device with its queue, and the allocator.
     pub fn new(options: &ContextOptions) -> Result<Context> {
+        crate::vulkan_loader::keep_drivers_loaded();
         // SAFETY: loading the system's Vulkan loader; nothing else runs during the load.
         let entry = unsafe { ash::Entry::load()? };
         let validation = Arc::new(ValidationLog::default());

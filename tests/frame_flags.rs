@@ -6,6 +6,7 @@
 //! the frame), but for `--offset`, whose frame is the same by design. The speed-against-error sweep's rows are
 //! held to `render` with each setting's flags in `the_sweep_measures_what_render_draws`.
 
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -266,23 +267,43 @@ fn every_frame_flag_reaches_what_compare_measures() {
         "cases for flags render does not take: {stale:?}"
     );
 
-    let chunks: Vec<&[Case]> = cases.chunks(cases.len().div_ceil(2)).collect();
-    let failures: Vec<String> = std::thread::scope(|scope| {
-        let workers: Vec<_> = chunks
-            .into_iter()
-            .map(|chunk| scope.spawn(move || chunk.iter().flat_map(check_case).collect::<Vec<_>>()))
+    // Each frame without its flag once, however many cases compare with it.
+    let mut baselines: Vec<&Vec<String>> = cases.iter().map(|c| &c.without).collect();
+    baselines.sort();
+    baselines.dedup();
+    let baselines: HashMap<&Vec<String>, RgbaImage> = in_two_halves(&baselines, |args| {
+        let name = format!("without-{}", args.join("_").replace(['/', '.'], "-"));
+        let out = scratch_path("frame-flags", &format!("{name}.png"));
+        vec![(
+            *args,
+            image_from(&command_args(&["render"], args, "--out", &out), &out),
+        )]
+    })
+    .into_iter()
+    .collect();
+    let failures = in_two_halves(&cases, |case| check_case(case, &baselines[&case.without]));
+    assert!(failures.is_empty(), "{failures:#?}");
+}
+
+/// `f` of every item, the two halves of `items` on a thread each, in order.
+fn in_two_halves<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> Vec<R> + Sync) -> Vec<R> {
+    let f = &f;
+    std::thread::scope(|scope| {
+        let workers: Vec<_> = items
+            .chunks(items.len().div_ceil(2))
+            .map(|chunk| scope.spawn(move || chunk.iter().flat_map(f).collect::<Vec<_>>()))
             .collect();
         workers
             .into_iter()
             .flat_map(|w| w.join().unwrap())
             .collect()
-    });
-    assert!(failures.is_empty(), "{failures:#?}");
+    })
 }
 
 /// What is wrong with `case`: a command that measures another frame than `render` draws, or a
-/// flag that does not change the frame (or changes the one it must not).
-fn check_case(case: &Case) -> Vec<String> {
+/// flag that does not change the frame (or changes the one it must not) against `without`, the
+/// frame drawn without it.
+fn check_case(case: &Case, without: &RgbaImage) -> Vec<String> {
     let name = case.flag.trim_start_matches('-');
     let frames = frames_of(name, &case.args, case.against_reference);
     let (_, drawn) = &frames[0];
@@ -296,13 +317,8 @@ fn check_case(case: &Case) -> Vec<String> {
             )
         })
         .collect();
-    let out = scratch_path("frame-flags", &format!("{name}-without.png"));
-    let without = image_from(
-        &command_args(&["render"], &case.without, "--out", &out),
-        &out,
-    );
     let same_size = drawn.dimensions() == without.dimensions();
-    let differs = !same_size || common::off_by_more_than(drawn, &without, 2) > 0;
+    let differs = !same_size || common::off_by_more_than(drawn, without, 2) > 0;
     if differs != case.changes_the_frame {
         failures.push(format!(
             "{} {:?}: the frame {} the one without the flag",

@@ -3,12 +3,10 @@
 //! nothing on a page may block for the GPU: the image comes to a callback from the browser's
 //! event loop.
 
-use web_time::Instant;
-
 use super::validation::Validation;
 use super::{check_stencil_readback, device, WgpuRenderer, WgpuSettings, WindowSurface};
 use crate::assets::SceneAssets;
-use crate::capture::{Capture, FrameTiming, PassTimes};
+use crate::capture::{Capture, PassTimes};
 use crate::frame::FrameState;
 use crate::Result;
 
@@ -59,35 +57,11 @@ impl WgpuRenderer {
     ) -> Result<()> {
         let _scope = self.validation.enter();
         self.check_lost()?;
-        let planning = Instant::now();
-        let plan = self.plan(frame)?;
-        let plan_ms = planning.elapsed().as_secs_f64() * 1e3;
-        let started = Instant::now();
-        let mut encoder = self.device.create_command_encoder(&Default::default());
-        self.record(&mut encoder, &plan, None, 0)?;
-        self.targets.copy_out(&mut encoder)?;
-        self.queue.submit([encoder.finish()]);
-        let cpu_ms = started.elapsed().as_secs_f64() * 1e3;
-        let stats = plan.stats;
+        let submitted = self.submit_frame(frame)?;
         let reader = self.timestamps.first().map(|t| t.reader());
         self.targets.read_color_then(move |image| {
             let timed = move |times: Result<Option<(f64, Option<PassTimes>)>>| {
-                let capture = image.and_then(|color| {
-                    let times = times?;
-                    Ok(Capture {
-                        color,
-                        stencil: None,
-                        timing: FrameTiming {
-                            plan_ms,
-                            cpu_ms,
-                            frame_ms: started.elapsed().as_secs_f64() * 1e3,
-                            gpu_ms: times.map(|(total, _)| total),
-                            passes: times.and_then(|(_, passes)| passes),
-                        },
-                        stats,
-                    })
-                });
-                done(capture);
+                done(image.and_then(|color| Ok(submitted.capture(color, None, times?))));
             };
             match reader {
                 Some(reader) => reader.read_then(move |times| timed(times.map(Some))),

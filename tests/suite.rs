@@ -33,6 +33,7 @@ mod opaque;
 mod properties;
 mod reference;
 mod reflection_method;
+mod replot;
 mod rough_levels;
 mod rough_mirrors;
 mod roughness;

@@ -12,4 +12,5 @@ pub mod setting;
 pub mod stats;
 pub mod sweep;
 pub mod sweep_options;
+pub mod sweep_plot;
 pub mod sweep_row;

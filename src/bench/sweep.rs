@@ -15,11 +15,11 @@
 use std::sync::Arc;
 
 use super::measure::Timing;
-use super::pareto;
-use super::report::{progress_bar, Cell, Plot, Series, Table};
+use super::report::{progress_bar, Cell, Plot, Table};
 use super::setting::Hundredths;
 use super::setting::{Backend, Level, Setting};
 pub use super::sweep_options::SweepOptions;
+use super::sweep_plot;
 pub use super::sweep_row::{measure_row, References};
 use crate::accuracy::ErrorFigures;
 use crate::backend::vulkan::vk::{Context, ContextOptions, DepthFormat};
@@ -305,32 +305,7 @@ pub fn run(
 
 /// Per resolution (in the order met), the indices of the rows on its front.
 pub fn fronts(rows: &[SweepRow]) -> Vec<((u32, u32), Vec<usize>)> {
-    let mut sizes: Vec<(u32, u32)> = Vec::new();
-    for r in rows {
-        let size = (r.setting.width, r.setting.height);
-        if !sizes.contains(&size) {
-            sizes.push(size);
-        }
-    }
-    sizes
-        .into_iter()
-        .map(|size| {
-            let members: Vec<usize> = (0..rows.len())
-                .filter(|&i| (rows[i].setting.width, rows[i].setting.height) == size)
-                .collect();
-            let points: Vec<(f64, f64)> = members
-                .iter()
-                .map(|&i| (rows[i].time_ms(), rows[i].error.flip_mean as f64))
-                .collect();
-            (
-                size,
-                pareto::front(&points)
-                    .into_iter()
-                    .map(|k| members[k])
-                    .collect(),
-            )
-        })
-        .collect()
+    sweep_plot::fronts(&sweep_plot::points(rows))
 }
 
 /// The sweep table's columns, those the issue names first.
@@ -444,48 +419,8 @@ fn row_cells(r: &SweepRow, on_front: bool) -> Vec<Cell> {
 
 /// Time against mean FLIP: every setting, and each resolution's front drawn and labelled.
 pub fn plot(run: &SweepRun) -> Plot {
-    let mut series = Vec::new();
-    let fronts = fronts(&run.rows);
-    for (size, _) in &fronts {
-        let at_size = |r: &&SweepRow| (r.setting.width, r.setting.height) == *size;
-        series.push(Series {
-            label: format!("{}x{} settings", size.0, size.1),
-            points: run
-                .rows
-                .iter()
-                .filter(at_size)
-                .map(|r| (r.time_ms(), r.error.flip_mean as f64))
-                .collect(),
-            point_labels: Vec::new(),
-            line: false,
-            highlight: false,
-        });
-    }
-    for (size, front) in &fronts {
-        series.push(Series {
-            label: format!("{}x{} Pareto front", size.0, size.1),
-            points: front
-                .iter()
-                .map(|&i| (run.rows[i].time_ms(), run.rows[i].error.flip_mean as f64))
-                .collect(),
-            point_labels: front.iter().map(|&i| run.rows[i].setting.label()).collect(),
-            line: true,
-            highlight: true,
-        });
-    }
     let timestamps = run.rows.iter().all(|r| r.timing.gpu_ms.is_some());
-    Plot {
-        title: format!("Speed against error on {}", run.device),
-        x_label: if timestamps {
-            "GPU time per frame, median (ms)".into()
-        } else {
-            "frame time, median (ms)".into()
-        },
-        y_label: "mean FLIP against the ray-traced reference".into(),
-        log_x: true,
-        log_y: true,
-        series,
-    }
+    sweep_plot::plot(&sweep_plot::points(&run.rows), &run.device, timestamps)
 }
 
 /// The Markdown report: how it was measured, every setting, and each front.

@@ -281,6 +281,10 @@ pub(crate) struct BenchArgs {
     /// assets/scenes/facing-mirrors.toml) at --depth 1, 2, … up to --max-depth.
     #[arg(long, conflicts_with = "scale")]
     pub(crate) levels: bool,
+    /// Draws the plot of a speed-against-error sweep again from the sweep.csv it wrote (its
+    /// device named by the sweep.md beside it), into --out/sweep.png, measuring nothing.
+    #[arg(long, value_name = "FILE.csv", conflicts_with_all = ["scale", "levels"])]
+    pub(crate) replot: Option<PathBuf>,
     /// --levels: the deepest depth measured (6, or 4 with --quick).
     #[arg(long, requires = "levels", value_parser = clap::value_parser!(u32).range(1..=MAX_DEPTH as i64), value_name = "K")]
     pub(crate) max_depth: Option<u32>,

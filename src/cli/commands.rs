@@ -217,6 +217,9 @@ pub(crate) fn bench(args: BenchArgs) -> Result<()> {
     if args.levels {
         return levels(args);
     }
+    if let Some(csv) = &args.replot {
+        return replot(csv, &args.out);
+    }
     if !args.scale {
         return speed_against_error(args);
     }
@@ -331,6 +334,35 @@ fn write_bench_files(
         md.display(),
         png.display()
     );
+    Ok(())
+}
+
+/// `reflector bench --replot`: a sweep's plot drawn again from its CSV, titled with the device
+/// its Markdown names.
+fn replot(csv: &std::path::Path, out: &std::path::Path) -> Result<()> {
+    use planar_reflector::bench::{report, sweep_plot};
+    let text =
+        std::fs::read_to_string(csv).with_context(|| format!("cannot read {}", csv.display()))?;
+    let (points, timestamps) = sweep_plot::points_from_csv(&text)
+        .with_context(|| format!("{} is not a sweep's CSV", csv.display()))?;
+    let md = csv.with_extension("md");
+    let heading = std::fs::read_to_string(&md)
+        .ok()
+        .and_then(|t| t.lines().next().map(str::to_string));
+    let device = heading
+        .as_deref()
+        .and_then(|h| h.strip_prefix("# `reflector bench` on "))
+        .with_context(|| {
+            format!(
+                "{} does not name the sweep's device in its first line",
+                md.display()
+            )
+        })?;
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let png = out.join("sweep.png");
+    let plot = sweep_plot::plot(&points, device, timestamps);
+    report::write_plot_png(&png, &plot, 1400, 900)?;
+    println!("wrote {} ({} settings)", png.display(), points.len());
     Ok(())
 }
 

@@ -19,7 +19,7 @@ use super::report::{progress_bar, Cell, Plot, Table};
 use super::setting::Hundredths;
 use super::setting::{Backend, Level, Setting};
 pub use super::sweep_options::SweepOptions;
-use super::sweep_plot;
+use super::sweep_plot::{self, PlotPoint};
 pub use super::sweep_row::{measure_row, References};
 use crate::accuracy::ErrorFigures;
 use crate::backend::vulkan::vk::{Context, ContextOptions, DepthFormat};
@@ -303,9 +303,21 @@ pub fn run(
     })
 }
 
+/// The points of a run's rows.
+pub fn points(rows: &[SweepRow]) -> Vec<PlotPoint> {
+    rows.iter()
+        .map(|r| PlotPoint {
+            size: (r.setting.width, r.setting.height),
+            time_ms: r.time_ms(),
+            flip_mean: r.error.flip_mean as f64,
+            label: r.setting.label(),
+        })
+        .collect()
+}
+
 /// Per resolution (in the order met), the indices of the rows on its front.
 pub fn fronts(rows: &[SweepRow]) -> Vec<((u32, u32), Vec<usize>)> {
-    sweep_plot::fronts(&sweep_plot::points(rows))
+    sweep_plot::fronts(&points(rows))
 }
 
 /// The sweep table's columns, those the issue names first.
@@ -420,7 +432,7 @@ fn row_cells(r: &SweepRow, on_front: bool) -> Vec<Cell> {
 /// Time against mean FLIP: every setting, and each resolution's front drawn and labelled.
 pub fn plot(run: &SweepRun) -> Plot {
     let timestamps = run.rows.iter().all(|r| r.timing.gpu_ms.is_some());
-    sweep_plot::plot(&sweep_plot::points(&run.rows), &run.device, timestamps)
+    sweep_plot::plot(&points(&run.rows), &run.device, timestamps)
 }
 
 /// The Markdown report: how it was measured, every setting, and each front.

@@ -1,11 +1,10 @@
 //! The sweep's plot: time against mean FLIP, every setting and each resolution's Pareto front,
-//! drawn from a run's rows or again from the CSV a run wrote (`reflector bench --replot`), so a
+//! drawn from a run's rows (`sweep::points`) or again from the CSV a run wrote (`reflector bench --replot`), so a
 //! committed sweep's plot follows the plotting code without measuring again.
 
 use super::pareto;
 use super::report::{Plot, Series};
 use super::setting::{Backend, Hundredths, Level, Setting};
-use super::sweep::SweepRow;
 use crate::backend::vulkan::vk::DepthFormat;
 use crate::plan::ReflectionMethod;
 use crate::scene::ClipMethod;
@@ -20,18 +19,6 @@ pub struct PlotPoint {
     pub time_ms: f64,
     pub flip_mean: f64,
     pub label: String,
-}
-
-/// The points of a run's rows.
-pub fn points(rows: &[SweepRow]) -> Vec<PlotPoint> {
-    rows.iter()
-        .map(|r| PlotPoint {
-            size: (r.setting.width, r.setting.height),
-            time_ms: r.time_ms(),
-            flip_mean: r.error.flip_mean as f64,
-            label: r.setting.label(),
-        })
-        .collect()
 }
 
 /// Per resolution (in the order met), the indices of the points on its front.

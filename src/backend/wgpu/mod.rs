@@ -23,6 +23,7 @@ mod pyramid;
 mod readback;
 mod record;
 mod reflection_pool;
+mod submit;
 mod targets;
 mod timestamps;
 mod upload;
@@ -39,15 +40,13 @@ use crate::capture::PassTimes;
 use crate::render_options::RenderOptions;
 use crate::texture_filter::TextureFilter;
 use std::sync::{Arc, Mutex};
-use web_time::Instant;
 
 use crate::assets::SceneAssets;
-use crate::capture::{Capture, FrameTiming};
+use crate::capture::Capture;
 use crate::frame::FrameState;
-use crate::plan::{self, FramePlan, MeshInfo, PipelineId, PipelineState, PlanOptions, PlanStats};
+use crate::plan::{self, FramePlan, MeshInfo, PipelineId, PipelineState, PlanOptions};
 use crate::scene::ClipMethod;
 use crate::{Error, Result};
-use image::{GrayImage, RgbaImage};
 
 use frame_data::FrameData;
 use pipelines::Pipelines;
@@ -509,24 +508,6 @@ impl WgpuRenderer {
         Ok(times)
     }
 
-    /// Plans `frame`, records it with the copy of its target out, and submits it.
-    fn submit_frame(&mut self, frame: &FrameState) -> Result<Submitted> {
-        let planning = Instant::now();
-        let plan = self.plan(frame)?;
-        let plan_ms = planning.elapsed().as_secs_f64() * 1e3;
-        let started = Instant::now();
-        let mut encoder = self.device.create_command_encoder(&Default::default());
-        self.record(&mut encoder, &plan, None, 0)?;
-        self.targets.copy_out(&mut encoder)?;
-        self.queue.submit([encoder.finish()]);
-        Ok(Submitted {
-            plan_ms,
-            cpu_ms: started.elapsed().as_secs_f64() * 1e3,
-            started,
-            stats: plan.stats,
-        })
-    }
-
     /// Plans and renders a prepared frame and reads it back.
     pub fn render_frame(&mut self, frame: &FrameState) -> Result<Capture> {
         let _scope = self.validation.enter();
@@ -542,37 +523,6 @@ impl WgpuRenderer {
     }
 }
 
-/// A frame submitted by [`WgpuRenderer::submit_frame`]: what its capture's timing needs.
-struct Submitted {
-    plan_ms: f64,
-    cpu_ms: f64,
-    /// When its recording began.
-    started: Instant,
-    stats: PlanStats,
-}
-
-impl Submitted {
-    /// The frame read back, with its GPU times where the adapter has timestamps.
-    fn capture(
-        self,
-        color: RgbaImage,
-        stencil: Option<GrayImage>,
-        times: Option<(f64, Option<PassTimes>)>,
-    ) -> Capture {
-        Capture {
-            color,
-            stencil,
-            timing: FrameTiming {
-                plan_ms: self.plan_ms,
-                cpu_ms: self.cpu_ms,
-                frame_ms: self.started.elapsed().as_secs_f64() * 1e3,
-                gpu_ms: times.map(|(total, _)| total),
-                passes: times.and_then(|(_, passes)| passes),
-            },
-            stats: self.stats,
-        }
-    }
-}
 /// WebGPU copies no multisampled texture: the stencil is read back at one sample only.
 fn check_stencil_readback(settings: &WgpuSettings) -> Result<()> {
     if settings.stencil_readback && settings.samples != 1 {

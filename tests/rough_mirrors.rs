@@ -21,6 +21,8 @@ use planar_reflector::scene_file;
 
 const W: u32 = 430;
 const H: u32 = 270;
+/// The rough frames' samples per pixel: the lobe's noise must be well below the blur's error.
+const ROUGH_SPP: u32 = 144;
 
 /// Every shipped scene with a mirror (the seed's frame first).
 fn shipped() -> Vec<(String, Scene)> {
@@ -51,44 +53,57 @@ fn with_roughness(scene: &Scene, r: f32) -> Scene {
     scene
 }
 
-/// The frame's error against the reference at `spp`: (mean FLIP, the reflection class's mean
-/// FLIP), per backend.
-fn errors(scene: &Scene, depth: u32, spp: u32) -> [(f32, f32); 2] {
+/// The frames' errors against the reference at `spp`, one per depth in `depths`: (mean FLIP,
+/// the reflection class's mean FLIP), per backend. One reference scene and one renderer per
+/// backend draw them all.
+fn errors(scene: &Scene, depths: &[u32], spp: u32) -> Vec<[(f32, f32); 2]> {
     let assets = assets_of(scene);
-    let frame = FrameState::new(scene, Stage::Oblique, 0.5, W as f32 / H as f32).with_depth(depth);
-    let images = render_both(
-        (W, H),
-        RenderOptions::default(),
-        &assets,
-        std::slice::from_ref(&frame),
-    );
-    let reference = ReferenceScene::new(scene, &assets, 64)
-        .unwrap()
-        .render(&frame, W, H, &ReferenceOptions { spp, seed: 0 })
-        .unwrap();
-    images[0].each_ref().map(|image: &RgbaImage| {
-        let c = compare(&reference.image, image);
-        let (mut sum, mut n) = (0.0, 0usize);
-        for (e, cover) in c.flip.iter().zip(&reference.coverage) {
-            if cover.class() == PixelClass::Reflection {
-                sum += *e as f64;
-                n += 1;
-            }
-        }
-        (c.mean_flip, (sum / n.max(1) as f64) as f32)
-    })
+    let frames: Vec<FrameState> = depths
+        .iter()
+        .map(|&d| FrameState::new(scene, Stage::Oblique, 0.5, W as f32 / H as f32).with_depth(d))
+        .collect();
+    let images = render_both((W, H), RenderOptions::default(), &assets, &frames);
+    let traced = ReferenceScene::new(scene, &assets, 64).unwrap();
+    frames
+        .iter()
+        .zip(&images)
+        .map(|(frame, images)| {
+            let options = ReferenceOptions { spp, seed: 0 };
+            let reference = traced.render(frame, W, H, &options).unwrap();
+            images.each_ref().map(|image: &RgbaImage| {
+                let c = compare(&reference.image, image);
+                let (mut sum, mut n) = (0.0, 0usize);
+                for (e, cover) in c.flip.iter().zip(&reference.coverage) {
+                    if cover.class() == PixelClass::Reflection {
+                        sum += *e as f64;
+                        n += 1;
+                    }
+                }
+                (c.mean_flip, (sum / n.max(1) as f64) as f32)
+            })
+        })
+        .collect()
 }
 
 #[test]
 fn every_shipped_scene_rough_at_depth_3_keeps_to_the_reference_lobe() {
     let mut failures = Vec::new();
+    let mut measured: Vec<(String, Scene)> = Vec::new();
     for (name, scene) in shipped() {
         if scene.mirror_count() == 0 {
             continue;
         }
-        let sharp = errors(&with_roughness(&scene, 0.0), 1, 64);
-        let rough_1 = errors(&with_roughness(&scene, 0.5), 1, 256);
-        let rough_3 = errors(&with_roughness(&scene, 0.5), 3, 256);
+        // A scene that differs from one measured only in its mirrors' roughness and method is
+        // that scene here (rough-facing-mirrors is the facing mirrors made rough).
+        let rough_scene = with_roughness(&scene, 0.5);
+        if let Some((same, _)) = measured.iter().find(|(_, s)| *s == rough_scene) {
+            println!("{name}: made rough, the same scene as {same}");
+            continue;
+        }
+        measured.push((name.clone(), rough_scene));
+        let sharp = errors(&with_roughness(&scene, 0.0), &[1], 64).remove(0);
+        let rough = errors(&measured.last().unwrap().1, &[1, 3], ROUGH_SPP);
+        let (rough_1, rough_3) = (rough[0], rough[1]);
         for backend in 0..2 {
             let (mean_1, reflection_1) = rough_1[backend];
             let (mean, reflection) = rough_3[backend];

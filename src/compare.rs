@@ -13,6 +13,7 @@ use crate::capture::Capture;
 use crate::frame::FrameState;
 use crate::frame_spec::FrameSpec;
 use crate::image_compare::{compare, Comparison};
+use crate::scene::Stage;
 use crate::{Error, Result};
 
 #[derive(Clone, Debug)]
@@ -41,14 +42,18 @@ pub struct CompareReport {
     pub vulkan_device: String,
     pub wgpu_adapter: String,
     pub image: Comparison,
-    /// Pixels whose stencil differs, compared at MSAA 1 (WebGPU cannot copy a multisampled
-    /// stencil aspect), and the pixel count inside the Vulkan mask.
+    /// Pixels whose stencil value differs, compared at MSAA 1 (WebGPU cannot copy a
+    /// multisampled stencil aspect), and the pixels of Vulkan's stencil inside a mirror: at a
+    /// recorded level of 1 or more.
     pub stencil_differing: usize,
     pub stencil_inside: usize,
-    /// Each stencil value met, with its pixel count in Vulkan's and in wgpu's stencil: the
-    /// recursion's values hold levels (`plan::LEVEL_BITS`, and the recorded level above them),
-    /// so that agreeing counts per value show every level compared.
+    /// Each stencil value met, with its pixel count in Vulkan's and in wgpu's stencil.
     pub stencil_values: Vec<(u8, usize, usize)>,
+    /// Each level of reflection from 0 to the deepest met, decoded from the values
+    /// ([`crate::plan::recorded_level`]: the recursion keeps it in the tag bits; at `--depth` D
+    /// the last level's mirrors are drawn, not reflected, and record D + 1), with its pixel
+    /// count in Vulkan's and in wgpu's stencil.
+    pub stencil_levels: Vec<(u32, usize, usize)>,
     pub vulkan: TimingSummary,
     pub wgpu: TimingSummary,
     pub vulkan_image: RgbaImage,
@@ -80,7 +85,7 @@ impl CompareReport {
              max channel difference    {}/255\n\
              pixels off by > 2/255     {:.4} %\n\
              stencil masks (MSAA 1)    {} ({} differing of {} inside)\n\
-             stencil values (MSAA 1)   {}\n\
+             stencil levels (MSAA 1)   {}\n\
              \n\
              median per frame          CPU record+submit   frame wall   GPU\n\
              Vulkan (ms)               {:>17}   {:>10}   {:>6}\n\
@@ -109,7 +114,7 @@ impl CompareReport {
             },
             self.stencil_differing,
             self.stencil_inside,
-            self.stencil_values_text(),
+            self.stencil_levels_text(),
             ms(self.vulkan.cpu_ms),
             ms(self.vulkan.frame_ms),
             gpu(self.vulkan.gpu_ms),
@@ -119,14 +124,14 @@ impl CompareReport {
         )
     }
 
-    /// "value: Vulkan pixels / wgpu pixels" for each stencil value met.
-    fn stencil_values_text(&self) -> String {
-        let values: Vec<String> = self
-            .stencil_values
+    /// "level L: Vulkan pixels / wgpu pixels" for each level up to the deepest met.
+    fn stencil_levels_text(&self) -> String {
+        let levels: Vec<String> = self
+            .stencil_levels
             .iter()
-            .map(|(v, vulkan, wgpu)| format!("{v:#04x}: {vulkan} / {wgpu} px"))
+            .map(|(level, vulkan, wgpu)| format!("level {level}: {vulkan} / {wgpu} px"))
             .collect();
-        values.join(", ")
+        levels.join(", ")
     }
 
     pub fn to_json(&self, options: &CompareOptions) -> String {
@@ -138,6 +143,13 @@ impl CompareReport {
             .map(
                 |(v, vulkan, wgpu)| serde_json::json!({"value": v, "vulkan": vulkan, "wgpu": wgpu}),
             )
+            .collect();
+        let levels: Vec<_> = self
+            .stencil_levels
+            .iter()
+            .map(|(level, vulkan, wgpu)| {
+                serde_json::json!({"level": level, "vulkan": vulkan, "wgpu": wgpu})
+            })
             .collect();
         serde_json::json!({
             "stage": options.spec.choices.stage.number(),
@@ -157,7 +169,9 @@ impl CompareReport {
             "stencil_msaa": 1,
             "stencil_identical": self.stencils_agree(),
             "stencil_differing_pixels": self.stencil_differing,
+            "stencil_inside_pixels": self.stencil_inside,
             "stencil_values": values,
+            "stencil_levels": levels,
             "vulkan": timing(&self.vulkan),
             "wgpu": timing(&self.wgpu),
         })
@@ -176,6 +190,20 @@ pub fn stencil_values(a: &GrayImage, b: &GrayImage) -> Vec<(u8, usize, usize)> {
         .zip(counts)
         .filter(|(_, [x, y])| x + y > 0)
         .map(|(v, [x, y])| (v, x, y))
+        .collect()
+}
+
+/// The pixels at each level of reflection, 0 to the deepest met, of `values` (as
+/// [`stencil_values`] counts them) in a frame that is `recursive` or not.
+pub fn stencil_levels(values: &[(u8, usize, usize)], recursive: bool) -> Vec<(u32, usize, usize)> {
+    let level = |value: u8| crate::plan::recorded_level(value as u32, recursive);
+    let deepest = values.iter().map(|&(v, _, _)| level(v)).max().unwrap_or(0);
+    (0..=deepest)
+        .map(|l| {
+            let at = values.iter().filter(|&&(v, _, _)| level(v) == l);
+            let (vulkan, wgpu) = at.fold((0, 0), |(a, b), &(_, x, y)| (a + x, b + y));
+            (l, vulkan, wgpu)
+        })
         .collect()
 }
 
@@ -233,13 +261,18 @@ pub fn run(
 
     let vulkan_image = vulkan.captures.last().expect("frames").color.clone();
     let wgpu_image = wgpu.captures.last().expect("frames").color.clone();
+    let values = stencil_values(&vulkan.stencil, &wgpu.stencil);
+    // Stage 4 draws the recursion's stencil, the other stages the single mirror's mask.
+    let recursive = frame.stage == Stage::Oblique && frame.recursive();
+    let levels = stencil_levels(&values, recursive);
     Ok(CompareReport {
         vulkan_device,
         wgpu_adapter,
         image: compare(&vulkan_image, &wgpu_image),
         stencil_differing: stencil_difference(&vulkan.stencil, &wgpu.stencil),
-        stencil_inside: vulkan.stencil.pixels().filter(|p| p[0] == 1).count(),
-        stencil_values: stencil_values(&vulkan.stencil, &wgpu.stencil),
+        stencil_inside: levels.iter().skip(1).map(|&(_, vulkan, _)| vulkan).sum(),
+        stencil_values: values,
+        stencil_levels: levels,
         vulkan: summarize(&vulkan.captures),
         wgpu: summarize(&wgpu.captures),
         vulkan_image,

@@ -138,40 +138,76 @@ fn compare_against_wgpu_as_json() {
         (120 * 80, 120 * 80),
         "{json}"
     );
+    // The single mirror's mask: level 1, the pixels inside it.
+    let levels = stencil_levels(&json);
+    assert!(
+        levels.len() == 2 && levels[1].1 > 0 && levels[1].1 == levels[1].2,
+        "{levels:?}"
+    );
+    assert_eq!(json["stencil_inside_pixels"], levels[1].1, "{json}");
     assert!(json["vulkan"]["cpu_ms"].as_f64().unwrap() > 0.0);
 }
 
-/// The recursion's stencil holds levels: the comparison counts pixels at each, and the hall of
-/// mirrors at depth 3 has pixels at every recorded level 1 to 3, the same in both backends.
+/// Each level's pixel counts in a `compare --json` report: `(level, Vulkan's, wgpu's)`.
+fn stencil_levels(json: &serde_json::Value) -> Vec<(u64, u64, u64)> {
+    let count = |v: &serde_json::Value, key: &str| v[key].as_u64().unwrap();
+    json["stencil_levels"]
+        .as_array()
+        .unwrap_or_else(|| panic!("no stencil_levels in {json}"))
+        .iter()
+        .map(|v| (count(v, "level"), count(v, "vulkan"), count(v, "wgpu")))
+        .collect()
+}
+
+/// The recursion's stencil holds levels in its tag bits: the comparison decodes them and counts
+/// the pixels at each, in the JSON and the text. The hall of mirrors at depth 3 has pixels at
+/// every level 0 to 4 (the last level's mirrors are drawn, not reflected: they record 4), the
+/// same in both backends, and the "inside" of the text's mask line is every pixel at level 1 or
+/// more (never 0 for a recursive frame).
 #[test]
 fn compare_counts_the_recursions_levels() {
     let scene = common::scene_path("facing-mirrors.toml");
-    let text = stdout_of(&[
-        "compare",
-        "--json",
-        "--size",
-        "160x100",
-        "--frames",
-        "1",
-        "--validation",
-        "--depth",
-        "3",
-        "--scene",
-        scene.to_str().unwrap(),
-    ]);
-    let json: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let args = |json: bool| {
+        let mut args = vec![
+            "compare",
+            "--size",
+            "160x100",
+            "--frames",
+            "1",
+            "--validation",
+            "--depth",
+            "3",
+            "--scene",
+            scene.to_str().unwrap(),
+        ];
+        args.extend(json.then_some("--json"));
+        stdout_of(&args)
+    };
+    let json: serde_json::Value = serde_json::from_str(&args(true)).unwrap();
     assert_eq!(json["stencil_identical"], true, "{json}");
-    let mut per_level: HashMap<u64, (u64, u64)> = HashMap::new();
-    for v in json["stencil_values"].as_array().unwrap() {
-        let level = v["value"].as_u64().unwrap() >> 4;
-        let entry = per_level.entry(level).or_default();
-        entry.0 += v["vulkan"].as_u64().unwrap();
-        entry.1 += v["wgpu"].as_u64().unwrap();
+    let levels = stencil_levels(&json);
+    assert_eq!(
+        levels.iter().map(|l| l.0).collect::<Vec<_>>(),
+        [0, 1, 2, 3, 4],
+        "{levels:?}"
+    );
+    for &(level, vulkan, wgpu) in &levels {
+        assert!(vulkan > 0 && vulkan == wgpu, "level {level}: {levels:?}");
     }
-    for level in 1..=3 {
-        let (vulkan, wgpu) = per_level.get(&level).copied().unwrap_or_default();
-        assert!(vulkan > 0 && vulkan == wgpu, "level {level}: {per_level:?}");
-    }
+    let all: u64 = levels.iter().map(|l| l.1).sum();
+    let inside: u64 = levels[1..].iter().map(|l| l.1).sum();
+    assert_eq!(all, 160 * 100, "{levels:?}");
+    assert_eq!(json["stencil_inside_pixels"], inside, "{json}");
+
+    let text = args(false);
+    let masks = numbers(line_with(&text, "stencil masks"));
+    assert_eq!(masks[1..], [0.0, inside as f64], "{text}");
+    let shown = numbers(line_with(&text, "stencil levels"));
+    let expected: Vec<f64> = levels
+        .iter()
+        .flat_map(|&(l, v, w)| [l as f64, v as f64, w as f64])
+        .collect();
+    assert_eq!(shown[1..], expected, "{text}");
 }
 
 #[test]

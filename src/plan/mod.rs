@@ -35,7 +35,8 @@ pub use passes::{
 };
 pub use recursion::{tag_reference, MAX_REFLECTION_TARGETS};
 pub use states::{
-    state_of, states_with, DepthTest, PipelineId, PipelineState, Shaders, StencilUse, LEVEL_BITS,
+    recorded_level, state_of, states_with, DepthTest, PipelineId, PipelineState, Shaders,
+    StencilUse, LEVEL_BITS,
 };
 pub use stats::{DrawCounts, PlanStats};
 

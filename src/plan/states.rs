@@ -116,6 +116,17 @@ pub enum StencilUse {
 /// The stencil bits that count levels; the other four are the tag bits.
 pub const LEVEL_BITS: u32 = 0x0F;
 
+/// The level of reflection a pixel's stencil `value` records once a frame is drawn. In stage 4's
+/// recursive frame (`FrameState::recursive`) every mirror entered is left again, so the level
+/// bits are back at 0 and the tag bits hold the level of the mirror last drawn there; elsewhere
+/// the single mirror's mask (1) marks level 1 and anything else is level 0.
+pub fn recorded_level(value: u32, recursive: bool) -> u32 {
+    match recursive {
+        true => value >> 4,
+        false => u32::from(value == super::MASK),
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum StencilCompare {
     Always,

@@ -110,9 +110,12 @@ fn the_reference_backend_renders_what_vulkan_draws() {
     );
     assert_eq!(a.dimensions(), (120, 80));
     let c = planar_reflector::image_compare::compare(&a, &b);
+    // Lavapipe: mean 0.011, no pixel over 0.5 (the 4 spp reference's noise is most of it). The
+    // reference traced without the reflected teapot reaches 0.028 and 172 pixels over 0.5.
+    let over = c.count_over(0.5);
     assert!(
-        c.mean_flip < 0.03,
-        "mean FLIP {} against Vulkan",
+        c.mean_flip < 0.02 && over < 20,
+        "mean FLIP {} against Vulkan, {over} pixels over 0.5",
         c.mean_flip
     );
 }
@@ -236,20 +239,56 @@ fn compare_against_the_reference_as_json() {
     assert_eq!(json["reference"]["spp"], 4);
 }
 
+/// The clip methods the precision table may name, and its word for no reflection.
+const METHODS: [&str; 4] = [
+    "oblique near plane",
+    "clip distance",
+    "fragment discard",
+    "no reflection",
+];
+
 #[test]
 fn precision_prints_its_table() {
     let text = stdout_of(&["precision"]);
-    let rows: Vec<&str> = text.lines().filter(|l| l.starts_with('|')).collect();
+    let cells = |line: &str| -> Vec<String> {
+        let inner = line.trim().trim_matches('|');
+        inner.split('|').map(|c| c.trim().to_string()).collect()
+    };
+    let rows: Vec<Vec<String>> = text
+        .lines()
+        .filter(|l| l.starts_with('|'))
+        .map(cells)
+        .collect();
     assert!(rows.len() >= 4, "{text}");
-    let columns = rows[0].matches('|').count();
-    assert!(
-        rows.iter().all(|r| r.matches('|').count() == columns),
-        "{text}"
-    );
-    // Every body row carries positive, finite figures.
+    assert_eq!(rows[0].len(), 10, "{:?}", rows[0]);
+    assert_eq!(rows[2][0], "seed view", "{text}");
+    // Each body row: its method, then ρ, the four depth steps and the two pixel counts. The
+    // steps of the ordinary projection P are positive figures in every case; ρ, the oblique
+    // P′'s steps and the counts are where the frame reflects, and "n/a" only where it does not.
     for row in &rows[2..] {
-        let n = numbers(row);
-        assert!(!n.is_empty() && n.iter().all(|v| v.is_finite()), "{row}");
+        assert_eq!(row.len(), rows[0].len(), "{row:?}");
+        assert!(METHODS.contains(&row[2].as_str()), "{row:?}");
+        let reflects = row[2] != "no reflection";
+        let positive = |cell: &str| cell.parse::<f64>().is_ok_and(|v| v.is_finite() && v > 0.0);
+        let count = |cell: &str| cell.parse::<u64>().is_ok();
+        for i in [4, 6] {
+            assert!(positive(&row[i]), "{}: {:?}", rows[0][i], row);
+        }
+        for (i, fits) in [
+            (3, positive as fn(&str) -> bool),
+            (5, positive),
+            (7, positive),
+        ]
+        .into_iter()
+        .chain([(8, count as fn(&str) -> bool), (9, count)])
+        {
+            let ok = if reflects {
+                fits(&row[i])
+            } else {
+                row[i] == "n/a"
+            };
+            assert!(ok, "{}: {:?}", rows[0][i], row);
+        }
     }
 }
 

@@ -53,6 +53,26 @@ fn lod_auto_reports_coarser_reflections_than_objects() {
     assert!(reflected > 0.0 && reflected < real, "{text}");
 }
 
+/// `render` with `extra` at the default log level (no `RUST_LOG`: INFO lines reach stderr, as
+/// a user sees them); its standard output and standard error.
+fn render_at_the_default_log_level(extra: &[&str], name: &str) -> (String, String) {
+    let out = scratch_path("cli-outputs", name);
+    let mut command = std::process::Command::new(env!("CARGO_BIN_EXE_reflector"));
+    command
+        .args(["render", "--size", "120x80", "--validation", "--out"])
+        .arg(&out)
+        .args(extra)
+        .env_remove("RUST_LOG")
+        .env(common::VALIDATION_ON.0, common::VALIDATION_ON.1);
+    let output = command.output().expect("the reflector binary runs");
+    let (stdout, stderr) = (
+        String::from_utf8(output.stdout).unwrap(),
+        String::from_utf8(output.stderr).unwrap(),
+    );
+    assert!(output.status.success(), "{extra:?}: {stderr}");
+    (stdout, stderr)
+}
+
 #[test]
 fn clip_reports_the_method_it_drew_with() {
     for (flag, name) in [
@@ -62,14 +82,19 @@ fn clip_reports_the_method_it_drew_with() {
         ("discard", "fragment discard"),
         ("none", "none"),
     ] {
-        let text = render(&["--clip", flag], "clip.png");
+        let (text, log) = render_at_the_default_log_level(&["--clip", flag], "clip.png");
         let line = line_with(&text, "reflection clipped by");
         assert!(
             line.ends_with(name) || line.contains(&format!("{name} (")),
             "{flag}: {line}"
         );
-        // One fact, one line.
-        assert_eq!(text.matches("reflection clipped by").count(), 1, "{text}");
+        // One fact, one line: on stdout, and not again in the log on stderr.
+        let said = |out: &str| out.matches("reflection clipped by").count();
+        assert_eq!(
+            (said(&text), said(&log)),
+            (1, 0),
+            "{flag}:\n{text}\nstderr:\n{log}"
+        );
     }
 }
 

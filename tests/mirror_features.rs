@@ -386,8 +386,10 @@ fn each_mirror_weighs_its_reflection_with_its_own_fresnel_flag() {
         let mut r = renderer(ctx, &assets, 4);
         [&good, &flags_of_1, &flags_of_2].map(|f| draw(&mut r, f).0)
     });
-    let mut wgpu = wgpu_msaa4(W, H, RenderOptions::default(), &assets);
-    let wgpu = wgpu.render_frame(&good).unwrap().color;
+    let mut renderer = wgpu_msaa4(W, H, RenderOptions::default(), &assets);
+    let wgpu = renderer.render_frame(&good).unwrap().color;
+    // A validation message at the device's destruction fails the test too.
+    renderer.finish().unwrap();
     for (backend, image) in [("vulkan", &vulkan), ("wgpu", &wgpu)] {
         let weights = fresnel_weights(&scene, &assets, image);
         println!("{backend}: {weights:?}");
@@ -467,6 +469,7 @@ fn each_mirror_shows_its_own_texture_over_its_reflection() {
     });
     let mut wgpu = wgpu_msaa4(W, H, RenderOptions::default(), &assets);
     let [wgpu_image, wgpu_reflection] = [&good, &bare].map(|f| wgpu.render_frame(f).unwrap().color);
+    wgpu.finish().unwrap();
     for (backend, image, reflection) in [
         ("vulkan", &image, &reflection),
         ("wgpu", &wgpu_image, &wgpu_reflection),

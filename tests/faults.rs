@@ -1,6 +1,8 @@
 //! Faults injected at the allocation and submission boundaries (`vk::faults`): every failure
-//! while a renderer is built, an allocation failing when a frame slot grows for a bigger frame,
-//! and a device lost at a frame's submission (stencil method, rough texture method, recursion),
+//! while a renderer is built, every allocation of the first frame (where the texture method's
+//! reflection targets are made), an allocation failing when a frame slot grows for a bigger
+//! frame, and a device lost at a frame's submission (stencil method, rough texture method and
+//! its first frame, recursion),
 //! each end in an error that names the call, leak nothing (the validation layer reports any
 //! object left at device destruction, and any such report fails the test) and never hang. The
 //! wgpu renderer's device is lost by destroying it.
@@ -81,6 +83,23 @@ impl Case {
         }
     }
 
+    /// The hall of mirrors at depth 2 by the texture method, its mirrors rough: a reflection
+    /// texture and pyramid per view.
+    fn textured_recursion() -> Case {
+        let mut scene = facing_mirrors();
+        for m in 0..scene.mirror_count() {
+            scene.mirror_mut(m).roughness = 0.3;
+        }
+        Case {
+            settings: OffscreenSettings {
+                render: texture_method(),
+                ..settings()
+            },
+            assets: assets_of(&scene),
+            frames: vec![at(&scene, 2); 2],
+        }
+    }
+
     /// The seed's frame, then the hall of mirrors at depth 4, which grows the frame slot.
     fn recursion() -> Case {
         let scene = facing_mirrors();
@@ -117,7 +136,7 @@ fn counts(case: &Case) -> Vec<(u64, u64)> {
             plan.downsamples(),
             case.settings.render.method == ReflectionMethod::Texture
         );
-        assert_eq!(last.recursive(), last.depth == 4);
+        assert_eq!(last.recursive(), last.depth > 1);
         let mut counts = vec![(faults.allocations(), faults.submits())];
         for frame in &case.frames {
             r.render_frame(frame).unwrap();
@@ -188,20 +207,28 @@ fn every_fault_while_building_the_texture_method_is_named_and_leaks_nothing() {
 /// The device lost at each submission of the case's last frame: that frame and the next two
 /// end in the named error, the lost device staying lost.
 fn lost_device_at_the_last_frame(case: &Case) {
+    lost_device_at_frame(case, case.frames.len() - 1);
+}
+
+/// The device lost at each submission of the case's frame `index` (the first frame's include
+/// the reflection targets' layout transitions): that frame and the next two end in the named
+/// error, the lost device staying lost.
+fn lost_device_at_frame(case: &Case, index: usize) {
     let counts = counts(case);
-    let before = counts[counts.len() - 2].1;
-    let submits = counts[counts.len() - 1].1 - before;
+    let before = counts[index].1;
+    let submits = counts[index + 1].1 - before;
     assert!(submits >= 1, "a frame submits its commands");
     for k in 1..=submits {
         let faults = Arc::new(Faults::new(None, Some(before + k)));
         with_faults(&faults, |ctx| {
             let mut r = case.build(ctx).unwrap();
-            let (last, drawn) = case.frames.split_last().unwrap();
+            let (drawn, rest) = case.frames.split_at(index);
             for frame in drawn {
                 r.render_frame(frame).expect("a frame before the loss");
             }
+            let lost = &rest[0];
             for attempt in 0..3 {
-                let err = r.render_frame(last).err().unwrap_or_else(|| {
+                let err = r.render_frame(lost).err().unwrap_or_else(|| {
                     panic!("submission {k}, attempt {attempt}: a frame on a lost device succeeded")
                 });
                 let text = err.to_string();
@@ -259,6 +286,65 @@ fn an_allocation_failure_when_a_frame_slot_grows_is_named_and_leaks_nothing() {
                 .expect("the big frame, its allocation retried");
         });
     }
+}
+
+/// Each allocation of the case's first frame failing in turn (the texture method's reflection
+/// targets and their pyramids, made at the first frame that draws them,
+/// `ensure_reflection_targets`): that frame ends in one error naming the allocation, the
+/// renderer stays whole (every frame of the case draws afterwards, the failed allocation
+/// retried), and nothing leaks.
+fn every_allocation_failure_at_the_first_frame(case: &Case) {
+    let counts = counts(case);
+    let (built, first) = (counts[0].0, counts[1].0);
+    assert!(first > built, "the first frame allocates: {counts:?}");
+    let mut named = Vec::new();
+    for k in built + 1..=first {
+        let faults = Arc::new(Faults::new(Some(k), None));
+        with_faults(&faults, |ctx| {
+            let mut r = case.build(ctx).unwrap();
+            let err = r
+                .render_frame(&case.frames[0])
+                .err()
+                .unwrap_or_else(|| panic!("allocation {k} failed and the frame was drawn"));
+            assert_out_of_memory(&err, &format!("allocation {k}"));
+            named.push(err.to_string());
+            for frame in &case.frames {
+                r.render_frame(frame)
+                    .expect("a frame after the failure, its allocation retried");
+            }
+        });
+    }
+    println!(
+        "the first frame's {} allocations failed: {named:#?}",
+        first - built
+    );
+    // The lazily made reflection targets are among them, each named.
+    assert!(
+        named
+            .iter()
+            .any(|e| e.contains("failed for reflection texture:")),
+        "{named:#?}"
+    );
+}
+
+/// The rough texture method's reflection target and pyramid, made at the first frame.
+#[test]
+fn every_allocation_failure_at_the_texture_methods_first_frame_is_named() {
+    every_allocation_failure_at_the_first_frame(&Case::rough_texture());
+}
+
+/// The hall of mirrors by the texture method: a reflection target per view, all made at the
+/// first frame.
+#[test]
+fn every_allocation_failure_at_a_textured_recursions_first_frame_is_named() {
+    every_allocation_failure_at_the_first_frame(&Case::textured_recursion());
+}
+
+/// The device lost at each submission of the texture method's first frame: the reflection
+/// target's layout transition, then the frame's commands.
+#[test]
+fn a_lost_device_at_the_texture_methods_first_frame_ends_it_with_an_error() {
+    lost_device_at_frame(&Case::rough_texture(), 0);
 }
 
 /// The wgpu renderer for `render`, validated.

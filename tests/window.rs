@@ -500,6 +500,50 @@ fn a_lost_device_ends_the_window_with_one_line_and_no_hang() {
     }
 }
 
+/// Frames the plan refuses are planned and checked before an image is acquired, then cleared
+/// and presented: stages 1-3 at depth 2 by the rough texture method, nine frames in a row under
+/// `--cycle-stages` (more than the swapchain has images), then three of stage 4, then nine more
+/// refused. An image acquired for a refused frame and never presented would leave its
+/// semaphore signalled (a validation error at its next acquire) and, past the swapchain's
+/// images, hang the acquire: every frame presents, with validation on, within 60 s.
+#[test]
+fn refused_frames_are_presented_cleared_and_leave_no_image_acquired() {
+    refused_frames_are_presented("vulkan");
+}
+
+#[test]
+fn refused_frames_are_presented_cleared_and_leave_no_image_acquired_on_wgpu() {
+    refused_frames_are_presented("wgpu");
+}
+
+fn refused_frames_are_presented(backend: &str) {
+    let args = [
+        "--backend",
+        backend,
+        "--frames",
+        "21",
+        "--method",
+        "texture",
+        "--roughness",
+        "0.5",
+        "--depth",
+        "2",
+        "--cycle-stages",
+        "--report-view",
+        "--validation",
+    ];
+    let name = format!("refused-{backend}");
+    let (code, stderr) = under_xvfb_within(&args, std::time::Duration::from_secs(60), &name);
+    // Its stdout, in the file `under_xvfb_within` wrote (`scratch` would remove it).
+    let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("window/{name}.out"));
+    let stdout = std::fs::read_to_string(out).unwrap_or_default();
+    assert_eq!(code, 0, "{stdout}\n{stderr}");
+    assert!(!stderr.contains("rror"), "{stderr}");
+    assert_eq!(number_before(&stdout, "frames"), 21, "{stdout}");
+    // The last frame, the ninth of the second run of stages 1-3, was refused.
+    assert!(stdout.contains("refused yes"), "{stdout}");
+}
+
 /// The texture method in the window, its mirror rough: the reflection target and its pyramid's
 /// levels are made with each swapchain's attachments, through resizes (one to 1×1, where the
 /// pyramid is its one level) and every stage, with validation on.

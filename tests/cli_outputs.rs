@@ -53,6 +53,26 @@ fn lod_auto_reports_coarser_reflections_than_objects() {
     assert!(reflected > 0.0 && reflected < real, "{text}");
 }
 
+/// `render` with `extra` at the default log level (no `RUST_LOG`: INFO lines reach stderr, as
+/// a user sees them); its standard output and standard error.
+fn render_at_the_default_log_level(extra: &[&str], name: &str) -> (String, String) {
+    let out = scratch_path("cli-outputs", name);
+    let mut command = std::process::Command::new(env!("CARGO_BIN_EXE_reflector"));
+    command
+        .args(["render", "--size", "120x80", "--validation", "--out"])
+        .arg(&out)
+        .args(extra)
+        .env_remove("RUST_LOG")
+        .env(common::VALIDATION_ON.0, common::VALIDATION_ON.1);
+    let output = command.output().expect("the reflector binary runs");
+    let (stdout, stderr) = (
+        String::from_utf8(output.stdout).unwrap(),
+        String::from_utf8(output.stderr).unwrap(),
+    );
+    assert!(output.status.success(), "{extra:?}: {stderr}");
+    (stdout, stderr)
+}
+
 #[test]
 fn clip_reports_the_method_it_drew_with() {
     for (flag, name) in [
@@ -62,14 +82,19 @@ fn clip_reports_the_method_it_drew_with() {
         ("discard", "fragment discard"),
         ("none", "none"),
     ] {
-        let text = render(&["--clip", flag], "clip.png");
+        let (text, log) = render_at_the_default_log_level(&["--clip", flag], "clip.png");
         let line = line_with(&text, "reflection clipped by");
         assert!(
             line.ends_with(name) || line.contains(&format!("{name} (")),
             "{flag}: {line}"
         );
-        // One fact, one line.
-        assert_eq!(text.matches("reflection clipped by").count(), 1, "{text}");
+        // One fact, one line: on stdout, and not again in the log on stderr.
+        let said = |out: &str| out.matches("reflection clipped by").count();
+        assert_eq!(
+            (said(&text), said(&log)),
+            (1, 0),
+            "{flag}:\n{text}\nstderr:\n{log}"
+        );
     }
 }
 
@@ -110,9 +135,12 @@ fn the_reference_backend_renders_what_vulkan_draws() {
     );
     assert_eq!(a.dimensions(), (120, 80));
     let c = planar_reflector::image_compare::compare(&a, &b);
+    // Lavapipe: mean 0.011, no pixel over 0.5 (the 4 spp reference's noise is most of it). The
+    // reference traced without the reflected teapot reaches 0.028 and 172 pixels over 0.5.
+    let over = c.count_over(0.5);
     assert!(
-        c.mean_flip < 0.03,
-        "mean FLIP {} against Vulkan",
+        c.mean_flip < 0.02 && over < 20,
+        "mean FLIP {} against Vulkan, {over} pixels over 0.5",
         c.mean_flip
     );
 }
@@ -138,40 +166,76 @@ fn compare_against_wgpu_as_json() {
         (120 * 80, 120 * 80),
         "{json}"
     );
+    // The single mirror's mask: level 1, the pixels inside it.
+    let levels = stencil_levels(&json);
+    assert!(
+        levels.len() == 2 && levels[1].1 > 0 && levels[1].1 == levels[1].2,
+        "{levels:?}"
+    );
+    assert_eq!(json["stencil_inside_pixels"], levels[1].1, "{json}");
     assert!(json["vulkan"]["cpu_ms"].as_f64().unwrap() > 0.0);
 }
 
-/// The recursion's stencil holds levels: the comparison counts pixels at each, and the hall of
-/// mirrors at depth 3 has pixels at every recorded level 1 to 3, the same in both backends.
+/// Each level's pixel counts in a `compare --json` report: `(level, Vulkan's, wgpu's)`.
+fn stencil_levels(json: &serde_json::Value) -> Vec<(u64, u64, u64)> {
+    let count = |v: &serde_json::Value, key: &str| v[key].as_u64().unwrap();
+    json["stencil_levels"]
+        .as_array()
+        .unwrap_or_else(|| panic!("no stencil_levels in {json}"))
+        .iter()
+        .map(|v| (count(v, "level"), count(v, "vulkan"), count(v, "wgpu")))
+        .collect()
+}
+
+/// The recursion's stencil holds levels in its tag bits: the comparison decodes them and counts
+/// the pixels at each, in the JSON and the text. The hall of mirrors at depth 3 has pixels at
+/// every level 0 to 4 (the last level's mirrors are drawn, not reflected: they record 4), the
+/// same in both backends, and the "inside" of the text's mask line is every pixel at level 1 or
+/// more (never 0 for a recursive frame).
 #[test]
 fn compare_counts_the_recursions_levels() {
     let scene = common::scene_path("facing-mirrors.toml");
-    let text = stdout_of(&[
-        "compare",
-        "--json",
-        "--size",
-        "160x100",
-        "--frames",
-        "1",
-        "--validation",
-        "--depth",
-        "3",
-        "--scene",
-        scene.to_str().unwrap(),
-    ]);
-    let json: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let args = |json: bool| {
+        let mut args = vec![
+            "compare",
+            "--size",
+            "160x100",
+            "--frames",
+            "1",
+            "--validation",
+            "--depth",
+            "3",
+            "--scene",
+            scene.to_str().unwrap(),
+        ];
+        args.extend(json.then_some("--json"));
+        stdout_of(&args)
+    };
+    let json: serde_json::Value = serde_json::from_str(&args(true)).unwrap();
     assert_eq!(json["stencil_identical"], true, "{json}");
-    let mut per_level: HashMap<u64, (u64, u64)> = HashMap::new();
-    for v in json["stencil_values"].as_array().unwrap() {
-        let level = v["value"].as_u64().unwrap() >> 4;
-        let entry = per_level.entry(level).or_default();
-        entry.0 += v["vulkan"].as_u64().unwrap();
-        entry.1 += v["wgpu"].as_u64().unwrap();
+    let levels = stencil_levels(&json);
+    assert_eq!(
+        levels.iter().map(|l| l.0).collect::<Vec<_>>(),
+        [0, 1, 2, 3, 4],
+        "{levels:?}"
+    );
+    for &(level, vulkan, wgpu) in &levels {
+        assert!(vulkan > 0 && vulkan == wgpu, "level {level}: {levels:?}");
     }
-    for level in 1..=3 {
-        let (vulkan, wgpu) = per_level.get(&level).copied().unwrap_or_default();
-        assert!(vulkan > 0 && vulkan == wgpu, "level {level}: {per_level:?}");
-    }
+    let all: u64 = levels.iter().map(|l| l.1).sum();
+    let inside: u64 = levels[1..].iter().map(|l| l.1).sum();
+    assert_eq!(all, 160 * 100, "{levels:?}");
+    assert_eq!(json["stencil_inside_pixels"], inside, "{json}");
+
+    let text = args(false);
+    let masks = numbers(line_with(&text, "stencil masks"));
+    assert_eq!(masks[1..], [0.0, inside as f64], "{text}");
+    let shown = numbers(line_with(&text, "stencil levels"));
+    let expected: Vec<f64> = levels
+        .iter()
+        .flat_map(|&(l, v, w)| [l as f64, v as f64, w as f64])
+        .collect();
+    assert_eq!(shown[1..], expected, "{text}");
 }
 
 #[test]
@@ -200,20 +264,56 @@ fn compare_against_the_reference_as_json() {
     assert_eq!(json["reference"]["spp"], 4);
 }
 
+/// The clip methods the precision table may name, and its word for no reflection.
+const METHODS: [&str; 4] = [
+    "oblique near plane",
+    "clip distance",
+    "fragment discard",
+    "no reflection",
+];
+
 #[test]
 fn precision_prints_its_table() {
     let text = stdout_of(&["precision"]);
-    let rows: Vec<&str> = text.lines().filter(|l| l.starts_with('|')).collect();
+    let cells = |line: &str| -> Vec<String> {
+        let inner = line.trim().trim_matches('|');
+        inner.split('|').map(|c| c.trim().to_string()).collect()
+    };
+    let rows: Vec<Vec<String>> = text
+        .lines()
+        .filter(|l| l.starts_with('|'))
+        .map(cells)
+        .collect();
     assert!(rows.len() >= 4, "{text}");
-    let columns = rows[0].matches('|').count();
-    assert!(
-        rows.iter().all(|r| r.matches('|').count() == columns),
-        "{text}"
-    );
-    // Every body row carries positive, finite figures.
+    assert_eq!(rows[0].len(), 10, "{:?}", rows[0]);
+    assert_eq!(rows[2][0], "seed view", "{text}");
+    // Each body row: its method, then ρ, the four depth steps and the two pixel counts. The
+    // steps of the ordinary projection P are positive figures in every case; ρ, the oblique
+    // P′'s steps and the counts are where the frame reflects, and "n/a" only where it does not.
     for row in &rows[2..] {
-        let n = numbers(row);
-        assert!(!n.is_empty() && n.iter().all(|v| v.is_finite()), "{row}");
+        assert_eq!(row.len(), rows[0].len(), "{row:?}");
+        assert!(METHODS.contains(&row[2].as_str()), "{row:?}");
+        let reflects = row[2] != "no reflection";
+        let positive = |cell: &str| cell.parse::<f64>().is_ok_and(|v| v.is_finite() && v > 0.0);
+        let count = |cell: &str| cell.parse::<u64>().is_ok();
+        for i in [4, 6] {
+            assert!(positive(&row[i]), "{}: {:?}", rows[0][i], row);
+        }
+        for (i, fits) in [
+            (3, positive as fn(&str) -> bool),
+            (5, positive),
+            (7, positive),
+        ]
+        .into_iter()
+        .chain([(8, count as fn(&str) -> bool), (9, count)])
+        {
+            let ok = if reflects {
+                fits(&row[i])
+            } else {
+                row[i] == "n/a"
+            };
+            assert!(ok, "{}: {:?}", rows[0][i], row);
+        }
     }
 }
 

@@ -4,10 +4,18 @@
 //! the plotting code: a change to it fails here until they are drawn again. A CSV that is not a
 //! sweep's is refused in one line, and no plot is written.
 
+use std::path::Path;
+
 use crate::common::{run_reflector, scratch_path};
 
 fn committed(device: &str) -> std::path::PathBuf {
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("docs/speed-vs-error/{device}"))
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("docs/speed-vs-error/{device}"))
+}
+
+/// `reflector bench --replot CSV --out OUT`.
+fn replot(csv: &Path, out: &Path) -> std::process::Output {
+    let (csv, out) = (csv.to_str().unwrap(), out.to_str().unwrap());
+    run_reflector(&["bench", "--replot", csv, "--out", out])
 }
 
 #[test]
@@ -17,13 +25,7 @@ fn a_committed_sweep_replots_to_the_plot_it_drew() {
         let out = scratch_path("replot", device);
         std::fs::create_dir_all(&out).unwrap();
         let csv = dir.join("sweep.csv");
-        let run = run_reflector(&[
-            "bench",
-            "--replot",
-            csv.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ]);
+        let run = replot(&csv, &out);
         assert!(
             run.status.success(),
             "{}",
@@ -62,13 +64,7 @@ fn a_csv_that_is_not_a_sweeps_is_refused_in_one_line() {
         let csv = dir.join(name);
         std::fs::write(&csv, text).unwrap();
         let out = dir.join(format!("{name}-out"));
-        let run = run_reflector(&[
-            "bench",
-            "--replot",
-            csv.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ]);
+        let run = replot(&csv, &out);
         let stderr = String::from_utf8_lossy(&run.stderr);
         assert!(!run.status.success(), "{name} was taken");
         assert_eq!(stderr.lines().count(), 1, "{name}: {stderr}");

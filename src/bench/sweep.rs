@@ -482,6 +482,17 @@ pub fn markdown(run: &SweepRun, command: &str) -> String {
 mod tests {
     use super::*;
 
+    /// A column renamed or dropped here would leave `--replot` reading old CSVs only.
+    #[test]
+    fn the_replot_reads_columns_the_table_writes() {
+        for name in sweep_plot::READ_COLUMNS {
+            assert!(
+                COLUMNS.contains(&name),
+                "{name} is not a column of the table"
+            );
+        }
+    }
+
     #[test]
     fn the_full_sweep_covers_every_axis_once() {
         let s = settings(

@@ -89,6 +89,24 @@ pub fn plot(points: &[PlotPoint], device: &str, timestamps: bool) -> Plot {
     }
 }
 
+/// The columns of `sweep.csv` the plot is drawn from, by the names `sweep::table` writes
+/// (a test there holds them to its columns): the setting's ten, the two times, the error.
+pub const READ_COLUMNS: [&str; 13] = [
+    "backend",
+    "msaa",
+    "level",
+    "depth_format",
+    "clip",
+    "texture_filter",
+    "method",
+    "roughness",
+    "width",
+    "height",
+    "gpu_ms_p50",
+    "frame_ms_p50",
+    "flip_mean",
+];
+
 /// The points of a `sweep.csv`, and whether every row has a GPU time. A malformed file is
 /// refused by its line and column.
 pub fn points_from_csv(text: &str) -> Result<(Vec<PlotPoint>, bool)> {
@@ -104,22 +122,10 @@ pub fn points_from_csv(text: &str) -> Result<(Vec<PlotPoint>, bool)> {
             .position(|h| *h == name)
             .ok_or_else(|| bad(1, &format!("no column {name:?}: not a sweep.csv")))
     };
-    let names = [
-        "backend",
-        "msaa",
-        "level",
-        "depth_format",
-        "clip",
-        "texture_filter",
-        "method",
-        "roughness",
-        "width",
-        "height",
-        "gpu_ms_p50",
-        "frame_ms_p50",
-        "flip_mean",
-    ];
-    let at: Vec<usize> = names.iter().map(|n| column(n)).collect::<Result<_>>()?;
+    let at: Vec<usize> = READ_COLUMNS
+        .iter()
+        .map(|n| column(n))
+        .collect::<Result<_>>()?;
     let (mut points, mut timestamps) = (Vec::new(), true);
     for (i, line) in lines.enumerate().filter(|(_, l)| !l.is_empty()) {
         let fields: Vec<&str> = line.split(',').collect();
@@ -129,7 +135,7 @@ pub fn points_from_csv(text: &str) -> Result<(Vec<PlotPoint>, bool)> {
         let number = |k: usize| {
             field(k)
                 .parse::<f64>()
-                .map_err(|_| bad(row, &format!("{}: not a number", names[k])))
+                .map_err(|_| bad(row, &format!("{}: not a number", READ_COLUMNS[k])))
         };
         let gpu = (!field(10).is_empty()).then(|| number(10)).transpose()?;
         timestamps &= gpu.is_some();

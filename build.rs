@@ -18,7 +18,7 @@ fn main() {
     let mut sources: Vec<PathBuf> = std::fs::read_dir(shader_dir)
         .expect("shaders/ exists")
         .map(|entry| entry.expect("readable shaders/ entry").path())
-        .filter(|path| matches!(extension(path), Some("vert" | "frag" | "glsl")))
+        .filter(|path| matches!(extension(path), Some("vert" | "frag" | "comp" | "glsl")))
         .collect();
     sources.sort();
 
@@ -28,6 +28,7 @@ fn main() {
         let kind = match extension(path) {
             Some("vert") => shaderc::ShaderKind::Vertex,
             Some("frag") => shaderc::ShaderKind::Fragment,
+            Some("comp") => shaderc::ShaderKind::Compute,
             // `.glsl` files are included by others, not compiled on their own.
             _ => continue,
         };

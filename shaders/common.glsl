@@ -31,13 +31,15 @@ float blur_factor(vec3 p) {
     return h / (h - world.blur_plane.w);
 }
 
-struct Instance {
-    mat4 world_from_model;
-    vec4 normal_from_model[3];  // columns of the inverse transpose, computed on the CPU
-    vec4 base_color;            // rgb
-    vec4 material;              // x = kd, y = ks, z = shininess, w = sign of det(model)
-};
+#include "instance.glsl"
 
+// The mirrors' quads, then the frame's objects, each once.
 layout(std430, set = 0, binding = 2) readonly buffer Instances {
     Instance instances[];
+};
+
+// What a mesh draw's instance `i` draws: `instances[drawn[i]]`. The CPU lists it (culled on the
+// CPU, or not at all); with `--cull gpu`, shaders/cull.comp compacts each draw's survivors.
+layout(std430, set = 0, binding = 4) readonly buffer Drawn {
+    uint drawn[];
 };

@@ -10,7 +10,7 @@ layout(location = 2) flat out vec3 base_color;
 layout(location = 3) flat out vec4 material;
 
 vec3 mesh_vertex() {
-    Instance instance = instances[gl_InstanceIndex];
+    Instance instance = instances[drawn[gl_InstanceIndex]];
     vec4 p = world.world_transform * (instance.world_from_model * vec4(in_position, 1.0));
     mat3 normal_from_model = mat3(
         instance.normal_from_model[0].xyz,

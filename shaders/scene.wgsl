@@ -46,6 +46,9 @@ struct Instance {
 // The texture method's reflection (GLSL's binding 3, split in two as the ground's is).
 @group(0) @binding(4) var reflection_texture: texture_2d<f32>;
 @group(0) @binding(5) var reflection_sampler: sampler;
+// What a mesh draw's instance `i` draws: `instances[drawn[i]]` (shaders/common.glsl's binding 4):
+// the CPU's list, or the survivors shaders/cull.wgsl compacted.
+@group(0) @binding(6) var<storage, read> drawn: array<u32>;
 
 // The texture method: the ground drawn opaque, its texture mixed over the reflection itself.
 override SAMPLE_REFLECTION: bool = false;
@@ -68,7 +71,7 @@ fn vs_mesh(
     @location(0) position: vec3<f32>,
     @location(1) normal: vec3<f32>,
 ) -> MeshOut {
-    let object = instances[instance_index];
+    let object = instances[drawn[instance_index]];
     let p = world.world_transform * (object.world_from_model * vec4<f32>(position, 1.0));
     let normal_from_model = mat3x3<f32>(
         object.normal_from_model[0].xyz,

@@ -132,7 +132,55 @@ pub const GROUND_QUAD: [GroundVertex; 4] = [
 ];
 pub const GROUND_INDICES: [u16; 6] = [0, 1, 2, 0, 2, 3];
 
+/// The most planes a view's culling test holds: a frustum's six and a portal's four.
+pub const CULL_PLANES: usize = 10;
+
+/// One view's culling test, as `shaders/cull.comp` reads it (std430): the f32 image of a
+/// `plan::ViewTest`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct CullTest {
+    pub transform: [f32; 16],
+    /// Unused planes are (0, 0, 0, 1), which keep everything.
+    pub planes: [[f32; 4]; CULL_PLANES],
+    pub clip_plane: [f32; 4],
+    /// x: the transform's stretch; y: 1 where `clip_plane` applies.
+    pub params: [f32; 4],
+}
+
+/// One object draw's candidates as `shaders/cull.comp` reads them (std430): the mesh's bounds
+/// and index range, the test, and the instance range it compacts its survivors into.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct CullGroupData {
+    /// Model space: centre and radius.
+    pub sphere: [f32; 4],
+    pub box_lo: [f32; 4],
+    pub box_hi: [f32; 4],
+    pub test: u32,
+    pub first: u32,
+    pub count: u32,
+    pub index_count: u32,
+    pub first_index: u32,
+    pub vertex_offset: i32,
+    pub unused: [u32; 2],
+}
+
+/// `VkDrawIndexedIndirectCommand`, as the culling pass writes it.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct DrawCommand {
+    pub index_count: u32,
+    pub instance_count: u32,
+    pub first_index: u32,
+    pub vertex_offset: i32,
+    pub first_instance: u32,
+}
+
 const _: () = assert!(std::mem::size_of::<WorldUniforms>() == 240);
+const _: () = assert!(std::mem::size_of::<CullTest>() == 256);
+const _: () = assert!(std::mem::size_of::<CullGroupData>() == 80);
+const _: () = assert!(std::mem::size_of::<DrawCommand>() == 20);
 const _: () = assert!(std::mem::size_of::<InstanceData>() == 144);
 
 /// [`WorldUniforms::target_size`] of a `width × height` target.

@@ -1,6 +1,6 @@
 //! What a renderer of either backend does beyond the scene and the target: how the ground's
-//! texture is filtered (`texture_filter`) and how stage 4 composes the reflection
-//! ([`ReflectionMethod`]).
+//! texture is filtered (`texture_filter`), how stage 4 composes the reflection
+//! ([`ReflectionMethod`]) and where the objects are culled ([`plan::Cull`]).
 
 use crate::plan::{self, ReflectionMethod};
 use crate::texture_filter::TextureFilter;
@@ -15,6 +15,8 @@ pub struct RenderOptions {
     pub texture_filter: Option<TextureFilter>,
     pub method: ReflectionMethod,
     pub reflection_scale: f32,
+    /// Where the objects each view cannot show are culled (`--cull`).
+    pub cull: plan::Cull,
 }
 
 impl Default for RenderOptions {
@@ -23,6 +25,7 @@ impl Default for RenderOptions {
             texture_filter: None,
             method: ReflectionMethod::Stencil,
             reflection_scale: 1.0,
+            cull: plan::Cull::Cpu,
         }
     }
 }

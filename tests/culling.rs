@@ -9,7 +9,7 @@ use glam::DVec3;
 use planar_reflector::backend::vulkan::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::backend::wgpu::{WgpuRenderer, WgpuSettings};
 use planar_reflector::frame::FrameState;
-use planar_reflector::plan::{PassKind, PlanStats};
+use planar_reflector::plan::{Cull, PassKind, PlanStats};
 use planar_reflector::render_options::RenderOptions;
 use planar_reflector::scene::{Scene, Stage};
 
@@ -28,18 +28,26 @@ fn frame(scene: &Scene, stage: Stage, time: f32) -> FrameState {
     FrameState::new(scene, stage, time, W as f32 / H as f32)
 }
 
-/// Renders `frame` culled and unculled; returns the culled plan's statistics after checking the
-/// two images are identical.
+/// Renders `frame` unculled and culled on the CPU and on the GPU; returns the CPU-culled plan's
+/// statistics after checking the three images are identical.
 fn culled_equals_unculled(r: &mut OffscreenRenderer, frame: &FrameState, what: &str) -> PlanStats {
     r.set_culling(false);
     let reference = r.render_frame(frame).unwrap();
+    // The GPU's culling (`tests/gpu_culling.rs`) must keep the image too.
+    r.set_cull(Cull::Gpu);
+    let gpu = r.render_frame(frame).unwrap();
     r.set_culling(true);
     let culled = r.render_frame(frame).unwrap();
-    let differing = differing(&reference.color, &culled.color)
-        .iter()
-        .filter(|d| **d)
-        .count();
-    assert_eq!(differing, 0, "{what}: culling changed {differing} pixels");
+    for (on, image) in [("CPU", &culled), ("GPU", &gpu)] {
+        let differing = differing(&reference.color, &image.color)
+            .iter()
+            .filter(|d| **d)
+            .count();
+        assert_eq!(
+            differing, 0,
+            "{what}: culling on the {on} changed {differing} pixels"
+        );
+    }
     culled.stats
 }
 
@@ -179,7 +187,7 @@ fn the_scissor_is_the_mirrors_rectangle_and_a_smaller_one_is_caught() {
 }
 
 #[test]
-fn the_wgpu_backend_culls_the_same_and_keeps_its_image() {
+fn the_wgpu_backend_culls_the_same_on_the_cpu_and_the_gpu_and_keeps_its_image() {
     let scene = grid();
     let assets = assets_of(&scene);
     let mut r = WgpuRenderer::new(
@@ -201,16 +209,20 @@ fn the_wgpu_backend_culls_the_same_and_keeps_its_image() {
         let f = frame(&scene, stage, 0.7);
         r.set_culling(false);
         let reference = r.render_frame(&f).unwrap();
+        r.set_cull(Cull::Gpu);
+        let gpu = r.render_frame(&f).unwrap();
         r.set_culling(true);
         let culled = r.render_frame(&f).unwrap();
-        assert_eq!(
-            differing(&reference.color, &culled.color)
+        for (on, image) in [("CPU", &culled), ("GPU", &gpu)] {
+            let n = differing(&reference.color, &image.color)
                 .iter()
                 .filter(|d| **d)
-                .count(),
-            0,
-            "stage {stage:?}"
-        );
+                .count();
+            assert_eq!(
+                n, 0,
+                "stage {stage:?}: culling on the {on} changed {n} pixels"
+            );
+        }
         skipped += culled.stats.reflection.skipped;
     }
     assert!(skipped > 0);

@@ -122,6 +122,11 @@ fn cases(texture: &Path) -> Vec<Case> {
             changes_the_frame: false,
             ..case("--offset", &["--offset", "4096,-2048,1024"])
         },
+        // The GPU's culling draws the CPU-culled frame, pixel for pixel (tests/gpu_culling.rs).
+        Case {
+            changes_the_frame: false,
+            ..case_in("--cull", &["--cull", "gpu"], &["--teapots", "9"])
+        },
         case("--texture-filter", &["--texture-filter", "bilinear"]),
         case("--method", &["--method", "texture"]),
         case_in(

@@ -21,6 +21,7 @@ mod frame_flags;
 mod fresnel;
 mod fuzz;
 mod golden;
+mod gpu_culling;
 mod hard_cases;
 mod instances;
 mod limits;

@@ -211,6 +211,7 @@ impl Setting {
             texture_filter: Some(self.texture_filter),
             method: self.method,
             reflection_scale: self.reflection_scale.value(),
+            cull: crate::plan::Cull::Cpu,
         }
     }
 

@@ -165,6 +165,11 @@ pub(crate) struct FrameArgs {
     /// each level clipped at the mirror it is seen through (up to 8).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=MAX_DEPTH as i64), value_name = "K")]
     pub(crate) depth: u32,
+    /// Where the objects each view cannot show are culled: cpu (the plan tests each object
+    /// against each view) or gpu (a compute pass before the frame does, and the draws are
+    /// indirect; Vulkan backend only so far). The frame is the same pixel for pixel.
+    #[arg(long, value_enum, default_value = "cpu")]
+    pub(crate) cull: CullArg,
     #[command(flatten)]
     pub(crate) device: DeviceArgs,
 }
@@ -349,6 +354,12 @@ pub(crate) struct CompareArgs {
 pub(crate) enum Against {
     Wgpu,
     Reference,
+}
+
+#[derive(Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub(crate) enum CullArg {
+    Cpu,
+    Gpu,
 }
 
 #[derive(Clone, Copy, ValueEnum, PartialEq, Eq)]

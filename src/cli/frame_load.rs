@@ -4,7 +4,7 @@
 use anyhow::{bail, Result};
 use glam::Vec3;
 
-use super::args::{FrameArgs, LodArg, MethodArg, TextureFilterArg};
+use super::args::{CullArg, FrameArgs, LodArg, MethodArg, TextureFilterArg};
 use planar_reflector::assets::SceneAssets;
 use planar_reflector::frame_spec::{FrameChoices, FrameSpec};
 use planar_reflector::lod::Lod;
@@ -163,7 +163,8 @@ impl FrameArgs {
         Ok(())
     }
 
-    /// How the backends draw the frame: `--texture-filter`, `--method` and `--reflection-scale`.
+    /// How the backends draw the frame: `--texture-filter`, `--method`, `--reflection-scale`
+    /// and `--cull`.
     fn render_options(&self) -> RenderOptions {
         RenderOptions {
             texture_filter: self.texture_filter.map(TextureFilterArg::filter),
@@ -172,6 +173,10 @@ impl FrameArgs {
                 MethodArg::Texture => ReflectionMethod::Texture,
             },
             reflection_scale: self.reflection_scale,
+            cull: match self.cull {
+                CullArg::Cpu => planar_reflector::plan::Cull::Cpu,
+                CullArg::Gpu => planar_reflector::plan::Cull::Gpu,
+            },
         }
     }
 

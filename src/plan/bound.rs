@@ -74,6 +74,7 @@ mod tests {
             stencil_reference: 0,
             texture,
             reflection: None,
+            culled: None,
         }
     }
 
@@ -109,6 +110,7 @@ mod tests {
         // A sampling quad binds its reflection target; the draws after it keep it.
         let sampling = Draw {
             reflection: Some(3),
+            culled: None,
             ..draw(
                 PipelineId::MirrorSampledLevel,
                 Geometry::MirrorQuad,

@@ -3,8 +3,9 @@
 
 use std::rc::Rc;
 
-use super::FramePlan;
-use crate::gpu_data::{InstanceData, WorldUniforms};
+use super::meshes::IndexRange;
+use super::{FramePlan, MeshInfo};
+use crate::gpu_data::{CullGroupData, InstanceData, WorldUniforms};
 
 impl FramePlan {
     /// The (world blocks, instances) a frame slot holding `(worlds, instances)` must grow to
@@ -40,9 +41,112 @@ impl FramePlan {
         Ok(())
     }
 
+    /// The objects a backend that draws through [`FramePlan::drawn_instances`] uploads, each
+    /// once: the mirrors' quads, then every object of the frame.
+    pub fn objects_with_quads(&self) -> impl Iterator<Item = &InstanceData> + '_ {
+        self.mirror_quads.iter().chain(self.objects.iter())
+    }
+
+    /// How many [`FramePlan::objects_with_quads`] yields.
+    pub fn object_count(&self) -> usize {
+        self.mirror_quads.len() + self.objects.len()
+    }
+
+    /// What each instance of the frame draws, as an index into
+    /// [`FramePlan::objects_with_quads`]: the quads themselves, then the listed objects.
+    pub fn drawn_instances(&self) -> impl Iterator<Item = u32> + '_ {
+        let quads = self.mirrors;
+        (0..quads).chain(self.instance_objects.iter().map(move |&o| quads + o))
+    }
+
+    /// The GPU culling pass's groups, with the meshes' bounds and index ranges.
+    pub fn cull_groups<'a>(
+        &'a self,
+        ranges: &'a [IndexRange],
+        meshes: &'a [MeshInfo],
+    ) -> impl Iterator<Item = CullGroupData> + 'a {
+        self.culling.groups.iter().map(|group| {
+            let mesh = &meshes[group.mesh as usize];
+            let range = &ranges[group.mesh as usize];
+            let point = |p: glam::DVec3, w: f64| [p.x as f32, p.y as f32, p.z as f32, w as f32];
+            CullGroupData {
+                sphere: point(mesh.bounds.center, mesh.bounds.radius),
+                box_lo: point(mesh.extent.lo, 0.0),
+                box_hi: point(mesh.extent.hi, 0.0),
+                test: group.test,
+                first: group.instances.start,
+                count: group.instances.end - group.instances.start,
+                index_count: range.index_count,
+                first_index: range.first_index,
+                vertex_offset: range.base_vertex,
+                unused: [0; 2],
+            }
+        })
+    }
+
     /// How many instances a storage buffer of `max_bytes` holds.
     pub fn instances_within(max_bytes: u64) -> usize {
         (max_bytes / std::mem::size_of::<InstanceData>() as u64) as usize
+    }
+}
+
+/// How much of each of a frame's arrays a backend that draws through
+/// [`FramePlan::drawn_instances`] holds (or a frame needs).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct FrameSizes {
+    pub worlds: usize,
+    pub objects: usize,
+    pub instances: usize,
+    pub tests: usize,
+    pub groups: usize,
+}
+
+impl FrameSizes {
+    /// Room for a first frame: the single mirror's has three world blocks.
+    pub const INITIAL: FrameSizes = FrameSizes {
+        worlds: 4,
+        objects: 64,
+        instances: 64,
+        tests: 4,
+        groups: 4,
+    };
+
+    pub fn of(plan: &FramePlan) -> FrameSizes {
+        FrameSizes {
+            worlds: plan.worlds.len(),
+            objects: plan.object_count(),
+            instances: plan.instance_count(),
+            tests: plan.culling.tests.len(),
+            groups: plan.culling.groups.len(),
+        }
+    }
+
+    fn fields(&self) -> [usize; 5] {
+        [
+            self.worlds,
+            self.objects,
+            self.instances,
+            self.tests,
+            self.groups,
+        ]
+    }
+
+    /// The sizes to grow to for `needed`, each to a power of two so that growth is rare;
+    /// `None` where it fits.
+    pub fn grown(&self, needed: &FrameSizes) -> Option<FrameSizes> {
+        let fits = self
+            .fields()
+            .iter()
+            .zip(needed.fields())
+            .all(|(h, n)| n <= *h);
+        let grow = |held: usize, need: usize| held.max(need.next_power_of_two());
+        (!fits).then(|| FrameSizes {
+            worlds: grow(self.worlds, needed.worlds),
+            objects: grow(self.objects, needed.objects),
+            instances: grow(self.instances, needed.instances),
+            tests: grow(self.tests, needed.tests),
+            groups: grow(self.groups, needed.groups),
+        })
     }
 }
 

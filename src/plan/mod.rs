@@ -20,6 +20,7 @@ mod options;
 mod passes;
 mod recursion;
 pub mod states;
+pub mod view_test;
 
 use std::ops::Range;
 use std::rc::Rc;
@@ -29,7 +30,7 @@ use crate::frame::FrameState;
 use crate::gpu_data::{InstanceData, WorldUniforms};
 use crate::scene::{ClipMethod, Stage};
 pub use check::{check_choices, Choices, RoughStencil};
-pub use options::{reflection_size, PlanOptions, ReflectionMethod};
+pub use options::{reflection_size, Cull, PlanOptions, ReflectionMethod};
 pub use passes::{
     Clears, LoadOp, Moment, PassKind, PassOps, StoreOp, TargetKind, Timestamp, TIMESTAMPS,
 };
@@ -39,6 +40,7 @@ pub use states::{
     StencilUse, LEVEL_BITS,
 };
 pub use stats::{DrawCounts, PlanStats};
+pub use view_test::ViewTest;
 
 /// The reflection scale's range (`--reflection-scale`).
 pub const REFLECTION_SCALES: std::ops::RangeInclusive<f32> = 0.25..=1.0;
@@ -91,6 +93,30 @@ pub struct Draw {
     /// [`FramePlan::reflection_targets`]); `None` for every other draw, which the backends bind
     /// with no reflection target (a target may not be sampled in the pass that draws it).
     pub reflection: Option<u32>,
+    /// With the GPU's culling, the group ([`Culling::groups`]) whose survivors the draw draws:
+    /// an indirect draw of at most `instances`' length, from its start. `None`: a direct draw
+    /// of `instances`.
+    pub culled: Option<u32>,
+}
+
+/// What the GPU culls before the frame (`--cull gpu`): for each object draw of the plan, a group
+/// of candidate instances and the view test they are held to. The candidates are listed in the
+/// instance array like the CPU's survivors, and the GPU compacts each group's survivors in
+/// order to the front of its range, so the frame draws what the CPU's culling draws, in the
+/// same order.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Culling {
+    pub tests: Vec<ViewTest>,
+    pub groups: Vec<CullGroup>,
+}
+
+/// One object draw's candidates: an instance range of one mesh, and its view's test.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CullGroup {
+    /// Index into [`Culling::tests`].
+    pub test: u32,
+    pub mesh: u32,
+    pub instances: Range<u32>,
 }
 
 /// One render pass: its target, size, operations and clears, and its draws in order.
@@ -157,6 +183,8 @@ pub struct FramePlan {
     /// The size of each reflection target the frame draws into, by slot (the texture method's
     /// targets; empty with the stencil method). A backend keeps a pool of at least these.
     pub reflection_targets: Vec<(u32, u32)>,
+    /// The GPU's culling of the object draws; empty where the CPU culls (or nothing is culled).
+    pub culling: Culling,
     pub stats: PlanStats,
 }
 
@@ -222,6 +250,9 @@ struct Builder<'a> {
     by_reflected_mesh: Option<Rc<[u32]>>,
     instance_objects: Vec<u32>,
     stats: PlanStats,
+    /// The GPU's culling, as the draws name it (`--cull gpu`).
+    gpu_tests: Vec<ViewTest>,
+    gpu_groups: Vec<CullGroup>,
     frustum: [culling::Plane; 6],
     /// The frustum the reflection is drawn with: the ordinary one, or the oblique projection's,
     /// whose far plane lies beyond the ordinary one in places. Culling keeps what the drawn
@@ -249,6 +280,8 @@ impl<'a> Builder<'a> {
             by_reflected_mesh: frame.reflected_meshes.as_deref().map(order),
             instance_objects: Vec::with_capacity(frame.objects.len() * 2),
             stats: PlanStats::default(),
+            gpu_tests: Vec::new(),
+            gpu_groups: Vec::new(),
             frustum: culling::frustum_planes(frame.clip_from_world),
             reflected_frustum: culling::frustum_planes(frame.clip_from_world),
             portal: culling::portal_planes(&frame.mirrors[0].corners),
@@ -257,40 +290,20 @@ impl<'a> Builder<'a> {
         }
     }
 
-    /// Whether a stage draws the mirror image of `object`; each test conservative.
-    fn reflected_visible(&self, object: u32) -> bool {
-        if !self.options.cull {
-            return true;
-        }
+    /// The test a stage's reflection of the first mirror keeps its objects by.
+    fn reflected_test(&self) -> ViewTest {
         let stage = self.frame.stage;
-        let real = self.sphere(object);
-        let mirrored = real.transformed(self.frame.mirrors[0].reflection);
-        if culling::outside_any(&self.reflected_frustum, &mirrored) {
-            return false;
-        }
-        if stage >= Stage::Stencil
-            && self.eye_off_plane
-            && culling::outside_any(&self.portal, &mirrored)
-        {
-            return false;
-        }
+        let mirror = &self.frame.mirrors[0];
+        let portal = (stage >= Stage::Stencil && self.eye_off_plane).then_some(&self.portal);
         // Stage 4 clips everything below the plane away.
-        stage < Stage::Oblique || self.reaches_above(object, self.frame.mirrors[0].plane)
-    }
-
-    fn real_visible(&self, object: u32) -> bool {
-        !self.options.cull || !culling::outside_any(&self.frustum, &self.sphere(object))
+        let clip = (stage >= Stage::Oblique).then_some(mirror.plane);
+        ViewTest::through(mirror.reflection, &self.reflected_frustum, portal, clip)
     }
 
     /// The real objects, one draw per mesh.
     fn real_draws(&mut self) -> Vec<Draw> {
-        self.object_draws(
-            PipelineId::Object,
-            WorldBlock::REAL,
-            None,
-            None,
-            Self::real_visible,
-        )
+        let test = ViewTest::real(&self.frustum);
+        self.object_draws(PipelineId::Object, WorldBlock::REAL, None, None, test)
     }
 
     /// The reflected objects, one draw per mesh.
@@ -300,33 +313,29 @@ impl<'a> Builder<'a> {
         world: WorldBlock,
         scissor: Option<PixelRect>,
     ) -> Vec<Draw> {
-        self.object_draws(pipeline, world, scissor, None, Self::reflected_visible)
+        let test = self.reflected_test();
+        self.object_draws(pipeline, world, scissor, None, test)
     }
 
-    fn sphere(&self, object: u32) -> Sphere {
-        let mesh = self.frame.object_meshes[object as usize] as usize;
-        let model = self.frame.objects[object as usize].model().as_dmat4();
-        self.meshes[mesh].bounds.transformed(model)
-    }
-
-    /// Whether any of the object's box lies on the front side of `plane`.
-    fn reaches_above(&self, object: u32, plane: culling::Plane) -> bool {
-        let mesh = self.frame.object_meshes[object as usize] as usize;
-        let model = self.frame.objects[object as usize].model().as_dmat4();
-        self.meshes[mesh].extent.max_distance(model, plane) > 0.0
-    }
-
-    /// One draw per mesh of the objects `keep` accepts, appended to the instance array: the
-    /// real objects' meshes where `meshes` is `None` and the pipeline draws the real world,
-    /// their reflections' otherwise, or the view's own choice.
+    /// One draw per mesh of the objects the view's `test` keeps (all of them without culling),
+    /// appended to the instance array: the real objects' meshes where `meshes` is `None` and the
+    /// pipeline draws the real world, their reflections' otherwise, or the view's own choice.
+    /// With the GPU's culling every object is listed and each draw names the test, which the
+    /// GPU evaluates before the frame (`culling_groups`).
     fn object_draws(
         &mut self,
         pipeline: PipelineId,
         world: WorldBlock,
         scissor: Option<PixelRect>,
         meshes: Option<MeshChoice>,
-        keep: impl Fn(&Self, u32) -> bool,
+        test: ViewTest,
     ) -> Vec<Draw> {
+        let on_gpu = self.options.cull && self.options.gpu_cull;
+        let cpu_test = (self.options.cull && !on_gpu).then_some(&test);
+        let gpu_test = on_gpu.then(|| {
+            self.gpu_tests.push(test.clone());
+            self.gpu_tests.len() as u32 - 1
+        });
         let mut draws = Vec::new();
         let mut i = 0;
         let frame = self.frame;
@@ -350,7 +359,9 @@ impl<'a> Builder<'a> {
             let mut skipped = 0;
             while i < by_mesh.len() && mesh_of[by_mesh[i] as usize] == mesh {
                 let object = by_mesh[i];
-                if keep(self, object) {
+                let model = || frame.objects[object as usize].model().as_dmat4();
+                let info = &self.meshes[mesh as usize];
+                if cpu_test.is_none_or(|t| t.keeps(model(), info)) {
                     self.instance_objects.push(object);
                 } else {
                     skipped += 1;
@@ -365,23 +376,53 @@ impl<'a> Builder<'a> {
             };
             counts.skipped += skipped;
             if end > first {
-                counts.draws += 1;
-                counts.instances += end - first;
-                counts.triangles +=
-                    (end - first) as u64 * self.meshes[mesh as usize].triangles as u64;
-                draws.push(Draw {
-                    pipeline,
-                    world,
-                    geometry: Geometry::Mesh(mesh),
-                    instances: first..end,
-                    scissor,
-                    stencil_reference: MASK,
-                    texture: None,
-                    reflection: None,
-                });
+                let mut draw = self.mesh_draw(mesh, first..end, reflection, gpu_test);
+                draw.pipeline = pipeline;
+                draw.world = world;
+                draw.scissor = scissor;
+                draws.push(draw);
             }
         }
         draws
+    }
+
+    /// The draw of `mesh`'s `instances` (to be given its pipeline, world and scissor), counted;
+    /// with the GPU's culling, its group of `test`.
+    fn mesh_draw(
+        &mut self,
+        mesh: u32,
+        instances: Range<u32>,
+        reflection: bool,
+        gpu_test: Option<u32>,
+    ) -> Draw {
+        let counts = if reflection {
+            &mut self.stats.reflection
+        } else {
+            &mut self.stats.main
+        };
+        let n = instances.end - instances.start;
+        counts.draws += 1;
+        counts.instances += n;
+        counts.triangles += n as u64 * self.meshes[mesh as usize].triangles as u64;
+        let culled = gpu_test.map(|test| {
+            self.gpu_groups.push(CullGroup {
+                test,
+                mesh,
+                instances: instances.clone(),
+            });
+            self.gpu_groups.len() as u32 - 1
+        });
+        Draw {
+            pipeline: PipelineId::Object,
+            world: WorldBlock::REAL,
+            geometry: Geometry::Mesh(mesh),
+            instances,
+            scissor: None,
+            stencil_reference: MASK,
+            texture: None,
+            reflection: None,
+            culled,
+        }
     }
 
     /// Stage 4's reflected pipeline and world for a clip method.
@@ -412,6 +453,7 @@ impl<'a> Builder<'a> {
             stencil_reference: MASK,
             texture: Some(self.frame.mirrors[0].texture),
             reflection: None,
+            culled: None,
         }
     }
 
@@ -484,6 +526,10 @@ impl<'a> Builder<'a> {
             objects: frame.objects.clone(),
             worlds,
             clip_method: method,
+            culling: Culling {
+                tests: self.gpu_tests,
+                groups: self.gpu_groups,
+            },
             stats: self.stats,
         }
     }
@@ -517,6 +563,7 @@ mod instances;
 mod quads;
 mod stages;
 mod stats;
+pub use instances::FrameSizes;
 use instances::{world_clip, MeshChoice};
 use stages::Sight;
 

@@ -3,6 +3,30 @@
 
 pub use crate::scene::ReflectionMethod;
 
+/// Where the objects a view cannot show are culled (`--cull`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Cull {
+    /// Nothing is culled: every object in every view (the reference the culling tests compare
+    /// against).
+    Off,
+    /// The plan tests each object against each view in f64.
+    #[default]
+    Cpu,
+    /// The plan lists every object for every view; a compute pass before the frame tests them
+    /// and compacts the survivors of each draw ([`super::Culling`]).
+    Gpu,
+}
+
+impl Cull {
+    pub fn name(self) -> &'static str {
+        match self {
+            Cull::Off => "off",
+            Cull::Cpu => "cpu",
+            Cull::Gpu => "gpu",
+        }
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlanOptions {
     pub width: u32,
@@ -13,6 +37,9 @@ pub struct PlanOptions {
     /// Skip the work a planar reflector can skip (off: every object in every pass, the
     /// reference the culling tests compare against).
     pub cull: bool,
+    /// With `cull`, the objects are culled on the GPU (`--cull gpu`): the plan lists every
+    /// object for every view and names the test of each draw ([`super::Culling`]).
+    pub gpu_cull: bool,
     pub method: ReflectionMethod,
     /// The texture method's reflection texture is the frame's size times this
     /// ([`super::REFLECTION_SCALES`]).
@@ -39,6 +66,7 @@ impl PlanOptions {
             height,
             clip_distance: true,
             cull: true,
+            gpu_cull: false,
             method: ReflectionMethod::Stencil,
             reflection_scale: 1.0,
             stencil_readback: false,

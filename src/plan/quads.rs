@@ -40,6 +40,7 @@ impl QuadDraw {
             stencil_reference: self.stencil_reference,
             texture: Some(mirror.texture),
             reflection: None,
+            culled: None,
         }
     }
 }

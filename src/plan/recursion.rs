@@ -42,7 +42,7 @@ use glam::{DMat4, DVec3};
 use super::quads::QuadDraw;
 use super::{
     Builder, Drafted, Draw, Geometry, MeshChoice, PipelineId, ReflectionMethod, TextureTarget,
-    WorldBlock, MAX_VIEWS,
+    ViewTest, WorldBlock, MAX_VIEWS,
 };
 use crate::culling::{self, PixelRect};
 use crate::frame::{oblique_clip, resolve_clip, world_through, MirrorView};
@@ -299,18 +299,10 @@ impl Builder<'_> {
             .corners
             .map(|c| transform.transform_point3(c));
         let portal = culling::portal_planes(&image);
-        let clipped = method != ClipMethod::None;
         // What the view's projection (oblique or not) holds is drawn, and so kept.
         let drawn = culling::frustum_planes(super::world_clip(&self.world_block(recursion, world)));
-        let keep = move |b: &Builder, object: u32| {
-            if !b.options.cull {
-                return true;
-            }
-            let sphere = b.sphere(object).transformed(transform);
-            !culling::outside_any(&drawn, &sphere)
-                && !culling::outside_any(&portal, &sphere)
-                && (!clipped || b.reaches_above(object, plane))
-        };
+        let clip = (method != ClipMethod::None).then_some(plane);
+        let test = ViewTest::through(transform, &drawn, Some(&portal), clip);
         // `--lod auto` picks each view's meshes for its own transform and weight.
         let meshes = frame.lod.as_ref().map(|lod| {
             let chosen = lod.table.meshes_through(
@@ -327,7 +319,7 @@ impl Builder<'_> {
             .into
             .is_some_and(|into| into.rough && into.level == view.level);
         let scissor = if rough_root { None } else { view.rect };
-        let mut draws = self.object_draws(pipeline, world, scissor, meshes, keep);
+        let mut draws = self.object_draws(pipeline, world, scissor, meshes, test);
         for draw in &mut draws {
             draw.stencil_reference = view.level;
         }
@@ -488,6 +480,7 @@ impl Builder<'_> {
         );
         recursion.draws.push(Draw {
             reflection: Some(slot),
+            culled: None,
             ..sampled.of(index, mirror)
         });
         self.count_quads(1);

@@ -2,8 +2,8 @@
 //! recursive frame's are `super::recursion`'s), and the frame's world blocks.
 
 use super::{
-    Builder, Drafted, Draw, Geometry, MeshChoice, PassKind, PipelineId, TextureTarget, WorldBlock,
-    MASK,
+    Builder, Drafted, Draw, Geometry, MeshChoice, PassKind, PipelineId, TextureTarget, ViewTest,
+    WorldBlock, MASK,
 };
 use crate::culling::{self, PixelRect};
 use crate::frame::world_through;
@@ -168,15 +168,8 @@ impl Builder<'_> {
         let mirror = &frame.mirrors[index];
         let transform = mirror.reflection;
         let portal = culling::portal_planes(&mirror.corners);
-        let masked = frame.stage == Stage::Stencil;
-        let keep = move |b: &Builder, object: u32| {
-            if !b.options.cull {
-                return true;
-            }
-            let sphere = b.sphere(object).transformed(transform);
-            let outside_portal = masked && culling::outside_any(&portal, &sphere);
-            !culling::outside_any(&b.frustum, &sphere) && !outside_portal
-        };
+        let portal = (frame.stage == Stage::Stencil).then_some(&portal);
+        let test = ViewTest::through(transform, &self.frustum, portal, None);
         let weight = crate::lod::view_weight([(mirror.alpha, mirror.fresnel)]);
         let meshes = frame.lod.as_ref().map(|lod| {
             let chosen =
@@ -184,7 +177,7 @@ impl Builder<'_> {
                     .meshes_through(frame, &lod.base_meshes, transform, weight, lod.height);
             MeshChoice::new(chosen)
         });
-        self.object_draws(pipeline, world, scissor, meshes, keep)
+        self.object_draws(pipeline, world, scissor, meshes, test)
     }
 
     /// Mirror `index`'s quad with `pipeline` in `world` (stencil reference 1).
@@ -211,6 +204,7 @@ impl Builder<'_> {
             stencil_reference: MASK,
             texture: Some(self.frame.mirrors[index].texture),
             reflection: None,
+            culled: None,
         }
     }
 

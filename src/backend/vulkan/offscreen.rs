@@ -20,6 +20,7 @@ use crate::backend::vulkan::vk::timing::GpuTimer;
 use crate::backend::vulkan::vk::{Context, DepthFormat};
 use crate::error::VkResultExt;
 use crate::frame::FrameState;
+use crate::plan::Cull;
 use crate::plan::{FramePlan, PipelineId, PipelineState};
 use crate::render_options::RenderOptions;
 use crate::scene::{Scene, Stage};
@@ -73,7 +74,7 @@ pub struct OffscreenRenderer {
     renderer: Renderer,
     /// Skip what the plan can skip (on by default; the culling tests turn it off for the
     /// reference frame).
-    cull: bool,
+    cull: Cull,
     depth_format: DepthFormat,
     settings: OffscreenSettings,
     ctx: Arc<Context>,
@@ -130,7 +131,7 @@ impl OffscreenRenderer {
             targets,
             output,
             renderer,
-            cull: true,
+            cull: settings.render.cull,
             depth_format,
             settings,
             ctx: ctx.clone(),
@@ -179,8 +180,13 @@ impl OffscreenRenderer {
         Ok(())
     }
 
-    /// Turns the plan's culling on or off for the frames that follow.
+    /// Turns the plan's culling on (on the CPU) or off for the frames that follow.
     pub fn set_culling(&mut self, cull: bool) {
+        self.set_cull(if cull { Cull::Cpu } else { Cull::Off });
+    }
+
+    /// Where the frames that follow cull their objects.
+    pub fn set_cull(&mut self, cull: Cull) {
         self.cull = cull;
     }
 
@@ -213,6 +219,12 @@ impl OffscreenRenderer {
         let mut capture = self.render_planned(&plan)?;
         capture.timing.plan_ms = plan_ms;
         Ok(capture)
+    }
+
+    /// The instances each draw of the last frame's GPU culling drew, by culling group (empty
+    /// where it culled on the CPU).
+    pub fn gpu_drawn(&self) -> Vec<u32> {
+        self.renderer.gpu_drawn(0)
     }
 
     /// The plan this renderer draws `frame` with (culling as set).

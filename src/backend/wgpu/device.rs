@@ -140,12 +140,10 @@ async fn open_on(
     surface: Option<wgpu::Surface<'static>>,
     messages: &Arc<Messages>,
 ) -> Result<OpenDevice> {
-    let timestamps_available = adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY);
-    let required_features = if timestamps_available {
-        wgpu::Features::TIMESTAMP_QUERY
-    } else {
-        wgpu::Features::empty()
-    };
+    // Timestamps where the adapter has them; an indirect draw's first instance for the GPU's
+    // culling (`--cull gpu`), whose draws start at their group's range.
+    let wanted = wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::INDIRECT_FIRST_INSTANCE;
+    let required_features = adapter.features() & wanted;
     let (device, queue) = adapter
         .request_device(&wgpu::DeviceDescriptor {
             label: Some("planar-reflector"),
@@ -184,7 +182,7 @@ async fn open_on(
         device,
         queue,
         adapter_info: adapter.get_info(),
-        timestamps_available,
+        timestamps_available: required_features.contains(wgpu::Features::TIMESTAMP_QUERY),
         anisotropy: adapter
             .get_downlevel_capabilities()
             .flags

@@ -1,34 +1,69 @@
-//! The per-frame data on the GPU: the plan's world blocks and the frame's instance array in
-//! one buffer, and the bind groups that name them with each mirror texture. As in the Vulkan
-//! renderer, a draw picks its world block by dynamic offset and its instances by instance range.
+//! The per-frame data on the GPU, as in the Vulkan renderer (`renderer::frame_slot`): one
+//! buffer the queue writes each frame (the plan's world blocks, the objects once each, the
+//! instance list, the GPU culling's tests and groups), the drawn instances the mesh draws read
+//! (copied from the list, or compacted by the culling pass) and the culling's indirect
+//! commands; and the bind groups that name them with each mirror texture. A draw picks its world
+//! block by dynamic offset and its instances by instance range.
 
 use std::num::NonZeroU64;
 
-use crate::gpu_data::{InstanceData, WorldUniforms};
-use crate::plan::{FramePlan, WorldBlock};
+use crate::gpu_data::{CullGroupData, CullTest, DrawCommand, InstanceData, WorldUniforms};
+use crate::plan::meshes::IndexRange;
+use crate::plan::{FramePlan, FrameSizes, MeshInfo, ViewTest, WorldBlock};
 use crate::Result;
 
-/// Instances the buffer holds before it first grows.
-const INITIAL_INSTANCES: usize = 64;
-/// World blocks the buffer holds before it first grows.
-const INITIAL_WORLDS: usize = 4;
+/// Where each array lies in the frame's buffer, each at the storage-offset alignment.
+#[derive(Clone, Copy, Debug, Default)]
+struct Layout {
+    objects: u64,
+    candidates: u64,
+    tests: u64,
+    groups: u64,
+    size: u64,
+}
+
+impl Layout {
+    fn new(sizes: &FrameSizes, uniform_stride: u64, alignment: u64) -> Layout {
+        let bytes = |n: usize, of: usize| (n.max(1) * of) as u64;
+        let objects = align(sizes.worlds as u64 * uniform_stride, alignment);
+        let candidates = align(
+            objects + bytes(sizes.objects, size_of::<InstanceData>()),
+            alignment,
+        );
+        let tests = align(candidates + bytes(sizes.instances, 4), alignment);
+        let groups = align(tests + bytes(sizes.tests, size_of::<CullTest>()), alignment);
+        Layout {
+            objects,
+            candidates,
+            tests,
+            groups,
+            size: groups + bytes(sizes.groups, size_of::<CullGroupData>()),
+        }
+    }
+}
+
+/// The frame's buffers, made together and replaced together when a plan needs more room.
+struct Buffers {
+    frame: wgpu::Buffer,
+    drawn: wgpu::Buffer,
+    commands: wgpu::Buffer,
+}
 
 pub(super) struct FrameData {
-    /// `worlds` world blocks `uniform_stride` apart, then the instances from
-    /// `instances_offset`.
-    buffer: wgpu::Buffer,
-    /// Instances the buffer holds.
-    capacity: usize,
-    worlds: usize,
+    buffers: Buffers,
+    sizes: FrameSizes,
+    layout: Layout,
     /// Per mirror texture: the bind group that names no reflection target (the ground texture
     /// in its place: a texture may not be bound and drawn into in one pass), then one per
     /// reflection target.
     groups: Vec<Vec<wgpu::BindGroup>>,
+    /// The culling pass's.
+    cull_group: wgpu::BindGroup,
     uniform_stride: u64,
-    instances_offset: u64,
     /// The bytes of the next write, kept so that a frame allocates nothing.
     staging: Vec<u8>,
-    layout: wgpu::BindGroupLayout,
+    layout_of_groups: wgpu::BindGroupLayout,
+    cull_layout: wgpu::BindGroupLayout,
     /// The mirrors' distinct textures; the first is the ground's.
     textures: Vec<wgpu::TextureView>,
     sampler: wgpu::Sampler,
@@ -54,10 +89,22 @@ pub(super) fn webgpu_clip(world: &WorldUniforms) -> WorldUniforms {
     flipped
 }
 
+fn binding<'a>(buffer: &'a wgpu::Buffer, offset: u64, end: u64) -> wgpu::BindingResource<'a> {
+    wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+        buffer,
+        offset,
+        size: NonZeroU64::new(end - offset),
+    })
+}
+
+fn entry(binding: u32, resource: wgpu::BindingResource<'_>) -> wgpu::BindGroupEntry<'_> {
+    wgpu::BindGroupEntry { binding, resource }
+}
+
 impl FrameData {
     pub(super) fn new(
         device: &wgpu::Device,
-        layout: wgpu::BindGroupLayout,
+        (layout, cull_layout): (wgpu::BindGroupLayout, wgpu::BindGroupLayout),
         textures: Vec<wgpu::TextureView>,
         sampler: wgpu::Sampler,
         reflection_sampler: wgpu::Sampler,
@@ -67,158 +114,202 @@ impl FrameData {
             std::mem::size_of::<WorldUniforms>() as u64,
             limits.min_uniform_buffer_offset_alignment as u64,
         );
-        let mut data = FrameData {
-            buffer: device.create_buffer(&wgpu::BufferDescriptor {
-                label: None,
-                size: 16,
-                usage: wgpu::BufferUsages::UNIFORM,
-                mapped_at_creation: false,
-            }),
-            capacity: 0,
-            worlds: 0,
-            groups: Vec::new(),
+        let sizes = FrameSizes::INITIAL;
+        let layout_of = Layout::new(
+            &sizes,
             uniform_stride,
-            instances_offset: 0,
+            limits.min_storage_buffer_offset_alignment as u64,
+        );
+        let buffers = Self::create_buffers(device, &sizes, &layout_of);
+        let cull_group = Self::create_cull_group(device, &cull_layout, &buffers, &layout_of);
+        let mut data = FrameData {
+            buffers,
+            sizes,
+            layout: layout_of,
+            groups: Vec::new(),
+            cull_group,
+            uniform_stride,
             staging: Vec::new(),
-            layout,
+            layout_of_groups: layout,
+            cull_layout,
             textures,
             sampler,
             reflections: (Vec::new(), reflection_sampler),
         };
-        data.grow(device, INITIAL_WORLDS, INITIAL_INSTANCES);
+        data.groups = data.create_groups(device);
         data
     }
 
-    /// A buffer for `worlds` world blocks and `capacity` instances, and the groups naming it.
-    fn grow(&mut self, device: &wgpu::Device, worlds: usize, capacity: usize) {
-        let instances_offset = align(
-            worlds as u64 * self.uniform_stride,
-            device.limits().min_storage_buffer_offset_alignment as u64,
-        );
-        let (buffer, groups) = Self::create(
-            device,
-            &self.layout,
-            (&self.textures, &self.sampler),
-            (&self.reflections.0, &self.reflections.1),
-            instances_offset,
-            capacity,
-        );
-        self.buffer = buffer;
-        self.groups = groups;
-        self.capacity = capacity;
-        self.worlds = worlds;
-        self.instances_offset = instances_offset;
+    /// Buffers of `sizes`, and the groups naming them.
+    fn grow(&mut self, device: &wgpu::Device, sizes: FrameSizes) {
+        let alignment = device.limits().min_storage_buffer_offset_alignment as u64;
+        self.layout = Layout::new(&sizes, self.uniform_stride, alignment);
+        self.sizes = sizes;
+        self.buffers = Self::create_buffers(device, &sizes, &self.layout);
+        self.cull_group =
+            Self::create_cull_group(device, &self.cull_layout, &self.buffers, &self.layout);
+        self.groups = self.create_groups(device);
     }
 
-    fn create(
+    fn create_buffers(device: &wgpu::Device, sizes: &FrameSizes, layout: &Layout) -> Buffers {
+        let buffer = |label: &str, size: u64, usage: wgpu::BufferUsages| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size,
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        use wgpu::BufferUsages as U;
+        Buffers {
+            frame: buffer(
+                "frame worlds, objects and instances",
+                layout.size,
+                U::UNIFORM | U::STORAGE | U::COPY_DST | U::COPY_SRC,
+            ),
+            drawn: buffer(
+                "frame drawn instances",
+                (sizes.instances.max(1) * 4) as u64,
+                U::STORAGE | U::COPY_DST,
+            ),
+            commands: buffer(
+                "frame indirect draws",
+                (sizes.groups.max(1) * size_of::<DrawCommand>()) as u64,
+                U::STORAGE | U::INDIRECT,
+            ),
+        }
+    }
+
+    fn create_cull_group(
         device: &wgpu::Device,
         layout: &wgpu::BindGroupLayout,
-        (textures, sampler): (&[wgpu::TextureView], &wgpu::Sampler),
-        reflection: (&[wgpu::TextureView], &wgpu::Sampler),
-        instances_offset: u64,
-        capacity: usize,
-    ) -> (wgpu::Buffer, Vec<Vec<wgpu::BindGroup>>) {
-        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("frame worlds and instances"),
-            size: instances_offset + (capacity * std::mem::size_of::<InstanceData>()) as u64,
-            usage: wgpu::BufferUsages::UNIFORM
-                | wgpu::BufferUsages::STORAGE
-                | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
+        buffers: &Buffers,
+        at: &Layout,
+    ) -> wgpu::BindGroup {
+        let frame = &buffers.frame;
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("culling"),
+            layout,
+            entries: &[
+                entry(0, binding(frame, at.objects, at.candidates)),
+                entry(1, binding(frame, at.candidates, at.tests)),
+                entry(2, binding(frame, at.tests, at.groups)),
+                entry(3, binding(frame, at.groups, at.size)),
+                entry(4, buffers.drawn.as_entire_binding()),
+                entry(5, buffers.commands.as_entire_binding()),
+            ],
+        })
+    }
+
+    fn create_groups(&self, device: &wgpu::Device) -> Vec<Vec<wgpu::BindGroup>> {
+        let (frame, at) = (&self.buffers.frame, &self.layout);
+        let world_size = std::mem::size_of::<WorldUniforms>() as u64;
         let group = |texture: &wgpu::TextureView, reflection_view: &wgpu::TextureView| {
             device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("frame"),
-                layout,
+                layout: &self.layout_of_groups,
                 entries: &[
-                    wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                            buffer: &buffer,
-                            offset: 0,
-                            size: NonZeroU64::new(std::mem::size_of::<WorldUniforms>() as u64),
-                        }),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 1,
-                        resource: wgpu::BindingResource::TextureView(texture),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 2,
-                        // The rest of the buffer: the shader's array is as long as the capacity.
-                        resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                            buffer: &buffer,
-                            offset: instances_offset,
-                            size: None,
-                        }),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 3,
-                        resource: wgpu::BindingResource::Sampler(sampler),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 4,
-                        resource: wgpu::BindingResource::TextureView(reflection_view),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 5,
-                        resource: wgpu::BindingResource::Sampler(reflection.1),
-                    },
+                    entry(0, binding(frame, 0, world_size)),
+                    entry(1, wgpu::BindingResource::TextureView(texture)),
+                    entry(2, binding(frame, at.objects, at.candidates)),
+                    entry(3, wgpu::BindingResource::Sampler(&self.sampler)),
+                    entry(4, wgpu::BindingResource::TextureView(reflection_view)),
+                    entry(5, wgpu::BindingResource::Sampler(&self.reflections.1)),
+                    entry(6, self.buffers.drawn.as_entire_binding()),
                 ],
             })
         };
-        let groups = textures
+        self.textures
             .iter()
             .map(|texture| {
-                let targets = reflection.0.iter().map(|view| group(texture, view));
+                let targets = self.reflections.0.iter().map(|view| group(texture, view));
                 std::iter::once(group(texture, texture))
                     .chain(targets)
                     .collect()
             })
-            .collect();
-        (buffer, groups)
+            .collect()
     }
 
-    /// Writes the plan's world blocks (y flipped for WebGPU) and the frame's instances, growing
-    /// the buffer first if the frame has more instances than it holds. The queue orders the write
-    /// before the next submission and after the previous one, so one buffer serves every frame.
+    /// Writes the plan's world blocks (y flipped for WebGPU), objects, instance list and
+    /// culling, growing the buffers first if the frame needs more room than they hold. The
+    /// queue orders the write before the next submission and after the previous one, so one
+    /// buffer serves every frame.
     pub(super) fn write(
         &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         plan: &FramePlan,
+        (ranges, meshes): (&[IndexRange], &[MeshInfo]),
     ) -> Result<()> {
-        let needed = plan.instance_count();
         let max_instances =
             FramePlan::instances_within(device.limits().max_storage_buffer_binding_size);
-        if let Some((worlds, capacity)) =
-            plan.grown_sizes((self.worlds, self.capacity), max_instances)?
-        {
-            self.grow(device, worlds, capacity);
+        plan.check_instances(max_instances)?;
+        if let Some(sizes) = self.sizes.grown(&FrameSizes::of(plan)) {
+            self.grow(device, sizes);
         }
         let stride = self.uniform_stride as usize;
-        let offset = self.instances_offset as usize;
-        let instance_size = std::mem::size_of::<InstanceData>();
-        self.staging.clear();
-        self.staging.resize(offset + needed * instance_size, 0);
+        let at = self.layout;
+        let staging = &mut self.staging;
+        staging.clear();
+        staging.resize(plan.worlds.len() * stride, 0);
         for (i, world) in plan.worlds.iter().enumerate() {
             let world = webgpu_clip(world);
-            self.staging[i * stride..i * stride + std::mem::size_of::<WorldUniforms>()]
+            staging[i * stride..i * stride + std::mem::size_of::<WorldUniforms>()]
                 .copy_from_slice(bytemuck::bytes_of(&world));
         }
-        // Byte-wise: a Vec<u8> promises no alignment for a cast.
-        for (i, instance) in plan.instances().enumerate() {
-            let at = offset + i * instance_size;
-            self.staging[at..at + instance_size].copy_from_slice(bytemuck::bytes_of(instance));
-        }
-        queue.write_buffer(&self.buffer, 0, &self.staging);
+        queue.write_buffer(&self.buffers.frame, 0, staging);
+        // Each array where the layout places it; the queue copies the bytes at once.
+        let frame = &self.buffers.frame;
+        let mut put = |offset: u64, bytes: &mut dyn Iterator<Item = &[u8]>| {
+            staging.clear();
+            bytes.for_each(|b| staging.extend_from_slice(b));
+            if !staging.is_empty() {
+                queue.write_buffer(frame, offset, staging);
+            }
+        };
+        put(
+            at.objects,
+            &mut plan.objects_with_quads().map(bytemuck::bytes_of),
+        );
+        let listed: Vec<u32> = plan.drawn_instances().collect();
+        put(
+            at.candidates,
+            &mut std::iter::once(bytemuck::cast_slice(&listed)),
+        );
+        let tests: Vec<CullTest> = plan.culling.tests.iter().map(ViewTest::gpu).collect();
+        put(at.tests, &mut std::iter::once(bytemuck::cast_slice(&tests)));
+        let groups: Vec<CullGroupData> = plan.cull_groups(ranges, meshes).collect();
+        put(
+            at.groups,
+            &mut std::iter::once(bytemuck::cast_slice(&groups)),
+        );
         Ok(())
+    }
+
+    /// Records what makes the drawn instances ready for the frame's draws where the CPU listed
+    /// them (culled or not): a copy of the list. The GPU's culling writes them itself.
+    pub(super) fn copy_listed(&self, encoder: &mut wgpu::CommandEncoder, plan: &FramePlan) {
+        let bytes = (plan.instance_count() * 4) as u64;
+        if plan.culling.groups.is_empty() && bytes > 0 {
+            let (frame, drawn) = (&self.buffers.frame, &self.buffers.drawn);
+            encoder.copy_buffer_to_buffer(frame, self.layout.candidates, drawn, 0, bytes);
+        }
+    }
+
+    /// The culling pass's bind group.
+    pub(super) fn cull_group(&self) -> &wgpu::BindGroup {
+        &self.cull_group
+    }
+
+    /// The culling's indirect commands, by group.
+    pub(super) fn commands(&self) -> &wgpu::Buffer {
+        &self.buffers.commands
     }
 
     /// Names `views` as the reflection targets' textures, by slot, in the bind groups.
     pub(super) fn set_reflections(&mut self, device: &wgpu::Device, views: Vec<wgpu::TextureView>) {
         self.reflections.0 = views;
-        self.grow(device, self.worlds, self.capacity);
+        self.groups = self.create_groups(device);
     }
 
     /// The bind group of mirror texture `texture` sampling reflection target `reflection`

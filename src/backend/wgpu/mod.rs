@@ -14,6 +14,7 @@
 
 #[cfg(target_arch = "wasm32")]
 mod browser;
+mod culling;
 mod device;
 mod frame_data;
 #[cfg(not(target_arch = "wasm32"))]
@@ -44,7 +45,7 @@ use std::sync::{Arc, Mutex};
 use crate::assets::SceneAssets;
 use crate::capture::Capture;
 use crate::frame::FrameState;
-use crate::plan::{self, FramePlan, MeshInfo, PipelineId, PipelineState, PlanOptions};
+use crate::plan::{self, Cull, FramePlan, MeshInfo, PipelineId, PipelineState, PlanOptions};
 use crate::scene::ClipMethod;
 use crate::{Error, Result};
 
@@ -107,9 +108,11 @@ pub struct WgpuRenderer {
     sample_counts: Vec<u32>,
     /// The adapter filters anisotropically.
     anisotropy: bool,
-    /// Build plans with culling (the default); off, every object is drawn in every pass.
-    cull: bool,
+    /// Where plans cull the objects (the settings' choice; the tests switch it).
+    cull: Cull,
     pipelines: Pipelines,
+    /// The GPU's culling pass (`--cull gpu`).
+    culling: culling::CullPass,
     frame_data: FrameData,
     /// The scene's meshes and the mirrors' quad.
     geometry: upload::Geometry,
@@ -134,6 +137,7 @@ pub struct WgpuRenderer {
 /// What depends on the settings, made anew by [`WgpuRenderer::reconfigure`].
 struct Configured {
     pipelines: Pipelines,
+    culling: culling::CullPass,
     texture_filter: TextureFilter,
     frame_data: FrameData,
     targets: Targets,
@@ -153,6 +157,16 @@ fn configure(
     overrides: &[(PipelineId, PipelineState)],
 ) -> Result<Configured> {
     settings.render.check()?;
+    let first_instance = device
+        .features()
+        .contains(wgpu::Features::INDIRECT_FIRST_INSTANCE);
+    if settings.render.cull == Cull::Gpu && !first_instance {
+        return Err(Error::Unsupported(
+            "--cull gpu: this adapter has no indirect-first-instance, which the GPU's culling \
+             draws with (use --cull cpu)"
+                .into(),
+        ));
+    }
     let shader = device.create_shader_module(wgpu::include_wgsl!("../../../shaders/scene.wgsl"));
     let bind_group_layout = pipelines::bind_group_layout(device);
     let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -167,9 +181,10 @@ fn configure(
     let ground_textures = upload::ground_textures(device, queue, assets, texture_filter);
     let sampler = upload::ground_sampler(device, texture_filter);
     let targets = Targets::new(device, settings, output);
+    let culling = culling::CullPass::new(device);
     let frame_data = FrameData::new(
         device,
-        bind_group_layout,
+        (bind_group_layout, culling.layout.clone()),
         ground_textures
             .iter()
             .map(|t| t.create_view(&Default::default()))
@@ -179,6 +194,7 @@ fn configure(
     );
     Ok(Configured {
         pipelines,
+        culling,
         texture_filter,
         frame_data,
         targets,
@@ -280,8 +296,9 @@ impl WgpuRenderer {
             output,
             sample_counts: opened.sample_counts,
             anisotropy,
-            cull: true,
+            cull: settings.render.cull,
             pipelines: configured.pipelines,
+            culling: configured.culling,
             frame_data: configured.frame_data,
             geometry,
             targets: configured.targets,
@@ -310,6 +327,8 @@ impl WgpuRenderer {
             &self.overrides,
         )?;
         self.pipelines = configured.pipelines;
+        self.culling = configured.culling;
+        self.cull = settings.render.cull;
         self.frame_data = configured.frame_data;
         self.targets = configured.targets;
         self.reflection_targets.clear();
@@ -425,8 +444,13 @@ impl WgpuRenderer {
             .map(|report| report.total_allocated_bytes)
     }
 
-    /// Turns the plan's culling on or off for the frames that follow.
+    /// Turns the plan's culling on (on the CPU) or off for the frames that follow.
     pub fn set_culling(&mut self, cull: bool) {
+        self.cull = if cull { Cull::Cpu } else { Cull::Off };
+    }
+
+    /// Where the frames that follow cull their objects.
+    pub fn set_cull(&mut self, cull: Cull) {
         self.cull = cull;
     }
 
@@ -456,7 +480,8 @@ impl WgpuRenderer {
             width: self.settings.width,
             height: self.settings.height,
             clip_distance: false,
-            cull: self.cull,
+            cull: self.cull != Cull::Off,
+            gpu_cull: self.cull == Cull::Gpu,
             method: self.settings.render.method,
             reflection_scale: self.settings.render.reflection_scale,
             stencil_readback: self.settings.stencil_readback,
@@ -483,7 +508,9 @@ impl WgpuRenderer {
         let _scope = self.validation.enter();
         self.check_lost()?;
         self.ensure_reflection_targets(&plan.reflection_targets)?;
-        self.frame_data.write(&self.device, &self.queue, plan)?;
+        let meshes = (&self.geometry.meshes[..], &self.geometry.mesh_info[..]);
+        self.frame_data
+            .write(&self.device, &self.queue, plan, meshes)?;
         let view = self.targets.output_view(output)?;
         self.record_passes(encoder, plan, view, slot)?;
         if let Some(t) = self.timestamps.get_mut(slot) {

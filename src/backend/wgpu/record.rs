@@ -4,6 +4,7 @@
 //! `FrameRecorder`), and the plan's timestamps where passes begin and end.
 
 use crate::culling::PixelRect;
+use crate::gpu_data::DrawCommand;
 use crate::plan::bound::Bound;
 use crate::plan::meshes::index_range;
 use crate::plan::{
@@ -46,15 +47,20 @@ impl WgpuRenderer {
         output: &wgpu::TextureView,
         slot: usize,
     ) -> Result<()> {
+        let at = |moment: Moment| {
+            plan.timestamps
+                .iter()
+                .find(|s| s.at == moment)
+                .map(|s| s.index)
+        };
+        // The frame starts with the GPU's culling where it culls there, timed with the frame.
+        let queries = self.timestamps.get(slot).map(|t| &t.queries);
+        let culls = !plan.culling.groups.is_empty();
+        let start = queries.zip(at(Moment::FrameStart)).filter(|_| culls);
+        self.record_instances(encoder, plan, start);
         for (index, pass) in plan.passes.iter().enumerate() {
-            let at = |moment: Moment| {
-                plan.timestamps
-                    .iter()
-                    .find(|s| s.at == moment)
-                    .map(|s| s.index)
-            };
-            let begins =
-                at(Moment::BeforePass(index)).or(at(Moment::FrameStart).filter(|_| index == 0));
+            let frame_start = at(Moment::FrameStart).filter(|_| index == 0 && !culls);
+            let begins = at(Moment::BeforePass(index)).or(frame_start);
             let ends = at(Moment::AfterPass(index));
             let timestamps = match self.timestamps.get(slot) {
                 Some(t) if begins.is_some() || ends.is_some() => {
@@ -239,6 +245,12 @@ impl WgpuRenderer {
                     wgpu::IndexFormat::Uint32,
                 );
             }
+        }
+        if let Some(group) = draw.culled {
+            // The culling pass wrote the group's survivors and its command.
+            let offset = group as u64 * std::mem::size_of::<DrawCommand>() as u64;
+            rpass.draw_indexed_indirect(self.frame_data.commands(), offset);
+            return Ok(());
         }
         let range = index_range(draw.geometry, &self.geometry.meshes);
         rpass.draw_indexed(

@@ -7,6 +7,7 @@ use super::*;
 use crate::scene::{ClipChoice, Scene};
 use crate::teapot;
 
+mod gpu_culling;
 mod mirror_backs;
 mod passes;
 mod stages_for_mirrors;

@@ -456,12 +456,14 @@ impl WindowBackend for WindowGpu {
             texture_filter: Some(choices.texture_filter),
             method: choices.method,
             reflection_scale: choices.reflection_scale,
+            cull: options.spec.render.cull,
         };
         WindowGpu::rebuild_renderer(self, options, choices.msaa, render)
     }
 
     fn plan(&self, frame: &FrameState) -> Result<FramePlan> {
-        self.renderer.plan(frame, self.extent(), true)
+        self.renderer
+            .plan(frame, self.extent(), self.renderer.cull())
     }
 
     fn cleared_plan(&self, frame: &FrameState) -> FramePlan {

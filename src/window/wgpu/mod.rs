@@ -215,6 +215,7 @@ impl WindowBackend for WgpuWindow {
             texture_filter: Some(choices.texture_filter),
             method: choices.method,
             reflection_scale: choices.reflection_scale,
+            cull: options.spec.render.cull,
         };
         let settings = settings(self.extent(), choices.msaa, render);
         self.renderer.reconfigure(settings, &options.spec.assets)?;

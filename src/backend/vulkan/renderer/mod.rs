@@ -12,10 +12,10 @@
 use std::sync::Arc;
 
 use ash::vk;
-use gpu_allocator::MemoryLocation;
 
 use crate::assets::SceneAssets;
 
+use crate::backend::vulkan::cull_pipeline::CullPipeline;
 use crate::backend::vulkan::framebuffers::Framebuffers;
 use crate::backend::vulkan::ground_texture::upload_texture;
 use crate::backend::vulkan::pyramid::PyramidPipeline;
@@ -30,53 +30,35 @@ use crate::backend::vulkan::vk::samplers::{ground_sampler, reflection_sampler};
 use crate::backend::vulkan::vk::timing::{TimestampMarks, MARKS};
 use crate::backend::vulkan::vk::upload::upload_buffer;
 use crate::backend::vulkan::vk::Context;
-use crate::error::VkResultExt;
 use crate::frame::FrameState;
-use crate::gpu_data::{InstanceData, WorldUniforms, GROUND_INDICES, GROUND_QUAD};
+use crate::gpu_data::{WorldUniforms, GROUND_INDICES, GROUND_QUAD};
 use crate::plan::meshes::{IndexRange, PackedMeshes};
-use crate::plan::{self, FramePlan, MeshInfo, PassKind, PlanOptions};
+use crate::plan::{self, Cull, FramePlan, MeshInfo, PassKind, PlanOptions};
 use crate::plan::{PipelineId, PipelineState, ReflectionMethod};
 use crate::render_options::RenderOptions;
 use crate::scene::ClipMethod;
 use crate::texture_filter::TextureFilter;
 use crate::Result;
 
+mod frame_slot;
 mod record;
 mod reflection_targets;
+use frame_slot::FrameSlot;
 use record::FrameRecorder;
-use reflection_targets::SETS_PER_TEXTURE;
-
-/// A frame-in-flight slot's uniforms and instances, and the descriptor sets that name them: per
-/// mirror texture (binding 1), one per reflection target it may sample (binding 3,
-/// `reflection_targets`).
-struct FrameData {
-    /// `worlds` world blocks at `uniform_stride` apart, then the instances from
-    /// `instances_offset`.
-    buffer: Buffer,
-    /// Instances the buffer holds.
-    capacity: usize,
-    /// World blocks the buffer holds.
-    worlds: usize,
-    instances_offset: u64,
-    sets: Vec<vk::DescriptorSet>,
-}
-
-/// Instances a slot holds before it first grows.
-const INITIAL_INSTANCES: usize = 64;
-/// World blocks a slot holds before it first grows: the single mirror's frame has three.
-const INITIAL_WORLDS: usize = 4;
 
 pub struct Renderer {
     // Fields in reverse creation order; `Drop` destroys them top to bottom.
     /// The texture method's targets by slot (`reflection_targets`), made as plans ask.
     reflection_targets: Vec<ReflectionTarget>,
-    slots: Vec<FrameData>,
+    slots: Vec<FrameSlot>,
     uniform_stride: u64,
     descriptor_pool: vk::DescriptorPool,
     /// Linear, clamped: the texture method's reflection texture, sampled at screen positions.
     reflection_sampler: vk::Sampler,
     /// The texture method's pyramid pipeline.
     pyramid: PyramidPipeline,
+    /// The GPU's culling pass (`--cull gpu`); the slots' culling sets have its layout.
+    cull: CullPipeline,
     sampler: vk::Sampler,
     /// The mirrors' distinct textures (`Scene::mirror_textures`); the first is the ground's.
     textures: Vec<Image>,
@@ -143,6 +125,7 @@ impl Renderer {
             options,
             reflection_sampler: vk::Sampler::null(),
             pyramid: PyramidPipeline::null(),
+            cull: CullPipeline::null(),
             ctx: ctx.clone(),
         };
         renderer.upload_meshes(assets)?;
@@ -175,6 +158,7 @@ impl Renderer {
         renderer.reflection_sampler = reflection_sampler(&ctx)?;
         // Any mirror may be drawn by the texture method (its scene's choice or the frame's).
         renderer.pyramid = PyramidPipeline::new(&ctx, target.color_format)?;
+        renderer.cull = CullPipeline::new(&ctx)?;
         renderer.create_slots(frames_in_flight.max(1))?;
         Ok(renderer)
     }
@@ -204,123 +188,6 @@ impl Renderer {
         Ok(())
     }
 
-    fn create_slots(&mut self, count: usize) -> Result<()> {
-        let ctx = &self.ctx;
-        let textures = self.textures.len();
-        let n = (count * textures * SETS_PER_TEXTURE) as u32;
-        let sizes = [
-            vk::DescriptorPoolSize {
-                ty: vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
-                descriptor_count: n,
-            },
-            // The ground texture and the reflection texture.
-            vk::DescriptorPoolSize {
-                ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-                descriptor_count: 2 * n,
-            },
-            vk::DescriptorPoolSize {
-                ty: vk::DescriptorType::STORAGE_BUFFER,
-                descriptor_count: n,
-            },
-        ];
-        let pool_info = vk::DescriptorPoolCreateInfo::default()
-            .max_sets(n)
-            .pool_sizes(&sizes);
-        // SAFETY: valid create info; the pool is destroyed in `Drop`.
-        self.descriptor_pool = unsafe {
-            ctx.device
-                .create_descriptor_pool(&pool_info, None)
-                .named("vkCreateDescriptorPool")?
-        };
-        let layouts = vec![self.layout.set_layout; textures * SETS_PER_TEXTURE];
-        for _ in 0..count {
-            let alloc = vk::DescriptorSetAllocateInfo::default()
-                .descriptor_pool(self.descriptor_pool)
-                .set_layouts(&layouts);
-            // SAFETY: the pool has room for these sets of this layout per slot.
-            let sets = unsafe {
-                self.ctx
-                    .device
-                    .allocate_descriptor_sets(&alloc)
-                    .named("vkAllocateDescriptorSets")?
-            };
-            self.slots.push(FrameData {
-                buffer: Buffer::null(),
-                capacity: 0,
-                worlds: 0,
-                instances_offset: 0,
-                sets,
-            });
-            let slot = self.slots.len() - 1;
-            self.grow_slot(slot, INITIAL_WORLDS, INITIAL_INSTANCES)?;
-        }
-        Ok(())
-    }
-
-    /// Replaces slot `index`'s buffer by one for `worlds` world blocks and `capacity` instances
-    /// and points its sets at it. The caller guarantees that no pending frame uses the slot.
-    fn grow_slot(&mut self, index: usize, worlds: usize, capacity: usize) -> Result<()> {
-        let alignment = self
-            .ctx
-            .properties
-            .limits
-            .min_storage_buffer_offset_alignment;
-        let instances_offset = align(worlds as u64 * self.uniform_stride, alignment);
-        let size = instances_offset + capacity as u64 * std::mem::size_of::<InstanceData>() as u64;
-        let buffer = Buffer::new(
-            &self.ctx,
-            "frame uniforms and instances",
-            size,
-            vk::BufferUsageFlags::UNIFORM_BUFFER | vk::BufferUsageFlags::STORAGE_BUFFER,
-            MemoryLocation::CpuToGpu,
-        )?;
-        let slot = &mut self.slots[index];
-        let mut old = std::mem::replace(&mut slot.buffer, buffer);
-        old.destroy(&self.ctx);
-        slot.capacity = capacity;
-        slot.worlds = worlds;
-        slot.instances_offset = instances_offset;
-        let world_info = [vk::DescriptorBufferInfo {
-            buffer: slot.buffer.raw,
-            offset: 0,
-            range: std::mem::size_of::<WorldUniforms>() as u64,
-        }];
-        let instance_info = [vk::DescriptorBufferInfo {
-            buffer: slot.buffer.raw,
-            offset: instances_offset,
-            range: vk::WHOLE_SIZE,
-        }];
-        for (k, set) in slot.sets.iter().enumerate() {
-            let texture = &self.textures[k / SETS_PER_TEXTURE];
-            let image_info = [vk::DescriptorImageInfo {
-                sampler: self.sampler,
-                image_view: texture.view,
-                image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-            }];
-            let writes = [
-                vk::WriteDescriptorSet::default()
-                    .dst_set(*set)
-                    .dst_binding(0)
-                    .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC)
-                    .buffer_info(&world_info),
-                vk::WriteDescriptorSet::default()
-                    .dst_set(*set)
-                    .dst_binding(1)
-                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-                    .image_info(&image_info),
-                vk::WriteDescriptorSet::default()
-                    .dst_set(*set)
-                    .dst_binding(2)
-                    .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
-                    .buffer_info(&instance_info),
-            ];
-            // SAFETY: no pending command buffer uses this set (the caller's guarantee).
-            unsafe { self.ctx.device.update_descriptor_sets(&writes, &[]) };
-        }
-        self.write_reflection_bindings(index);
-        Ok(())
-    }
-
     /// How the ground's texture is filtered (the requested filter, resolved for the device).
     pub fn texture_filter(&self) -> TextureFilter {
         self.texture_filter
@@ -329,6 +196,11 @@ impl Renderer {
     /// How stage 4 composes the reflection, and the texture method's scale.
     pub fn method(&self) -> (ReflectionMethod, f32) {
         (self.options.method, self.options.reflection_scale)
+    }
+
+    /// Where the renderer's options cull the objects (`--cull`).
+    pub fn cull(&self) -> Cull {
+        self.options.cull
     }
 
     pub fn target_format(&self) -> &TargetFormat {
@@ -370,7 +242,7 @@ impl Renderer {
         &self,
         frame: &FrameState,
         (width, height): (u32, u32),
-        cull: bool,
+        cull: Cull,
     ) -> Result<FramePlan> {
         plan::checked(
             frame,
@@ -379,12 +251,13 @@ impl Renderer {
         )
     }
 
-    fn plan_options(&self, (width, height): (u32, u32), cull: bool) -> PlanOptions {
+    fn plan_options(&self, (width, height): (u32, u32), cull: Cull) -> PlanOptions {
         PlanOptions {
             width,
             height,
             clip_distance: self.ctx.shader_clip_distance,
-            cull,
+            cull: cull != Cull::Off,
+            gpu_cull: cull == Cull::Gpu,
             method: self.options.method,
             reflection_scale: self.options.reflection_scale,
             stencil_readback: self.target.stencil_readback,
@@ -398,7 +271,7 @@ impl Renderer {
     /// A plan of `frame`'s target that draws nothing but its clear colour: what the window
     /// shows of a frame the plan refuses.
     pub fn cleared_plan(&self, frame: &FrameState, size: (u32, u32)) -> FramePlan {
-        plan::cleared(frame, &self.plan_options(size, true))
+        plan::cleared(frame, &self.plan_options(size, Cull::Cpu))
     }
 
     /// The most instances one frame's storage buffer holds on this device.
@@ -419,10 +292,7 @@ impl Renderer {
         marks: Option<TimestampMarks>,
     ) -> Result<()> {
         assert!(slot < self.slots.len(), "frame slot out of range");
-        let held = (self.slots[slot].worlds, self.slots[slot].capacity);
-        if let Some((worlds, capacity)) = plan.grown_sizes(held, self.max_instances())? {
-            self.grow_slot(slot, worlds, capacity)?;
-        }
+        self.fit_slot(slot, plan)?;
         self.ensure_reflection_targets(&plan.reflection_targets)?;
         self.write_slot(slot, plan);
         let recorder = FrameRecorder {
@@ -430,6 +300,8 @@ impl Renderer {
             cmd,
             framebuffers,
             sets: &self.slots[slot].sets,
+            slot,
+            indirect: self.slots[slot].indirect(),
             marks,
         };
         if let Some(m) = marks {
@@ -444,21 +316,11 @@ impl Renderer {
         Ok(())
     }
 
-    /// The world blocks and the instances of the frame, into the slot's mapped buffer.
-    fn write_slot(&mut self, slot: usize, plan: &FramePlan) {
-        let stride = self.uniform_stride as usize;
-        let offset = self.slots[slot].instances_offset as usize;
-        let mapped = self.slots[slot].buffer.mapped_mut();
-        for (i, world) in plan.worlds.iter().enumerate() {
-            mapped[i * stride..i * stride + std::mem::size_of::<WorldUniforms>()]
-                .copy_from_slice(bytemuck::bytes_of(world));
-        }
-        let size = std::mem::size_of::<InstanceData>();
-        let instances: &mut [InstanceData] =
-            bytemuck::cast_slice_mut(&mut mapped[offset..offset + plan.instance_count() * size]);
-        for (dst, src) in instances.iter_mut().zip(plan.instances()) {
-            *dst = *src;
-        }
+    /// The instances each GPU-culled draw of slot `slot`'s last frame drew, by culling group
+    /// ([`FramePlan::culling`]); empty where that frame culled on the CPU. The caller
+    /// guarantees the frame has finished (a window reads a slot when it comes round again).
+    pub fn gpu_drawn(&self, slot: usize) -> Vec<u32> {
+        self.slots[slot].gpu_drawn()
     }
 
     /// The clip method stage 4 uses for `frame` on this device (`None`: nothing reflected).
@@ -478,7 +340,7 @@ impl Drop for Renderer {
         // sets the pyramid's layout.
         self.reflection_targets.clear();
         for slot in &mut self.slots {
-            slot.buffer.destroy(&ctx);
+            slot.destroy(&ctx);
         }
         // SAFETY: as above; the sets go with their pool.
         unsafe {
@@ -488,6 +350,7 @@ impl Drop for Renderer {
             ctx.device.destroy_sampler(self.reflection_sampler, None);
         }
         self.pyramid.destroy(&ctx);
+        self.cull.destroy(&ctx);
         destroy_pipelines(&ctx, &self.pipelines);
         self.render_passes.destroy(&ctx);
         self.layout.destroy(&ctx);

@@ -11,6 +11,7 @@ use crate::backend::vulkan::framebuffers::Framebuffers;
 use crate::backend::vulkan::vk::passes::whole_viewport;
 use crate::backend::vulkan::vk::timing::TimestampMarks;
 use crate::culling::PixelRect;
+use crate::gpu_data::DrawCommand;
 use crate::plan::bound::Bound;
 use crate::plan::meshes::index_range;
 use crate::plan::{self, FramePlan, Geometry, Moment, PassKind, PassPlan, Timestamp};
@@ -22,6 +23,10 @@ pub(super) struct FrameRecorder<'a> {
     pub(super) framebuffers: &'a Framebuffers,
     /// Per mirror texture and reflection target (`set_index`).
     pub(super) sets: &'a [vk::DescriptorSet],
+    /// The frame slot the frame's data is in.
+    pub(super) slot: usize,
+    /// The slot's buffer of the GPU culling's indirect commands, and their offset in it.
+    pub(super) indirect: (vk::Buffer, u64),
     pub(super) marks: Option<TimestampMarks>,
 }
 
@@ -52,6 +57,8 @@ impl FrameRecorder<'_> {
     pub(super) fn record(&self, plan: &FramePlan) {
         let marks = &plan.timestamps;
         self.mark(marks, Moment::FrameStart);
+        // The drawn instances: the GPU's culling pass, timed with the frame, or the CPU's list.
+        self.renderer.record_instances(self.cmd, self.slot, plan);
         for (index, pass) in plan.passes.iter().enumerate() {
             self.mark(marks, Moment::BeforePass(index));
             let r = self.renderer;
@@ -183,6 +190,14 @@ impl FrameRecorder<'_> {
                 };
                 device.cmd_bind_vertex_buffers(self.cmd, 0, &[vertices.raw], &[0]);
                 device.cmd_bind_index_buffer(self.cmd, indices.raw, 0, index_type);
+            }
+            if let Some(group) = draw.culled {
+                // The culling pass wrote the group's survivors and its command.
+                let (buffer, commands) = self.indirect;
+                let size = std::mem::size_of::<DrawCommand>() as u64;
+                let offset = commands + group as u64 * size;
+                device.cmd_draw_indexed_indirect(self.cmd, buffer, offset, 1, size as u32);
+                return;
             }
             let range = index_range(draw.geometry, &r.meshes);
             device.cmd_draw_indexed(

@@ -21,8 +21,9 @@ pub type Pipelines = [vk::Pipeline; PipelineId::ALL.len()];
 
 /// Set 0: binding 0 the world block (dynamic offset: the real world, or the mirror world with the
 /// ordinary or the oblique projection), binding 1 the ground texture, binding 2 the frame's
-/// instances (a storage buffer, one per frame in flight), binding 3 the texture method's
-/// reflection texture. No push constants: per-draw data is the instance range of an instanced
+/// objects (a storage buffer, one per frame in flight), binding 3 the texture method's
+/// reflection texture, binding 4 the object each mesh draw's instance draws (listed by the CPU,
+/// or compacted by the GPU's culling). No push constants: per-draw data is the instance range of an instanced
 /// draw.
 pub struct PipelineLayout {
     pub set_layout: vk::DescriptorSetLayout,
@@ -60,6 +61,11 @@ impl PipelineLayout {
                 .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
                 .descriptor_count(1)
                 .stage_flags(vk::ShaderStageFlags::FRAGMENT),
+            vk::DescriptorSetLayoutBinding::default()
+                .binding(4)
+                .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                .descriptor_count(1)
+                .stage_flags(vk::ShaderStageFlags::VERTEX),
         ];
         let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
         // SAFETY: valid create infos; destroyed in `destroy`.

@@ -1,0 +1,50 @@
+//! The plan of the GPU's culling (`--cull gpu`): every object listed in every mesh draw, each
+//! draw naming its group and the group its view's test.
+
+use super::*;
+use crate::scene::Scene;
+
+#[test]
+fn gpu_culling_lists_every_object_per_draw_and_names_each_draws_group() {
+    let mut scene = Scene::teapots(100);
+    scene.reflector.u_edge *= 0.5;
+    let frame = FrameState::new(&scene, Stage::Oblique, 0.3, WIDTH as f32 / HEIGHT as f32);
+    let cpu = plan_of_frame(&frame, true);
+    let gpu = build(
+        &frame,
+        &meshes(),
+        &PlanOptions {
+            width: WIDTH,
+            height: HEIGHT,
+            gpu_cull: true,
+            ..PlanOptions::new(0, 0)
+        },
+    );
+    // The same passes and draws, each mesh draw indirect and of every object.
+    assert_eq!(shape(&cpu), shape(&gpu));
+    assert!(cpu.culling.groups.is_empty());
+    let mesh_draws: Vec<&Draw> = gpu
+        .passes
+        .iter()
+        .flat_map(|p| &p.draws)
+        .filter(|d| matches!(d.geometry, Geometry::Mesh(_)))
+        .collect();
+    assert_eq!(mesh_draws.len(), gpu.culling.groups.len());
+    for (k, draw) in mesh_draws.iter().enumerate() {
+        let group = &gpu.culling.groups[draw.culled.expect("indirect") as usize];
+        assert_eq!(draw.culled, Some(k as u32));
+        assert_eq!(group.instances, draw.instances);
+        assert_eq!(draw.instances.len(), 100);
+        assert!((group.test as usize) < gpu.culling.tests.len());
+    }
+    // The real world's test is the frustum alone; the reflection's adds the portal and the
+    // mirror plane.
+    let planes: Vec<(usize, bool)> = gpu
+        .culling
+        .tests
+        .iter()
+        .map(|t| (t.planes.len(), t.clip.is_some()))
+        .collect();
+    assert_eq!(planes, [(10, true), (6, false)]);
+    assert!(cpu.instance_objects.len() < gpu.instance_objects.len());
+}

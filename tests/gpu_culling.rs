@@ -1,0 +1,230 @@
+//! The GPU's culling (`--cull gpu`) against the CPU's and against no culling: the same image,
+//! pixel for pixel (and the same stencil), in the seed's stages, in the recursion and far from
+//! the origin; the GPU keeps at least what the CPU keeps and culls all but a few of what the
+//! CPU culls, so that the test cannot pass by culling nothing. A culling pass held to a wrong
+//! test must be caught.
+
+use crate::common::*;
+use glam::DVec3;
+use planar_reflector::backend::vulkan::offscreen::{OffscreenRenderer, OffscreenSettings};
+use planar_reflector::frame::FrameState;
+use planar_reflector::plan::Cull;
+use planar_reflector::scene::{Scene, Stage};
+use planar_reflector::scene_file;
+
+const W: u32 = 430;
+const H: u32 = 270;
+
+fn settings() -> OffscreenSettings {
+    OffscreenSettings {
+        width: W,
+        height: H,
+        stencil_readback: true,
+        ..OffscreenSettings::default()
+    }
+}
+
+/// A grid of teapots seen from the seed's camera: many reflections lie outside the mirror's
+/// portal, some teapots are off screen, some below the mirror.
+fn grid() -> Scene {
+    let mut scene = Scene::teapots(49);
+    scene.camera.eye = DVec3::new(0.0, 0.2, 0.4);
+    scene
+}
+
+/// A shipped scene with a hundred copies of its first object added on a wide grid around it:
+/// some in each mirror's view, many behind the camera or outside every portal.
+fn crowded(name: &str) -> Scene {
+    let mut scene = scene_file::load(&scene_path(name)).unwrap();
+    let first = scene.objects[0];
+    for i in 0..100 {
+        let mut copy = first;
+        copy.position += DVec3::new(
+            (i % 10) as f64 * 2.1 - 9.5,
+            0.0,
+            (i / 10) as f64 * 2.3 - 12.0,
+        );
+        scene.objects.push(copy);
+    }
+    scene
+}
+
+/// What one frame drew with each culling, and how many object instances each drew.
+struct Drawn {
+    /// Object instances the CPU's culling drew.
+    cpu: usize,
+    /// Object instances the GPU's culling drew (read back from its indirect commands).
+    gpu: usize,
+    /// Candidates the GPU's culling tested: every object in every draw.
+    candidates: usize,
+}
+
+/// Renders `frame` unculled, culled on the CPU and culled on the GPU; checks that the three
+/// colours and stencils are identical and returns what each culling drew.
+fn all_three_equal(r: &mut OffscreenRenderer, frame: &FrameState, what: &str) -> Drawn {
+    let mut images = Vec::new();
+    let mut drawn = Drawn {
+        cpu: 0,
+        gpu: 0,
+        candidates: 0,
+    };
+    for cull in [Cull::Off, Cull::Cpu, Cull::Gpu] {
+        r.set_cull(cull);
+        let plan = r.plan(frame).unwrap();
+        let capture = r.render_planned(&plan).unwrap();
+        match cull {
+            Cull::Cpu => drawn.cpu = plan.instance_objects.len(),
+            Cull::Gpu => {
+                let counts = r.gpu_drawn();
+                assert_eq!(counts.len(), plan.culling.groups.len(), "{what}");
+                drawn.gpu = counts.iter().map(|&n| n as usize).sum();
+                drawn.candidates = plan.instance_objects.len();
+            }
+            Cull::Off => assert!(plan.culling.groups.is_empty(), "{what}"),
+        }
+        images.push(capture);
+    }
+    for (name, image) in [("CPU", &images[1]), ("GPU", &images[2])] {
+        let n = differing(&images[0].color, &image.color)
+            .iter()
+            .filter(|d| **d)
+            .count();
+        assert_eq!(n, 0, "{what}: culling on the {name} changed {n} pixels");
+        assert_eq!(
+            images[0].stencil, image.stencil,
+            "{what}: culling on the {name} changed the stencil"
+        );
+    }
+    println!(
+        "{what}: CPU drew {} of {}, GPU {}",
+        drawn.cpu, drawn.candidates, drawn.gpu
+    );
+    assert!(
+        drawn.gpu >= drawn.cpu,
+        "{what}: the GPU kept less than the CPU"
+    );
+    drawn
+}
+
+/// Every frame here: the GPU keeps what the CPU keeps, culls what it culls but for a few
+/// objects at the f32 test's slack, and culled something.
+fn check_totals(frames: &[Drawn], what: &str) {
+    let cpu: usize = frames.iter().map(|d| d.cpu).sum();
+    let gpu: usize = frames.iter().map(|d| d.gpu).sum();
+    let candidates: usize = frames.iter().map(|d| d.candidates).sum();
+    assert!(
+        gpu < candidates,
+        "{what}: the GPU culled nothing ({gpu} of {candidates})"
+    );
+    assert!(
+        gpu - cpu <= 1 + cpu / 100,
+        "{what}: the GPU kept {gpu} where the CPU kept {cpu} (of {candidates})"
+    );
+}
+
+#[test]
+fn gpu_culling_draws_the_cpu_culled_and_the_unculled_image_in_every_stage() {
+    with_validated_context(|ctx| {
+        let scene = grid();
+        let assets = assets_of(&scene);
+        let mut r = OffscreenRenderer::new(ctx.clone(), settings(), &assets).unwrap();
+        let mut frames = Vec::new();
+        for stage in Stage::ALL {
+            for time in [0.3, 1.4] {
+                let f = FrameState::new(&scene, stage, time, W as f32 / H as f32);
+                frames.push(all_three_equal(
+                    &mut r,
+                    &f,
+                    &format!("grid, stage {stage:?}"),
+                ));
+            }
+        }
+        check_totals(&frames, "grid");
+    });
+}
+
+#[test]
+fn gpu_culling_draws_the_cpu_culled_image_in_the_recursion_and_far_away() {
+    with_validated_context(|ctx| {
+        let cases = [
+            ("facing-mirrors.toml", 4, DVec3::ZERO),
+            ("floor-and-wall.toml", 3, DVec3::ZERO),
+            ("grid.toml", 2, DVec3::ZERO),
+            (
+                "floor-and-wall.toml",
+                2,
+                DVec3::new(1.0e7 + 0.43, -5.0e6, 3.0e6),
+            ),
+        ];
+        let mut frames = Vec::new();
+        for (name, depth, offset) in cases {
+            let mut scene = crowded(name);
+            scene.translate(offset);
+            let assets = assets_of(&scene);
+            let mut r = OffscreenRenderer::new(ctx.clone(), settings(), &assets).unwrap();
+            let f =
+                FrameState::new(&scene, Stage::Oblique, 0.9, W as f32 / H as f32).with_depth(depth);
+            let what = format!("{name} at depth {depth}, offset {offset}");
+            frames.push(all_three_equal(&mut r, &f, &what));
+        }
+        check_totals(&frames, "recursion");
+    });
+}
+
+#[test]
+fn a_culling_pass_held_to_a_wrong_test_is_caught() {
+    with_validated_context(|ctx| {
+        let scene = grid();
+        let assets = assets_of(&scene);
+        let mut r = OffscreenRenderer::new(ctx.clone(), settings(), &assets).unwrap();
+        let f = FrameState::new(&scene, Stage::Oblique, 0.3, W as f32 / H as f32);
+        r.set_cull(Cull::Gpu);
+        let good = r.render_frame(&f).unwrap().color;
+        // The broken plan: every test's first plane (the frustum's left) moved a unit inward,
+        // so the GPU drops objects the view shows.
+        let mut plan = r.plan(&f).unwrap();
+        assert!(!plan.culling.tests.is_empty());
+        for test in &mut plan.culling.tests {
+            let n = test.planes[0].truncate().length();
+            test.planes[0].w -= n;
+        }
+        let broken = r.render_planned(&plan).unwrap().color;
+        let n = differing(&good, &broken).iter().filter(|d| **d).count();
+        assert!(
+            n > 100,
+            "a culling test cutting into the view went unnoticed ({n} px)"
+        );
+    });
+}
+
+#[test]
+fn wgpu_culls_on_the_gpu_to_the_cpu_culled_image_in_the_recursion() {
+    use planar_reflector::backend::wgpu::{WgpuRenderer, WgpuSettings};
+    use planar_reflector::render_options::RenderOptions;
+    let scene = crowded("facing-mirrors.toml");
+    let assets = assets_of(&scene);
+    let settings = WgpuSettings {
+        width: W,
+        height: H,
+        // WebGPU reads the stencil back at one sample only.
+        samples: 1,
+        stencil_readback: true,
+        render: RenderOptions::default(),
+    };
+    let mut r = WgpuRenderer::new(None, true, settings, &assets, &[]).unwrap();
+    let f = FrameState::new(&scene, Stage::Oblique, 0.9, W as f32 / H as f32).with_depth(4);
+    let mut images = Vec::new();
+    for cull in [Cull::Off, Cull::Cpu, Cull::Gpu] {
+        r.set_cull(cull);
+        images.push(r.render_frame(&f).unwrap());
+    }
+    for (on, image) in [("CPU", &images[1]), ("GPU", &images[2])] {
+        let n = differing(&images[0].color, &image.color)
+            .iter()
+            .filter(|d| **d)
+            .count();
+        assert_eq!(n, 0, "wgpu: culling on the {on} changed {n} pixels");
+        assert_eq!(images[0].stencil, image.stencil, "wgpu, {on}: the stencil");
+    }
+    r.finish().unwrap();
+}

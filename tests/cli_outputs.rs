@@ -365,6 +365,9 @@ fn bench_scale_writes_its_rows() {
         "backend",
         "teapots",
         "reflection",
+        "cull",
+        "lod",
+        "cpu_total_ms_p50",
         "cpu_ms_p50",
         "frame_ms_p50",
     ] {
@@ -373,13 +376,33 @@ fn bench_scale_writes_its_rows() {
             "{column} not in {header:?}"
         );
     }
-    // Two counts, two backends, with and without the reflection.
-    assert_eq!(rows.len(), 8);
+    // Two counts, two backends, culled on the CPU and on the GPU, with and without the
+    // reflection.
+    assert_eq!(rows.len(), 16);
+    let text = |row: &HashMap<String, String>, c: &str| row[c].clone();
     for row in &rows {
         let teapots = number(row, "teapots");
         assert!(teapots == 1.0 || teapots == 4.0, "{row:?}");
         let cpu = number(row, "cpu_ms_p50");
         assert!(cpu > 0.0 && cpu < 10_000.0, "{row:?}");
+        // The total adds the scene's evaluation and the plan to the recording.
+        assert!(number(row, "cpu_total_ms_p50") > cpu, "{row:?}");
+        // Vulkan reads back what the GPU's culling drew: the triangles the CPU's culling
+        // counts for the same frame.
+        if text(row, "backend") == "vulkan" && text(row, "cull") == "gpu" {
+            let cpu_row = rows
+                .iter()
+                .find(|r| {
+                    text(r, "cull") == "cpu"
+                        && text(r, "backend") == "vulkan"
+                        && r["teapots"] == row["teapots"]
+                        && r["reflection"] == row["reflection"]
+                })
+                .unwrap();
+            for column in ["triangles_reflection", "triangles_main"] {
+                assert_eq!(row[column], cpu_row[column], "{column}: {row:?}");
+            }
+        }
     }
     assert!(Path::new(out).join("scale.png").metadata().unwrap().len() > 1000);
 }

@@ -19,7 +19,7 @@ use crate::bench::report::{progress_bar, Cell, Plot, Series, Table};
 use crate::bench::stats::{median, percentiles, Percentiles};
 use crate::capture::Capture;
 use crate::frame_spec::FrameSpec;
-use crate::plan::{DrawCounts, PlanStats};
+use crate::plan::{Cull, DrawCounts, PlanStats};
 use crate::scene::{ClipMethod, Scene};
 use crate::teapot;
 use crate::{Error, Result};
@@ -41,6 +41,11 @@ pub struct ScaleOptions {
     pub level: u32,
     pub gpu: Option<String>,
     pub validation: bool,
+    /// Where the objects are culled: each a setting of its own (`--cull`).
+    pub culls: Vec<Cull>,
+    /// `--lod fixed` (the teapot at `level`) and `--lod auto` (`lod::DEFAULT_BUDGET_PX`): each a
+    /// setting of its own.
+    pub lods: Vec<bool>,
 }
 
 impl ScaleOptions {
@@ -56,6 +61,8 @@ impl ScaleOptions {
             level: teapot::DEFAULT_LEVEL,
             gpu: None,
             validation: false,
+            culls: vec![Cull::Cpu, Cull::Gpu],
+            lods: vec![false],
         }
     }
 
@@ -76,7 +83,12 @@ pub struct ScaleRow {
     pub backend: Backend,
     pub teapots: usize,
     pub reflection: bool,
+    pub cull: Cull,
+    /// `--lod auto`.
+    pub lod_auto: bool,
     pub cpu_ms: Percentiles,
+    /// Scene evaluation, plan, record and submit: the frame's whole CPU cost before the GPU.
+    pub cpu_total_ms: f64,
     pub plan_ms: f64,
     pub scene_ms: f64,
     pub gpu_ms: Option<f64>,
@@ -109,37 +121,44 @@ pub fn run(options: &ScaleOptions, mut on_row: impl FnMut(&[ScaleRow])) -> Resul
         meshes: vec![teapot::tessellate(options.level)],
         textures: vec![assets::load_texture(&assets::default_texture_path())?],
     };
-    let bar = progress_bar((options.counts.len() * 4) as u64, "settings");
+    let variants = options.culls.len() * options.lods.len();
+    let bar = progress_bar((options.counts.len() * 4 * variants) as u64, "settings");
     let mut rows = Vec::new();
     for &n in &options.counts {
         let scene = FrameSpec::new(Scene::teapots(n), assets.clone())?;
         for backend in Backend::ALL {
-            let setting = scale_setting(options, backend);
-            let spec = FrameSpec {
-                render: setting.render(),
-                ..scene.clone()
-            };
-            let mut renderer = AnyRenderer::new(&ctx, options.validation, &setting, &spec)?;
-            for reflection in [true, false] {
-                bar.set_message(format!(
-                    "{} N={n} reflection {}",
-                    backend.name(),
-                    if reflection { "on" } else { "off" }
-                ));
-                let (samples, scene_ms) = time_frames(options, &spec, &mut renderer, reflection)?;
-                let memory_bytes = renderer.memory_bytes(&ctx);
-                rows.push(summarize(
-                    backend,
-                    n,
-                    reflection,
-                    &samples,
-                    &scene_ms,
-                    memory_bytes,
-                ));
-                on_row(&rows);
-                bar.inc(1);
+            for (&cull, &lod_auto) in options
+                .culls
+                .iter()
+                .flat_map(|c| options.lods.iter().map(move |l| (c, l)))
+            {
+                let setting = scale_setting(options, backend, cull, lod_auto);
+                let spec = setting.spec(&scene);
+                let mut renderer = AnyRenderer::new(&ctx, options.validation, &setting, &spec)?;
+                for reflection in [true, false] {
+                    bar.set_message(format!(
+                        "{} N={n} --cull {} --lod {} reflection {}",
+                        backend.name(),
+                        cull.name(),
+                        if lod_auto { "auto" } else { "fixed" },
+                        if reflection { "on" } else { "off" }
+                    ));
+                    let (samples, scene_ms) =
+                        time_frames(options, &spec, &mut renderer, reflection)?;
+                    let memory_bytes = renderer.memory_bytes(&ctx);
+                    let what = Measured {
+                        backend,
+                        teapots: n,
+                        reflection,
+                        cull,
+                        lod_auto,
+                    };
+                    rows.push(summarize(what, &samples, &scene_ms, memory_bytes));
+                    on_row(&rows);
+                    bar.inc(1);
+                }
+                renderer.finish()?;
             }
-            renderer.finish()?;
         }
     }
     bar.finish_and_clear();
@@ -151,13 +170,17 @@ pub fn run(options: &ScaleOptions, mut on_row: impl FnMut(&[ScaleRow])) -> Resul
     })
 }
 
-/// The setting `backend` is measured at: the options' samples, level and size, the defaults
-/// elsewhere.
-fn scale_setting(options: &ScaleOptions, backend: Backend) -> Setting {
+/// The setting `backend` is measured at with `cull` and `--lod auto` or not: the options'
+/// samples, level and size, the defaults elsewhere.
+fn scale_setting(options: &ScaleOptions, backend: Backend, cull: Cull, lod_auto: bool) -> Setting {
     Setting {
         backend,
         samples: options.samples,
-        level: Level::Fixed(options.level),
+        level: match lod_auto {
+            true => Level::AUTO,
+            false => Level::Fixed(options.level),
+        },
+        cull,
         // The context's choice (D24S8 where supported); the plan's own clip choice.
         depth_format: None,
         clip: ClipMethod::Oblique,
@@ -197,10 +220,17 @@ fn time_frames(
     Ok((samples, scene_ms))
 }
 
-fn summarize(
+/// What a row measured.
+struct Measured {
     backend: Backend,
     teapots: usize,
     reflection: bool,
+    cull: Cull,
+    lod_auto: bool,
+}
+
+fn summarize(
+    what: Measured,
     captures: &[Capture],
     scene_ms: &[f64],
     memory_bytes: Option<u64>,
@@ -211,11 +241,19 @@ fn summarize(
         median(&values)
     };
     let cpu: Vec<f64> = captures.iter().map(|c| c.timing.cpu_ms).collect();
+    let total: Vec<f64> = captures
+        .iter()
+        .zip(scene_ms)
+        .map(|(c, scene)| scene + c.timing.plan_ms + c.timing.cpu_ms)
+        .collect();
     ScaleRow {
-        backend,
-        teapots,
-        reflection,
+        backend: what.backend,
+        teapots: what.teapots,
+        reflection: what.reflection,
+        cull: what.cull,
+        lod_auto: what.lod_auto,
         cpu_ms: percentiles(&cpu).expect("at least one frame, finite times"),
+        cpu_total_ms: median(&total).unwrap_or(f64::NAN),
         plan_ms: of(|c| c.timing.plan_ms).unwrap_or(f64::NAN),
         scene_ms: median(scene_ms).unwrap_or(f64::NAN),
         gpu_ms: of_optional(|c| c.timing.gpu_ms),
@@ -233,6 +271,9 @@ pub fn table(rows: &[ScaleRow]) -> Table {
         "backend",
         "teapots",
         "reflection",
+        "cull",
+        "lod",
+        "cpu_total_ms_p50",
         "cpu_ms_p5",
         "cpu_ms_p50",
         "cpu_ms_p95",
@@ -267,6 +308,9 @@ pub fn table(rows: &[ScaleRow]) -> Table {
             Cell::Text(r.backend.name().into()),
             Cell::Int(r.teapots as i64),
             Cell::Text(if r.reflection { "on" } else { "off" }.into()),
+            Cell::Text(r.cull.name().into()),
+            Cell::Text(if r.lod_auto { "auto" } else { "fixed" }.into()),
+            ms(r.cpu_total_ms),
             ms(r.cpu_ms.p5),
             ms(r.cpu_ms.p50),
             ms(r.cpu_ms.p95),
@@ -288,29 +332,68 @@ pub fn table(rows: &[ScaleRow]) -> Table {
     table
 }
 
+/// Which rows of a run belong together: one culling and level choice.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Variant {
+    cull: Cull,
+    lod_auto: bool,
+}
+
+impl Variant {
+    fn of_run(run: &ScaleRun) -> Vec<Variant> {
+        let o = &run.options;
+        o.culls
+            .iter()
+            .flat_map(|&cull| {
+                o.lods
+                    .iter()
+                    .map(move |&lod_auto| Variant { cull, lod_auto })
+            })
+            .collect()
+    }
+
+    fn name(&self) -> String {
+        format!(
+            "--cull {} --lod {}",
+            self.cull.name(),
+            if self.lod_auto { "auto" } else { "fixed" }
+        )
+    }
+}
+
 fn find(
     rows: &[ScaleRow],
     backend: Backend,
     teapots: usize,
     reflection: bool,
+    variant: Variant,
 ) -> Option<&ScaleRow> {
-    rows.iter()
-        .find(|r| r.backend == backend && r.teapots == teapots && r.reflection == reflection)
+    rows.iter().find(|r| {
+        r.backend == backend
+            && r.teapots == teapots
+            && r.reflection == reflection
+            && r.cull == variant.cull
+            && r.lod_auto == variant.lod_auto
+    })
 }
 
-/// The derived figures: per N the backends' CPU and GPU ratios and each backend's reflection
-/// overhead; per backend the CPU cost of one more instance (the slope between the smallest and
-/// the largest N).
+/// The derived figures, per N and variant: the backends' CPU and GPU ratios, each backend's
+/// reflection overhead and its CPU total's growth since the smallest N (flat: near 1).
 pub fn derived(run: &ScaleRun) -> Table {
     let rows = &run.rows;
     let mut table = Table::new(&[
         "teapots",
+        "cull",
+        "lod",
+        "cpu_total_vulkan_over_wgpu",
         "cpu_vulkan_over_wgpu",
         "gpu_vulkan_over_wgpu",
         "frame_overhead_vulkan",
         "gpu_overhead_vulkan",
         "frame_overhead_wgpu",
         "gpu_overhead_wgpu",
+        "cpu_total_growth_vulkan",
+        "cpu_total_growth_wgpu",
     ]);
     let ratio = |a: Option<f64>, b: Option<f64>| match (a, b) {
         (Some(a), Some(b)) if b > 0.0 => Cell::Float {
@@ -319,27 +402,40 @@ pub fn derived(run: &ScaleRun) -> Table {
         },
         _ => Cell::Missing,
     };
-    for &n in &run.options.counts {
-        let v = find(rows, Backend::Vulkan, n, true);
-        let w = find(rows, Backend::Wgpu, n, true);
-        let v_off = find(rows, Backend::Vulkan, n, false);
-        let w_off = find(rows, Backend::Wgpu, n, false);
-        table.push(vec![
-            Cell::Int(n as i64),
-            ratio(v.map(|r| r.cpu_ms.p50), w.map(|r| r.cpu_ms.p50)),
-            ratio(v.and_then(|r| r.gpu_ms), w.and_then(|r| r.gpu_ms)),
-            ratio(v.map(|r| r.frame_ms), v_off.map(|r| r.frame_ms)),
-            ratio(v.and_then(|r| r.gpu_ms), v_off.and_then(|r| r.gpu_ms)),
-            ratio(w.map(|r| r.frame_ms), w_off.map(|r| r.frame_ms)),
-            ratio(w.and_then(|r| r.gpu_ms), w_off.and_then(|r| r.gpu_ms)),
-        ]);
+    let smallest = run.options.counts.iter().copied().min().unwrap_or(1);
+    for variant in Variant::of_run(run) {
+        for &n in &run.options.counts {
+            let at = |backend, reflection| find(rows, backend, n, reflection, variant);
+            let (v, w) = (at(Backend::Vulkan, true), at(Backend::Wgpu, true));
+            let (v_off, w_off) = (at(Backend::Vulkan, false), at(Backend::Wgpu, false));
+            let first = |backend| find(rows, backend, smallest, true, variant);
+            let total = |r: Option<&ScaleRow>| r.map(|r| r.cpu_total_ms);
+            table.push(vec![
+                Cell::Int(n as i64),
+                Cell::Text(variant.cull.name().into()),
+                Cell::Text(if variant.lod_auto { "auto" } else { "fixed" }.into()),
+                ratio(total(v), total(w)),
+                ratio(v.map(|r| r.cpu_ms.p50), w.map(|r| r.cpu_ms.p50)),
+                ratio(v.and_then(|r| r.gpu_ms), w.and_then(|r| r.gpu_ms)),
+                ratio(v.map(|r| r.frame_ms), v_off.map(|r| r.frame_ms)),
+                ratio(v.and_then(|r| r.gpu_ms), v_off.and_then(|r| r.gpu_ms)),
+                ratio(w.map(|r| r.frame_ms), w_off.map(|r| r.frame_ms)),
+                ratio(w.and_then(|r| r.gpu_ms), w_off.and_then(|r| r.gpu_ms)),
+                ratio(total(v), total(first(Backend::Vulkan))),
+                ratio(total(w), total(first(Backend::Wgpu))),
+            ]);
+        }
     }
     table
 }
 
 /// CPU cost of one more instance in microseconds (slope of `f` between the smallest and largest
-/// N, reflection on): `None` with fewer than two counts.
-pub fn per_instance_us(run: &ScaleRun, backend: Backend, f: fn(&ScaleRow) -> f64) -> Option<f64> {
+/// N, reflection on) of one backend and variant: `None` with fewer than two counts.
+fn per_instance_us(
+    run: &ScaleRun,
+    (backend, variant): (Backend, Variant),
+    f: fn(&ScaleRow) -> f64,
+) -> Option<f64> {
     let (lo, hi) = (
         *run.options.counts.iter().min()?,
         *run.options.counts.iter().max()?,
@@ -347,39 +443,32 @@ pub fn per_instance_us(run: &ScaleRun, backend: Backend, f: fn(&ScaleRow) -> f64
     if hi == lo {
         return None;
     }
-    let a = find(&run.rows, backend, lo, true)?;
-    let b = find(&run.rows, backend, hi, true)?;
-    // Instances per frame: each teapot is drawn in both passes where visible; count teapots.
+    let a = find(&run.rows, backend, lo, true, variant)?;
+    let b = find(&run.rows, backend, hi, true, variant)?;
     Some((f(b) - f(a)) * 1e3 / (hi - lo) as f64)
 }
 
-/// Time against N, log–log: per backend its CPU time and its GPU time per pass (reflection on).
+/// Time against N, log–log: per backend and culling its CPU total and GPU time (reflection on,
+/// the level fixed where measured).
 pub fn plot(run: &ScaleRun) -> Plot {
     let mut series = Vec::new();
-    let mut add = |label: String, f: &dyn Fn(&ScaleRow) -> Option<f64>, backend: Backend| {
-        let points: Vec<(f64, f64)> = run
-            .rows
-            .iter()
-            .filter(|r| r.backend == backend && r.reflection)
-            .filter_map(|r| f(r).filter(|v| *v > 0.0).map(|v| (r.teapots as f64, v)))
-            .collect();
-        series.extend(Series::line(label, points));
-    };
+    let lod_auto = !run.options.lods.contains(&false);
     for backend in Backend::ALL {
-        let name = backend.name();
-        add(
-            format!("{name} CPU record+submit"),
-            &|r| Some(r.cpu_ms.p50),
-            backend,
-        );
-        add(format!("{name} CPU plan"), &|r| Some(r.plan_ms), backend);
-        add(
-            format!("{name} GPU reflection pass"),
-            &|r| r.gpu_reflection_ms,
-            backend,
-        );
-        add(format!("{name} GPU main pass"), &|r| r.gpu_main_ms, backend);
-        add(format!("{name} GPU frame"), &|r| r.gpu_ms, backend);
+        for &cull in &run.options.culls {
+            let mut add = |what: &str, f: &dyn Fn(&ScaleRow) -> Option<f64>| {
+                let points: Vec<(f64, f64)> = run
+                    .rows
+                    .iter()
+                    .filter(|r| r.backend == backend && r.reflection)
+                    .filter(|r| r.cull == cull && r.lod_auto == lod_auto)
+                    .filter_map(|r| f(r).filter(|v| *v > 0.0).map(|v| (r.teapots as f64, v)))
+                    .collect();
+                let label = format!("{} {what}, --cull {}", backend.name(), cull.name());
+                series.extend(Series::line(label, points));
+            };
+            add("CPU total", &|r| Some(r.cpu_total_ms));
+            add("GPU frame", &|r| r.gpu_ms);
+        }
     }
     Plot {
         title: format!("Scene scale on {}", run.device),
@@ -415,17 +504,22 @@ pub fn markdown(run: &ScaleRun, command: &str) -> String {
     );
     let _ = writeln!(text, "{}", derived(run).to_markdown());
     for backend in Backend::ALL {
-        let us = |f: fn(&ScaleRow) -> f64| {
-            per_instance_us(run, backend, f).map_or("n/a".to_string(), |v| format!("{v:.4} µs"))
-        };
-        let _ = writeln!(
-            text,
-            "\n{}: CPU cost of one more teapot: record+submit {}, plan {}, scene evaluation {}.",
-            backend.name(),
-            us(|r| r.cpu_ms.p50),
-            us(|r| r.plan_ms),
-            us(|r| r.scene_ms),
-        );
+        for variant in Variant::of_run(run) {
+            let us = |f: fn(&ScaleRow) -> f64| {
+                per_instance_us(run, (backend, variant), f)
+                    .map_or("n/a".to_string(), |v| format!("{v:.4} µs"))
+            };
+            let _ = writeln!(
+                text,
+                "\n{} {}: CPU cost of one more teapot: total {}, record+submit {}, plan {}, scene evaluation {}.",
+                backend.name(),
+                variant.name(),
+                us(|r| r.cpu_total_ms),
+                us(|r| r.cpu_ms.p50),
+                us(|r| r.plan_ms),
+                us(|r| r.scene_ms),
+            );
+        }
     }
     text
 }

@@ -2,7 +2,7 @@
 //! method, resolution) and a renderer of either backend made for it. The benchmarks and
 //! `compare --against reference` measure settings through these.
 
-use crate::plan::ReflectionMethod;
+use crate::plan::{Cull, ReflectionMethod};
 use crate::render_options::RenderOptions;
 use crate::texture_filter::TextureFilter;
 use std::sync::Arc;
@@ -83,6 +83,8 @@ pub struct Setting {
     pub reflection_scale: Hundredths,
     /// The mirror's roughness (the texture method's; 0 for the stencil method), in hundredths.
     pub roughness: Hundredths,
+    /// Where the objects are culled (`--cull`).
+    pub cull: Cull,
     pub width: u32,
     pub height: u32,
 }
@@ -117,6 +119,7 @@ impl Setting {
         method: ReflectionMethod::Stencil,
         reflection_scale: Hundredths::FULL,
         roughness: Hundredths::ZERO,
+        cull: Cull::Cpu,
         width: 860,
         height: 540,
     };
@@ -211,7 +214,7 @@ impl Setting {
             texture_filter: Some(self.texture_filter),
             method: self.method,
             reflection_scale: self.reflection_scale.value(),
-            cull: crate::plan::Cull::Cpu,
+            cull: self.cull,
         }
     }
 
@@ -241,6 +244,7 @@ impl Setting {
             ),
             format!("--reflection-scale={}", self.reflection_scale.value()),
             format!("--roughness={}", self.roughness.value()),
+            format!("--cull={}", self.cull.name()),
         ];
         if let Some(format) = self.depth_format {
             flags.push(format!(

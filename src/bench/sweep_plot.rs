@@ -222,6 +222,8 @@ fn setting_of<'a>(field: impl Fn(usize) -> &'a str) -> std::result::Result<Setti
         method,
         reflection_scale,
         roughness: Hundredths::of(roughness),
+        // The sweep culls on the CPU (its CSV has no column for it).
+        cull: crate::plan::Cull::Cpu,
         width: int(8, "width")?,
         height: int(9, "height")?,
     })

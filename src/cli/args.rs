@@ -312,6 +312,27 @@ pub(crate) struct BenchArgs {
     /// --scale: teapot counts to sweep, comma-separated.
     #[arg(long, requires = "scale", value_delimiter = ',', value_name = "N,N,...", value_parser = clap::value_parser!(u32).range(1..=scene::MAX_TEAPOTS as i64))]
     pub(crate) counts: Vec<u32>,
+    /// --scale: where the objects are culled, each a setting of its own (comma-separated).
+    #[arg(
+        long,
+        requires = "scale",
+        value_enum,
+        value_delimiter = ',',
+        value_name = "cpu,gpu",
+        default_value = "cpu,gpu"
+    )]
+    pub(crate) cull: Vec<CullArg>,
+    /// --scale: the teapot at --level (fixed) or at the levels --lod auto picks per view
+    /// (auto, the default budget), each a setting of its own (comma-separated).
+    #[arg(
+        long,
+        requires = "scale",
+        value_enum,
+        value_delimiter = ',',
+        value_name = "fixed,auto",
+        default_value = "fixed"
+    )]
+    pub(crate) lod: Vec<LodArg>,
     /// --scale: the teapot's tessellation level (10 is the committed asset).
     #[arg(long, requires = "scale", default_value_t = teapot::DEFAULT_LEVEL, value_parser = clap::value_parser!(u32).range(1..=64))]
     pub(crate) level: u32,
@@ -360,6 +381,15 @@ pub(crate) enum Against {
 pub(crate) enum CullArg {
     Cpu,
     Gpu,
+}
+
+impl CullArg {
+    pub(crate) fn cull(self) -> planar_reflector::plan::Cull {
+        match self {
+            CullArg::Cpu => planar_reflector::plan::Cull::Cpu,
+            CullArg::Gpu => planar_reflector::plan::Cull::Gpu,
+        }
+    }
 }
 
 #[derive(Clone, Copy, ValueEnum, PartialEq, Eq)]

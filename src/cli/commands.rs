@@ -235,6 +235,8 @@ pub(crate) fn bench(args: BenchArgs) -> Result<()> {
         options.counts = args.counts.iter().map(|&n| n as usize).collect();
     }
     options.level = args.level;
+    options.culls = args.cull.iter().map(|c| c.cull()).collect();
+    options.lods = args.lod.iter().map(|l| *l == LodArg::Auto).collect();
     (options.width, options.height) = args.size.unwrap_or(DEFAULT_BENCH_SIZE);
     options.samples = args.msaa;
     options.gpu = args.device.gpu.clone();

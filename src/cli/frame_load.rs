@@ -4,7 +4,7 @@
 use anyhow::{bail, Result};
 use glam::Vec3;
 
-use super::args::{CullArg, FrameArgs, LodArg, MethodArg, TextureFilterArg};
+use super::args::{FrameArgs, LodArg, MethodArg, TextureFilterArg};
 use planar_reflector::assets::SceneAssets;
 use planar_reflector::frame_spec::{FrameChoices, FrameSpec};
 use planar_reflector::lod::Lod;
@@ -173,10 +173,7 @@ impl FrameArgs {
                 MethodArg::Texture => ReflectionMethod::Texture,
             },
             reflection_scale: self.reflection_scale,
-            cull: match self.cull {
-                CullArg::Cpu => planar_reflector::plan::Cull::Cpu,
-                CullArg::Gpu => planar_reflector::plan::Cull::Gpu,
-            },
+            cull: self.cull.cull(),
         }
     }
 

@@ -84,6 +84,24 @@ impl FramePlan {
         })
     }
 
+    /// The plan's statistics with what the GPU's culling drew, `drawn[g]` instances of group
+    /// `g` (read back from its commands), in place of its candidates: the culled ones counted
+    /// as skipped, their triangles not drawn.
+    pub fn stats_drawn(&self, drawn: &[u32], meshes: &[MeshInfo]) -> super::PlanStats {
+        let mut stats = self.stats;
+        for (group, &n) in self.culling.groups.iter().zip(drawn) {
+            let counts = match group.reflection {
+                true => &mut stats.reflection,
+                false => &mut stats.main,
+            };
+            let culled = (group.instances.end - group.instances.start).saturating_sub(n);
+            counts.instances -= culled;
+            counts.skipped += culled;
+            counts.triangles -= culled as u64 * meshes[group.mesh as usize].triangles as u64;
+        }
+        stats
+    }
+
     /// How many instances a storage buffer of `max_bytes` holds.
     pub fn instances_within(max_bytes: u64) -> usize {
         (max_bytes / std::mem::size_of::<InstanceData>() as u64) as usize

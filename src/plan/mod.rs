@@ -117,6 +117,8 @@ pub struct CullGroup {
     pub test: u32,
     pub mesh: u32,
     pub instances: Range<u32>,
+    /// It draws a reflection (counted in [`PlanStats::reflection`]), not the real world.
+    pub reflection: bool,
 }
 
 /// One render pass: its target, size, operations and clears, and its draws in order.
@@ -409,6 +411,7 @@ impl<'a> Builder<'a> {
                 test,
                 mesh,
                 instances: instances.clone(),
+                reflection,
             });
             self.gpu_groups.len() as u32 - 1
         });

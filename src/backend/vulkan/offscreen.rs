@@ -270,11 +270,16 @@ impl OffscreenRenderer {
             gpu_ms: passes.map(|p| p.total_ms()),
             passes,
         };
+        // What the GPU's culling drew, read back with its commands.
+        let stats = match plan.culling.groups.is_empty() {
+            true => plan.stats,
+            false => plan.stats_drawn(&self.gpu_drawn(), self.renderer.mesh_info()),
+        };
         Ok(Capture {
             color,
             stencil,
             timing,
-            stats: plan.stats,
+            stats,
         })
     }
 

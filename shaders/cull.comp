@@ -16,7 +16,8 @@ struct CullTest {
     mat4 transform;     // into the view's world: I, or the reflections of its path
     vec4 planes[10];    // the sphere must not lie wholly outside any; unused: (0, 0, 0, 1)
     vec4 clip_plane;    // with params.y = 1, the box must reach its front (real world)
-    vec4 params;        // x: the transform's stretch, y: 1 where clip_plane applies
+    vec4 params;        // x: the transform's stretch, y: 1 where clip_plane applies, z: the
+                        // CPU's slack (culling::SLACK)
 };
 
 struct CullGroup {
@@ -62,8 +63,11 @@ float stretch(mat3 m) {
 
 bool keeps(mat4 model, CullGroup group, CullTest test) {
     vec3 centre = (test.transform * (model * vec4(group.sphere.xyz, 1.0))).xyz;
-    float radius = group.sphere.w * stretch(mat3(model)) * test.params.x * (1.0 + ROUNDING);
+    // The CPU's slack (params.z, culling::SLACK) where its test adds it, then f32's rounding.
     float size = length(centre);
+    float slack = test.params.z;
+    float radius = group.sphere.w * stretch(mat3(model)) * test.params.x * (1.0 + slack)
+        * (1.0 + ROUNDING) + 2e-3 * slack * size;
     for (int i = 0; i < 10; ++i) {
         vec4 p = test.planes[i];
         float n = length(p.xyz);
@@ -79,8 +83,8 @@ bool keeps(mat4 model, CullGroup group, CullTest test) {
             + abs(dot(n, model[1].xyz)) * half_size.y
             + abs(dot(n, model[2].xyz)) * half_size.z;
         float along = dot(n, box_centre) + test.clip_plane.w;
-        float slack = ROUNDING * (abs(dot(n, box_centre)) + abs(test.clip_plane.w) + reach);
-        if (along + reach + slack <= 0.0) {
+        float rounding = ROUNDING * (abs(dot(n, box_centre)) + abs(test.clip_plane.w) + reach);
+        if (along + reach * (1.0 + slack) + slack + rounding <= 0.0) {
             return false;
         }
     }

@@ -18,7 +18,8 @@ struct CullTest {
     transform: mat4x4<f32>,         // into the view's world: I, or the reflections of its path
     planes: array<vec4<f32>, 10>,   // the sphere must not lie wholly outside any
     clip_plane: vec4<f32>,          // with params.y = 1, the box must reach its front
-    params: vec4<f32>,              // x: the transform's stretch, y: 1 where clip_plane applies
+    params: vec4<f32>,              // x: the transform's stretch, y: 1 where clip_plane applies,
+                                    // z: the CPU's slack (culling::SLACK)
 };
 
 struct CullGroup {
@@ -63,8 +64,11 @@ fn stretch(m: mat3x3<f32>) -> f32 {
 fn keeps(model: mat4x4<f32>, group: CullGroup, test: CullTest) -> bool {
     let centre = (test.transform * (model * vec4<f32>(group.sphere.xyz, 1.0))).xyz;
     let linear = mat3x3<f32>(model[0].xyz, model[1].xyz, model[2].xyz);
-    let radius = group.sphere.w * stretch(linear) * test.params.x * (1.0 + ROUNDING);
+    // The CPU's slack (params.z, culling::SLACK) where its test adds it, then f32's rounding.
     let size = length(centre);
+    let slack = test.params.z;
+    let radius = group.sphere.w * stretch(linear) * test.params.x * (1.0 + slack)
+        * (1.0 + ROUNDING) + 2e-3 * slack * size;
     for (var i = 0; i < 10; i++) {
         let p = test.planes[i];
         let n = length(p.xyz);
@@ -80,8 +84,8 @@ fn keeps(model: mat4x4<f32>, group: CullGroup, test: CullTest) -> bool {
             + abs(dot(n, model[1].xyz)) * half_size.y
             + abs(dot(n, model[2].xyz)) * half_size.z;
         let along = dot(n, box_centre) + test.clip_plane.w;
-        let slack = ROUNDING * (abs(dot(n, box_centre)) + abs(test.clip_plane.w) + reach);
-        if along + reach + slack <= 0.0 {
+        let rounding = ROUNDING * (abs(dot(n, box_centre)) + abs(test.clip_plane.w) + reach);
+        if along + reach * (1.0 + slack) + slack + rounding <= 0.0 {
             return false;
         }
     }

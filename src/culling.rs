@@ -16,7 +16,7 @@ pub struct Sphere {
 }
 
 /// Relative slack added to every sphere: covers f32 rounding of vertices and matrices.
-const SLACK: f64 = 1e-4;
+pub const SLACK: f64 = 1e-4;
 
 impl Sphere {
     /// Around a mesh's vertices: the centre of their box, the largest distance from it.

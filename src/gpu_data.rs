@@ -144,7 +144,8 @@ pub struct CullTest {
     /// Unused planes are (0, 0, 0, 1), which keep everything.
     pub planes: [[f32; 4]; CULL_PLANES],
     pub clip_plane: [f32; 4],
-    /// x: the transform's stretch; y: 1 where `clip_plane` applies.
+    /// x: the transform's stretch; y: 1 where `clip_plane` applies; z: the CPU's slack
+    /// (`culling::SLACK`), which the GPU adds where the CPU's test does.
     pub params: [f32; 4],
 }
 

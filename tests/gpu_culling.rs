@@ -228,3 +228,46 @@ fn wgpu_culls_on_the_gpu_to_the_cpu_culled_image_in_the_recursion() {
     }
     r.finish().unwrap();
 }
+
+/// Over a jumping grid of 2 500 coarse teapots, many of them crossing the mirror's plane, the
+/// GPU keeps every object the CPU keeps in each view (it adds the CPU's slack to its own), at
+/// every one of a dozen times: the counts read back from its indirect draws, per pass.
+#[test]
+fn the_gpu_keeps_what_the_cpu_keeps_as_a_grid_jumps_through_the_mirror() {
+    with_validated_context(|ctx| {
+        let scene = Scene::teapots(2500);
+        let mut assets = assets_of(&scene);
+        assets.meshes = vec![planar_reflector::teapot::tessellate(2)];
+        let small = OffscreenSettings {
+            width: 96,
+            height: 60,
+            samples: 1,
+            ..settings()
+        };
+        let mut r = OffscreenRenderer::new(ctx.clone(), small, &assets).unwrap();
+        let (mut cpu_kept, mut gpu_kept) = (0, 0);
+        for k in 0..12 {
+            let f = FrameState::new(&scene, Stage::Oblique, 0.13 * k as f32, 96.0 / 60.0);
+            r.set_cull(Cull::Cpu);
+            let cpu = r.render_frame(&f).unwrap().stats;
+            r.set_cull(Cull::Gpu);
+            let gpu = r.render_frame(&f).unwrap().stats;
+            for (pass, c, g) in [
+                ("reflection", cpu.reflection, gpu.reflection),
+                ("main", cpu.main, gpu.main),
+            ] {
+                assert!(
+                    g.instances >= c.instances,
+                    "t = {}: the GPU kept {} of the {pass} pass's objects, the CPU {}",
+                    0.13 * k as f32,
+                    g.instances,
+                    c.instances
+                );
+            }
+            cpu_kept += cpu.reflection.instances;
+            gpu_kept += gpu.reflection.instances;
+            assert!(cpu.reflection.skipped > 0, "nothing culled at frame {k}");
+        }
+        println!("reflections kept over 12 frames: CPU {cpu_kept}, GPU {gpu_kept}");
+    });
+}

@@ -87,7 +87,7 @@ impl ViewTest {
             params: [
                 self.stretch() as f32,
                 self.clip.map_or(0.0, |_| 1.0),
-                0.0,
+                culling::SLACK as f32,
                 0.0,
             ],
         }

@@ -87,6 +87,24 @@ fn the_screenshot_matches_the_offscreen_render() {
     assert!(c.mean_flip <= 0.001, "mean FLIP {}", c.mean_flip);
 }
 
+/// Culled on the GPU (`--cull gpu`), each window draws what it draws culled on the CPU, pixel
+/// for pixel, over a grid of teapots many of which the culling drops.
+#[test]
+fn the_windows_cull_on_the_gpu_to_the_cpu_culled_frame() {
+    for backend in ["vulkan", "wgpu"] {
+        let at = ["--backend", backend, "--time", "0.7", "--teapots", "49"];
+        let cpu = screenshot(
+            &format!("cull-cpu-{backend}.png"),
+            &[&at[..], &["--cull", "cpu"]].concat(),
+        );
+        let gpu = screenshot(
+            &format!("cull-gpu-{backend}.png"),
+            &[&at[..], &["--cull", "gpu"]].concat(),
+        );
+        assert_eq!(off_by_more_than(&cpu, &gpu, 0), 0, "{backend}");
+    }
+}
+
 /// The wgpu window's screenshot is `render --backend wgpu`'s frame: the same renderer draws
 /// both, into the surface's Bgra8Unorm texture and an Rgba8Unorm one, so on lavapipe every
 /// pixel is equal (the stencil method and the texture method, rough). Against the Vulkan

@@ -88,18 +88,7 @@ impl FramePlan {
     /// `g` (read back from its commands), in place of its candidates: the culled ones counted
     /// as skipped, their triangles not drawn.
     pub fn stats_drawn(&self, drawn: &[u32], meshes: &[MeshInfo]) -> super::PlanStats {
-        let mut stats = self.stats;
-        for (group, &n) in self.culling.groups.iter().zip(drawn) {
-            let counts = match group.reflection {
-                true => &mut stats.reflection,
-                false => &mut stats.main,
-            };
-            let culled = (group.instances.end - group.instances.start).saturating_sub(n);
-            counts.instances -= culled;
-            counts.skipped += culled;
-            counts.triangles -= culled as u64 * meshes[group.mesh as usize].triangles as u64;
-        }
-        stats
+        super::stats_drawn(self.stats, &self.culling.groups, drawn, meshes)
     }
 
     /// How many instances a storage buffer of `max_bytes` holds.
@@ -166,6 +155,28 @@ impl FrameSizes {
             groups: grow(self.groups, needed.groups),
         })
     }
+}
+
+/// `stats` of a plan whose GPU culling `groups` drew `drawn[g]` instances of group `g` (read
+/// back from its commands) in place of their candidates: the culled ones counted as skipped,
+/// their triangles not drawn. A window keeps a frame's groups to count it once it has finished.
+pub fn stats_drawn(
+    mut stats: super::PlanStats,
+    groups: &[super::CullGroup],
+    drawn: &[u32],
+    meshes: &[MeshInfo],
+) -> super::PlanStats {
+    for (group, &n) in groups.iter().zip(drawn) {
+        let counts = match group.reflection {
+            true => &mut stats.reflection,
+            false => &mut stats.main,
+        };
+        let culled = (group.instances.end - group.instances.start).saturating_sub(n);
+        counts.instances -= culled;
+        counts.skipped += culled;
+        counts.triangles -= culled as u64 * meshes[group.mesh as usize].triangles as u64;
+    }
+    stats
 }
 
 /// The clip-from-world matrix a world block draws with, as the GPU reads it (f32).

@@ -36,6 +36,11 @@ impl WindowGpu {
         let device = &ctx.device;
         let slot_index = self.current;
         let gpu_passes = self.wait_for_slot(slot_index)?;
+        // What the slot's last frame drew where the GPU culled it, now that it has finished.
+        let late_counts = self.slots[slot_index].culled.take().map(|(stats, groups)| {
+            let drawn = self.renderer.gpu_drawn(slot_index);
+            crate::plan::stats_drawn(stats, &groups, &drawn, self.renderer.mesh_info())
+        });
         let Some(image_index) = self.acquire(size, slot_index)? else {
             return Ok(FrameOutcome::Recreated);
         };
@@ -57,6 +62,8 @@ impl WindowGpu {
         let upload_ms = self.record_panel_uploads(cmd, slot_index, textures, primitives)?;
         let marks = self.timer.as_ref().map(|t| t.marks(slot_index));
         self.slots[slot_index].timed = marks.is_some();
+        self.slots[slot_index].culled =
+            (!plan.culling.groups.is_empty()).then(|| (plan.stats, plan.culling.groups.clone()));
         self.renderer
             .record(cmd, &self.framebuffers[image], plan, slot_index, marks)?;
         let screenshot = want_screenshot && self.screenshot_buffer.is_some();
@@ -86,7 +93,12 @@ impl WindowGpu {
             cpu_ms,
             upload_ms,
             gpu_passes,
-            plan: plan.stats,
+            // Culled on the GPU, a frame's counts are known when its slot comes round: the
+            // panel shows those of a frame in flight before (the candidates until then).
+            plan: match plan.culling.groups.is_empty() {
+                true => plan.stats,
+                false => late_counts.unwrap_or(plan.stats),
+            },
             screenshot: shot,
         }))
     }

@@ -43,3 +43,4 @@ mod shading;
 mod texture_filter;
 mod textured_mirrors;
 mod window;
+mod window_cull;

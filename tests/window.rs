@@ -54,21 +54,6 @@ fn every_stage_through_resizes(backend: &str) {
     assert!(stdout.contains(&format!("backend {name}\n")), "{stdout}");
 }
 
-/// The screenshot of four paused frames of the window with `args`, validated.
-fn screenshot(name: &str, args: &[&str]) -> image::RgbaImage {
-    let shot = scratch(name);
-    let mut all = vec!["--frames", "4", "--paused", "--validation", "--screenshot"];
-    all.push(shot.to_str().unwrap());
-    all.extend_from_slice(args);
-    let output = under_xvfb(&all);
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-    image::open(&shot).unwrap().to_rgba8()
-}
-
 /// The window's screenshot is the scene before the panel is drawn: the same frame as
 /// `reflector render`. Threshold: mean FLIP 0.001; on lavapipe the two are bit-identical, since
 /// the same renderer records both and only the output format differs (B8G8R8A8 against R8G8B8A8,
@@ -85,24 +70,6 @@ fn the_screenshot_matches_the_offscreen_render() {
     });
     let c = compare(&offscreen, &window);
     assert!(c.mean_flip <= 0.001, "mean FLIP {}", c.mean_flip);
-}
-
-/// Culled on the GPU (`--cull gpu`), each window draws what it draws culled on the CPU, pixel
-/// for pixel, over a grid of teapots many of which the culling drops.
-#[test]
-fn the_windows_cull_on_the_gpu_to_the_cpu_culled_frame() {
-    for backend in ["vulkan", "wgpu"] {
-        let at = ["--backend", backend, "--time", "0.7", "--teapots", "49"];
-        let cpu = screenshot(
-            &format!("cull-cpu-{backend}.png"),
-            &[&at[..], &["--cull", "cpu"]].concat(),
-        );
-        let gpu = screenshot(
-            &format!("cull-gpu-{backend}.png"),
-            &[&at[..], &["--cull", "gpu"]].concat(),
-        );
-        assert_eq!(off_by_more_than(&cpu, &gpu, 0), 0, "{backend}");
-    }
 }
 
 /// The wgpu window's screenshot is `render --backend wgpu`'s frame: the same renderer draws

@@ -152,3 +152,18 @@ pub fn under_xvfb_within(args: &[&str], limit: std::time::Duration, name: &str) 
         .unwrap_or_else(|| panic!("no exit code from the demo (xvfb-run: {status})"));
     (code, stderr)
 }
+
+/// The screenshot of four paused frames of the window with `args`, validated.
+pub fn screenshot(name: &str, args: &[&str]) -> image::RgbaImage {
+    let shot = scratch(name);
+    let mut all = vec!["--frames", "4", "--paused", "--validation", "--screenshot"];
+    all.push(shot.to_str().unwrap());
+    all.extend_from_slice(args);
+    let output = under_xvfb(&all);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    image::open(&shot).unwrap().to_rgba8()
+}

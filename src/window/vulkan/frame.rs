@@ -10,6 +10,7 @@ use super::overlay::present_mode_of;
 use super::WindowGpu;
 use crate::capture::PassTimes;
 use crate::error::VkResultExt;
+use crate::plan::{FramePlan, PlanStats};
 use crate::window::backend::{FrameInput, FrameOutcome, Presented};
 use crate::window::FRAMES_IN_FLIGHT;
 use crate::{Error, Result};
@@ -36,11 +37,7 @@ impl WindowGpu {
         let device = &ctx.device;
         let slot_index = self.current;
         let gpu_passes = self.wait_for_slot(slot_index)?;
-        // What the slot's last frame drew where the GPU culled it, now that it has finished.
-        let late_counts = self.slots[slot_index].culled.take().map(|(stats, groups)| {
-            let drawn = self.renderer.gpu_drawn(slot_index);
-            crate::plan::stats_drawn(stats, &groups, &drawn, self.renderer.mesh_info())
-        });
+        let counts = self.counts_to_show(slot_index, plan);
         let Some(image_index) = self.acquire(size, slot_index)? else {
             return Ok(FrameOutcome::Recreated);
         };
@@ -62,8 +59,6 @@ impl WindowGpu {
         let upload_ms = self.record_panel_uploads(cmd, slot_index, textures, primitives)?;
         let marks = self.timer.as_ref().map(|t| t.marks(slot_index));
         self.slots[slot_index].timed = marks.is_some();
-        self.slots[slot_index].culled =
-            (!plan.culling.groups.is_empty()).then(|| (plan.stats, plan.culling.groups.clone()));
         self.renderer
             .record(cmd, &self.framebuffers[image], plan, slot_index, marks)?;
         let screenshot = want_screenshot && self.screenshot_buffer.is_some();
@@ -95,12 +90,26 @@ impl WindowGpu {
             gpu_passes,
             // Culled on the GPU, a frame's counts are known when its slot comes round: the
             // panel shows those of a frame in flight before (the candidates until then).
-            plan: match plan.culling.groups.is_empty() {
-                true => plan.stats,
-                false => late_counts.unwrap_or(plan.stats),
-            },
+            plan: counts,
             screenshot: shot,
         }))
+    }
+
+    /// The counts the panel shows for `plan`, about to be drawn into `slot_index`, whose last
+    /// frame has finished: the plan's own, or where the GPU culls, what that last frame drew
+    /// (read back, a frame in flight late; the candidates until one has come round).
+    fn counts_to_show(&mut self, slot_index: usize, plan: &FramePlan) -> PlanStats {
+        let groups = &plan.culling.groups;
+        let kept = (!groups.is_empty()).then(|| (plan.stats, groups.clone()));
+        let last = std::mem::replace(&mut self.slots[slot_index].culled, kept);
+        match last {
+            Some((stats, groups)) if !plan.culling.groups.is_empty() => {
+                let drawn = self.renderer.gpu_drawn(slot_index);
+                let meshes = self.renderer.mesh_info();
+                crate::plan::stats_drawn(stats, &groups, &drawn, meshes)
+            }
+            _ => plan.stats,
+        }
     }
 
     /// The screenshot the slot's frame copied, once that frame alone has finished.

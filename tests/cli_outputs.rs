@@ -387,14 +387,14 @@ fn bench_scale_writes_its_rows() {
         assert!(cpu > 0.0 && cpu < 10_000.0, "{row:?}");
         // The total adds the scene's evaluation and the plan to the recording.
         assert!(number(row, "cpu_total_ms_p50") > cpu, "{row:?}");
-        // Vulkan reads back what the GPU's culling drew: the triangles the CPU's culling
-        // counts for the same frame.
-        if text(row, "backend") == "vulkan" && text(row, "cull") == "gpu" {
+        // Both backends read back what the GPU's culling drew: the triangles the CPU's
+        // culling counts for the same frame.
+        if text(row, "cull") == "gpu" {
             let cpu_row = rows
                 .iter()
                 .find(|r| {
                     text(r, "cull") == "cpu"
-                        && text(r, "backend") == "vulkan"
+                        && r["backend"] == row["backend"]
                         && r["teapots"] == row["teapots"]
                         && r["reflection"] == row["reflection"]
                 })

@@ -218,6 +218,10 @@ fn wgpu_culls_on_the_gpu_to_the_cpu_culled_image_in_the_recursion() {
         r.set_cull(cull);
         images.push(r.render_frame(&f).unwrap());
     }
+    // Its counts, read back from the indirect draws, are the CPU's.
+    let (cpu, gpu) = (images[1].stats, images[2].stats);
+    assert_eq!(cpu.reflection.instances, gpu.reflection.instances);
+    assert_eq!(cpu.main.triangles, gpu.main.triangles);
     for (on, image) in [("CPU", &images[1]), ("GPU", &images[2])] {
         let n = differing(&images[0].color, &image.color)
             .iter()

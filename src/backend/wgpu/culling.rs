@@ -89,5 +89,8 @@ impl WgpuRenderer {
         pass.set_pipeline(&self.culling.pipeline);
         pass.set_bind_group(0, self.frame_data.cull_group(), &[]);
         pass.dispatch_workgroups(groups, 1, 1);
+        drop(pass);
+        // What each group drew, for the frame's counts.
+        self.frame_data.copy_commands_out(encoder, groups as usize);
     }
 }

@@ -47,6 +47,8 @@ struct Buffers {
     frame: wgpu::Buffer,
     drawn: wgpu::Buffer,
     commands: wgpu::Buffer,
+    /// The commands copied for the CPU after the culling pass: what each group drew.
+    commands_read: wgpu::Buffer,
 }
 
 pub(super) struct FrameData {
@@ -175,7 +177,12 @@ impl FrameData {
             commands: buffer(
                 "frame indirect draws",
                 (sizes.groups.max(1) * size_of::<DrawCommand>()) as u64,
-                U::STORAGE | U::INDIRECT,
+                U::STORAGE | U::INDIRECT | U::COPY_SRC,
+            ),
+            commands_read: buffer(
+                "frame indirect draws read back",
+                (sizes.groups.max(1) * size_of::<DrawCommand>()) as u64,
+                U::COPY_DST | U::MAP_READ,
             ),
         }
     }
@@ -304,6 +311,26 @@ impl FrameData {
     /// The culling's indirect commands, by group.
     pub(super) fn commands(&self) -> &wgpu::Buffer {
         &self.buffers.commands
+    }
+
+    /// Records the copy of the first `groups` commands for [`FrameData::read_drawn`].
+    pub(super) fn copy_commands_out(&self, encoder: &mut wgpu::CommandEncoder, groups: usize) {
+        let bytes = (groups * size_of::<DrawCommand>()) as u64;
+        let b = &self.buffers;
+        encoder.copy_buffer_to_buffer(&b.commands, 0, &b.commands_read, 0, bytes);
+    }
+
+    /// What each of the last frame's `groups` culled on the GPU drew, once the frame has
+    /// finished (the device is polled until it has, as for the frame's image).
+    pub(super) fn read_drawn(&self, device: &wgpu::Device, groups: usize) -> Result<Vec<u32>> {
+        let row = (groups * size_of::<DrawCommand>()) as u32;
+        let bytes =
+            super::readback::read_rows(device, &self.buffers.commands_read, (row, 1), None)?;
+        let commands: Vec<DrawCommand> = bytes
+            .chunks_exact(size_of::<DrawCommand>())
+            .map(bytemuck::pod_read_unaligned)
+            .collect();
+        Ok(commands.iter().map(|c| c.instance_count).collect())
     }
 
     /// Names `views` as the reflection targets' textures, by slot, in the bind groups.

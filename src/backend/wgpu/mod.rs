@@ -539,11 +539,12 @@ impl WgpuRenderer {
     pub fn render_frame(&mut self, frame: &FrameState) -> Result<Capture> {
         let _scope = self.validation.enter();
         self.check_lost()?;
-        let submitted = self.submit_frame(frame)?;
+        let mut submitted = self.submit_frame(frame)?;
         // A lost device fails the read back; its loss is the cause to report.
         let read = self.targets.read(&self.device);
         self.check_lost()?;
         let (color, stencil) = read?;
+        submitted.count_drawn(self)?;
         let times = self.read_times(0, None)?;
         self.check_validation()?;
         Ok(submitted.capture(color, stencil, times))

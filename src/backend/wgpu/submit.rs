@@ -27,6 +27,7 @@ impl WgpuRenderer {
             cpu_ms: started.elapsed().as_secs_f64() * 1e3,
             started,
             stats: plan.stats,
+            culled: plan.culling.groups,
         })
     }
 }
@@ -38,9 +39,23 @@ pub(super) struct Submitted {
     /// When its recording began.
     started: Instant,
     stats: PlanStats,
+    /// The GPU culling's groups, whose counts replace their candidates once read back.
+    culled: Vec<crate::plan::CullGroup>,
 }
 
 impl Submitted {
+    /// The frame's counts with what the GPU's culling drew (read back once it has finished).
+    pub(super) fn count_drawn(&mut self, renderer: &WgpuRenderer) -> Result<()> {
+        if !self.culled.is_empty() {
+            let drawn = renderer
+                .frame_data
+                .read_drawn(&renderer.device, self.culled.len())?;
+            let meshes = &renderer.geometry.mesh_info;
+            self.stats = crate::plan::stats_drawn(self.stats, &self.culled, &drawn, meshes);
+        }
+        Ok(())
+    }
+
     /// The frame read back, with its GPU times where the adapter has timestamps.
     pub(super) fn capture(
         self,

@@ -48,6 +48,13 @@ fn culled_equals_unculled(r: &mut OffscreenRenderer, frame: &FrameState, what: &
             "{what}: culling on the {on} changed {differing} pixels"
         );
     }
+    // The GPU's counts, read back, keep at least what the CPU keeps.
+    let (c, g) = (culled.stats, gpu.stats);
+    assert!(
+        g.reflection.instances >= c.reflection.instances,
+        "{what}: {c:?} {g:?}"
+    );
+    assert!(g.main.instances >= c.main.instances, "{what}: {c:?} {g:?}");
     culled.stats
 }
 
@@ -63,7 +70,10 @@ fn grid() -> Scene {
 fn reflections_outside_the_portal_are_skipped_without_changing_the_image() {
     with_validated_context(|ctx| {
         let scene = grid();
-        let assets = assets_of(&scene);
+        // A coarser teapot: the culling is of its bounds, which hardly move; the frames are
+        // three times faster to draw on lavapipe.
+        let mut assets = assets_of(&scene);
+        assets.meshes = vec![planar_reflector::teapot::tessellate(4)];
         let mut r = OffscreenRenderer::new(ctx.clone(), settings(), &assets).unwrap();
         let mut skipped = 0;
         for stage in Stage::ALL {

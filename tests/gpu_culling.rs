@@ -1,6 +1,6 @@
 //! The GPU's culling (`--cull gpu`) against the CPU's and against no culling: the same image,
-//! pixel for pixel (and the same stencil), in the seed's stages, in the recursion and far from
-//! the origin; the GPU keeps at least what the CPU keeps and culls all but a few of what the
+//! pixel for pixel (and the same stencil), in the recursion and far from the origin (the seed's
+//! stages over a grid of teapots are `tests/culling.rs`', whose every case runs the GPU too); the GPU keeps at least what the CPU keeps and culls all but a few of what the
 //! CPU culls, so that the test cannot pass by culling nothing. A culling pass held to a wrong
 //! test must be caught.
 
@@ -120,27 +120,6 @@ fn check_totals(frames: &[Drawn], what: &str) {
         gpu - cpu <= 1 + cpu / 100,
         "{what}: the GPU kept {gpu} where the CPU kept {cpu} (of {candidates})"
     );
-}
-
-#[test]
-fn gpu_culling_draws_the_cpu_culled_and_the_unculled_image_in_every_stage() {
-    with_validated_context(|ctx| {
-        let scene = grid();
-        let assets = assets_of(&scene);
-        let mut r = OffscreenRenderer::new(ctx.clone(), settings(), &assets).unwrap();
-        let mut frames = Vec::new();
-        for stage in Stage::ALL {
-            for time in [0.3, 1.4] {
-                let f = FrameState::new(&scene, stage, time, W as f32 / H as f32);
-                frames.push(all_three_equal(
-                    &mut r,
-                    &f,
-                    &format!("grid, stage {stage:?}"),
-                ));
-            }
-        }
-        check_totals(&frames, "grid");
-    });
 }
 
 #[test]

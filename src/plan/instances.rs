@@ -157,6 +157,39 @@ impl FrameSizes {
     }
 }
 
+/// Where each of a frame's arrays lies in the buffer the CPU writes, after `worlds` world blocks
+/// `uniform_stride` apart, each array at the storage-offset `alignment`: the objects (the
+/// mirrors' quads first), the instance list, the culling's tests and its groups.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct FrameLayout {
+    pub objects: u64,
+    pub candidates: u64,
+    pub tests: u64,
+    pub groups: u64,
+    /// The buffer's size.
+    pub size: u64,
+}
+
+impl FrameSizes {
+    /// The layout of a buffer holding these sizes (each array at least one element long, so
+    /// that every binding has a size).
+    pub fn layout(&self, uniform_stride: u64, alignment: u64) -> FrameLayout {
+        let align = |v: u64| v.div_ceil(alignment.max(1)) * alignment.max(1);
+        let bytes = |n: usize, of: usize| (n.max(1) * of) as u64;
+        let objects = align(self.worlds as u64 * uniform_stride);
+        let candidates = align(objects + bytes(self.objects, size_of::<InstanceData>()));
+        let tests = align(candidates + bytes(self.instances, 4));
+        let groups = align(tests + bytes(self.tests, size_of::<crate::gpu_data::CullTest>()));
+        FrameLayout {
+            objects,
+            candidates,
+            tests,
+            groups,
+            size: groups + bytes(self.groups, size_of::<CullGroupData>()),
+        }
+    }
+}
+
 /// `stats` of a plan whose GPU culling `groups` drew `drawn[g]` instances of group `g` (read
 /// back from its commands) in place of their candidates: the culled ones counted as skipped,
 /// their triangles not drawn. A window keeps a frame's groups to count it once it has finished.

@@ -566,7 +566,7 @@ mod instances;
 mod quads;
 mod stages;
 mod stats;
-pub use instances::{stats_drawn, FrameSizes};
+pub use instances::{stats_drawn, FrameLayout, FrameSizes};
 use instances::{world_clip, MeshChoice};
 use stages::Sight;
 

@@ -7,40 +7,12 @@
 
 use std::num::NonZeroU64;
 
-use crate::gpu_data::{CullGroupData, CullTest, DrawCommand, InstanceData, WorldUniforms};
+use crate::gpu_data::{CullGroupData, CullTest, DrawCommand, WorldUniforms};
 use crate::plan::meshes::IndexRange;
-use crate::plan::{FramePlan, FrameSizes, MeshInfo, ViewTest, WorldBlock};
+use crate::plan::{FrameLayout, FramePlan, FrameSizes, MeshInfo, ViewTest, WorldBlock};
 use crate::Result;
 
-/// Where each array lies in the frame's buffer, each at the storage-offset alignment.
-#[derive(Clone, Copy, Debug, Default)]
-struct Layout {
-    objects: u64,
-    candidates: u64,
-    tests: u64,
-    groups: u64,
-    size: u64,
-}
-
-impl Layout {
-    fn new(sizes: &FrameSizes, uniform_stride: u64, alignment: u64) -> Layout {
-        let bytes = |n: usize, of: usize| (n.max(1) * of) as u64;
-        let objects = align(sizes.worlds as u64 * uniform_stride, alignment);
-        let candidates = align(
-            objects + bytes(sizes.objects, size_of::<InstanceData>()),
-            alignment,
-        );
-        let tests = align(candidates + bytes(sizes.instances, 4), alignment);
-        let groups = align(tests + bytes(sizes.tests, size_of::<CullTest>()), alignment);
-        Layout {
-            objects,
-            candidates,
-            tests,
-            groups,
-            size: groups + bytes(sizes.groups, size_of::<CullGroupData>()),
-        }
-    }
-}
+type Layout = FrameLayout;
 
 /// The frame's buffers, made together and replaced together when a plan needs more room.
 struct Buffers {
@@ -117,8 +89,7 @@ impl FrameData {
             limits.min_uniform_buffer_offset_alignment as u64,
         );
         let sizes = FrameSizes::INITIAL;
-        let layout_of = Layout::new(
-            &sizes,
+        let layout_of = sizes.layout(
             uniform_stride,
             limits.min_storage_buffer_offset_alignment as u64,
         );
@@ -145,7 +116,7 @@ impl FrameData {
     /// Buffers of `sizes`, and the groups naming them.
     fn grow(&mut self, device: &wgpu::Device, sizes: FrameSizes) {
         let alignment = device.limits().min_storage_buffer_offset_alignment as u64;
-        self.layout = Layout::new(&sizes, self.uniform_stride, alignment);
+        self.layout = sizes.layout(self.uniform_stride, alignment);
         self.sizes = sizes;
         self.buffers = Self::create_buffers(device, &sizes, &self.layout);
         self.cull_group =

@@ -19,40 +19,25 @@ use crate::backend::vulkan::cull_pipeline::CULL_BINDINGS;
 use crate::backend::vulkan::vk::resources::Buffer;
 use crate::error::VkResultExt;
 use crate::gpu_data::{CullGroupData, CullTest, DrawCommand, InstanceData, WorldUniforms};
-use crate::plan::{FramePlan, FrameSizes};
+use crate::plan::{FrameLayout, FramePlan, FrameSizes};
 use crate::Result;
 
-/// Where each array lies in the slot's buffers, each at the storage-offset alignment.
+/// Where each array lies in the slot's buffers: the host-visible one as the plan lays it out,
+/// then the device-local one's drawn instances and commands.
 #[derive(Clone, Copy, Debug, Default)]
 struct SlotLayout {
-    objects: u64,
-    candidates: u64,
-    tests: u64,
-    groups: u64,
-    host_size: u64,
+    host: FrameLayout,
     commands: u64,
     device_size: u64,
 }
 
 impl SlotLayout {
     fn new(sizes: &FrameSizes, uniform_stride: u64, alignment: u64) -> SlotLayout {
-        let bytes = |n: usize, of: usize| (n * of) as u64;
-        let objects = align(sizes.worlds as u64 * uniform_stride, alignment);
-        let candidates = align(
-            objects + bytes(sizes.objects, size_of::<InstanceData>()),
-            alignment,
-        );
-        let tests = align(candidates + bytes(sizes.instances, 4), alignment);
-        let groups = align(tests + bytes(sizes.tests, size_of::<CullTest>()), alignment);
-        let commands = align(bytes(sizes.instances, 4), alignment);
+        let commands = align((sizes.instances.max(1) * 4) as u64, alignment);
         SlotLayout {
-            objects,
-            candidates,
-            tests,
-            groups,
-            host_size: groups + bytes(sizes.groups, size_of::<CullGroupData>()),
+            host: sizes.layout(uniform_stride, alignment),
             commands,
-            device_size: commands + bytes(sizes.groups, size_of::<DrawCommand>()),
+            device_size: commands + (sizes.groups.max(1) * size_of::<DrawCommand>()) as u64,
         }
     }
 }
@@ -173,7 +158,7 @@ impl Renderer {
         let host = Buffer::new(
             ctx,
             "frame uniforms, objects and instances",
-            layout.host_size,
+            layout.host.size,
             vk::BufferUsageFlags::UNIFORM_BUFFER
                 | vk::BufferUsageFlags::STORAGE_BUFFER
                 | vk::BufferUsageFlags::TRANSFER_SRC,
@@ -240,7 +225,11 @@ impl Renderer {
             }]
         };
         let world = info(host, 0, size_of::<WorldUniforms>() as u64);
-        let objects = info(host, layout.objects, layout.candidates - layout.objects);
+        let objects = info(
+            host,
+            layout.host.objects,
+            layout.host.candidates - layout.host.objects,
+        );
         let drawn = info(device, 0, layout.commands.max(4));
         for (k, set) in slot.sets.iter().enumerate() {
             let texture = &self.textures[k / SETS_PER_TEXTURE];
@@ -265,26 +254,33 @@ impl Renderer {
             // SAFETY: no pending command buffer uses this set (the callers' guarantee).
             unsafe { self.ctx.device.update_descriptor_sets(&writes, &[]) };
         }
-        let buffers = [
-            info(host, layout.objects, layout.candidates - layout.objects),
-            info(
-                host,
-                layout.candidates,
-                (layout.tests - layout.candidates).max(4),
-            ),
-            info(host, layout.tests, layout.groups - layout.tests),
-            info(
-                host,
-                layout.groups,
-                (layout.host_size - layout.groups).max(4),
-            ),
-            info(device, 0, layout.commands.max(4)),
-            info(
-                device,
-                layout.commands,
-                layout.device_size - layout.commands,
-            ),
+        self.write_cull_set(index);
+    }
+
+    /// Points slot `index`'s culling set at its buffers, in `shaders/cull.comp`'s order.
+    fn write_cull_set(&self, index: usize) {
+        let slot = &self.slots[index];
+        let (host, device, at) = (slot.host.raw, slot.device.raw, &slot.layout);
+        let h = &at.host;
+        // (buffer, start, end): each array to the next one's start.
+        let regions = [
+            (host, h.objects, h.candidates),
+            (host, h.candidates, h.tests),
+            (host, h.tests, h.groups),
+            (host, h.groups, h.size),
+            (device, 0, at.commands),
+            (device, at.commands, at.device_size),
         ];
+        let buffers: Vec<[vk::DescriptorBufferInfo; 1]> = regions
+            .iter()
+            .map(|&(buffer, start, end)| {
+                [vk::DescriptorBufferInfo {
+                    buffer,
+                    offset: start,
+                    range: end - start,
+                }]
+            })
+            .collect();
         let writes: Vec<_> = buffers
             .iter()
             .enumerate()
@@ -296,7 +292,7 @@ impl Renderer {
                     .buffer_info(buffer)
             })
             .collect();
-        // SAFETY: as above.
+        // SAFETY: no pending command buffer uses this set (the callers' guarantee).
         unsafe { self.ctx.device.update_descriptor_sets(&writes, &[]) };
     }
 
@@ -315,19 +311,19 @@ impl Renderer {
             let start = offset as usize;
             bytemuck::cast_slice_mut(&mut mapped[start..start + count * size_of::<T>()])
         }
-        let objects = region::<InstanceData>(mapped, layout.objects, plan.object_count());
+        let objects = region::<InstanceData>(mapped, layout.host.objects, plan.object_count());
         for (dst, src) in objects.iter_mut().zip(plan.objects_with_quads()) {
             *dst = *src;
         }
-        let listed = region::<u32>(mapped, layout.candidates, plan.instance_count());
+        let listed = region::<u32>(mapped, layout.host.candidates, plan.instance_count());
         for (dst, src) in listed.iter_mut().zip(plan.drawn_instances()) {
             *dst = src;
         }
-        let tests = region::<CullTest>(mapped, layout.tests, plan.culling.tests.len());
+        let tests = region::<CullTest>(mapped, layout.host.tests, plan.culling.tests.len());
         for (dst, src) in tests.iter_mut().zip(&plan.culling.tests) {
             *dst = src.gpu();
         }
-        let groups = region::<CullGroupData>(mapped, layout.groups, plan.culling.groups.len());
+        let groups = region::<CullGroupData>(mapped, layout.host.groups, plan.culling.groups.len());
         for (dst, src) in groups
             .iter_mut()
             .zip(plan.cull_groups(&self.meshes, &self.mesh_info))
@@ -379,7 +375,7 @@ impl Renderer {
             return;
         }
         let copy = [vk::BufferCopy {
-            src_offset: slot.layout.candidates,
+            src_offset: slot.layout.host.candidates,
             dst_offset: 0,
             size: bytes,
         }];

@@ -8,34 +8,19 @@ use super::{FramePlan, MeshInfo};
 use crate::gpu_data::{CullGroupData, InstanceData, WorldUniforms};
 
 impl FramePlan {
-    /// The (world blocks, instances) a frame slot holding `(worlds, instances)` must grow to
-    /// for this plan, each to a power of two so that growth is rare, the instances to no more
-    /// than `max_instances` (the device's storage-buffer range); `None` where it fits.
-    pub fn grown_sizes(
-        &self,
-        (worlds, instances): (usize, usize),
-        max_instances: usize,
-    ) -> crate::Result<Option<(usize, usize)>> {
-        self.check_instances(max_instances)?;
-        let needed = self.instance_count();
-        Ok((needed > instances || self.worlds.len() > worlds).then(|| {
-            (
-                worlds.max(self.worlds.len().next_power_of_two()),
-                instances.max(needed.next_power_of_two().min(max_instances)),
-            )
-        }))
-    }
-
-    /// Refuses a frame whose instances do not fit in one storage buffer of `max_instances`,
-    /// before anything of it is recorded.
+    /// Refuses a frame whose objects or instance list do not fit in one storage buffer of
+    /// `max_instances` objects (the device's range, [`FramePlan::instances_within`]), before
+    /// anything of it is recorded.
     pub fn check_instances(&self, max_instances: usize) -> crate::Result<()> {
-        let needed = self.instance_count();
-        if needed > max_instances {
+        let (objects, listed) = (self.object_count(), self.instance_count());
+        let object_size = std::mem::size_of::<InstanceData>();
+        let max_listed = max_instances.saturating_mul(object_size / 4);
+        if objects > max_instances || listed > max_listed {
             return Err(crate::Error::Unsupported(format!(
-                "the frame draws {needed} instances, more than the device's largest storage \
-                 buffer holds ({max_instances} of {} bytes): draw fewer objects, mirrors or \
-                 levels (--depth)",
-                std::mem::size_of::<InstanceData>()
+                "the frame has {objects} objects and draws {listed} instances, more than the \
+                 device's largest storage buffer holds ({max_instances} objects of \
+                 {object_size} bytes, {max_listed} instances of 4): draw fewer objects, \
+                 mirrors or levels (--depth)"
             )));
         }
         Ok(())
@@ -138,19 +123,22 @@ impl FrameSizes {
         ]
     }
 
-    /// The sizes to grow to for `needed`, each to a power of two so that growth is rare;
-    /// `None` where it fits.
-    pub fn grown(&self, needed: &FrameSizes) -> Option<FrameSizes> {
+    /// The sizes to grow to for `needed`, each to a power of two so that growth is rare, the
+    /// objects to no more than `max_instances` and the instance list to no more than its
+    /// bytes' worth of 4-byte indices (so that no binding passes the device's storage range);
+    /// `None` where it fits. The caller has checked the plan ([`FramePlan::check_instances`]).
+    pub fn grown(&self, needed: &FrameSizes, max_instances: usize) -> Option<FrameSizes> {
         let fits = self
             .fields()
             .iter()
             .zip(needed.fields())
             .all(|(h, n)| n <= *h);
         let grow = |held: usize, need: usize| held.max(need.next_power_of_two());
+        let max_listed = max_instances.saturating_mul(size_of::<InstanceData>() / 4);
         (!fits).then(|| FrameSizes {
             worlds: grow(self.worlds, needed.worlds),
-            objects: grow(self.objects, needed.objects),
-            instances: grow(self.instances, needed.instances),
+            objects: grow(self.objects, needed.objects).min(max_instances.max(needed.objects)),
+            instances: grow(self.instances, needed.instances).min(max_listed.max(needed.instances)),
             tests: grow(self.tests, needed.tests),
             groups: grow(self.groups, needed.groups),
         })

@@ -196,15 +196,6 @@ impl FramePlan {
         self.mirror_quads.len() + self.instance_objects.len()
     }
 
-    /// The instance data in upload order: every mirror's quad, then every listed object.
-    pub fn instances(&self) -> impl Iterator<Item = &InstanceData> + '_ {
-        self.mirror_quads.iter().chain(
-            self.instance_objects
-                .iter()
-                .map(|&i| &self.objects[i as usize]),
-        )
-    }
-
     /// Whether the frame builds the rough reflection's pyramid.
     pub fn downsamples(&self) -> bool {
         self.passes.iter().any(|p| p.kind == PassKind::Downsample)

@@ -222,7 +222,7 @@ impl FrameData {
         let max_instances =
             FramePlan::instances_within(device.limits().max_storage_buffer_binding_size);
         plan.check_instances(max_instances)?;
-        if let Some(sizes) = self.sizes.grown(&FrameSizes::of(plan)) {
+        if let Some(sizes) = self.sizes.grown(&FrameSizes::of(plan), max_instances) {
             self.grow(device, sizes);
         }
         let stride = self.uniform_stride as usize;

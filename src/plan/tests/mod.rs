@@ -564,21 +564,31 @@ fn past_the_budget_of_views_the_largest_regions_are_kept() {
     );
 }
 
-/// A frame whose instances do not fit the device's storage buffer is refused in one line before
+/// A frame whose objects do not fit the device's storage buffer is refused in one line before
 /// anything is recorded; one that fits grows a slot no further than the limit.
 #[test]
 fn the_instances_are_held_to_the_storage_buffer_range() {
     let plan = plan_of(&Scene::teapots(10), Stage::Oblique, 0.5, false);
-    let needed = plan.instance_count();
-    assert!(needed > 10, "{needed} instances");
-    let err = plan.check_instances(needed - 1).unwrap_err().to_string();
-    assert!(err.contains(&format!("draws {needed} instances")), "{err}");
+    let (objects, listed) = (plan.object_count(), plan.instance_count());
+    assert_eq!(objects, 11);
+    assert!(listed > objects, "{listed} instances");
+    let err = plan.check_instances(objects - 1).unwrap_err().to_string();
+    assert!(err.contains(&format!("has {objects} objects")), "{err}");
     assert!(!err.contains('\n'), "{err}");
-    assert!(plan.grown_sizes((4, 1), needed - 1).is_err());
-    // Exactly at the limit: the slot grows to the limit, not to the next power of two past it.
-    let (_, capacity) = plan.grown_sizes((4, 1), needed).unwrap().unwrap();
-    assert_eq!(capacity, needed);
-    let (_, capacity) = plan.grown_sizes((4, 1), 1 << 20).unwrap().unwrap();
-    assert_eq!(capacity, needed.next_power_of_two());
+    plan.check_instances(objects).unwrap();
+    // Exactly at the limit: the objects grow to the limit, not to the next power of two past it
+    // (16), which would pass the device's range.
+    let held = FrameSizes {
+        objects: 1,
+        instances: 1,
+        ..FrameSizes::INITIAL
+    };
+    let needed = FrameSizes::of(&plan);
+    let grown = held.grown(&needed, objects).unwrap();
+    assert_eq!(grown.objects, objects);
+    assert_eq!(grown.instances, listed.next_power_of_two());
+    let grown = held.grown(&needed, 1 << 20).unwrap();
+    assert_eq!(grown.objects, objects.next_power_of_two());
+    assert_eq!(grown.grown(&needed, 1 << 20), None, "it fits once grown");
     assert_eq!(FramePlan::instances_within(144 * 1000 + 143), 1000);
 }

@@ -88,12 +88,19 @@ fn a_rough_texture_reflection_plans_its_pyramid_at_the_textures_size() {
     // Every world block carries the frame's size, for the ground's screen position.
     let size = crate::gpu_data::target_size(WIDTH, HEIGHT);
     assert!(plan.worlds.iter().all(|w| w.target_size == size));
-    // The instances are the frame's: the mirror's quad, then each listed object.
-    let instances: Vec<_> = plan.instances().copied().collect();
-    assert_eq!(instances.len(), plan.instance_count());
-    assert_eq!(instances[0], frame.mirrors[0].ground);
+    // The objects are the frame's, once each after the mirror's quad, and each instance draws
+    // the quad or its listed object.
+    let objects: Vec<_> = plan.objects_with_quads().copied().collect();
+    assert_eq!(objects.len(), plan.object_count());
+    assert_eq!(objects[0], frame.mirrors[0].ground);
+    let drawn: Vec<u32> = plan.drawn_instances().collect();
+    assert_eq!(drawn.len(), plan.instance_count());
+    assert_eq!(drawn[0], 0);
     for (k, &object) in plan.instance_objects.iter().enumerate() {
-        assert_eq!(instances[k + 1], frame.objects[object as usize]);
+        assert_eq!(
+            objects[drawn[k + 1] as usize],
+            frame.objects[object as usize]
+        );
     }
 }
 

@@ -144,7 +144,8 @@ impl Renderer {
     /// that no pending frame uses the slot.
     pub(super) fn fit_slot(&mut self, index: usize, plan: &FramePlan) -> Result<()> {
         plan.check_instances(self.max_instances())?;
-        match self.slots[index].sizes.grown(&FrameSizes::of(plan)) {
+        let max = self.max_instances();
+        match self.slots[index].sizes.grown(&FrameSizes::of(plan), max) {
             Some(sizes) => self.grow_slot(index, sizes),
             None => Ok(()),
         }

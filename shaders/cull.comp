@@ -30,8 +30,8 @@ struct CullGroup {
     uint index_count;   // the mesh's index range
     uint first_index;
     int vertex_offset;
-    uint unused0;
-    uint unused1;
+    uint candidates;    // where its candidates start: in `candidates` (instance indices) where
+    uint scene_base;    // scene_base is NOT_SCENE, else in `order` (objects from scene_base)
 };
 
 struct DrawCommand {
@@ -48,6 +48,10 @@ layout(std430, set = 0, binding = 2) readonly buffer Tests { CullTest tests[]; }
 layout(std430, set = 0, binding = 3) readonly buffer Groups { CullGroup groups[]; };
 layout(std430, set = 0, binding = 4) writeonly buffer Drawn { uint drawn[]; };
 layout(std430, set = 0, binding = 5) writeonly buffer Commands { DrawCommand commands[]; };
+// The scene's objects in mesh order, kept on the GPU with them.
+layout(std430, set = 0, binding = 6) readonly buffer Order { uint order[]; };
+
+const uint NOT_SCENE = 0xffffffffu;
 
 // f32 rounding of the products below, relative to the magnitudes they sum: far above f32's
 // 6e-8, so the GPU never drops what the CPU's f64 test keeps.
@@ -103,7 +107,8 @@ void main() {
         bool keep = false;
         uint instance = 0;
         if (k < group.count) {
-            instance = candidates[group.first + k];
+            uint c = group.candidates + k;
+            instance = group.scene_base == NOT_SCENE ? candidates[c] : group.scene_base + order[c];
             keep = keeps(instances[instance].world_from_model, group, test);
         }
         // Inclusive scan of the chunk's keeps (Hillis and Steele).

@@ -32,8 +32,8 @@ struct CullGroup {
     index_count: u32,
     first_index: u32,
     vertex_offset: i32,
-    unused0: u32,
-    unused1: u32,
+    candidates: u32,    // where its candidates start: in `candidates` (instance indices) where
+    scene_base: u32,    // scene_base is NOT_SCENE, else in `order` (objects from scene_base)
 };
 
 struct DrawCommand {
@@ -50,6 +50,10 @@ struct DrawCommand {
 @group(0) @binding(3) var<storage, read> groups: array<CullGroup>;
 @group(0) @binding(4) var<storage, read_write> drawn: array<u32>;
 @group(0) @binding(5) var<storage, read_write> commands: array<DrawCommand>;
+// The scene's objects in mesh order, kept on the GPU with them.
+@group(0) @binding(6) var<storage, read> order: array<u32>;
+
+const NOT_SCENE: u32 = 0xffffffffu;
 
 // f32 rounding of the products below (shaders/cull.comp).
 const ROUNDING: f32 = 1e-5;
@@ -110,7 +114,12 @@ fn cull(@builtin(workgroup_id) workgroup: vec3<u32>, @builtin(local_invocation_i
         var keep = false;
         var instance = 0u;
         if k < candidates_count {
-            instance = candidates[group.first + k];
+            let c = group.candidates + k;
+            if (group.scene_base == NOT_SCENE) {
+                instance = candidates[c];
+            } else {
+                instance = group.scene_base + order[c];
+            }
             keep = keeps(instances[instance].world_from_model, group, test);
         }
         // Inclusive scan of the chunk's keeps (Hillis and Steele).

@@ -7,20 +7,30 @@
 //! vertex, where `world_transform` is the identity in the real world and the reflection `R` in the
 //! mirror world, so one instance buffer serves the real and the reflected draws.
 
+use std::sync::{Arc, OnceLock};
+
 use glam::{DMat4, DVec3, DVec4, Mat4, Vec4};
 
+use crate::animation::Split;
 use crate::gpu_data::{InstanceData, WorldUniforms};
 use crate::mirror;
 use crate::scene::{ClipChoice, ClipMethod, Scene, Stage, OBLIQUE_CONDITION_LIMIT};
+use crate::scene_objects::ResidentObjects;
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct FrameState {
     pub stage: Stage,
-    /// One per object of the scene, in its order: eye-relative model, normal matrix, material.
-    /// Shared with the frame's plans, which draw from it without a copy.
-    pub objects: std::sync::Arc<[InstanceData]>,
+    /// The scene's objects as the renderers keep them on the GPU, shared by every frame of the
+    /// same objects: the renderers evaluate each frame's instances from it on the GPU
+    /// (`crate::animation`), the CPU only where it needs them ([`FrameState::objects`]).
+    pub resident: Arc<ResidentObjects>,
+    /// The eye in two floats, and the time: what the animation needs besides the objects.
+    pub eye: Split,
+    pub time: f32,
+    /// The instances, evaluated on the first call of [`FrameState::objects`].
+    instances: Instances,
     /// The mesh (index into the scene's meshes) of each object.
-    pub object_meshes: Vec<u32>,
+    pub object_meshes: Arc<[u32]>,
     /// The mesh each object's reflection draws where `--lod auto` chose for the reflection on
     /// its own (see `view_lod`); `None`: the objects' own meshes.
     pub reflected_meshes: Option<Vec<u32>>,
@@ -58,6 +68,17 @@ pub struct FrameState {
     /// `--lod auto`'s table where it chose the meshes: the recursion picks each view's meshes
     /// with it.
     pub lod: Option<crate::lod::ViewLod>,
+}
+
+/// A frame's instances, evaluated once when first needed; frames are equal whether or not they
+/// have evaluated them (the instances follow from the other fields).
+#[derive(Clone, Debug, Default)]
+struct Instances(OnceLock<Arc<[InstanceData]>>);
+
+impl PartialEq for Instances {
+    fn eq(&self, _: &Instances) -> bool {
+        true
+    }
 }
 
 /// One mirror of the frame, eye-relative.
@@ -198,8 +219,6 @@ fn world(clip_from_world: DMat4, world_transform: DMat4) -> WorldUniforms {
 impl FrameState {
     pub fn new(scene: &Scene, stage: Stage, time: f32, aspect: f32) -> FrameState {
         let eye = scene.camera.eye;
-        // World → eye-relative world; every transform below ends in this frame.
-        let recentre = DMat4::from_translation(-eye);
         let view = scene.camera.rotation_f64();
         let projection = scene.camera.projection_f64(aspect);
         let view_projection = projection * view;
@@ -231,15 +250,14 @@ impl FrameState {
             world_through(&real, light, reflection, clip_from_world, keep_relative)
         };
 
-        let objects = scene
-            .objects
-            .iter()
-            .map(|o| InstanceData::new(recentre * o.model_f64(time), &o.material))
-            .collect();
+        let resident = scene.objects.resident().clone();
         FrameState {
             stage,
-            objects,
-            object_meshes: scene.objects.iter().map(|o| o.mesh as u32).collect(),
+            object_meshes: resident.meshes.clone(),
+            resident,
+            eye: Split::new(eye),
+            time,
+            instances: Instances::default(),
             reflected_meshes: None,
             real,
             mirrored: mirror_world(view_projection),
@@ -258,6 +276,24 @@ impl FrameState {
             lod: None,
         }
         .with_roughness(scene.reflector.roughness)
+    }
+
+    /// Every object's instance (eye-relative model, normal matrix, material), in the scene's
+    /// order, as the GPU's animation pass evaluates them; computed on the first call.
+    pub fn objects(&self) -> &Arc<[InstanceData]> {
+        self.instances.0.get_or_init(|| {
+            let (eye, time) = (self.eye, self.time);
+            self.resident
+                .data
+                .iter()
+                .map(|o| o.instance(eye, time))
+                .collect()
+        })
+    }
+
+    /// How many objects the frame has.
+    pub fn object_count(&self) -> usize {
+        self.resident.data.len()
     }
 
     /// The same frame without the reflected objects.
@@ -328,12 +364,13 @@ impl FrameState {
 
     /// Clip space from object `index`'s model space, in the real world.
     pub fn clip_from_object(&self, index: usize) -> Mat4 {
-        self.clip_from_world.as_mat4() * self.objects[index].model()
+        self.clip_from_world.as_mat4() * self.objects()[index].model()
     }
 
     /// Clip space from object `index`'s model space, mirrored, with the ordinary projection.
     pub fn clip_from_reflected_object(&self, index: usize) -> Mat4 {
-        (self.clip_from_world * self.mirrors[0].reflection).as_mat4() * self.objects[index].model()
+        (self.clip_from_world * self.mirrors[0].reflection).as_mat4()
+            * self.objects()[index].model()
     }
 
     /// The mirror plane as an f32 `Vec4`, eye-relative.
@@ -361,7 +398,9 @@ mod tests {
         let scene = Scene::default();
         let frame = FrameState::new(&scene, Stage::Oblique, 0.5, 1.6);
         // A point of the teapot at height h above the floor y = −1 maps to −2 − y.
-        let real = frame.objects[0].model().transform_point3(glam::Vec3::ZERO);
+        let real = frame.objects()[0]
+            .model()
+            .transform_point3(glam::Vec3::ZERO);
         let mirrored = frame.mirrors[0]
             .reflection
             .transform_point3(real.as_dvec3())
@@ -377,7 +416,7 @@ mod tests {
         scene.objects[0].scale = glam::Vec3::new(1.0, 2.0, 4.0);
         scene.objects[0].rotation_degrees = glam::Vec3::new(10.0, 20.0, 30.0);
         let frame = FrameState::new(&scene, Stage::Oblique, 0.5, 1.6);
-        let instance = &frame.objects[0];
+        let instance = &frame.objects()[0];
         let m = glam::Mat3::from_mat4(instance.model());
         let n = glam::Mat3::from_cols(
             glam::Vec4::from_array(instance.normal_from_model[0]).truncate(),

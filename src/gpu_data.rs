@@ -4,7 +4,7 @@
 use bytemuck::{Pod, Zeroable};
 use glam::{DMat3, DMat4, Mat4};
 
-use crate::scene::Material;
+use crate::object::Material;
 
 /// One world's `World` uniform block: how the real world, or the mirror world seen through the
 /// reflector, is viewed and lit. A draw picks its block with a dynamic offset.
@@ -96,6 +96,92 @@ impl InstanceData {
     }
 }
 
+/// One object as the scene keeps it on the GPU (std430), uploaded when the scene changes:
+/// what does not depend on the time or the eye. `shaders/animate.comp` (and
+/// [`ObjectData::instance`], the same arithmetic on the CPU) turns it into the frame's
+/// [`InstanceData`].
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct ObjectData {
+    /// Columns of the placement's linear part `R·S` (w unused).
+    pub linear: [[f32; 4]; 3],
+    /// Columns of its inverse transpose (w unused).
+    pub normal: [[f32; 4]; 3],
+    /// The position in two floats (`animation::Split`), w unused.
+    pub position_hi: [f32; 4],
+    pub position_lo: [f32; 4],
+    /// The jump: base height, amplitude (0 for a fixed object), phase; w unused.
+    pub jump: [f32; 4],
+    pub base_color: [f32; 4],
+    /// As [`InstanceData::material`].
+    pub material: [f32; 4],
+}
+
+impl ObjectData {
+    pub fn new(object: &crate::object::Object) -> ObjectData {
+        // The placement without its translation: the instance's 3×3 part, computed in f64.
+        let linear = object.model_f64(0.0);
+        let at_origin = InstanceData::new(
+            glam::DMat4::from_mat3(DMat3::from_mat4(linear)),
+            &object.material,
+        );
+        let m = &at_origin.world_from_model;
+        let column = |c: usize| [m[4 * c], m[4 * c + 1], m[4 * c + 2], 0.0];
+        let split = crate::animation::Split::new(object.position);
+        let jump = match object.jump {
+            Some(j) if j.enabled => [j.base_y, j.amplitude, j.phase, 0.0],
+            Some(j) => [j.base_y, 0.0, 0.0, 0.0],
+            None => [0.0; 4],
+        };
+        ObjectData {
+            linear: [column(0), column(1), column(2)],
+            normal: at_origin.normal_from_model,
+            position_hi: split.hi.extend(0.0).to_array(),
+            position_lo: split.lo.extend(0.0).to_array(),
+            jump,
+            base_color: at_origin.base_color,
+            material: at_origin.material,
+        }
+    }
+
+    /// The object's instance at `time` for a camera at `eye`, as the GPU's animation pass
+    /// computes it: its placement's translation eye-relative, lifted by the jump.
+    pub fn instance(&self, eye: crate::animation::Split, time: f32) -> InstanceData {
+        let position = crate::animation::Split {
+            hi: glam::Vec3::from_slice(&self.position_hi[..3]),
+            lo: glam::Vec3::from_slice(&self.position_lo[..3]),
+        };
+        let mut t = position.relative_to(eye);
+        t.y += crate::animation::height(self.jump, time);
+        let l = &self.linear;
+        InstanceData {
+            world_from_model: [
+                l[0][0], l[0][1], l[0][2], 0.0, l[1][0], l[1][1], l[1][2], 0.0, l[2][0], l[2][1],
+                l[2][2], 0.0, t.x, t.y, t.z, 1.0,
+            ],
+            normal_from_model: self.normal,
+            base_color: self.base_color,
+            material: self.material,
+        }
+    }
+}
+
+/// The animation pass's constants (`shaders/animate.comp`'s push constants, `animate.wgsl`'s
+/// uniform block): the eye in two floats, the time, and where the objects' instances start.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct AnimateConstants {
+    pub eye_hi: [f32; 4],
+    pub eye_lo: [f32; 4],
+    pub time: f32,
+    pub first: u32,
+    pub count: u32,
+    pub unused: u32,
+}
+
+/// The animation pass's workgroup size (`local_size_x`, `@workgroup_size`).
+pub const ANIMATE_GROUP: u32 = 128;
+
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
 pub struct MeshVertex {
@@ -164,8 +250,15 @@ pub struct CullGroupData {
     pub index_count: u32,
     pub first_index: u32,
     pub vertex_offset: i32,
-    pub unused: [u32; 2],
+    /// Where the candidates start: in the frame's list of instance indices where `scene_base`
+    /// is [`NOT_SCENE`], else in the scene's order of objects, whose instances start at
+    /// `scene_base` (after the quads).
+    pub candidates: u32,
+    pub scene_base: u32,
 }
+
+/// [`CullGroupData::scene_base`] of candidates from the frame's list.
+pub const NOT_SCENE: u32 = u32::MAX;
 
 /// `VkDrawIndexedIndirectCommand`, as the culling pass writes it.
 #[repr(C)]
@@ -183,6 +276,7 @@ const _: () = assert!(std::mem::size_of::<CullTest>() == 256);
 const _: () = assert!(std::mem::size_of::<CullGroupData>() == 80);
 const _: () = assert!(std::mem::size_of::<DrawCommand>() == 20);
 const _: () = assert!(std::mem::size_of::<InstanceData>() == 144);
+const _: () = assert!(std::mem::size_of::<ObjectData>() == 176);
 
 /// [`WorldUniforms::target_size`] of a `width × height` target.
 pub fn target_size(width: u32, height: u32) -> [f32; 4] {

@@ -24,6 +24,7 @@
 
 #[cfg(not(target_arch = "wasm32"))]
 pub mod accuracy;
+pub mod animation;
 pub mod assets;
 pub mod backend;
 #[cfg(not(target_arch = "wasm32"))]
@@ -47,6 +48,7 @@ pub mod lod;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod memory;
 pub mod mirror;
+pub mod object;
 pub mod orbit;
 pub mod output;
 pub mod plan;
@@ -57,6 +59,7 @@ pub mod reference;
 pub mod render_options;
 pub mod scene;
 pub mod scene_file;
+pub mod scene_objects;
 pub mod teapot;
 #[cfg(test)]
 mod temp_folder;

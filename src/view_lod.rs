@@ -23,11 +23,11 @@ impl Lod {
         let real = self.meshes_through(frame, &base, DMat4::IDENTITY, 1.0, height);
         let reflected =
             self.meshes_through(frame, &base, frame.mirrors[0].reflection, weight, height);
-        frame.object_meshes = real;
+        frame.object_meshes = real.into();
         frame.reflected_meshes = Some(reflected);
         frame.lod = Some(ViewLod {
             table: std::sync::Arc::new(self.clone()),
-            base_meshes: base,
+            base_meshes: base.to_vec(),
             height,
         });
         self.choice(frame)
@@ -54,13 +54,13 @@ impl Lod {
         } else {
             f64::INFINITY
         };
-        (0..frame.objects.len())
+        (0..frame.object_count())
             .map(|i| {
                 let mesh = base[i] as usize;
                 let Some(levels) = self.levels.get(mesh).filter(|l| !l.is_empty()) else {
                     return base[i];
                 };
-                let model = transform * frame.objects[i].model().as_dmat4();
+                let model = transform * frame.objects()[i].model().as_dmat4();
                 let scale = max_scale(model);
                 let sphere = self.bounds[mesh];
                 let centre = model.transform_point3(sphere.center);
@@ -89,7 +89,7 @@ impl Lod {
         let mut choice = LodChoice::default();
         let reflected = frame
             .reflected_meshes
-            .as_ref()
+            .as_deref()
             .unwrap_or(&frame.object_meshes);
         for (&real, &mirrored) in frame.object_meshes.iter().zip(reflected) {
             if let (Some(real), Some(mirrored)) = (level_of(real), level_of(mirrored)) {
@@ -135,7 +135,7 @@ mod tests {
                 level_of(
                     frame
                         .reflected_meshes
-                        .as_ref()
+                        .as_deref()
                         .unwrap_or(&frame.object_meshes)[0],
                 ),
             )

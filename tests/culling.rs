@@ -270,9 +270,9 @@ fn culling_keeps_what_the_oblique_frustum_draws_past_the_far_plane() {
     let drawn = frustum_planes(glam::Mat4::from_cols_array(&oblique.clip_from_world).as_dmat4());
     let ordinary = frustum_planes(f.clip_from_world);
     let bounds = Sphere::of_mesh(&seed_mesh());
-    let gained = (0..f.objects.len())
+    let gained = (0..f.objects().len())
         .filter(|&i| {
-            let model = f.objects[i].model().as_dmat4();
+            let model = f.objects()[i].model().as_dmat4();
             let s = bounds.transformed(f.mirrors[0].reflection * model);
             outside_any(&ordinary, &s) && !outside_any(&drawn, &s)
         })

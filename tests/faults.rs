@@ -257,7 +257,7 @@ fn a_lost_device_in_the_recursion_ends_the_frame_with_an_error() {
     lost_device_at_the_last_frame(&Case::recursion());
 }
 
-/// The frame slot grows (new buffers of world blocks, objects, instances and culling) for the hall of mirrors at depth
+/// The frame slot grows (new buffers of world blocks, quads, instances and culling) for the hall of mirrors at depth
 /// 4 after the seed's frame; that allocation failing ends the frame by name and leaves the
 /// renderer whole: the seed's frame and then the big one draw afterwards.
 #[test]
@@ -276,9 +276,10 @@ fn an_allocation_failure_when_a_frame_slot_grows_is_named_and_leaks_nothing() {
                 .err()
                 .unwrap_or_else(|| panic!("allocation {k} failed and the frame was drawn"));
             assert_out_of_memory(&err, &format!("allocation {k}"));
-            // One of the slot's three buffers (`renderer::frame_slot`).
+            // One of the slot's four frame buffers (`renderer::frame_slot`).
             let slot_buffers = [
-                "frame uniforms, objects and instances",
+                "frame uniforms, quads and instance lists",
+                "frame instances",
                 "frame drawn instances and indirect draws",
                 "frame indirect draws read back",
             ];

@@ -383,7 +383,7 @@ fn mutated_scene_files_load_and_draw_or_name_a_line() {
                 // What parses is checked: the frame's matrices are finite.
                 let frame = FrameState::new(&scene, Stage::Oblique, 0.5, 1.6);
                 prop_assert!(frame
-                    .objects
+                    .objects()
                     .iter()
                     .all(|o| o.world_from_model.iter().all(|v| v.is_finite())));
                 prop_assert!(frame.real.clip_from_world.iter().all(|v| v.is_finite()));

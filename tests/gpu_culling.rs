@@ -8,7 +8,8 @@ use crate::common::*;
 use glam::DVec3;
 use planar_reflector::backend::vulkan::offscreen::{OffscreenRenderer, OffscreenSettings};
 use planar_reflector::frame::FrameState;
-use planar_reflector::plan::Cull;
+use planar_reflector::lod::Lod;
+use planar_reflector::plan::{Candidates, Cull, CullGroup};
 use planar_reflector::scene::{Scene, Stage};
 use planar_reflector::scene_file;
 
@@ -78,7 +79,7 @@ fn all_three_equal(r: &mut OffscreenRenderer, frame: &FrameState, what: &str) ->
                 let counts = r.gpu_drawn();
                 assert_eq!(counts.len(), plan.culling.groups.len(), "{what}");
                 drawn.gpu = counts.iter().map(|&n| n as usize).sum();
-                drawn.candidates = plan.instance_objects.len();
+                drawn.candidates = plan.object_slots as usize;
             }
             Cull::Off => assert!(plan.culling.groups.is_empty(), "{what}"),
         }
@@ -147,6 +148,25 @@ fn gpu_culling_draws_the_cpu_culled_image_in_the_recursion_and_far_away() {
             frames.push(all_three_equal(&mut r, &f, &what));
         }
         check_totals(&frames, "recursion");
+    });
+}
+
+/// With `--lod auto` every view draws its own levels, whose candidates the plan lists (the
+/// scene's order, which the GPU keeps, is of the scene's own meshes): the same image again.
+#[test]
+fn gpu_culling_of_views_with_their_own_levels_draws_the_cpu_culled_image() {
+    with_validated_context(|ctx| {
+        let scene = crowded("floor-and-wall.toml");
+        let (assets, lod) = Lod::new(&scene, &assets_of(&scene), 0.5);
+        let mut r = OffscreenRenderer::new(ctx.clone(), settings(), &assets).unwrap();
+        let mut f = FrameState::new(&scene, Stage::Oblique, 0.9, W as f32 / H as f32).with_depth(3);
+        lod.apply(&mut f, H);
+        r.set_cull(Cull::Gpu);
+        let plan = r.plan(&f).unwrap();
+        let listed = |g: &&CullGroup| matches!(g.candidates, Candidates::Listed(_));
+        assert!(plan.culling.groups.iter().filter(listed).count() > 0);
+        let drawn = all_three_equal(&mut r, &f, "floor-and-wall, --lod auto, depth 3");
+        check_totals(&[drawn], "levels of detail");
     });
 }
 

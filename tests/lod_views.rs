@@ -77,7 +77,7 @@ fn levels_drawn(scene: &Scene) -> Vec<(bool, u32, f64)> {
         }
     }
     assert_eq!(drawn.len(), 2, "views drawing the teapot: {drawn:?}");
-    let model = frame.objects[0].model().as_dmat4();
+    let model = frame.objects()[0].model().as_dmat4();
     drawn
         .iter()
         .map(|(&world, &level)| {

@@ -158,7 +158,7 @@ fn projected_box(
     transform: DMat4,
     mesh: &planar_reflector::teapot::Mesh,
 ) -> (DVec2, DVec2) {
-    let model = transform * frame.objects[0].model().as_dmat4();
+    let model = transform * frame.objects()[0].model().as_dmat4();
     let mut lo = DVec2::splat(f64::MAX);
     let mut hi = DVec2::splat(f64::MIN);
     for v in &mesh.vertices {

@@ -90,7 +90,8 @@ fn scene_of(centre: Vec3, radius: f32, light: Vec3, shininess: f32, mirrored: bo
             ..Material::SEED
         },
         jump: None,
-    }];
+    }]
+    .into();
     scene
 }
 

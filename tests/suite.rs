@@ -9,6 +9,7 @@ compile_error!(
 
 mod common;
 
+mod animation;
 mod backends;
 mod bad_input;
 mod bench_levels;

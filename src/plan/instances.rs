@@ -1,11 +1,12 @@
 //! What a frame's instances need of the device and of the plan: the storage buffer they fit in,
 //! the meshes a view draws them with, and the projection a world block draws with.
 
-use std::rc::Rc;
+use std::sync::Arc;
 
 use super::meshes::IndexRange;
-use super::{FramePlan, MeshInfo};
-use crate::gpu_data::{CullGroupData, InstanceData, WorldUniforms};
+use super::Candidates;
+use super::{Animation, FramePlan, MeshInfo};
+use crate::gpu_data::{CullGroupData, InstanceData, WorldUniforms, NOT_SCENE};
 
 impl FramePlan {
     /// Refuses a frame whose objects or instance list do not fit in one storage buffer of
@@ -26,15 +27,18 @@ impl FramePlan {
         Ok(())
     }
 
-    /// The objects a backend that draws through [`FramePlan::drawn_instances`] uploads, each
-    /// once: the mirrors' quads, then every object of the frame.
-    pub fn objects_with_quads(&self) -> impl Iterator<Item = &InstanceData> + '_ {
-        self.mirror_quads.iter().chain(self.objects.iter())
+    /// The instances a backend that draws through [`FramePlan::drawn_instances`] holds, each
+    /// once: the mirrors' quads, then every object of the frame as the animation evaluates it
+    /// (the GPU evaluates them itself; this is the CPU's same arithmetic).
+    pub fn objects_with_quads(&self) -> impl Iterator<Item = InstanceData> + '_ {
+        let Animation { eye, time } = self.animation;
+        let objects = self.objects.data.iter().map(move |o| o.instance(eye, time));
+        self.mirror_quads.iter().copied().chain(objects)
     }
 
     /// How many [`FramePlan::objects_with_quads`] yields.
     pub fn object_count(&self) -> usize {
-        self.mirror_quads.len() + self.objects.len()
+        self.mirror_quads.len() + self.objects.data.len()
     }
 
     /// What each instance of the frame draws, as an index into
@@ -64,7 +68,13 @@ impl FramePlan {
                 index_count: range.index_count,
                 first_index: range.first_index,
                 vertex_offset: range.base_vertex,
-                unused: [0; 2],
+                candidates: match group.candidates {
+                    Candidates::Listed(from) | Candidates::Scene(from) => from,
+                },
+                scene_base: match group.candidates {
+                    Candidates::Listed(_) => NOT_SCENE,
+                    Candidates::Scene(_) => self.mirrors,
+                },
             }
         })
     }
@@ -87,6 +97,9 @@ impl FramePlan {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct FrameSizes {
     pub worlds: usize,
+    /// The mirrors' quads, which the CPU writes.
+    pub quads: usize,
+    /// The quads and the objects: the instances the GPU's animation completes.
     pub objects: usize,
     pub instances: usize,
     pub tests: usize,
@@ -97,6 +110,7 @@ impl FrameSizes {
     /// Room for a first frame: the single mirror's has three world blocks.
     pub const INITIAL: FrameSizes = FrameSizes {
         worlds: 4,
+        quads: 4,
         objects: 64,
         instances: 64,
         tests: 4,
@@ -106,6 +120,7 @@ impl FrameSizes {
     pub fn of(plan: &FramePlan) -> FrameSizes {
         FrameSizes {
             worlds: plan.worlds.len(),
+            quads: plan.mirror_quads.len(),
             objects: plan.object_count(),
             instances: plan.instance_count(),
             tests: plan.culling.tests.len(),
@@ -113,9 +128,10 @@ impl FrameSizes {
         }
     }
 
-    fn fields(&self) -> [usize; 5] {
+    fn fields(&self) -> [usize; 6] {
         [
             self.worlds,
+            self.quads,
             self.objects,
             self.instances,
             self.tests,
@@ -137,6 +153,7 @@ impl FrameSizes {
         let max_listed = max_instances.saturating_mul(size_of::<InstanceData>() / 4);
         (!fits).then(|| FrameSizes {
             worlds: grow(self.worlds, needed.worlds),
+            quads: grow(self.quads, needed.quads),
             objects: grow(self.objects, needed.objects).min(max_instances.max(needed.objects)),
             instances: grow(self.instances, needed.instances).min(max_listed.max(needed.instances)),
             tests: grow(self.tests, needed.tests),
@@ -146,11 +163,12 @@ impl FrameSizes {
 }
 
 /// Where each of a frame's arrays lies in the buffer the CPU writes, after `worlds` world blocks
-/// `uniform_stride` apart, each array at the storage-offset `alignment`: the objects (the
-/// mirrors' quads first), the instance list, the culling's tests and its groups.
+/// `uniform_stride` apart, each array at the storage-offset `alignment`: the mirrors' quads,
+/// the instance list, the culling's tests and its groups. (The objects' instances are the
+/// GPU's, in a buffer of their own.)
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct FrameLayout {
-    pub objects: u64,
+    pub quads: u64,
     pub candidates: u64,
     pub tests: u64,
     pub groups: u64,
@@ -164,12 +182,12 @@ impl FrameSizes {
     pub fn layout(&self, uniform_stride: u64, alignment: u64) -> FrameLayout {
         let align = |v: u64| v.div_ceil(alignment.max(1)) * alignment.max(1);
         let bytes = |n: usize, of: usize| (n.max(1) * of) as u64;
-        let objects = align(self.worlds as u64 * uniform_stride);
-        let candidates = align(objects + bytes(self.objects, size_of::<InstanceData>()));
+        let quads = align(self.worlds as u64 * uniform_stride);
+        let candidates = align(quads + bytes(self.quads, size_of::<InstanceData>()));
         let tests = align(candidates + bytes(self.instances, 4));
         let groups = align(tests + bytes(self.tests, size_of::<crate::gpu_data::CullTest>()));
         FrameLayout {
-            objects,
+            quads,
             candidates,
             tests,
             groups,
@@ -208,16 +226,14 @@ pub(crate) fn world_clip(world: &WorldUniforms) -> glam::DMat4 {
 /// A view's own mesh per object, and the objects in the order of those meshes.
 pub(crate) struct MeshChoice {
     pub(super) mesh_of: Vec<u32>,
-    pub(super) order: Rc<[u32]>,
+    pub(super) order: Arc<[u32]>,
 }
 
 impl MeshChoice {
     pub(crate) fn new(mesh_of: Vec<u32>) -> MeshChoice {
-        let mut order: Vec<u32> = (0..mesh_of.len() as u32).collect();
-        order.sort_by_key(|&i| mesh_of[i as usize]);
         MeshChoice {
+            order: crate::scene_objects::order_by(&mesh_of),
             mesh_of,
-            order: order.into(),
         }
     }
 }

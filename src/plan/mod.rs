@@ -23,12 +23,35 @@ pub mod states;
 pub mod view_test;
 
 use std::ops::Range;
-use std::rc::Rc;
+use std::sync::Arc;
 
 use crate::culling::{self, Bounds, PixelRect, Sphere};
 use crate::frame::FrameState;
 use crate::gpu_data::{InstanceData, WorldUniforms};
 use crate::scene::{ClipMethod, Stage};
+use crate::scene_objects::{order_by, ResidentObjects};
+
+/// What the GPU's animation pass needs of a frame besides the objects: the eye in two floats
+/// and the time (`crate::animation`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Animation {
+    pub eye: crate::animation::Split,
+    pub time: f32,
+}
+
+impl Animation {
+    /// The animation pass's constants for `count` objects whose instances start at `first`.
+    pub fn constants(self, first: u32, count: u32) -> crate::gpu_data::AnimateConstants {
+        crate::gpu_data::AnimateConstants {
+            eye_hi: self.eye.hi.extend(0.0).to_array(),
+            eye_lo: self.eye.lo.extend(0.0).to_array(),
+            time: self.time,
+            first,
+            count,
+            unused: 0,
+        }
+    }
+}
 pub use check::{check_choices, Choices, RoughStencil};
 pub use options::{reflection_size, Cull, PlanOptions, ReflectionMethod};
 pub use passes::{
@@ -110,13 +133,26 @@ pub struct Culling {
     pub groups: Vec<CullGroup>,
 }
 
+/// Where a GPU culling group's candidates come from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Candidates {
+    /// The frame's list ([`FramePlan::drawn_instances`]) from this index: instance indices.
+    Listed(u32),
+    /// The scene's objects in mesh order ([`ResidentObjects::by_mesh`], which the GPU keeps
+    /// with the objects) from this index: the plan lists nothing per object.
+    Scene(u32),
+}
+
 /// One object draw's candidates: an instance range of one mesh, and its view's test.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CullGroup {
     /// Index into [`Culling::tests`].
     pub test: u32,
     pub mesh: u32,
+    /// The draw's instances: the culling compacts its survivors to the front of the range.
     pub instances: Range<u32>,
+    /// As many as the range holds.
+    pub candidates: Candidates,
     /// It draws a reflection (counted in [`PlanStats::reflection`]), not the real world.
     pub reflection: bool,
 }
@@ -171,13 +207,22 @@ pub struct FramePlan {
     pub timestamps: Vec<Timestamp>,
     /// The mirrors' quads lead the instance array, one each (the first is the ground).
     pub mirrors: u32,
-    /// The instance array after the mirrors' quads: object indices into
-    /// [`FrameState::objects`], so that instance `mirrors + k` is object `instance_objects[k]`.
+    /// The instance list after the mirrors' quads: object indices into
+    /// [`FrameState::objects`], so that instance `mirrors + k` is object `instance_objects[k]`
+    /// where the CPU lists what each draw draws (culled or not). With the GPU's culling it
+    /// holds the candidates of the groups that are not the scene's order, and the culling
+    /// writes the instances.
     pub instance_objects: Vec<u32>,
+    /// The instances the draws name after the quads: the list's length where the CPU lists
+    /// them; every candidate of every group with the GPU's culling.
+    pub object_slots: u32,
     /// The mirrors' quads, the first instances.
     pub mirror_quads: Vec<InstanceData>,
-    /// The frame's objects (shared, not copied), which [`FramePlan::instance_objects`] lists.
-    pub objects: std::sync::Arc<[InstanceData]>,
+    /// The scene's objects as the GPU keeps them (shared, not copied), which
+    /// [`FramePlan::instance_objects`] lists; a backend uploads them when they change and
+    /// evaluates the frame's instances from them with [`FramePlan::animation`].
+    pub objects: Arc<ResidentObjects>,
+    pub animation: Animation,
     /// Indexed by [`WorldBlock`], each with the frame's target size.
     pub worlds: Vec<WorldUniforms>,
     /// Stage 4's clip method; `None` in stages 1–3 and where nothing is reflected.
@@ -191,9 +236,9 @@ pub struct FramePlan {
 }
 
 impl FramePlan {
-    /// Instances the frame uploads: every mirror's quad, then every listed object.
+    /// The frame's instances the draws name: every mirror's quad, then the object slots.
     pub fn instance_count(&self) -> usize {
-        self.mirror_quads.len() + self.instance_objects.len()
+        self.mirror_quads.len() + self.object_slots as usize
     }
 
     /// Whether the frame builds the rough reflection's pyramid.
@@ -238,10 +283,12 @@ struct Builder<'a> {
     meshes: &'a [MeshInfo],
     options: &'a PlanOptions,
     /// Object indices ordered by mesh, so each mesh's visible objects are contiguous.
-    by_mesh: Rc<[u32]>,
+    by_mesh: Arc<[u32]>,
     /// The same by the mesh of each object's reflection, where that differs (`--lod auto`).
-    by_reflected_mesh: Option<Rc<[u32]>>,
+    by_reflected_mesh: Option<Arc<[u32]>>,
     instance_objects: Vec<u32>,
+    /// The object slots the draws so far name ([`FramePlan::object_slots`]).
+    slots: u32,
     stats: PlanStats,
     /// The GPU's culling, as the draws name it (`--cull gpu`).
     gpu_tests: Vec<ViewTest>,
@@ -260,18 +307,20 @@ struct Builder<'a> {
 
 impl<'a> Builder<'a> {
     fn new(frame: &'a FrameState, meshes: &'a [MeshInfo], options: &'a PlanOptions) -> Self {
-        let order = |meshes: &[u32]| {
-            let mut order: Vec<u32> = (0..frame.objects.len() as u32).collect();
-            order.sort_by_key(|&i| meshes[i as usize]);
-            Rc::<[u32]>::from(order)
+        // The objects' own meshes are the scene's unless `--lod auto` chose others.
+        let resident = &frame.resident;
+        let by_mesh = match Arc::ptr_eq(&frame.object_meshes, &resident.meshes) {
+            true => resident.by_mesh.clone(),
+            false => order_by(&frame.object_meshes),
         };
         Builder {
             frame,
             meshes,
             options,
-            by_mesh: order(&frame.object_meshes),
-            by_reflected_mesh: frame.reflected_meshes.as_deref().map(order),
-            instance_objects: Vec::with_capacity(frame.objects.len() * 2),
+            by_mesh,
+            by_reflected_mesh: frame.reflected_meshes.as_deref().map(order_by),
+            instance_objects: Vec::new(),
+            slots: 0,
             stats: PlanStats::default(),
             gpu_tests: Vec::new(),
             gpu_groups: Vec::new(),
@@ -280,142 +329,6 @@ impl<'a> Builder<'a> {
             portal: culling::portal_planes(&frame.mirrors[0].corners),
             eye_off_plane: frame.mirrors[0].plane.w.abs() > 1e-12,
             first_object: frame.mirrors.len() as u32,
-        }
-    }
-
-    /// The test a stage's reflection of the first mirror keeps its objects by.
-    fn reflected_test(&self) -> ViewTest {
-        let stage = self.frame.stage;
-        let mirror = &self.frame.mirrors[0];
-        let portal = (stage >= Stage::Stencil && self.eye_off_plane).then_some(&self.portal);
-        // Stage 4 clips everything below the plane away.
-        let clip = (stage >= Stage::Oblique).then_some(mirror.plane);
-        ViewTest::through(mirror.reflection, &self.reflected_frustum, portal, clip)
-    }
-
-    /// The real objects, one draw per mesh.
-    fn real_draws(&mut self) -> Vec<Draw> {
-        let test = ViewTest::real(&self.frustum);
-        self.object_draws(PipelineId::Object, WorldBlock::REAL, None, None, test)
-    }
-
-    /// The reflected objects, one draw per mesh.
-    fn reflected_draws(
-        &mut self,
-        pipeline: PipelineId,
-        world: WorldBlock,
-        scissor: Option<PixelRect>,
-    ) -> Vec<Draw> {
-        let test = self.reflected_test();
-        self.object_draws(pipeline, world, scissor, None, test)
-    }
-
-    /// One draw per mesh of the objects the view's `test` keeps (all of them without culling),
-    /// appended to the instance array: the real objects' meshes where `meshes` is `None` and the
-    /// pipeline draws the real world, their reflections' otherwise, or the view's own choice.
-    /// With the GPU's culling every object is listed and each draw names the test, which the
-    /// GPU evaluates before the frame (`culling_groups`).
-    fn object_draws(
-        &mut self,
-        pipeline: PipelineId,
-        world: WorldBlock,
-        scissor: Option<PixelRect>,
-        meshes: Option<MeshChoice>,
-        test: ViewTest,
-    ) -> Vec<Draw> {
-        let on_gpu = self.options.cull && self.options.gpu_cull;
-        let cpu_test = (self.options.cull && !on_gpu).then_some(&test);
-        let gpu_test = on_gpu.then(|| {
-            self.gpu_tests.push(test.clone());
-            self.gpu_tests.len() as u32 - 1
-        });
-        let mut draws = Vec::new();
-        let mut i = 0;
-        let frame = self.frame;
-        let reflection = world != WorldBlock::REAL;
-        let chosen;
-        let (mesh_of, by_mesh): (&[u32], Rc<[u32]>) = match meshes {
-            Some(choice) => {
-                chosen = choice;
-                (&chosen.mesh_of, chosen.order.clone())
-            }
-            None if reflection => {
-                let order = self.by_reflected_mesh.as_ref().unwrap_or(&self.by_mesh);
-                let meshes = frame.reflected_meshes.as_deref();
-                (meshes.unwrap_or(&frame.object_meshes), order.clone())
-            }
-            None => (&frame.object_meshes, self.by_mesh.clone()),
-        };
-        while i < by_mesh.len() {
-            let mesh = mesh_of[by_mesh[i] as usize];
-            let first = self.instance_objects.len() as u32 + self.first_object;
-            let mut skipped = 0;
-            while i < by_mesh.len() && mesh_of[by_mesh[i] as usize] == mesh {
-                let object = by_mesh[i];
-                let model = || frame.objects[object as usize].model().as_dmat4();
-                let info = &self.meshes[mesh as usize];
-                if cpu_test.is_none_or(|t| t.keeps(model(), info)) {
-                    self.instance_objects.push(object);
-                } else {
-                    skipped += 1;
-                }
-                i += 1;
-            }
-            let end = self.instance_objects.len() as u32 + self.first_object;
-            let counts = if reflection {
-                &mut self.stats.reflection
-            } else {
-                &mut self.stats.main
-            };
-            counts.skipped += skipped;
-            if end > first {
-                let mut draw = self.mesh_draw(mesh, first..end, reflection, gpu_test);
-                draw.pipeline = pipeline;
-                draw.world = world;
-                draw.scissor = scissor;
-                draws.push(draw);
-            }
-        }
-        draws
-    }
-
-    /// The draw of `mesh`'s `instances` (to be given its pipeline, world and scissor), counted;
-    /// with the GPU's culling, its group of `test`.
-    fn mesh_draw(
-        &mut self,
-        mesh: u32,
-        instances: Range<u32>,
-        reflection: bool,
-        gpu_test: Option<u32>,
-    ) -> Draw {
-        let counts = if reflection {
-            &mut self.stats.reflection
-        } else {
-            &mut self.stats.main
-        };
-        let n = instances.end - instances.start;
-        counts.draws += 1;
-        counts.instances += n;
-        counts.triangles += n as u64 * self.meshes[mesh as usize].triangles as u64;
-        let culled = gpu_test.map(|test| {
-            self.gpu_groups.push(CullGroup {
-                test,
-                mesh,
-                instances: instances.clone(),
-                reflection,
-            });
-            self.gpu_groups.len() as u32 - 1
-        });
-        Draw {
-            pipeline: PipelineId::Object,
-            world: WorldBlock::REAL,
-            geometry: Geometry::Mesh(mesh),
-            instances,
-            scissor: None,
-            stencil_reference: MASK,
-            texture: None,
-            reflection: None,
-            culled,
         }
     }
 
@@ -516,8 +429,13 @@ impl<'a> Builder<'a> {
             reflection_targets: finished.targets,
             mirrors: frame.mirrors.len() as u32,
             instance_objects: self.instance_objects,
+            object_slots: self.slots,
             mirror_quads: frame.mirrors.iter().map(|m| m.ground).collect(),
-            objects: frame.objects.clone(),
+            objects: frame.resident.clone(),
+            animation: Animation {
+                eye: frame.eye,
+                time: frame.time,
+            },
             worlds,
             clip_method: method,
             culling: Culling {
@@ -554,6 +472,7 @@ struct TextureTarget {
 
 mod finish;
 mod instances;
+mod object_draws;
 mod quads;
 mod stages;
 mod stats;

@@ -266,7 +266,7 @@ impl Builder<'_> {
             ];
         }
         // Nothing to reflect: no mask, no reflection pass, depth never cleared twice.
-        self.stats.reflection.skipped += self.frame.objects.len() as u32;
+        self.stats.reflection.skipped += self.frame.object_count() as u32;
         let mut draws = Vec::new();
         if sight.mirror_seen {
             draws.push(self.ground_draw(PipelineId::MirrorBlended, None));

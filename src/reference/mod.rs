@@ -281,7 +281,7 @@ impl<'a> FrameView<'a> {
             },
             depth: frame.depth,
             reflect_objects: frame.reflection,
-            instances: Instances::new(&frame.objects, &frame.object_meshes, &scene.meshes),
+            instances: Instances::new(frame.objects(), &frame.object_meshes, &scene.meshes),
             world_from_clip: frame.clip_from_world.inverse(),
             clip_from_world: frame.clip_from_world,
             reflection: frame.mirrors[0].reflection,

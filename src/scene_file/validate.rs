@@ -50,7 +50,7 @@ impl Checker<'_> {
             ground_texture,
             more_mirrors,
             meshes,
-            objects,
+            objects: objects.into(),
             clear_color,
         })
     }

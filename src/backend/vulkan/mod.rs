@@ -6,7 +6,7 @@
 //! offscreen target), and [`offscreen`] is the headless target with read-back that
 //! `reflector render` and the tests use.
 
-pub mod cull_pipeline;
+pub mod compute_pipeline;
 pub mod framebuffers;
 pub mod ground_texture;
 pub mod offscreen;

@@ -227,6 +227,12 @@ impl OffscreenRenderer {
         self.renderer.gpu_drawn(0)
     }
 
+    /// The instances the last frame drew from, `count` of them (its quads, then its objects),
+    /// as its animation pass left them on the GPU.
+    pub fn gpu_instances(&self, count: usize) -> Result<Vec<crate::gpu_data::InstanceData>> {
+        self.renderer.read_instances(0, count)
+    }
+
     /// The plan this renderer draws `frame` with (culling as set).
     pub fn plan(&self, frame: &FrameState) -> Result<FramePlan> {
         let size = (self.settings.width, self.settings.height);

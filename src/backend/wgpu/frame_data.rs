@@ -1,15 +1,20 @@
 //! The per-frame data on the GPU, as in the Vulkan renderer (`renderer::frame_slot`): one
-//! buffer the queue writes each frame (the plan's world blocks, the objects once each, the
-//! instance list, the GPU culling's tests and groups), the drawn instances the mesh draws read
-//! (copied from the list, or compacted by the culling pass) and the culling's indirect
-//! commands; and the bind groups that name them with each mirror texture. A draw picks its world
-//! block by dynamic offset and its instances by instance range.
+//! buffer the queue writes each frame (the plan's world blocks, the mirrors' quads, the
+//! instance list, the GPU culling's tests and groups); the scene's objects, written only when a
+//! frame brings other objects; the frame's instances (the quads, then the objects as the
+//! animation pass evaluates them) and the animation's constants; the drawn instances the mesh
+//! draws read (copied from the list, or compacted by the culling pass) and the culling's
+//! indirect commands; and the bind groups that name them with each mirror texture. A draw picks
+//! its world block by dynamic offset and its instances by instance range.
 
 use std::num::NonZeroU64;
+use std::sync::Arc;
 
-use crate::gpu_data::{CullGroupData, CullTest, DrawCommand, WorldUniforms};
+use crate::gpu_data::{AnimateConstants, CullGroupData, CullTest, DrawCommand, InstanceData};
+use crate::gpu_data::{ObjectData, WorldUniforms};
 use crate::plan::meshes::IndexRange;
 use crate::plan::{FrameLayout, FramePlan, FrameSizes, MeshInfo, ViewTest, WorldBlock};
+use crate::scene_objects::ResidentObjects;
 use crate::Result;
 
 type Layout = FrameLayout;
@@ -17,6 +22,8 @@ type Layout = FrameLayout;
 /// The frame's buffers, made together and replaced together when a plan needs more room.
 struct Buffers {
     frame: wgpu::Buffer,
+    /// The quads, then the animated objects.
+    instances: wgpu::Buffer,
     drawn: wgpu::Buffer,
     commands: wgpu::Buffer,
     /// The commands copied for the CPU after the culling pass: what each group drew.
@@ -33,16 +40,49 @@ pub(super) struct FrameData {
     groups: Vec<Vec<wgpu::BindGroup>>,
     /// The culling pass's.
     cull_group: wgpu::BindGroup,
+    /// The scene's objects and their order by mesh, the objects they hold (kept, so that the
+    /// address is not reused) and room for how many.
+    resident: Resident,
+    /// The animation's constants, and the animation pass's bind group.
+    animate_constants: wgpu::Buffer,
+    animate_group: wgpu::BindGroup,
     uniform_stride: u64,
     /// The bytes of the next write, kept so that a frame allocates nothing.
     staging: Vec<u8>,
     layout_of_groups: wgpu::BindGroupLayout,
     cull_layout: wgpu::BindGroupLayout,
+    animate_layout: wgpu::BindGroupLayout,
     /// The mirrors' distinct textures; the first is the ground's.
     textures: Vec<wgpu::TextureView>,
     sampler: wgpu::Sampler,
     /// The texture method's reflection targets' textures, by slot, and their sampler.
     reflections: (Vec<wgpu::TextureView>, wgpu::Sampler),
+}
+
+struct Resident {
+    objects: wgpu::Buffer,
+    order: wgpu::Buffer,
+    held: Option<Arc<ResidentObjects>>,
+    capacity: usize,
+}
+
+impl Resident {
+    fn new(device: &wgpu::Device, capacity: usize) -> Resident {
+        let buffer = |label: &str, size: usize| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: (capacity.max(1) * size) as u64,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        };
+        Resident {
+            objects: buffer("scene objects", size_of::<ObjectData>()),
+            order: buffer("scene objects by mesh", 4),
+            held: None,
+            capacity,
+        }
+    }
 }
 
 fn align(value: u64, alignment: u64) -> u64 {
@@ -78,7 +118,7 @@ fn entry(binding: u32, resource: wgpu::BindingResource<'_>) -> wgpu::BindGroupEn
 impl FrameData {
     pub(super) fn new(
         device: &wgpu::Device,
-        (layout, cull_layout): (wgpu::BindGroupLayout, wgpu::BindGroupLayout),
+        [layout, cull_layout, animate_layout]: [wgpu::BindGroupLayout; 3],
         textures: Vec<wgpu::TextureView>,
         sampler: wgpu::Sampler,
         reflection_sampler: wgpu::Sampler,
@@ -94,17 +134,34 @@ impl FrameData {
             limits.min_storage_buffer_offset_alignment as u64,
         );
         let buffers = Self::create_buffers(device, &sizes, &layout_of);
-        let cull_group = Self::create_cull_group(device, &cull_layout, &buffers, &layout_of);
+        let resident = Resident::new(device, 64);
+        let cull_group =
+            Self::create_cull_group(device, &cull_layout, (&buffers, &resident), &layout_of);
+        let animate_constants = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("animation constants"),
+            size: size_of::<AnimateConstants>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let animate_group = animate_group(
+            device,
+            &animate_layout,
+            [&resident.objects, &buffers.instances, &animate_constants],
+        );
         let mut data = FrameData {
             buffers,
             sizes,
             layout: layout_of,
             groups: Vec::new(),
             cull_group,
+            resident,
+            animate_constants,
+            animate_group,
             uniform_stride,
             staging: Vec::new(),
             layout_of_groups: layout,
             cull_layout,
+            animate_layout,
             textures,
             sampler,
             reflections: (Vec::new(), reflection_sampler),
@@ -119,9 +176,48 @@ impl FrameData {
         self.layout = sizes.layout(self.uniform_stride, alignment);
         self.sizes = sizes;
         self.buffers = Self::create_buffers(device, &sizes, &self.layout);
-        self.cull_group =
-            Self::create_cull_group(device, &self.cull_layout, &self.buffers, &self.layout);
         self.groups = self.create_groups(device);
+        self.write_compute_groups(device);
+    }
+
+    /// The compute passes' groups, for the buffers as they are now.
+    fn write_compute_groups(&mut self, device: &wgpu::Device) {
+        let buffers = [
+            &self.resident.objects,
+            &self.buffers.instances,
+            &self.animate_constants,
+        ];
+        self.animate_group = animate_group(device, &self.animate_layout, buffers);
+        let buffers = (&self.buffers, &self.resident);
+        self.cull_group = Self::create_cull_group(device, &self.cull_layout, buffers, &self.layout);
+    }
+
+    /// Writes `objects` where the buffer holds others, growing it first where they do not fit.
+    fn write_resident(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        objects: &Arc<ResidentObjects>,
+    ) {
+        if self
+            .resident
+            .held
+            .as_ref()
+            .is_some_and(|h| Arc::ptr_eq(h, objects))
+        {
+            return;
+        }
+        let needed = objects.data.len();
+        if needed > self.resident.capacity {
+            self.resident = Resident::new(device, needed.next_power_of_two());
+            self.write_compute_groups(device);
+        }
+        if needed > 0 {
+            let r = &self.resident;
+            queue.write_buffer(&r.objects, 0, bytemuck::cast_slice(&objects.data));
+            queue.write_buffer(&r.order, 0, bytemuck::cast_slice(&objects.by_mesh));
+        }
+        self.resident.held = Some(objects.clone());
     }
 
     fn create_buffers(device: &wgpu::Device, sizes: &FrameSizes, layout: &Layout) -> Buffers {
@@ -136,9 +232,14 @@ impl FrameData {
         use wgpu::BufferUsages as U;
         Buffers {
             frame: buffer(
-                "frame worlds, objects and instances",
+                "frame worlds, quads and instance lists",
                 layout.size,
                 U::UNIFORM | U::STORAGE | U::COPY_DST | U::COPY_SRC,
+            ),
+            instances: buffer(
+                "frame instances",
+                (sizes.objects.max(1) * size_of::<InstanceData>()) as u64,
+                U::STORAGE | U::COPY_DST | U::COPY_SRC,
             ),
             drawn: buffer(
                 "frame drawn instances",
@@ -161,7 +262,7 @@ impl FrameData {
     fn create_cull_group(
         device: &wgpu::Device,
         layout: &wgpu::BindGroupLayout,
-        buffers: &Buffers,
+        (buffers, resident): (&Buffers, &Resident),
         at: &Layout,
     ) -> wgpu::BindGroup {
         let frame = &buffers.frame;
@@ -169,18 +270,19 @@ impl FrameData {
             label: Some("culling"),
             layout,
             entries: &[
-                entry(0, binding(frame, at.objects, at.candidates)),
+                entry(0, buffers.instances.as_entire_binding()),
                 entry(1, binding(frame, at.candidates, at.tests)),
                 entry(2, binding(frame, at.tests, at.groups)),
                 entry(3, binding(frame, at.groups, at.size)),
                 entry(4, buffers.drawn.as_entire_binding()),
                 entry(5, buffers.commands.as_entire_binding()),
+                entry(6, resident.order.as_entire_binding()),
             ],
         })
     }
 
     fn create_groups(&self, device: &wgpu::Device) -> Vec<Vec<wgpu::BindGroup>> {
-        let (frame, at) = (&self.buffers.frame, &self.layout);
+        let frame = &self.buffers.frame;
         let world_size = std::mem::size_of::<WorldUniforms>() as u64;
         let group = |texture: &wgpu::TextureView, reflection_view: &wgpu::TextureView| {
             device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -189,7 +291,7 @@ impl FrameData {
                 entries: &[
                     entry(0, binding(frame, 0, world_size)),
                     entry(1, wgpu::BindingResource::TextureView(texture)),
-                    entry(2, binding(frame, at.objects, at.candidates)),
+                    entry(2, self.buffers.instances.as_entire_binding()),
                     entry(3, wgpu::BindingResource::Sampler(&self.sampler)),
                     entry(4, wgpu::BindingResource::TextureView(reflection_view)),
                     entry(5, wgpu::BindingResource::Sampler(&self.reflections.1)),
@@ -225,6 +327,10 @@ impl FrameData {
         if let Some(sizes) = self.sizes.grown(&FrameSizes::of(plan), max_instances) {
             self.grow(device, sizes);
         }
+        self.write_resident(device, queue, &plan.objects);
+        let objects = plan.objects.data.len() as u32;
+        let constants = plan.animation.constants(plan.mirrors, objects);
+        queue.write_buffer(&self.animate_constants, 0, bytemuck::bytes_of(&constants));
         let stride = self.uniform_stride as usize;
         let at = self.layout;
         let staging = &mut self.staging;
@@ -245,10 +351,10 @@ impl FrameData {
                 queue.write_buffer(frame, offset, staging);
             }
         };
-        put(
-            at.objects,
-            &mut plan.objects_with_quads().map(bytemuck::bytes_of),
-        );
+        let quads: &[u8] = bytemuck::cast_slice(&plan.mirror_quads);
+        if !quads.is_empty() {
+            queue.write_buffer(&self.buffers.instances, 0, quads);
+        }
         let listed: Vec<u32> = plan.drawn_instances().collect();
         put(
             at.candidates,
@@ -272,6 +378,31 @@ impl FrameData {
             let (frame, drawn) = (&self.buffers.frame, &self.buffers.drawn);
             encoder.copy_buffer_to_buffer(frame, self.layout.candidates, drawn, 0, bytes);
         }
+    }
+
+    /// The first `count` instances of the last frame (the quads, then the objects as its
+    /// animation evaluated them), read back once it has finished: what its draws read.
+    pub(super) fn read_instances(
+        &self,
+        (device, queue): (&wgpu::Device, &wgpu::Queue),
+        count: usize,
+    ) -> Result<Vec<InstanceData>> {
+        let bytes = (count * size_of::<InstanceData>()) as u64;
+        if bytes == 0 {
+            return Ok(Vec::new());
+        }
+        let read = super::readback::readback_buffer(device, "instances read back", bytes);
+        let mut encoder = device.create_command_encoder(&Default::default());
+        encoder.copy_buffer_to_buffer(&self.buffers.instances, 0, &read, 0, bytes);
+        let submission = queue.submit([encoder.finish()]);
+        let row = bytes as u32;
+        let data = super::readback::read_rows(device, &read, (row, 1), Some(submission))?;
+        Ok(bytemuck::pod_collect_to_vec(&data))
+    }
+
+    /// The animation pass's bind group.
+    pub(super) fn animate_group(&self) -> &wgpu::BindGroup {
+        &self.animate_group
     }
 
     /// The culling pass's bind group.
@@ -331,6 +462,23 @@ impl FrameData {
     pub(super) fn world_offset(&self, world: WorldBlock) -> u32 {
         (world.index() as u64 * self.uniform_stride) as u32
     }
+}
+
+/// The animation pass's bind group: the objects, the instances and the constants.
+fn animate_group(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    buffers: [&wgpu::Buffer; 3],
+) -> wgpu::BindGroup {
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("animation"),
+        layout,
+        entries: &[
+            entry(0, buffers[0].as_entire_binding()),
+            entry(1, buffers[1].as_entire_binding()),
+            entry(2, buffers[2].as_entire_binding()),
+        ],
+    })
 }
 
 #[cfg(test)]

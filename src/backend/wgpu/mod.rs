@@ -14,7 +14,7 @@
 
 #[cfg(target_arch = "wasm32")]
 mod browser;
-mod culling;
+mod compute_passes;
 mod device;
 mod frame_data;
 #[cfg(not(target_arch = "wasm32"))]
@@ -111,8 +111,8 @@ pub struct WgpuRenderer {
     /// Where plans cull the objects (the settings' choice; the tests switch it).
     cull: Cull,
     pipelines: Pipelines,
-    /// The GPU's culling pass (`--cull gpu`).
-    culling: culling::CullPass,
+    /// The animation and the GPU's culling pass (`--cull gpu`).
+    passes: compute_passes::ComputePasses,
     frame_data: FrameData,
     /// The scene's meshes and the mirrors' quad.
     geometry: upload::Geometry,
@@ -137,7 +137,7 @@ pub struct WgpuRenderer {
 /// What depends on the settings, made anew by [`WgpuRenderer::reconfigure`].
 struct Configured {
     pipelines: Pipelines,
-    culling: culling::CullPass,
+    passes: compute_passes::ComputePasses,
     texture_filter: TextureFilter,
     frame_data: FrameData,
     targets: Targets,
@@ -181,10 +181,14 @@ fn configure(
     let ground_textures = upload::ground_textures(device, queue, assets, texture_filter);
     let sampler = upload::ground_sampler(device, texture_filter);
     let targets = Targets::new(device, settings, output);
-    let culling = culling::CullPass::new(device);
+    let passes = compute_passes::ComputePasses::new(device);
     let frame_data = FrameData::new(
         device,
-        (bind_group_layout, culling.layout.clone()),
+        [
+            bind_group_layout,
+            passes.cull.layout.clone(),
+            passes.animate.layout.clone(),
+        ],
         ground_textures
             .iter()
             .map(|t| t.create_view(&Default::default()))
@@ -194,7 +198,7 @@ fn configure(
     );
     Ok(Configured {
         pipelines,
-        culling,
+        passes,
         texture_filter,
         frame_data,
         targets,
@@ -298,7 +302,7 @@ impl WgpuRenderer {
             anisotropy,
             cull: settings.render.cull,
             pipelines: configured.pipelines,
-            culling: configured.culling,
+            passes: configured.passes,
             frame_data: configured.frame_data,
             geometry,
             targets: configured.targets,
@@ -327,7 +331,7 @@ impl WgpuRenderer {
             &self.overrides,
         )?;
         self.pipelines = configured.pipelines;
-        self.culling = configured.culling;
+        self.passes = configured.passes;
         self.cull = settings.render.cull;
         self.frame_data = configured.frame_data;
         self.targets = configured.targets;
@@ -447,6 +451,13 @@ impl WgpuRenderer {
     /// Turns the plan's culling on (on the CPU) or off for the frames that follow.
     pub fn set_culling(&mut self, cull: bool) {
         self.cull = if cull { Cull::Cpu } else { Cull::Off };
+    }
+
+    /// The instances the last frame drew from, `count` of them (its quads, then its objects),
+    /// as its animation pass left them on the GPU.
+    pub fn gpu_instances(&self, count: usize) -> Result<Vec<crate::gpu_data::InstanceData>> {
+        self.frame_data
+            .read_instances((&self.device, &self.queue), count)
     }
 
     /// Where the frames that follow cull their objects.

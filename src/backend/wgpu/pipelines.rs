@@ -47,7 +47,7 @@ pub(super) fn bind_group_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout 
             sampler_entry(3),
             texture_entry(4),
             sampler_entry(5),
-            super::culling::storage_entry(6, wgpu::ShaderStages::VERTEX, true),
+            super::compute_passes::storage_entry(6, wgpu::ShaderStages::VERTEX, true),
         ],
     })
 }

@@ -53,13 +53,13 @@ impl WgpuRenderer {
                 .find(|s| s.at == moment)
                 .map(|s| s.index)
         };
-        // The frame starts with the GPU's culling where it culls there, timed with the frame.
+        // The frame starts with its compute passes (the animation, the GPU's culling), timed
+        // with the frame; without any, with its first render pass.
         let queries = self.timestamps.get(slot).map(|t| &t.queries);
-        let culls = !plan.culling.groups.is_empty();
-        let start = queries.zip(at(Moment::FrameStart)).filter(|_| culls);
-        self.record_instances(encoder, plan, start);
+        let start = queries.zip(at(Moment::FrameStart));
+        let started = self.record_instances(encoder, plan, start);
         for (index, pass) in plan.passes.iter().enumerate() {
-            let frame_start = at(Moment::FrameStart).filter(|_| index == 0 && !culls);
+            let frame_start = at(Moment::FrameStart).filter(|_| index == 0 && !started);
             let begins = at(Moment::BeforePass(index)).or(frame_start);
             let ends = at(Moment::AfterPass(index));
             let timestamps = match self.timestamps.get(slot) {

@@ -1,11 +1,13 @@
-//! The plan of the GPU's culling (`--cull gpu`): every object listed in every mesh draw, each
-//! draw naming its group and the group its view's test.
+//! The plan of the GPU's culling (`--cull gpu`): every object a candidate of every mesh draw,
+//! taken from the scene's order the GPU keeps (nothing listed per object) or, where a view
+//! chose its own meshes, from the frame's list; each draw naming its group and the group its
+//! view's test.
 
 use super::*;
 use crate::scene::Scene;
 
 #[test]
-fn gpu_culling_lists_every_object_per_draw_and_names_each_draws_group() {
+fn gpu_culling_names_every_object_per_draw_from_the_scenes_order_and_each_draws_group() {
     let mut scene = Scene::teapots(100);
     scene.reflector.u_edge *= 0.5;
     let frame = FrameState::new(&scene, Stage::Oblique, 0.3, WIDTH as f32 / HEIGHT as f32);
@@ -36,6 +38,11 @@ fn gpu_culling_lists_every_object_per_draw_and_names_each_draws_group() {
         assert_eq!(group.instances, draw.instances);
         assert_eq!(draw.instances.len(), 100);
         assert!((group.test as usize) < gpu.culling.tests.len());
+        assert_eq!(
+            group.candidates,
+            Candidates::Scene(0),
+            "one mesh: the whole order"
+        );
     }
     // The real world's test is the frustum alone; the reflection's adds the portal and the
     // mirror plane.
@@ -46,5 +53,10 @@ fn gpu_culling_lists_every_object_per_draw_and_names_each_draws_group() {
         .map(|t| (t.planes.len(), t.clip.is_some()))
         .collect();
     assert_eq!(planes, [(10, true), (6, false)]);
-    assert!(cpu.instance_objects.len() < gpu.instance_objects.len());
+    assert!(cpu.instance_objects.len() < gpu.object_slots as usize);
+    assert_eq!(cpu.object_slots as usize, cpu.instance_objects.len());
+    assert!(
+        gpu.instance_objects.is_empty(),
+        "the GPU's plan listed objects"
+    );
 }

@@ -426,7 +426,7 @@ fn each_views_world_is_the_product_of_its_reflections() {
             assert!(plane.dot(image.extend(1.0)).abs() < 1e-4);
         }
         // And keeps the virtual world beyond it: the teapot's image is on its positive side.
-        let teapot = frame.objects[0]
+        let teapot = frame.objects()[0]
             .model()
             .as_dmat4()
             .transform_point3(glam::DVec3::ZERO);

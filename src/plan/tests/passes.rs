@@ -90,7 +90,7 @@ fn a_rough_texture_reflection_plans_its_pyramid_at_the_textures_size() {
     assert!(plan.worlds.iter().all(|w| w.target_size == size));
     // The objects are the frame's, once each after the mirror's quad, and each instance draws
     // the quad or its listed object.
-    let objects: Vec<_> = plan.objects_with_quads().copied().collect();
+    let objects: Vec<_> = plan.objects_with_quads().collect();
     assert_eq!(objects.len(), plan.object_count());
     assert_eq!(objects[0], frame.mirrors[0].ground);
     let drawn: Vec<u32> = plan.drawn_instances().collect();
@@ -99,7 +99,7 @@ fn a_rough_texture_reflection_plans_its_pyramid_at_the_textures_size() {
     for (k, &object) in plan.instance_objects.iter().enumerate() {
         assert_eq!(
             objects[drawn[k + 1] as usize],
-            frame.objects[object as usize]
+            frame.objects()[object as usize]
         );
     }
 }

@@ -49,7 +49,7 @@ fn left_out_fields_take_the_seeds_values() {
     let empty = parse("", Path::new("x.toml")).unwrap();
     let mirror_alone = Scene {
         meshes: Vec::new(),
-        objects: Vec::new(),
+        objects: Vec::new().into(),
         ..Scene::default()
     };
     assert_eq!(empty, mirror_alone);
@@ -76,7 +76,7 @@ fn left_out_fields_take_the_seeds_values() {
         ..at_rest
     };
     assert_eq!(scene.meshes, [MeshSource::Teapot]);
-    assert_eq!(scene.objects, [at_rest, jumping, frozen]);
+    assert_eq!(*scene.objects, [at_rest, jumping, frozen]);
 
     let uniform = parse("[[object]]\nscale = 2\n", Path::new("x.toml")).unwrap();
     assert_eq!(uniform.objects[0].scale, Vec3::splat(2.0));

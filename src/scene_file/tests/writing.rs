@@ -99,7 +99,7 @@ fn a_scene_of_several_objects_round_trips() {
         enabled: false,
         ..Jump::SEED
     });
-    scene.objects = objects;
+    scene.objects = objects.into();
     let text = to_toml(&scene);
     assert!(text.contains("teapot_2 = "), "{text}");
     assert_eq!(round_trip(&scene), scene);

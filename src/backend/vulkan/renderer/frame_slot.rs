@@ -1,8 +1,13 @@
 //! A frame-in-flight slot: the buffers one frame writes and the descriptor sets that name them.
 //!
 //! - A host-visible buffer the CPU writes each frame: the world blocks (dynamic offsets), the
-//!   objects once each (the mirrors' quads first), the instance list (what each mesh draw's
-//!   instance draws, as the CPU lists it), and the GPU culling's tests and groups.
+//!   mirrors' quads, the instance list (what each mesh draw's instance draws, as the CPU lists
+//!   it), and the GPU culling's tests and groups.
+//! - The scene's objects, device-local, uploaded only when a frame brings other objects
+//!   (`resident_objects`).
+//! - A device-local buffer of the frame's instances: the quads copied from the host, then every
+//!   object as `shaders/animate.comp` evaluates it from the scene's objects, the eye and the
+//!   time.
 //! - A device-local buffer: the drawn instances the mesh draws read, and the culling's indirect
 //!   commands. Culled on the CPU (or not at all) the list is copied into it; culled on the GPU,
 //!   `shaders/cull.comp` compacts each draw's survivors into it and writes its command.
@@ -14,19 +19,23 @@ use ash::vk;
 use gpu_allocator::MemoryLocation;
 
 use super::reflection_targets::SETS_PER_TEXTURE;
+use super::resident_objects::ResidentCopy;
 use super::{align, Renderer};
-use crate::backend::vulkan::cull_pipeline::CULL_BINDINGS;
+use crate::backend::vulkan::compute_pipeline::{ANIMATE, CULL};
 use crate::backend::vulkan::vk::resources::Buffer;
+use crate::backend::vulkan::vk::Context;
 use crate::error::VkResultExt;
-use crate::gpu_data::{CullGroupData, CullTest, DrawCommand, InstanceData, WorldUniforms};
+use crate::gpu_data::{CullGroupData, CullTest, DrawCommand, InstanceData};
+use crate::gpu_data::{WorldUniforms, ANIMATE_GROUP};
 use crate::plan::{FrameLayout, FramePlan, FrameSizes};
 use crate::Result;
 
 /// Where each array lies in the slot's buffers: the host-visible one as the plan lays it out,
-/// then the device-local one's drawn instances and commands.
+/// the instances' size, then the device-local one's drawn instances and commands.
 #[derive(Clone, Copy, Debug, Default)]
 struct SlotLayout {
     host: FrameLayout,
+    instances_size: u64,
     commands: u64,
     device_size: u64,
 }
@@ -36,14 +45,40 @@ impl SlotLayout {
         let commands = align((sizes.instances.max(1) * 4) as u64, alignment);
         SlotLayout {
             host: sizes.layout(uniform_stride, alignment),
+            instances_size: (sizes.objects.max(1) * size_of::<InstanceData>()) as u64,
             commands,
             device_size: commands + (sizes.groups.max(1) * size_of::<DrawCommand>()) as u64,
         }
     }
 }
 
+/// Buffers of `specs` (name, size, usage, memory), all or none: on an error the ones made are
+/// destroyed.
+fn make_buffers<const N: usize>(
+    ctx: &Context,
+    specs: [(&str, u64, vk::BufferUsageFlags, MemoryLocation); N],
+) -> Result<[Buffer; N]> {
+    let mut made: Vec<Buffer> = Vec::with_capacity(N);
+    for (name, size, usage, location) in specs {
+        match Buffer::new(ctx, name, size, usage, location) {
+            Ok(buffer) => made.push(buffer),
+            Err(err) => {
+                for mut buffer in made {
+                    buffer.destroy(ctx);
+                }
+                return Err(err);
+            }
+        }
+    }
+    Ok(made.try_into().ok().expect("one buffer per spec"))
+}
+
 pub(super) struct FrameSlot {
     host: Buffer,
+    /// The frame's instances: the quads, then the animated objects.
+    instances: Buffer,
+    /// The scene's objects the animation reads.
+    resident: ResidentCopy,
     device: Buffer,
     /// The culling's commands copied back after the pass, for what the GPU drew per draw.
     readback: Buffer,
@@ -55,6 +90,8 @@ pub(super) struct FrameSlot {
     pub(super) sets: Vec<vk::DescriptorSet>,
     /// The culling pass's.
     cull_set: vk::DescriptorSet,
+    /// The animation pass's.
+    animate_set: vk::DescriptorSet,
 }
 
 impl FrameSlot {
@@ -72,8 +109,15 @@ impl FrameSlot {
         commands.iter().map(|c| c.instance_count).collect()
     }
 
-    pub(super) fn destroy(&mut self, ctx: &crate::backend::vulkan::vk::Context) {
+    /// The frame's instances (`Renderer::read_instances` reads them back).
+    pub(super) fn instances(&self) -> &Buffer {
+        &self.instances
+    }
+
+    pub(super) fn destroy(&mut self, ctx: &Context) {
         self.host.destroy(ctx);
+        self.instances.destroy(ctx);
+        self.resident.destroy(ctx);
         self.device.destroy(ctx);
         self.readback.destroy(ctx);
     }
@@ -95,14 +139,14 @@ impl Renderer {
                 ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
                 descriptor_count: 2 * graphics,
             },
-            // The objects and the drawn instances; the culling pass's buffers.
+            // The instances and the drawn instances; the compute passes' buffers.
             vk::DescriptorPoolSize {
                 ty: vk::DescriptorType::STORAGE_BUFFER,
-                descriptor_count: 2 * graphics + count as u32 * CULL_BINDINGS,
+                descriptor_count: 2 * graphics + count as u32 * (CULL.bindings + ANIMATE.bindings),
             },
         ];
         let pool_info = vk::DescriptorPoolCreateInfo::default()
-            .max_sets(graphics + count as u32)
+            .max_sets(graphics + 2 * count as u32)
             .pool_sizes(&sizes);
         // SAFETY: valid create info; the pool is destroyed in `Drop`.
         self.descriptor_pool = unsafe {
@@ -112,6 +156,7 @@ impl Renderer {
         };
         let mut layouts = vec![self.layout.set_layout; textures * SETS_PER_TEXTURE];
         layouts.push(self.cull.set_layout);
+        layouts.push(self.animate.set_layout);
         for _ in 0..count {
             let alloc = vk::DescriptorSetAllocateInfo::default()
                 .descriptor_pool(self.descriptor_pool)
@@ -123,9 +168,12 @@ impl Renderer {
                     .allocate_descriptor_sets(&alloc)
                     .named("vkAllocateDescriptorSets")?
             };
+            let animate_set = sets.pop().expect("the animation set was allocated");
             let cull_set = sets.pop().expect("the culling set was allocated");
             self.slots.push(FrameSlot {
                 host: Buffer::null(),
+                instances: Buffer::null(),
+                resident: ResidentCopy::null(),
                 device: Buffer::null(),
                 readback: Buffer::null(),
                 culled_groups: std::cell::Cell::new(0),
@@ -133,8 +181,10 @@ impl Renderer {
                 layout: SlotLayout::default(),
                 sets,
                 cull_set,
+                animate_set,
             });
             let slot = self.slots.len() - 1;
+            self.slots[slot].resident.fit(&self.ctx, 0)?;
             self.grow_slot(slot, FrameSizes::INITIAL)?;
         }
         Ok(())
@@ -145,6 +195,13 @@ impl Renderer {
     pub(super) fn fit_slot(&mut self, index: usize, plan: &FramePlan) -> Result<()> {
         plan.check_instances(self.max_instances())?;
         let max = self.max_instances();
+        if self.slots[index]
+            .resident
+            .fit(&self.ctx, plan.objects.data.len())?
+        {
+            self.write_animate_set(index);
+            self.write_cull_set(index);
+        }
         match self.slots[index].sizes.grown(&FrameSizes::of(plan), max) {
             Some(sizes) => self.grow_slot(index, sizes),
             None => Ok(()),
@@ -156,51 +213,41 @@ impl Renderer {
         let ctx = &self.ctx;
         let alignment = ctx.properties.limits.min_storage_buffer_offset_alignment;
         let layout = SlotLayout::new(&sizes, self.uniform_stride, alignment);
-        let host = Buffer::new(
+        use vk::BufferUsageFlags as U;
+        let [host, instances, device, readback] = make_buffers(
             ctx,
-            "frame uniforms, objects and instances",
-            layout.host.size,
-            vk::BufferUsageFlags::UNIFORM_BUFFER
-                | vk::BufferUsageFlags::STORAGE_BUFFER
-                | vk::BufferUsageFlags::TRANSFER_SRC,
-            MemoryLocation::CpuToGpu,
+            [
+                (
+                    "frame uniforms, quads and instance lists",
+                    layout.host.size,
+                    U::UNIFORM_BUFFER | U::STORAGE_BUFFER | U::TRANSFER_SRC,
+                    MemoryLocation::CpuToGpu,
+                ),
+                (
+                    "frame instances",
+                    layout.instances_size,
+                    // The source of `Renderer::read_instances`.
+                    U::STORAGE_BUFFER | U::TRANSFER_DST | U::TRANSFER_SRC,
+                    MemoryLocation::GpuOnly,
+                ),
+                (
+                    "frame drawn instances and indirect draws",
+                    layout.device_size,
+                    U::STORAGE_BUFFER | U::TRANSFER_DST | U::TRANSFER_SRC | U::INDIRECT_BUFFER,
+                    MemoryLocation::GpuOnly,
+                ),
+                (
+                    "frame indirect draws read back",
+                    (sizes.groups * size_of::<DrawCommand>()) as u64,
+                    U::TRANSFER_DST,
+                    MemoryLocation::GpuToCpu,
+                ),
+            ],
         )?;
-        let device = match Buffer::new(
-            ctx,
-            "frame drawn instances and indirect draws",
-            layout.device_size,
-            vk::BufferUsageFlags::STORAGE_BUFFER
-                | vk::BufferUsageFlags::TRANSFER_DST
-                | vk::BufferUsageFlags::TRANSFER_SRC
-                | vk::BufferUsageFlags::INDIRECT_BUFFER,
-            MemoryLocation::GpuOnly,
-        ) {
-            Ok(device) => device,
-            Err(err) => {
-                let mut host = host;
-                host.destroy(ctx);
-                return Err(err);
-            }
-        };
-        let readback = Buffer::new(
-            ctx,
-            "frame indirect draws read back",
-            (sizes.groups * size_of::<DrawCommand>()) as u64,
-            vk::BufferUsageFlags::TRANSFER_DST,
-            MemoryLocation::GpuToCpu,
-        );
-        let readback = match readback {
-            Ok(readback) => readback,
-            Err(err) => {
-                let (mut host, mut device) = (host, device);
-                host.destroy(ctx);
-                device.destroy(ctx);
-                return Err(err);
-            }
-        };
         let slot = &mut self.slots[index];
         for (kept, made) in [
             (&mut slot.host, host),
+            (&mut slot.instances, instances),
             (&mut slot.device, device),
             (&mut slot.readback, readback),
         ] {
@@ -210,6 +257,7 @@ impl Renderer {
         slot.sizes = sizes;
         slot.layout = layout;
         self.write_slot_sets(index);
+        self.write_animate_set(index);
         self.write_reflection_bindings(index);
         Ok(())
     }
@@ -226,11 +274,7 @@ impl Renderer {
             }]
         };
         let world = info(host, 0, size_of::<WorldUniforms>() as u64);
-        let objects = info(
-            host,
-            layout.host.objects,
-            layout.host.candidates - layout.host.objects,
-        );
+        let objects = info(slot.instances.raw, 0, layout.instances_size);
         let drawn = info(device, 0, layout.commands.max(4));
         for (k, set) in slot.sets.iter().enumerate() {
             let texture = &self.textures[k / SETS_PER_TEXTURE];
@@ -263,14 +307,16 @@ impl Renderer {
         let slot = &self.slots[index];
         let (host, device, at) = (slot.host.raw, slot.device.raw, &slot.layout);
         let h = &at.host;
+        let order = slot.resident.order_range();
         // (buffer, start, end): each array to the next one's start.
         let regions = [
-            (host, h.objects, h.candidates),
+            (slot.instances.raw, 0, at.instances_size),
             (host, h.candidates, h.tests),
             (host, h.tests, h.groups),
             (host, h.groups, h.size),
             (device, 0, at.commands),
             (device, at.commands, at.device_size),
+            (slot.resident.buffer.raw, order.0, order.0 + order.1),
         ];
         let buffers: Vec<[vk::DescriptorBufferInfo; 1]> = regions
             .iter()
@@ -297,8 +343,35 @@ impl Renderer {
         unsafe { self.ctx.device.update_descriptor_sets(&writes, &[]) };
     }
 
-    /// The frame's world blocks, objects, instance list and culling into the slot's mapped
-    /// buffer.
+    /// Points slot `index`'s animation set at its objects and instances.
+    fn write_animate_set(&self, index: usize) {
+        let slot = &self.slots[index];
+        let buffers = [
+            [vk::DescriptorBufferInfo {
+                buffer: slot.resident.buffer.raw,
+                offset: 0,
+                range: slot.resident.objects_size(),
+            }],
+            [vk::DescriptorBufferInfo {
+                buffer: slot.instances.raw,
+                offset: 0,
+                range: slot.layout.instances_size,
+            }],
+        ];
+        let write = |binding: usize| {
+            vk::WriteDescriptorSet::default()
+                .dst_set(slot.animate_set)
+                .dst_binding(binding as u32)
+                .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                .buffer_info(&buffers[binding])
+        };
+        let writes = [write(0), write(1)];
+        // SAFETY: no pending command buffer uses this set (the callers' guarantee).
+        unsafe { self.ctx.device.update_descriptor_sets(&writes, &[]) };
+    }
+
+    /// The frame's world blocks, quads, instance list and culling into the slot's mapped
+    /// buffer, and the scene's objects into its staging buffer where they changed.
     pub(super) fn write_slot(&mut self, index: usize, plan: &FramePlan) {
         let stride = self.uniform_stride as usize;
         let slot = &mut self.slots[index];
@@ -312,10 +385,8 @@ impl Renderer {
             let start = offset as usize;
             bytemuck::cast_slice_mut(&mut mapped[start..start + count * size_of::<T>()])
         }
-        let objects = region::<InstanceData>(mapped, layout.host.objects, plan.object_count());
-        for (dst, src) in objects.iter_mut().zip(plan.objects_with_quads()) {
-            *dst = *src;
-        }
+        let quads = region::<InstanceData>(mapped, layout.host.quads, plan.mirror_quads.len());
+        quads.copy_from_slice(&plan.mirror_quads);
         let listed = region::<u32>(mapped, layout.host.candidates, plan.instance_count());
         for (dst, src) in listed.iter_mut().zip(plan.drawn_instances()) {
             *dst = src;
@@ -331,36 +402,97 @@ impl Renderer {
         {
             *dst = src;
         }
+        self.slots[index].resident.stage(&plan.objects);
     }
 
-    /// Records what makes the slot's drawn instances ready for the frame's draws: the culling
-    /// pass where the plan culls on the GPU, else a copy of the CPU's list. Outside a render
-    /// pass, before the first.
-    pub(super) fn record_instances(&self, cmd: vk::CommandBuffer, index: usize, plan: &FramePlan) {
-        let groups = plan.culling.groups.len();
+    /// Records the slot's instances for the frame: the scene's objects where they changed, the
+    /// quads, and the animation of every object.
+    fn record_animation(&self, cmd: vk::CommandBuffer, slot: &FrameSlot, plan: &FramePlan) {
         let device = &self.ctx.device;
-        let slot = &self.slots[index];
-        slot.culled_groups.set(groups);
-        // The previous frame of this slot read the drawn instances and commands; the fence the
-        // caller waited for ordered it on the host, this orders it on the queue.
+        // The previous frame of this slot read the instances, drawn instances and commands, and
+        // its animation the objects; the fence the caller waited for ordered it on the host,
+        // this orders it on the queue.
         let before = [vk::MemoryBarrier::default()
             .src_access_mask(vk::AccessFlags::SHADER_READ | vk::AccessFlags::INDIRECT_COMMAND_READ)
             .dst_access_mask(vk::AccessFlags::SHADER_WRITE | vk::AccessFlags::TRANSFER_WRITE)];
-        // SAFETY: recording, outside a render pass; the buffers live as long as the slot.
+        // The objects and quads copied, for the animation and the ground's vertex shader.
+        let copied = [vk::MemoryBarrier::default()
+            .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+            .dst_access_mask(vk::AccessFlags::SHADER_READ | vk::AccessFlags::SHADER_WRITE)];
+        let quads = [vk::BufferCopy {
+            src_offset: slot.layout.host.quads,
+            dst_offset: 0,
+            size: (plan.mirror_quads.len() * size_of::<InstanceData>()) as u64,
+        }];
+        // SAFETY: recording, outside a render pass; the buffers live as long as the slot and
+        // hold the regions copied (`fit_slot` made room for the plan).
         unsafe {
             device.cmd_pipeline_barrier(
                 cmd,
-                vk::PipelineStageFlags::VERTEX_SHADER | vk::PipelineStageFlags::DRAW_INDIRECT,
+                vk::PipelineStageFlags::VERTEX_SHADER
+                    | vk::PipelineStageFlags::DRAW_INDIRECT
+                    | vk::PipelineStageFlags::COMPUTE_SHADER,
                 vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::TRANSFER,
                 vk::DependencyFlags::empty(),
                 &before,
                 &[],
                 &[],
             );
+            slot.resident.record_upload(&self.ctx, cmd);
+            if quads[0].size > 0 {
+                device.cmd_copy_buffer(cmd, slot.host.raw, slot.instances.raw, &quads);
+            }
+            device.cmd_pipeline_barrier(
+                cmd,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::VERTEX_SHADER,
+                vk::DependencyFlags::empty(),
+                &copied,
+                &[],
+                &[],
+            );
         }
+        let count = plan.objects.data.len() as u32;
+        if count > 0 {
+            let constants = plan.animation.constants(plan.mirrors, count);
+            self.animate.record(
+                &self.ctx,
+                cmd,
+                (slot.animate_set, bytemuck::bytes_of(&constants)),
+                count.div_ceil(ANIMATE_GROUP),
+                (
+                    vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::VERTEX_SHADER,
+                    vk::AccessFlags::SHADER_READ,
+                ),
+            );
+        }
+    }
+
+    /// Records what makes the slot's instances and drawn instances ready for the frame's draws:
+    /// the scene's objects where they changed, the quads, the animation, then the culling pass
+    /// where the plan culls on the GPU, else a copy of the CPU's list. Outside a render pass,
+    /// before the first.
+    pub(super) fn record_instances(&self, cmd: vk::CommandBuffer, index: usize, plan: &FramePlan) {
+        let groups = plan.culling.groups.len();
+        let device = &self.ctx.device;
+        let slot = &self.slots[index];
+        slot.culled_groups.set(groups);
+        self.record_animation(cmd, slot, plan);
         if groups > 0 {
-            self.cull
-                .record(&self.ctx, cmd, slot.cull_set, groups as u32);
+            self.cull.record(
+                &self.ctx,
+                cmd,
+                (slot.cull_set, &[]),
+                groups as u32,
+                (
+                    vk::PipelineStageFlags::DRAW_INDIRECT
+                        | vk::PipelineStageFlags::VERTEX_SHADER
+                        | vk::PipelineStageFlags::TRANSFER,
+                    vk::AccessFlags::INDIRECT_COMMAND_READ
+                        | vk::AccessFlags::SHADER_READ
+                        | vk::AccessFlags::TRANSFER_READ,
+                ),
+            );
             let copy = [vk::BufferCopy {
                 src_offset: slot.layout.commands,
                 dst_offset: 0,

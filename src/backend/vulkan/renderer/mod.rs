@@ -15,7 +15,7 @@ use ash::vk;
 
 use crate::assets::SceneAssets;
 
-use crate::backend::vulkan::cull_pipeline::CullPipeline;
+use crate::backend::vulkan::compute_pipeline::{ComputePipeline, ANIMATE, CULL};
 use crate::backend::vulkan::framebuffers::Framebuffers;
 use crate::backend::vulkan::ground_texture::upload_texture;
 use crate::backend::vulkan::pyramid::PyramidPipeline;
@@ -43,6 +43,7 @@ use crate::Result;
 mod frame_slot;
 mod record;
 mod reflection_targets;
+mod resident_objects;
 use frame_slot::FrameSlot;
 use record::FrameRecorder;
 
@@ -58,7 +59,9 @@ pub struct Renderer {
     /// The texture method's pyramid pipeline.
     pyramid: PyramidPipeline,
     /// The GPU's culling pass (`--cull gpu`); the slots' culling sets have its layout.
-    cull: CullPipeline,
+    cull: ComputePipeline,
+    /// The animation pass; the slots' animation sets have its layout.
+    animate: ComputePipeline,
     sampler: vk::Sampler,
     /// The mirrors' distinct textures (`Scene::mirror_textures`); the first is the ground's.
     textures: Vec<Image>,
@@ -125,7 +128,8 @@ impl Renderer {
             options,
             reflection_sampler: vk::Sampler::null(),
             pyramid: PyramidPipeline::null(),
-            cull: CullPipeline::null(),
+            cull: ComputePipeline::null(),
+            animate: ComputePipeline::null(),
             ctx: ctx.clone(),
         };
         renderer.upload_meshes(assets)?;
@@ -158,7 +162,8 @@ impl Renderer {
         renderer.reflection_sampler = reflection_sampler(&ctx)?;
         // Any mirror may be drawn by the texture method (its scene's choice or the frame's).
         renderer.pyramid = PyramidPipeline::new(&ctx, target.color_format)?;
-        renderer.cull = CullPipeline::new(&ctx)?;
+        renderer.cull = ComputePipeline::new(&ctx, &CULL)?;
+        renderer.animate = ComputePipeline::new(&ctx, &ANIMATE)?;
         renderer.create_slots(frames_in_flight.max(1))?;
         Ok(renderer)
     }
@@ -351,6 +356,7 @@ impl Drop for Renderer {
         }
         self.pyramid.destroy(&ctx);
         self.cull.destroy(&ctx);
+        self.animate.destroy(&ctx);
         destroy_pipelines(&ctx, &self.pipelines);
         self.render_passes.destroy(&ctx);
         self.layout.destroy(&ctx);

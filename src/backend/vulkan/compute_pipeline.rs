@@ -1,10 +1,14 @@
-//! The GPU's culling pass (`--cull gpu`, `shaders/cull.comp`): one compute pipeline whose set
-//! names a frame slot's objects, candidates, tests and groups (host-written) and its drawn
-//! instances and indirect commands (device-local). Before the frame's first render pass, one
-//! workgroup per object draw compacts the draw's survivors and writes its command.
+//! The frame's compute passes, before its first render pass: one pipeline of storage buffers
+//! and push constants each.
 //!
-//! Ownership: the renderer makes the pipeline once and destroys it after its frame slots, whose
-//! sets (one each, from the renderer's pool) have this layout.
+//! - The animation (`shaders/animate.comp`): the scene's objects, kept on the GPU, into the
+//!   frame's instances, one invocation per object ([`ANIMATE`]).
+//! - The culling (`--cull gpu`, `shaders/cull.comp`): the instances, candidates, tests,
+//!   groups and the scene's order into the drawn instances and indirect commands, one workgroup per object draw,
+//!   which compacts the draw's survivors and writes its command ([`CULL`]).
+//!
+//! Ownership: the renderer makes the pipelines once and destroys them after its frame slots,
+//! whose sets (one per pass each, from the renderer's pool) have these layouts.
 
 use ash::vk;
 
@@ -13,18 +17,35 @@ use super::vk::Context;
 use crate::error::VkResultExt;
 use crate::Result;
 
-/// The storage buffers of the pass's set, in binding order.
-pub const CULL_BINDINGS: u32 = 6;
+/// What a compute pass is made of: its shader, its set's storage buffers (bindings 0 to
+/// `bindings − 1`) and its push constants' size.
+pub struct ComputeShader {
+    pub spirv: &'static [u8],
+    pub bindings: u32,
+    pub push_bytes: u32,
+}
 
-pub struct CullPipeline {
+pub const ANIMATE: ComputeShader = ComputeShader {
+    spirv: spirv!("animate.comp"),
+    bindings: 2,
+    push_bytes: size_of::<crate::gpu_data::AnimateConstants>() as u32,
+};
+
+pub const CULL: ComputeShader = ComputeShader {
+    spirv: spirv!("cull.comp"),
+    bindings: 7,
+    push_bytes: 0,
+};
+
+pub struct ComputePipeline {
     pub set_layout: vk::DescriptorSetLayout,
     pub layout: vk::PipelineLayout,
     pub pipeline: vk::Pipeline,
 }
 
-impl CullPipeline {
-    pub fn null() -> CullPipeline {
-        CullPipeline {
+impl ComputePipeline {
+    pub fn null() -> ComputePipeline {
+        ComputePipeline {
             set_layout: vk::DescriptorSetLayout::null(),
             layout: vk::PipelineLayout::null(),
             pipeline: vk::Pipeline::null(),
@@ -32,9 +53,9 @@ impl CullPipeline {
     }
 
     /// Makes the layouts and the pipeline; on an error, what was made is destroyed.
-    pub fn new(ctx: &Context) -> Result<CullPipeline> {
-        let mut made = CullPipeline::null();
-        match made.create(ctx) {
+    pub fn new(ctx: &Context, shader: &ComputeShader) -> Result<ComputePipeline> {
+        let mut made = ComputePipeline::null();
+        match made.create(ctx, shader) {
             Ok(()) => Ok(made),
             Err(err) => {
                 made.destroy(ctx);
@@ -43,8 +64,8 @@ impl CullPipeline {
         }
     }
 
-    fn create(&mut self, ctx: &Context) -> Result<()> {
-        let bindings: Vec<_> = (0..CULL_BINDINGS)
+    fn create(&mut self, ctx: &Context, shader: &ComputeShader) -> Result<()> {
+        let bindings: Vec<_> = (0..shader.bindings)
             .map(|binding| {
                 vk::DescriptorSetLayoutBinding::default()
                     .binding(binding)
@@ -61,13 +82,25 @@ impl CullPipeline {
                 .create_descriptor_set_layout(&info, None)
                 .named("vkCreateDescriptorSetLayout")?;
             let set_layouts = [self.set_layout];
-            let layout_info = vk::PipelineLayoutCreateInfo::default().set_layouts(&set_layouts);
+            let push = [vk::PushConstantRange {
+                stage_flags: vk::ShaderStageFlags::COMPUTE,
+                offset: 0,
+                size: shader.push_bytes,
+            }];
+            let ranges = if shader.push_bytes > 0 {
+                &push[..]
+            } else {
+                &[]
+            };
+            let layout_info = vk::PipelineLayoutCreateInfo::default()
+                .set_layouts(&set_layouts)
+                .push_constant_ranges(ranges);
             self.layout = ctx
                 .device
                 .create_pipeline_layout(&layout_info, None)
                 .named("vkCreatePipelineLayout")?;
         }
-        let module = shader_module(ctx, spirv!("cull.comp"))?;
+        let module = shader_module(ctx, shader.spirv)?;
         let stage = vk::PipelineShaderStageCreateInfo::default()
             .stage(vk::ShaderStageFlags::COMPUTE)
             .module(module)
@@ -89,25 +122,23 @@ impl CullPipeline {
         Ok(())
     }
 
-    /// Records the pass: `groups` workgroups reading and writing `set`, and the barrier that
-    /// makes their writes visible to the draws' indirect reads and vertex shaders and to the
-    /// copy that reads the commands back.
+    /// Records the pass: `groups` workgroups reading and writing `set` with `push` as its
+    /// constants, and the barrier that makes their writes visible to `readers`' reads
+    /// (`access`).
     pub fn record(
         &self,
         ctx: &Context,
         cmd: vk::CommandBuffer,
-        set: vk::DescriptorSet,
+        (set, push): (vk::DescriptorSet, &[u8]),
         groups: u32,
+        (readers, access): (vk::PipelineStageFlags, vk::AccessFlags),
     ) {
         let device = &ctx.device;
         let done = [vk::MemoryBarrier::default()
             .src_access_mask(vk::AccessFlags::SHADER_WRITE)
-            .dst_access_mask(
-                vk::AccessFlags::INDIRECT_COMMAND_READ
-                    | vk::AccessFlags::SHADER_READ
-                    | vk::AccessFlags::TRANSFER_READ,
-            )];
-        // SAFETY: recording outside a render pass; the set's buffers live as long as its slot.
+            .dst_access_mask(access)];
+        // SAFETY: recording outside a render pass; the set's buffers live as long as its slot;
+        // `push` is no larger than the layout's range (the shader's constants).
         unsafe {
             device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, self.pipeline);
             device.cmd_bind_descriptor_sets(
@@ -118,13 +149,14 @@ impl CullPipeline {
                 &[set],
                 &[],
             );
+            if !push.is_empty() {
+                device.cmd_push_constants(cmd, self.layout, vk::ShaderStageFlags::COMPUTE, 0, push);
+            }
             device.cmd_dispatch(cmd, groups, 1, 1);
             device.cmd_pipeline_barrier(
                 cmd,
                 vk::PipelineStageFlags::COMPUTE_SHADER,
-                vk::PipelineStageFlags::DRAW_INDIRECT
-                    | vk::PipelineStageFlags::VERTEX_SHADER
-                    | vk::PipelineStageFlags::TRANSFER,
+                readers,
                 vk::DependencyFlags::empty(),
                 &done,
                 &[],
@@ -141,6 +173,6 @@ impl CullPipeline {
             ctx.device
                 .destroy_descriptor_set_layout(self.set_layout, None);
         }
-        *self = CullPipeline::null();
+        *self = ComputePipeline::null();
     }
 }

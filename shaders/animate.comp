@@ -5,7 +5,8 @@
 // the frame's time. Every step is an f32 addition, subtraction or multiplication, which Vulkan
 // rounds correctly, and `precise` forbids fusing them, so the instances are the CPU's to the bit.
 //
-// The Rust side is `ObjectData`, `InstanceData` and `AnimateConstants` in src/gpu_data.rs.
+// The Rust side is `ObjectData`, `InstanceData` and `AnimateConstants` in src/gpu_data.rs. The
+// constants are data, not push constants, so that a recorded frame can be submitted again.
 
 #include "instance.glsl"
 
@@ -24,7 +25,7 @@ struct ObjectData {
 layout(std430, set = 0, binding = 0) readonly buffer Objects { ObjectData objects[]; };
 layout(std430, set = 0, binding = 1) writeonly buffer Instances { Instance instances[]; };
 
-layout(push_constant) uniform Frame {
+layout(std430, set = 0, binding = 2) readonly buffer Frame {
     vec4 eye_hi;        // the eye in two floats
     vec4 eye_lo;
     float time;

@@ -33,6 +33,7 @@ mod module_graph;
 mod oblique_properties;
 mod opaque;
 mod properties;
+mod recorded_frames;
 mod reference;
 mod reflection_method;
 mod replot;

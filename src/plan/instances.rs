@@ -163,11 +163,13 @@ impl FrameSizes {
 }
 
 /// Where each of a frame's arrays lies in the buffer the CPU writes, after `worlds` world blocks
-/// `uniform_stride` apart, each array at the storage-offset `alignment`: the mirrors' quads,
-/// the instance list, the culling's tests and its groups. (The objects' instances are the
-/// GPU's, in a buffer of their own.)
+/// `uniform_stride` apart, each array at the storage-offset `alignment`: the animation's
+/// constants (at an offset both a uniform and a storage binding may start at), the mirrors'
+/// quads, the instance list, the culling's tests and its groups. (The objects' instances are
+/// the GPU's, in a buffer of their own.)
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct FrameLayout {
+    pub animation: u64,
     pub quads: u64,
     pub candidates: u64,
     pub tests: u64,
@@ -182,11 +184,20 @@ impl FrameSizes {
     pub fn layout(&self, uniform_stride: u64, alignment: u64) -> FrameLayout {
         let align = |v: u64| v.div_ceil(alignment.max(1)) * alignment.max(1);
         let bytes = |n: usize, of: usize| (n.max(1) * of) as u64;
-        let quads = align(self.worlds as u64 * uniform_stride);
+        // A multiple of the stride (of the uniform alignment) and of the storage alignment.
+        let (a, b) = (uniform_stride.max(1), alignment.max(1));
+        let (mut x, mut y) = (a, b);
+        while y != 0 {
+            (x, y) = (y, x % y);
+        }
+        let both = a / x * b;
+        let animation = (self.worlds as u64 * uniform_stride).div_ceil(both) * both;
+        let quads = align(animation + size_of::<crate::gpu_data::AnimateConstants>() as u64);
         let candidates = align(quads + bytes(self.quads, size_of::<InstanceData>()));
         let tests = align(candidates + bytes(self.instances, 4));
         let groups = align(tests + bytes(self.tests, size_of::<crate::gpu_data::CullTest>()));
         FrameLayout {
+            animation,
             quads,
             candidates,
             tests,

@@ -470,12 +470,14 @@ struct TextureTarget {
     stencil: u32,
 }
 
+mod commands;
 mod finish;
 mod instances;
 mod object_draws;
 mod quads;
 mod stages;
 mod stats;
+pub use commands::PlanCommands;
 pub use instances::{stats_drawn, FrameLayout, FrameSizes};
 use instances::{world_clip, MeshChoice};
 use stages::Sight;

@@ -17,24 +17,22 @@ use super::vk::Context;
 use crate::error::VkResultExt;
 use crate::Result;
 
-/// What a compute pass is made of: its shader, its set's storage buffers (bindings 0 to
-/// `bindings − 1`) and its push constants' size.
+/// What a compute pass is made of: its shader and its set's storage buffers (bindings 0 to
+/// `bindings − 1`). No push constants: everything a pass reads per frame is in buffers, so
+/// that a recorded frame can be submitted again.
 pub struct ComputeShader {
     pub spirv: &'static [u8],
     pub bindings: u32,
-    pub push_bytes: u32,
 }
 
 pub const ANIMATE: ComputeShader = ComputeShader {
     spirv: spirv!("animate.comp"),
-    bindings: 2,
-    push_bytes: size_of::<crate::gpu_data::AnimateConstants>() as u32,
+    bindings: 3,
 };
 
 pub const CULL: ComputeShader = ComputeShader {
     spirv: spirv!("cull.comp"),
     bindings: 7,
-    push_bytes: 0,
 };
 
 pub struct ComputePipeline {
@@ -82,19 +80,7 @@ impl ComputePipeline {
                 .create_descriptor_set_layout(&info, None)
                 .named("vkCreateDescriptorSetLayout")?;
             let set_layouts = [self.set_layout];
-            let push = [vk::PushConstantRange {
-                stage_flags: vk::ShaderStageFlags::COMPUTE,
-                offset: 0,
-                size: shader.push_bytes,
-            }];
-            let ranges = if shader.push_bytes > 0 {
-                &push[..]
-            } else {
-                &[]
-            };
-            let layout_info = vk::PipelineLayoutCreateInfo::default()
-                .set_layouts(&set_layouts)
-                .push_constant_ranges(ranges);
+            let layout_info = vk::PipelineLayoutCreateInfo::default().set_layouts(&set_layouts);
             self.layout = ctx
                 .device
                 .create_pipeline_layout(&layout_info, None)
@@ -122,14 +108,13 @@ impl ComputePipeline {
         Ok(())
     }
 
-    /// Records the pass: `groups` workgroups reading and writing `set` with `push` as its
-    /// constants, and the barrier that makes their writes visible to `readers`' reads
-    /// (`access`).
+    /// Records the pass: `groups` workgroups reading and writing `set`, and the barrier that
+    /// makes their writes visible to `readers`' reads (`access`).
     pub fn record(
         &self,
         ctx: &Context,
         cmd: vk::CommandBuffer,
-        (set, push): (vk::DescriptorSet, &[u8]),
+        set: vk::DescriptorSet,
         groups: u32,
         (readers, access): (vk::PipelineStageFlags, vk::AccessFlags),
     ) {
@@ -137,8 +122,7 @@ impl ComputePipeline {
         let done = [vk::MemoryBarrier::default()
             .src_access_mask(vk::AccessFlags::SHADER_WRITE)
             .dst_access_mask(access)];
-        // SAFETY: recording outside a render pass; the set's buffers live as long as its slot;
-        // `push` is no larger than the layout's range (the shader's constants).
+        // SAFETY: recording outside a render pass; the set's buffers live as long as its slot.
         unsafe {
             device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, self.pipeline);
             device.cmd_bind_descriptor_sets(
@@ -149,9 +133,6 @@ impl ComputePipeline {
                 &[set],
                 &[],
             );
-            if !push.is_empty() {
-                device.cmd_push_constants(cmd, self.layout, vk::ShaderStageFlags::COMPUTE, 0, push);
-            }
             device.cmd_dispatch(cmd, groups, 1, 1);
             device.cmd_pipeline_barrier(
                 cmd,

@@ -21,7 +21,7 @@ use crate::backend::vulkan::vk::{Context, DepthFormat};
 use crate::error::VkResultExt;
 use crate::frame::FrameState;
 use crate::plan::Cull;
-use crate::plan::{FramePlan, PipelineId, PipelineState};
+use crate::plan::{FramePlan, PipelineId, PipelineState, PlanCommands};
 use crate::render_options::RenderOptions;
 use crate::scene::{Scene, Stage};
 use crate::texture_filter::TextureFilter;
@@ -66,6 +66,12 @@ pub struct OffscreenRenderer {
     fence: vk::Fence,
     command_pool: vk::CommandPool,
     command_buffer: vk::CommandBuffer,
+    /// What the command buffer holds: the renderer's generation before it was recorded and the
+    /// recorded plan's commands. A frame of the same commands at the same generation submits
+    /// it again without recording.
+    recorded: Option<(u64, PlanCommands)>,
+    /// How many frames were recorded (the rest were submitted again).
+    recordings: u64,
     stencil_buffer: Option<Buffer>,
     color_buffer: Buffer,
     framebuffers: Framebuffers,
@@ -125,6 +131,8 @@ impl OffscreenRenderer {
             fence: vk::Fence::null(),
             command_pool: vk::CommandPool::null(),
             command_buffer: vk::CommandBuffer::null(),
+            recorded: None,
+            recordings: 0,
             stencil_buffer: None,
             color_buffer: Buffer::null(),
             framebuffers,
@@ -233,6 +241,12 @@ impl OffscreenRenderer {
         self.renderer.read_instances(0, count)
     }
 
+    /// How many of its frames the renderer has recorded; the others submitted the commands
+    /// recorded for an earlier frame of the same plan's commands.
+    pub fn recordings(&self) -> u64 {
+        self.recordings
+    }
+
     /// The plan this renderer draws `frame` with (culling as set).
     pub fn plan(&self, frame: &FrameState) -> Result<FramePlan> {
         let size = (self.settings.width, self.settings.height);
@@ -246,11 +260,28 @@ impl OffscreenRenderer {
         let extent = vk::Extent2D { width, height };
         let started = Instant::now();
         let cmd = self.command_buffer;
-        self.begin_commands(cmd)?;
-        let marks = self.timer.as_ref().map(|t| t.marks(0));
-        self.renderer
-            .record(cmd, &self.framebuffers, plan, 0, marks)?;
-        self.record_readback(cmd, extent);
+        let generation = self.renderer.prepare(0, plan)?;
+        let reusable = self
+            .recorded
+            .as_ref()
+            .is_some_and(|(g, commands)| *g == generation && plan.records_as(commands));
+        if !reusable {
+            self.recorded = None;
+            self.begin_commands(cmd)?;
+            let marks = self.timer.as_ref().map(|t| t.marks(0));
+            self.renderer
+                .record_commands(cmd, &self.framebuffers, plan, 0, marks);
+            self.record_readback(cmd, extent);
+            // SAFETY: `cmd` is recording.
+            unsafe {
+                self.ctx
+                    .device
+                    .end_command_buffer(cmd)
+                    .named("vkEndCommandBuffer")?
+            };
+            self.recorded = Some((generation, plan.commands()));
+            self.recordings += 1;
+        }
         self.submit(cmd)?;
         let cpu_ms = started.elapsed().as_secs_f64() * 1e3;
         // SAFETY: the fence was submitted above.
@@ -289,11 +320,11 @@ impl OffscreenRenderer {
         })
     }
 
-    /// Resets the frame's command buffer and begins recording it, for one submission.
+    /// Resets the frame's command buffer and begins recording it, to be submitted for as long
+    /// as the frames that follow record the same commands.
     fn begin_commands(&self, cmd: vk::CommandBuffer) -> Result<()> {
         let device = &self.ctx.device;
-        let begin = vk::CommandBufferBeginInfo::default()
-            .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+        let begin = vk::CommandBufferBeginInfo::default();
         // SAFETY: the previous submission of `cmd` has completed (we waited on the fence).
         unsafe {
             device
@@ -346,13 +377,12 @@ impl OffscreenRenderer {
         }
     }
 
-    /// Ends recording `cmd` and submits it to the queue, signalling the frame's fence.
+    /// Submits the recorded `cmd` to the queue, signalling the frame's fence.
     fn submit(&self, cmd: vk::CommandBuffer) -> Result<()> {
         let device = &self.ctx.device;
-        // SAFETY: `cmd` is recording and the fence is unsignalled once reset: its previous
+        // SAFETY: `cmd` is recorded and the fence is unsignalled once reset: its previous
         // submission was waited for.
         unsafe {
-            device.end_command_buffer(cmd).named("vkEndCommandBuffer")?;
             let cmds = [cmd];
             let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
             self.ctx.before_submit("a frame's commands")?;

@@ -43,8 +43,7 @@ pub(super) struct FrameData {
     /// The scene's objects and their order by mesh, the objects they hold (kept, so that the
     /// address is not reused) and room for how many.
     resident: Resident,
-    /// The animation's constants, and the animation pass's bind group.
-    animate_constants: wgpu::Buffer,
+    /// The animation pass's bind group.
     animate_group: wgpu::BindGroup,
     uniform_stride: u64,
     /// The bytes of the next write, kept so that a frame allocates nothing.
@@ -137,16 +136,11 @@ impl FrameData {
         let resident = Resident::new(device, 64);
         let cull_group =
             Self::create_cull_group(device, &cull_layout, (&buffers, &resident), &layout_of);
-        let animate_constants = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("animation constants"),
-            size: size_of::<AnimateConstants>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
         let animate_group = animate_group(
             device,
             &animate_layout,
-            [&resident.objects, &buffers.instances, &animate_constants],
+            (&resident.objects, &buffers.instances),
+            (&buffers.frame, layout_of.animation),
         );
         let mut data = FrameData {
             buffers,
@@ -155,7 +149,6 @@ impl FrameData {
             groups: Vec::new(),
             cull_group,
             resident,
-            animate_constants,
             animate_group,
             uniform_stride,
             staging: Vec::new(),
@@ -182,12 +175,12 @@ impl FrameData {
 
     /// The compute passes' groups, for the buffers as they are now.
     fn write_compute_groups(&mut self, device: &wgpu::Device) {
-        let buffers = [
-            &self.resident.objects,
-            &self.buffers.instances,
-            &self.animate_constants,
-        ];
-        self.animate_group = animate_group(device, &self.animate_layout, buffers);
+        self.animate_group = animate_group(
+            device,
+            &self.animate_layout,
+            (&self.resident.objects, &self.buffers.instances),
+            (&self.buffers.frame, self.layout.animation),
+        );
         let buffers = (&self.buffers, &self.resident);
         self.cull_group = Self::create_cull_group(device, &self.cull_layout, buffers, &self.layout);
     }
@@ -330,9 +323,13 @@ impl FrameData {
         self.write_resident(device, queue, &plan.objects);
         let objects = plan.objects.data.len() as u32;
         let constants = plan.animation.constants(plan.mirrors, objects);
-        queue.write_buffer(&self.animate_constants, 0, bytemuck::bytes_of(&constants));
-        let stride = self.uniform_stride as usize;
         let at = self.layout;
+        queue.write_buffer(
+            &self.buffers.frame,
+            at.animation,
+            bytemuck::bytes_of(&constants),
+        );
+        let stride = self.uniform_stride as usize;
         let staging = &mut self.staging;
         staging.clear();
         staging.resize(plan.worlds.len() * stride, 0);
@@ -464,19 +461,22 @@ impl FrameData {
     }
 }
 
-/// The animation pass's bind group: the objects, the instances and the constants.
+/// The animation pass's bind group: the objects, the instances and the constants (in the
+/// frame's buffer at `at`).
 fn animate_group(
     device: &wgpu::Device,
     layout: &wgpu::BindGroupLayout,
-    buffers: [&wgpu::Buffer; 3],
+    (objects, instances): (&wgpu::Buffer, &wgpu::Buffer),
+    (frame, at): (&wgpu::Buffer, u64),
 ) -> wgpu::BindGroup {
+    let constants = size_of::<AnimateConstants>() as u64;
     device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some("animation"),
         layout,
         entries: &[
-            entry(0, buffers[0].as_entire_binding()),
-            entry(1, buffers[1].as_entire_binding()),
-            entry(2, buffers[2].as_entire_binding()),
+            entry(0, objects.as_entire_binding()),
+            entry(1, instances.as_entire_binding()),
+            entry(2, binding(frame, at, at + constants)),
         ],
     })
 }

@@ -25,7 +25,7 @@ use crate::backend::vulkan::compute_pipeline::{ANIMATE, CULL};
 use crate::backend::vulkan::vk::resources::Buffer;
 use crate::backend::vulkan::vk::Context;
 use crate::error::VkResultExt;
-use crate::gpu_data::{CullGroupData, CullTest, DrawCommand, InstanceData};
+use crate::gpu_data::{AnimateConstants, CullGroupData, CullTest, DrawCommand, InstanceData};
 use crate::gpu_data::{WorldUniforms, ANIMATE_GROUP};
 use crate::plan::{FrameLayout, FramePlan, FrameSizes};
 use crate::Result;
@@ -264,6 +264,7 @@ impl Renderer {
 
     /// Points slot `index`'s sets at its buffers (and the graphics sets at their textures).
     fn write_slot_sets(&self, index: usize) {
+        self.stale();
         let slot = &self.slots[index];
         let (host, device, layout) = (slot.host.raw, slot.device.raw, &slot.layout);
         let info = |buffer: vk::Buffer, offset: u64, range: u64| {
@@ -304,6 +305,7 @@ impl Renderer {
 
     /// Points slot `index`'s culling set at its buffers, in `shaders/cull.comp`'s order.
     fn write_cull_set(&self, index: usize) {
+        self.stale();
         let slot = &self.slots[index];
         let (host, device, at) = (slot.host.raw, slot.device.raw, &slot.layout);
         let h = &at.host;
@@ -343,8 +345,9 @@ impl Renderer {
         unsafe { self.ctx.device.update_descriptor_sets(&writes, &[]) };
     }
 
-    /// Points slot `index`'s animation set at its objects and instances.
+    /// Points slot `index`'s animation set at its objects, instances and constants.
     fn write_animate_set(&self, index: usize) {
+        self.stale();
         let slot = &self.slots[index];
         let buffers = [
             [vk::DescriptorBufferInfo {
@@ -357,6 +360,11 @@ impl Renderer {
                 offset: 0,
                 range: slot.layout.instances_size,
             }],
+            [vk::DescriptorBufferInfo {
+                buffer: slot.host.raw,
+                offset: slot.layout.host.animation,
+                range: size_of::<AnimateConstants>() as u64,
+            }],
         ];
         let write = |binding: usize| {
             vk::WriteDescriptorSet::default()
@@ -365,7 +373,7 @@ impl Renderer {
                 .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
                 .buffer_info(&buffers[binding])
         };
-        let writes = [write(0), write(1)];
+        let writes = [write(0), write(1), write(2)];
         // SAFETY: no pending command buffer uses this set (the callers' guarantee).
         unsafe { self.ctx.device.update_descriptor_sets(&writes, &[]) };
     }
@@ -385,6 +393,9 @@ impl Renderer {
             let start = offset as usize;
             bytemuck::cast_slice_mut(&mut mapped[start..start + count * size_of::<T>()])
         }
+        let objects = plan.objects.data.len() as u32;
+        region::<AnimateConstants>(mapped, layout.host.animation, 1)[0] =
+            plan.animation.constants(plan.mirrors, objects);
         let quads = region::<InstanceData>(mapped, layout.host.quads, plan.mirror_quads.len());
         quads.copy_from_slice(&plan.mirror_quads);
         let listed = region::<u32>(mapped, layout.host.candidates, plan.instance_count());
@@ -402,7 +413,9 @@ impl Renderer {
         {
             *dst = src;
         }
-        self.slots[index].resident.stage(&plan.objects);
+        if self.slots[index].resident.stage(&plan.objects) {
+            self.stale();
+        }
     }
 
     /// Records the slot's instances for the frame: the scene's objects where they changed, the
@@ -438,7 +451,10 @@ impl Renderer {
                 &[],
                 &[],
             );
-            slot.resident.record_upload(&self.ctx, cmd);
+            if slot.resident.record_upload(&self.ctx, cmd) {
+                // A later frame must not copy the objects again.
+                self.stale();
+            }
             if quads[0].size > 0 {
                 device.cmd_copy_buffer(cmd, slot.host.raw, slot.instances.raw, &quads);
             }
@@ -454,11 +470,10 @@ impl Renderer {
         }
         let count = plan.objects.data.len() as u32;
         if count > 0 {
-            let constants = plan.animation.constants(plan.mirrors, count);
             self.animate.record(
                 &self.ctx,
                 cmd,
-                (slot.animate_set, bytemuck::bytes_of(&constants)),
+                slot.animate_set,
                 count.div_ceil(ANIMATE_GROUP),
                 (
                     vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::VERTEX_SHADER,
@@ -482,7 +497,7 @@ impl Renderer {
             self.cull.record(
                 &self.ctx,
                 cmd,
-                (slot.cull_set, &[]),
+                slot.cull_set,
                 groups as u32,
                 (
                     vk::PipelineStageFlags::DRAW_INDIRECT

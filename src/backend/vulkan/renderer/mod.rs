@@ -58,6 +58,11 @@ pub struct Renderer {
     reflection_sampler: vk::Sampler,
     /// The texture method's pyramid pipeline.
     pyramid: PyramidPipeline,
+    /// Counts every change that makes recorded commands stale: a descriptor set written, a
+    /// reflection target made, an upload of the scene's objects staged or recorded. A caller
+    /// that records a frame once may submit it again while this stays where it was before the
+    /// recording (and the plan's commands are the same, `FramePlan::commands`).
+    generation: std::cell::Cell<u64>,
     /// The GPU's culling pass (`--cull gpu`); the slots' culling sets have its layout.
     cull: ComputePipeline,
     /// The animation pass; the slots' animation sets have its layout.
@@ -128,6 +133,7 @@ impl Renderer {
             options,
             reflection_sampler: vk::Sampler::null(),
             pyramid: PyramidPipeline::null(),
+            generation: std::cell::Cell::new(0),
             cull: ComputePipeline::null(),
             animate: ComputePipeline::null(),
             ctx: ctx.clone(),
@@ -285,9 +291,7 @@ impl Renderer {
     }
 
     /// Records `plan` (made by [`Renderer::plan`] for the framebuffers' size) into
-    /// `framebuffers`. `slot` (below the renderer's frames in flight) picks the uniforms and
-    /// instances this frame writes; the caller guarantees that the frame that last used it has
-    /// finished. With `marks`, the plan's timestamps are written.
+    /// `framebuffers`: [`Renderer::prepare`], then [`Renderer::record_commands`].
     pub fn record(
         &mut self,
         cmd: vk::CommandBuffer,
@@ -296,10 +300,32 @@ impl Renderer {
         slot: usize,
         marks: Option<TimestampMarks>,
     ) -> Result<()> {
+        self.prepare(slot, plan)?;
+        self.record_commands(cmd, framebuffers, plan, slot, marks);
+        Ok(())
+    }
+
+    /// Makes room for `plan` and writes its data into frame slot `slot` (below the renderer's
+    /// frames in flight); the caller guarantees that the frame that last used the slot has
+    /// finished. Returns the renderer's generation after it (see `generation`).
+    pub fn prepare(&mut self, slot: usize, plan: &FramePlan) -> Result<u64> {
         assert!(slot < self.slots.len(), "frame slot out of range");
         self.fit_slot(slot, plan)?;
         self.ensure_reflection_targets(&plan.reflection_targets)?;
         self.write_slot(slot, plan);
+        Ok(self.generation.get())
+    }
+
+    /// Records the commands of `plan`, prepared in `slot`, into `framebuffers`; with `marks`,
+    /// the plan's timestamps are written.
+    pub fn record_commands(
+        &self,
+        cmd: vk::CommandBuffer,
+        framebuffers: &Framebuffers,
+        plan: &FramePlan,
+        slot: usize,
+        marks: Option<TimestampMarks>,
+    ) {
         let recorder = FrameRecorder {
             renderer: self,
             cmd,
@@ -318,7 +344,11 @@ impl Renderer {
             }
         }
         recorder.record(plan);
-        Ok(())
+    }
+
+    /// Notes a change that makes recorded commands stale.
+    fn stale(&self) {
+        self.generation.set(self.generation.get() + 1);
     }
 
     /// The instances each GPU-culled draw of slot `slot`'s last frame drew, by culling group

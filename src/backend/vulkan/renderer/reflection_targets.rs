@@ -75,6 +75,7 @@ impl Renderer {
     /// Points frame slot `index`'s sets' binding 3 at the reflection target each names (the
     /// ground texture for the sets of no target and of slots the pool has not made).
     pub(super) fn write_reflection_bindings(&self, index: usize) {
+        self.stale();
         let none = self.textures[0].view;
         for (k, set) in self.slots[index].sets.iter().enumerate() {
             let view = match k % SETS_PER_TEXTURE {

@@ -93,11 +93,11 @@ impl ResidentCopy {
         Ok(true)
     }
 
-    /// Stages `objects` for the next frame's copy unless the buffer holds them already. The
-    /// buffers have room ([`ResidentCopy::fit`]).
-    pub(super) fn stage(&mut self, objects: &Arc<ResidentObjects>) {
+    /// Stages `objects` for the next frame's copy unless the buffer holds them already; true
+    /// where it staged them. The buffers have room ([`ResidentCopy::fit`]).
+    pub(super) fn stage(&mut self, objects: &Arc<ResidentObjects>) -> bool {
         if self.held.as_ref().is_some_and(|h| Arc::ptr_eq(h, objects)) {
-            return;
+            return false;
         }
         let data: &[u8] = bytemuck::cast_slice(&objects.data);
         let order: &[u8] = bytemuck::cast_slice(&objects.by_mesh);
@@ -105,9 +105,11 @@ impl ResidentCopy {
         self.staging.write(self.objects_size() as usize, order);
         self.pending.set((data.len() as u64, order.len() as u64));
         self.held = Some(objects.clone());
+        true
     }
 
-    /// Records the staged copy, if any; the caller's barrier makes it visible to the animation.
+    /// Records the staged copy, if any (true where it did); the caller's barrier makes it
+    /// visible to the animation.
     pub(super) fn record_upload(&self, ctx: &Context, cmd: vk::CommandBuffer) -> bool {
         let (data, order) = self.pending.replace((0, 0));
         if data == 0 {

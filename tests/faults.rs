@@ -24,12 +24,7 @@ const W: u32 = 64;
 const H: u32 = 40;
 
 fn settings() -> OffscreenSettings {
-    OffscreenSettings {
-        width: W,
-        height: H,
-        stencil_readback: true,
-        ..OffscreenSettings::default()
-    }
+    stencil_settings(W, H)
 }
 
 fn texture_method() -> RenderOptions {

@@ -17,12 +17,7 @@ const W: u32 = 430;
 const H: u32 = 270;
 
 fn settings() -> OffscreenSettings {
-    OffscreenSettings {
-        width: W,
-        height: H,
-        stencil_readback: true,
-        ..OffscreenSettings::default()
-    }
+    stencil_settings(W, H)
 }
 
 /// A grid of teapots seen from the seed's camera: many reflections lie outside the mirror's

@@ -15,12 +15,7 @@ const W: u32 = 320;
 const H: u32 = 200;
 
 fn settings() -> OffscreenSettings {
-    OffscreenSettings {
-        width: W,
-        height: H,
-        stencil_readback: true,
-        ..OffscreenSettings::default()
-    }
+    stencil_settings(W, H)
 }
 
 fn frame(scene: &Scene, time: f32) -> FrameState {

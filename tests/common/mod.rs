@@ -77,6 +77,16 @@ pub fn assets_of(scene: &Scene) -> SceneAssets {
     SceneAssets::load(scene).unwrap()
 }
 
+/// The offscreen renderer's defaults at `width × height`, reading the stencil back.
+pub fn stencil_settings(width: u32, height: u32) -> OffscreenSettings {
+    OffscreenSettings {
+        width,
+        height,
+        stencil_readback: true,
+        ..OffscreenSettings::default()
+    }
+}
+
 /// An offscreen renderer of the seed's assets (or a flat texture) with `settings`.
 pub fn offscreen(
     ctx: &Arc<Context>,

@@ -15,7 +15,8 @@ use crate::backend::vulkan::framebuffers::Framebuffers;
 use crate::backend::vulkan::render_targets::RenderTargets;
 use crate::backend::vulkan::renderer::Renderer;
 use crate::backend::vulkan::vk::passes::TargetFormat;
-use crate::backend::vulkan::vk::resources::{whole_image_copy, Buffer, Image, ImageDesc};
+use crate::backend::vulkan::vk::resources::{record_transfers_to_host, whole_image_copy};
+use crate::backend::vulkan::vk::resources::{Buffer, Image, ImageDesc};
 use crate::backend::vulkan::vk::timing::GpuTimer;
 use crate::backend::vulkan::vk::{Context, DepthFormat};
 use crate::error::VkResultExt;
@@ -362,19 +363,8 @@ impl OffscreenRenderer {
                     &region,
                 );
             }
-            let to_host = [vk::MemoryBarrier::default()
-                .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
-                .dst_access_mask(vk::AccessFlags::HOST_READ)];
-            device.cmd_pipeline_barrier(
-                cmd,
-                vk::PipelineStageFlags::TRANSFER,
-                vk::PipelineStageFlags::HOST,
-                vk::DependencyFlags::empty(),
-                &to_host,
-                &[],
-                &[],
-            );
         }
+        record_transfers_to_host(device, cmd);
     }
 
     /// Submits the recorded `cmd` to the queue, signalling the frame's fence.

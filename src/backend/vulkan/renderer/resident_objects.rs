@@ -12,7 +12,7 @@ use std::sync::Arc;
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
-use crate::backend::vulkan::vk::resources::Buffer;
+use crate::backend::vulkan::vk::resources::{record_transfers_to_host, Buffer};
 use crate::backend::vulkan::vk::Context;
 use crate::gpu_data::{InstanceData, ObjectData};
 use crate::scene_objects::ResidentObjects;
@@ -167,9 +167,6 @@ impl super::Renderer {
             let written = [vk::MemoryBarrier::default()
                 .src_access_mask(vk::AccessFlags::SHADER_WRITE | vk::AccessFlags::TRANSFER_WRITE)
                 .dst_access_mask(vk::AccessFlags::TRANSFER_READ)];
-            let to_host = [vk::MemoryBarrier::default()
-                .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
-                .dst_access_mask(vk::AccessFlags::HOST_READ)];
             let region = [vk::BufferCopy {
                 src_offset: 0,
                 dst_offset: 0,
@@ -189,16 +186,8 @@ impl super::Renderer {
                     &[],
                 );
                 device.cmd_copy_buffer(cmd, source.raw, read.raw, &region);
-                device.cmd_pipeline_barrier(
-                    cmd,
-                    vk::PipelineStageFlags::TRANSFER,
-                    vk::PipelineStageFlags::HOST,
-                    vk::DependencyFlags::empty(),
-                    &to_host,
-                    &[],
-                    &[],
-                );
             }
+            record_transfers_to_host(&ctx.device, cmd);
         });
         let instances = copied.map(|()| bytemuck::pod_collect_to_vec(read.read()));
         read.destroy(ctx);

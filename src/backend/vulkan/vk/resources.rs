@@ -322,3 +322,23 @@ pub fn whole_image_copy(aspect: vk::ImageAspectFlags, extent: vk::Extent2D) -> v
 pub const DEPTH_STENCIL: vk::ImageAspectFlags = vk::ImageAspectFlags::from_raw(
     vk::ImageAspectFlags::DEPTH.as_raw() | vk::ImageAspectFlags::STENCIL.as_raw(),
 );
+
+/// Records the barrier that makes the transfers before it visible to the host once the
+/// submission's fence has signalled (a read-back's last command).
+pub fn record_transfers_to_host(device: &ash::Device, cmd: vk::CommandBuffer) {
+    let to_host = [vk::MemoryBarrier::default()
+        .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+        .dst_access_mask(vk::AccessFlags::HOST_READ)];
+    // SAFETY: `cmd` is recording, outside a render pass.
+    unsafe {
+        device.cmd_pipeline_barrier(
+            cmd,
+            vk::PipelineStageFlags::TRANSFER,
+            vk::PipelineStageFlags::HOST,
+            vk::DependencyFlags::empty(),
+            &to_host,
+            &[],
+            &[],
+        );
+    }
+}

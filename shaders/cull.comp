@@ -1,12 +1,15 @@
 #version 450
 // The GPU's culling (`--cull gpu`, src/plan/view_test.rs is the CPU's): one workgroup per object
-// draw of the frame's plan (a group). Each invocation tests one candidate instance of the group
-// against its view's test, in f32 with slack so that it keeps at least what the CPU's f64 test
-// keeps, and the survivors are compacted in order to the front of the group's range of `drawn`
-// by a scan in shared memory, chunk after chunk. The group's indirect draw command then draws
-// them: the frame draws what the CPU-culled frame draws, in its order.
+// draw of the frame's plan (a group). Each invocation takes one candidate instance of the group,
+// picks its output (with `--lod auto` its level, by the view's rule; else the group's one), and
+// tests it against its view's test with that output's bounds, in f32 with slack so that it
+// keeps at least what the CPU's f64 test keeps. The survivors are compacted in order to the
+// front of their output's range of `drawn` by a scan in shared memory, chunk after chunk, and
+// each output's indirect draw command then draws them: the frame draws what the CPU-culled
+// frame draws, in its order.
 //
-// The Rust side is `CullTest`, `CullGroup` and `DrawCommand` in src/gpu_data.rs.
+// The Rust side is `CullTest`, `CullGroupData`, `CullOutputData` and `DrawCommand` in
+// src/gpu_data.rs.
 
 #include "instance.glsl"
 
@@ -18,20 +21,34 @@ struct CullTest {
     vec4 clip_plane;    // with params.y = 1, the box must reach its front (real world)
     vec4 params;        // x: the transform's stretch, y: 1 where clip_plane applies, z: the
                         // CPU's slack (culling::SLACK)
+    vec4 lod_row_w;     // --lod auto: the camera's clip-space w row (eye-relative world)
+    vec4 lod;           // x: pixels per unit at depth 1, y: |lod_row_w.xyz|, z: the budget
 };
 
 struct CullGroup {
-    vec4 sphere;        // the mesh's bounding sphere, model space
-    vec4 box_lo;        // the mesh's box, model space
-    vec4 box_hi;
+    vec4 sphere;        // the objects' own mesh's bounding sphere, model space: the LOD rule's
     uint test;
-    uint first;         // the group's first instance
     uint count;         // its candidates
+    uint candidates;    // where its candidates start: in `candidates` (instance indices) where
+    uint scene_base;    // scene_base is NOT_SCENE, else in `order` (objects from scene_base)
+    uint first_output;  // its outputs, coarsest level first: more than one where the GPU
+    uint outputs;       // picks the levels
+    uint unused0;
+    uint unused1;
+};
+
+struct CullOutput {
+    vec4 sphere;        // the output mesh's bounds, model space
+    vec4 box_lo;
+    vec4 box_hi;
+    float error;        // the level's geometric error, model units
     uint index_count;   // the mesh's index range
     uint first_index;
     int vertex_offset;
-    uint candidates;    // where its candidates start: in `candidates` (instance indices) where
-    uint scene_base;    // scene_base is NOT_SCENE, else in `order` (objects from scene_base)
+    uint first;         // its first instance: room for all the group's candidates
+    uint unused0;
+    uint unused1;
+    uint unused2;
 };
 
 struct DrawCommand {
@@ -50,6 +67,7 @@ layout(std430, set = 0, binding = 4) writeonly buffer Drawn { uint drawn[]; };
 layout(std430, set = 0, binding = 5) writeonly buffer Commands { DrawCommand commands[]; };
 // The scene's objects in mesh order, kept on the GPU with them.
 layout(std430, set = 0, binding = 6) readonly buffer Order { uint order[]; };
+layout(std430, set = 0, binding = 7) readonly buffer Outputs { CullOutput outputs[]; };
 
 const uint NOT_SCENE = 0xffffffffu;
 
@@ -65,7 +83,7 @@ float stretch(mat3 m) {
     return sqrt(max(rows.x, max(rows.y, rows.z)));
 }
 
-bool keeps(mat4 model, CullGroup group, CullTest test) {
+bool keeps(mat4 model, CullOutput group, CullTest test) {
     vec3 centre = (test.transform * (model * vec4(group.sphere.xyz, 1.0))).xyz;
     // The CPU's slack (params.z, culling::SLACK) where its test adds it, then f32's rounding.
     float size = length(centre);
@@ -95,39 +113,95 @@ bool keeps(mat4 model, CullGroup group, CullTest test) {
     return true;
 }
 
-shared uint sums[256];
+// `--lod auto`'s rule (src/view_lod.rs, `LodRule`): the coarsest of the group's outputs whose
+// error, projected at the object's nearest depth in the view, is within the budget; else the
+// finest. The CPU's arithmetic in f32: the same choice but where a product lies within f32's
+// rounding of the budget.
+uint level_of(mat4 model, CullGroup group, CullTest test) {
+    mat4 m = test.transform * model;
+    float scale = max(length(m[0].xyz), max(length(m[1].xyz), length(m[2].xyz)));
+    vec3 centre = (m * vec4(group.sphere.xyz, 1.0)).xyz;
+    float nearest = dot(test.lod_row_w, vec4(centre, 1.0)) - group.sphere.w * scale * test.lod.y;
+    // At the eye, infinitely many pixels a unit: the finest level (but with an infinite budget).
+    float per_unit = nearest <= 1e-6 ? uintBitsToFloat(0x7f800000u) : test.lod.x * scale / nearest;
+    for (uint k = 0; k + 1 < group.outputs; ++k) {
+        if (outputs[group.first_output + k].error * per_unit <= test.lod.z) {
+            return k;
+        }
+    }
+    return group.outputs - 1;
+}
+
+// The survivors' running counts per output, 16 bits each, eight outputs to a uvec4 (a chunk
+// keeps at most 256 of an output).
+shared uvec4 sums[256][2];
+
+// `slot`'s one-hot count: 1 in its 16-bit field, nothing for slot 16 (not kept).
+void one_hot(uint slot, out uvec4 low, out uvec4 high) {
+    low = uvec4(0);
+    high = uvec4(0);
+    uint bit = 1u << ((slot & 1u) * 16u);
+    if (slot < 8u) {
+        low[slot >> 1] = bit;
+    } else if (slot < 16u) {
+        high[(slot - 8u) >> 1] = bit;
+    }
+}
+
+uint field(uvec4 low, uvec4 high, uint slot) {
+    uint word = slot < 8u ? low[slot >> 1] : high[(slot - 8u) >> 1];
+    return (word >> ((slot & 1u) * 16u)) & 0xffffu;
+}
 
 void main() {
     CullGroup group = groups[gl_WorkGroupID.x];
     CullTest test = tests[group.test];
     uint lane = gl_LocalInvocationID.x;
-    uint written = 0;
+    uint written[16];
+    for (uint k = 0; k < 16; ++k) {
+        written[k] = 0;
+    }
     for (uint base = 0; base < group.count; base += 256) {
         uint k = base + lane;
-        bool keep = false;
+        uint slot = 16u;
         uint instance = 0;
         if (k < group.count) {
             uint c = group.candidates + k;
             instance = group.scene_base == NOT_SCENE ? candidates[c] : group.scene_base + order[c];
-            keep = keeps(instances[instance].world_from_model, group, test);
+            mat4 model = instances[instance].world_from_model;
+            uint level = group.outputs > 1 ? level_of(model, group, test) : 0u;
+            if (keeps(model, outputs[group.first_output + level], test)) {
+                slot = level;
+            }
         }
-        // Inclusive scan of the chunk's keeps (Hillis and Steele).
-        sums[lane] = keep ? 1u : 0u;
+        // Inclusive scan of the chunk's survivors per output (Hillis and Steele).
+        uvec4 low;
+        uvec4 high;
+        one_hot(slot, low, high);
+        sums[lane][0] = low;
+        sums[lane][1] = high;
         barrier();
         for (uint offset = 1; offset < 256; offset <<= 1) {
-            uint before = lane >= offset ? sums[lane - offset] : 0u;
+            uvec4 before_low = lane >= offset ? sums[lane - offset][0] : uvec4(0);
+            uvec4 before_high = lane >= offset ? sums[lane - offset][1] : uvec4(0);
             barrier();
-            sums[lane] += before;
+            sums[lane][0] += before_low;
+            sums[lane][1] += before_high;
             barrier();
         }
-        if (keep) {
-            drawn[group.first + written + sums[lane] - 1] = instance;
+        if (slot < 16u) {
+            CullOutput output_ = outputs[group.first_output + slot];
+            uint at = written[slot] + field(sums[lane][0], sums[lane][1], slot) - 1;
+            drawn[output_.first + at] = instance;
         }
-        written += sums[255];
+        for (uint o = 0; o < group.outputs; ++o) {
+            written[o] += field(sums[255][0], sums[255][1], o);
+        }
         barrier();
     }
-    if (lane == 0) {
-        commands[gl_WorkGroupID.x] = DrawCommand(
-            group.index_count, written, group.first_index, group.vertex_offset, group.first);
+    if (lane < group.outputs) {
+        CullOutput output_ = outputs[group.first_output + lane];
+        commands[group.first_output + lane] = DrawCommand(output_.index_count, written[lane],
+            output_.first_index, output_.vertex_offset, output_.first);
     }
 }

@@ -1,11 +1,13 @@
 // The GPU's culling for the wgpu renderer: shaders/cull.comp in WGSL, the same tests in the same
-// order of operations. One workgroup per object draw of the plan (a group); each invocation
-// tests one candidate of the group against its view's test, in f32 with slack so that it keeps
-// at least what the CPU's f64 test keeps (src/plan/view_test.rs), and the survivors are
-// compacted in order to the front of the group's range of `drawn` by a scan in workgroup
-// memory, chunk after chunk. The group's indirect command then draws them.
+// order of operations. One workgroup per object draw of the plan (a group); each invocation takes
+// one candidate of the group, picks its output (with `--lod auto` its level, by the view's rule)
+// and tests it against its view's test with that output's bounds, in f32 with slack so that it
+// keeps at least what the CPU's f64 test keeps (src/plan/view_test.rs). The survivors are
+// compacted in order to the front of their output's range of `drawn` by a scan in workgroup
+// memory, chunk after chunk, and each output's indirect command then draws them.
 //
-// The Rust side is `CullTest`, `CullGroupData` and `DrawCommand` in src/gpu_data.rs.
+// The Rust side is `CullTest`, `CullGroupData`, `CullOutputData` and `DrawCommand` in
+// src/gpu_data.rs.
 
 struct Instance {
     world_from_model: mat4x4<f32>,
@@ -20,20 +22,35 @@ struct CullTest {
     clip_plane: vec4<f32>,          // with params.y = 1, the box must reach its front
     params: vec4<f32>,              // x: the transform's stretch, y: 1 where clip_plane applies,
                                     // z: the CPU's slack (culling::SLACK)
+    lod_row_w: vec4<f32>,           // --lod auto: the camera's clip-space w row
+    lod: vec4<f32>,                 // x: pixels per unit at depth 1, y: |lod_row_w.xyz|,
+                                    // z: the budget
 };
 
 struct CullGroup {
+    sphere: vec4<f32>,  // the objects' own mesh's bounding sphere: the LOD rule's
+    test: u32,
+    count: u32,
+    candidates: u32,    // where its candidates start: in `candidates` (instance indices) where
+    scene_base: u32,    // scene_base is NOT_SCENE, else in `order` (objects from scene_base)
+    first_output: u32,  // its outputs, coarsest level first
+    outputs: u32,
+    unused0: u32,
+    unused1: u32,
+};
+
+struct CullOutput {
     sphere: vec4<f32>,
     box_lo: vec4<f32>,
     box_hi: vec4<f32>,
-    test: u32,
-    first: u32,
-    count: u32,
+    error: f32,
     index_count: u32,
     first_index: u32,
     vertex_offset: i32,
-    candidates: u32,    // where its candidates start: in `candidates` (instance indices) where
-    scene_base: u32,    // scene_base is NOT_SCENE, else in `order` (objects from scene_base)
+    first: u32,
+    unused0: u32,
+    unused1: u32,
+    unused2: u32,
 };
 
 struct DrawCommand {
@@ -52,6 +69,7 @@ struct DrawCommand {
 @group(0) @binding(5) var<storage, read_write> commands: array<DrawCommand>;
 // The scene's objects in mesh order, kept on the GPU with them.
 @group(0) @binding(6) var<storage, read> order: array<u32>;
+@group(0) @binding(7) var<storage, read> outputs: array<CullOutput>;
 
 const NOT_SCENE: u32 = 0xffffffffu;
 
@@ -65,7 +83,7 @@ fn stretch(m: mat3x3<f32>) -> f32 {
     return sqrt(max(rows.x, max(rows.y, rows.z)));
 }
 
-fn keeps(model: mat4x4<f32>, group: CullGroup, test: CullTest) -> bool {
+fn keeps(model: mat4x4<f32>, group: CullOutput, test: CullTest) -> bool {
     let centre = (test.transform * (model * vec4<f32>(group.sphere.xyz, 1.0))).xyz;
     let linear = mat3x3<f32>(model[0].xyz, model[1].xyz, model[2].xyz);
     // The CPU's slack (params.z, culling::SLACK) where its test adds it, then f32's rounding.
@@ -96,8 +114,41 @@ fn keeps(model: mat4x4<f32>, group: CullGroup, test: CullTest) -> bool {
     return true;
 }
 
-var<workgroup> sums: array<u32, 256>;
+// `--lod auto`'s rule, as shaders/cull.comp's `level_of`.
+fn level_of(model: mat4x4<f32>, group: CullGroup, test: CullTest) -> u32 {
+    let m = test.transform * model;
+    let scale = max(length(m[0].xyz), max(length(m[1].xyz), length(m[2].xyz)));
+    let centre = (m * vec4<f32>(group.sphere.xyz, 1.0)).xyz;
+    let nearest = dot(test.lod_row_w, vec4<f32>(centre, 1.0)) - group.sphere.w * scale * test.lod.y;
+    // At the eye, infinitely many pixels a unit: the finest level (but with an infinite budget).
+    var per_unit = bitcast<f32>(0x7f800000u);
+    if nearest > 1e-6 {
+        per_unit = test.lod.x * scale / nearest;
+    }
+    for (var k = 0u; k + 1u < group.outputs; k++) {
+        if outputs[group.first_output + k].error * per_unit <= test.lod.z {
+            return k;
+        }
+    }
+    return group.outputs - 1u;
+}
+
+// The survivors' running counts per output, 16 bits each, eight outputs to a vec4 (a chunk keeps
+// at most 256 of an output): `low` holds outputs 0 to 7, `high` 8 to 15.
+var<workgroup> low_sums: array<vec4<u32>, 256>;
+var<workgroup> high_sums: array<vec4<u32>, 256>;
 var<workgroup> count: u32;
+
+// Output `slot`'s 16-bit field of a pair of counts.
+fn field(low: vec4<u32>, high: vec4<u32>, slot: u32) -> u32 {
+    var word: u32;
+    if slot < 8u {
+        word = low[slot >> 1u];
+    } else {
+        word = high[(slot - 8u) >> 1u];
+    }
+    return (word >> ((slot & 1u) * 16u)) & 0xffffu;
+}
 
 @compute @workgroup_size(256)
 fn cull(@builtin(workgroup_id) workgroup: vec3<u32>, @builtin(local_invocation_index) lane: u32) {
@@ -108,10 +159,10 @@ fn cull(@builtin(workgroup_id) workgroup: vec3<u32>, @builtin(local_invocation_i
     }
     // The loop's bound, uniform across the workgroup as the barriers inside need.
     let candidates_count = workgroupUniformLoad(&count);
-    var written = 0u;
+    var written: array<u32, 16>;
     for (var base = 0u; base < candidates_count; base += 256u) {
         let k = base + lane;
-        var keep = false;
+        var slot = 16u;
         var instance = 0u;
         if k < candidates_count {
             let c = group.candidates + k;
@@ -120,27 +171,53 @@ fn cull(@builtin(workgroup_id) workgroup: vec3<u32>, @builtin(local_invocation_i
             } else {
                 instance = group.scene_base + order[c];
             }
-            keep = keeps(instances[instance].world_from_model, group, test);
+            let model = instances[instance].world_from_model;
+            var level = 0u;
+            if group.outputs > 1u {
+                level = level_of(model, group, test);
+            }
+            if keeps(model, outputs[group.first_output + level], test) {
+                slot = level;
+            }
         }
-        // Inclusive scan of the chunk's keeps (Hillis and Steele).
-        sums[lane] = select(0u, 1u, keep);
+        // Inclusive scan of the chunk's survivors per output (Hillis and Steele).
+        var low = vec4<u32>(0u);
+        var high = vec4<u32>(0u);
+        let bit = 1u << ((slot & 1u) * 16u);
+        if slot < 8u {
+            low[slot >> 1u] = bit;
+        } else if slot < 16u {
+            high[(slot - 8u) >> 1u] = bit;
+        }
+        low_sums[lane] = low;
+        high_sums[lane] = high;
         workgroupBarrier();
         for (var offset = 1u; offset < 256u; offset <<= 1u) {
-            var before = 0u;
+            var before_low = vec4<u32>(0u);
+            var before_high = vec4<u32>(0u);
             if lane >= offset {
-                before = sums[lane - offset];
+                before_low = low_sums[lane - offset];
+                before_high = high_sums[lane - offset];
             }
             workgroupBarrier();
-            sums[lane] += before;
+            low_sums[lane] += before_low;
+            high_sums[lane] += before_high;
             workgroupBarrier();
         }
-        if keep {
-            drawn[group.first + written + sums[lane] - 1u] = instance;
+        if slot < 16u {
+            let output = outputs[group.first_output + slot];
+            let at = written[slot] + field(low_sums[lane], high_sums[lane], slot) - 1u;
+            drawn[output.first + at] = instance;
         }
-        written += workgroupUniformLoad(&sums[255]);
+        for (var o = 0u; o < group.outputs; o++) {
+            written[o] += field(low_sums[255], high_sums[255], o);
+        }
+        workgroupBarrier();
     }
-    if lane == 0u {
-        commands[workgroup.x] = DrawCommand(
-            group.index_count, written, group.first_index, group.vertex_offset, group.first);
+    if lane < group.outputs {
+        let output = outputs[group.first_output + lane];
+        commands[group.first_output + lane] = DrawCommand(
+            output.index_count, written[lane], output.first_index, output.vertex_offset,
+            output.first);
     }
 }

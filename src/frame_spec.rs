@@ -34,19 +34,25 @@ impl Default for FrameChoices {
 }
 
 /// The frame a rasterizer draws of `scene` at `time` on a `width × height` target: the scene's
-/// matrices with the choices applied and, with `lod`, each object's tessellation chosen for it.
+/// matrices with the choices applied and, with `lod`, each object's tessellation chosen for it
+/// (culled on the GPU, `cull`, the culling pass chooses them per view).
 pub fn drawn_frame(
     scene: &Scene,
     choices: FrameChoices,
     lod: Option<&Lod>,
+    cull: plan::Cull,
     time: f32,
     (width, height): (u32, u32),
 ) -> FrameState {
     let mut frame = FrameState::new(scene, choices.stage, time, width as f32 / height as f32)
         .with_clip(choices.clip)
         .with_depth(choices.depth);
-    if let Some(lod) = lod {
-        lod.apply(&mut frame, height);
+    match lod {
+        Some(lod) if cull == plan::Cull::Gpu => lod.attach(&mut frame, height, true),
+        Some(lod) => {
+            lod.apply(&mut frame, height);
+        }
+        None => {}
     }
     frame
 }
@@ -80,13 +86,28 @@ impl FrameSpec {
 
     /// The frame the rasterizers draw at `time` on a target of `size`.
     pub fn frame(&self, time: f32, size: (u32, u32)) -> FrameState {
-        drawn_frame(&self.scene, self.choices, self.lod.as_ref(), time, size)
+        let cull = self.render.cull;
+        drawn_frame(
+            &self.scene,
+            self.choices,
+            self.lod.as_ref(),
+            cull,
+            time,
+            size,
+        )
     }
 
     /// The same frame for the ray-traced reference, which traces the exact surfaces: `--lod`
     /// is the rasterizers' choice, so the objects keep their meshes as the scene names them.
     pub fn traced_frame(&self, time: f32, size: (u32, u32)) -> FrameState {
-        drawn_frame(&self.scene, self.choices, None, time, size)
+        drawn_frame(
+            &self.scene,
+            self.choices,
+            None,
+            self.render.cull,
+            time,
+            size,
+        )
     }
 
     /// The same spec with `depth` levels of reflection.

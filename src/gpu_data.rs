@@ -222,7 +222,7 @@ pub const GROUND_INDICES: [u16; 6] = [0, 1, 2, 0, 2, 3];
 pub const CULL_PLANES: usize = 10;
 
 /// One view's culling test, as `shaders/cull.comp` reads it (std430): the f32 image of a
-/// `plan::ViewTest`.
+/// `plan::ViewTest`, and the view's `--lod auto` rule where the GPU picks its levels.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
 pub struct CullTest {
@@ -231,30 +231,58 @@ pub struct CullTest {
     pub planes: [[f32; 4]; CULL_PLANES],
     pub clip_plane: [f32; 4],
     /// x: the transform's stretch; y: 1 where `clip_plane` applies; z: the CPU's slack
-    /// (`culling::SLACK`), which the GPU adds where the CPU's test does.
+    /// (`culling::SLACK`), which the GPU adds where the CPU's test does; w unused.
     pub params: [f32; 4],
+    /// The camera's clip-space w row (eye-relative world): a point's depth in the view.
+    pub lod_row_w: [f32; 4],
+    /// x: the projection's pixels per unit at depth 1 (`view_lod`'s `row_y`); y: the length of
+    /// `lod_row_w`'s xyz; z: the budget in pixels over the view's weight (infinite: the
+    /// coarsest level); w unused.
+    pub lod: [f32; 4],
 }
 
-/// One object draw's candidates as `shaders/cull.comp` reads them (std430): the mesh's bounds
-/// and index range, the test, and the instance range it compacts its survivors into.
+/// One object draw's candidates as `shaders/cull.comp` reads them (std430): the test, where the
+/// candidates are, and the outputs (levels) it sorts its survivors into.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
 pub struct CullGroupData {
-    /// Model space: centre and radius.
+    /// Model space, of the mesh the objects name: what `--lod auto`'s rule measures.
     pub sphere: [f32; 4],
-    pub box_lo: [f32; 4],
-    pub box_hi: [f32; 4],
     pub test: u32,
-    pub first: u32,
     pub count: u32,
-    pub index_count: u32,
-    pub first_index: u32,
-    pub vertex_offset: i32,
     /// Where the candidates start: in the frame's list of instance indices where `scene_base`
     /// is [`NOT_SCENE`], else in the scene's order of objects, whose instances start at
     /// `scene_base` (after the quads).
     pub candidates: u32,
     pub scene_base: u32,
+    /// Its outputs, [`CullOutputData`] `first_output..first_output + outputs`, coarsest level
+    /// first; more than one only where the GPU picks the levels.
+    pub first_output: u32,
+    pub outputs: u32,
+    pub unused: [u32; 2],
+}
+
+/// The most outputs (levels) a culling group sorts its survivors into (`shaders/cull.comp`
+/// scans them eight to a `uvec4`, 16 bits each).
+pub const MAX_CULL_OUTPUTS: usize = 16;
+
+/// One indirect draw the culling pass writes (std430): its mesh's bounds and index range, the
+/// level's geometric error, and the instance range its survivors are compacted into. Its
+/// command is the one at the same index.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct CullOutputData {
+    /// Model space: centre and radius.
+    pub sphere: [f32; 4],
+    pub box_lo: [f32; 4],
+    pub box_hi: [f32; 4],
+    /// The level's geometric error in model units (0 for a mesh without levels).
+    pub error: f32,
+    pub index_count: u32,
+    pub first_index: u32,
+    pub vertex_offset: i32,
+    pub first: u32,
+    pub unused: [u32; 3],
 }
 
 /// [`CullGroupData::scene_base`] of candidates from the frame's list.
@@ -272,8 +300,9 @@ pub struct DrawCommand {
 }
 
 const _: () = assert!(std::mem::size_of::<WorldUniforms>() == 240);
-const _: () = assert!(std::mem::size_of::<CullTest>() == 256);
-const _: () = assert!(std::mem::size_of::<CullGroupData>() == 80);
+const _: () = assert!(std::mem::size_of::<CullTest>() == 288);
+const _: () = assert!(std::mem::size_of::<CullGroupData>() == 48);
+const _: () = assert!(std::mem::size_of::<CullOutputData>() == 80);
 const _: () = assert!(std::mem::size_of::<DrawCommand>() == 20);
 const _: () = assert!(std::mem::size_of::<InstanceData>() == 144);
 const _: () = assert!(std::mem::size_of::<ObjectData>() == 176);

@@ -132,8 +132,11 @@ pub fn view_weight(mirrors: impl IntoIterator<Item = (f32, bool)>) -> f64 {
 #[derive(Clone, Debug, PartialEq)]
 pub struct ViewLod {
     pub table: std::sync::Arc<Lod>,
-    pub base_meshes: Vec<u32>,
+    pub base_meshes: std::sync::Arc<[u32]>,
     pub height: u32,
+    /// The levels are picked per view on the GPU, by the culling pass (`--cull gpu`): the
+    /// frame's objects keep their base meshes.
+    pub on_gpu: bool,
 }
 
 /// Triangles of a teapot level: 32 patches of level² quads, less the 4·level collapsed at the

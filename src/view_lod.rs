@@ -4,6 +4,7 @@
 
 use glam::{DMat4, DVec4};
 
+use crate::culling::Sphere;
 use crate::frame::FrameState;
 use crate::lod::{max_scale, triangles, view_weight, Lod, LodChoice, ViewLod};
 
@@ -13,30 +14,60 @@ impl Lod {
     /// plan makes through further mirrors (`ViewLod`); says how many triangles the two choices
     /// draw (before culling).
     pub fn apply(&self, frame: &mut FrameState, height: u32) -> LodChoice {
+        self.attach(frame, height, false);
         let base = frame.object_meshes.clone();
-        let mirror = &frame.mirrors[0];
-        // Stage 1 draws no mirror over the reflection: it is seen at full weight.
-        let weight = match frame.stage {
-            crate::scene::Stage::Mirror => 1.0,
-            _ => view_weight([(mirror.alpha, mirror.fresnel)]),
-        };
+        let weight = self.reflection_weight(frame);
         let real = self.meshes_through(frame, &base, DMat4::IDENTITY, 1.0, height);
         let reflected =
             self.meshes_through(frame, &base, frame.mirrors[0].reflection, weight, height);
         frame.object_meshes = real.into();
         frame.reflected_meshes = Some(reflected);
+        self.choice(frame)
+    }
+
+    /// Keeps the table in `frame` for a plan that picks every view's levels itself: on the
+    /// GPU, in the culling pass, where `on_gpu` (`--cull gpu`), and the objects keep the
+    /// meshes the scene names until then.
+    pub fn attach(&self, frame: &mut FrameState, height: u32, on_gpu: bool) {
         frame.lod = Some(ViewLod {
             table: std::sync::Arc::new(self.clone()),
-            base_meshes: base.to_vec(),
+            base_meshes: frame.object_meshes.clone(),
             height,
+            on_gpu,
         });
-        self.choice(frame)
+    }
+
+    /// The weight the first mirror's reflection reaches the screen at: stage 1 draws no mirror
+    /// over it, so it is seen at full weight.
+    pub fn reflection_weight(&self, frame: &FrameState) -> f64 {
+        let mirror = &frame.mirrors[0];
+        match frame.stage {
+            crate::scene::Stage::Mirror => 1.0,
+            _ => view_weight([(mirror.alpha, mirror.fresnel)]),
+        }
+    }
+
+    /// The rule of a view of `frame` on a target `height` pixels high whose image reaches the
+    /// screen at `weight`: the budget over the weight (a view seen through blended mirrors shows
+    /// its error at that weight).
+    pub fn rule(&self, frame: &FrameState, weight: f64, height: u32) -> LodRule {
+        let clip = frame.clip_from_world;
+        LodRule {
+            // d(pixels)/d(position) at view depth w: the projection's vertical row over w.
+            row_y: clip.row(1).truncate().length() * height as f64 * 0.5,
+            row_w: clip.row(3),
+            budget: if weight > 0.0 {
+                self.budget_px / weight
+            } else {
+                f64::INFINITY
+            },
+        }
     }
 
     /// Each object's mesh (its `base` mesh's level) in a view through `transform` (the real,
     /// eye-relative world to the view's) whose image reaches the screen at `weight`: the
     /// coarsest level whose error, at the object's nearest point, is within the budget over the
-    /// weight (a view seen through blended mirrors shows its error at that weight).
+    /// weight ([`Lod::rule`]).
     pub fn meshes_through(
         &self,
         frame: &FrameState,
@@ -45,15 +76,7 @@ impl Lod {
         weight: f64,
         height: u32,
     ) -> Vec<u32> {
-        let clip = frame.clip_from_world;
-        // d(pixels)/d(position) at view depth w: the projection's vertical row over w.
-        let row_y = clip.row(1).truncate().length() * height as f64 * 0.5;
-        let row_w = clip.row(3);
-        let budget = if weight > 0.0 {
-            self.budget_px / weight
-        } else {
-            f64::INFINITY
-        };
+        let rule = self.rule(frame, weight, height);
         (0..frame.object_count())
             .map(|i| {
                 let mesh = base[i] as usize;
@@ -61,18 +84,8 @@ impl Lod {
                     return base[i];
                 };
                 let model = transform * frame.objects()[i].model().as_dmat4();
-                let scale = max_scale(model);
-                let sphere = self.bounds[mesh];
-                let centre = model.transform_point3(sphere.center);
-                let radius = sphere.radius * scale;
-                let nearest =
-                    row_w.dot(DVec4::from((centre, 1.0))) - radius * row_w.truncate().length();
-                let per_unit = if nearest <= 1e-6 {
-                    f64::INFINITY
-                } else {
-                    row_y * scale / nearest
-                };
-                Self::pick(levels, per_unit, budget).mesh
+                let per_unit = rule.pixels_per_unit(model, self.bounds[mesh]);
+                Self::pick(levels, per_unit, rule.budget).mesh
             })
             .collect()
     }
@@ -98,6 +111,36 @@ impl Lod {
             }
         }
         choice
+    }
+}
+
+/// `--lod auto`'s rule for one view, as the GPU's culling pass applies it
+/// ([`Lod::meshes_through`] applies it on the CPU): an object gets the coarsest level whose
+/// geometric error, projected at its bounding sphere's nearest depth, is within `budget`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LodRule {
+    /// The projection's pixels per unit at depth 1.
+    pub row_y: f64,
+    /// The camera's clip-space w row (eye-relative world).
+    pub row_w: glam::DVec4,
+    /// The budget in pixels over the view's weight (infinite for a view of weight 0).
+    pub budget: f64,
+}
+
+impl LodRule {
+    /// Pixels per model unit of an object of `model` (into the view's world) whose mesh has
+    /// `sphere` for bounds, at the sphere's nearest depth; infinite where it reaches the eye.
+    pub fn pixels_per_unit(&self, model: DMat4, sphere: Sphere) -> f64 {
+        let scale = max_scale(model);
+        let centre = model.transform_point3(sphere.center);
+        let radius = sphere.radius * scale;
+        let row_w = self.row_w;
+        let nearest = row_w.dot(DVec4::from((centre, 1.0))) - radius * row_w.truncate().length();
+        if nearest <= 1e-6 {
+            f64::INFINITY
+        } else {
+            self.row_y * scale / nearest
+        }
     }
 }
 

@@ -72,7 +72,7 @@ fn all_three_equal(r: &mut OffscreenRenderer, frame: &FrameState, what: &str) ->
             Cull::Cpu => drawn.cpu = plan.instance_objects.len(),
             Cull::Gpu => {
                 let counts = r.gpu_drawn();
-                assert_eq!(counts.len(), plan.culling.groups.len(), "{what}");
+                assert_eq!(counts.len(), plan.culling.outputs.len(), "{what}");
                 drawn.gpu = counts.iter().map(|&n| n as usize).sum();
                 drawn.candidates = plan.object_slots as usize;
             }

@@ -23,6 +23,7 @@ mod fresnel;
 mod fuzz;
 mod golden;
 mod gpu_culling;
+mod gpu_levels;
 mod hard_cases;
 mod instances;
 mod limits;

@@ -87,6 +87,10 @@ pub(crate) fn render(args: RenderArgs) -> Result<()> {
 
 /// With `--lod auto`, the triangles its choice draws for the objects and their reflections.
 fn print_lod_choice(frame: &FrameSpec, state: &FrameState) {
+    if state.lod.as_ref().is_some_and(|l| l.on_gpu) {
+        println!("--lod auto: each view's levels picked on the GPU (--cull gpu)");
+        return;
+    }
     if let Some(lod) = &frame.lod {
         let chosen = lod.choice(state);
         println!(

@@ -6,7 +6,12 @@ use std::sync::Arc;
 use super::meshes::IndexRange;
 use super::Candidates;
 use super::{Animation, FramePlan, MeshInfo};
-use crate::gpu_data::{CullGroupData, InstanceData, WorldUniforms, NOT_SCENE};
+use crate::gpu_data::{CullGroupData, CullOutputData, InstanceData, WorldUniforms, NOT_SCENE};
+
+/// A point (or a centre and radius) as the GPU reads it.
+fn point(p: glam::DVec3, w: f64) -> [f32; 4] {
+    [p.x as f32, p.y as f32, p.z as f32, w as f32]
+}
 
 impl FramePlan {
     /// Refuses a frame whose objects or instance list do not fit in one storage buffer of
@@ -48,26 +53,17 @@ impl FramePlan {
         (0..quads).chain(self.instance_objects.iter().map(move |&o| quads + o))
     }
 
-    /// The GPU culling pass's groups, with the meshes' bounds and index ranges.
+    /// The GPU culling pass's groups, with the bounds of the meshes the objects name.
     pub fn cull_groups<'a>(
         &'a self,
-        ranges: &'a [IndexRange],
         meshes: &'a [MeshInfo],
     ) -> impl Iterator<Item = CullGroupData> + 'a {
         self.culling.groups.iter().map(|group| {
-            let mesh = &meshes[group.mesh as usize];
-            let range = &ranges[group.mesh as usize];
-            let point = |p: glam::DVec3, w: f64| [p.x as f32, p.y as f32, p.z as f32, w as f32];
+            let bounds = meshes[group.mesh as usize].bounds;
             CullGroupData {
-                sphere: point(mesh.bounds.center, mesh.bounds.radius),
-                box_lo: point(mesh.extent.lo, 0.0),
-                box_hi: point(mesh.extent.hi, 0.0),
+                sphere: point(bounds.center, bounds.radius),
                 test: group.test,
-                first: group.instances.start,
-                count: group.instances.end - group.instances.start,
-                index_count: range.index_count,
-                first_index: range.first_index,
-                vertex_offset: range.base_vertex,
+                count: group.count,
                 candidates: match group.candidates {
                     Candidates::Listed(from) | Candidates::Scene(from) => from,
                 },
@@ -75,15 +71,41 @@ impl FramePlan {
                     Candidates::Listed(_) => NOT_SCENE,
                     Candidates::Scene(_) => self.mirrors,
                 },
+                first_output: group.outputs.start,
+                outputs: group.outputs.end - group.outputs.start,
+                unused: [0; 2],
             }
         })
     }
 
-    /// The plan's statistics with what the GPU's culling drew, `drawn[g]` instances of group
-    /// `g` (read back from its commands), in place of its candidates: the culled ones counted
-    /// as skipped, their triangles not drawn.
+    /// The GPU culling pass's outputs, with their meshes' bounds and index ranges.
+    pub fn cull_outputs<'a>(
+        &'a self,
+        ranges: &'a [IndexRange],
+        meshes: &'a [MeshInfo],
+    ) -> impl Iterator<Item = CullOutputData> + 'a {
+        self.culling.outputs.iter().map(|output| {
+            let mesh = &meshes[output.mesh as usize];
+            let range = &ranges[output.mesh as usize];
+            CullOutputData {
+                sphere: point(mesh.bounds.center, mesh.bounds.radius),
+                box_lo: point(mesh.extent.lo, 0.0),
+                box_hi: point(mesh.extent.hi, 0.0),
+                error: output.error as f32,
+                index_count: range.index_count,
+                first_index: range.first_index,
+                vertex_offset: range.base_vertex,
+                first: output.instances.start,
+                unused: [0; 3],
+            }
+        })
+    }
+
+    /// The plan's statistics with what the GPU's culling drew, `drawn[o]` instances of output
+    /// `o` (read back from its commands), in place of its candidates: the culled ones counted
+    /// as skipped, the drawn ones' triangles at their levels.
     pub fn stats_drawn(&self, drawn: &[u32], meshes: &[MeshInfo]) -> super::PlanStats {
-        super::stats_drawn(self.stats, &self.culling.groups, drawn, meshes)
+        super::stats_drawn(self.stats, &self.culling, drawn, meshes)
     }
 
     /// How many instances a storage buffer of `max_bytes` holds.
@@ -104,6 +126,8 @@ pub struct FrameSizes {
     pub instances: usize,
     pub tests: usize,
     pub groups: usize,
+    /// The culling's outputs: its indirect draws.
+    pub outputs: usize,
 }
 
 impl FrameSizes {
@@ -115,6 +139,7 @@ impl FrameSizes {
         instances: 64,
         tests: 4,
         groups: 4,
+        outputs: 4,
     };
 
     pub fn of(plan: &FramePlan) -> FrameSizes {
@@ -125,10 +150,11 @@ impl FrameSizes {
             instances: plan.instance_count(),
             tests: plan.culling.tests.len(),
             groups: plan.culling.groups.len(),
+            outputs: plan.culling.outputs.len(),
         }
     }
 
-    fn fields(&self) -> [usize; 6] {
+    fn fields(&self) -> [usize; 7] {
         [
             self.worlds,
             self.quads,
@@ -136,6 +162,7 @@ impl FrameSizes {
             self.instances,
             self.tests,
             self.groups,
+            self.outputs,
         ]
     }
 
@@ -158,6 +185,7 @@ impl FrameSizes {
             instances: grow(self.instances, needed.instances).min(max_listed.max(needed.instances)),
             tests: grow(self.tests, needed.tests),
             groups: grow(self.groups, needed.groups),
+            outputs: grow(self.outputs, needed.outputs),
         })
     }
 }
@@ -165,8 +193,8 @@ impl FrameSizes {
 /// Where each of a frame's arrays lies in the buffer the CPU writes, after `worlds` world blocks
 /// `uniform_stride` apart, each array at the storage-offset `alignment`: the animation's
 /// constants (at an offset both a uniform and a storage binding may start at), the mirrors'
-/// quads, the instance list, the culling's tests and its groups. (The objects' instances are
-/// the GPU's, in a buffer of their own.)
+/// quads, the instance list, the culling's tests, its groups and its outputs. (The objects'
+/// instances are the GPU's, in a buffer of their own.)
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct FrameLayout {
     pub animation: u64,
@@ -174,6 +202,7 @@ pub struct FrameLayout {
     pub candidates: u64,
     pub tests: u64,
     pub groups: u64,
+    pub outputs: u64,
     /// The buffer's size.
     pub size: u64,
 }
@@ -196,35 +225,41 @@ impl FrameSizes {
         let candidates = align(quads + bytes(self.quads, size_of::<InstanceData>()));
         let tests = align(candidates + bytes(self.instances, 4));
         let groups = align(tests + bytes(self.tests, size_of::<crate::gpu_data::CullTest>()));
+        let outputs = align(groups + bytes(self.groups, size_of::<CullGroupData>()));
         FrameLayout {
             animation,
             quads,
             candidates,
             tests,
             groups,
-            size: groups + bytes(self.groups, size_of::<CullGroupData>()),
+            outputs,
+            size: outputs + bytes(self.outputs, size_of::<CullOutputData>()),
         }
     }
 }
 
-/// `stats` of a plan whose GPU culling `groups` drew `drawn[g]` instances of group `g` (read
-/// back from its commands) in place of their candidates: the culled ones counted as skipped,
-/// their triangles not drawn. A window keeps a frame's groups to count it once it has finished.
+/// `stats` of a plan whose GPU `culling` drew `drawn[o]` instances of output `o` (read back
+/// from its commands) in place of their groups' candidates: the culled ones counted as
+/// skipped, the drawn ones' triangles at the meshes they drew. A window keeps a frame's culling
+/// to count it once it has finished.
 pub fn stats_drawn(
     mut stats: super::PlanStats,
-    groups: &[super::CullGroup],
+    culling: &super::Culling,
     drawn: &[u32],
     meshes: &[MeshInfo],
 ) -> super::PlanStats {
-    for (group, &n) in groups.iter().zip(drawn) {
-        let counts = match group.reflection {
-            true => &mut stats.reflection,
-            false => &mut stats.main,
-        };
-        let culled = (group.instances.end - group.instances.start).saturating_sub(n);
+    for group in &culling.groups {
+        let counts = stats.view_mut(group.reflection);
+        let outputs = group.outputs.start as usize..group.outputs.end as usize;
+        let mut kept = 0;
+        counts.triangles -= group.counted_triangles;
+        for (output, &n) in culling.outputs[outputs.clone()].iter().zip(&drawn[outputs]) {
+            kept += n;
+            counts.triangles += n as u64 * meshes[output.mesh as usize].triangles as u64;
+        }
+        let culled = group.count.saturating_sub(kept);
         counts.instances -= culled;
         counts.skipped += culled;
-        counts.triangles -= culled as u64 * meshes[group.mesh as usize].triangles as u64;
     }
     stats
 }

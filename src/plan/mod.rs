@@ -116,21 +116,22 @@ pub struct Draw {
     /// [`FramePlan::reflection_targets`]); `None` for every other draw, which the backends bind
     /// with no reflection target (a target may not be sampled in the pass that draws it).
     pub reflection: Option<u32>,
-    /// With the GPU's culling, the group ([`Culling::groups`]) whose survivors the draw draws:
-    /// an indirect draw of at most `instances`' length, from its start. `None`: a direct draw
-    /// of `instances`.
+    /// With the GPU's culling, the output ([`Culling::outputs`]) whose survivors the draw
+    /// draws: an indirect draw of at most `instances`' length, from its start. `None`: a
+    /// direct draw of `instances`.
     pub culled: Option<u32>,
 }
 
 /// What the GPU culls before the frame (`--cull gpu`): for each object draw of the plan, a group
-/// of candidate instances and the view test they are held to. The candidates are listed in the
-/// instance array like the CPU's survivors, and the GPU compacts each group's survivors in
-/// order to the front of its range, so the frame draws what the CPU's culling draws, in the
-/// same order.
+/// of candidate instances and the view test they are held to, and the outputs (indirect draws)
+/// its survivors go to: one, or one per level where the GPU picks the levels (`--lod auto`).
+/// The GPU compacts each output's survivors in order to the front of its instance range, so the
+/// frame draws what the CPU's culling draws, in the same order.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Culling {
     pub tests: Vec<ViewTest>,
     pub groups: Vec<CullGroup>,
+    pub outputs: Vec<CullOutput>,
 }
 
 /// Where a GPU culling group's candidates come from.
@@ -143,18 +144,33 @@ pub enum Candidates {
     Scene(u32),
 }
 
-/// One object draw's candidates: an instance range of one mesh, and its view's test.
+/// One object draw's candidates (of one mesh), its view's test, and its outputs.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CullGroup {
     /// Index into [`Culling::tests`].
     pub test: u32,
+    /// The mesh the objects name: its levels are the outputs where the GPU picks them.
     pub mesh: u32,
-    /// The draw's instances: the culling compacts its survivors to the front of the range.
-    pub instances: Range<u32>,
-    /// As many as the range holds.
+    pub count: u32,
     pub candidates: Candidates,
+    /// Into [`Culling::outputs`], coarsest level first.
+    pub outputs: Range<u32>,
     /// It draws a reflection (counted in [`PlanStats::reflection`]), not the real world.
     pub reflection: bool,
+    /// The triangles the plan's statistics count for its candidates before the GPU's counts
+    /// are read back: none where the GPU picks their levels.
+    pub counted_triangles: u64,
+}
+
+/// One indirect draw of a culling group: a mesh (the group's, or one of its levels) and the
+/// instance range its survivors are compacted into, as long as the group's candidates. The
+/// plan's draw of it names its index ([`Draw::culled`]), which is also its command's.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CullOutput {
+    pub mesh: u32,
+    pub instances: Range<u32>,
+    /// The level's geometric error (model units); 0 for a group of one output.
+    pub error: f64,
 }
 
 /// One render pass: its target, size, operations and clears, and its draws in order.
@@ -291,8 +307,7 @@ struct Builder<'a> {
     slots: u32,
     stats: PlanStats,
     /// The GPU's culling, as the draws name it (`--cull gpu`).
-    gpu_tests: Vec<ViewTest>,
-    gpu_groups: Vec<CullGroup>,
+    gpu_culling: Culling,
     frustum: [culling::Plane; 6],
     /// The frustum the reflection is drawn with: the ordinary one, or the oblique projection's,
     /// whose far plane lies beyond the ordinary one in places. Culling keeps what the drawn
@@ -322,8 +337,7 @@ impl<'a> Builder<'a> {
             instance_objects: Vec::new(),
             slots: 0,
             stats: PlanStats::default(),
-            gpu_tests: Vec::new(),
-            gpu_groups: Vec::new(),
+            gpu_culling: Culling::default(),
             frustum: culling::frustum_planes(frame.clip_from_world),
             reflected_frustum: culling::frustum_planes(frame.clip_from_world),
             portal: culling::portal_planes(&frame.mirrors[0].corners),
@@ -438,10 +452,7 @@ impl<'a> Builder<'a> {
             },
             worlds,
             clip_method: method,
-            culling: Culling {
-                tests: self.gpu_tests,
-                groups: self.gpu_groups,
-            },
+            culling: self.gpu_culling,
             stats: self.stats,
         }
     }

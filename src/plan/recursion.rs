@@ -41,8 +41,8 @@ use glam::{DMat4, DVec3};
 
 use super::quads::QuadDraw;
 use super::{
-    Builder, Drafted, Draw, Geometry, MeshChoice, PipelineId, ReflectionMethod, TextureTarget,
-    ViewTest, WorldBlock, MAX_VIEWS,
+    Builder, Drafted, Draw, Geometry, PipelineId, ReflectionMethod, TextureTarget, ViewTest,
+    WorldBlock, MAX_VIEWS,
 };
 use crate::culling::{self, PixelRect};
 use crate::frame::{oblique_clip, resolve_clip, world_through, MirrorView};
@@ -304,16 +304,7 @@ impl Builder<'_> {
         let clip = (method != ClipMethod::None).then_some(plane);
         let test = ViewTest::through(transform, &drawn, Some(&portal), clip);
         // `--lod auto` picks each view's meshes for its own transform and weight.
-        let meshes = frame.lod.as_ref().map(|lod| {
-            let chosen = lod.table.meshes_through(
-                frame,
-                &lod.base_meshes,
-                transform,
-                view.weight,
-                lod.height,
-            );
-            MeshChoice::new(chosen)
-        });
+        let meshes = self.view_meshes(transform, view.weight, false);
         // A rough mirror's blur reads its texture beyond the mirror's own pixels.
         let rough_root = recursion
             .into

@@ -2,8 +2,8 @@
 //! recursive frame's are `super::recursion`'s), and the frame's world blocks.
 
 use super::{
-    Builder, Drafted, Draw, Geometry, MeshChoice, PassKind, PipelineId, TextureTarget, ViewTest,
-    WorldBlock, MASK,
+    Builder, Drafted, Draw, Geometry, PassKind, PipelineId, TextureTarget, ViewTest, WorldBlock,
+    MASK,
 };
 use crate::culling::{self, PixelRect};
 use crate::frame::world_through;
@@ -171,12 +171,7 @@ impl Builder<'_> {
         let portal = (frame.stage == Stage::Stencil).then_some(&portal);
         let test = ViewTest::through(transform, &self.frustum, portal, None);
         let weight = crate::lod::view_weight([(mirror.alpha, mirror.fresnel)]);
-        let meshes = frame.lod.as_ref().map(|lod| {
-            let chosen =
-                lod.table
-                    .meshes_through(frame, &lod.base_meshes, transform, weight, lod.height);
-            MeshChoice::new(chosen)
-        });
+        let meshes = self.view_meshes(transform, weight, false);
         self.object_draws(pipeline, world, scissor, meshes, test)
     }
 

@@ -34,6 +34,14 @@ pub struct PlanStats {
 }
 
 impl PlanStats {
+    /// The counts of the reflection's draws where `reflection`, else of the main pass's.
+    pub fn view_mut(&mut self, reflection: bool) -> &mut DrawCounts {
+        match reflection {
+            true => &mut self.reflection,
+            false => &mut self.main,
+        }
+    }
+
     /// Reflections drawn at levels 1, 2, …, up to the deepest drawn.
     pub fn reflections_per_level(&self) -> &[u32] {
         let deepest = self

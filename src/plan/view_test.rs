@@ -9,6 +9,7 @@ use glam::DMat4;
 
 use crate::culling::{self, Plane};
 use crate::gpu_data::CullTest;
+use crate::view_lod::LodRule;
 
 pub use crate::gpu_data::CULL_PLANES as MAX_PLANES;
 
@@ -23,6 +24,8 @@ pub struct ViewTest {
     /// Stage 4 clips the mirror world at the mirror's plane (real world, before `transform`):
     /// the object's box must reach its front side.
     pub clip: Option<Plane>,
+    /// Where the GPU picks the view's levels (`--lod auto` with `--cull gpu`): the rule.
+    pub lod: Option<LodRule>,
 }
 
 impl ViewTest {
@@ -32,6 +35,7 @@ impl ViewTest {
             transform: DMat4::IDENTITY,
             planes: frustum.to_vec(),
             clip: None,
+            lod: None,
         }
     }
 
@@ -49,6 +53,7 @@ impl ViewTest {
             transform,
             planes,
             clip,
+            lod: None,
         }
     }
 
@@ -90,6 +95,11 @@ impl ViewTest {
                 culling::SLACK as f32,
                 0.0,
             ],
+            lod_row_w: self.lod.map_or([0.0; 4], |l| l.row_w.as_vec4().to_array()),
+            lod: self.lod.map_or([0.0; 4], |l| {
+                let length = l.row_w.truncate().length();
+                [l.row_y as f32, length as f32, l.budget as f32, 0.0]
+            }),
         }
     }
 }

@@ -340,6 +340,7 @@ impl App {
             &self.state.current_scene(),
             self.state.choices(),
             self.options.spec.lod.as_ref(),
+            self.options.spec.render.cull,
             self.state.time,
             gpu.extent(),
         );

@@ -32,7 +32,7 @@ pub const ANIMATE: ComputeShader = ComputeShader {
 
 pub const CULL: ComputeShader = ComputeShader {
     spirv: spirv!("cull.comp"),
-    bindings: 7,
+    bindings: 8,
 };
 
 pub struct ComputePipeline {

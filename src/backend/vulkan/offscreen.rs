@@ -230,10 +230,17 @@ impl OffscreenRenderer {
         Ok(capture)
     }
 
-    /// The instances each draw of the last frame's GPU culling drew, by culling group (empty
+    /// The instances each draw of the last frame's GPU culling drew, by culling output (empty
     /// where it culled on the CPU).
     pub fn gpu_drawn(&self) -> Vec<u32> {
         self.renderer.gpu_drawn(0)
+    }
+
+    /// The last frame's drawn instances, `count` of them (its plan's
+    /// [`FramePlan::instance_count`]): instance indices, as the GPU's culling wrote them or
+    /// the CPU listed them.
+    pub fn gpu_drawn_instances(&self, count: usize) -> Result<Vec<u32>> {
+        self.renderer.read_drawn(0, count)
     }
 
     /// The instances the last frame drew from, `count` of them (its quads, then its objects),

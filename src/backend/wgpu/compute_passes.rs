@@ -102,6 +102,7 @@ impl ComputePasses {
                 storage_entry(4, compute, false),
                 storage_entry(5, compute, false),
                 storage_entry(6, compute, true),
+                storage_entry(7, compute, true),
             ],
         );
         ComputePasses { animate, cull }
@@ -155,8 +156,9 @@ impl WgpuRenderer {
                 self.frame_data.cull_group(),
                 groups,
             );
-            // What each group drew, for the frame's counts.
-            self.frame_data.copy_commands_out(encoder, groups as usize);
+            // What each output drew, for the frame's counts.
+            self.frame_data
+                .copy_commands_out(encoder, plan.culling.outputs.len());
         } else {
             self.frame_data.copy_listed(encoder, plan);
         }

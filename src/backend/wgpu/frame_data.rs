@@ -10,7 +10,8 @@
 use std::num::NonZeroU64;
 use std::sync::Arc;
 
-use crate::gpu_data::{AnimateConstants, CullGroupData, CullTest, DrawCommand, InstanceData};
+use crate::gpu_data::InstanceData;
+use crate::gpu_data::{AnimateConstants, CullGroupData, CullOutputData, CullTest, DrawCommand};
 use crate::gpu_data::{ObjectData, WorldUniforms};
 use crate::plan::meshes::IndexRange;
 use crate::plan::{FrameLayout, FramePlan, FrameSizes, MeshInfo, ViewTest, WorldBlock};
@@ -241,12 +242,12 @@ impl FrameData {
             ),
             commands: buffer(
                 "frame indirect draws",
-                (sizes.groups.max(1) * size_of::<DrawCommand>()) as u64,
+                (sizes.outputs.max(1) * size_of::<DrawCommand>()) as u64,
                 U::STORAGE | U::INDIRECT | U::COPY_SRC,
             ),
             commands_read: buffer(
                 "frame indirect draws read back",
-                (sizes.groups.max(1) * size_of::<DrawCommand>()) as u64,
+                (sizes.outputs.max(1) * size_of::<DrawCommand>()) as u64,
                 U::COPY_DST | U::MAP_READ,
             ),
         }
@@ -266,10 +267,11 @@ impl FrameData {
                 entry(0, buffers.instances.as_entire_binding()),
                 entry(1, binding(frame, at.candidates, at.tests)),
                 entry(2, binding(frame, at.tests, at.groups)),
-                entry(3, binding(frame, at.groups, at.size)),
+                entry(3, binding(frame, at.groups, at.outputs)),
                 entry(4, buffers.drawn.as_entire_binding()),
                 entry(5, buffers.commands.as_entire_binding()),
                 entry(6, resident.order.as_entire_binding()),
+                entry(7, binding(frame, at.outputs, at.size)),
             ],
         })
     }
@@ -359,10 +361,15 @@ impl FrameData {
         );
         let tests: Vec<CullTest> = plan.culling.tests.iter().map(ViewTest::gpu).collect();
         put(at.tests, &mut std::iter::once(bytemuck::cast_slice(&tests)));
-        let groups: Vec<CullGroupData> = plan.cull_groups(ranges, meshes).collect();
+        let groups: Vec<CullGroupData> = plan.cull_groups(meshes).collect();
         put(
             at.groups,
             &mut std::iter::once(bytemuck::cast_slice(&groups)),
+        );
+        let outputs: Vec<CullOutputData> = plan.cull_outputs(ranges, meshes).collect();
+        put(
+            at.outputs,
+            &mut std::iter::once(bytemuck::cast_slice(&outputs)),
         );
         Ok(())
     }
@@ -407,22 +414,22 @@ impl FrameData {
         &self.cull_group
     }
 
-    /// The culling's indirect commands, by group.
+    /// The culling's indirect commands, by output.
     pub(super) fn commands(&self) -> &wgpu::Buffer {
         &self.buffers.commands
     }
 
-    /// Records the copy of the first `groups` commands for [`FrameData::read_drawn`].
-    pub(super) fn copy_commands_out(&self, encoder: &mut wgpu::CommandEncoder, groups: usize) {
-        let bytes = (groups * size_of::<DrawCommand>()) as u64;
+    /// Records the copy of the first `outputs` commands for [`FrameData::read_drawn`].
+    pub(super) fn copy_commands_out(&self, encoder: &mut wgpu::CommandEncoder, outputs: usize) {
+        let bytes = (outputs * size_of::<DrawCommand>()) as u64;
         let b = &self.buffers;
         encoder.copy_buffer_to_buffer(&b.commands, 0, &b.commands_read, 0, bytes);
     }
 
-    /// What each of the last frame's `groups` culled on the GPU drew, once the frame has
+    /// What each of the last frame's `outputs` culled on the GPU drew, once the frame has
     /// finished (the device is polled until it has, as for the frame's image).
-    pub(super) fn read_drawn(&self, device: &wgpu::Device, groups: usize) -> Result<Vec<u32>> {
-        let row = (groups * size_of::<DrawCommand>()) as u32;
+    pub(super) fn read_drawn(&self, device: &wgpu::Device, outputs: usize) -> Result<Vec<u32>> {
+        let row = (outputs * size_of::<DrawCommand>()) as u32;
         let bytes =
             super::readback::read_rows(device, &self.buffers.commands_read, (row, 1), None)?;
         let commands: Vec<DrawCommand> = bytes

@@ -27,7 +27,7 @@ impl WgpuRenderer {
             cpu_ms: started.elapsed().as_secs_f64() * 1e3,
             started,
             stats: plan.stats,
-            culled: plan.culling.groups,
+            culled: plan.culling,
         })
     }
 }
@@ -39,17 +39,17 @@ pub(super) struct Submitted {
     /// When its recording began.
     started: Instant,
     stats: PlanStats,
-    /// The GPU culling's groups, whose counts replace their candidates once read back.
-    culled: Vec<crate::plan::CullGroup>,
+    /// The GPU's culling, whose counts replace its candidates once read back.
+    culled: crate::plan::Culling,
 }
 
 impl Submitted {
     /// The frame's counts with what the GPU's culling drew (read back once it has finished).
     pub(super) fn count_drawn(&mut self, renderer: &WgpuRenderer) -> Result<()> {
-        if !self.culled.is_empty() {
+        if !self.culled.groups.is_empty() {
             let drawn = renderer
                 .frame_data
-                .read_drawn(&renderer.device, self.culled.len())?;
+                .read_drawn(&renderer.device, self.culled.outputs.len())?;
             let meshes = &renderer.geometry.mesh_info;
             self.stats = crate::plan::stats_drawn(self.stats, &self.culled, &drawn, meshes);
         }

@@ -32,10 +32,15 @@ fn gpu_culling_names_every_object_per_draw_from_the_scenes_order_and_each_draws_
         .filter(|d| matches!(d.geometry, Geometry::Mesh(_)))
         .collect();
     assert_eq!(mesh_draws.len(), gpu.culling.groups.len());
+    assert_eq!(mesh_draws.len(), gpu.culling.outputs.len());
     for (k, draw) in mesh_draws.iter().enumerate() {
-        let group = &gpu.culling.groups[draw.culled.expect("indirect") as usize];
+        // Without levels picked on the GPU, one output per group.
+        let output = &gpu.culling.outputs[draw.culled.expect("indirect") as usize];
+        let group = &gpu.culling.groups[k];
         assert_eq!(draw.culled, Some(k as u32));
-        assert_eq!(group.instances, draw.instances);
+        assert_eq!(group.outputs, k as u32..k as u32 + 1);
+        assert_eq!(output.instances, draw.instances);
+        assert_eq!(group.count, 100);
         assert_eq!(draw.instances.len(), 100);
         assert!((group.test as usize) < gpu.culling.tests.len());
         assert_eq!(

@@ -10,7 +10,7 @@ use super::overlay::present_mode_of;
 use super::WindowGpu;
 use crate::capture::PassTimes;
 use crate::error::VkResultExt;
-use crate::plan::{FramePlan, PlanStats};
+use crate::plan::{Culling, FramePlan, PlanStats};
 use crate::window::backend::{FrameInput, FrameOutcome, Presented};
 use crate::window::FRAMES_IN_FLIGHT;
 use crate::{Error, Result};
@@ -99,14 +99,26 @@ impl WindowGpu {
     /// frame has finished: the plan's own, or where the GPU culls, what that last frame drew
     /// (read back, a frame in flight late; the candidates until one has come round).
     fn counts_to_show(&mut self, slot_index: usize, plan: &FramePlan) -> PlanStats {
-        let groups = &plan.culling.groups;
-        let kept = (!groups.is_empty()).then(|| (plan.stats, groups.clone()));
+        let culling = &plan.culling;
+        let kept = (!culling.groups.is_empty()).then(|| {
+            let groups = culling.groups.clone();
+            let outputs = culling.outputs.clone();
+            let tests = Vec::new();
+            (
+                plan.stats,
+                Culling {
+                    tests,
+                    groups,
+                    outputs,
+                },
+            )
+        });
         let last = std::mem::replace(&mut self.slots[slot_index].culled, kept);
         match last {
-            Some((stats, groups)) if !plan.culling.groups.is_empty() => {
+            Some((stats, culled)) if !plan.culling.groups.is_empty() => {
                 let drawn = self.renderer.gpu_drawn(slot_index);
                 let meshes = self.renderer.mesh_info();
-                crate::plan::stats_drawn(stats, &groups, &drawn, meshes)
+                crate::plan::stats_drawn(stats, &culled, &drawn, meshes)
             }
             _ => plan.stats,
         }

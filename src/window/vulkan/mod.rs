@@ -24,7 +24,7 @@ use crate::backend::vulkan::vk::swapchain::{create_swapchain, Swapchain};
 use crate::backend::vulkan::vk::timing::GpuTimer;
 use crate::backend::vulkan::vk::{Context, ContextOptions, DepthFormat};
 use crate::frame::FrameState;
-use crate::plan::{CullGroup, FramePlan, PlanStats};
+use crate::plan::{Culling, FramePlan, PlanStats};
 use crate::render_options::RenderOptions;
 use crate::scene::ClipMethod;
 use crate::{Error, Result};
@@ -43,9 +43,9 @@ struct FrameSlot {
     image_available: vk::Semaphore,
     /// Whether this slot's last submission wrote timestamps not read yet.
     timed: bool,
-    /// The last frame's counts and, where it culled on the GPU, its groups: read back once
-    /// the slot comes round, as its timestamps are.
-    culled: Option<(PlanStats, Vec<CullGroup>)>,
+    /// The last frame's counts and, where it culled on the GPU, its groups and outputs (not
+    /// its tests): read back once the slot comes round, as its timestamps are.
+    culled: Option<(PlanStats, Culling)>,
 }
 
 pub(super) struct WindowGpu {

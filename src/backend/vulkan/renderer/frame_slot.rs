@@ -2,7 +2,7 @@
 //!
 //! - A host-visible buffer the CPU writes each frame: the world blocks (dynamic offsets), the
 //!   mirrors' quads, the instance list (what each mesh draw's instance draws, as the CPU lists
-//!   it), and the GPU culling's tests and groups.
+//!   it), and the GPU culling's tests, groups and outputs.
 //! - The scene's objects, device-local, uploaded only when a frame brings other objects
 //!   (`resident_objects`).
 //! - A device-local buffer of the frame's instances: the quads copied from the host, then every
@@ -25,7 +25,8 @@ use crate::backend::vulkan::compute_pipeline::{ANIMATE, CULL};
 use crate::backend::vulkan::vk::resources::Buffer;
 use crate::backend::vulkan::vk::Context;
 use crate::error::VkResultExt;
-use crate::gpu_data::{AnimateConstants, CullGroupData, CullTest, DrawCommand, InstanceData};
+use crate::gpu_data::InstanceData;
+use crate::gpu_data::{AnimateConstants, CullGroupData, CullOutputData, CullTest, DrawCommand};
 use crate::gpu_data::{WorldUniforms, ANIMATE_GROUP};
 use crate::plan::{FrameLayout, FramePlan, FrameSizes};
 use crate::Result;
@@ -47,7 +48,7 @@ impl SlotLayout {
             host: sizes.layout(uniform_stride, alignment),
             instances_size: (sizes.objects.max(1) * size_of::<InstanceData>()) as u64,
             commands,
-            device_size: commands + (sizes.groups.max(1) * size_of::<DrawCommand>()) as u64,
+            device_size: commands + (sizes.outputs.max(1) * size_of::<DrawCommand>()) as u64,
         }
     }
 }
@@ -82,8 +83,9 @@ pub(super) struct FrameSlot {
     device: Buffer,
     /// The culling's commands copied back after the pass, for what the GPU drew per draw.
     readback: Buffer,
-    /// How many groups the slot's last frame culled on the GPU (and copied back).
-    culled_groups: std::cell::Cell<usize>,
+    /// How many outputs (indirect draws) the slot's last frame culled on the GPU (and copied
+    /// back).
+    culled_outputs: std::cell::Cell<usize>,
     sizes: FrameSizes,
     layout: SlotLayout,
     /// Per mirror texture and reflection target (`reflection_targets::set_index`).
@@ -100,11 +102,11 @@ impl FrameSlot {
         (self.device.raw, self.layout.commands)
     }
 
-    /// The instances each draw of the slot's last frame culled on the GPU drew, by group;
+    /// The instances each draw of the slot's last frame culled on the GPU drew, by output;
     /// empty where it culled on the CPU. Valid once that frame has finished.
     pub(super) fn gpu_drawn(&self) -> Vec<u32> {
         let commands: &[DrawCommand] = bytemuck::cast_slice(
-            &self.readback.read()[..self.culled_groups.get() * size_of::<DrawCommand>()],
+            &self.readback.read()[..self.culled_outputs.get() * size_of::<DrawCommand>()],
         );
         commands.iter().map(|c| c.instance_count).collect()
     }
@@ -176,7 +178,7 @@ impl Renderer {
                 resident: ResidentCopy::null(),
                 device: Buffer::null(),
                 readback: Buffer::null(),
-                culled_groups: std::cell::Cell::new(0),
+                culled_outputs: std::cell::Cell::new(0),
                 sizes: FrameSizes::default(),
                 layout: SlotLayout::default(),
                 sets,
@@ -238,7 +240,7 @@ impl Renderer {
                 ),
                 (
                     "frame indirect draws read back",
-                    (sizes.groups * size_of::<DrawCommand>()) as u64,
+                    (sizes.outputs * size_of::<DrawCommand>()) as u64,
                     U::TRANSFER_DST,
                     MemoryLocation::GpuToCpu,
                 ),
@@ -315,10 +317,11 @@ impl Renderer {
             (slot.instances.raw, 0, at.instances_size),
             (host, h.candidates, h.tests),
             (host, h.tests, h.groups),
-            (host, h.groups, h.size),
+            (host, h.groups, h.outputs),
             (device, 0, at.commands),
             (device, at.commands, at.device_size),
             (slot.resident.buffer.raw, order.0, order.0 + order.1),
+            (host, h.outputs, h.size),
         ];
         let buffers: Vec<[vk::DescriptorBufferInfo; 1]> = regions
             .iter()
@@ -407,9 +410,14 @@ impl Renderer {
             *dst = src.gpu();
         }
         let groups = region::<CullGroupData>(mapped, layout.host.groups, plan.culling.groups.len());
-        for (dst, src) in groups
+        for (dst, src) in groups.iter_mut().zip(plan.cull_groups(&self.mesh_info)) {
+            *dst = src;
+        }
+        let outputs = plan.culling.outputs.len();
+        let outputs = region::<CullOutputData>(mapped, layout.host.outputs, outputs);
+        for (dst, src) in outputs
             .iter_mut()
-            .zip(plan.cull_groups(&self.meshes, &self.mesh_info))
+            .zip(plan.cull_outputs(&self.meshes, &self.mesh_info))
         {
             *dst = src;
         }
@@ -489,9 +497,10 @@ impl Renderer {
     /// before the first.
     pub(super) fn record_instances(&self, cmd: vk::CommandBuffer, index: usize, plan: &FramePlan) {
         let groups = plan.culling.groups.len();
+        let outputs = plan.culling.outputs.len();
         let device = &self.ctx.device;
         let slot = &self.slots[index];
-        slot.culled_groups.set(groups);
+        slot.culled_outputs.set(outputs);
         self.record_animation(cmd, slot, plan);
         if groups > 0 {
             self.cull.record(
@@ -511,7 +520,7 @@ impl Renderer {
             let copy = [vk::BufferCopy {
                 src_offset: slot.layout.commands,
                 dst_offset: 0,
-                size: (groups * size_of::<DrawCommand>()) as u64,
+                size: (outputs * size_of::<DrawCommand>()) as u64,
             }];
             // SAFETY: the culling pass's barrier made its writes visible to transfers; the
             // host reads the copy once the frame's fence has signalled.

@@ -351,7 +351,7 @@ impl Renderer {
         self.generation.set(self.generation.get() + 1);
     }
 
-    /// The instances each GPU-culled draw of slot `slot`'s last frame drew, by culling group
+    /// The instances each GPU-culled draw of slot `slot`'s last frame drew, by culling output
     /// ([`FramePlan::culling`]); empty where that frame culled on the CPU. The caller
     /// guarantees the frame has finished (a window reads a slot when it comes round again).
     pub fn gpu_drawn(&self, slot: usize) -> Vec<u32> {

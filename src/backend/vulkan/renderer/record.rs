@@ -191,11 +191,11 @@ impl FrameRecorder<'_> {
                 device.cmd_bind_vertex_buffers(self.cmd, 0, &[vertices.raw], &[0]);
                 device.cmd_bind_index_buffer(self.cmd, indices.raw, 0, index_type);
             }
-            if let Some(group) = draw.culled {
-                // The culling pass wrote the group's survivors and its command.
+            if let Some(output) = draw.culled {
+                // The culling pass wrote the output's survivors and its command.
                 let (buffer, commands) = self.indirect;
                 let size = std::mem::size_of::<DrawCommand>() as u64;
-                let offset = commands + group as u64 * size;
+                let offset = commands + output as u64 * size;
                 device.cmd_draw_indexed_indirect(self.cmd, buffer, offset, 1, size as u32);
                 return;
             }

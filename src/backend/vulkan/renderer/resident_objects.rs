@@ -150,15 +150,29 @@ impl super::Renderer {
     /// as its animation evaluated them), read back from the GPU: what its draws read. The
     /// caller has waited for that frame.
     pub fn read_instances(&self, index: usize, count: usize) -> Result<Vec<InstanceData>> {
-        let ctx = &self.ctx;
-        let source = &self.slots[index].instances();
         let bytes = (count * size_of::<InstanceData>()) as u64;
+        let data = self.read_back(self.slots[index].instances().raw, bytes)?;
+        Ok(bytemuck::pod_collect_to_vec(&data))
+    }
+
+    /// The first `count` drawn instances of slot `index`'s last frame (instance indices: the
+    /// culling's survivors where it culled on the GPU, in its outputs' ranges), read back. The
+    /// caller has waited for that frame.
+    pub fn read_drawn(&self, index: usize, count: usize) -> Result<Vec<u32>> {
+        let data = self.read_back(self.slots[index].indirect().0, count as u64 * 4)?;
+        Ok(bytemuck::pod_collect_to_vec(&data))
+    }
+
+    /// The first `bytes` of `source`, which the GPU wrote by shaders or copies in an earlier
+    /// submission.
+    fn read_back(&self, source: vk::Buffer, bytes: u64) -> Result<Vec<u8>> {
+        let ctx = &self.ctx;
         if bytes == 0 {
             return Ok(Vec::new());
         }
         let mut read = Buffer::new(
             ctx,
-            "instances read back",
+            "read back",
             bytes,
             vk::BufferUsageFlags::TRANSFER_DST,
             MemoryLocation::GpuToCpu,
@@ -185,12 +199,12 @@ impl super::Renderer {
                     &[],
                     &[],
                 );
-                device.cmd_copy_buffer(cmd, source.raw, read.raw, &region);
+                device.cmd_copy_buffer(cmd, source, read.raw, &region);
             }
             record_transfers_to_host(&ctx.device, cmd);
         });
-        let instances = copied.map(|()| bytemuck::pod_collect_to_vec(read.read()));
+        let data = copied.map(|()| read.read().to_vec());
         read.destroy(ctx);
-        instances
+        data
     }
 }

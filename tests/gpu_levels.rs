@@ -1,0 +1,250 @@
+//! `--lod auto` picked on the GPU (`--cull gpu`): the culling pass applies the CPU's rule per
+//! object and per view, so every object each view draws is drawn at the level the CPU's rule
+//! picks for it there, and the image is the CPU-picked, CPU-culled one, pixel for pixel and
+//! stencil for stencil, in the seed's frame and in the recursion, in both backends. A rule held
+//! to the wrong budget must be caught.
+
+use std::collections::BTreeMap;
+
+use crate::common::*;
+use glam::DVec3;
+use planar_reflector::backend::vulkan::offscreen::{OffscreenRenderer, OffscreenSettings};
+use planar_reflector::frame::FrameState;
+use planar_reflector::lod::Lod;
+use planar_reflector::plan::{Cull, FramePlan, Geometry};
+use planar_reflector::scene::{Scene, Stage};
+use planar_reflector::scene_file;
+
+const W: u32 = 430;
+const H: u32 = 270;
+
+fn settings() -> OffscreenSettings {
+    stencil_settings(W, H)
+}
+
+/// A shipped scene with a hundred copies of its first object on a wide grid around it: near
+/// and far, so that the views pick many levels.
+fn crowded(name: &str) -> Scene {
+    let mut scene = scene_file::load(&scene_path(name)).unwrap();
+    let first = scene.objects[0];
+    for i in 0..100 {
+        let mut copy = first;
+        copy.position += DVec3::new(
+            (i % 10) as f64 * 2.1 - 9.5,
+            0.0,
+            (i / 10) as f64 * 2.3 - 12.0,
+        );
+        scene.objects.push(copy);
+    }
+    scene
+}
+
+/// One view of a plan as drawn: where it drew (pass, pipeline, world, stencil reference and
+/// scissor) and each object it drew with the mesh it drew it with.
+#[derive(Debug)]
+struct ViewDrawn {
+    key: String,
+    meshes: BTreeMap<u32, u32>,
+}
+
+/// The views of `plan`'s last frame, in order, each a run of consecutive object draws with one
+/// key; those that drew nothing left out. `drawn` is the frame's drawn instances read back,
+/// `counts` what each GPU culling output drew.
+fn views_drawn(plan: &FramePlan, drawn: &[u32], counts: &[u32]) -> Vec<ViewDrawn> {
+    let mut views: Vec<ViewDrawn> = Vec::new();
+    for (p, pass) in plan.passes.iter().enumerate() {
+        for draw in &pass.draws {
+            let Geometry::Mesh(mesh) = draw.geometry else {
+                continue;
+            };
+            let key = format!(
+                "pass {p} {:?} world {} reference {} {:?}",
+                draw.pipeline, draw.world.0, draw.stencil_reference, draw.scissor
+            );
+            let start = draw.instances.start as usize;
+            let n = match draw.culled {
+                Some(output) => counts[output as usize] as usize,
+                None => draw.instances.len(),
+            };
+            if views.last().is_none_or(|v| v.key != key) {
+                views.push(ViewDrawn {
+                    key,
+                    meshes: BTreeMap::new(),
+                });
+            }
+            let view = views.last_mut().unwrap();
+            for &instance in &drawn[start..start + n] {
+                let again = view.meshes.insert(instance - plan.mirrors, mesh);
+                assert!(again.is_none(), "object {instance} drawn twice in a view");
+            }
+        }
+    }
+    views.retain(|v| !v.meshes.is_empty());
+    views
+}
+
+/// Draws `frame_cpu` (levels picked on the CPU) culled on the CPU, and `frame_gpu` (levels
+/// left to the GPU) culled on the GPU, with `tamper` applied to the GPU's plan; returns how many
+/// objects, over all views, the two drew at different levels, and how many both drew.
+fn levels_against_cpu(
+    r: &mut OffscreenRenderer,
+    (frame_cpu, frame_gpu): (&FrameState, &FrameState),
+    tamper: impl Fn(&mut FramePlan),
+    what: &str,
+) -> (usize, usize) {
+    r.set_cull(Cull::Cpu);
+    let cpu_plan = r.plan(frame_cpu).unwrap();
+    let cpu = r.render_planned(&cpu_plan).unwrap();
+    let cpu_drawn = r.gpu_drawn_instances(cpu_plan.instance_count()).unwrap();
+    let cpu_views = views_drawn(&cpu_plan, &cpu_drawn, &[]);
+    r.set_cull(Cull::Gpu);
+    let mut gpu_plan = r.plan(frame_gpu).unwrap();
+    assert!(
+        gpu_plan.culling.outputs.len() > gpu_plan.culling.groups.len(),
+        "{what}: the GPU picks no levels"
+    );
+    assert!(
+        gpu_plan.instance_objects.is_empty(),
+        "{what}: objects listed"
+    );
+    tamper(&mut gpu_plan);
+    let gpu = r.render_planned(&gpu_plan).unwrap();
+    let counts = r.gpu_drawn();
+    assert_eq!(counts.len(), gpu_plan.culling.outputs.len(), "{what}");
+    let gpu_drawn = r.gpu_drawn_instances(gpu_plan.instance_count()).unwrap();
+    let gpu_views = views_drawn(&gpu_plan, &gpu_drawn, &counts);
+    let keys = |views: &[ViewDrawn]| views.iter().map(|v| v.key.clone()).collect::<Vec<_>>();
+    assert_eq!(
+        keys(&cpu_views),
+        keys(&gpu_views),
+        "{what}: other views drawn"
+    );
+    let (mut differ, mut both, mut levels) = (0, 0, std::collections::BTreeSet::new());
+    for (c, g) in cpu_views.iter().zip(&gpu_views) {
+        for (object, mesh) in &c.meshes {
+            let gpu_mesh = g.meshes.get(object);
+            assert!(
+                gpu_mesh.is_some(),
+                "{what}: the GPU dropped object {object} of {}",
+                c.key
+            );
+            both += 1;
+            differ += usize::from(gpu_mesh != Some(mesh));
+            levels.insert(*mesh);
+        }
+    }
+    println!(
+        "{what}: {both} objects drawn by both in {} views, at {} meshes; {differ} at another level",
+        cpu_views.len(),
+        levels.len()
+    );
+    assert!(
+        levels.len() >= 3,
+        "{what}: too few levels to tell ({levels:?})"
+    );
+    if differ == 0 {
+        let n = differing(&cpu.color, &gpu.color)
+            .iter()
+            .filter(|d| **d)
+            .count();
+        assert_eq!(n, 0, "{what}: levels picked on the GPU changed {n} pixels");
+        assert_eq!(cpu.stencil, gpu.stencil, "{what}: the stencil changed");
+    }
+    (differ, both)
+}
+
+/// The frame of `scene` at `time` with its levels picked on the CPU, and the same frame with
+/// them left to the GPU.
+fn frames(scene: &Scene, lod: &Lod, time: f32, depth: u32) -> (FrameState, FrameState) {
+    let frame = FrameState::new(scene, Stage::Oblique, time, W as f32 / H as f32).with_depth(depth);
+    let mut cpu = frame.clone();
+    lod.apply(&mut cpu, H);
+    let mut gpu = frame;
+    lod.attach(&mut gpu, H, true);
+    (cpu, gpu)
+}
+
+#[test]
+fn the_gpu_picks_the_levels_the_cpu_rule_picks_in_every_view() {
+    with_validated_context(|ctx| {
+        // The seed's frame over the benchmark's grid, then shipped scenes' recursions.
+        let mut grid = Scene::teapots(400);
+        grid.camera.eye = DVec3::new(0.0, 0.2, 0.4);
+        for (name, depth, time) in [
+            ("grid", 1, 0.3),
+            ("floor-and-wall.toml", 1, 0.4),
+            ("floor-and-wall.toml", 3, 0.9),
+            ("facing-mirrors.toml", 4, 0.2),
+        ] {
+            let scene = match name {
+                "grid" => grid.clone(),
+                _ => crowded(name),
+            };
+            let (assets, lod) = Lod::new(&scene, &assets_of(&scene), 0.5);
+            let mut r = OffscreenRenderer::new(ctx.clone(), settings(), &assets).unwrap();
+            let (cpu, gpu) = frames(&scene, &lod, time, depth);
+            let what = format!("{name}, depth {depth}");
+            let (differ, _) = levels_against_cpu(&mut r, (&cpu, &gpu), |_| {}, &what);
+            assert_eq!(differ, 0, "{what}: the GPU picked other levels");
+        }
+    });
+}
+
+#[test]
+fn a_level_rule_held_to_another_budget_is_caught() {
+    with_validated_context(|ctx| {
+        let scene = crowded("floor-and-wall.toml");
+        let (assets, lod) = Lod::new(&scene, &assets_of(&scene), 0.5);
+        let mut r = OffscreenRenderer::new(ctx.clone(), settings(), &assets).unwrap();
+        let (cpu, gpu) = frames(&scene, &lod, 0.4, 1);
+        // The broken rule: four times the budget, so the GPU draws coarser levels.
+        let coarser = |plan: &mut FramePlan| {
+            for test in &mut plan.culling.tests {
+                test.lod.as_mut().expect("a rule per view").budget *= 4.0;
+            }
+        };
+        let (differ, both) = levels_against_cpu(&mut r, (&cpu, &gpu), coarser, "budget × 4");
+        assert!(
+            differ * 4 > both,
+            "a rule with four times the budget went unnoticed ({differ} of {both})"
+        );
+    });
+}
+
+#[test]
+fn wgpu_draws_the_levels_it_picks_on_the_gpu_as_the_cpu_picked_image() {
+    use planar_reflector::backend::wgpu::{WgpuRenderer, WgpuSettings};
+    use planar_reflector::render_options::RenderOptions;
+    let scene = crowded("floor-and-wall.toml");
+    let (assets, lod) = Lod::new(&scene, &assets_of(&scene), 0.5);
+    let settings = WgpuSettings {
+        width: W,
+        height: H,
+        // WebGPU reads the stencil back at one sample only.
+        samples: 1,
+        stencil_readback: true,
+        render: RenderOptions::default(),
+    };
+    let mut r = WgpuRenderer::new(None, true, settings, &assets, &[]).unwrap();
+    let (cpu, gpu) = frames(&scene, &lod, 0.9, 3);
+    r.set_cull(Cull::Cpu);
+    let on_cpu = r.render_frame(&cpu).unwrap();
+    r.set_cull(Cull::Gpu);
+    let on_gpu = r.render_frame(&gpu).unwrap();
+    let n = differing(&on_cpu.color, &on_gpu.color)
+        .iter()
+        .filter(|d| **d)
+        .count();
+    assert_eq!(n, 0, "wgpu: levels picked on the GPU changed {n} pixels");
+    assert_eq!(on_cpu.stencil, on_gpu.stencil, "wgpu: the stencil changed");
+    // Both drew the coarse levels: far fewer triangles than every object at its finest.
+    let triangles = |c: &planar_reflector::capture::Capture| {
+        c.stats.main.triangles + c.stats.reflection.triangles
+    };
+    assert_eq!(triangles(&on_cpu) > 0, triangles(&on_gpu) > 0);
+    let (a, b) = (triangles(&on_cpu) as f64, triangles(&on_gpu) as f64);
+    assert!(
+        (a - b).abs() <= 0.02 * a,
+        "triangles {a} on the CPU, {b} on the GPU"
+    );
+}

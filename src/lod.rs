@@ -15,8 +15,10 @@ use crate::culling::Sphere;
 use crate::scene::{MeshSource, Scene};
 use crate::teapot::{self, Patch};
 
-/// The levels `auto` picks from, coarsest first.
-pub const LEVELS: [u32; 10] = [2, 3, 4, 6, 8, 10, 12, 16, 24, 32];
+/// The levels `auto` picks from, coarsest first. Level 1 (each patch two triangles, 56 in all,
+/// an error of 0.93 units on a teapot of radius 3.3) is what a teapot a few pixels across, or
+/// its reflection through a blended mirror, can afford: thousands of teapots draw it.
+pub const LEVELS: [u32; 11] = [1, 2, 3, 4, 6, 8, 10, 12, 16, 24, 32];
 /// Half a pixel: below what MSAA 4 resolves of an edge's position. docs/speed-vs-error.md
 /// shows where the sweep's error stops falling with the level.
 pub const DEFAULT_BUDGET_PX: f64 = 0.5;
@@ -139,11 +141,15 @@ pub struct ViewLod {
     pub on_gpu: bool,
 }
 
-/// Triangles of a teapot level: 32 patches of level² quads, less the 4·level collapsed at the
-/// lid's apex and the bottom's centre (8 patches meet there, level triangles each).
+/// Triangles of a teapot level as tessellated (zero-area ones dropped), each of [`LEVELS`]
+/// counted once per process.
 pub(crate) fn triangles(level: u32) -> u64 {
-    let l = level as u64;
-    32 * 2 * l * l - 8 * l
+    static COUNTS: std::sync::OnceLock<[u64; LEVELS.len()]> = std::sync::OnceLock::new();
+    let count = |l: u32| teapot::tessellate(l).indices.len() as u64 / 3;
+    match LEVELS.iter().position(|&l| l == level) {
+        Some(i) => COUNTS.get_or_init(|| LEVELS.map(count))[i],
+        None => count(level),
+    }
 }
 
 pub(crate) fn max_scale(m: DMat4) -> f64 {
@@ -170,12 +176,14 @@ mod tests {
     }
 
     #[test]
-    fn the_triangle_count_formula_matches_the_tessellation() {
-        for level in [2, 6, 10] {
-            assert_eq!(
-                triangles(level),
-                teapot::tessellate(level).indices.len() as u64 / 3
-            );
+    fn the_triangle_counts_are_the_patches_less_those_collapsed() {
+        // 32 patches of level² quads, less the 4·level collapsed at the lid's apex and the
+        // bottom's centre (8 patches meet there, level triangles each); at level 1 four more
+        // have no area and are dropped too.
+        for level in [1, 2, 6, 10, 32] {
+            let l = level as u64;
+            let expected = 32 * 2 * l * l - 8 * l - if level == 1 { 4 } else { 0 };
+            assert_eq!(triangles(level), expected, "level {level}");
         }
     }
 }

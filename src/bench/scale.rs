@@ -43,9 +43,11 @@ pub struct ScaleOptions {
     pub validation: bool,
     /// Where the objects are culled: each a setting of its own (`--cull`).
     pub culls: Vec<Cull>,
-    /// `--lod fixed` (the teapot at `level`) and `--lod auto` (`lod::DEFAULT_BUDGET_PX`): each a
+    /// `--lod fixed` (the teapot at `level`) and `--lod auto` (at `lod_budget_px`): each a
     /// setting of its own.
     pub lods: Vec<bool>,
+    /// `--lod auto`'s budget in pixels (`--lod-budget`).
+    pub lod_budget_px: f64,
 }
 
 impl ScaleOptions {
@@ -63,6 +65,7 @@ impl ScaleOptions {
             validation: false,
             culls: vec![Cull::Cpu, Cull::Gpu],
             lods: vec![false],
+            lod_budget_px: crate::lod::DEFAULT_BUDGET_PX,
         }
     }
 
@@ -177,7 +180,9 @@ fn scale_setting(options: &ScaleOptions, backend: Backend, cull: Cull, lod_auto:
         backend,
         samples: options.samples,
         level: match lod_auto {
-            true => Level::AUTO,
+            true => Level::Auto {
+                budget_centipixels: (options.lod_budget_px * 100.0).round() as u32,
+            },
             false => Level::Fixed(options.level),
         },
         cull,
@@ -487,13 +492,14 @@ pub fn markdown(run: &ScaleRun, command: &str) -> String {
     let mut text = String::new();
     let _ = writeln!(
         text,
-        "# `reflector bench --scale` on {}\n\n`{command}`: {}×{}, MSAA {}, teapot level {} ({} triangles), stage 4, {} timed frames after {} warm-up frames per setting; medians unless a column says otherwise.\n",
+        "# `reflector bench --scale` on {}\n\n`{command}`: {}×{}, MSAA {}, teapot level {} ({} triangles) or `--lod auto` at {} px, stage 4, {} timed frames after {} warm-up frames per setting; medians unless a column says otherwise.\n",
         run.device,
         o.width,
         o.height,
         o.samples,
         o.level,
         teapot::tessellate(o.level).indices.len() / 3,
+        o.lod_budget_px,
         o.frames,
         o.warmup
     );

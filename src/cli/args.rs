@@ -334,6 +334,9 @@ pub(crate) struct BenchArgs {
         default_value = "fixed"
     )]
     pub(crate) lod: Vec<LodArg>,
+    /// --scale: --lod auto's budget in pixels.
+    #[arg(long, requires = "scale", default_value_t = lod::DEFAULT_BUDGET_PX, value_parser = parse_budget, value_name = "PX")]
+    pub(crate) lod_budget: f64,
     /// --scale: the teapot's tessellation level (10 is the committed asset).
     #[arg(long, requires = "scale", default_value_t = teapot::DEFAULT_LEVEL, value_parser = clap::value_parser!(u32).range(1..=64))]
     pub(crate) level: u32,

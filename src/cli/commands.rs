@@ -241,6 +241,7 @@ pub(crate) fn bench(args: BenchArgs) -> Result<()> {
     options.level = args.level;
     options.culls = args.cull.iter().map(|c| c.cull()).collect();
     options.lods = args.lod.iter().map(|l| *l == LodArg::Auto).collect();
+    options.lod_budget_px = args.lod_budget;
     (options.width, options.height) = args.size.unwrap_or(DEFAULT_BENCH_SIZE);
     options.samples = args.msaa;
     options.gpu = args.device.gpu.clone();

@@ -6,7 +6,8 @@
 // keeps at least what the CPU's f64 test keeps. The survivors are compacted in order to the
 // front of their output's range of `drawn` by a scan in shared memory, chunk after chunk, and
 // each output's indirect draw command then draws them: the frame draws what the CPU-culled
-// frame draws, in its order.
+// frame draws, in its order. A group's outputs (its levels) share its range of `drawn`, one slot
+// a candidate: a first pass counts each level's survivors, so each knows where its own start.
 //
 // The Rust side is `CullTest`, `CullGroupData`, `CullOutputData` and `DrawCommand` in
 // src/gpu_data.rs.
@@ -45,7 +46,8 @@ struct CullOutput {
     uint index_count;   // the mesh's index range
     uint first_index;
     int vertex_offset;
-    uint first;         // its first instance: room for all the group's candidates
+    uint first;         // the group's first instance: its outputs share its range, each
+                        // output's survivors after those of the outputs before it
     uint unused0;
     uint unused1;
     uint unused2;
@@ -153,26 +155,53 @@ uint field(uvec4 low, uvec4 high, uint slot) {
     return (word >> ((slot & 1u) * 16u)) & 0xffffu;
 }
 
+// Candidate `k`'s instance and output: 16 where the view's test drops it.
+uint slot_of(CullGroup group, CullTest test, uint k, out uint instance) {
+    uint c = group.candidates + k;
+    instance = group.scene_base == NOT_SCENE ? candidates[c] : group.scene_base + order[c];
+    mat4 model = instances[instance].world_from_model;
+    uint level = group.outputs > 1 ? level_of(model, group, test) : 0u;
+    return keeps(model, outputs[group.first_output + level], test) ? level : 16u;
+}
+
+// Each output's survivors, counted by a first pass where the group has several outputs.
+shared uint totals[16];
+
 void main() {
     CullGroup group = groups[gl_WorkGroupID.x];
     CullTest test = tests[group.test];
     uint lane = gl_LocalInvocationID.x;
+    // The group's outputs share its range, as long as its candidates: each output's survivors
+    // start after those of the outputs before it, so a first pass counts them.
+    uint first[16];
     uint written[16];
-    for (uint k = 0; k < 16; ++k) {
-        written[k] = 0;
+    for (uint o = 0; o < 16; ++o) {
+        first[o] = 0;
+        written[o] = 0;
+    }
+    if (group.outputs > 1) {
+        if (lane < 16) {
+            totals[lane] = 0;
+        }
+        barrier();
+        for (uint k = lane; k < group.count; k += 256) {
+            uint instance;
+            uint slot = slot_of(group, test, k, instance);
+            if (slot < 16u) {
+                atomicAdd(totals[slot], 1u);
+            }
+        }
+        barrier();
+        for (uint o = 1; o < group.outputs; ++o) {
+            first[o] = first[o - 1] + totals[o - 1];
+        }
     }
     for (uint base = 0; base < group.count; base += 256) {
         uint k = base + lane;
         uint slot = 16u;
         uint instance = 0;
         if (k < group.count) {
-            uint c = group.candidates + k;
-            instance = group.scene_base == NOT_SCENE ? candidates[c] : group.scene_base + order[c];
-            mat4 model = instances[instance].world_from_model;
-            uint level = group.outputs > 1 ? level_of(model, group, test) : 0u;
-            if (keeps(model, outputs[group.first_output + level], test)) {
-                slot = level;
-            }
+            slot = slot_of(group, test, k, instance);
         }
         // Inclusive scan of the chunk's survivors per output (Hillis and Steele).
         uvec4 low;
@@ -190,9 +219,8 @@ void main() {
             barrier();
         }
         if (slot < 16u) {
-            CullOutput output_ = outputs[group.first_output + slot];
-            uint at = written[slot] + field(sums[lane][0], sums[lane][1], slot) - 1;
-            drawn[output_.first + at] = instance;
+            uint at = first[slot] + written[slot] + field(sums[lane][0], sums[lane][1], slot) - 1;
+            drawn[outputs[group.first_output + slot].first + at] = instance;
         }
         for (uint o = 0; o < group.outputs; ++o) {
             written[o] += field(sums[255][0], sums[255][1], o);
@@ -202,6 +230,6 @@ void main() {
     if (lane < group.outputs) {
         CullOutput output_ = outputs[group.first_output + lane];
         commands[group.first_output + lane] = DrawCommand(output_.index_count, written[lane],
-            output_.first_index, output_.vertex_offset, output_.first);
+            output_.first_index, output_.vertex_offset, output_.first + first[lane]);
     }
 }

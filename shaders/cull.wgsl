@@ -4,7 +4,9 @@
 // and tests it against its view's test with that output's bounds, in f32 with slack so that it
 // keeps at least what the CPU's f64 test keeps (src/plan/view_test.rs). The survivors are
 // compacted in order to the front of their output's range of `drawn` by a scan in workgroup
-// memory, chunk after chunk, and each output's indirect command then draws them.
+// memory, chunk after chunk, and each output's indirect command then draws them. A group's
+// outputs (its levels) share its range of `drawn`, one slot a candidate: a first pass counts
+// each level's survivors, so each knows where its own start.
 //
 // The Rust side is `CullTest`, `CullGroupData`, `CullOutputData` and `DrawCommand` in
 // src/gpu_data.rs.
@@ -150,35 +152,67 @@ fn field(low: vec4<u32>, high: vec4<u32>, slot: u32) -> u32 {
     return (word >> ((slot & 1u) * 16u)) & 0xffffu;
 }
 
+// Candidate `k`'s instance and output: 16 where the view's test drops it.
+fn slot_of(group: CullGroup, test: CullTest, k: u32, instance: ptr<function, u32>) -> u32 {
+    let c = group.candidates + k;
+    if (group.scene_base == NOT_SCENE) {
+        *instance = candidates[c];
+    } else {
+        *instance = group.scene_base + order[c];
+    }
+    let model = instances[*instance].world_from_model;
+    var level = 0u;
+    if group.outputs > 1u {
+        level = level_of(model, group, test);
+    }
+    if keeps(model, outputs[group.first_output + level], test) {
+        return level;
+    }
+    return 16u;
+}
+
+// Each output's survivors, counted by a first pass where the group has several outputs.
+var<workgroup> totals: array<atomic<u32>, 16>;
+var<workgroup> outputs_count: u32;
+
 @compute @workgroup_size(256)
 fn cull(@builtin(workgroup_id) workgroup: vec3<u32>, @builtin(local_invocation_index) lane: u32) {
     let group = groups[workgroup.x];
     let test = tests[group.test];
     if lane == 0u {
         count = group.count;
+        outputs_count = group.outputs;
     }
-    // The loop's bound, uniform across the workgroup as the barriers inside need.
+    // The loops' bounds, uniform across the workgroup as the barriers inside need.
     let candidates_count = workgroupUniformLoad(&count);
+    let outputs_n = workgroupUniformLoad(&outputs_count);
+    // The group's outputs share its range, as long as its candidates: each output's survivors
+    // start after those of the outputs before it, so a first pass counts them.
+    var first: array<u32, 16>;
     var written: array<u32, 16>;
+    if outputs_n > 1u {
+        if lane < 16u {
+            atomicStore(&totals[lane], 0u);
+        }
+        workgroupBarrier();
+        for (var k = lane; k < candidates_count; k += 256u) {
+            var instance = 0u;
+            let slot = slot_of(group, test, k, &instance);
+            if slot < 16u {
+                atomicAdd(&totals[slot], 1u);
+            }
+        }
+        workgroupBarrier();
+        for (var o = 1u; o < outputs_n; o++) {
+            first[o] = first[o - 1u] + atomicLoad(&totals[o - 1u]);
+        }
+    }
     for (var base = 0u; base < candidates_count; base += 256u) {
         let k = base + lane;
         var slot = 16u;
         var instance = 0u;
         if k < candidates_count {
-            let c = group.candidates + k;
-            if (group.scene_base == NOT_SCENE) {
-                instance = candidates[c];
-            } else {
-                instance = group.scene_base + order[c];
-            }
-            let model = instances[instance].world_from_model;
-            var level = 0u;
-            if group.outputs > 1u {
-                level = level_of(model, group, test);
-            }
-            if keeps(model, outputs[group.first_output + level], test) {
-                slot = level;
-            }
+            slot = slot_of(group, test, k, &instance);
         }
         // Inclusive scan of the chunk's survivors per output (Hillis and Steele).
         var low = vec4<u32>(0u);
@@ -205,19 +239,18 @@ fn cull(@builtin(workgroup_id) workgroup: vec3<u32>, @builtin(local_invocation_i
             workgroupBarrier();
         }
         if slot < 16u {
-            let output = outputs[group.first_output + slot];
-            let at = written[slot] + field(low_sums[lane], high_sums[lane], slot) - 1u;
-            drawn[output.first + at] = instance;
+            let at = first[slot] + written[slot] + field(low_sums[lane], high_sums[lane], slot) - 1u;
+            drawn[outputs[group.first_output + slot].first + at] = instance;
         }
-        for (var o = 0u; o < group.outputs; o++) {
+        for (var o = 0u; o < outputs_n; o++) {
             written[o] += field(low_sums[255], high_sums[255], o);
         }
         workgroupBarrier();
     }
-    if lane < group.outputs {
+    if lane < outputs_n {
         let output = outputs[group.first_output + lane];
         commands[group.first_output + lane] = DrawCommand(
             output.index_count, written[lane], output.first_index, output.vertex_offset,
-            output.first);
+            output.first + first[lane]);
     }
 }

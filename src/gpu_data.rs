@@ -267,8 +267,9 @@ pub struct CullGroupData {
 pub const MAX_CULL_OUTPUTS: usize = 16;
 
 /// One indirect draw the culling pass writes (std430): its mesh's bounds and index range, the
-/// level's geometric error, and the instance range its survivors are compacted into. Its
-/// command is the one at the same index.
+/// level's geometric error, and where its group's instance range starts (the group's outputs
+/// share it, each output's survivors after the earlier outputs'). Its command is the one at the
+/// same index.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
 pub struct CullOutputData {

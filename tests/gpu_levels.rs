@@ -5,6 +5,7 @@
 //! to the wrong budget must be caught.
 
 use std::collections::BTreeMap;
+use std::ops::Range;
 
 use crate::common::*;
 use glam::DVec3;
@@ -49,8 +50,8 @@ struct ViewDrawn {
 
 /// The views of `plan`'s last frame, in order, each a run of consecutive object draws with one
 /// key; those that drew nothing left out. `drawn` is the frame's drawn instances read back,
-/// `counts` what each GPU culling output drew.
-fn views_drawn(plan: &FramePlan, drawn: &[u32], counts: &[u32]) -> Vec<ViewDrawn> {
+/// `ranges` what each GPU culling output drew of them (its command's).
+fn views_drawn(plan: &FramePlan, drawn: &[u32], ranges: &[Range<u32>]) -> Vec<ViewDrawn> {
     let mut views: Vec<ViewDrawn> = Vec::new();
     for (p, pass) in plan.passes.iter().enumerate() {
         for draw in &pass.draws {
@@ -61,11 +62,14 @@ fn views_drawn(plan: &FramePlan, drawn: &[u32], counts: &[u32]) -> Vec<ViewDrawn
                 "pass {p} {:?} world {} reference {} {:?}",
                 draw.pipeline, draw.world.0, draw.stencil_reference, draw.scissor
             );
-            let start = draw.instances.start as usize;
-            let n = match draw.culled {
-                Some(output) => counts[output as usize] as usize,
-                None => draw.instances.len(),
+            let range = match draw.culled {
+                Some(output) => ranges[output as usize].clone(),
+                None => draw.instances.clone(),
             };
+            assert!(
+                draw.instances.start <= range.start && range.end <= draw.instances.end,
+                "an output drew outside its draw's instances"
+            );
             if views.last().is_none_or(|v| v.key != key) {
                 views.push(ViewDrawn {
                     key,
@@ -73,7 +77,7 @@ fn views_drawn(plan: &FramePlan, drawn: &[u32], counts: &[u32]) -> Vec<ViewDrawn
                 });
             }
             let view = views.last_mut().unwrap();
-            for &instance in &drawn[start..start + n] {
+            for &instance in &drawn[range.start as usize..range.end as usize] {
                 let again = view.meshes.insert(instance - plan.mirrors, mesh);
                 assert!(again.is_none(), "object {instance} drawn twice in a view");
             }
@@ -109,10 +113,10 @@ fn levels_against_cpu(
     );
     tamper(&mut gpu_plan);
     let gpu = r.render_planned(&gpu_plan).unwrap();
-    let counts = r.gpu_drawn();
-    assert_eq!(counts.len(), gpu_plan.culling.outputs.len(), "{what}");
+    let ranges = r.gpu_drawn_ranges();
+    assert_eq!(ranges.len(), gpu_plan.culling.outputs.len(), "{what}");
     let gpu_drawn = r.gpu_drawn_instances(gpu_plan.instance_count()).unwrap();
-    let gpu_views = views_drawn(&gpu_plan, &gpu_drawn, &counts);
+    let gpu_views = views_drawn(&gpu_plan, &gpu_drawn, &ranges);
     let keys = |views: &[ViewDrawn]| views.iter().map(|v| v.key.clone()).collect::<Vec<_>>();
     assert_eq!(
         keys(&cpu_views),

@@ -117,8 +117,8 @@ pub struct Draw {
     /// with no reflection target (a target may not be sampled in the pass that draws it).
     pub reflection: Option<u32>,
     /// With the GPU's culling, the output ([`Culling::outputs`]) whose survivors the draw
-    /// draws: an indirect draw of at most `instances`' length, from its start. `None`: a
-    /// direct draw of `instances`.
+    /// draws: an indirect draw of instances within `instances`. `None`: a direct draw of
+    /// `instances`.
     pub culled: Option<u32>,
 }
 
@@ -163,7 +163,8 @@ pub struct CullGroup {
 }
 
 /// One indirect draw of a culling group: a mesh (the group's, or one of its levels) and the
-/// instance range its survivors are compacted into, as long as the group's candidates. The
+/// group's instance range, one slot a candidate, which its outputs share: the GPU places each
+/// output's survivors after those of the outputs before it (its command's first instance). The
 /// plan's draw of it names its index ([`Draw::culled`]), which is also its command's.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CullOutput {

@@ -110,17 +110,11 @@ impl Builder<'_> {
         let chosen;
         let (mesh_of, by_mesh): (&[u32], Arc<[u32]>) = match meshes {
             ViewMeshes::Gpu(rule) => {
-                let mut draws = self.leveled_draws(
-                    reflection,
-                    ViewTest {
-                        lod: Some(rule),
-                        ..test
-                    },
-                );
-                for draw in &mut draws {
-                    (draw.pipeline, draw.world, draw.scissor) = (pipeline, world, scissor);
-                }
-                return draws;
+                let test = ViewTest {
+                    lod: Some(rule),
+                    ..test
+                };
+                return self.leveled_draws((pipeline, world, scissor), test);
             }
             ViewMeshes::Chosen(choice) => {
                 chosen = choice;
@@ -146,26 +140,7 @@ impl Builder<'_> {
             }
         };
         for run in runs {
-            let candidates = if on_gpu && scene_order {
-                // The GPU reads the candidates from the scene's order it keeps.
-                Candidates::Scene(run.objects.start)
-            } else {
-                let listed = self.instance_objects.len() as u32;
-                let info = &self.meshes[run.mesh as usize];
-                for &object in &by_mesh[run.objects.start as usize..run.objects.end as usize] {
-                    let model = || frame.objects()[object as usize].model().as_dmat4();
-                    if cpu_test.is_none_or(|t| t.keeps(model(), info)) {
-                        self.instance_objects.push(object);
-                    }
-                }
-                Candidates::Listed(self.first_object + listed)
-            };
-            let n = match candidates {
-                Candidates::Scene(_) => run.objects.len() as u32,
-                Candidates::Listed(from) => {
-                    self.instance_objects.len() as u32 + self.first_object - from
-                }
-            };
+            let (candidates, n) = self.candidates(run, &by_mesh, cpu_test, on_gpu && scene_order);
             let triangles = self.meshes[run.mesh as usize].triangles as u64;
             let counts = self.stats.view_mut(reflection);
             counts.skipped += run.objects.len() as u32 - n;
@@ -200,12 +175,47 @@ impl Builder<'_> {
         draws
     }
 
+    /// A run's candidates and how many: the scene's order the GPU keeps where it reads them
+    /// there (`from_scene`), else the run's objects of `by_mesh` that `cpu_test` keeps (all of
+    /// them without one), listed.
+    fn candidates(
+        &mut self,
+        run: &MeshRun,
+        by_mesh: &[u32],
+        cpu_test: Option<&ViewTest>,
+        from_scene: bool,
+    ) -> (Candidates, u32) {
+        if from_scene {
+            return (
+                Candidates::Scene(run.objects.start),
+                run.objects.len() as u32,
+            );
+        }
+        let frame = self.frame;
+        let listed = self.instance_objects.len() as u32;
+        let info = &self.meshes[run.mesh as usize];
+        for &object in &by_mesh[run.objects.start as usize..run.objects.end as usize] {
+            let model = || frame.objects()[object as usize].model().as_dmat4();
+            if cpu_test.is_none_or(|t| t.keeps(model(), info)) {
+                self.instance_objects.push(object);
+            }
+        }
+        let n = self.instance_objects.len() as u32 - listed;
+        (Candidates::Listed(self.first_object + listed), n)
+    }
+
     /// The draws of a view whose levels the GPU picks by `test`'s rule: for each of the scene's
     /// runs of objects by mesh, one group whose candidates are the run and whose outputs are
-    /// the mesh's levels (or the mesh, where it has none), each with room for every candidate.
-    /// The draws go in the order of their meshes, as the CPU's choice would draw them.
-    fn leveled_draws(&mut self, reflection: bool, test: ViewTest) -> Vec<Draw> {
+    /// the mesh's levels (or the mesh, where it has none), sharing one slot a candidate (the
+    /// GPU counts each level's survivors and places them one after another). The draws go in
+    /// the order of their meshes, as the CPU's choice would draw them.
+    fn leveled_draws(
+        &mut self,
+        (pipeline, world, scissor): (PipelineId, WorldBlock, Option<PixelRect>),
+        test: ViewTest,
+    ) -> Vec<Draw> {
         let frame = self.frame;
+        let reflection = world != WorldBlock::REAL;
         let lod = frame
             .lod
             .as_ref()
@@ -222,15 +232,17 @@ impl Builder<'_> {
             };
             assert!(levels.len() <= MAX_CULL_OUTPUTS, "at most 16 levels a mesh");
             let first_output = self.gpu_culling.outputs.len() as u32;
+            let instances = self.object_slots(n);
             for (mesh, error) in levels {
-                let instances = self.object_slots(n);
                 let output = self.gpu_culling.outputs.len() as u32;
                 self.gpu_culling.outputs.push(CullOutput {
                     mesh,
                     instances: instances.clone(),
                     error,
                 });
-                draws.push(self.mesh_draw(mesh, instances, reflection, Some(output)));
+                let mut draw = self.mesh_draw(mesh, instances.clone(), reflection, Some(output));
+                (draw.pipeline, draw.world, draw.scissor) = (pipeline, world, scissor);
+                draws.push(draw);
             }
             let outputs = first_output..self.gpu_culling.outputs.len() as u32;
             // The candidates, their triangles counted once read back (`stats_drawn`).

@@ -236,6 +236,12 @@ impl OffscreenRenderer {
         self.renderer.gpu_drawn(0)
     }
 
+    /// The drawn instances each draw of the last frame's GPU culling drew, by culling output:
+    /// the range of [`OffscreenRenderer::gpu_drawn_instances`] its command names.
+    pub fn gpu_drawn_ranges(&self) -> Vec<std::ops::Range<u32>> {
+        self.renderer.gpu_drawn_ranges(0)
+    }
+
     /// The last frame's drawn instances, `count` of them (its plan's
     /// [`FramePlan::instance_count`]): instance indices, as the GPU's culling wrote them or
     /// the CPU listed them.

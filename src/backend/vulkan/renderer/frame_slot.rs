@@ -102,13 +102,11 @@ impl FrameSlot {
         (self.device.raw, self.layout.commands)
     }
 
-    /// The instances each draw of the slot's last frame culled on the GPU drew, by output;
-    /// empty where it culled on the CPU. Valid once that frame has finished.
-    pub(super) fn gpu_drawn(&self) -> Vec<u32> {
-        let commands: &[DrawCommand] = bytemuck::cast_slice(
-            &self.readback.read()[..self.culled_outputs.get() * size_of::<DrawCommand>()],
-        );
-        commands.iter().map(|c| c.instance_count).collect()
+    /// The indirect draws the slot's last frame culled on the GPU drew, by output; empty where
+    /// it culled on the CPU. Valid once that frame has finished.
+    pub(super) fn gpu_commands(&self) -> Vec<DrawCommand> {
+        let bytes = &self.readback.read()[..self.culled_outputs.get() * size_of::<DrawCommand>()];
+        bytemuck::pod_collect_to_vec(bytes)
     }
 
     /// The frame's instances (`Renderer::read_instances` reads them back).

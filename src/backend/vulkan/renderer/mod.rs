@@ -355,7 +355,18 @@ impl Renderer {
     /// ([`FramePlan::culling`]); empty where that frame culled on the CPU. The caller
     /// guarantees the frame has finished (a window reads a slot when it comes round again).
     pub fn gpu_drawn(&self, slot: usize) -> Vec<u32> {
-        self.slots[slot].gpu_drawn()
+        let commands = self.slots[slot].gpu_commands();
+        commands.iter().map(|c| c.instance_count).collect()
+    }
+
+    /// The instances each GPU-culled draw of slot `slot`'s last frame drew, by culling output:
+    /// the range of drawn instances its command names. As [`Renderer::gpu_drawn`].
+    pub fn gpu_drawn_ranges(&self, slot: usize) -> Vec<std::ops::Range<u32>> {
+        let commands = self.slots[slot].gpu_commands();
+        let range = |c: &crate::gpu_data::DrawCommand| {
+            c.first_instance..c.first_instance + c.instance_count
+        };
+        commands.iter().map(range).collect()
     }
 
     /// The clip method stage 4 uses for `frame` on this device (`None`: nothing reflected).

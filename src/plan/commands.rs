@@ -1,8 +1,8 @@
 //! What of a plan a frame's recorded commands depend on, so that a backend can record a frame
 //! once and submit it again: the passes and their draws, the timestamps and the reflection
 //! targets, and the sizes of what the compute passes and copies cover. Everything else a plan
-//! holds (the world blocks, the culling's tests and groups, the quads, the animation's time and
-//! eye, the list's contents) is data the backend writes into buffers each frame.
+//! holds (the world blocks, the culling's tests, groups and outputs, the quads, the animation's
+//! time and eye, the list's contents) is data the backend writes into buffers each frame.
 
 use super::{ClipMethod, FramePlan, PassPlan, Timestamp};
 
@@ -12,8 +12,8 @@ pub struct PlanCommands {
     timestamps: Vec<Timestamp>,
     reflection_targets: Vec<(u32, u32)>,
     clip_method: Option<ClipMethod>,
-    /// Quads, object slots, listed instances, objects animated, culling groups.
-    counts: [usize; 5],
+    /// Quads, object slots, listed instances, objects animated, culling groups and outputs.
+    counts: [usize; 6],
 }
 
 impl FramePlan {
@@ -28,13 +28,14 @@ impl FramePlan {
         }
     }
 
-    fn command_counts(&self) -> [usize; 5] {
+    fn command_counts(&self) -> [usize; 6] {
         [
             self.mirror_quads.len(),
             self.object_slots as usize,
             self.instance_objects.len(),
             self.objects.data.len(),
             self.culling.groups.len(),
+            self.culling.outputs.len(),
         ]
     }
 

@@ -65,3 +65,58 @@ fn gpu_culling_names_every_object_per_draw_from_the_scenes_order_and_each_draws_
         "the GPU's plan listed objects"
     );
 }
+
+/// With `--lod auto` left to the GPU, each view's group of the scene's order has one output per
+/// level, all sharing the group's slots; the view's draws go in the order of their meshes; the
+/// test carries the view's rule (the reflection's budget over its weight); nothing is listed.
+#[test]
+fn levels_left_to_the_gpu_make_one_output_per_level_sharing_the_groups_slots() {
+    let scene = Scene::teapots(100);
+    let assets = crate::assets::SceneAssets {
+        meshes: vec![teapot::tessellate(10)],
+        textures: vec![image::RgbaImage::new(1, 1)],
+    };
+    let (extended, lod) = crate::lod::Lod::new(&scene, &assets, 0.5);
+    let mut frame = FrameState::new(&scene, Stage::Oblique, 0.3, WIDTH as f32 / HEIGHT as f32);
+    lod.attach(&mut frame, HEIGHT, true);
+    let meshes: Vec<MeshInfo> = extended.meshes.iter().map(MeshInfo::of).collect();
+    let options = PlanOptions {
+        width: WIDTH,
+        height: HEIGHT,
+        gpu_cull: true,
+        ..PlanOptions::new(0, 0)
+    };
+    let plan = build(&frame, &meshes, &options);
+    let culling = &plan.culling;
+    let levels = crate::lod::LEVELS.len() as u32;
+    assert_eq!(culling.groups.len(), 2, "one group a view");
+    assert_eq!(culling.outputs.len() as u32, 2 * levels);
+    assert!(plan.instance_objects.is_empty());
+    assert_eq!(plan.object_slots, 2 * 100, "one slot a candidate a view");
+    for group in &culling.groups {
+        assert_eq!(group.candidates, Candidates::Scene(0));
+        assert_eq!(group.outputs.len() as u32, levels);
+        assert_eq!(group.counted_triangles, 0);
+        let outputs = &culling.outputs[group.outputs.start as usize..group.outputs.end as usize];
+        assert!(outputs.windows(2).all(|w| w[0].instances == w[1].instances));
+        assert!(outputs.windows(2).all(|w| w[0].error > w[1].error), "coarsest first");
+    }
+    let rules: Vec<f64> = culling
+        .tests
+        .iter()
+        .map(|t| t.lod.expect("a rule").budget)
+        .collect();
+    // The reflection (drawn first) is seen through the ground at 1 − alpha = 0.5.
+    assert_eq!(rules, [1.0, 0.5]);
+    for pass in &plan.passes {
+        let drawn: Vec<u32> = pass
+            .draws
+            .iter()
+            .filter_map(|d| match d.geometry {
+                Geometry::Mesh(m) => Some(m),
+                _ => None,
+            })
+            .collect();
+        assert!(drawn.windows(2).all(|w| w[0] < w[1]), "draws by mesh: {drawn:?}");
+    }
+}

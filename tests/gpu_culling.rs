@@ -11,7 +11,6 @@ use planar_reflector::frame::FrameState;
 use planar_reflector::lod::Lod;
 use planar_reflector::plan::{Candidates, Cull, CullGroup};
 use planar_reflector::scene::{Scene, Stage};
-use planar_reflector::scene_file;
 
 const W: u32 = 430;
 const H: u32 = 270;
@@ -25,23 +24,6 @@ fn settings() -> OffscreenSettings {
 fn grid() -> Scene {
     let mut scene = Scene::teapots(49);
     scene.camera.eye = DVec3::new(0.0, 0.2, 0.4);
-    scene
-}
-
-/// A shipped scene with a hundred copies of its first object added on a wide grid around it:
-/// some in each mirror's view, many behind the camera or outside every portal.
-fn crowded(name: &str) -> Scene {
-    let mut scene = scene_file::load(&scene_path(name)).unwrap();
-    let first = scene.objects[0];
-    for i in 0..100 {
-        let mut copy = first;
-        copy.position += DVec3::new(
-            (i % 10) as f64 * 2.1 - 9.5,
-            0.0,
-            (i / 10) as f64 * 2.3 - 12.0,
-        );
-        scene.objects.push(copy);
-    }
     scene
 }
 
@@ -193,19 +175,9 @@ fn a_culling_pass_held_to_a_wrong_test_is_caught() {
 
 #[test]
 fn wgpu_culls_on_the_gpu_to_the_cpu_culled_image_in_the_recursion() {
-    use planar_reflector::backend::wgpu::{WgpuRenderer, WgpuSettings};
-    use planar_reflector::render_options::RenderOptions;
     let scene = crowded("facing-mirrors.toml");
     let assets = assets_of(&scene);
-    let settings = WgpuSettings {
-        width: W,
-        height: H,
-        // WebGPU reads the stencil back at one sample only.
-        samples: 1,
-        stencil_readback: true,
-        render: RenderOptions::default(),
-    };
-    let mut r = WgpuRenderer::new(None, true, settings, &assets, &[]).unwrap();
+    let mut r = wgpu_stencil(W, H, &assets);
     let f = FrameState::new(&scene, Stage::Oblique, 0.9, W as f32 / H as f32).with_depth(4);
     let mut images = Vec::new();
     for cull in [Cull::Off, Cull::Cpu, Cull::Gpu] {

@@ -14,30 +14,12 @@ use planar_reflector::frame::FrameState;
 use planar_reflector::lod::Lod;
 use planar_reflector::plan::{Cull, FramePlan, Geometry};
 use planar_reflector::scene::{Scene, Stage};
-use planar_reflector::scene_file;
 
 const W: u32 = 430;
 const H: u32 = 270;
 
 fn settings() -> OffscreenSettings {
     stencil_settings(W, H)
-}
-
-/// A shipped scene with a hundred copies of its first object on a wide grid around it: near
-/// and far, so that the views pick many levels.
-fn crowded(name: &str) -> Scene {
-    let mut scene = scene_file::load(&scene_path(name)).unwrap();
-    let first = scene.objects[0];
-    for i in 0..100 {
-        let mut copy = first;
-        copy.position += DVec3::new(
-            (i % 10) as f64 * 2.1 - 9.5,
-            0.0,
-            (i / 10) as f64 * 2.3 - 12.0,
-        );
-        scene.objects.push(copy);
-    }
-    scene
 }
 
 /// One view of a plan as drawn: where it drew (pass, pipeline, world, stencil reference and
@@ -217,19 +199,9 @@ fn a_level_rule_held_to_another_budget_is_caught() {
 
 #[test]
 fn wgpu_draws_the_levels_it_picks_on_the_gpu_as_the_cpu_picked_image() {
-    use planar_reflector::backend::wgpu::{WgpuRenderer, WgpuSettings};
-    use planar_reflector::render_options::RenderOptions;
     let scene = crowded("floor-and-wall.toml");
     let (assets, lod) = Lod::new(&scene, &assets_of(&scene), 0.5);
-    let settings = WgpuSettings {
-        width: W,
-        height: H,
-        // WebGPU reads the stencil back at one sample only.
-        samples: 1,
-        stencil_readback: true,
-        render: RenderOptions::default(),
-    };
-    let mut r = WgpuRenderer::new(None, true, settings, &assets, &[]).unwrap();
+    let mut r = wgpu_stencil(W, H, &assets);
     let (cpu, gpu) = frames(&scene, &lod, 0.9, 3);
     r.set_cull(Cull::Cpu);
     let on_cpu = r.render_frame(&cpu).unwrap();

@@ -6,7 +6,7 @@ pub mod xvfb;
 
 use std::sync::Arc;
 
-use glam::{Vec2, Vec3};
+use glam::{DVec3, Vec2, Vec3};
 use image::{Rgba, RgbaImage};
 
 use planar_reflector::assets::SceneAssets;
@@ -220,6 +220,23 @@ pub fn scene_path(name: &str) -> std::path::PathBuf {
         .join(name)
 }
 
+/// A shipped scene with a hundred copies of its first object added on a wide grid around it:
+/// some in each mirror's view, many behind the camera or outside every portal, near and far.
+pub fn crowded(name: &str) -> Scene {
+    let mut scene = planar_reflector::scene_file::load(&scene_path(name)).unwrap();
+    let first = scene.objects[0];
+    for i in 0..100 {
+        let mut copy = first;
+        copy.position += DVec3::new(
+            (i % 10) as f64 * 2.1 - 9.5,
+            0.0,
+            (i / 10) as f64 * 2.3 - 12.0,
+        );
+        scene.objects.push(copy);
+    }
+    scene
+}
+
 /// Pixels where some colour channel of two renders differs by more than `levels`.
 pub fn off_by_more_than(a: &RgbaImage, b: &RgbaImage, levels: i32) -> usize {
     a.pixels()
@@ -270,6 +287,19 @@ pub fn wgpu_msaa4(
         samples: 4,
         stencil_readback: false,
         render,
+    };
+    WgpuRenderer::new(None, true, settings, assets, &[]).expect("wgpu on a Vulkan adapter")
+}
+
+/// A validated wgpu renderer of `width × height` at one sample that reads its stencil back
+/// (WebGPU reads the stencil back at one sample only), at the renderer's defaults.
+pub fn wgpu_stencil(width: u32, height: u32, assets: &SceneAssets) -> WgpuRenderer {
+    let settings = WgpuSettings {
+        width,
+        height,
+        samples: 1,
+        stencil_readback: true,
+        render: RenderOptions::default(),
     };
     WgpuRenderer::new(None, true, settings, assets, &[]).expect("wgpu on a Vulkan adapter")
 }

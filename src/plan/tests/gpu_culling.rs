@@ -99,7 +99,10 @@ fn levels_left_to_the_gpu_make_one_output_per_level_sharing_the_groups_slots() {
         assert_eq!(group.counted_triangles, 0);
         let outputs = &culling.outputs[group.outputs.start as usize..group.outputs.end as usize];
         assert!(outputs.windows(2).all(|w| w[0].instances == w[1].instances));
-        assert!(outputs.windows(2).all(|w| w[0].error > w[1].error), "coarsest first");
+        assert!(
+            outputs.windows(2).all(|w| w[0].error > w[1].error),
+            "coarsest first"
+        );
     }
     let rules: Vec<f64> = culling
         .tests
@@ -117,6 +120,9 @@ fn levels_left_to_the_gpu_make_one_output_per_level_sharing_the_groups_slots() {
                 _ => None,
             })
             .collect();
-        assert!(drawn.windows(2).all(|w| w[0] < w[1]), "draws by mesh: {drawn:?}");
+        assert!(
+            drawn.windows(2).all(|w| w[0] < w[1]),
+            "draws by mesh: {drawn:?}"
+        );
     }
 }

@@ -247,6 +247,20 @@ fn bad_flags_are_refused() {
         1,
         "use bench --levels",
     );
+    // A scale sweep times one clip method: auto is the plan's choice, not a setting.
+    refused(
+        &[
+            "bench",
+            "--scale",
+            "--clip",
+            "auto",
+            "--out",
+            sweep_out.to_str().unwrap(),
+        ],
+        &sweep_out,
+        1,
+        "not auto",
+    );
     let rough = file(
         "rough-second.toml",
         b"[[mirror]]\n\n[[mirror]]\ncentre = [0.0, 0.0, 3.0]\nroughness = 0.5\n",

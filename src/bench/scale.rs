@@ -48,6 +48,8 @@ pub struct ScaleOptions {
     pub lods: Vec<bool>,
     /// `--lod auto`'s budget in pixels (`--lod-budget`).
     pub lod_budget_px: f64,
+    /// How stage 4 clips the reflection at the mirror (`--clip`).
+    pub clip: ClipMethod,
 }
 
 impl ScaleOptions {
@@ -66,6 +68,7 @@ impl ScaleOptions {
             culls: vec![Cull::Cpu, Cull::Gpu],
             lods: vec![false],
             lod_budget_px: crate::lod::DEFAULT_BUDGET_PX,
+            clip: ClipMethod::Oblique,
         }
     }
 
@@ -188,7 +191,7 @@ fn scale_setting(options: &ScaleOptions, backend: Backend, cull: Cull, lod_auto:
         cull,
         // The context's choice (D24S8 where supported); the plan's own clip choice.
         depth_format: None,
-        clip: ClipMethod::Oblique,
+        clip: options.clip,
         texture_filter: Setting::DEFAULT.texture_filter,
         method: Setting::DEFAULT.method,
         reflection_scale: Setting::DEFAULT.reflection_scale,
@@ -492,7 +495,7 @@ pub fn markdown(run: &ScaleRun, command: &str) -> String {
     let mut text = String::new();
     let _ = writeln!(
         text,
-        "# `reflector bench --scale` on {}\n\n`{command}`: {}×{}, MSAA {}, teapot level {} ({} triangles) or `--lod auto` at {} px, stage 4, {} timed frames after {} warm-up frames per setting; medians unless a column says otherwise.\n",
+        "# `reflector bench --scale` on {}\n\n`{command}`: {}×{}, MSAA {}, teapot level {} ({} triangles) or `--lod auto` at {} px, stage 4 clipped by {}, {} timed frames after {} warm-up frames per setting; medians unless a column says otherwise.\n",
         run.device,
         o.width,
         o.height,
@@ -500,6 +503,12 @@ pub fn markdown(run: &ScaleRun, command: &str) -> String {
         o.level,
         teapot::tessellate(o.level).indices.len() / 3,
         o.lod_budget_px,
+        match o.clip {
+            ClipMethod::Oblique => "the oblique near plane",
+            ClipMethod::ClipDistance => "clip distances",
+            ClipMethod::Discard => "discard",
+            ClipMethod::None => "nothing",
+        },
         o.frames,
         o.warmup
     );

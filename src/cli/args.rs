@@ -334,6 +334,16 @@ pub(crate) struct BenchArgs {
         default_value = "fixed"
     )]
     pub(crate) lod: Vec<LodArg>,
+    /// --scale: how stage 4 clips the reflection at the mirror (oblique, clip-distance, discard
+    /// or none; auto is not a setting: the sweep times one method).
+    #[arg(
+        long = "clip",
+        requires = "scale",
+        value_enum,
+        default_value = "oblique",
+        value_name = "METHOD"
+    )]
+    pub(crate) scale_clip: ClipArg,
     /// --scale: --lod auto's budget in pixels.
     #[arg(long, requires = "scale", default_value_t = lod::DEFAULT_BUDGET_PX, value_parser = parse_budget, value_name = "PX")]
     pub(crate) lod_budget: f64,

@@ -242,6 +242,12 @@ pub(crate) fn bench(args: BenchArgs) -> Result<()> {
     options.culls = args.cull.iter().map(|c| c.cull()).collect();
     options.lods = args.lod.iter().map(|l| *l == LodArg::Auto).collect();
     options.lod_budget_px = args.lod_budget;
+    options.clip = match args.scale_clip.choice() {
+        planar_reflector::scene::ClipChoice::Forced(method) => method,
+        planar_reflector::scene::ClipChoice::Auto => {
+            bail!("bench --scale --clip takes oblique, clip-distance, discard or none, not auto")
+        }
+    };
     (options.width, options.height) = args.size.unwrap_or(DEFAULT_BENCH_SIZE);
     options.samples = args.msaa;
     options.gpu = args.device.gpu.clone();

@@ -15,7 +15,7 @@ use crate::culling::Sphere;
 use crate::scene::{MeshSource, Scene};
 use crate::teapot::{self, Patch};
 
-/// The levels `auto` picks from, coarsest first. Level 1 (each patch two triangles, 56 in all,
+/// The levels `auto` picks from, coarsest first. Level 1 (each patch two triangles, 52 in all,
 /// an error of 0.93 units on a teapot of radius 3.3) is what a teapot a few pixels across, or
 /// its reflection through a blended mirror, can afford: thousands of teapots draw it.
 pub const LEVELS: [u32; 11] = [1, 2, 3, 4, 6, 8, 10, 12, 16, 24, 32];

@@ -1,7 +1,7 @@
 //! The object draws of a view: one per mesh of the objects the view's test keeps, counted, and
-//! with the GPU's culling each draw's group. The scene's order of objects by mesh, which the GPU
-//! keeps, gives the candidates without listing an object, so such a plan does no work per
-//! object.
+//! with the GPU's culling each draw's group and output (one per level where the GPU picks the
+//! levels). The scene's order of objects by mesh, which the GPU keeps, gives the candidates
+//! without listing an object, so such a plan does no work per object.
 
 use std::ops::Range;
 use std::sync::Arc;

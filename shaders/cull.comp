@@ -124,8 +124,13 @@ uint level_of(mat4 model, CullGroup group, CullTest test) {
     float scale = max(length(m[0].xyz), max(length(m[1].xyz), length(m[2].xyz)));
     vec3 centre = (m * vec4(group.sphere.xyz, 1.0)).xyz;
     float nearest = dot(test.lod_row_w, vec4(centre, 1.0)) - group.sphere.w * scale * test.lod.y;
-    // At the eye, infinitely many pixels a unit: the finest level (but with an infinite budget).
-    float per_unit = nearest <= 1e-6 ? uintBitsToFloat(0x7f800000u) : test.lod.x * scale / nearest;
+    // At the eye, infinitely many pixels a unit: the finest level, but the coarsest for an
+    // infinite budget (a view of weight 0), as the CPU's products with infinity give
+    // (cull.wgsl, which has no infinite constant, does the same).
+    if (nearest <= 1e-6) {
+        return test.lod.z > 3e38 ? 0u : group.outputs - 1;
+    }
+    float per_unit = test.lod.x * scale / nearest;
     for (uint k = 0; k + 1 < group.outputs; ++k) {
         if (outputs[group.first_output + k].error * per_unit <= test.lod.z) {
             return k;

@@ -122,11 +122,16 @@ fn level_of(model: mat4x4<f32>, group: CullGroup, test: CullTest) -> u32 {
     let scale = max(length(m[0].xyz), max(length(m[1].xyz), length(m[2].xyz)));
     let centre = (m * vec4<f32>(group.sphere.xyz, 1.0)).xyz;
     let nearest = dot(test.lod_row_w, vec4<f32>(centre, 1.0)) - group.sphere.w * scale * test.lod.y;
-    // At the eye, infinitely many pixels a unit: the finest level (but with an infinite budget).
-    var per_unit = bitcast<f32>(0x7f800000u);
-    if nearest > 1e-6 {
-        per_unit = test.lod.x * scale / nearest;
+    // At the eye, infinitely many pixels a unit: the finest level, but the coarsest for an
+    // infinite budget (a view of weight 0), as the CPU's products with infinity give. (WGSL has
+    // no infinite constant; the budget's infinity comes from the buffer.)
+    if nearest <= 1e-6 {
+        if test.lod.z > 3e38 {
+            return 0u;
+        }
+        return group.outputs - 1u;
     }
+    let per_unit = test.lod.x * scale / nearest;
     for (var k = 0u; k + 1u < group.outputs; k++) {
         if outputs[group.first_output + k].error * per_unit <= test.lod.z {
             return k;

@@ -247,20 +247,6 @@ fn bad_flags_are_refused() {
         1,
         "use bench --levels",
     );
-    // A scale sweep times one clip method: auto is the plan's choice, not a setting.
-    refused(
-        &[
-            "bench",
-            "--scale",
-            "--clip",
-            "auto",
-            "--out",
-            sweep_out.to_str().unwrap(),
-        ],
-        &sweep_out,
-        1,
-        "not auto",
-    );
     let rough = file(
         "rough-second.toml",
         b"[[mirror]]\n\n[[mirror]]\ncentre = [0.0, 0.0, 3.0]\nroughness = 0.5\n",
@@ -325,5 +311,24 @@ fn a_texture_past_the_device_limit_is_scaled_to_fit() {
             ],
         ),
         &out,
+    );
+}
+
+/// A scale sweep times one clip method: auto is the plan's choice, not a setting.
+#[test]
+fn a_scale_sweep_refuses_to_time_the_plans_own_clip_choice() {
+    let out = scratch("scale-clip-auto");
+    refused(
+        &[
+            "bench",
+            "--scale",
+            "--clip",
+            "auto",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &out,
+        1,
+        "not auto",
     );
 }

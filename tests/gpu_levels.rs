@@ -213,12 +213,13 @@ fn wgpu_draws_the_levels_it_picks_on_the_gpu_as_the_cpu_picked_image() {
         .count();
     assert_eq!(n, 0, "wgpu: levels picked on the GPU changed {n} pixels");
     assert_eq!(on_cpu.stencil, on_gpu.stencil, "wgpu: the stencil changed");
-    // Both drew the coarse levels: far fewer triangles than every object at its finest.
+    // The same triangles (the GPU's counts read back), but for the few objects its f32 test
+    // keeps at its slack.
     let triangles = |c: &planar_reflector::capture::Capture| {
         c.stats.main.triangles + c.stats.reflection.triangles
     };
-    assert_eq!(triangles(&on_cpu) > 0, triangles(&on_gpu) > 0);
     let (a, b) = (triangles(&on_cpu) as f64, triangles(&on_gpu) as f64);
+    assert!(a > 0.0, "nothing drawn");
     assert!(
         (a - b).abs() <= 0.02 * a,
         "triangles {a} on the CPU, {b} on the GPU"

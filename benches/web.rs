@@ -140,6 +140,7 @@ fn wgpu_row(assets: &SceneAssets, frames: usize) -> Row {
         height: H,
         samples: SAMPLES,
         stencil_readback: false,
+        indirect_first_instance: true,
         render: RenderOptions::default(),
     };
     let mut renderer = WgpuRenderer::new(None, false, settings, assets, &[]).expect("wgpu");

@@ -55,20 +55,16 @@ struct CullOutput {
     unused2: u32,
 };
 
-struct DrawCommand {
-    index_count: u32,
-    instance_count: u32,
-    first_index: u32,
-    vertex_offset: i32,
-    first_instance: u32,
-};
-
 @group(0) @binding(0) var<storage, read> instances: array<Instance>;
 @group(0) @binding(1) var<storage, read> candidates: array<u32>;
 @group(0) @binding(2) var<storage, read> tests: array<CullTest>;
 @group(0) @binding(3) var<storage, read> groups: array<CullGroup>;
 @group(0) @binding(4) var<storage, read_write> drawn: array<u32>;
-@group(0) @binding(5) var<storage, read_write> commands: array<DrawCommand>;
+// Each output's indirect command (index count, instance count, first index, vertex offset,
+// first instance), COMMAND_WORDS words apart. With BASE_IN_UNIFORM (the adapter has no
+// indirect-first-instance: src/backend/wgpu/indirect.rs) the first instance is 0, the start
+// is the word after it, and the commands start one slot in: slot 0 stays zero.
+@group(0) @binding(5) var<storage, read_write> commands: array<u32>;
 // The scene's objects in mesh order, kept on the GPU with them.
 @group(0) @binding(6) var<storage, read> order: array<u32>;
 @group(0) @binding(7) var<storage, read> outputs: array<CullOutput>;
@@ -177,6 +173,9 @@ fn slot_of(group: CullGroup, test: CullTest, k: u32, instance: ptr<function, u32
 }
 
 // Each output's survivors, counted by a first pass where the group has several outputs.
+override COMMAND_WORDS: u32 = 5u;
+override BASE_IN_UNIFORM: bool = false;
+
 var<workgroup> totals: array<atomic<u32>, 16>;
 var<workgroup> outputs_count: u32;
 
@@ -254,8 +253,15 @@ fn cull(@builtin(workgroup_id) workgroup: vec3<u32>, @builtin(local_invocation_i
     }
     if lane < outputs_n {
         let output = outputs[group.first_output + lane];
-        commands[group.first_output + lane] = DrawCommand(
-            output.index_count, written[lane], output.first_index, output.vertex_offset,
-            output.first + first[lane]);
+        let at = (group.first_output + lane + u32(BASE_IN_UNIFORM)) * COMMAND_WORDS;
+        let start = output.first + first[lane];
+        commands[at] = output.index_count;
+        commands[at + 1u] = written[lane];
+        commands[at + 2u] = output.first_index;
+        commands[at + 3u] = bitcast<u32>(output.vertex_offset);
+        commands[at + 4u] = select(start, 0u, BASE_IN_UNIFORM);
+        if BASE_IN_UNIFORM {
+            commands[at + 5u] = start;
+        }
     }
 }

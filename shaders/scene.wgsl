@@ -49,6 +49,15 @@ struct Instance {
 // What a mesh draw's instance `i` draws: `instances[drawn[i]]` (shaders/common.glsl's binding 4):
 // the CPU's list, or the survivors shaders/cull.wgsl compacted.
 @group(0) @binding(6) var<storage, read> drawn: array<u32>;
+// Where the adapter has no indirect-first-instance, a culled draw's survivors start at the
+// word after its indirect command, which it binds here by dynamic offset (the CPU's draws bind
+// the zero slot): src/backend/wgpu/indirect.rs.
+struct DrawSlot {
+    command: vec4<u32>,
+    start: vec4<u32>,  // x: the command's first instance (0), y: the survivors' start
+};
+@group(0) @binding(7) var<uniform> draw_slot: DrawSlot;
+override BASE_IN_UNIFORM: bool = false;
 
 // The texture method: the ground drawn opaque, its texture mixed over the reflection itself.
 override SAMPLE_REFLECTION: bool = false;
@@ -71,7 +80,8 @@ fn vs_mesh(
     @location(0) position: vec3<f32>,
     @location(1) normal: vec3<f32>,
 ) -> MeshOut {
-    let object = instances[drawn[instance_index]];
+    let start = select(0u, draw_slot.start.y, BASE_IN_UNIFORM);
+    let object = instances[drawn[start + instance_index]];
     let p = world.world_transform * (object.world_from_model * vec4<f32>(position, 1.0));
     let normal_from_model = mat3x3<f32>(
         object.normal_from_model[0].xyz,

@@ -343,6 +343,7 @@ fn draw_wgpu(
         height: options.height,
         samples: options.samples,
         stencil_readback: false,
+        indirect_first_instance: true,
         render: options.spec.render,
     };
     let mut wgpu = WgpuRenderer::new(

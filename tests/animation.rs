@@ -141,6 +141,7 @@ fn wgpu_animates_every_object_within_an_ulp_of_the_cpu() {
         height: H,
         samples: 1,
         stencil_readback: false,
+        indirect_first_instance: true,
         render: planar_reflector::render_options::RenderOptions::default(),
     };
     let mut r = WgpuRenderer::new(None, true, settings, &assets, &[]).unwrap();

@@ -39,6 +39,7 @@ fn wgpu(
         height: H,
         samples,
         stencil_readback,
+        indirect_first_instance: true,
         render: RenderOptions::default(),
     };
     WgpuRenderer::new(

@@ -208,6 +208,7 @@ fn the_wgpu_backend_culls_the_same_on_the_cpu_and_the_gpu_and_keeps_its_image() 
             height: H,
             samples: 4,
             stencil_readback: false,
+            indirect_first_instance: true,
             render: RenderOptions::default(),
         },
         &assets,

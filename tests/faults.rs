@@ -356,6 +356,7 @@ fn wgpu(render: RenderOptions, assets: &SceneAssets) -> WgpuRenderer {
         height: H,
         samples: 4,
         stencil_readback: false,
+        indirect_first_instance: true,
         render,
     };
     WgpuRenderer::new(None, true, settings, assets, &[]).expect("wgpu on a Vulkan adapter")

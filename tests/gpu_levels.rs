@@ -197,31 +197,41 @@ fn a_level_rule_held_to_another_budget_is_caught() {
     });
 }
 
+/// In wgpu, with the draws finding their survivors through the commands' first instance and,
+/// as on adapters without indirect-first-instance, through each draw's command slot bound as a
+/// uniform (`backend::wgpu::indirect`): the same image as the CPU's levels either way.
 #[test]
 fn wgpu_draws_the_levels_it_picks_on_the_gpu_as_the_cpu_picked_image() {
     let scene = crowded("floor-and-wall.toml");
     let (assets, lod) = Lod::new(&scene, &assets_of(&scene), 0.5);
-    let mut r = wgpu_stencil(W, H, &assets);
     let (cpu, gpu) = frames(&scene, &lod, 0.9, 3);
-    r.set_cull(Cull::Cpu);
-    let on_cpu = r.render_frame(&cpu).unwrap();
-    r.set_cull(Cull::Gpu);
-    let on_gpu = r.render_frame(&gpu).unwrap();
-    let n = differing(&on_cpu.color, &on_gpu.color)
-        .iter()
-        .filter(|d| **d)
-        .count();
-    assert_eq!(n, 0, "wgpu: levels picked on the GPU changed {n} pixels");
-    assert_eq!(on_cpu.stencil, on_gpu.stencil, "wgpu: the stencil changed");
-    // The same triangles (the GPU's counts read back), but for the few objects its f32 test
-    // keeps at its slack.
-    let triangles = |c: &planar_reflector::capture::Capture| {
-        c.stats.main.triangles + c.stats.reflection.triangles
-    };
-    let (a, b) = (triangles(&on_cpu) as f64, triangles(&on_gpu) as f64);
-    assert!(a > 0.0, "nothing drawn");
-    assert!(
-        (a - b).abs() <= 0.02 * a,
-        "triangles {a} on the CPU, {b} on the GPU"
-    );
+    for first_instance in [true, false] {
+        let mut r = wgpu_stencil_with(W, H, &assets, first_instance);
+        r.set_cull(Cull::Cpu);
+        let on_cpu = r.render_frame(&cpu).unwrap();
+        r.set_cull(Cull::Gpu);
+        let on_gpu = r.render_frame(&gpu).unwrap();
+        let what = format!("wgpu (indirect first instance: {first_instance})");
+        let n = differing(&on_cpu.color, &on_gpu.color)
+            .iter()
+            .filter(|d| **d)
+            .count();
+        assert_eq!(n, 0, "{what}: levels picked on the GPU changed {n} pixels");
+        assert_eq!(
+            on_cpu.stencil, on_gpu.stencil,
+            "{what}: the stencil changed"
+        );
+        // The same triangles (the GPU's counts read back), but for the few objects its f32
+        // test keeps at its slack.
+        let triangles = |c: &planar_reflector::capture::Capture| {
+            c.stats.main.triangles + c.stats.reflection.triangles
+        };
+        let (a, b) = (triangles(&on_cpu) as f64, triangles(&on_gpu) as f64);
+        assert!(a > 0.0, "{what}: nothing drawn");
+        assert!(
+            (a - b).abs() <= 0.02 * a,
+            "{what}: triangles {a} on the CPU, {b} on the GPU"
+        );
+        r.finish().unwrap();
+    }
 }

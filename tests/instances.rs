@@ -30,6 +30,7 @@ fn forty_instances_made_and_dropped_in_turn_all_open() {
             height: 16,
             samples: 1,
             stencil_readback: false,
+            indirect_first_instance: true,
             render: RenderOptions::default(),
         };
         let renderer = WgpuRenderer::new(None, true, settings, &assets, &[])

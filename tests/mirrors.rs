@@ -417,6 +417,7 @@ fn wgpu_draws_the_recursive_frames_as_vulkan_does() {
                 height: H,
                 samples: 1,
                 stencil_readback: true,
+                indirect_first_instance: true,
                 render: Default::default(),
             },
             &assets,

@@ -87,6 +87,7 @@ fn native_frames(scene: &Scene, frames: &[FrameState]) -> Vec<[RgbaImage; 2]> {
         height: H,
         samples: 4,
         stencil_readback: false,
+        indirect_first_instance: true,
         render: RenderOptions::default(),
     };
     let mut w = WgpuRenderer::new(None, true, settings, &assets, &[]).unwrap();

@@ -50,6 +50,9 @@ pub struct ScaleOptions {
     pub lod_budget_px: f64,
     /// How stage 4 clips the reflection at the mirror (`--clip`).
     pub clip: ClipMethod,
+    /// wgpu's culled draws start at their commands' first instance, or at the slot each binds
+    /// (`--wgpu-indirect`: the fallback of adapters without indirect-first-instance).
+    pub indirect_first_instance: bool,
 }
 
 impl ScaleOptions {
@@ -69,6 +72,7 @@ impl ScaleOptions {
             lods: vec![false],
             lod_budget_px: crate::lod::DEFAULT_BUDGET_PX,
             clip: ClipMethod::Oblique,
+            indirect_first_instance: true,
         }
     }
 
@@ -189,6 +193,7 @@ fn scale_setting(options: &ScaleOptions, backend: Backend, cull: Cull, lod_auto:
             false => Level::Fixed(options.level),
         },
         cull,
+        indirect_first_instance: options.indirect_first_instance,
         // The context's choice (D24S8 where supported); the plan's own clip choice.
         depth_format: None,
         clip: options.clip,
@@ -495,7 +500,7 @@ pub fn markdown(run: &ScaleRun, command: &str) -> String {
     let mut text = String::new();
     let _ = writeln!(
         text,
-        "# `reflector bench --scale` on {}\n\n`{command}`: {}×{}, MSAA {}, teapot level {} ({} triangles) or `--lod auto` at {} px, stage 4 clipped by {}, {} timed frames after {} warm-up frames per setting; medians unless a column says otherwise.\n",
+        "# `reflector bench --scale` on {}\n\n`{command}`: {}×{}, MSAA {}, teapot level {} ({} triangles) or `--lod auto` at {} px, stage 4 clipped by {}, wgpu's culled draws starting at {}, {} timed frames after {} warm-up frames per setting; medians unless a column says otherwise.\n",
         run.device,
         o.width,
         o.height,
@@ -508,6 +513,10 @@ pub fn markdown(run: &ScaleRun, command: &str) -> String {
             ClipMethod::ClipDistance => "clip distances",
             ClipMethod::Discard => "discard",
             ClipMethod::None => "nothing",
+        },
+        match o.indirect_first_instance {
+            true => "their commands' first instance",
+            false => "a uniform slot each draw binds (no indirect-first-instance)",
         },
         o.frames,
         o.warmup

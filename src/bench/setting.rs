@@ -85,6 +85,9 @@ pub struct Setting {
     pub roughness: Hundredths,
     /// Where the objects are culled (`--cull`).
     pub cull: Cull,
+    /// wgpu: the GPU's culled draws start at their commands' first instance (where the adapter
+    /// has indirect-first-instance), or at a slot each draw binds (`--wgpu-indirect uniform`).
+    pub indirect_first_instance: bool,
     pub width: u32,
     pub height: u32,
 }
@@ -120,6 +123,7 @@ impl Setting {
         reflection_scale: Hundredths::FULL,
         roughness: Hundredths::ZERO,
         cull: Cull::Cpu,
+        indirect_first_instance: true,
         width: 860,
         height: 540,
     };
@@ -371,6 +375,7 @@ impl Inner {
                     height: setting.height,
                     samples: setting.samples,
                     stencil_readback: false,
+                    indirect_first_instance: setting.indirect_first_instance,
                     render: spec.render,
                 },
                 &spec.assets,

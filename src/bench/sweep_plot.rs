@@ -224,6 +224,7 @@ fn setting_of<'a>(field: impl Fn(usize) -> &'a str) -> std::result::Result<Setti
         roughness: Hundredths::of(roughness),
         // The sweep culls on the CPU (its CSV has no column for it).
         cull: crate::plan::Cull::Cpu,
+        indirect_first_instance: true,
         width: int(8, "width")?,
         height: int(9, "height")?,
     })

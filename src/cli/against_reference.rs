@@ -158,6 +158,7 @@ fn backend_setting(
         method: spec.render.method,
         reflection_scale: Hundredths::of(spec.render.reflection_scale),
         roughness: Hundredths::of(spec.scene.reflector.roughness),
+        indirect_first_instance: true,
         cull: spec.render.cull,
         width,
         height,

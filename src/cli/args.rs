@@ -175,6 +175,12 @@ pub(crate) struct FrameArgs {
     pub(crate) device: DeviceArgs,
 }
 
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub(crate) enum IndirectArg {
+    FirstInstance,
+    Uniform,
+}
+
 #[derive(Clone, Copy, ValueEnum)]
 pub(crate) enum ClipArg {
     Auto,
@@ -344,6 +350,17 @@ pub(crate) struct BenchArgs {
         value_name = "METHOD"
     )]
     pub(crate) scale_clip: ClipArg,
+    /// --scale: where wgpu's GPU-culled draws find their first instance: in the indirect
+    /// command (first-instance, where the adapter has indirect-first-instance) or in a uniform
+    /// slot each draw binds (uniform: the fallback of adapters without it).
+    #[arg(
+        long,
+        requires = "scale",
+        value_enum,
+        default_value = "first-instance",
+        value_name = "WHERE"
+    )]
+    pub(crate) wgpu_indirect: IndirectArg,
     /// --scale: --lod auto's budget in pixels.
     #[arg(long, requires = "scale", default_value_t = lod::DEFAULT_BUDGET_PX, value_parser = parse_budget, value_name = "PX")]
     pub(crate) lod_budget: f64,

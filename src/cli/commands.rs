@@ -248,6 +248,7 @@ pub(crate) fn bench(args: BenchArgs) -> Result<()> {
             bail!("bench --scale --clip takes oblique, clip-distance, discard or none, not auto")
         }
     };
+    options.indirect_first_instance = args.wgpu_indirect == IndirectArg::FirstInstance;
     (options.width, options.height) = args.size.unwrap_or(DEFAULT_BENCH_SIZE);
     options.samples = args.msaa;
     options.gpu = args.device.gpu.clone();

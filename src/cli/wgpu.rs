@@ -29,6 +29,7 @@ pub(crate) fn render(
         height: f.size.1,
         samples: f.msaa,
         stencil_readback: false,
+        indirect_first_instance: true,
         render: frame.render,
     };
     let mut renderer = WgpuRenderer::new(

@@ -286,6 +286,7 @@ pub fn wgpu_msaa4(
         height,
         samples: 4,
         stencil_readback: false,
+        indirect_first_instance: true,
         render,
     };
     WgpuRenderer::new(None, true, settings, assets, &[]).expect("wgpu on a Vulkan adapter")
@@ -294,11 +295,23 @@ pub fn wgpu_msaa4(
 /// A validated wgpu renderer of `width × height` at one sample that reads its stencil back
 /// (WebGPU reads the stencil back at one sample only), at the renderer's defaults.
 pub fn wgpu_stencil(width: u32, height: u32, assets: &SceneAssets) -> WgpuRenderer {
+    wgpu_stencil_with(width, height, assets, true)
+}
+
+/// The same, its culled draws finding their instances as adapters without
+/// indirect-first-instance make them (`indirect_first_instance: false`) or not.
+pub fn wgpu_stencil_with(
+    width: u32,
+    height: u32,
+    assets: &SceneAssets,
+    indirect_first_instance: bool,
+) -> WgpuRenderer {
     let settings = WgpuSettings {
         width,
         height,
         samples: 1,
         stencil_readback: true,
+        indirect_first_instance,
         render: RenderOptions::default(),
     };
     WgpuRenderer::new(None, true, settings, assets, &[]).expect("wgpu on a Vulkan adapter")
@@ -342,6 +355,7 @@ pub fn render_both_at(
         height,
         samples,
         stencil_readback: false,
+        indirect_first_instance: true,
         render,
     };
     let mut w =

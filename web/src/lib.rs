@@ -101,6 +101,7 @@ async fn show_scene(scene: Scene, files: &dyn Files, params: &Params) -> Result<
         height: size.1,
         samples: params.samples,
         stencil_readback: false,
+        indirect_first_instance: true,
         render: RenderOptions {
             method: params.method,
             ..RenderOptions::default()

@@ -5,6 +5,7 @@
 //! command. Their bind groups are `frame_data`'s; wgpu orders each pass's writes before the
 //! passes and draws that read them.
 
+use super::indirect::IndirectBase;
 use super::WgpuRenderer;
 use crate::gpu_data::ANIMATE_GROUP;
 use crate::plan::FramePlan;
@@ -37,7 +38,7 @@ impl ComputePass {
     fn new(
         device: &wgpu::Device,
         (label, entry): (&str, &str),
-        shader: wgpu::ShaderModuleDescriptor<'_>,
+        (shader, constants): (wgpu::ShaderModuleDescriptor<'_>, &[(&str, f64)]),
         entries: &[wgpu::BindGroupLayoutEntry],
     ) -> ComputePass {
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -55,7 +56,10 @@ impl ComputePass {
             layout: Some(&pipeline_layout),
             module: &shader,
             entry_point: Some(entry),
-            compilation_options: Default::default(),
+            compilation_options: wgpu::PipelineCompilationOptions {
+                constants,
+                ..Default::default()
+            },
             cache: None,
         });
         ComputePass { layout, pipeline }
@@ -69,12 +73,13 @@ pub(super) struct ComputePasses {
 }
 
 impl ComputePasses {
-    pub(super) fn new(device: &wgpu::Device) -> ComputePasses {
+    /// The passes, the culling writing its commands where `base` says.
+    pub(super) fn new(device: &wgpu::Device, base: IndirectBase) -> ComputePasses {
         let compute = wgpu::ShaderStages::COMPUTE;
         let animate = ComputePass::new(
             device,
             ("animation", "animate"),
-            wgpu::include_wgsl!("../../../shaders/animate.wgsl"),
+            (wgpu::include_wgsl!("../../../shaders/animate.wgsl"), &[]),
             &[
                 storage_entry(0, compute, true),
                 storage_entry(1, compute, false),
@@ -93,7 +98,10 @@ impl ComputePasses {
         let cull = ComputePass::new(
             device,
             ("culling", "cull"),
-            wgpu::include_wgsl!("../../../shaders/cull.wgsl"),
+            (
+                wgpu::include_wgsl!("../../../shaders/cull.wgsl"),
+                &base.constants(),
+            ),
             &[
                 storage_entry(0, compute, true),
                 storage_entry(1, compute, true),

@@ -18,6 +18,8 @@ use crate::plan::{FrameLayout, FramePlan, FrameSizes, MeshInfo, ViewTest, WorldB
 use crate::scene_objects::ResidentObjects;
 use crate::Result;
 
+use super::indirect::{IndirectBase, SLOT_BINDING_SIZE};
+
 type Layout = FrameLayout;
 
 /// The frame's buffers, made together and replaced together when a plan needs more room.
@@ -47,6 +49,8 @@ pub(super) struct FrameData {
     /// The animation pass's bind group.
     animate_group: wgpu::BindGroup,
     uniform_stride: u64,
+    /// Where a culled draw's first instance is, and so where each command is.
+    base: IndirectBase,
     /// The bytes of the next write, kept so that a frame allocates nothing.
     staging: Vec<u8>,
     layout_of_groups: wgpu::BindGroupLayout,
@@ -120,8 +124,8 @@ impl FrameData {
         device: &wgpu::Device,
         [layout, cull_layout, animate_layout]: [wgpu::BindGroupLayout; 3],
         textures: Vec<wgpu::TextureView>,
-        sampler: wgpu::Sampler,
-        reflection_sampler: wgpu::Sampler,
+        (sampler, reflection_sampler): (wgpu::Sampler, wgpu::Sampler),
+        base: IndirectBase,
     ) -> FrameData {
         let limits = device.limits();
         let uniform_stride = align(
@@ -133,7 +137,7 @@ impl FrameData {
             uniform_stride,
             limits.min_storage_buffer_offset_alignment as u64,
         );
-        let buffers = Self::create_buffers(device, &sizes, &layout_of);
+        let buffers = Self::create_buffers(device, (&sizes, base), &layout_of);
         let resident = Resident::new(device, 64);
         let cull_group =
             Self::create_cull_group(device, &cull_layout, (&buffers, &resident), &layout_of);
@@ -152,6 +156,7 @@ impl FrameData {
             resident,
             animate_group,
             uniform_stride,
+            base,
             staging: Vec::new(),
             layout_of_groups: layout,
             cull_layout,
@@ -169,7 +174,7 @@ impl FrameData {
         let alignment = device.limits().min_storage_buffer_offset_alignment as u64;
         self.layout = sizes.layout(self.uniform_stride, alignment);
         self.sizes = sizes;
-        self.buffers = Self::create_buffers(device, &sizes, &self.layout);
+        self.buffers = Self::create_buffers(device, (&sizes, self.base), &self.layout);
         self.groups = self.create_groups(device);
         self.write_compute_groups(device);
     }
@@ -214,7 +219,11 @@ impl FrameData {
         self.resident.held = Some(objects.clone());
     }
 
-    fn create_buffers(device: &wgpu::Device, sizes: &FrameSizes, layout: &Layout) -> Buffers {
+    fn create_buffers(
+        device: &wgpu::Device,
+        (sizes, base): (&FrameSizes, IndirectBase),
+        layout: &Layout,
+    ) -> Buffers {
         let buffer = |label: &str, size: u64, usage: wgpu::BufferUsages| {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
@@ -240,14 +249,15 @@ impl FrameData {
                 (sizes.instances.max(1) * 4) as u64,
                 U::STORAGE | U::COPY_DST,
             ),
+            // Read as uniforms too, by the draws that find their start there.
             commands: buffer(
                 "frame indirect draws",
-                (sizes.outputs.max(1) * size_of::<DrawCommand>()) as u64,
-                U::STORAGE | U::INDIRECT | U::COPY_SRC,
+                base.buffer_size(sizes.outputs),
+                U::STORAGE | U::INDIRECT | U::UNIFORM | U::COPY_SRC,
             ),
             commands_read: buffer(
                 "frame indirect draws read back",
-                (sizes.outputs.max(1) * size_of::<DrawCommand>()) as u64,
+                base.buffer_size(sizes.outputs),
                 U::COPY_DST | U::MAP_READ,
             ),
         }
@@ -291,6 +301,7 @@ impl FrameData {
                     entry(4, wgpu::BindingResource::TextureView(reflection_view)),
                     entry(5, wgpu::BindingResource::Sampler(&self.reflections.1)),
                     entry(6, self.buffers.drawn.as_entire_binding()),
+                    entry(7, binding(&self.buffers.commands, 0, SLOT_BINDING_SIZE)),
                 ],
             })
         };
@@ -419,9 +430,19 @@ impl FrameData {
         &self.buffers.commands
     }
 
+    /// Where output `output`'s command is, in [`FrameData::commands`].
+    pub(super) fn command_offset(&self, output: u32) -> u64 {
+        self.base.command_offset(output as usize)
+    }
+
+    /// The dynamic offset of a draw's command slot ([`IndirectBase::draw_offset`]).
+    pub(super) fn slot_offset(&self, culled: Option<u32>) -> u32 {
+        self.base.draw_offset(culled)
+    }
+
     /// Records the copy of the first `outputs` commands for [`FrameData::read_drawn`].
     pub(super) fn copy_commands_out(&self, encoder: &mut wgpu::CommandEncoder, outputs: usize) {
-        let bytes = (outputs * size_of::<DrawCommand>()) as u64;
+        let bytes = self.base.command_offset(outputs);
         let b = &self.buffers;
         encoder.copy_buffer_to_buffer(&b.commands, 0, &b.commands_read, 0, bytes);
     }
@@ -429,14 +450,14 @@ impl FrameData {
     /// What each of the last frame's `outputs` culled on the GPU drew, once the frame has
     /// finished (the device is polled until it has, as for the frame's image).
     pub(super) fn read_drawn(&self, device: &wgpu::Device, outputs: usize) -> Result<Vec<u32>> {
-        let row = (outputs * size_of::<DrawCommand>()) as u32;
+        let row = self.base.command_offset(outputs) as u32;
         let bytes =
             super::readback::read_rows(device, &self.buffers.commands_read, (row, 1), None)?;
-        let commands: Vec<DrawCommand> = bytes
-            .chunks_exact(size_of::<DrawCommand>())
-            .map(bytemuck::pod_read_unaligned)
-            .collect();
-        Ok(commands.iter().map(|c| c.instance_count).collect())
+        let command = |output: usize| {
+            let at = self.base.command_offset(output) as usize;
+            bytemuck::pod_read_unaligned::<DrawCommand>(&bytes[at..at + size_of::<DrawCommand>()])
+        };
+        Ok((0..outputs).map(|o| command(o).instance_count).collect())
     }
 
     /// Names `views` as the reflection targets' textures, by slot, in the bind groups.

@@ -17,6 +17,7 @@ mod browser;
 mod compute_passes;
 mod device;
 mod frame_data;
+mod indirect;
 #[cfg(not(target_arch = "wasm32"))]
 mod misuse;
 mod pipelines;
@@ -50,6 +51,7 @@ use crate::scene::ClipMethod;
 use crate::{Error, Result};
 
 use frame_data::FrameData;
+use indirect::IndirectBase;
 use pipelines::Pipelines;
 use targets::Targets;
 use timestamps::Timestamps;
@@ -67,6 +69,10 @@ pub struct WgpuSettings {
     pub stencil_readback: bool,
     /// Texture filtering and the reflection method.
     pub render: RenderOptions,
+    /// Draw the GPU's culled draws from their commands' first instance where the adapter has
+    /// indirect-first-instance; `false` takes the fallback that adapters without it take
+    /// (`indirect`), to test and measure it where the adapter has the feature.
+    pub indirect_first_instance: bool,
 }
 
 /// Where a renderer's frames end.
@@ -157,16 +163,7 @@ fn configure(
     overrides: &[(PipelineId, PipelineState)],
 ) -> Result<Configured> {
     settings.render.check()?;
-    let first_instance = device
-        .features()
-        .contains(wgpu::Features::INDIRECT_FIRST_INSTANCE);
-    if settings.render.cull == Cull::Gpu && !first_instance {
-        return Err(Error::Unsupported(
-            "--cull gpu: this adapter has no indirect-first-instance, which the GPU's culling \
-             draws with (use --cull cpu)"
-                .into(),
-        ));
-    }
+    let base = IndirectBase::of(device, settings.indirect_first_instance);
     let shader = device.create_shader_module(wgpu::include_wgsl!("../../../shaders/scene.wgsl"));
     let bind_group_layout = pipelines::bind_group_layout(device);
     let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -175,13 +172,14 @@ fn configure(
         immediate_size: 0,
     });
     let target = (output.format(), settings.samples);
-    let pipelines = pipelines::create_pipelines(device, &layout, &shader, target, overrides);
+    let pipelines =
+        pipelines::create_pipelines(device, &layout, &shader, (target, base), overrides);
     // The best filter the adapter has, unless the settings name one.
     let texture_filter = TextureFilter::resolve(settings.render.texture_filter, anisotropy)?;
     let ground_textures = upload::ground_textures(device, queue, assets, texture_filter);
     let sampler = upload::ground_sampler(device, texture_filter);
     let targets = Targets::new(device, settings, output);
-    let passes = compute_passes::ComputePasses::new(device);
+    let passes = compute_passes::ComputePasses::new(device, base);
     let frame_data = FrameData::new(
         device,
         [
@@ -193,8 +191,8 @@ fn configure(
             .iter()
             .map(|t| t.create_view(&Default::default()))
             .collect(),
-        sampler,
-        upload::reflection_sampler(device),
+        (sampler, upload::reflection_sampler(device)),
+        base,
     );
     Ok(Configured {
         pipelines,

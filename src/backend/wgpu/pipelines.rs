@@ -8,6 +8,7 @@ use crate::gpu_data::{GroundVertex, InstanceData, MeshVertex, WorldUniforms};
 use crate::plan::states::{states_with, StencilCompare, StencilOp};
 use crate::plan::{DepthTest, PipelineId, PipelineState, Shaders, StencilUse};
 
+use super::indirect::IndirectBase;
 use super::DEPTH_FORMAT;
 use wgpu::VertexFormat::{Float32x2, Float32x3};
 
@@ -17,7 +18,7 @@ pub(super) type Pipelines = [Option<wgpu::RenderPipeline>; PipelineId::ALL.len()
 
 /// The frame's one bind group: 0 the world block (dynamic offset), 1 the ground texture, 2 the
 /// instances, 3 the ground sampler, 4 and 5 the texture method's reflection texture and its
-/// sampler (`shaders/scene.wgsl`).
+/// sampler, 6 the drawn instances, 7 a culled draw's command slot (`shaders/scene.wgsl`).
 pub(super) fn bind_group_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
     let size = |bytes: usize| NonZeroU64::new(bytes as u64);
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -48,6 +49,17 @@ pub(super) fn bind_group_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout 
             texture_entry(4),
             sampler_entry(5),
             super::compute_passes::storage_entry(6, wgpu::ShaderStages::VERTEX, true),
+            // A culled draw's command slot (`indirect`), by dynamic offset.
+            wgpu::BindGroupLayoutEntry {
+                binding: 7,
+                visibility: wgpu::ShaderStages::VERTEX,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: true,
+                    min_binding_size: NonZeroU64::new(super::indirect::SLOT_BINDING_SIZE),
+                },
+                count: None,
+            },
         ],
     })
 }
@@ -82,13 +94,14 @@ pub(super) fn create_pipelines(
     device: &wgpu::Device,
     layout: &wgpu::PipelineLayout,
     shader: &wgpu::ShaderModule,
-    target: (wgpu::TextureFormat, u32),
+    (target, base): ((wgpu::TextureFormat, u32), IndirectBase),
     overrides: &[(PipelineId, PipelineState)],
 ) -> Pipelines {
     let states = states_with(overrides);
+    let shaders = (layout, shader, base);
     PipelineId::ALL.map(|id| {
         (!id.uses_clip_distance())
-            .then(|| create_pipeline(device, layout, shader, states[id.index()], target))
+            .then(|| create_pipeline(device, shaders, states[id.index()], target))
     })
 }
 
@@ -201,8 +214,7 @@ fn stages(shaders: Shaders) -> Stages {
 
 fn create_pipeline(
     device: &wgpu::Device,
-    layout: &wgpu::PipelineLayout,
-    shader: &wgpu::ShaderModule,
+    (layout, shader, base): (&wgpu::PipelineLayout, &wgpu::ShaderModule, IndirectBase),
     state: PipelineState,
     (format, samples): (wgpu::TextureFormat, u32),
 ) -> wgpu::RenderPipeline {
@@ -244,7 +256,10 @@ fn create_pipeline(
         vertex: wgpu::VertexState {
             module: shader,
             entry_point: Some(vs),
-            compilation_options: Default::default(),
+            compilation_options: wgpu::PipelineCompilationOptions {
+                constants: &base.constants()[1..],
+                ..Default::default()
+            },
             buffers: &buffers[..usize::from(!clear)],
         },
         // No culling (see `PipelineState`); the winding sets the facing two-sided shading uses.

@@ -4,7 +4,6 @@
 //! `FrameRecorder`), and the plan's timestamps where passes begin and end.
 
 use crate::culling::PixelRect;
-use crate::gpu_data::DrawCommand;
 use crate::plan::bound::Bound;
 use crate::plan::meshes::index_range;
 use crate::plan::{
@@ -27,6 +26,15 @@ fn store(op: StoreOp) -> wgpu::StoreOp {
         StoreOp::Store => wgpu::StoreOp::Store,
         StoreOp::DontCare => wgpu::StoreOp::Discard,
     }
+}
+
+/// The frame's bind group as a pass has bound it: the world block with its textures, and the
+/// command slot's offset (a culled draw's own where the adapter has no
+/// indirect-first-instance: `indirect`), both bound by one call.
+#[derive(Default)]
+struct BoundSet {
+    world: Option<(plan::WorldBlock, u32, Option<u32>)>,
+    slot: Option<u32>,
 }
 
 /// The attachments of a scene pass.
@@ -90,7 +98,7 @@ impl WgpuRenderer {
             }
             let attachments = self.attachments(pass, output)?;
             let mut rpass = self.begin(encoder, pass, &attachments, timestamps);
-            let mut bound = Bound::default();
+            let mut bound = (Bound::default(), BoundSet::default());
             let full = PixelRect::full(pass.size.0, pass.size.1);
             for draw in &pass.draws {
                 let scissor = draw.scissor.unwrap_or(full);
@@ -203,7 +211,7 @@ impl WgpuRenderer {
         rpass: &mut wgpu::RenderPass<'_>,
         draw: &plan::Draw,
         scissor: PixelRect,
-        bound: &mut Bound,
+        (bound, set): &mut (Bound, BoundSet),
     ) -> Result<()> {
         let changes = bound.changes(draw, scissor);
         if let Some(id) = changes.pipeline {
@@ -214,10 +222,16 @@ impl WgpuRenderer {
             })?;
             rpass.set_pipeline(pipeline);
         }
-        if let Some((world, texture, reflection)) = changes.world {
-            let data = &self.frame_data;
+        let data = &self.frame_data;
+        let slot = data.slot_offset(draw.culled);
+        if let Some(world) = changes.world {
+            set.world = Some(world);
+        }
+        if changes.world.is_some() || set.slot != Some(slot) {
+            let (world, texture, reflection) = set.world.expect("the first draw binds its world");
             let group = data.group(texture, reflection)?;
-            rpass.set_bind_group(0, group, &[data.world_offset(world)]);
+            rpass.set_bind_group(0, group, &[data.world_offset(world), slot]);
+            set.slot = Some(slot);
         }
         if let Some(reference) = changes.stencil_reference {
             rpass.set_stencil_reference(reference);
@@ -246,9 +260,9 @@ impl WgpuRenderer {
                 );
             }
         }
-        if let Some(group) = draw.culled {
-            // The culling pass wrote the group's survivors and its command.
-            let offset = group as u64 * std::mem::size_of::<DrawCommand>() as u64;
+        if let Some(output) = draw.culled {
+            // The culling pass wrote the output's survivors and its command.
+            let offset = self.frame_data.command_offset(output);
             rpass.draw_indexed_indirect(self.frame_data.commands(), offset);
             return Ok(());
         }

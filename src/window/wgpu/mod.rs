@@ -62,6 +62,7 @@ fn settings(size: (u32, u32), msaa: u32, render: RenderOptions) -> WgpuSettings 
         height: size.1,
         samples: msaa,
         stencil_readback: false,
+        indirect_first_instance: true,
         render,
     }
 }

@@ -30,6 +30,7 @@ pub mod backend;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod bench;
 pub mod capture;
+pub mod clustered_mesh;
 #[cfg(feature = "wgpu")]
 #[cfg(not(target_arch = "wasm32"))]
 pub mod compare;

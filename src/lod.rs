@@ -3,22 +3,61 @@
 //! point, stays within a budget in pixels; its reflection is chosen separately, with the budget
 //! divided by `1 − alpha`, since the reflection is seen through the blended ground at that weight.
 //!
-//! A level's geometric error is the largest distance between its triangles and the Bezier
-//! surface at the same patch parameters, over each triangle's centroid and edge midpoints: an
-//! upper bound on how far the surface lies from the triangles (the surface's nearest point is at
-//! most that far).
+//! The levels are tessellations of the patches and, coarser than any of those, a fine
+//! tessellation clustered on a few grids (`clustered_mesh`). A tessellation's geometric error is
+//! the largest distance between its triangles and the Bezier surface at the same patch
+//! parameters, over each triangle's centroid and edge midpoints: how far the surface lies from
+//! the triangles (the surface's nearest point is at most that far). A clustered mesh spans
+//! patches, so its error is `clustered_mesh::distance_bound`, both ways. A level is kept only
+//! where it draws fewer triangles than every finer one, so that the coarsest level within the
+//! budget is the cheapest.
 
 use glam::DMat4;
 
 use crate::assets::SceneAssets;
+use crate::clustered_mesh::{clustered, distance_bound};
 use crate::culling::Sphere;
 use crate::scene::{MeshSource, Scene};
-use crate::teapot::{self, Patch};
+use crate::teapot::{self, Mesh, Patch};
 
-/// The levels `auto` picks from, coarsest first. Level 1 (each patch two triangles, 52 in all,
-/// an error of 0.93 units on a teapot of radius 3.3) is what a teapot a few pixels across, or
-/// its reflection through a blended mirror, can afford: thousands of teapots draw it.
-pub const LEVELS: [u32; 11] = [1, 2, 3, 4, 6, 8, 10, 12, 16, 24, 32];
+/// A level of the teapot: the patches tessellated at a level (quads per patch side), or
+/// [`CLUSTER_SOURCE`]'s tessellation clustered on a grid of so many cells per axis.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Detail {
+    Clustered([u32; 3]),
+    Tessellated(u32),
+}
+
+/// The levels `auto` may pick from, coarsest first; [`levels`] keeps those that pay. The
+/// clustered ones (6 to 115 triangles, errors of 2 to 0.5 units on a teapot of radius 3.3) are
+/// what a teapot a few pixels across, or its reflection through a blended mirror, can afford:
+/// thousands of teapots draw them. Level 1 (52 triangles, an error of 0.93) draws more
+/// triangles than the 37 of the clustered level whose error is 0.80, so it is left out.
+pub const CANDIDATES: [Detail; 16] = {
+    use Detail::{Clustered as C, Tessellated as T};
+    [
+        C([2, 1, 3]),
+        C([3, 2, 2]),
+        T(1),
+        C([4, 2, 3]),
+        C([5, 2, 4]),
+        C([6, 3, 4]),
+        T(2),
+        T(3),
+        T(4),
+        T(6),
+        T(8),
+        T(10),
+        T(12),
+        T(16),
+        T(24),
+        T(32),
+    ]
+};
+/// The tessellation the clustered levels are made from.
+pub const CLUSTER_SOURCE: u32 = 8;
+/// The finest tessellation, the surface the clustered levels are measured against.
+const FINEST: u32 = 32;
 /// Half a pixel: below what MSAA 4 resolves of an edge's position. docs/speed-vs-error.md
 /// shows where the sweep's error stops falling with the level.
 pub const DEFAULT_BUDGET_PX: f64 = 0.5;
@@ -44,19 +83,75 @@ pub fn geometric_error(level: u32) -> f64 {
     worst
 }
 
-/// [`geometric_error`] of each of [`LEVELS`], computed once per process (the sweep makes a table
-/// for every `auto` setting).
-fn level_errors() -> &'static [f64; LEVELS.len()] {
-    static ERRORS: std::sync::OnceLock<[f64; LEVELS.len()]> = std::sync::OnceLock::new();
-    ERRORS.get_or_init(|| LEVELS.map(geometric_error))
+/// One of the teapot's levels: its mesh, its geometric error and its triangles.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Level {
+    pub detail: Detail,
+    pub mesh: Mesh,
+    pub error: f64,
+    pub triangles: u64,
 }
 
-/// One level of a mesh: the mesh's index in the assets and its geometric error.
+impl Detail {
+    /// Its mesh and geometric error; `source` is [`CLUSTER_SOURCE`]'s tessellation and
+    /// `finest` [`FINEST`]'s with its error.
+    fn measure(self, source: &Mesh, finest: (&Mesh, f64)) -> (Mesh, f64) {
+        match self {
+            Detail::Tessellated(level) => (teapot::tessellate(level), geometric_error(level)),
+            Detail::Clustered(cells) => {
+                let mesh = clustered(source, cells);
+                let error = distance_bound(&mesh, finest, 12);
+                (mesh, error)
+            }
+        }
+    }
+}
+
+/// The levels `auto` picks from, coarsest first: the [`CANDIDATES`] that draw fewer triangles
+/// than every finer one, in order of their errors. Made once per process (the sweep makes a
+/// table for every `auto` setting).
+pub fn levels() -> &'static [Level] {
+    static LEVELS: std::sync::OnceLock<Vec<Level>> = std::sync::OnceLock::new();
+    LEVELS.get_or_init(|| {
+        let source = teapot::tessellate(CLUSTER_SOURCE);
+        let finest = teapot::tessellate(FINEST);
+        let finest_error = geometric_error(FINEST);
+        let mut all: Vec<Level> = CANDIDATES
+            .iter()
+            .map(|&detail| {
+                let (mesh, error) = detail.measure(&source, (&finest, finest_error));
+                let triangles = mesh.indices.len() as u64 / 3;
+                Level {
+                    detail,
+                    mesh,
+                    error,
+                    triangles,
+                }
+            })
+            .collect();
+        all.sort_by(|a, b| b.error.total_cmp(&a.error));
+        // From the finest up, a level stays where it is cheaper than all kept so far.
+        let mut kept: Vec<Level> = Vec::new();
+        for level in all.into_iter().rev() {
+            if kept
+                .last()
+                .is_none_or(|finer| level.triangles < finer.triangles)
+            {
+                kept.push(level);
+            }
+        }
+        kept.reverse();
+        kept
+    })
+}
+
+/// One level of a mesh: the mesh's index in the assets, its geometric error and triangles.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LevelMesh {
-    pub level: u32,
+    pub level: Detail,
     pub mesh: u32,
     pub error: f64,
+    pub triangles: u64,
 }
 
 /// The levels of every mesh that has them (the teapot), and the budget.
@@ -82,20 +177,23 @@ impl Lod {
     pub fn new(scene: &Scene, assets: &SceneAssets, budget_px: f64) -> (SceneAssets, Lod) {
         let mut extended = assets.clone();
         let mut levels = vec![Vec::new(); assets.meshes.len()];
-        let errors = level_errors();
         for (m, source) in scene.meshes.iter().enumerate().take(assets.meshes.len()) {
             if *source != MeshSource::Teapot {
                 continue;
             }
-            for (&level, &error) in LEVELS.iter().zip(errors) {
-                let tessellated = teapot::tessellate(level);
-                let mesh = if tessellated == assets.meshes[m] {
+            for level in self::levels() {
+                let mesh = if level.mesh == assets.meshes[m] {
                     m as u32
                 } else {
-                    extended.meshes.push(tessellated);
+                    extended.meshes.push(level.mesh.clone());
                     extended.meshes.len() as u32 - 1
                 };
-                levels[m].push(LevelMesh { level, mesh, error });
+                levels[m].push(LevelMesh {
+                    level: level.detail,
+                    mesh,
+                    error: level.error,
+                    triangles: level.triangles,
+                });
             }
         }
         let bounds = assets.meshes.iter().map(Sphere::of_mesh).collect();
@@ -141,17 +239,6 @@ pub struct ViewLod {
     pub on_gpu: bool,
 }
 
-/// Triangles of a teapot level as tessellated (zero-area ones dropped), each of [`LEVELS`]
-/// counted once per process.
-pub(crate) fn triangles(level: u32) -> u64 {
-    static COUNTS: std::sync::OnceLock<[u64; LEVELS.len()]> = std::sync::OnceLock::new();
-    let count = |l: u32| teapot::tessellate(l).indices.len() as u64 / 3;
-    match LEVELS.iter().position(|&l| l == level) {
-        Some(i) => COUNTS.get_or_init(|| LEVELS.map(count))[i],
-        None => count(level),
-    }
-}
-
 pub(crate) fn max_scale(m: DMat4) -> f64 {
     m.x_axis
         .truncate()
@@ -175,6 +262,51 @@ mod tests {
         }
     }
 
+    /// Coarsest first, each level is finer and draws more triangles than the one before, so
+    /// the rule's coarsest level within the budget is the cheapest; level 1 is dropped (a
+    /// clustered level draws fewer triangles at a smaller error), the clustered levels come
+    /// first and the finest tessellation last.
+    #[test]
+    fn each_level_buys_its_triangles_with_a_smaller_error() {
+        let table = levels();
+        for l in table {
+            println!(
+                "{:?}: {} triangles, error {:.3}",
+                l.detail, l.triangles, l.error
+            );
+        }
+        for pair in table.windows(2) {
+            assert!(pair[0].error > pair[1].error, "{:?}", pair[1].detail);
+            assert!(
+                pair[0].triangles < pair[1].triangles,
+                "{:?}",
+                pair[1].detail
+            );
+        }
+        assert!(table.iter().all(|l| l.detail != Detail::Tessellated(1)));
+        assert!(matches!(table[0].detail, Detail::Clustered(_)));
+        assert_eq!(table.last().unwrap().detail, Detail::Tessellated(FINEST));
+        assert!(table.len() <= crate::gpu_data::MAX_CULL_OUTPUTS);
+    }
+
+    /// On the tessellations, where both measures apply, the clustered levels' bound and the
+    /// error at patch parameters agree: the bound is no smaller than a third below it (the
+    /// patch parameters pair points that are not each other's nearest) and no larger than it
+    /// plus the finest level's vertex spacing (which the bound adds).
+    #[test]
+    fn the_bound_and_the_patch_parameters_agree_on_the_tessellations() {
+        let finest = (&teapot::tessellate(FINEST), geometric_error(FINEST));
+        for level in [1, 2, 4] {
+            let parametric = geometric_error(level);
+            let bound = distance_bound(&teapot::tessellate(level), finest, 12);
+            println!("level {level}: bound {bound:.3}, at patch parameters {parametric:.3}");
+            assert!(
+                bound > 0.66 * parametric && bound < parametric + 0.1,
+                "level {level}"
+            );
+        }
+    }
+
     #[test]
     fn the_triangle_counts_are_the_patches_less_those_collapsed() {
         // 32 patches of level² quads, less the 4·level collapsed at the lid's apex and the
@@ -183,7 +315,8 @@ mod tests {
         for level in [1, 2, 6, 10, 32] {
             let l = level as u64;
             let expected = 32 * 2 * l * l - 8 * l - if level == 1 { 4 } else { 0 };
-            assert_eq!(triangles(level), expected, "level {level}");
+            let triangles = teapot::tessellate(level).indices.len() as u64 / 3;
+            assert_eq!(triangles, expected, "level {level}");
         }
     }
 }

@@ -6,7 +6,7 @@ use glam::{DMat4, DVec4};
 
 use crate::culling::Sphere;
 use crate::frame::FrameState;
-use crate::lod::{max_scale, triangles, view_weight, Lod, LodChoice, ViewLod};
+use crate::lod::{max_scale, view_weight, Lod, LodChoice, ViewLod};
 
 impl Lod {
     /// Chooses each object's mesh and its reflection's (through the first mirror) for `frame`
@@ -92,12 +92,12 @@ impl Lod {
 
     /// What `frame`, its meshes chosen by [`Lod::apply`], draws of the objects that have levels.
     pub fn choice(&self, frame: &FrameState) -> LodChoice {
-        let level_of = |mesh: u32| {
+        let triangles_of = |mesh: u32| {
             self.levels
                 .iter()
                 .flatten()
                 .find(|l| l.mesh == mesh)
-                .map(|l| l.level)
+                .map(|l| l.triangles)
         };
         let mut choice = LodChoice::default();
         let reflected = frame
@@ -105,9 +105,9 @@ impl Lod {
             .as_deref()
             .unwrap_or(&frame.object_meshes);
         for (&real, &mirrored) in frame.object_meshes.iter().zip(reflected) {
-            if let (Some(real), Some(mirrored)) = (level_of(real), level_of(mirrored)) {
-                choice.real_triangles += triangles(real);
-                choice.reflected_triangles += triangles(mirrored);
+            if let (Some(real), Some(mirrored)) = (triangles_of(real), triangles_of(mirrored)) {
+                choice.real_triangles += real;
+                choice.reflected_triangles += mirrored;
             }
         }
         choice
@@ -148,7 +148,7 @@ impl LodRule {
 mod tests {
     use crate::assets::SceneAssets;
     use crate::frame::FrameState;
-    use crate::lod::{Lod, DEFAULT_BUDGET_PX, LEVELS};
+    use crate::lod::{levels, Detail, Lod, DEFAULT_BUDGET_PX};
     use crate::scene::{Scene, Stage};
     use crate::teapot;
 
@@ -166,10 +166,13 @@ mod tests {
         let (scene, assets) = seed();
         let (extended, lod) = Lod::new(&scene, &assets, DEFAULT_BUDGET_PX);
         // Level 10 is the loaded mesh itself, not a copy.
-        assert_eq!(extended.meshes.len(), LEVELS.len());
-        let ten = lod.levels[0].iter().find(|l| l.level == 10).unwrap();
+        assert_eq!(extended.meshes.len(), levels().len());
+        let ten = (lod.levels[0].iter())
+            .find(|l| l.level == Detail::Tessellated(10))
+            .unwrap();
         assert_eq!(ten.mesh, 0);
-        let level_of = |mesh: u32| lod.levels[0].iter().find(|l| l.mesh == mesh).unwrap().level;
+        // A level's place in the table, coarsest first.
+        let level_of = |mesh: u32| lod.levels[0].iter().position(|l| l.mesh == mesh).unwrap();
         let chosen = |scene: &Scene, height: u32| {
             let mut frame = FrameState::new(scene, Stage::Oblique, 0.5, 1.6);
             lod.apply(&mut frame, height);
@@ -196,6 +199,6 @@ mod tests {
         // An opaque ground hides the reflection: the coarsest.
         let mut opaque = scene.clone();
         opaque.reflector.alpha = 1.0;
-        assert_eq!(chosen(&opaque, 540).1, LEVELS[0]);
+        assert_eq!(chosen(&opaque, 540).1, 0);
     }
 }

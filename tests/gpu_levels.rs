@@ -71,7 +71,8 @@ fn views_drawn(plan: &FramePlan, drawn: &[u32], ranges: &[Range<u32>]) -> Vec<Vi
 
 /// Draws `frame_cpu` (levels picked on the CPU) culled on the CPU, and `frame_gpu` (levels
 /// left to the GPU) culled on the GPU, with `tamper` applied to the GPU's plan; returns how many
-/// objects, over all views, the two drew at different levels, and how many both drew.
+/// of the objects the CPU drew, over all views, the GPU drew at another level or not at all (a
+/// coarser level has smaller bounds), and how many the CPU drew.
 fn levels_against_cpu(
     r: &mut OffscreenRenderer,
     (frame_cpu, frame_gpu): (&FrameState, &FrameState),
@@ -109,18 +110,17 @@ fn levels_against_cpu(
     for (c, g) in cpu_views.iter().zip(&gpu_views) {
         for (object, mesh) in &c.meshes {
             let gpu_mesh = g.meshes.get(object);
-            assert!(
-                gpu_mesh.is_some(),
-                "{what}: the GPU dropped object {object} of {}",
-                c.key
-            );
+            if gpu_mesh.is_none() {
+                println!("{what}: the GPU dropped object {object} of {}", c.key);
+            }
             both += 1;
             differ += usize::from(gpu_mesh != Some(mesh));
             levels.insert(*mesh);
         }
     }
     println!(
-        "{what}: {both} objects drawn by both in {} views, at {} meshes; {differ} at another level",
+        "{what}: {both} objects drawn by the CPU in {} views, at {} meshes; {differ} at another \
+         level or dropped by the GPU",
         cpu_views.len(),
         levels.len()
     );
@@ -171,7 +171,10 @@ fn the_gpu_picks_the_levels_the_cpu_rule_picks_in_every_view() {
             let (cpu, gpu) = frames(&scene, &lod, time, depth);
             let what = format!("{name}, depth {depth}");
             let (differ, _) = levels_against_cpu(&mut r, (&cpu, &gpu), |_| {}, &what);
-            assert_eq!(differ, 0, "{what}: the GPU picked other levels");
+            assert_eq!(
+                differ, 0,
+                "{what}: the GPU picked other levels or dropped objects"
+            );
         }
     });
 }

@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 
 use glam::{DMat4, DVec3, Vec3};
 use planar_reflector::frame::FrameState;
-use planar_reflector::lod::{geometric_error, Lod, LEVELS};
+use planar_reflector::lod::{levels, Lod};
 use planar_reflector::plan::{self, Geometry, MeshInfo, PlanOptions};
 use planar_reflector::scene::{Mirror, Reflector, Scene, Stage};
 
@@ -45,9 +45,9 @@ fn pixels_per_unit(clip_from_world: DMat4, world_from_model: DMat4) -> f64 {
     (project(centre + up * step * scale) - project(centre)).abs() / step
 }
 
-/// The teapot level each view of the recursion draws, by whether it is the floor's view, with
-/// the view's measured pixels per model unit.
-fn levels_drawn(scene: &Scene) -> Vec<(bool, u32, f64)> {
+/// The teapot level each view of the recursion draws (its place in `lod::levels()`, coarsest
+/// first), by whether it is the floor's view, with the view's measured pixels per model unit.
+fn levels_drawn(scene: &Scene) -> Vec<(bool, usize, f64)> {
     let assets = common::assets_of(scene);
     let (assets, lod) = Lod::new(scene, &assets, 0.5);
     let mut frame = FrameState::new(scene, Stage::Oblique, 1.0, W as f32 / H as f32);
@@ -62,15 +62,12 @@ fn levels_drawn(scene: &Scene) -> Vec<(bool, u32, f64)> {
         ..PlanOptions::new(0, 0)
     };
     let plan = plan::build(&frame, &meshes, &options);
-    let level_of = |mesh: u32| -> Option<u32> {
-        let tessellated = &assets.meshes[mesh as usize];
-        LEVELS
-            .iter()
-            .copied()
-            .find(|&l| planar_reflector::teapot::tessellate(l) == *tessellated)
+    let level_of = |mesh: u32| -> Option<usize> {
+        let drawn = &assets.meshes[mesh as usize];
+        levels().iter().position(|l| l.mesh == *drawn)
     };
     // The level each view's world draws the teapot at.
-    let mut drawn: BTreeMap<u32, u32> = BTreeMap::new();
+    let mut drawn: BTreeMap<u32, usize> = BTreeMap::new();
     for draw in plan.passes.iter().flat_map(|p| &p.draws) {
         if let (Geometry::Mesh(mesh), true) = (draw.geometry, draw.world.index() >= 3) {
             drawn.insert(draw.world.0, level_of(mesh).expect("a teapot level"));
@@ -110,19 +107,19 @@ fn each_view_draws_the_level_its_own_projection_and_weight_allow() {
                 1.0 - wall_alpha as f64
             };
             let budget = 0.5 / weight;
-            let error = geometric_error(level) * ppu;
-            let coarser = LEVELS.iter().rev().find(|&&l| l < level);
-            let coarser_error = coarser.map(|&l| geometric_error(l) * ppu);
+            let error = levels()[level].error * ppu;
+            let coarser_error = level.checked_sub(1).map(|c| levels()[c].error * ppu);
+            let detail = levels()[level].detail;
             println!(
-                "wall alpha {wall_alpha}, {}: level {level}, {ppu:.0} px per unit, error {error:.3} px \
+                "wall alpha {wall_alpha}, {}: {detail:?}, {ppu:.0} px per unit, error {error:.3} px \
                  against {budget:.2} px (next coarser: {coarser_error:?})",
                 if through_floor { "floor" } else { "wall" }
             );
-            assert!(error <= budget, "level {level}: {error} px over {budget}");
+            assert!(error <= budget, "{detail:?}: {error} px over {budget}");
             if let Some(e) = coarser_error {
                 assert!(
                     1.5 * e > budget,
-                    "level {level}: a coarser level fits ({e} px)"
+                    "{detail:?}: a coarser level fits ({e} px)"
                 );
             }
             if through_floor {

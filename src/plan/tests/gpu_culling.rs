@@ -88,7 +88,7 @@ fn levels_left_to_the_gpu_make_one_output_per_level_sharing_the_groups_slots() {
     };
     let plan = build(&frame, &meshes, &options);
     let culling = &plan.culling;
-    let levels = crate::lod::LEVELS.len() as u32;
+    let levels = crate::lod::levels().len() as u32;
     assert_eq!(culling.groups.len(), 2, "one group a view");
     assert_eq!(culling.outputs.len() as u32, 2 * levels);
     assert!(plan.instance_objects.is_empty());

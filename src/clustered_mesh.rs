@@ -78,14 +78,20 @@ pub fn clustered(mesh: &Mesh, cells: [u32; 3]) -> Mesh {
 ///   it within `ℓ′/(samples·√3)` of a sample (ℓ′ its longest edge), and a sample's distance to
 ///   `fine`'s nearest vertex bounds its distance to the surface; distances change no faster
 ///   than the point moves, so the farthest sample plus that spacing bounds `coarse`'s.
+///
+/// Infinite where either mesh has no triangles. The bound is as good as `fine_error`, which
+/// for a tessellation is its error at patch parameters, itself sampled (`lod`).
 pub fn distance_bound(coarse: &Mesh, (fine, fine_error): (&Mesh, f64), samples: u32) -> f64 {
     let triangles = corners(coarse);
+    if triangles.is_empty() || fine.indices.is_empty() {
+        return f64::INFINITY;
+    }
     let fine_points: Vec<DVec3> = (fine.vertices.iter())
         .map(|v| Vec3::from(v.position).as_dvec3())
         .collect();
-    let delta = fine_error + longest_edge(&corners(fine)) / 3f64.sqrt();
-    // The farthest vertex: one within the farthest so far of the triangle nearest the vertex
-    // before it (its neighbour, mostly) cannot be it, and needs no other triangle.
+    let delta = vertex_slack(fine, fine_error);
+    // The farthest vertex: one within the farthest so far of the triangle nearest the last
+    // vertex scanned in full (a neighbour, mostly) cannot be it, and needs no other triangle.
     let (mut farthest, mut last) = (0f64, 0);
     for &p in &fine_points {
         let to = |t: usize| (closest_on_triangle(p, triangles[t]) - p).length();
@@ -159,6 +165,12 @@ impl<'a> PointGrid<'a> {
         }
         best
     }
+}
+
+/// How far the surface `fine` tessellates (within `fine_error`) can lie from its nearest
+/// vertex: what [`distance_bound`] adds to the vertices' distances.
+pub fn vertex_slack(fine: &Mesh, fine_error: f64) -> f64 {
+    fine_error + longest_edge(&corners(fine)) / 3f64.sqrt()
 }
 
 fn corners(mesh: &Mesh) -> Vec<[DVec3; 3]> {

@@ -15,7 +15,7 @@
 use glam::DMat4;
 
 use crate::assets::SceneAssets;
-use crate::clustered_mesh::{clustered, distance_bound};
+use crate::clustered_mesh::{clustered, distance_bound, vertex_slack};
 use crate::culling::Sphere;
 use crate::scene::{MeshSource, Scene};
 use crate::teapot::{self, Mesh, Patch};
@@ -31,8 +31,8 @@ pub enum Detail {
 /// The levels `auto` may pick from, coarsest first; [`levels`] keeps those that pay. The
 /// clustered ones (6 to 115 triangles, errors of 2 to 0.5 units on a teapot of radius 3.3) are
 /// what a teapot a few pixels across, or its reflection through a blended mirror, can afford:
-/// thousands of teapots draw them. Level 1 (52 triangles, an error of 0.93) draws more
-/// triangles than the 37 of the clustered level whose error is 0.80, so it is left out.
+/// thousands of teapots draw them. Level 1 (52 triangles) sits between two of them.
+/// Sixteen in all: at most [`crate::gpu_data::MAX_CULL_OUTPUTS`], one culling output each.
 pub const CANDIDATES: [Detail; 16] = {
     use Detail::{Clustered as C, Tessellated as T};
     [
@@ -95,9 +95,22 @@ pub struct Level {
 impl Detail {
     /// Its mesh and geometric error; `source` is [`CLUSTER_SOURCE`]'s tessellation and
     /// `finest` [`FINEST`]'s with its error.
+    /// A tessellation's is the smaller of its error at patch parameters and the clustered
+    /// levels' bound, so that the two kinds are ranked by one measure where they meet: the
+    /// bound is computed where it can be the smaller, where the error at patch parameters
+    /// exceeds what the bound adds of its own (the finest level's vertex spacing).
     fn measure(self, source: &Mesh, finest: (&Mesh, f64)) -> (Mesh, f64) {
         match self {
-            Detail::Tessellated(level) => (teapot::tessellate(level), geometric_error(level)),
+            Detail::Tessellated(level) => {
+                let mesh = teapot::tessellate(level);
+                let parametric = geometric_error(level);
+                let error = if parametric > vertex_slack(finest.0, finest.1) {
+                    parametric.min(distance_bound(&mesh, finest, 12))
+                } else {
+                    parametric
+                };
+                (mesh, error)
+            }
             Detail::Clustered(cells) => {
                 let mesh = clustered(source, cells);
                 let error = distance_bound(&mesh, finest, 12);
@@ -118,15 +131,16 @@ pub fn levels() -> &'static [Level] {
         let finest_error = geometric_error(FINEST);
         let mut all: Vec<Level> = CANDIDATES
             .iter()
-            .map(|&detail| {
+            .filter_map(|&detail| {
                 let (mesh, error) = detail.measure(&source, (&finest, finest_error));
                 let triangles = mesh.indices.len() as u64 / 3;
-                Level {
+                // A grid that leaves no triangle draws nothing: not a level.
+                (triangles > 0).then_some(Level {
                     detail,
                     mesh,
                     error,
                     triangles,
-                }
+                })
             })
             .collect();
         all.sort_by(|a, b| b.error.total_cmp(&a.error));
@@ -263,9 +277,9 @@ mod tests {
     }
 
     /// Coarsest first, each level is finer and draws more triangles than the one before, so
-    /// the rule's coarsest level within the budget is the cheapest; level 1 is dropped (a
-    /// clustered level draws fewer triangles at a smaller error), the clustered levels come
-    /// first and the finest tessellation last.
+    /// the rule's coarsest level within the budget is the cheapest; level 1, measured by the
+    /// clustered levels' bound, falls between two of them; the clustered levels come first and
+    /// the finest tessellation last.
     #[test]
     fn each_level_buys_its_triangles_with_a_smaller_error() {
         let table = levels();
@@ -283,7 +297,12 @@ mod tests {
                 pair[1].detail
             );
         }
-        assert!(table.iter().all(|l| l.detail != Detail::Tessellated(1)));
+        let one = table
+            .iter()
+            .position(|l| l.detail == Detail::Tessellated(1));
+        let one = one.expect("level 1 in the table");
+        assert!(matches!(table[one - 1].detail, Detail::Clustered(_)));
+        assert!(matches!(table[one + 1].detail, Detail::Clustered(_)));
         assert!(matches!(table[0].detail, Detail::Clustered(_)));
         assert_eq!(table.last().unwrap().detail, Detail::Tessellated(FINEST));
         assert!(table.len() <= crate::gpu_data::MAX_CULL_OUTPUTS);

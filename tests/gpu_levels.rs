@@ -70,15 +70,16 @@ fn views_drawn(plan: &FramePlan, drawn: &[u32], ranges: &[Range<u32>]) -> Vec<Vi
 }
 
 /// Draws `frame_cpu` (levels picked on the CPU) culled on the CPU, and `frame_gpu` (levels
-/// left to the GPU) culled on the GPU, with `tamper` applied to the GPU's plan; returns how many
-/// of the objects the CPU drew, over all views, the GPU drew at another level or not at all (a
-/// coarser level has smaller bounds), and how many the CPU drew.
+/// left to the GPU) culled on the GPU, with `tamper` applied to the GPU's plan; returns, over
+/// all views, how many of the objects both drew the GPU drew at another level, how many of the
+/// CPU's the GPU did not draw at all (a coarser level has smaller bounds), and how many both
+/// drew.
 fn levels_against_cpu(
     r: &mut OffscreenRenderer,
     (frame_cpu, frame_gpu): (&FrameState, &FrameState),
     tamper: impl Fn(&mut FramePlan),
     what: &str,
-) -> (usize, usize) {
+) -> (usize, usize, usize) {
     r.set_cull(Cull::Cpu);
     let cpu_plan = r.plan(frame_cpu).unwrap();
     let cpu = r.render_planned(&cpu_plan).unwrap();
@@ -106,21 +107,23 @@ fn levels_against_cpu(
         keys(&gpu_views),
         "{what}: other views drawn"
     );
-    let (mut differ, mut both, mut levels) = (0, 0, std::collections::BTreeSet::new());
+    let (mut differ, mut dropped, mut both) = (0, 0, 0);
+    let mut levels = std::collections::BTreeSet::new();
     for (c, g) in cpu_views.iter().zip(&gpu_views) {
         for (object, mesh) in &c.meshes {
-            let gpu_mesh = g.meshes.get(object);
-            if gpu_mesh.is_none() {
+            let Some(gpu_mesh) = g.meshes.get(object) else {
                 println!("{what}: the GPU dropped object {object} of {}", c.key);
-            }
+                dropped += 1;
+                continue;
+            };
             both += 1;
-            differ += usize::from(gpu_mesh != Some(mesh));
+            differ += usize::from(gpu_mesh != mesh);
             levels.insert(*mesh);
         }
     }
     println!(
-        "{what}: {both} objects drawn by the CPU in {} views, at {} meshes; {differ} at another \
-         level or dropped by the GPU",
+        "{what}: {both} objects drawn by both in {} views, at {} meshes; {differ} at another \
+         level, {dropped} dropped by the GPU",
         cpu_views.len(),
         levels.len()
     );
@@ -128,7 +131,7 @@ fn levels_against_cpu(
         levels.len() >= 3,
         "{what}: too few levels to tell ({levels:?})"
     );
-    if differ == 0 {
+    if differ == 0 && dropped == 0 {
         let n = differing(&cpu.color, &gpu.color)
             .iter()
             .filter(|d| **d)
@@ -136,7 +139,7 @@ fn levels_against_cpu(
         assert_eq!(n, 0, "{what}: levels picked on the GPU changed {n} pixels");
         assert_eq!(cpu.stencil, gpu.stencil, "{what}: the stencil changed");
     }
-    (differ, both)
+    (differ, dropped, both)
 }
 
 /// The frame of `scene` at `time` with its levels picked on the CPU, and the same frame with
@@ -170,11 +173,9 @@ fn the_gpu_picks_the_levels_the_cpu_rule_picks_in_every_view() {
             let mut r = OffscreenRenderer::new(ctx.clone(), settings(), &assets).unwrap();
             let (cpu, gpu) = frames(&scene, &lod, time, depth);
             let what = format!("{name}, depth {depth}");
-            let (differ, _) = levels_against_cpu(&mut r, (&cpu, &gpu), |_| {}, &what);
-            assert_eq!(
-                differ, 0,
-                "{what}: the GPU picked other levels or dropped objects"
-            );
+            let (differ, dropped, _) = levels_against_cpu(&mut r, (&cpu, &gpu), |_| {}, &what);
+            assert_eq!(differ, 0, "{what}: the GPU picked other levels");
+            assert_eq!(dropped, 0, "{what}: the GPU dropped objects the CPU keeps");
         }
     });
 }
@@ -192,7 +193,7 @@ fn a_level_rule_held_to_another_budget_is_caught() {
                 test.lod.as_mut().expect("a rule per view").budget *= 4.0;
             }
         };
-        let (differ, both) = levels_against_cpu(&mut r, (&cpu, &gpu), coarser, "budget × 4");
+        let (differ, _, both) = levels_against_cpu(&mut r, (&cpu, &gpu), coarser, "budget × 4");
         assert!(
             differ * 4 > both,
             "a rule with four times the budget went unnoticed ({differ} of {both})"

@@ -167,8 +167,8 @@ pub(crate) struct FrameArgs {
     pub(crate) depth: u32,
     /// Where the objects each view cannot show are culled: cpu (the plan tests each object
     /// against each view) or gpu (a compute pass before the frame does, and the draws are
-    /// indirect; wgpu needs the adapter's indirect-first-instance). The frame is the same pixel
-    /// for pixel.
+    /// indirect; wgpu draws them from a uniform slot each where the adapter has no
+    /// indirect-first-instance). The frame is the same pixel for pixel.
     #[arg(long, value_enum, default_value = "cpu")]
     pub(crate) cull: CullArg,
     #[command(flatten)]

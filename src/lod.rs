@@ -15,7 +15,7 @@
 use glam::DMat4;
 
 use crate::assets::SceneAssets;
-use crate::clustered_mesh::{clustered, distance_bound, vertex_slack};
+use crate::clustered_mesh::{clustered, distance_bound};
 use crate::culling::Sphere;
 use crate::scene::{MeshSource, Scene};
 use crate::teapot::{self, Mesh, Patch};
@@ -94,17 +94,17 @@ pub struct Level {
 
 impl Detail {
     /// Its mesh and geometric error; `source` is [`CLUSTER_SOURCE`]'s tessellation and
-    /// `finest` [`FINEST`]'s with its error.
-    /// A tessellation's is the smaller of its error at patch parameters and the clustered
-    /// levels' bound, so that the two kinds are ranked by one measure where they meet: the
-    /// bound is computed where it can be the smaller, where the error at patch parameters
-    /// exceeds what the bound adds of its own (the finest level's vertex spacing).
-    fn measure(self, source: &Mesh, finest: (&Mesh, f64)) -> (Mesh, f64) {
+    /// `finest` [`FINEST`]'s with its error. A tessellation whose error at patch parameters
+    /// reaches `clustered` (the finest clustered level's error), where the two kinds meet, takes
+    /// the smaller of that and the clustered levels' bound, so that both are ranked by one
+    /// measure there; finer ones keep the error at patch parameters (the bound, which adds the
+    /// finest level's vertex spacing, is the larger there, and costs a third of a second).
+    fn measure(self, source: &Mesh, finest: (&Mesh, f64), clustered_error: f64) -> (Mesh, f64) {
         match self {
             Detail::Tessellated(level) => {
                 let mesh = teapot::tessellate(level);
                 let parametric = geometric_error(level);
-                let error = if parametric > vertex_slack(finest.0, finest.1) {
+                let error = if parametric >= clustered_error {
                     parametric.min(distance_bound(&mesh, finest, 12))
                 } else {
                     parametric
@@ -126,23 +126,35 @@ impl Detail {
 pub fn levels() -> &'static [Level] {
     static LEVELS: std::sync::OnceLock<Vec<Level>> = std::sync::OnceLock::new();
     LEVELS.get_or_init(|| {
-        let source = teapot::tessellate(CLUSTER_SOURCE);
+        let source = &teapot::tessellate(CLUSTER_SOURCE);
         let finest = teapot::tessellate(FINEST);
         let finest_error = geometric_error(FINEST);
-        let mut all: Vec<Level> = CANDIDATES
-            .iter()
-            .filter_map(|&detail| {
-                let (mesh, error) = detail.measure(&source, (&finest, finest_error));
-                let triangles = mesh.indices.len() as u64 / 3;
-                // A grid that leaves no triangle draws nothing: not a level.
-                (triangles > 0).then_some(Level {
-                    detail,
-                    mesh,
-                    error,
-                    triangles,
-                })
+        let finest = (&finest, finest_error);
+        // The clustered levels first: the tessellations are ranked against the finest of them.
+        // Each kind's levels are measured on threads of their own.
+        let (clusters, tessellations): (Vec<Detail>, Vec<Detail>) =
+            (CANDIDATES.iter().copied()).partition(|d| matches!(d, Detail::Clustered(_)));
+        let measure_all = |details: Vec<Detail>, clustered_error: f64| -> Vec<Level> {
+            std::thread::scope(|scope| {
+                let measuring: Vec<_> = (details.into_iter())
+                    .map(|d| scope.spawn(move || (d, d.measure(source, finest, clustered_error))))
+                    .collect();
+                (measuring.into_iter())
+                    .map(|m| m.join().expect("measuring a level does not panic"))
+                    .map(|(detail, (mesh, error))| Level {
+                        detail,
+                        triangles: mesh.indices.len() as u64 / 3,
+                        mesh,
+                        error,
+                    })
+                    .collect()
             })
-            .collect();
+        };
+        let mut all = measure_all(clusters, f64::INFINITY);
+        let clustered_error = all.iter().map(|l| l.error).fold(f64::INFINITY, f64::min);
+        all.extend(measure_all(tessellations, clustered_error));
+        // A grid that leaves no triangle draws nothing: not a level.
+        all.retain(|l| l.triangles > 0);
         all.sort_by(|a, b| b.error.total_cmp(&a.error));
         // From the finest up, a level stays where it is cheaper than all kept so far.
         let mut kept: Vec<Level> = Vec::new();
